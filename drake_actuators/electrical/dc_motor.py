@@ -1,0 +1,213 @@
+"""Permanent-magnet DC motor: armature circuit (R, L, back-EMF) coupled to a rotor inertia.
+
+Governing equations (Leal Junior, de Andrade, Bento Filho, "Series Elastic Actuator: Design,
+Analysis and Comparison", 2016, DOI 10.5772/63573, Section 2.2, eqs. (1)-(2))::
+
+    L di/dt + R i + Kb w = V                                  (1)
+    J dw/dt + C w       = Kt i + tau_load                     (2)
+    d(angle)/dt         = w
+
+``J`` and ``C`` are the *total* inertia and viscous friction seen at the motor shaft (eqs. (3)-(4):
+rotor, gearbox, ball screw and the reflected nut/carriage, see
+:func:`drake_actuators.mechanical.transmission.reflected_inertia` and
+:func:`~drake_actuators.mechanical.transmission.reflected_damping`). ``tau_load`` is any external
+torque on the rotor, e.g. the reaction of an ideal transmission; it is positive in the +angle
+direction (the paper's eq. (2) has no load term: its load acts through the spring force ``f`` of
+eqs. (5)-(6)).
+
+Ports (the Drake ``@system`` block)::
+
+                  +-----------+
+    voltage     ->|           |-> angle             [rad]    state
+    load_torque ->|  DCMotor  |-> angular_velocity  [rad/s]  state
+                  |           |-> current           [A]      state
+                  |           |-> torque            [N m]    Kt i (electromagnetic), state only
+                  |           |-> electrical_power  [W]      V i, feedthrough from voltage
+                  |           |-> stored_energy     [J]      J w^2/2 + L i^2/2, state only
+                  |           |-> loss_power        [W]      R i^2 + C w^2, state only
+                  +-----------+
+
+State: ``[angle, angular_velocity, current]`` (continuous). Inputs: ``voltage`` [V] (armature),
+``load_torque`` [N m]. Power balance::
+
+    V i + tau_load w = d/dt(stored_energy) + loss_power + (Kb - Kt) i w
+
+The last term vanishes for a physically consistent motor (Kt = Kb in SI units). Table 1 of the
+paper has Kt / Kb = 0.1470 / 0.1469 (0.07 % apart), so with those values the model converts
+slightly more mechanical power than it takes from the back-EMF; ``loss_power`` does not include
+this (sign-indefinite) term.
+
+Idealisations: linear magnetics, no brush drop, no cogging, no Coulomb friction, no current or
+voltage limits (those belong to the drive); a brushless motor with an ideal commutating drive is
+represented by its equivalent DC (per-phase-pair) constants.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from drake_actuators.params import check_nonnegative, check_positive
+
+__all__ = ["DCMotorParams", "DCMotor", "DCMotor_", "LEAL_JUNIOR_2016_ESEA_MOTOR"]
+
+
+@dataclass(frozen=True)
+class DCMotorParams:
+    """Parameters of :class:`DCMotor`.
+
+    Attributes
+    ----------
+    armature_inductance : float
+        L [H], > 0.
+    armature_resistance : float
+        R [Ohm], > 0.
+    back_emf_constant : float
+        Kb [V s/rad], > 0.
+    torque_constant : float
+        Kt [N m/A], > 0.
+    rotor_inertia : float
+        J [kg m^2], > 0: the total inertia J_T of eq. (3) when the transmission and nut/carriage
+        inertia are lumped into the rotor.
+    viscous_friction : float
+        C [N m s/rad], >= 0 (default 0): the total rotary viscous coefficient C_T of eq. (4).
+    """
+
+    armature_inductance: float
+    armature_resistance: float
+    back_emf_constant: float
+    torque_constant: float
+    rotor_inertia: float
+    viscous_friction: float = 0.0
+
+    def __post_init__(self):
+        check_positive(self, "armature_inductance", "H")
+        check_positive(self, "armature_resistance", "Ohm")
+        check_positive(self, "back_emf_constant", "V s/rad")
+        check_positive(self, "torque_constant", "N m/A")
+        check_positive(self, "rotor_inertia", "kg m^2")
+        check_nonnegative(self, "viscous_friction", "N m s/rad")
+
+    @property
+    def electrical_time_constant(self) -> float:
+        """L / R [s]."""
+        return self.armature_inductance / self.armature_resistance
+
+    @property
+    def mechanical_time_constant(self) -> float:
+        """J R / (Kt Kb + R C) [s] (the L -> 0 speed time constant)."""
+        return (self.rotor_inertia * self.armature_resistance
+                / (self.torque_constant * self.back_emf_constant
+                   + self.armature_resistance * self.viscous_friction))
+
+
+# Leal Junior, de Andrade, Bento Filho, "Series Elastic Actuator: Design, Analysis and
+# Comparison" (2016, DOI 10.5772/63573), Table 1 ("Parameters value of the entire ESEA system"):
+# La = 8.2e-4 H, Ra = 1.03 Ohm, JT = 9.51e-5 kg m^2 (total inertia at the motor shaft, eq. (3)),
+# CT = 4.594e-5, Kb = 1.469e-1 V s/rad, KT = 1.470e-1 N m/A.
+# The table gives CT in "N s/m", but CT multiplies the motor angular velocity in eq. (2)
+# (J_T theta_m'' + C_T theta_m' = k_t i_a), so it is a rotary coefficient: N m s/rad.
+LEAL_JUNIOR_2016_ESEA_MOTOR = DCMotorParams(
+    armature_inductance=8.2e-4,
+    armature_resistance=1.03,
+    back_emf_constant=1.469e-1,
+    torque_constant=1.470e-1,
+    rotor_inertia=9.51e-5,
+    viscous_friction=4.594e-5,
+)
+
+
+@TemplateSystem.define("DCMotor_")
+def DCMotor_(T):
+    class Impl(LeafSystem_[T]):
+        """DC motor, eqs. (1)-(2) of Leal Junior et al. (2016); see the module docstring."""
+
+        def _construct(self, params: DCMotorParams, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            if not isinstance(params, DCMotorParams):
+                raise TypeError(f"DCMotor: params must be DCMotorParams, got {type(params).__name__}")
+            self.params = params
+            self.DeclareContinuousState(3)  # [angle, angular_velocity, current]
+            self._voltage = self.DeclareVectorInputPort("voltage", 1)
+            self._load = self.DeclareVectorInputPort("load_torque", 1)
+            state = {self.all_state_ticket()}
+            self.DeclareVectorOutputPort("angle", 1, self._calc_angle, prerequisites_of_calc=state)
+            self.DeclareVectorOutputPort("angular_velocity", 1, self._calc_w,
+                                         prerequisites_of_calc=state)
+            self.DeclareVectorOutputPort("current", 1, self._calc_i, prerequisites_of_calc=state)
+            self.DeclareVectorOutputPort("torque", 1, self._calc_torque, prerequisites_of_calc=state)
+            self.DeclareVectorOutputPort(
+                "electrical_power", 1, self._calc_power,
+                prerequisites_of_calc={self.all_state_ticket(), self._voltage.ticket()})
+            self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy,
+                                         prerequisites_of_calc=state)
+            self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss,
+                                         prerequisites_of_calc=state)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.params, converter=converter)
+
+        def _x(self, context):
+            x = context.get_continuous_state_vector()
+            return x.GetAtIndex(0), x.GetAtIndex(1), x.GetAtIndex(2)
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            p = self.params
+            _, w, i = self._x(context)
+            v = self._voltage.Eval(context)[0]
+            tl = self._load.Eval(context)[0]
+            out = derivatives.get_mutable_vector()
+            out.SetAtIndex(0, w)
+            out.SetAtIndex(1, (p.torque_constant * i + tl - p.viscous_friction * w) / p.rotor_inertia)
+            out.SetAtIndex(2, (v - p.armature_resistance * i - p.back_emf_constant * w)
+                           / p.armature_inductance)
+
+        def _calc_angle(self, context, out):
+            out.SetAtIndex(0, self._x(context)[0])
+
+        def _calc_w(self, context, out):
+            out.SetAtIndex(0, self._x(context)[1])
+
+        def _calc_i(self, context, out):
+            out.SetAtIndex(0, self._x(context)[2])
+
+        def _calc_torque(self, context, out):
+            out.SetAtIndex(0, self.params.torque_constant * self._x(context)[2])
+
+        def _calc_power(self, context, out):
+            out.SetAtIndex(0, self._voltage.Eval(context)[0] * self._x(context)[2])
+
+        def _calc_energy(self, context, out):
+            p = self.params
+            _, w, i = self._x(context)
+            out.SetAtIndex(0, 0.5 * p.rotor_inertia * w * w + 0.5 * p.armature_inductance * i * i)
+
+        def _calc_loss(self, context, out):
+            p = self.params
+            _, w, i = self._x(context)
+            out.SetAtIndex(0, p.armature_resistance * i * i + p.viscous_friction * w * w)
+
+        def steady_state(self, voltage, load_torque=0.0):
+            """Closed-form equilibrium ``(angular_velocity [rad/s], current [A])``.
+
+            Setting di/dt = dw/dt = 0 in eqs. (1)-(2)::
+
+                w = (Kt V + R tau_load) / (Kt Kb + R C)
+                i = (C V - Kb tau_load) / (Kt Kb + R C)
+
+            No load (tau_load = 0): ``w0 = Kt V / (Kt Kb + R C)`` (``V / Kb`` when C = 0).
+            Stall (tau_load = -Kt V / R): ``w = 0`` and ``i = V / R``.
+            """
+            p = self.params
+            den = (p.torque_constant * p.back_emf_constant
+                   + p.armature_resistance * p.viscous_friction)
+            w = (p.torque_constant * voltage + p.armature_resistance * load_torque) / den
+            i = (p.viscous_friction * voltage - p.back_emf_constant * load_torque) / den
+            return w, i
+
+    return Impl
+
+
+DCMotor = DCMotor_[None]
