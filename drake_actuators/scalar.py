@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.symbolic import Expression, Formula, if_then_else
+from pydrake.symbolic import sqrt as sym_sqrt
 
 __all__ = ["where", "clamp", "maximum", "minimum", "smooth_sign", "smooth_abs",
            "sqrt_signed", "is_symbolic", "value_of"]
@@ -53,6 +54,13 @@ def where(cond, a, b):
     if isinstance(cond, (np.ndarray,)):
         raise TypeError("where() takes a scalar condition; use np.vectorize for arrays")
     return a if bool(cond) else b
+
+
+def _sqrt(x):
+    """``sqrt`` for float/AutoDiffXd (numpy ufunc) and Expression (pydrake.symbolic.sqrt)."""
+    if isinstance(x, Expression):
+        return sym_sqrt(x)
+    return np.sqrt(x)
 
 
 def _as_expr(x):
@@ -88,7 +96,7 @@ def smooth_abs(x, width):
     """``sqrt(x^2 + width^2) - width``: a differentiable ``|x|``, exact to O(width)."""
     if not width > 0:
         raise ValueError(f"smooth_abs: width must be > 0, got {width}")
-    return np.sqrt(x * x + width * width) - width
+    return _sqrt(x * x + width * width) - width
 
 
 def sqrt_signed(x, width):
@@ -100,7 +108,7 @@ def sqrt_signed(x, width):
     """
     if not width > 0:
         raise ValueError(f"sqrt_signed: width must be > 0, got {width}")
-    return x / np.sqrt(np.sqrt(x * x + width * width))
+    return x / _sqrt(_sqrt(x * x + width * width))
 
 
 def value_of(x) -> float:
