@@ -1,0 +1,173 @@
+"""Figures for the analyses (matplotlib; computation lives in :mod:`analysis.frequency` etc.).
+
+Every function returns a ``matplotlib.figure.Figure`` built without pyplot (no global state, works
+on the Agg backend and in notebooks). Frequency axes are in Hz on a log scale, every axis is
+labelled with its quantity and unit, and every overlay (our curves and the paper's published
+values, drawn as markers) is in a legend.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from matplotlib.figure import Figure
+
+__all__ = ["bode_plot", "step_plot", "impedance_plot"]
+
+_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+
+
+def _new_figure(nrows, figsize, sharex=True):
+    fig = Figure(figsize=figsize, layout="constrained")
+    axes = fig.subplots(nrows, 1, sharex=sharex, squeeze=False)[:, 0]
+    return fig, axes
+
+
+def _published_points(entry, key):
+    f = np.atleast_1d(np.asarray(entry["f_hz"], dtype=float))
+    v = np.atleast_1d(np.asarray(entry[key], dtype=float))
+    if f.shape != v.shape:
+        raise ValueError(f"published entry {entry.get('label')!r}: f_hz and {key} differ in shape")
+    return f, v
+
+
+def _check_curves(curves, n):
+    curves = list(curves)
+    if not curves:
+        raise ValueError("curves must contain at least one curve")
+    for c in curves:
+        if len(c) != n:
+            raise ValueError(f"each curve must be a tuple of {n} items, got {len(c)}")
+    return curves
+
+
+def bode_plot(curves, title: str | None = None, published: Sequence[dict] | None = None,
+              mag_label: str = "Magnitude |G|", mag_unit: str = "dB", phase: bool = True,
+              figsize=(7.0, 5.5)) -> Figure:
+    """Bode plot of one or more :class:`~analysis.frequency.FrequencyData`.
+
+    Parameters
+    ----------
+    curves : list of (label, FrequencyData)
+    title : str, optional
+    published : list of dict, optional
+        Published values drawn as markers: ``{'label': str, 'f_hz': float or array,
+        'mag_db': ...}`` and/or ``'phase_deg': ...``; optional ``'marker'``, ``'color'``.
+    mag_label, mag_unit : str
+        Magnitude axis quantity and unit (e.g. ``"|F/F_ref|", "dB"``).
+    phase : bool
+        Draw the phase axis (default True).
+    figsize : (float, float)
+        Figure size [in].
+    """
+    curves = _check_curves(curves, 2)
+    fig, axes = _new_figure(2 if phase else 1, figsize)
+    ax_m = axes[0]
+    ax_p = axes[1] if phase else None
+    for label, fr in curves:
+        line, = ax_m.semilogx(fr.f_hz, fr.mag_db, label=label)
+        if ax_p is not None:
+            ax_p.semilogx(fr.f_hz, fr.phase_deg, color=line.get_color(), label=label)
+    for i, entry in enumerate(published or []):
+        mk = entry.get("marker", _MARKERS[i % len(_MARKERS)])
+        kw = dict(marker=mk, linestyle="none", color=entry.get("color", "k"),
+                  markerfacecolor="none", markersize=8, label=entry.get("label", "published"))
+        if "mag_db" in entry:
+            ax_m.semilogx(*_published_points(entry, "mag_db"), **kw)
+        if "phase_deg" in entry and ax_p is not None:
+            ax_p.semilogx(*_published_points(entry, "phase_deg"), **kw)
+        if "mag_db" not in entry and "phase_deg" not in entry:
+            raise ValueError(f"published entry {entry.get('label')!r} needs 'mag_db' or 'phase_deg'")
+    ax_m.set_ylabel(f"{mag_label} [{mag_unit}]")
+    for ax in axes:
+        ax.set_xscale("log")
+        ax.grid(True, which="both", alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="best", fontsize="small")
+    if ax_p is not None:
+        ax_p.set_ylabel("Phase [deg]")
+    axes[-1].set_xlabel("Frequency [Hz]")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def step_plot(curves, title: str | None = None, published: Sequence[dict] | None = None,
+              ylabel: str = "Output", unit: str = "-", figsize=(7.0, 4.0)) -> Figure:
+    """Time responses ``y(t)`` with optional published step-response markers.
+
+    Parameters
+    ----------
+    curves : list of (label, t, y)
+        ``t`` [s], ``y`` in ``unit``.
+    published : list of dict, optional
+        Each ``{'label': str, ...}`` with any of: ``'t'`` and ``'y'`` (points, drawn as
+        markers); ``'overshoot'`` [%] with ``'final_value'`` (default 1) and optional
+        ``'peak_time'`` [s] (a dotted line at the published peak level, a marker at the peak
+        time); ``'settling_time'`` [s] (a vertical dashed line).
+    title : str, optional
+    ylabel, unit : str
+        Quantity and unit of the y axis, e.g. ``"Force", "N"``.
+    figsize : (float, float)
+        Figure size [in].
+    """
+    curves = _check_curves(curves, 3)
+    fig, (ax,) = _new_figure(1, figsize)
+    for label, t, y in curves:
+        ax.plot(np.asarray(t), np.asarray(y), label=label)
+    for i, entry in enumerate(published or []):
+        label = entry.get("label", "published")
+        color = entry.get("color", "k")
+        mk = entry.get("marker", _MARKERS[i % len(_MARKERS)])
+        drawn = False
+        if "t" in entry and "y" in entry:
+            ax.plot(entry["t"], entry["y"], marker=mk, linestyle="none", color=color,
+                    markerfacecolor="none", label=label)
+            drawn = True
+        if "overshoot" in entry:
+            yf = float(entry.get("final_value", 1.0))
+            level = yf * (1 + float(entry["overshoot"]) / 100.0)
+            ax.axhline(level, color=color, linestyle=":",
+                       label=f"{label}: overshoot {float(entry['overshoot']):.3g} %")
+            if "peak_time" in entry:
+                ax.plot([entry["peak_time"]], [level], marker=mk, color=color, linestyle="none",
+                        label=f"{label}: peak time {float(entry['peak_time']):.3g} s")
+            drawn = True
+        if "settling_time" in entry:
+            ax.axvline(float(entry["settling_time"]), color=color, linestyle="--",
+                       label=f"{label}: settling time {float(entry['settling_time']):.3g} s")
+            drawn = True
+        if not drawn:
+            raise ValueError(f"published entry {label!r} needs 't'/'y', 'overshoot' or "
+                             "'settling_time'")
+    ax.set_xlabel("Time [s]")
+    ax.set_ylabel(f"{ylabel} [{unit}]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    if title:
+        ax.set_title(title)
+    return fig
+
+
+def impedance_plot(curves, title: str | None = None, published: Sequence[dict] | None = None,
+                   unit: str = "N/m", phase: bool = False, figsize=(7.0, 4.5)) -> Figure:
+    """Output impedance magnitude ``|Z|`` in dB re 1 ``unit`` against frequency [Hz].
+
+    Parameters
+    ----------
+    curves : list of (label, FrequencyData)
+        Frequency responses of impedances ``Z = F/X`` (see
+        :func:`analysis.frequency.output_impedance`).
+    published : list of dict, optional
+        ``{'label', 'f_hz', 'mag_db'}`` markers (and ``'phase_deg'`` if ``phase``).
+    unit : str
+        Impedance unit: ``"N/m"`` (translational) or ``"N m/rad"`` (rotary).
+    title : str, optional
+    phase : bool
+        Also draw the phase of Z.
+    figsize : (float, float)
+        Figure size [in].
+    """
+    return bode_plot(curves, title=title, published=published, mag_label="Impedance |Z|",
+                     mag_unit=f"dB re 1 {unit}", phase=phase, figsize=figsize)

@@ -1,0 +1,143 @@
+"""The registry of the papers' quantitative claims and the verdict rules.
+
+A :class:`Claim` names the paper, where the claim is made (table, figure, section), the quantity,
+the published value with its unit, a tolerance stated per row, and how we compute it (a function
+of a shared, cached :class:`Workspace`). A claim is checked as
+
+* ``approx``: ``|ours - published| <= tolerance * |published|`` (relative tolerance), or
+* ``greater`` / ``less``: the paper states a bound ("above 200 Hz").
+
+Verdicts (DESIGN.md): ``reproduced`` inside the tolerance; ``differs - explained`` outside it
+when the computation returns a quantified explanation (which parameter or which inconsistency
+in the paper, and by how much); ``not reproduced`` otherwise.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+__all__ = ["Claim", "Outcome", "Row", "REGISTRY", "register", "claims_for", "evaluate",
+           "VERDICTS", "PAPERS"]
+
+VERDICTS = ("reproduced", "differs - explained", "not reproduced")
+
+#: Paper keys -> full citation (cite by title/DOI, never by file name).
+PAPERS = {
+    "leal_junior_2016": ('Leal Junior, de Andrade, Bento Filho, "Series Elastic Actuator: Design, '
+                         'Analysis and Comparison", Recent Advances in Robotic Systems (2016), '
+                         'DOI 10.5772/63573'),
+}
+
+
+@dataclass
+class Outcome:
+    """What a claim's computation returns.
+
+    ``value`` is our number (float) in the claim's unit; ``explanation`` a quantified account
+    of a difference (used only when the value is outside the tolerance); ``details`` free
+    numbers shown in the JSON; ``figures`` file names written into the report folder.
+    """
+
+    value: float
+    explanation: str = ""
+    details: dict = field(default_factory=dict)
+    figures: list = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class Claim:
+    id: str
+    paper: str
+    where: str
+    quantity: str
+    published: float
+    unit: str
+    compute: Callable
+    tolerance: float = 0.10
+    check: str = "approx"
+    how: str = ""
+
+    def __post_init__(self):
+        if self.paper not in PAPERS:
+            raise ValueError(f"Claim {self.id}: paper {self.paper!r} is not one of {sorted(PAPERS)}")
+        if self.check not in ("approx", "greater", "less"):
+            raise ValueError(f"Claim {self.id}: check {self.check!r} must be approx, greater or less")
+        if not (self.tolerance >= 0 and math.isfinite(self.tolerance)):
+            raise ValueError(f"Claim {self.id}: tolerance {self.tolerance!r} must be >= 0")
+
+    def within(self, value: float) -> bool:
+        if value is None or not math.isfinite(value):
+            return False
+        if self.check == "greater":
+            return value > self.published
+        if self.check == "less":
+            return value < self.published
+        return abs(value - self.published) <= self.tolerance * abs(self.published)
+
+    def published_text(self) -> str:
+        sym = {"approx": "", "greater": "> ", "less": "< "}[self.check]
+        return f"{sym}{self.published:g}"
+
+    def tolerance_text(self) -> str:
+        return f"+-{100 * self.tolerance:.0f} %" if self.check == "approx" else "bound"
+
+
+@dataclass
+class Row:
+    claim: Claim
+    outcome: Outcome | None
+    verdict: str
+    error: str = ""
+
+    @property
+    def ratio(self) -> float:
+        if self.outcome is None or not self.claim.published:
+            return float("nan")
+        return self.outcome.value / self.claim.published
+
+    def to_dict(self) -> dict:
+        c = self.claim
+        return dict(id=c.id, paper=c.paper, citation=PAPERS[c.paper], where=c.where,
+                    quantity=c.quantity, published=c.published, check=c.check,
+                    unit=c.unit, tolerance=c.tolerance, how=c.how,
+                    ours=None if self.outcome is None else self.outcome.value,
+                    ratio=self.ratio, verdict=self.verdict,
+                    explanation="" if self.outcome is None else self.outcome.explanation,
+                    details={} if self.outcome is None else self.outcome.details,
+                    figures=[] if self.outcome is None else self.outcome.figures,
+                    error=self.error)
+
+
+REGISTRY: list[Claim] = []
+
+
+def register(claim: Claim) -> Claim:
+    if any(c.id == claim.id for c in REGISTRY):
+        raise ValueError(f"claim id {claim.id!r} registered twice")
+    REGISTRY.append(claim)
+    return claim
+
+
+def claims_for(paper: str = "all") -> list[Claim]:
+    from analysis.reproduce import leal_junior_2016  # noqa: F401  (registers its claims)
+    if paper != "all" and paper not in PAPERS:
+        raise ValueError(f"unknown paper {paper!r}: choose 'all' or one of {sorted(PAPERS)}")
+    return [c for c in REGISTRY if paper == "all" or c.paper == paper]
+
+
+def evaluate(claim: Claim, ws) -> Row:
+    """Run one claim; exceptions become a ``not reproduced`` row carrying the error."""
+    try:
+        out = claim.compute(ws)
+    except Exception as exc:  # a failing computation is reported, not hidden
+        return Row(claim, None, "not reproduced", error=f"{type(exc).__name__}: {exc}")
+    if claim.within(out.value):
+        verdict = "reproduced"
+    elif out.explanation:
+        verdict = "differs - explained"
+    else:
+        verdict = "not reproduced"
+    return Row(claim, out, verdict)

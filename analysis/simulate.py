@@ -1,0 +1,616 @@
+"""Time simulation of a Diagram with named exported ports.
+
+:func:`simulate` wraps the user's Diagram (a clone of it, so the same Diagram can be simulated many
+times and linearized afterwards) in a new Diagram that feeds every exported vector input from a
+source and logs the chosen exported outputs with ``VectorLogSink``::
+
+    sources (constant / f(t) / Trajectory) -> [ user diagram ] -> VectorLogSink per logged output
+
+A Simulator monitor watches the continuous and discrete state after every step: a NaN/inf, or a
+magnitude above ``divergence_limit``, stops the run with :class:`SimulationError` naming the time,
+the leaf system that owns the state, the state index (local to that system and global) and the
+value. An integrator failure (Drake's ``RuntimeError`` from ``AdvanceTo``, e.g. a step size below
+the minimum) becomes a :class:`SimulationError` with the time it happened.
+
+Unconnected inputs are an error: every exported vector input must be given in ``inputs`` (use
+``inputs={..., "name": 0}`` for a zero input, a scalar is broadcast to the port size), unless
+``defaults="zero"`` fixes every input that is not given at zero.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
+from pydrake.systems.framework import (Diagram, DiagramBuilder, EventStatus, LeafSystem,
+                                       PortDataType)
+from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource, VectorLogSink
+from pydrake.trajectories import Trajectory
+
+__all__ = ["simulate", "SimulationResult", "SimulationError", "StateOwner",
+           "state_owners", "find_subsystem", "set_initial_state", "vector_input_names",
+           "vector_output_names"]
+
+
+class SimulationError(RuntimeError):
+    """A simulation diverged (NaN/inf/exploding state) or the integrator failed.
+
+    Attributes
+    ----------
+    time : float
+        Simulation time [s] at which the failure was detected.
+    system : str or None
+        Path name of the leaf system owning the offending state (``None`` for integrator failures).
+    state_index : int or None
+        Index of the offending state inside that system's state vector.
+    global_index : int or None
+        Index in the simulated diagram's continuous (or discrete) state vector.
+    value : float or None
+        The offending value.
+    """
+
+    def __init__(self, message, time=None, system=None, state_index=None, global_index=None,
+                 value=None):
+        super().__init__(message)
+        self.time = time
+        self.system = system
+        self.state_index = state_index
+        self.global_index = global_index
+        self.value = value
+
+
+# --------------------------------------------------------------------------- port / state helpers
+
+def _is_vector(port) -> bool:
+    return port.get_data_type() == PortDataType.kVectorValued
+
+
+def vector_input_names(diagram) -> list[str]:
+    """Names of the exported vector-valued input ports of ``diagram``, in port order."""
+    return [diagram.get_input_port(i).get_name() for i in range(diagram.num_input_ports())
+            if _is_vector(diagram.get_input_port(i))]
+
+
+def vector_output_names(diagram) -> list[str]:
+    """Names of the exported vector-valued output ports of ``diagram``, in port order."""
+    return [diagram.get_output_port(i).get_name() for i in range(diagram.num_output_ports())
+            if _is_vector(diagram.get_output_port(i))]
+
+
+def _walk(system, prefix=""):
+    """Yield (path, system) for ``system``'s subsystems, depth first; paths joined with '/'."""
+    if isinstance(system, Diagram):
+        for sub in system.GetSystems():
+            path = f"{prefix}{sub.get_name()}"
+            yield path, sub
+            if isinstance(sub, Diagram):
+                yield from _walk(sub, path + "/")
+
+
+def _walk_contexts(diagram, ctx, prefix=""):
+    """Like :func:`_walk` but also yield each subsystem's context, found from ``diagram``'s ``ctx``
+    (works whether or not ``diagram`` is itself nested in a larger diagram)."""
+    for sub in diagram.GetSystems():
+        path = f"{prefix}{sub.get_name()}"
+        sc = diagram.GetSubsystemContext(sub, ctx)
+        yield path, sub, sc
+        if isinstance(sub, Diagram):
+            yield from _walk_contexts(sub, sc, path + "/")
+
+
+def find_subsystem(diagram, name: str):
+    """Return the subsystem of ``diagram`` (at any depth) called ``name``.
+
+    ``name`` is either a path ``"outer/inner/leaf"`` relative to ``diagram`` or a bare system name
+    that is unique in the tree. Raises ValueError listing the names otherwise.
+    """
+    items = list(_walk(diagram))
+    for path, sub in items:
+        if path == name:
+            return sub
+    matches = [sub for path, sub in items if sub.get_name() == name]
+    if len(matches) == 1:
+        return matches[0]
+    if len(matches) > 1:
+        raise ValueError(f"subsystem name {name!r} is ambiguous; use a path among "
+                         f"{[p for p, s in items if s.get_name() == name]}")
+    raise ValueError(f"no subsystem named {name!r}; available: {[p for p, _ in items]}")
+
+
+@dataclass(frozen=True)
+class StateOwner:
+    """Which leaf system owns a slice of a diagram's state vector."""
+
+    path: str        #: leaf path relative to the diagram ('/'-joined names)
+    start: int       #: first global index in the diagram's state vector
+    size: int        #: number of states owned
+    kind: str        #: 'continuous' or 'discrete'
+
+    def locate(self, global_index: int) -> int:
+        return global_index - self.start
+
+
+def state_owners(diagram, kind: str = "continuous") -> list[StateOwner]:
+    """Map the diagram's state to leaf systems; ``kind`` is 'continuous' or 'discrete' (all
+    discrete groups concatenated).
+
+    The map is measured, not assumed: the root state is set to 0, 1, 2, ... on a scratch context
+    and each leaf's sub-context is read back.
+    """
+    ctx = diagram.CreateDefaultContext()
+    if kind == "continuous":
+        n = ctx.num_continuous_states()
+        if n == 0:
+            return []
+        ctx.SetContinuousState(np.arange(n, dtype=float))
+    elif kind == "discrete":
+        n = ctx.num_total_states() - ctx.num_continuous_states() - ctx.num_abstract_states()
+        if n == 0:
+            return []
+        _set_all_discrete(ctx, np.arange(n, dtype=float))
+    else:
+        raise ValueError(f"kind must be 'continuous' or 'discrete', got {kind!r}")
+    owners = []
+    for path, sub, sc in _walk_contexts(diagram, ctx):
+        if isinstance(sub, Diagram):
+            continue
+        if kind == "continuous":
+            v = sc.get_continuous_state_vector().CopyToVector()
+        else:
+            v = _get_all_discrete(sc)
+        if v.size:
+            owners.append(StateOwner(path, int(round(v[0])), int(v.size), kind))
+    return sorted(owners, key=lambda o: o.start)
+
+
+def _get_all_discrete(ctx) -> np.ndarray:
+    groups = [ctx.get_discrete_state(i).CopyToVector() for i in range(ctx.num_discrete_state_groups())]
+    return np.concatenate(groups) if groups else np.zeros(0)
+
+
+def _set_all_discrete(ctx, x):
+    k = 0
+    for i in range(ctx.num_discrete_state_groups()):
+        m = ctx.get_discrete_state(i).size()
+        ctx.SetDiscreteState(i, x[k:k + m])
+        k += m
+
+
+def _owner_of(owners, index):
+    for o in owners:
+        if o.start <= index < o.start + o.size:
+            return o
+    return None
+
+
+def set_initial_state(diagram, root_context, initial_state):
+    """Set ``diagram``'s state inside ``root_context`` (the root context ``diagram`` lives in).
+
+    ``initial_state`` is ``None`` (keep the defaults), a full vector ``[x_continuous, x_discrete]``
+    or a dict ``{subsystem name or path: vector}`` (the vector sets that subsystem's continuous
+    state, then its discrete state if it has both).
+    """
+    if initial_state is None:
+        return
+    if isinstance(initial_state, Mapping):
+        for name, value in initial_state.items():
+            sub = find_subsystem(diagram, name)
+            _set_vector_state(sub.GetMyMutableContextFromRoot(root_context), value,
+                              f"initial_state[{name!r}]")
+    else:
+        _set_vector_state(diagram.GetMyMutableContextFromRoot(root_context), initial_state,
+                          "initial_state")
+
+
+def _set_vector_state(ctx, value, what):
+    x = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
+    nc = ctx.num_continuous_states()
+    nd = ctx.num_total_states() - nc - ctx.num_abstract_states()
+    if x.size != nc + nd:
+        raise ValueError(f"{what} has {x.size} entries; the system has {nc} continuous and "
+                         f"{nd} discrete states ({nc + nd} in total)")
+    if nc:
+        ctx.SetContinuousState(x[:nc])
+    if nd:
+        _set_all_discrete(ctx, x[nc:])
+
+
+# --------------------------------------------------------------------------- sources
+
+class _FunctionSource(LeafSystem):
+    """Output y(t) = f(t) for a Python callable f (float time -> float or sequence)."""
+
+    def __init__(self, f: Callable, size: int, name: str):
+        super().__init__()
+        self._f = f
+        self._size = size
+        self._name = name
+        self.DeclareVectorOutputPort("y", size, self._calc)
+
+    def value(self, t: float) -> np.ndarray:
+        v = np.asarray(self._f(t), dtype=float).ravel()
+        if v.size == 1 and self._size != 1:
+            v = np.full(self._size, v[0])
+        if v.size != self._size:
+            raise ValueError(f"input {self._name!r}: f(t) returned {v.size} values, the port has "
+                             f"size {self._size}")
+        return v
+
+    def _calc(self, context, out):
+        out.SetFromVector(self.value(context.get_time()))
+
+
+def _constant_vector(value, size, name):
+    v = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
+    if v.size == 1 and size != 1:
+        v = np.full(size, v[0])
+    if v.size != size:
+        raise ValueError(f"input {name!r}: got {v.size} values, the port has size {size}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"input {name!r}: constant value must be finite, got {v}")
+    return v
+
+
+def _make_source(value, size, name):
+    if isinstance(value, Trajectory):
+        if value.rows() != size or value.cols() != 1:
+            raise ValueError(f"input {name!r}: trajectory is {value.rows()}x{value.cols()}, the "
+                             f"port needs {size}x1")
+        return TrajectorySource(value)
+    if callable(value):
+        src = _FunctionSource(value, size, name)
+        src.value(0.0)  # fail early on a wrong shape
+        return src
+    return ConstantVectorSource(_constant_vector(value, size, name))
+
+
+class _StallError(RuntimeError):
+    pass
+
+
+class _StallGuard(LeafSystem):
+    """Detects an error-controlled integrator stuck at one instant.
+
+    Drake's error-controlled integrators retry forever with ever smaller steps when a derivative
+    is NaN (the error estimate is NaN). This system's dummy state makes the integrator call it
+    with every derivative evaluation; ``max_evals`` evaluations within ``1e-13 (1 + |t|)`` s of
+    each other raise :class:`_StallError`, which :func:`simulate` reports.
+    """
+
+    def __init__(self, max_evals: int = 2000):
+        super().__init__()
+        self.DeclareContinuousState(1)
+        self._max = max_evals
+        self._t_ref = -np.inf
+        self._count = 0
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        t = context.get_time()
+        if abs(t - self._t_ref) > 1e-13 * (1.0 + abs(t)):
+            self._t_ref, self._count = t, 0
+        else:
+            self._count += 1
+            if self._count > self._max:
+                raise _StallError(f"integrator stalled at t = {t:.9g} s")
+        derivatives.get_mutable_vector().SetAtIndex(0, 0.0)
+
+
+def _nonfinite_derivative(plant, plant_ctx, owners):
+    """(owner, local index, global index, value) of a non-finite xdot at, or just ahead of, the
+    current state (probing x + h xdot for small h, where the stalled integrator's trial states
+    lie), or None."""
+    try:
+        ctx = plant.CreateDefaultContext()
+        ctx.SetTimeStateAndParametersFrom(plant_ctx)
+        for i in range(plant.num_input_ports()):
+            port = plant.get_input_port(i)
+            if _is_vector(port):
+                port.FixValue(ctx, port.Eval(plant_ctx))
+        x = ctx.get_continuous_state_vector().CopyToVector()
+        xd = plant.EvalTimeDerivatives(ctx).CopyToVector()
+        probes = [xd]
+        if np.all(np.isfinite(xd)):
+            t = ctx.get_time()
+            for h in (1e-15, 1e-12, 1e-9, 1e-6):
+                ctx.SetTime(t + h * (1 + abs(t)))
+                ctx.SetContinuousState(x + h * (1 + abs(t)) * xd)
+                probes.append(plant.EvalTimeDerivatives(ctx).CopyToVector())
+                if not np.all(np.isfinite(probes[-1])):
+                    break
+        xd = probes[-1]
+    except Exception:
+        return None
+    bad = np.nonzero(~np.isfinite(xd))[0]
+    if bad.size == 0:
+        return None
+    k = int(bad[0])
+    o = _owner_of(owners, k)
+    return o, (o.locate(k) if o else None), k, float(xd[k])
+
+
+# --------------------------------------------------------------------------- result
+
+@dataclass
+class SimulationResult:
+    """Logged time series of a simulation.
+
+    Attributes
+    ----------
+    time : ndarray, shape (N,)
+        Sample times [s].
+    signals : dict[str, ndarray]
+        Exported output name -> samples, shape (N, port size).
+    final_state : ndarray
+        The simulated diagram's state at ``t_final``: continuous then discrete.
+    wall_time : float
+        Wall-clock duration of ``AdvanceTo`` [s].
+    """
+
+    time: np.ndarray
+    signals: dict = field(default_factory=dict)
+    final_state: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    wall_time: float = 0.0
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """Samples of output ``name``; a size-1 port gives a 1-D array of shape (N,)."""
+        try:
+            v = self.signals[name]
+        except KeyError:
+            raise KeyError(f"no logged signal {name!r}; logged: {sorted(self.signals)}") from None
+        return v[:, 0] if v.shape[1] == 1 else v
+
+    def __contains__(self, name):
+        return name in self.signals
+
+    def keys(self):
+        return self.signals.keys()
+
+    def to_dict(self) -> dict:
+        """Plain dict ``{'time': list, name: list (or list of lists)}``, JSON-serialisable."""
+        out = {"time": self.time.tolist()}
+        for k in self.signals:
+            out[k] = self[k].tolist()
+        return out
+
+
+# --------------------------------------------------------------------------- simulate
+
+def _clone_for_wrapping(diagram):
+    """A copy of ``diagram`` that can go into a new builder (falls back to the original once)."""
+    try:
+        return diagram.Clone()
+    except Exception as clone_err:  # a subsystem without scalar conversion
+        return diagram if not getattr(diagram, "_analysis_used", False) else _raise_no_clone(
+            diagram, clone_err)
+
+
+def _raise_no_clone(diagram, err):
+    raise ValueError(
+        f"diagram {diagram.get_name()!r} cannot be cloned ({err}) and has already been used by "
+        "simulate(); build a fresh diagram for each run, or give its LeafSystems scalar "
+        "conversion (TemplateSystem) so it can be cloned") from err
+
+
+def simulate(diagram, t_final: float, inputs: Mapping | None = None,
+             log: Sequence[str] | None = None, initial_state=None,
+             integrator: str = "runge_kutta3", accuracy: float = 1e-6,
+             max_step: float | None = None, log_period: float | None = None,
+             divergence_limit: float = 1e12, realtime: bool | float = False,
+             defaults: str | None = None, t_start: float = 0.0) -> SimulationResult:
+    """Simulate ``diagram`` from ``t_start`` to ``t_final`` and log named outputs.
+
+    Parameters
+    ----------
+    diagram : pydrake Diagram
+        A Diagram with named exported ports. It is cloned (``Diagram.Clone``), so it stays
+        usable for further simulations and for :func:`analysis.linearize`. A diagram whose
+        LeafSystems lack scalar conversion cannot be cloned and is used directly, once.
+    t_final : float
+        End time [s], > t_start.
+    inputs : dict, optional
+        Exported input port name -> value: a constant (float, broadcast to the port size, or a
+        sequence of the port size), a callable ``f(t) -> value`` or a pydrake ``Trajectory``.
+        Every exported vector input must be given (ValueError naming the missing ones) unless
+        ``defaults="zero"``.
+    log : list of str, optional
+        Exported output names to log; default all vector-valued outputs.
+    initial_state : array or dict, optional
+        Full state vector ``[x_continuous, x_discrete]`` or ``{subsystem name or path: vector}``.
+        Default: the diagram's default context state.
+    integrator : str
+        Drake integration scheme name (``runge_kutta3``, ``runge_kutta5``, ``radau3``,
+        ``implicit_euler``, ``explicit_euler``, ...; see
+        ``pydrake.systems.analysis.GetIntegrationSchemes()``).
+    accuracy : float
+        Target accuracy of error-controlled integrators.
+    max_step : float, optional
+        Maximum (fixed-step integrators: the) step size [s]; default ``(t_final - t_start)/100``.
+    log_period : float, optional
+        If given, outputs are logged every ``log_period`` seconds; otherwise after every
+        integrator step (plus the initial time).
+    divergence_limit : float
+        A state whose magnitude exceeds this value stops the run with :class:`SimulationError`.
+    realtime : bool or float
+        ``True`` paces the run at real time; a float is a target real-time rate.
+    defaults : {None, 'zero'}
+        ``None``: unconnected inputs are an error. ``'zero'``: inputs not given are fixed at 0.
+    t_start : float
+        Initial time [s] (default 0).
+
+    Returns
+    -------
+    SimulationResult
+        ``result.time`` (N,), ``result.signals[name]`` (N, size), ``result[name]``.
+
+    Raises
+    ------
+    ValueError
+        Unknown or missing port names, wrong sizes, bad arguments.
+    SimulationError
+        Divergence (NaN/inf/|x| > divergence_limit) or integrator failure.
+    """
+    if not isinstance(diagram, Diagram):
+        raise TypeError(f"simulate() needs a pydrake Diagram, got {type(diagram).__name__}")
+    if not np.isfinite(t_final) or t_final <= t_start:
+        raise ValueError(f"t_final must be finite and > t_start={t_start}, got {t_final}")
+    if defaults not in (None, "zero"):
+        raise ValueError(f"defaults must be None or 'zero', got {defaults!r}")
+    if log_period is not None and not (log_period > 0 and np.isfinite(log_period)):
+        raise ValueError(f"log_period must be a positive finite number, got {log_period}")
+    if not divergence_limit > 0:
+        raise ValueError(f"divergence_limit must be > 0, got {divergence_limit}")
+    inputs = dict(inputs or {})
+    in_names = vector_input_names(diagram)
+    all_in = [diagram.get_input_port(i).get_name() for i in range(diagram.num_input_ports())]
+    unknown = [n for n in inputs if n not in all_in]
+    if unknown:
+        raise ValueError(f"unknown input port(s) {unknown}; the diagram's exported inputs are "
+                         f"{all_in}")
+    not_vector = [n for n in inputs if n not in in_names]
+    if not_vector:
+        raise ValueError(f"input port(s) {not_vector} are abstract-valued; only vector inputs "
+                         "can be driven by simulate()")
+    missing = [n for n in in_names if n not in inputs]
+    if missing and defaults != "zero":
+        raise ValueError(
+            f"exported input port(s) {missing} are not connected; give them in inputs= "
+            f"(e.g. inputs={{..., {missing[0]!r}: 0}}) or pass defaults='zero'")
+    out_names = vector_output_names(diagram)
+    all_out = [diagram.get_output_port(i).get_name() for i in range(diagram.num_output_ports())]
+    log = list(out_names if log is None else ([log] if isinstance(log, str) else log))
+    bad = [n for n in log if n not in out_names]
+    if bad:
+        raise ValueError(f"cannot log output(s) {bad}; the diagram's exported vector outputs are "
+                         f"{out_names} (all outputs: {all_out})")
+
+    has_continuous = diagram.CreateDefaultContext().num_continuous_states() > 0
+    plant = _clone_for_wrapping(diagram)
+    if plant is diagram:
+        diagram._analysis_used = True
+    builder = DiagramBuilder()
+    builder.AddSystem(plant)
+    for name in in_names:
+        port = plant.GetInputPort(name)
+        value = inputs.get(name, 0.0)
+        src = builder.AddSystem(_make_source(value, port.size(), name))
+        src.set_name(f"input:{name}")
+        builder.Connect(src.get_output_port(0), port)
+    sinks = {}
+    for name in log:
+        port = plant.GetOutputPort(name)
+        sink = builder.AddSystem(VectorLogSink(port.size(), log_period or 0.0))
+        sink.set_name(f"log:{name}")
+        builder.Connect(port, sink.get_input_port())
+        sinks[name] = sink
+    fixed_step = integrator in ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
+    guard = None
+    if not fixed_step and has_continuous:
+        guard = builder.AddSystem(_StallGuard())
+        guard.set_name("analysis:stall_guard")
+    root = builder.Build()
+
+    simulator = Simulator(root)
+    ctx = simulator.get_mutable_context()
+    ctx.SetTime(t_start)
+    set_initial_state(plant, ctx, initial_state)
+
+    scheme = integrator
+    step = max_step if max_step is not None else (t_final - t_start) / 100.0
+    try:
+        ResetIntegratorFromFlags(simulator, scheme, step)
+    except Exception as err:
+        from pydrake.systems.analysis import GetIntegrationSchemes
+        raise ValueError(f"unknown integrator {scheme!r}; choose one of "
+                         f"{GetIntegrationSchemes()}") from err
+    integ = simulator.get_mutable_integrator()
+    if not integ.get_fixed_step_mode():
+        try:
+            integ.set_target_accuracy(accuracy)
+        except Exception:  # fixed-step-only integrators (explicit_euler, runge_kutta2)
+            pass
+    if realtime:
+        simulator.set_target_realtime_rate(1.0 if realtime is True else float(realtime))
+
+    cont_owners = state_owners(plant, "continuous")
+    disc_owners = state_owners(plant, "discrete")
+    failure = {}
+
+    def monitor(root_ctx):
+        pc = plant.GetMyContextFromRoot(root_ctx)
+        for kind, owners in (("continuous", cont_owners), ("discrete", disc_owners)):
+            if not owners:
+                continue
+            x = (pc.get_continuous_state_vector().CopyToVector() if kind == "continuous"
+                 else _get_all_discrete(pc))
+            finite = np.isfinite(x)
+            ax = np.where(finite, np.abs(x), np.inf)
+            if ax.size and ax.max() > divergence_limit:
+                k = int(np.argmax(ax))
+                owner = _owner_of(owners, k)
+                why = "is not finite" if not finite[k] else f"exceeds divergence_limit={divergence_limit:g}"
+                failure.update(time=root_ctx.get_time(), system=owner.path if owner else "?",
+                               state_index=owner.locate(k) if owner else None,
+                               global_index=k, value=float(x[k]), kind=kind, why=why)
+                return EventStatus.Failed(plant, f"{kind} state {k} {why}")
+        return EventStatus.Succeeded()
+
+    simulator.set_monitor(monitor)
+    t0 = _time.perf_counter()
+    try:
+        simulator.Initialize()
+        simulator.AdvanceTo(t_final)
+    except RuntimeError as err:
+        if failure:
+            f = failure
+            raise SimulationError(
+                f"simulation diverged at t = {f['time']:.6g} s: {f['kind']} state {f['state_index']} "
+                f"of system {f['system']!r} (global index {f['global_index']}) = {f['value']:.6g} "
+                f"{f['why']}", time=f["time"], system=f["system"], state_index=f["state_index"],
+                global_index=f["global_index"], value=f["value"]) from err
+        t_fail = simulator.get_context().get_time()
+        if isinstance(err, _StallError) or "integrator stalled" in str(err):
+            pc = plant.GetMyContextFromRoot(simulator.get_context())
+            hit = _nonfinite_derivative(plant, pc, cont_owners)
+            if hit:
+                o, li, k, v = hit
+                path = o.path if o else "?"
+                raise SimulationError(
+                    f"simulation diverged at t = {t_fail:.6g} s: the derivative of continuous state "
+                    f"{li} of system {path!r} (global index {k}) becomes {v} at (or just "
+                    f"ahead of) the current state; the integrator "
+                    f"{scheme!r} cannot step past it", time=t_fail, system=path, state_index=li,
+                    global_index=k, value=v) from None
+            raise SimulationError(
+                f"simulation failed at t = {t_fail:.6g} s: integrator {scheme!r} stalled (step size "
+                "collapsed; a NaN/inf in an intermediate derivative, a discontinuity or an "
+                "extremely stiff system)", time=t_fail) from None
+        raise SimulationError(f"simulation failed at t = {t_fail:.6g} s "
+                              f"(integrator {scheme!r}): {err}", time=t_fail) from err
+    wall = _time.perf_counter() - t0
+
+    signals = {}
+    times = None
+    for name, sink in sinks.items():
+        lg = sink.FindLog(ctx)
+        t = np.asarray(lg.sample_times(), dtype=float)
+        data = np.asarray(lg.data(), dtype=float).T.reshape(t.size, -1)
+        # per-step logging can record the same instant twice (initialisation and first event)
+        t, data = _dedupe_keep_last(t, data)
+        signals[name] = data
+        times = t if times is None else times
+    if times is None:
+        times = np.array([t_start, simulator.get_context().get_time()])
+    pc = plant.GetMyContextFromRoot(simulator.get_context())
+    final = np.concatenate([pc.get_continuous_state_vector().CopyToVector(), _get_all_discrete(pc)])
+    return SimulationResult(time=times, signals=signals, final_state=final, wall_time=wall)
+
+
+def _dedupe_keep_last(t, data):
+    if t.size < 2:
+        return t, data
+    keep = np.ones(t.size, bool)
+    keep[:-1] = t[1:] > t[:-1]          # of repeated times keep the last sample
+    return t[keep], data[keep]

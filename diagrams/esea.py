@@ -1,0 +1,243 @@
+"""Electric series elastic actuator (ESEA) under PID force control.
+
+Paper: Leal Junior, de Andrade, Bento Filho, "Series Elastic Actuator: Design, Analysis and
+Comparison", in *Recent Advances in Robotic Systems* (2016), DOI 10.5772/63573, Section 2
+(model eqs. (1)-(6), block diagram Fig. 14, parameters Table 1, gains Table 2) and Section 4
+(comparison set-up, Figs. 23-27).
+
+Signal flow (Fig. 14, with the causality of the design card)::
+
+    force_reference -> (+) -> PID -> voltage -> DCMotor -> angle, w -> RotaryToLinear -> x1, v1
+                        ^-                            ^ load_torque <- torque <- force (on the nut)
+                        |                                                          |
+                        +--------- force <- SpringDamper (a: nut, b: arm) <--------+
+                                              ^ position_b, velocity_b <- arm | ground | imposed
+
+The motor's rotor inertia is the paper's total J_T of eq. (3) (rotor, gear, screw and the nut
+sub-assembly reflected through ``n p / 2 pi``); C_T of eq. (4) likewise. The measured force
+``force`` is the spring's compression force (spring-deflection sensing, Sec. 4.2.5).
+
+Exported ports
+--------------
+inputs: ``force_reference`` [N] (closed loop) or ``voltage`` [V] (``controller="open_loop"``,
+the plant G(s) the PID is tuned on); ``load_velocity`` [m/s] when ``load_mode="imposed"``.
+outputs: ``force`` [N], ``voltage`` [V], ``motor_angle`` [rad], ``motor_angular_velocity``
+[rad/s], ``motor_current`` [A], ``nut_position`` [m], ``nut_velocity`` [m/s], ``arm_position``
+[m], ``arm_velocity`` [m/s], ``spring_deflection`` [m], ``electrical_power`` [W],
+``stored_energy`` [J] (motor + spring + arm), ``loss_power`` [W] (all dissipation).
+
+Interpretations of Table 1 (all in :data:`ASSUMPTIONS`, the one place for them):
+
+* gear ratio "n = 0.001" with "p = 0.003 m": read literally, ``n p / 2 pi = 4.8e-7 m/rad`` and the
+  stated 13.4 cm/s continuous speed would need 2.8e5 rad/s of a 48 V motor whose no-load speed is
+  48/0.1469 = 327 rad/s. We read ``n p = 3 mm/rev`` (n = 1: the 0.001 converts the pitch from mm
+  to m), which gives a no-load nut speed of 15.6 cm/s, consistent with 13.4 cm/s under load.
+* two stiffnesses: the spring "K = 3.27e4 N/m" is the series spring of Section 2; "K_H = 3.336e6
+  N/m (arm and load)" is the value Section 4 gives "for both actuators" (3.336e3 kN/m).
+* the PID output is the armature voltage [V per N of force error] (Fig. 14), with a derivative
+  filter pole at ``gains.derivative_filter_frequency`` (the paper's eq. (8) is ideal).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Adder, PassThrough
+
+from drake_actuators.control.pid import PidGains, make_pid_diagram
+from drake_actuators.electrical.dc_motor import DCMotor, DCMotorParams, LEAL_JUNIOR_2016_ESEA_MOTOR
+from drake_actuators.mechanical.mass import MassParams
+from drake_actuators.mechanical.spring_damper import SpringDamperParams
+from drake_actuators.mechanical.transmission import RotaryToLinearParams, RotaryToLinearTransmission
+from diagrams.sea_common import LOAD_MODES, add_spring_and_load
+
+__all__ = ["ESEAParams", "build_esea", "add_motor_ball_screw", "LEAL_JUNIOR_2016_ESEA",
+           "LEAL_JUNIOR_2016_ESEA_SEC4", "LEAL_JUNIOR_2016_ESEA_GAINS", "ASSUMPTIONS"]
+
+
+@dataclass(frozen=True)
+class ESEAParams:
+    """Everything :func:`build_esea` needs.
+
+    Attributes
+    ----------
+    motor : DCMotorParams
+        Armature and total reflected inertia/friction (eqs. (1)-(4)).
+    transmission : RotaryToLinearParams
+        Gearbox + ball screw, ``n p / 2 pi``.
+    spring : SpringDamperParams
+        Series elastic element K, C.
+    arm : MassParams or None
+        Movable arm M with the load interface K_L, C_L (eq. (6)); needed for ``load_mode
+        "interface"``.
+    gains : PidGains
+        Force PID (V per N).
+    load_mode : str
+        Default load side: ``"interface"``, ``"fixed"`` or ``"imposed"`` (see
+        :mod:`diagrams.sea_common`).
+    supply_voltage : float
+        [V] > 0: the drive saturates the armature voltage at +-supply_voltage in the sampled form.
+    """
+
+    motor: DCMotorParams
+    transmission: RotaryToLinearParams
+    spring: SpringDamperParams
+    arm: MassParams | None
+    gains: PidGains
+    load_mode: str = "interface"
+    supply_voltage: float = 48.0
+
+    def __post_init__(self):
+        if self.load_mode not in LOAD_MODES:
+            raise ValueError(f"ESEAParams.load_mode = {self.load_mode!r} is not allowed: "
+                             f"must be one of {LOAD_MODES}")
+        if self.load_mode == "interface" and self.arm is None:
+            raise ValueError("ESEAParams.arm = None is not allowed with load_mode 'interface'")
+        if not (np.isfinite(self.supply_voltage) and self.supply_voltage > 0):
+            raise ValueError(f"ESEAParams.supply_voltage = {self.supply_voltage!r} [V] is not "
+                             "allowed: must be > 0")
+
+    def replace(self, **changes) -> "ESEAParams":
+        return dataclasses.replace(self, **changes)
+
+
+#: The values the paper leaves out or states ambiguously, and what we use (one place).
+ASSUMPTIONS = {
+    "gear_ratio": dict(value=1.0, table="0.001", reason=(
+        "Table 1's n = 0.001 with p = 3 mm read literally gives n p/2pi = 4.8e-7 m/rad: the stated "
+        "13.4 cm/s would need 2.8e5 rad/s of a motor with a 327 rad/s no-load speed. n p = 3 mm/rev "
+        "(n = 1) gives 15.6 cm/s no-load, consistent with 13.4 cm/s continuous.")),
+    "motor_viscous_friction_unit": dict(value="N m s/rad", table="N s/m", reason=(
+        "C_T multiplies the motor angular velocity in eq. (2).")),
+    "series_spring_section2": dict(value=3.27e4, reason=(
+        "Table 1 lists 'Spring stiffness K = 3.27e4 N/m' and 'Arm and load stiffness K_H = "
+        "3.336e6 N/m'; K is the series spring; Section 4 uses 3.336e6 for both actuators.")),
+    "spring_damping_section4": dict(value=0.8, reason=(
+        "Section 4 changes only the stiffness; Table 1's spring damping C = 0.8 N s/m is kept.")),
+    "derivative_filter_frequency_hz": dict(value=10e3, reason=(
+        "eq. (8) is an ideal PID; a first-order filter at 10 kHz (>> the 40-200 Hz band "
+        "studied) makes it proper for a state-space model.")),
+    "sample_period_s": dict(value=1e-4, reason=(
+        "the paper's model is continuous; the sampled form runs at 10 kHz, fast enough that it "
+        "does not move the 40 Hz band (the phase lag of a 10 kHz ZOH at 40 Hz is 0.7 deg).")),
+    "supply_voltage_v": dict(value=48.0, reason="'The operating voltage of the ESEA is 48 V' (2.1.4)."),
+}
+
+#: Table 2 (pole placement with 60 deg phase margin, 10 % overshoot, 0.02 s settling).
+LEAL_JUNIOR_2016_ESEA_GAINS = PidGains(kp=2.915, ki=4.129, kd=0.007,
+                                       derivative_filter_frequency=ASSUMPTIONS[
+                                           "derivative_filter_frequency_hz"]["value"])
+
+#: Section 2.3 set-up: Table 1 with the interpretations in :data:`ASSUMPTIONS`, Table 2 gains.
+LEAL_JUNIOR_2016_ESEA = ESEAParams(
+    motor=LEAL_JUNIOR_2016_ESEA_MOTOR,
+    transmission=RotaryToLinearParams(gear_ratio=ASSUMPTIONS["gear_ratio"]["value"], lead=0.003),
+    spring=SpringDamperParams(stiffness=3.27e4, damping=0.8),
+    arm=MassParams(mass=1.261, ground_stiffness=3.303e6, ground_damping=8.08),
+    gains=LEAL_JUNIOR_2016_ESEA_GAINS,
+    load_mode="interface",
+)
+
+#: Section 4 comparison: spring 3.336e3 kN/m, load stiffness and damping left out (output locked
+#: for bandwidth and steps, Fig. 23; imposed motion for impedance, Fig. 24).
+LEAL_JUNIOR_2016_ESEA_SEC4 = LEAL_JUNIOR_2016_ESEA.replace(
+    spring=SpringDamperParams(stiffness=3.336e6, damping=0.8), arm=None, load_mode="fixed")
+
+
+def add_motor_ball_screw(builder: DiagramBuilder, motor: DCMotorParams,
+                         transmission: RotaryToLinearParams, prefix: str = ""):
+    """Add a DC motor driving a gearbox + ball screw; returns (motor, transmission).
+
+    The caller connects the motor's ``voltage`` input and the transmission's ``force`` input (the
+    force acting on the nut); the transmission's reaction torque is wired to the motor here.
+    """
+    m = builder.AddNamedSystem(prefix + "motor", DCMotor(motor))
+    t = builder.AddNamedSystem(prefix + "ball_screw", RotaryToLinearTransmission(transmission))
+    builder.Connect(m.GetOutputPort("angle"), t.GetInputPort("angle"))
+    builder.Connect(m.GetOutputPort("angular_velocity"), t.GetInputPort("angular_velocity"))
+    builder.Connect(t.GetOutputPort("torque"), m.GetInputPort("load_torque"))
+    return m, t
+
+
+def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "continuous",
+               load_mode: str | None = None, sample_period: float | None = None,
+               delay_steps: int = 0) -> Diagram:
+    """Build the force-controlled ESEA of Fig. 14.
+
+    Parameters
+    ----------
+    params : ESEAParams
+        Defaults to the Section 2 set-up :data:`LEAL_JUNIOR_2016_ESEA`.
+    controller : {"continuous", "sampled", "open_loop"}
+        ``continuous``: PID as a continuous LinearSystem (for linearization);
+        ``sampled``: zero-order hold at ``sample_period``, discretized PID, optional delay, voltage
+        saturated at +-supply_voltage (for time simulation); ``open_loop``: no controller, the
+        exported input is the armature ``voltage`` (the plant the PID is tuned on).
+    load_mode : {"interface", "fixed", "imposed"}, optional
+        Overrides ``params.load_mode``.
+    sample_period : float, optional
+        [s], default ``ASSUMPTIONS["sample_period_s"]``.
+    delay_steps : int
+        Extra computation delay in samples (sampled form only).
+    """
+    mode = params.load_mode if load_mode is None else load_mode
+    if controller not in ("continuous", "sampled", "open_loop"):
+        raise ValueError(f"controller = {controller!r} is not allowed: must be 'continuous', "
+                         "'sampled' or 'open_loop'")
+    b = DiagramBuilder()
+    motor, screw = add_motor_ball_screw(b, params.motor, params.transmission)
+    load = add_spring_and_load(b, params.spring, mode, params.arm)
+    spring = load["spring"]
+    b.Connect(screw.GetOutputPort("position"), spring.GetInputPort("position_a"))
+    b.Connect(screw.GetOutputPort("velocity"), spring.GetInputPort("velocity_a"))
+    b.Connect(spring.GetOutputPort("force"), screw.GetInputPort("force"))
+
+    volt = b.AddNamedSystem("voltage", PassThrough(1))
+    b.Connect(volt.get_output_port(), motor.GetInputPort("voltage"))
+    if controller == "open_loop":
+        b.ExportInput(volt.get_input_port(), "voltage")
+    else:
+        period = sample_period if sample_period is not None else ASSUMPTIONS["sample_period_s"]["value"]
+        pid = b.AddNamedSystem("force_controller", make_pid_diagram(
+            params.gains, form=controller, period=period if controller == "sampled" else None,
+            delay_steps=delay_steps,
+            output_limits=(-params.supply_voltage, params.supply_voltage)
+            if controller == "sampled" else None))
+        b.ExportInput(pid.GetInputPort("reference"), "force_reference")
+        b.Connect(spring.GetOutputPort("force_b"), pid.GetInputPort("measurement"))
+        b.Connect(pid.GetOutputPort("control"), volt.get_input_port())
+    if mode == "imposed":
+        b.ExportInput(load["load_velocity_input"], "load_velocity")
+
+    b.ExportOutput(spring.GetOutputPort("force_b"), "force")
+    b.ExportOutput(volt.get_output_port(), "voltage")
+    b.ExportOutput(motor.GetOutputPort("angle"), "motor_angle")
+    b.ExportOutput(motor.GetOutputPort("angular_velocity"), "motor_angular_velocity")
+    b.ExportOutput(motor.GetOutputPort("current"), "motor_current")
+    b.ExportOutput(screw.GetOutputPort("position"), "nut_position")
+    b.ExportOutput(screw.GetOutputPort("velocity"), "nut_velocity")
+    b.ExportOutput(load["load_position"], "arm_position")
+    b.ExportOutput(load["load_velocity"], "arm_velocity")
+    b.ExportOutput(spring.GetOutputPort("deflection"), "spring_deflection")
+    b.ExportOutput(motor.GetOutputPort("electrical_power"), "electrical_power")
+    stores = [motor.GetOutputPort("stored_energy"), spring.GetOutputPort("stored_energy")]
+    losses = [motor.GetOutputPort("loss_power"), spring.GetOutputPort("loss_power"),
+              screw.GetOutputPort("loss_power")]
+    if load["arm"] is not None:
+        stores.append(load["arm"].GetOutputPort("stored_energy"))
+        losses.append(load["arm"].GetOutputPort("loss_power"))
+    _export_sum(b, stores, "stored_energy")
+    _export_sum(b, losses, "loss_power")
+    d = b.Build()
+    d.set_name("esea")
+    return d
+
+
+def _export_sum(b: DiagramBuilder, ports, name: str):
+    add = b.AddNamedSystem(name + "_sum", Adder(len(ports), 1))
+    for i, p in enumerate(ports):
+        b.Connect(p, add.get_input_port(i))
+    b.ExportOutput(add.get_output_port(), name)

@@ -1,0 +1,293 @@
+"""Hydraulic series elastic actuator (HSEA) under PID force control.
+
+Paper: Leal Junior, de Andrade, Bento Filho, "Series Elastic Actuator: Design, Analysis and
+Comparison" (2016), DOI 10.5772/63573, Section 3 (servo valve eq. (17), cylinder eq. (18), series
+element and load eqs. (19)-(20), block diagram Fig. 20, parameters Table 3, gains Table 4) and
+Section 4 (comparison set-up).
+
+The paper's model is linear (load-pressure form). Ours is the physical model whose linearization
+at the centred operating point (spool at null, both chambers at (P_s + P_t)/2, zero force) is that
+form: a 4-way critically-centred servo valve with a first-order pilot stage and a spool saturation,
+orifice flows from the supply and to the tank, two chambers with bulk modulus and internal leakage
+(absolute pressures kept above the vapour floor), the piston force A (p_a - p_b)::
+
+    force_reference -> (+) -> PID -> voltage -> ServoValve -> Q_a, Q_b -> HydraulicCylinder -> p_a, p_b
+                        ^-                          ^ p_a, p_b <----------------+    | force A(p_a - p_b)
+                        |                                                      x1, v1 |
+                        |                               piston mass m <- (+) <-------+
+                        +-- force <- SpringDamper (a: piston, b: arm) -> force (on a)-+
+                                          ^ arm M on K_L, C_L | ground | imposed motion
+
+Exported ports
+--------------
+inputs: ``force_reference`` [N] (or ``voltage`` [V] with ``controller="open_loop"``);
+``load_velocity`` [m/s] when ``load_mode="imposed"``.
+outputs: ``force`` [N], ``voltage`` [V], ``spool_position`` [-], ``pressure_a``, ``pressure_b`` [Pa],
+``volume_flow_a`` [m^3/s], ``piston_position`` [m], ``piston_velocity`` [m/s], ``arm_position``,
+``arm_velocity``, ``spring_deflection``, ``hydraulic_power`` [W] (the valve's load power
+p_a Q_a + p_b Q_b delivered into the chambers), ``stored_energy`` [J], ``loss_power`` [W].
+
+Everything the paper leaves out or states ambiguously is in :data:`ASSUMPTIONS`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+from pydrake.systems.primitives import Adder, PassThrough
+
+from drake_actuators.control.pid import PidGains, make_pid_diagram
+from drake_actuators.hydraulic.cylinder import HydraulicCylinder, HydraulicCylinderParams
+from drake_actuators.hydraulic.servo_valve import ServoValve, ServoValveParams
+from drake_actuators.mechanical.mass import Mass, MassParams
+from drake_actuators.mechanical.spring_damper import SpringDamperParams
+from diagrams.esea import _export_sum
+from diagrams.sea_common import LOAD_MODES, add_spring_and_load
+
+__all__ = ["HSEAParams", "build_hsea", "add_valve_cylinder", "LEAL_JUNIOR_2016_HSEA",
+           "LEAL_JUNIOR_2016_HSEA_SEC4", "LEAL_JUNIOR_2016_HSEA_GAINS", "ASSUMPTIONS",
+           "hsea_valve_params", "hsea_cylinder_params"]
+
+# Table 3 (raw values).
+AREA = 4.91e-4            # m^2
+BULK_MODULUS = 1.23e9     # Pa
+FLUID_VOLUME = 2.60e-5    # m^3, V_t of eq. (18)
+TIME_CONSTANT = 0.0015    # s, pilot stage
+INNER_LOOP_GAIN = 8.40e2  # 1/s (K_p of eq. (17))
+VALVE_PRESSURE_GAIN = 4.00e6  # K_C of eq. (17), "m3 s/m"
+VALVE_FLOW_GAIN = 6.24e-5     # K_v of eq. (17), "m3 s/m"
+
+#: The values the paper leaves out or states ambiguously, and what we use (one place).
+ASSUMPTIONS = {
+    "valve_flow_gain_m3_per_s_per_v": dict(value=AREA * 0.5 / 10.0, reason=(
+        "eq. (17)'s overall gain K_vp K_p K_C K_v: K_vp (pilot flow gain) is not in Table 3. The "
+        "valve is sized so that a full +-10 V command moves the 4.91e-4 m^2 piston at the 0.5 m/s "
+        "maximum speed of Sec. 3.1.1: 2.455e-5 m^3/s/V (K_vp = 1.17e-10 in the table's units).")),
+    "valve_command_range_v": dict(value=10.0, reason="standard +-10 V servo-valve input"),
+    "supply_pressure_pa": dict(value=100e5 + 1.013e5, reason=(
+        "'100 bar of working pressure' (Sec. 3.1.2), gauge; absolute = + 1 atm")),
+    "tank_pressure_pa": dict(value=1.013e5, reason="return line at atmospheric pressure"),
+    "leakage_coefficient_m3_per_s_pa": dict(value=2e-12, table="2E-06 (m3 s/kPa)", reason=(
+        "read as 2e-6 m^3/(s kPa) = 2e-9 m^3/(s Pa) the leakage at 100 bar would be 0.02 m^3/s, "
+        "80x the valve's rated flow, and the actuator could not exceed (2.455e-4/2e-9) Pa x A = "
+        "60 N against the stated 4.9 kN; read per MPa (2e-12 m^3/(s Pa)) the leakage at 100 bar "
+        "is 8 % of rated flow.")),
+    "piston_side_mass_kg": dict(value=1.5, reason=(
+        "Table 3 lists one mass, M = 1.5 kg. eq. (19)'s action sub-assembly mass m is taken "
+        "equal: with K_1 = 7.5e7 N/m it puts the series resonance at sqrt(K_1/m)/2pi = 1125 Hz, "
+        "the paper's 1100 Hz (Sec. 3.3).")),
+    "arm_mass_kg": dict(value=1.5, reason="Table 3's M (movable arm, eq. (20))."),
+    "load_stiffness_n_per_m": dict(value=3.30e9, table="3.30E+09", reason=(
+        "Table 3's value; Sec. 4.2.2 says Sections 2-3 used 'a load stiffness of 3E+06 N/m' "
+        "(the report shows the 3.3e6 alternative).")),
+    "derivative_filter_frequency_hz": dict(value=10e3, reason=(
+        "eq. (8) is an ideal PID; first-order derivative filter at 10 kHz")),
+    "sample_period_s": dict(value=1e-4, reason="10 kHz sampled form (the paper's model is continuous)"),
+    "stroke_m": dict(value=0.9 * FLUID_VOLUME / AREA, reason=(
+        "Table 3's V_t = 2.6e-5 m^3 over A = 4.91e-4 m^2 leaves 53 mm of travel at which a chamber "
+        "would vanish, not the 100 mm range of Sec. 3.1.2; the model keeps V_t (it sets the "
+        "hydraulic stiffness) and limits the stroke to 90 % of 53 mm.")),
+}
+
+#: Table 4 (pole placement with 60 deg phase margin, 10 % overshoot, 0.02 s settling).
+LEAL_JUNIOR_2016_HSEA_GAINS = PidGains(kp=54.9946, ki=4412.1219, kd=0.0575,
+                                       derivative_filter_frequency=ASSUMPTIONS[
+                                           "derivative_filter_frequency_hz"]["value"])
+
+
+def hsea_valve_params(flow_gain: float | None = None) -> ServoValveParams:
+    """The Table 3 servo valve with the small-signal flow gain ``flow_gain`` [m^3/s/V]."""
+    a = ASSUMPTIONS
+    return ServoValveParams.from_linear_gain(
+        flow_gain=a["valve_flow_gain_m3_per_s_per_v"]["value"] if flow_gain is None else flow_gain,
+        time_constant=TIME_CONSTANT,
+        supply_pressure=a["supply_pressure_pa"]["value"],
+        tank_pressure=a["tank_pressure_pa"]["value"],
+        command_gain=1.0 / a["valve_command_range_v"]["value"])
+
+
+def hsea_cylinder_params(leakage: float | None = None) -> HydraulicCylinderParams:
+    """The Table 3 cylinder (load-pressure model of eq. (18)) centred at (P_s + P_t)/2."""
+    a = ASSUMPTIONS
+    p0 = 0.5 * (a["supply_pressure_pa"]["value"] + a["tank_pressure_pa"]["value"])
+    return HydraulicCylinderParams.from_load_pressure_model(
+        area=AREA, bulk_modulus=BULK_MODULUS, total_volume=FLUID_VOLUME,
+        total_leakage_coefficient=a["leakage_coefficient_m3_per_s_pa"]["value"]
+        if leakage is None else leakage,
+        initial_pressure=p0)
+
+
+@dataclass(frozen=True)
+class HSEAParams:
+    """Everything :func:`build_hsea` needs.
+
+    Attributes
+    ----------
+    valve : ServoValveParams
+    cylinder : HydraulicCylinderParams
+    piston : MassParams
+        Piston + rod + action sub-assembly (eq. (19)'s m).
+    spring : SpringDamperParams
+        The series element (K_1, C_1 of Table 3 in Sec. 3).
+    arm : MassParams or None
+        Movable arm M on the load interface K_L, C_L (eq. (20)).
+    gains : PidGains
+        Force PID (V per N).
+    load_mode : str
+        ``"interface"``, ``"fixed"`` or ``"imposed"``.
+    """
+
+    valve: ServoValveParams
+    cylinder: HydraulicCylinderParams
+    piston: MassParams
+    spring: SpringDamperParams
+    arm: MassParams | None
+    gains: PidGains
+    load_mode: str = "interface"
+
+    def __post_init__(self):
+        if self.load_mode not in LOAD_MODES:
+            raise ValueError(f"HSEAParams.load_mode = {self.load_mode!r} is not allowed: "
+                             f"must be one of {LOAD_MODES}")
+        if self.load_mode == "interface" and self.arm is None:
+            raise ValueError("HSEAParams.arm = None is not allowed with load_mode 'interface'")
+
+    def replace(self, **changes) -> "HSEAParams":
+        return dataclasses.replace(self, **changes)
+
+
+#: Section 3.3 set-up: Table 3 with :data:`ASSUMPTIONS`, Table 4 gains.
+LEAL_JUNIOR_2016_HSEA = HSEAParams(
+    valve=hsea_valve_params(),
+    cylinder=hsea_cylinder_params(),
+    piston=MassParams(mass=ASSUMPTIONS["piston_side_mass_kg"]["value"]),
+    spring=SpringDamperParams(stiffness=7.5e7, damping=18.4),
+    arm=MassParams(mass=ASSUMPTIONS["arm_mass_kg"]["value"],
+                   ground_stiffness=ASSUMPTIONS["load_stiffness_n_per_m"]["value"],
+                   ground_damping=8.08),
+    gains=LEAL_JUNIOR_2016_HSEA_GAINS,
+)
+
+#: Section 4 comparison: spring 3.336e3 kN/m, load left out (output locked / imposed motion).
+LEAL_JUNIOR_2016_HSEA_SEC4 = LEAL_JUNIOR_2016_HSEA.replace(
+    spring=SpringDamperParams(stiffness=3.336e6, damping=18.4), arm=None, load_mode="fixed")
+
+
+@TemplateSystem.define("_HydraulicPower_")
+def _HydraulicPower_(T):
+    class Impl(LeafSystem_[T]):
+        """p_a Q_a + p_b Q_b [W]: the power the valve delivers into the chambers."""
+
+        def _construct(self, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self._u = [self.DeclareVectorInputPort(n, 1) for n in
+                       ("pressure_a", "volume_flow_a", "pressure_b", "volume_flow_b")]
+            self.DeclareVectorOutputPort("power", 1, self._calc)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, converter=converter)
+
+        def _calc(self, context, out):
+            pa, qa, pb, qb = (p.Eval(context)[0] for p in self._u)
+            out.SetAtIndex(0, pa * qa + pb * qb)
+
+    return Impl
+
+
+_HydraulicPower = _HydraulicPower_[None]
+
+
+def add_valve_cylinder(builder: DiagramBuilder, valve: ServoValveParams,
+                       cylinder: HydraulicCylinderParams, piston: MassParams, prefix: str = ""):
+    """Add servo valve -> cylinder -> piston mass; returns dict of the systems and ``force_in``.
+
+    ``force_in`` is the Adder input (index 1) the caller connects to the external force on the
+    piston (the spring's ``force``); the cylinder's force is already wired to index 0.
+    """
+    v = builder.AddNamedSystem(prefix + "servo_valve", ServoValve(valve))
+    c = builder.AddNamedSystem(prefix + "cylinder", HydraulicCylinder(cylinder))
+    m = builder.AddNamedSystem(prefix + "piston", Mass(piston))
+    add = builder.AddNamedSystem(prefix + "piston_forces", Adder(2, 1))
+    builder.Connect(v.GetOutputPort("volume_flow_a"), c.GetInputPort("volume_flow_a"))
+    builder.Connect(v.GetOutputPort("volume_flow_b"), c.GetInputPort("volume_flow_b"))
+    builder.Connect(c.GetOutputPort("pressure_a"), v.GetInputPort("pressure_a"))
+    builder.Connect(c.GetOutputPort("pressure_b"), v.GetInputPort("pressure_b"))
+    builder.Connect(m.GetOutputPort("position"), c.GetInputPort("position"))
+    builder.Connect(m.GetOutputPort("velocity"), c.GetInputPort("velocity"))
+    builder.Connect(c.GetOutputPort("force"), add.get_input_port(0))
+    builder.Connect(add.get_output_port(), m.GetInputPort("force"))
+    return {"valve": v, "cylinder": c, "piston": m, "force_in": add.get_input_port(1)}
+
+
+def build_hsea(params: HSEAParams = LEAL_JUNIOR_2016_HSEA, controller: str = "continuous",
+               load_mode: str | None = None, sample_period: float | None = None,
+               delay_steps: int = 0) -> Diagram:
+    """Build the force-controlled HSEA of Fig. 20 (arguments as :func:`diagrams.esea.build_esea`).
+
+    In the sampled form the controller output is saturated at the valve's +-10 V command range.
+    """
+    mode = params.load_mode if load_mode is None else load_mode
+    if controller not in ("continuous", "sampled", "open_loop"):
+        raise ValueError(f"controller = {controller!r} is not allowed: must be 'continuous', "
+                         "'sampled' or 'open_loop'")
+    b = DiagramBuilder()
+    h = add_valve_cylinder(b, params.valve, params.cylinder, params.piston)
+    load = add_spring_and_load(b, params.spring, mode, params.arm)
+    spring = load["spring"]
+    piston = h["piston"]
+    b.Connect(piston.GetOutputPort("position"), spring.GetInputPort("position_a"))
+    b.Connect(piston.GetOutputPort("velocity"), spring.GetInputPort("velocity_a"))
+    b.Connect(spring.GetOutputPort("force"), h["force_in"])
+
+    volt = b.AddNamedSystem("voltage", PassThrough(1))
+    b.Connect(volt.get_output_port(), h["valve"].GetInputPort("voltage"))
+    if controller == "open_loop":
+        b.ExportInput(volt.get_input_port(), "voltage")
+    else:
+        period = sample_period if sample_period is not None else ASSUMPTIONS["sample_period_s"]["value"]
+        u_max = ASSUMPTIONS["valve_command_range_v"]["value"]
+        pid = b.AddNamedSystem("force_controller", make_pid_diagram(
+            params.gains, form=controller, period=period if controller == "sampled" else None,
+            delay_steps=delay_steps,
+            output_limits=(-u_max, u_max) if controller == "sampled" else None))
+        b.ExportInput(pid.GetInputPort("reference"), "force_reference")
+        b.Connect(spring.GetOutputPort("force_b"), pid.GetInputPort("measurement"))
+        b.Connect(pid.GetOutputPort("control"), volt.get_input_port())
+    if mode == "imposed":
+        b.ExportInput(load["load_velocity_input"], "load_velocity")
+
+    c, v = h["cylinder"], h["valve"]
+    pw = b.AddNamedSystem("hydraulic_power", _HydraulicPower())
+    b.Connect(c.GetOutputPort("pressure_a"), pw.GetInputPort("pressure_a"))
+    b.Connect(c.GetOutputPort("pressure_b"), pw.GetInputPort("pressure_b"))
+    b.Connect(v.GetOutputPort("volume_flow_a"), pw.GetInputPort("volume_flow_a"))
+    b.Connect(v.GetOutputPort("volume_flow_b"), pw.GetInputPort("volume_flow_b"))
+
+    b.ExportOutput(spring.GetOutputPort("force_b"), "force")
+    b.ExportOutput(volt.get_output_port(), "voltage")
+    b.ExportOutput(v.GetOutputPort("spool_position"), "spool_position")
+    b.ExportOutput(c.GetOutputPort("pressure_a"), "pressure_a")
+    b.ExportOutput(c.GetOutputPort("pressure_b"), "pressure_b")
+    b.ExportOutput(v.GetOutputPort("volume_flow_a"), "volume_flow_a")
+    b.ExportOutput(piston.GetOutputPort("position"), "piston_position")
+    b.ExportOutput(piston.GetOutputPort("velocity"), "piston_velocity")
+    b.ExportOutput(load["load_position"], "arm_position")
+    b.ExportOutput(load["load_velocity"], "arm_velocity")
+    b.ExportOutput(spring.GetOutputPort("deflection"), "spring_deflection")
+    b.ExportOutput(pw.get_output_port(), "hydraulic_power")
+    stores = [c.GetOutputPort("stored_energy"), piston.GetOutputPort("stored_energy"),
+              spring.GetOutputPort("stored_energy")]
+    losses = [c.GetOutputPort("loss_power"), piston.GetOutputPort("loss_power"),
+              spring.GetOutputPort("loss_power")]
+    if load["arm"] is not None:
+        stores.append(load["arm"].GetOutputPort("stored_energy"))
+        losses.append(load["arm"].GetOutputPort("loss_power"))
+    _export_sum(b, stores, "stored_energy")
+    _export_sum(b, losses, "loss_power")
+    d = b.Build()
+    d.set_name("hsea")
+    return d

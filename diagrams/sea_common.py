@@ -1,0 +1,82 @@
+"""Parts shared by the series elastic actuator diagrams: the series spring and its load side.
+
+The load side of a linear SEA is one of (Leal Junior et al., "Series Elastic Actuator: Design,
+Analysis and Comparison", 2016, DOI 10.5772/63573):
+
+``"interface"``
+    the movable arm of mass M on the load interface (stiffness K_L, damping C_L to ground),
+    eqs. (6) and (20): the set-up of Sections 2.3 and 3.3;
+``"fixed"``
+    the output locked (x_b = 0): Robinson's closed-loop force-bandwidth test, Fig. 23, used in
+    Section 4 where "the load stiffness and viscous damping ... is not considered";
+``"imposed"``
+    the output moved by an imposed load velocity (exported input ``load_velocity`` [m/s],
+    integrated to the position): Robinson's output-impedance test, Fig. 24.
+
+The spring is a :class:`~drake_actuators.mechanical.spring_damper.SpringDamper` with flange a on
+the drive (ball nut or piston) and flange b on the load side; the measured actuator force is the
+spring's compression force ``force_b`` (positive when the drive pushes the load in +x).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, Integrator, PassThrough
+
+from drake_actuators.mechanical.mass import Mass, MassParams
+from drake_actuators.mechanical.spring_damper import SpringDamper, SpringDamperParams
+
+__all__ = ["LOAD_MODES", "add_spring_and_load"]
+
+LOAD_MODES = ("interface", "fixed", "imposed")
+
+
+def add_spring_and_load(builder: DiagramBuilder, spring: SpringDamperParams,
+                        load_mode: str, arm: MassParams | None = None, prefix: str = ""):
+    """Add the series spring and the chosen load side; wire the load side to flange b.
+
+    Parameters
+    ----------
+    builder : DiagramBuilder
+    spring : SpringDamperParams
+        The series elastic element.
+    load_mode : {"interface", "fixed", "imposed"}
+        See the module docstring.
+    arm : MassParams, optional
+        Required for ``"interface"``: the movable arm with the load interface.
+    prefix : str
+        Prefix of the added systems' names.
+
+    Returns
+    -------
+    dict
+        ``spring`` (the SpringDamper, whose ``position_a``/``velocity_a`` inputs the caller
+        connects to the drive), ``arm`` (the Mass or None), ``load_position`` and ``load_velocity``
+        (output ports of the load-side motion) and, for ``"imposed"``, ``load_velocity_input``
+        (the input port to export).
+    """
+    if load_mode not in LOAD_MODES:
+        raise ValueError(f"load_mode = {load_mode!r} is not allowed: must be one of {LOAD_MODES}")
+    s = builder.AddNamedSystem(prefix + "spring", SpringDamper(spring))
+    out = {"spring": s, "arm": None}
+    if load_mode == "interface":
+        if arm is None:
+            raise ValueError("load_mode 'interface' needs the arm's MassParams (arm=...)")
+        m = builder.AddNamedSystem(prefix + "arm", Mass(arm))
+        builder.Connect(s.GetOutputPort("force_b"), m.GetInputPort("force"))
+        xb, vb = m.GetOutputPort("position"), m.GetOutputPort("velocity")
+        out["arm"] = m
+    elif load_mode == "fixed":
+        ground = builder.AddNamedSystem(prefix + "ground", ConstantVectorSource(np.zeros(1)))
+        xb = vb = ground.get_output_port()
+    else:
+        v_in = builder.AddNamedSystem(prefix + "load_velocity", PassThrough(1))
+        integ = builder.AddNamedSystem(prefix + "load_position", Integrator(1))
+        builder.Connect(v_in.get_output_port(), integ.get_input_port())
+        xb, vb = integ.get_output_port(), v_in.get_output_port()
+        out["load_velocity_input"] = v_in.get_input_port()
+    builder.Connect(xb, s.GetInputPort("position_b"))
+    builder.Connect(vb, s.GetInputPort("velocity_b"))
+    out["load_position"], out["load_velocity"] = xb, vb
+    return out
