@@ -8,8 +8,9 @@ of a shared, cached :class:`Workspace`). A claim is checked as
 * ``greater`` / ``less``: the paper states a bound ("above 200 Hz").
 
 Verdicts (DESIGN.md): ``reproduced`` inside the tolerance; ``differs - explained`` outside it
-when the computation returns a quantified explanation (which parameter or which inconsistency
-in the paper, and by how much); ``not reproduced`` otherwise.
+when the computation identifies the cause with numbers (which parameter or which inconsistency
+in the paper, and by how much: ``Outcome.explained``); ``not reproduced`` otherwise, with
+whatever we found as a note.
 """
 
 from __future__ import annotations
@@ -37,12 +38,15 @@ class Outcome:
     """What a claim's computation returns.
 
     ``value`` is our number (float) in the claim's unit; ``explanation`` a quantified account
-    of a difference (used only when the value is outside the tolerance); ``details`` free
+    of a difference; ``explained`` says whether that account identifies the cause (a parameter
+    or an inconsistency in the paper, with numbers) -- if not, a value outside the tolerance is
+    ``not reproduced`` and the explanation is kept as a note; ``details`` free
     numbers shown in the JSON; ``figures`` file names written into the report folder.
     """
 
     value: float
     explanation: str = ""
+    explained: bool = False
     details: dict = field(default_factory=dict)
     figures: list = field(default_factory=list)
 
@@ -136,7 +140,7 @@ def evaluate(claim: Claim, ws) -> Row:
         return Row(claim, None, "not reproduced", error=f"{type(exc).__name__}: {exc}")
     if claim.within(out.value):
         verdict = "reproduced"
-    elif out.explanation:
+    elif out.explained and out.explanation:
         verdict = "differs - explained"
     else:
         verdict = "not reproduced"
