@@ -1,0 +1,120 @@
+"""The reproduction registry, report and CLI, and the Leal Junior et al. (2016) claim rows."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from analysis.reproduce.registry import Claim, Outcome, claims_for, evaluate
+
+
+def _claim(**kw):
+    base = dict(id="x", paper="leal_junior_2016", where="Table 1", quantity="q", published=10.0,
+                unit="Hz", compute=lambda ws: Outcome(10.5))
+    base.update(kw)
+    return Claim(**base)
+
+
+def test_verdict_rules():
+    assert evaluate(_claim(), None).verdict == "reproduced"
+    far = _claim(compute=lambda ws: Outcome(20.0, explanation="because", explained=False))
+    assert evaluate(far, None).verdict == "not reproduced"
+    expl = _claim(compute=lambda ws: Outcome(20.0, explanation="K is 2x", explained=True))
+    assert evaluate(expl, None).verdict == "differs - explained"
+    nan = _claim(compute=lambda ws: Outcome(float("nan")))
+    assert evaluate(nan, None).verdict == "not reproduced"
+    assert _claim(check="greater", published=5.0).within(6.0)
+    assert not _claim(check="less", published=5.0).within(6.0)
+
+
+def test_a_failing_computation_is_reported_not_raised():
+    def boom(ws):
+        raise RuntimeError("no model")
+    row = evaluate(_claim(compute=boom), None)
+    assert row.verdict == "not reproduced" and "no model" in row.error
+
+
+def test_bad_claims_are_rejected():
+    with pytest.raises(ValueError, match="paper"):
+        _claim(paper="nobody_2020")
+    with pytest.raises(ValueError, match="check"):
+        _claim(check="about")
+    with pytest.raises(ValueError, match="unknown paper"):
+        claims_for("nobody_2020")
+
+
+def test_every_issue_claim_is_registered():
+    ids = {c.id for c in claims_for("leal_junior_2016")}
+    for key in ("esea_s2", "hsea_s3", "esea_s4", "hsea_s4"):
+        for q in ("bandwidth", "phase", "resonance", "overshoot", "settling"):
+            assert f"{key}_{q}" in ids
+    for extra in ("esea_s4_impedance_hf", "hsea_s4_impedance_hf", "esea_s4_impedance_peaks",
+                  "impedance_hsea_lower", "hsea_power_density", "esea_power_density",
+                  "hsea_dynamic_range", "esea_dynamic_range", "esea_tuning_kp", "esea_tuning_ki",
+                  "esea_tuning_kd", "hsea_tuning_kp", "hsea_tuning_ki", "hsea_tuning_kd"):
+        assert extra in ids
+    for c in claims_for("leal_junior_2016"):
+        assert c.how, f"{c.id} does not say how it is computed"
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    from analysis.reproduce.report import run
+    out = tmp_path_factory.mktemp("report")
+    rows = run("leal_junior_2016", str(out), progress=False)
+    return out, {r.claim.id: r for r in rows}
+
+
+def test_report_files(report):
+    out, rows = report
+    md = (out / "report.md").read_text()
+    data = json.loads((out / "report.json").read_text())
+    assert len(data["rows"]) == len(rows) == len(claims_for("leal_junior_2016"))
+    for rid in rows:
+        assert f"| {rid} |" in md
+    for name in data["extra"]["leal_junior_2016"]["figures"]:
+        assert (out / name).stat().st_size > 10_000
+    assert "How the ambiguous Table 1 readings" in md
+
+
+def test_every_difference_carries_a_note(report):
+    _, rows = report
+    for r in rows.values():
+        assert r.verdict in ("reproduced", "differs - explained", "not reproduced")
+        if r.verdict != "reproduced":
+            assert r.error or r.outcome.explanation, r.claim.id
+
+
+def test_published_numbers_we_reproduce(report):
+    """Rows whose published values follow from complete parameters (tolerances as registered)."""
+    _, rows = report
+    # (P_s - P_t) A * 0.5 m/s / 1.5 kg: 100 bar gauge on 4.91e-4 m^2 is 4910 N.
+    assert rows["hsea_power_density"].outcome.value == pytest.approx(4910 * 0.5 / 1.5, rel=1e-3)
+    assert rows["hsea_power_density"].verdict == "reproduced"
+    assert rows["esea_dynamic_range"].outcome.value == pytest.approx(150.0, rel=1e-9)
+    # The arm mode sqrt((K + K_L)/M) of Table 1 is the > 200 Hz resonance.
+    f_arm = math.sqrt((3.27e4 + 3.303e6) / 1.261) / (2 * math.pi)
+    assert rows["esea_s2_resonance"].outcome.value == pytest.approx(f_arm, rel=0.01)
+    # The paper's tuning method on our plant: Kp within 10 % of Table 2, crossover at ~40 Hz.
+    assert rows["esea_tuning_kp"].verdict == "reproduced"
+    assert rows["esea_tuning_kp"].outcome.details["crossover_hz"] == pytest.approx(42.7, rel=0.02)
+    # The spring sets the high-frequency impedance: 20 log10(3.336e6) = 130.46 dB.
+    assert rows["esea_s4_impedance_hf"].outcome.value == pytest.approx(130.46, abs=0.1)
+
+
+def test_hsea_with_table4_gains_is_unstable_and_says_why(report):
+    _, rows = report
+    r = rows["hsea_s3_bandwidth"]
+    assert not r.outcome.details["stable"] and r.outcome.details["max_real_pole"] > 0
+    assert r.verdict == "differs - explained"
+    assert "K_vp" in r.outcome.explanation
+
+
+def test_cli(tmp_path, capsys):
+    from analysis.cli import main
+    assert main(["list"]) == 0
+    assert "esea_s2_bandwidth" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as e:
+        main(["reproduce", "nobody_2020", "--out", str(tmp_path)])
+    assert e.value.code == 2
