@@ -23,7 +23,7 @@ import scipy.signal
 
 __all__ = ["FrequencyData", "as_lti", "frequency_response", "bandwidth", "phase_at",
            "resonances", "antiresonances", "margins", "output_impedance", "impedance_db",
-           "apparent_inertia", "default_frequency_range"]
+           "apparent_inertia", "default_frequency_range", "minimal_poles"]
 
 
 @dataclass
@@ -407,3 +407,29 @@ def apparent_inertia(sys, f_hz, kind: str = "impedance", input=None, output=None
     if kind == "force_per_accel":
         return float(np.mean(mag))
     raise ValueError(f"kind must be 'impedance' or 'force_per_accel', got {kind!r}")
+
+
+def minimal_poles(sys, rtol: float = 1e-6, atol: float = 1e-6) -> np.ndarray:
+    """Poles of a SISO system after pole-zero cancellation (the minimal realization's poles).
+
+    A pole ``p`` is dropped when a transmission zero ``z`` (each zero used once) lies within
+    ``atol + rtol |p|`` of it: the mode is uncontrollable or unobservable and the input-output map
+    never sees it. Works without slycot (``control.minreal`` on a StateSpace needs it). Typical use:
+    the neutral mean-pressure mode of a zero-lapped valve, an eigenvalue at 0 that the force never
+    sees, which would otherwise make a stable loop look marginal.
+    """
+    ss = control.ss(as_lti(sys))
+    poles = list(np.linalg.eigvals(np.asarray(ss.A))) if ss.nstates else []
+    try:
+        zeros = list(np.asarray(control.zeros(ss)))
+    except Exception:
+        zeros = []
+    keep = []
+    for p in poles:
+        d = [abs(p - z) for z in zeros]
+        k = int(np.argmin(d)) if d else -1
+        if k >= 0 and d[k] <= atol + rtol * abs(p):
+            zeros.pop(k)
+        else:
+            keep.append(p)
+    return np.asarray(keep, dtype=complex)

@@ -32,8 +32,8 @@ import functools
 import control
 import numpy as np
 
-from analysis.frequency import (bandwidth, frequency_response, margins, output_impedance,
-                                phase_at, resonances)
+from analysis.frequency import (bandwidth, frequency_response, margins, minimal_poles,
+                                output_impedance, phase_at, resonances)
 from analysis.linearize import linearize
 from analysis.metrics import dynamic_range, min_resolvable_force, power_density
 from analysis.reproduce.registry import Claim, Outcome, register
@@ -85,12 +85,8 @@ def _fmt(x, digits=3):
 
 def _stable_poles(T):
     """Poles of the minimal realization (drops uncontrollable/unobservable neutral modes such as
-    the mean chamber pressure of a zero-lapped valve)."""
-    try:
-        Tm = control.minreal(control.ss(T), tol=1e-9, verbose=False)
-    except Exception:
-        Tm = T
-    return np.asarray(control.poles(Tm))
+    the mean chamber pressure of a zero-lapped valve); see ``analysis.frequency.minimal_poles``."""
+    return minimal_poles(T)
 
 
 def loop_metrics(T) -> dict:
@@ -232,6 +228,8 @@ class Workspace:
                 modes.append((wn / (2 * np.pi), zeta, float(abs(L(1j * wn)))))
         scan = self.hsea_kq_scan(key)
         stable = [(f, m) for f, m in scan if m["stable"]]
+        pi = p.replace(gains=dataclasses.replace(p.gains, kd=0.0))
+        pi_stable = self.variant_metrics("hsea", pi)["stable"]
 
         def bw_text(m):
             return _fmt(m["bandwidth_hz"]) + " Hz" if np.isfinite(m["bandwidth_hz"]) else "< 0.01 Hz"
@@ -239,8 +237,9 @@ class Workspace:
                 + ", ".join(f"{abs(z) / (2 * np.pi):.4g} Hz (Re {z.real:.3g} 1/s)" for z in bad)
                 + ". The plant's lightly damped modes and the open-loop gain |C G| there: "
                 + ", ".join(f"{f:.4g} Hz (zeta {zt:.2g}, |CG| {lg:.3g})" for f, zt, lg in modes)
-                + ". The derivative term makes |C| large at these modes, and the loop is stable "
-                "only for the valve flow gains "
+                + ". |C G| is far above 1 at these barely damped modes (without the derivative "
+                f"term the loop is {'stable' if pi_stable else 'still unstable'}), and the loop is "
+                "stable only for the valve flow gains "
                 + (", ".join(f"x{f:g} (bandwidth {bw_text(m)})" for f, m in stable) or "none")
                 + f" of the {len(scan)} tried (x{KQ_FACTORS[-1]:g} to x{KQ_FACTORS[0]:g} of the "
                 "valve sized for 0.5 m/s): no valve gain reconciles the Table 3 plant with the "

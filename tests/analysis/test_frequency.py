@@ -177,3 +177,18 @@ def test_pydrake_linear_system_accepted():
     sys = LinearSystem(np.array([[-2.0]]), np.array([[1.0]]), np.array([[4.0]]), np.zeros((1, 1)))
     assert frequency_response(sys, [0.0]).mag[0] == pytest.approx(2.0)
     assert bandwidth(sys, 10 * np.log10(2)) == pytest.approx(2 / (2 * np.pi), rel=1e-9)
+
+
+def test_minimal_poles_drops_a_cancelled_neutral_mode():
+    """A pole at 0 that the output never sees (uncontrollable) is dropped; real poles stay."""
+    import control
+    import numpy as np
+    from analysis.frequency import minimal_poles
+    A = np.diag([0.0, -2.0, -50.0])
+    B = np.array([[0.0], [1.0], [1.0]])       # mode 0 is uncontrollable
+    C = np.array([[1.0, 1.0, 3.0]])
+    p = np.sort(minimal_poles(control.ss(A, B, C, 0)).real)
+    np.testing.assert_allclose(p, [-50.0, -2.0], rtol=1e-9)
+    # an observable, controllable integrator is kept
+    p2 = minimal_poles(control.tf([1.0], [1.0, 0.0]))
+    np.testing.assert_allclose(p2, [0.0], atol=1e-12)
