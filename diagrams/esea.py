@@ -47,12 +47,13 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, PassThrough
 
-from drake_actuators.control.pid import PidGains, make_pid_diagram
+from drake_actuators.control.pid import PidGains
 from drake_actuators.electrical.dc_motor import DCMotor, DCMotorParams, LEAL_JUNIOR_2016_ESEA_MOTOR
 from drake_actuators.mechanical.mass import MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
 from drake_actuators.mechanical.transmission import RotaryToLinearParams, RotaryToLinearTransmission
-from diagrams.sea_common import LOAD_MODES, add_spring_and_load
+from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_controller,
+                                 add_spring_and_load)
 
 __all__ = ["ESEAParams", "build_esea", "add_motor_ball_screw", "LEAL_JUNIOR_2016_ESEA",
            "LEAL_JUNIOR_2016_ESEA_SEC4", "LEAL_JUNIOR_2016_ESEA_GAINS", "ASSUMPTIONS"]
@@ -184,9 +185,9 @@ def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "co
         Extra computation delay in samples (sampled form only).
     """
     mode = params.load_mode if load_mode is None else load_mode
-    if controller not in ("continuous", "sampled", "open_loop"):
-        raise ValueError(f"controller = {controller!r} is not allowed: must be 'continuous', "
-                         "'sampled' or 'open_loop'")
+    if controller not in CONTROLLER_FORMS:
+        raise ValueError(f"controller = {controller!r} is not allowed: must be one of "
+                         f"{CONTROLLER_FORMS}")
     b = DiagramBuilder()
     motor, screw = add_motor_ball_screw(b, params.motor, params.transmission)
     load = add_spring_and_load(b, params.spring, mode, params.arm)
@@ -195,20 +196,10 @@ def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "co
     b.Connect(screw.GetOutputPort("velocity"), spring.GetInputPort("velocity_a"))
     b.Connect(spring.GetOutputPort("force"), screw.GetInputPort("force"))
 
-    volt = b.AddNamedSystem("voltage", PassThrough(1))
-    b.Connect(volt.get_output_port(), motor.GetInputPort("voltage"))
-    if controller == "open_loop":
-        b.ExportInput(volt.get_input_port(), "voltage")
-    else:
-        period = sample_period if sample_period is not None else ASSUMPTIONS["sample_period_s"]["value"]
-        pid = b.AddNamedSystem("force_controller", make_pid_diagram(
-            params.gains, form=controller, period=period if controller == "sampled" else None,
-            delay_steps=delay_steps,
-            output_limits=(-params.supply_voltage, params.supply_voltage)
-            if controller == "sampled" else None))
-        b.ExportInput(pid.GetInputPort("reference"), "force_reference")
-        b.Connect(spring.GetOutputPort("force_b"), pid.GetInputPort("measurement"))
-        b.Connect(pid.GetOutputPort("control"), volt.get_input_port())
+    period = sample_period if sample_period is not None else ASSUMPTIONS["sample_period_s"]["value"]
+    volt = add_force_controller(b, params.gains, controller, spring.GetOutputPort("force_b"),
+                                motor.GetInputPort("voltage"), params.supply_voltage, period,
+                                delay_steps)
     if mode == "imposed":
         b.ExportInput(load["load_velocity_input"], "load_velocity")
 

@@ -40,23 +40,30 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 from pydrake.systems.primitives import Adder, PassThrough
 
-from drake_actuators.control.pid import PidGains, make_pid_diagram
-from drake_actuators.hydraulic.cylinder import HydraulicCylinder, HydraulicCylinderParams
-from drake_actuators.hydraulic.servo_valve import ServoValve, ServoValveParams
+from drake_actuators.control.pid import PidGains
+from drake_actuators.hydraulic.cylinder import (LEAL_JUNIOR_2016_HSEA_AREA,
+                                                LEAL_JUNIOR_2016_HSEA_BULK_MODULUS,
+                                                LEAL_JUNIOR_2016_HSEA_FLUID_VOLUME,
+                                                HydraulicCylinder, HydraulicCylinderParams)
+from drake_actuators.hydraulic.servo_valve import (ATMOSPHERIC_PRESSURE,
+                                                   LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE,
+                                                   LEAL_JUNIOR_2016_HSEA_VALVE_TIME_CONSTANT,
+                                                   ServoValve, ServoValveParams)
 from drake_actuators.mechanical.mass import Mass, MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
 from diagrams.esea import _export_sum
-from diagrams.sea_common import LOAD_MODES, add_spring_and_load
+from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_controller,
+                                 add_spring_and_load)
 
 __all__ = ["HSEAParams", "build_hsea", "add_valve_cylinder", "LEAL_JUNIOR_2016_HSEA",
            "LEAL_JUNIOR_2016_HSEA_SEC4", "LEAL_JUNIOR_2016_HSEA_GAINS", "ASSUMPTIONS",
            "hsea_valve_params", "hsea_cylinder_params"]
 
-# Table 3 (raw values).
-AREA = 4.91e-4            # m^2
-BULK_MODULUS = 1.23e9     # Pa
-FLUID_VOLUME = 2.60e-5    # m^3, V_t of eq. (18)
-TIME_CONSTANT = 0.0015    # s, pilot stage
+# Table 3 (raw values, one source: the component modules).
+AREA = LEAL_JUNIOR_2016_HSEA_AREA                    # m^2
+BULK_MODULUS = LEAL_JUNIOR_2016_HSEA_BULK_MODULUS    # Pa
+FLUID_VOLUME = LEAL_JUNIOR_2016_HSEA_FLUID_VOLUME    # m^3, V_t of eq. (18)
+TIME_CONSTANT = LEAL_JUNIOR_2016_HSEA_VALVE_TIME_CONSTANT  # s, pilot stage
 INNER_LOOP_GAIN = 8.40e2  # 1/s (K_p of eq. (17))
 VALVE_PRESSURE_GAIN = 4.00e6  # K_C of eq. (17), "m3 s/m"
 VALVE_FLOW_GAIN = 6.24e-5     # K_v of eq. (17), "m3 s/m"
@@ -68,9 +75,9 @@ ASSUMPTIONS = {
         "valve is sized so that a full +-10 V command moves the 4.91e-4 m^2 piston at the 0.5 m/s "
         "maximum speed of Sec. 3.1.1: 2.455e-5 m^3/s/V (K_vp = 1.17e-10 in the table's units).")),
     "valve_command_range_v": dict(value=10.0, reason="standard +-10 V servo-valve input"),
-    "supply_pressure_pa": dict(value=100e5 + 1.013e5, reason=(
-        "'100 bar of working pressure' (Sec. 3.1.2), gauge; absolute = + 1 atm")),
-    "tank_pressure_pa": dict(value=1.013e5, reason="return line at atmospheric pressure"),
+    "supply_pressure_pa": dict(value=LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE, reason=(
+        "'100 bar of working pressure' (Sec. 3.1.2), gauge, over a 1 bar tank")),
+    "tank_pressure_pa": dict(value=ATMOSPHERIC_PRESSURE, reason="return line at atmospheric pressure"),
     "leakage_coefficient_m3_per_s_pa": dict(value=2e-12, table="2E-06 (m3 s/kPa)", reason=(
         "read as 2e-6 m^3/(s kPa) = 2e-9 m^3/(s Pa) the leakage at 100 bar would be 0.02 m^3/s, "
         "80x the valve's rated flow, and the actuator could not exceed (2.455e-4/2e-9) Pa x A = "
@@ -231,9 +238,9 @@ def build_hsea(params: HSEAParams = LEAL_JUNIOR_2016_HSEA, controller: str = "co
     In the sampled form the controller output is saturated at the valve's +-10 V command range.
     """
     mode = params.load_mode if load_mode is None else load_mode
-    if controller not in ("continuous", "sampled", "open_loop"):
-        raise ValueError(f"controller = {controller!r} is not allowed: must be 'continuous', "
-                         "'sampled' or 'open_loop'")
+    if controller not in CONTROLLER_FORMS:
+        raise ValueError(f"controller = {controller!r} is not allowed: must be one of "
+                         f"{CONTROLLER_FORMS}")
     b = DiagramBuilder()
     h = add_valve_cylinder(b, params.valve, params.cylinder, params.piston)
     load = add_spring_and_load(b, params.spring, mode, params.arm)
@@ -243,20 +250,10 @@ def build_hsea(params: HSEAParams = LEAL_JUNIOR_2016_HSEA, controller: str = "co
     b.Connect(piston.GetOutputPort("velocity"), spring.GetInputPort("velocity_a"))
     b.Connect(spring.GetOutputPort("force"), h["force_in"])
 
-    volt = b.AddNamedSystem("voltage", PassThrough(1))
-    b.Connect(volt.get_output_port(), h["valve"].GetInputPort("voltage"))
-    if controller == "open_loop":
-        b.ExportInput(volt.get_input_port(), "voltage")
-    else:
-        period = sample_period if sample_period is not None else ASSUMPTIONS["sample_period_s"]["value"]
-        u_max = ASSUMPTIONS["valve_command_range_v"]["value"]
-        pid = b.AddNamedSystem("force_controller", make_pid_diagram(
-            params.gains, form=controller, period=period if controller == "sampled" else None,
-            delay_steps=delay_steps,
-            output_limits=(-u_max, u_max) if controller == "sampled" else None))
-        b.ExportInput(pid.GetInputPort("reference"), "force_reference")
-        b.Connect(spring.GetOutputPort("force_b"), pid.GetInputPort("measurement"))
-        b.Connect(pid.GetOutputPort("control"), volt.get_input_port())
+    period = sample_period if sample_period is not None else ASSUMPTIONS["sample_period_s"]["value"]
+    volt = add_force_controller(b, params.gains, controller, spring.GetOutputPort("force_b"),
+                                h["valve"].GetInputPort("voltage"),
+                                ASSUMPTIONS["valve_command_range_v"]["value"], period, delay_steps)
     if mode == "imposed":
         b.ExportInput(load["load_velocity_input"], "load_velocity")
 

@@ -24,12 +24,15 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Integrator, PassThrough
 
+from drake_actuators.control.pid import PidGains, make_pid_diagram
+
 from drake_actuators.mechanical.mass import Mass, MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamper, SpringDamperParams
 
-__all__ = ["LOAD_MODES", "add_spring_and_load"]
+__all__ = ["LOAD_MODES", "CONTROLLER_FORMS", "add_spring_and_load", "add_force_controller"]
 
 LOAD_MODES = ("interface", "fixed", "imposed")
+CONTROLLER_FORMS = ("continuous", "sampled", "open_loop")
 
 
 def add_spring_and_load(builder: DiagramBuilder, spring: SpringDamperParams,
@@ -80,3 +83,46 @@ def add_spring_and_load(builder: DiagramBuilder, spring: SpringDamperParams,
     builder.Connect(vb, s.GetInputPort("velocity_b"))
     out["load_position"], out["load_velocity"] = xb, vb
     return out
+
+
+def add_force_controller(builder: DiagramBuilder, gains: PidGains, controller: str,
+                         measurement, actuator_input, command_limit: float,
+                         sample_period: float, delay_steps: int = 0,
+                         command_name: str = "voltage"):
+    """Close the force loop of a SEA: PID on (force_reference - measurement) -> actuator command.
+
+    Parameters
+    ----------
+    builder : DiagramBuilder
+    gains : PidGains
+    controller : {"continuous", "sampled", "open_loop"}
+        ``continuous``: the PID as a continuous LinearSystem (for linearization); ``sampled``: the
+        discretized PID at ``sample_period`` with a zero-order hold, ``delay_steps`` of delay and the
+        command saturated at +-``command_limit``; ``open_loop``: no controller, the command is
+        exported as the input ``command_name``.
+    measurement : OutputPort
+        The sensed force [N].
+    actuator_input : InputPort
+        The actuator's command input (motor voltage, valve voltage).
+
+    The command is also available as the output of the PassThrough named ``command_name``, which
+    the caller exports. Exports the input ``force_reference`` (closed loop) or ``command_name``.
+    Returns the PassThrough.
+    """
+    if controller not in CONTROLLER_FORMS:
+        raise ValueError(f"controller = {controller!r} is not allowed: must be one of "
+                         f"{CONTROLLER_FORMS}")
+    cmd = builder.AddNamedSystem(command_name, PassThrough(1))
+    builder.Connect(cmd.get_output_port(), actuator_input)
+    if controller == "open_loop":
+        builder.ExportInput(cmd.get_input_port(), command_name)
+        return cmd
+    sampled = controller == "sampled"
+    pid = builder.AddNamedSystem("force_controller", make_pid_diagram(
+        gains, form=controller, period=sample_period if sampled else None,
+        delay_steps=delay_steps,
+        output_limits=(-command_limit, command_limit) if sampled else None))
+    builder.ExportInput(pid.GetInputPort("reference"), "force_reference")
+    builder.Connect(measurement, pid.GetInputPort("measurement"))
+    builder.Connect(pid.GetOutputPort("control"), cmd.get_input_port())
+    return cmd

@@ -299,7 +299,9 @@ LEAL_JUNIOR_2016_HSEA_LEAKAGE_COEFFICIENT_RAW = 2e-6
 #: 3.8e5 rad/s with this reading, 0.077 rad/s with the literal eq. (18) reading.
 LEAL_JUNIOR_2016_HSEA_LEAKAGE_COEFFICIENT = LEAL_JUNIOR_2016_HSEA_LEAKAGE_COEFFICIENT_RAW * 1e-3
 
-#: HSEA cylinder of Table 3 as a symmetric cylinder (V_a0 = V_b0 = Vt/2), centred and pressurised
+#: HSEA cylinder of Table 3 with the literal per-kPa leakage reading (``diagrams.hsea`` uses the
+#: per-MPa reading and a 90 % stroke; its ``ASSUMPTIONS`` say why), as a symmetric cylinder
+#: (V_a0 = V_b0 = Vt/2), centred and pressurised
 #: at the symmetric operating point p_a = p_b = (Ps + Pt)/2 (Ps = 101e5 Pa abs, assumed from
 #: "100 bar of working pressure", atmospheric tank). Stroke assumed 0.05 m: the paper's "100 mm of
 #: range" (Section 3.1) exceeds the travel Vt/A = 0.053 m at which a chamber of the Table 3 volume

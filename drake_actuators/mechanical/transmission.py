@@ -86,7 +86,8 @@ class RotaryToLinearParams:
 # p = 0.003 m (Section 2.1: 10 mm diameter, 3 mm pitch rolled steel screw). Efficiency is not
 # given; 1 (lossless), as in the paper's linear model. Note: with these values r = 4.8e-7 m/rad,
 # so the no-load motor speed at 48 V (~327 rad/s) gives ~0.16 mm/s at the nut, far below the
-# 13.4 cm/s continuous speed quoted in Section 2.1 (which needs n ~ 0.86); n is kept as published.
+# 13.4 cm/s continuous speed quoted in Section 2.1 (which needs n ~ 0.86); n is kept as published
+# here, and ``diagrams.esea`` reads n p = 3 mm/rev (n = 1; see its ASSUMPTIONS).
 LEAL_JUNIOR_2016_ESEA_TRANSMISSION = RotaryToLinearParams(gear_ratio=0.001, lead=0.003)
 
 
