@@ -41,11 +41,11 @@ Interpretations of Table 1 (all in :data:`ASSUMPTIONS`, the one place for them):
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Adder, PassThrough
+from pydrake.systems.primitives import Adder
 
 from drake_actuators.control.pid import PidGains
 from drake_actuators.electrical.dc_motor import DCMotor, DCMotorParams, LEAL_JUNIOR_2016_ESEA_MOTOR

@@ -35,10 +35,9 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
-from pydrake.systems.primitives import Adder, PassThrough
+from pydrake.systems.primitives import Adder
 
 from drake_actuators.control.pid import PidGains
 from drake_actuators.hydraulic.cylinder import (LEAL_JUNIOR_2016_HSEA_AREA,

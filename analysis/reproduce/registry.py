@@ -15,7 +15,6 @@ whatever we found as a note.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Callable

@@ -67,7 +67,7 @@ from pydrake.autodiffutils import AutoDiffXd
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_positive, check_nonnegative, check_range
+from drake_actuators.params import check_positive, check_range
 from drake_actuators.scalar import clamp, sqrt_signed, where
 
 __all__ = ["ServoValveParams", "ServoValve", "ServoValve_",

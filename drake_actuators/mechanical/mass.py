@@ -30,11 +30,12 @@ as a constant force).
 
 from __future__ import annotations
 
+import sys
+
 from dataclasses import dataclass
 
-from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.mechanical._two_ended import TRANSLATIONAL, define_inertia
 from drake_actuators.params import check_finite, check_nonnegative, check_positive
 
 __all__ = ["MassParams", "Mass", "Mass_", "LEAL_JUNIOR_2016_ESEA_LOAD"]
@@ -73,68 +74,9 @@ class MassParams:
 LEAL_JUNIOR_2016_ESEA_LOAD = MassParams(mass=1.261, ground_stiffness=3.303e6, ground_damping=8.08)
 
 
-@TemplateSystem.define("Mass_")
-def Mass_(T):
-    class Impl(LeafSystem_[T]):
-        """Mass on a ground spring-damper, eq. (6) of Leal Junior et al. (2016); see the module docstring."""
-
-        def _construct(self, params: MassParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, MassParams):
-                raise TypeError(f"Mass: params must be MassParams, got {type(params).__name__}")
-            self.params = params
-            self.DeclareContinuousState(2)  # [position, velocity]
-            self._force = self.DeclareVectorInputPort("force", 1)
-            state = {self.all_state_ticket()}
-            self.DeclareVectorOutputPort("position", 1, self._calc_x, prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("velocity", 1, self._calc_v, prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("ground_force", 1, self._calc_ground,
-                                         prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy,
-                                         prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss,
-                                         prerequisites_of_calc=state)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
-
-        def _x(self, context):
-            s = context.get_continuous_state_vector()
-            return s.GetAtIndex(0), s.GetAtIndex(1)
-
-        def ground_force(self, context):
-            """kg (x - x0) + cg v [N]: the force the mass pushes into ground (resists +x motion)."""
-            p = self.params
-            x, v = self._x(context)
-            return p.ground_stiffness * (x - p.ground_position) + p.ground_damping * v
-
-        def DoCalcTimeDerivatives(self, context, derivatives):
-            _, v = self._x(context)
-            f = self._force.Eval(context)[0]
-            out = derivatives.get_mutable_vector()
-            out.SetAtIndex(0, v)
-            out.SetAtIndex(1, (f - self.ground_force(context)) / self.params.mass)
-
-        def _calc_x(self, context, out):
-            out.SetAtIndex(0, self._x(context)[0])
-
-        def _calc_v(self, context, out):
-            out.SetAtIndex(0, self._x(context)[1])
-
-        def _calc_ground(self, context, out):
-            out.SetAtIndex(0, self.ground_force(context))
-
-        def _calc_energy(self, context, out):
-            p = self.params
-            x, v = self._x(context)
-            dx = x - p.ground_position
-            out.SetAtIndex(0, 0.5 * p.mass * v * v + 0.5 * p.ground_stiffness * dx * dx)
-
-        def _calc_loss(self, context, out):
-            _, v = self._x(context)
-            out.SetAtIndex(0, self.params.ground_damping * v * v)
-
-    return Impl
-
-
+#: ``Mass_[T]``: the shared lumped-inertia implementation with the translational port names.
+Mass_ = define_inertia("Mass_", MassParams, TRANSLATIONAL, scope=sys.modules[__name__],
+                       inertia_field="mass", damping_field="ground_damping",
+                       stiffness_field="ground_stiffness", offset_field="ground_position",
+                       ground_output="ground_force")
 Mass = Mass_[None]

@@ -24,15 +24,19 @@ All outputs have direct feedthrough from the inputs (a compliance has no state: 
 inputs come from the state outputs of the inertias on both sides, so no algebraic loop forms).
 
 Idealisations: massless, linear, no stroke limit.
+
+The equations are shared with the rotational
+:class:`~drake_actuators.mechanical.rotary.TorsionalSpringDamper` (one implementation,
+parameterised by the domain's port names, in ``drake_actuators/mechanical/_two_ended.py``).
+The method ``tension(context)`` returns ``f``.
 """
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
-from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
-
+from drake_actuators.mechanical._two_ended import TRANSLATIONAL, define_spring_damper
 from drake_actuators.params import check_finite, check_nonnegative, check_positive
 
 __all__ = ["SpringDamperParams", "SpringDamper", "SpringDamper_"]
@@ -62,57 +66,9 @@ class SpringDamperParams:
         check_finite(self, "free_offset", "m")
 
 
-@TemplateSystem.define("SpringDamper_")
-def SpringDamper_(T):
-    class Impl(LeafSystem_[T]):
-        """See the module docstring."""
-
-        def _construct(self, params: SpringDamperParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, SpringDamperParams):
-                raise TypeError(f"SpringDamper: params must be SpringDamperParams, got {type(params).__name__}")
-            self.params = params
-            self._xa = self.DeclareVectorInputPort("position_a", 1)
-            self._va = self.DeclareVectorInputPort("velocity_a", 1)
-            self._xb = self.DeclareVectorInputPort("position_b", 1)
-            self._vb = self.DeclareVectorInputPort("velocity_b", 1)
-            self.DeclareVectorOutputPort("force", 1, self._calc_force)
-            self.DeclareVectorOutputPort("force_b", 1, self._calc_force_b)
-            self.DeclareVectorOutputPort("deflection", 1, self._calc_deflection)
-            self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy)
-            self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
-
-        def _rel(self, context):
-            dx = self._xb.Eval(context)[0] - self._xa.Eval(context)[0] - self.params.free_offset
-            dv = self._vb.Eval(context)[0] - self._va.Eval(context)[0]
-            return dx, dv
-
-        def tension(self, context):
-            """f = k (x_b - x_a - l0) + c (v_b - v_a) [N]."""
-            dx, dv = self._rel(context)
-            return self.params.stiffness * dx + self.params.damping * dv
-
-        def _calc_force(self, context, out):
-            out.SetAtIndex(0, self.tension(context))
-
-        def _calc_force_b(self, context, out):
-            out.SetAtIndex(0, -self.tension(context))
-
-        def _calc_deflection(self, context, out):
-            out.SetAtIndex(0, self._rel(context)[0])
-
-        def _calc_energy(self, context, out):
-            dx, _ = self._rel(context)
-            out.SetAtIndex(0, 0.5 * self.params.stiffness * dx * dx)
-
-        def _calc_loss(self, context, out):
-            _, dv = self._rel(context)
-            out.SetAtIndex(0, self.params.damping * dv * dv)
-
-    return Impl
-
+#: ``SpringDamper_[T]``: the translational instance of the shared two-flange compliance
+#: (:func:`drake_actuators.mechanical._two_ended.define_spring_damper`).
+SpringDamper_ = define_spring_damper("SpringDamper_", SpringDamperParams, TRANSLATIONAL,
+                                     scope=sys.modules[__name__])
 
 SpringDamper = SpringDamper_[None]

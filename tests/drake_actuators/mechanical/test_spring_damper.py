@@ -42,3 +42,16 @@ def test_bad_parameters_name_the_field(field, value):
     kwargs[field] = value
     with pytest.raises(ValueError, match=field):
         SpringDamperParams(**kwargs)
+
+
+def test_port_orders_and_type_check_unchanged_by_shared_implementation():
+    s = SpringDamper(P)
+    assert [s.get_input_port(i).get_name() for i in range(s.num_input_ports())] == \
+        ["position_a", "velocity_a", "position_b", "velocity_b"]
+    assert [s.get_output_port(i).get_name() for i in range(s.num_output_ports())] == \
+        ["force", "force_b", "deflection", "stored_energy", "loss_power"]
+    ctx = fix_inputs(s, s.CreateDefaultContext(), INPUTS)
+    assert s.tension(ctx) == s.GetOutputPort("force").Eval(ctx)[0]
+    assert s.ToAutoDiffXd().params == P
+    with pytest.raises(TypeError, match="SpringDamper: params must be SpringDamperParams"):
+        SpringDamper(1.0)

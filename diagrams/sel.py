@@ -1,0 +1,281 @@
+"""Series elastic link (SEL) and series elastic actuator (SEA) joints under torque control.
+
+Paper: Calanca et al., "Introducing Series Elastic Links for Affordable Torque-Controlled Robots",
+IEEE Robotics and Automation Letters: models (1)-(2) (SEL: motor inertia on a massless elastic link,
+Fig. 1(a)) and (3)-(4) (SEA: motor inertia, spring, rigid link inertia, Fig. 1(b)), the link stiffness
+of eq. (6), PD torque control eq. (10) at 3 kHz, impedance control eq. (11), Table I.
+
+Configurations (``SELParams.config``)::
+
+    "sel":  tau_m -> [J_m + J_DT, d_m] -theta-> SeriesElasticLink(k_eq, d_l) -q-> surface / hand
+                          ^ -tau_s                    | tau_s (strain gauges), tau_e (force sensor)
+    "sea":  tau_m -> [J_m + J_DT, d_m] -theta-> TorsionalSpringDamper(k) -q-> [J_link] -> surface / hand
+                          ^ -tau_s                    | tau_s = k (theta - q) (two encoders)
+
+The motor side carries J_m + J_DT in both (the paper's masked inertia (J_m + J_DT)/(P + 1) of
+Experiment 3). The environment is a stiff surface at ``surface_angle`` (contact only pushes) and a
+perturbation torque on the link (a hand), both exported inputs; a free link is a surface out of reach.
+
+Exported ports
+--------------
+inputs: ``torque_reference`` [N m] (``controller="force"``), or ``equilibrium_angle`` [rad]
+(``controller="impedance"``), or ``motor_torque`` [N m] (``controller="open_loop"``);
+``surface_angle`` [rad]; ``perturbation_torque`` [N m] (on the link, +q).
+outputs: ``link_torque`` (tau_s, the torque the controller feeds back), ``link_torque_rate``,
+``environment_torque`` (tau_e, the surface's force sensor), ``motor_torque``, ``motor_angle``,
+``motor_angular_velocity``, ``link_angle``, ``link_angular_velocity``, ``in_contact``,
+``stored_energy``, ``loss_power``.
+
+Everything the paper leaves out is in :data:`ASSUMPTIONS`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer, PassThrough
+
+from drake_actuators.control.force_control import (PDForceGains, make_impedance_controller,
+                                                   make_pd_force_controller)
+from drake_actuators.mechanical.contact import ContactParams, RotaryContact
+from drake_actuators.mechanical.elastic_link import (CALANCA_SEL_TABLE_I, SeriesElasticLink,
+                                                     SeriesElasticLinkParams)
+from drake_actuators.mechanical.rotary import (RotaryInertia, RotaryInertiaParams, TorsionalSpringDamper,
+                                               TorsionalSpringDamperParams)
+
+__all__ = ["SELParams", "build_sel", "ASSUMPTIONS", "CALANCA_SEL", "CALANCA_SEA", "CONFIGS",
+           "CONTROLLERS"]
+
+CONFIGS = ("sel", "sea")
+CONTROLLERS = ("force", "impedance", "open_loop")
+
+_T = CALANCA_SEL_TABLE_I
+
+#: The values the paper leaves out, and what we use (one place).
+ASSUMPTIONS = {
+    "motor_viscous_damping": dict(value=0.05, reason=(
+        "d_m of eq. (15) is not in Table I; 0.05 N m s/rad, a geared motor's viscous loss "
+        "(J_m/d_m = 0.4 s mechanical time constant). It sets the Proposition 3 bound d_m/(k T).")),
+    "link_damping": dict(value=0.01, reason=(
+        "plastic-link internal damping d_l (the paper notes 'the inherent damping of plastic "
+        "materials' but gives no value): d_l/k_eq = 0.1 ms, below the 0.33 ms control period; it "
+        "makes the massless tip well posed")),
+    "sea_spring_damping": dict(value=0.0, reason="Table I gives none; the SEA spring is ideal"),
+    "surface_stiffness": dict(value=1.2e5, reason=(
+        "the 'stiff environment' / 'metal surface' is not characterised: a 1e6 N/m contact at the "
+        "0.35 m link tip, 1e6 x 0.35^2 = 1.2e5 N m/rad")),
+    "surface_damping": dict(value=5.0, reason=(
+        "contact damping ratio about 0.1 against the SEA link inertia: 2 x 0.1 x sqrt(1.2e5 x "
+        "10.6e-3) = 7 N m s/rad, rounded to 5")),
+    "control_period": dict(value=1.0 / 3000.0, reason="'The control process runs ... at 3 kHz'"),
+    "delay_steps": dict(value=1, reason=(
+        "one sample of computation/communication delay (EtherCAT at the control rate)")),
+    "gravity": dict(value=0.0, reason="g(q) of eq. (11): the set-up is taken as horizontal"),
+    "derivative_gain_unit": dict(value=1e-3, table="D = 8 (no unit)", reason=(
+        "eq. (10) needs D in seconds; D = 8 s gives zeta = 126 and a 3.6 s rise on the locked "
+        "SEL and is unstable when sampled at 3 kHz (D k T / J = 13 > 2); D = 8 ms gives a 25 Hz, "
+        "zeta = 0.13 loop with an ~8 ms rise: D is read in ms (helper analysis in "
+        "drake_actuators.control.force_control)")),
+    "free_surface_angle": dict(value=10.0, reason="a surface at 10 rad is never reached: free link"),
+}
+
+
+@dataclass(frozen=True)
+class SELParams:
+    """Parameters of :func:`build_sel`.
+
+    Attributes
+    ----------
+    config : {"sel", "sea"}
+    motor : RotaryInertiaParams
+        J_m + J_DT and d_m on the motor side.
+    link : SeriesElasticLinkParams
+        The elastic link (SEL) with its contact law; for the SEA its ``contact`` is the surface.
+    sea_spring : TorsionalSpringDamperParams
+        The SEA's spring (k = 78 N m/rad).
+    sea_link : RotaryInertiaParams
+        The SEA's rigid link (J_RLFS with the force-sensor support, or J_RL).
+    gains : PDForceGains
+        Torque controller of eq. (10).
+    impedance_stiffness : float
+        k_des [N m/rad] of eq. (11).
+    impedance_inner_gains : PDForceGains
+        The inner force loop of Experiment 2 (P = 2, D = 0).
+    control_period : float
+        [s] sampled form period (3 kHz).
+    delay_steps : int
+        Samples of delay in the sampled form.
+    """
+
+    config: str
+    motor: RotaryInertiaParams
+    link: SeriesElasticLinkParams
+    sea_spring: TorsionalSpringDamperParams
+    sea_link: RotaryInertiaParams
+    gains: PDForceGains
+    impedance_stiffness: float = 2.0
+    impedance_inner_gains: PDForceGains = PDForceGains(2.0, 0.0)
+    control_period: float = ASSUMPTIONS["control_period"]["value"]
+    delay_steps: int = ASSUMPTIONS["delay_steps"]["value"]
+
+    def __post_init__(self):
+        if self.config not in CONFIGS:
+            raise ValueError(f"SELParams.config = {self.config!r} is not allowed: must be one of "
+                             f"{CONFIGS}")
+        if not (np.isfinite(self.impedance_stiffness) and self.impedance_stiffness >= 0):
+            raise ValueError(f"SELParams.impedance_stiffness = {self.impedance_stiffness!r} "
+                             "[N m/rad] is not allowed: must be >= 0")
+        if not (np.isfinite(self.control_period) and self.control_period > 0):
+            raise ValueError(f"SELParams.control_period = {self.control_period!r} [s] is not "
+                             "allowed: must be > 0")
+        if not (isinstance(self.delay_steps, int) and self.delay_steps >= 0):
+            raise ValueError(f"SELParams.delay_steps = {self.delay_steps!r} is not allowed: must "
+                             "be an integer >= 0")
+
+    def replace(self, **changes) -> "SELParams":
+        return dataclasses.replace(self, **changes)
+
+    @property
+    def stiffness(self) -> float:
+        """The series stiffness [N m/rad] of the configuration (k_eq or k)."""
+        return self.link.stiffness if self.config == "sel" else self.sea_spring.stiffness
+
+
+_CONTACT = ContactParams(stiffness=ASSUMPTIONS["surface_stiffness"]["value"],
+                         damping=ASSUMPTIONS["surface_damping"]["value"])
+
+#: Table I, SEL configuration.
+CALANCA_SEL = SELParams(
+    config="sel",
+    motor=RotaryInertiaParams(inertia=_T["J_m"] + _T["J_DT"],
+                              viscous_damping=ASSUMPTIONS["motor_viscous_damping"]["value"]),
+    link=SeriesElasticLinkParams(stiffness=_T["k_eq"],
+                                 link_damping=ASSUMPTIONS["link_damping"]["value"],
+                                 contact=_CONTACT),
+    sea_spring=TorsionalSpringDamperParams(stiffness=_T["k_sea"],
+                                           damping=ASSUMPTIONS["sea_spring_damping"]["value"]),
+    sea_link=RotaryInertiaParams(inertia=_T["J_RLFS"]),
+    gains=PDForceGains(_T["P"], _T["D"] * ASSUMPTIONS["derivative_gain_unit"]["value"]),
+)
+
+#: Table I, SEA configuration (rigid link with the force-sensor support, J_RLFS).
+CALANCA_SEA = CALANCA_SEL.replace(config="sea")
+
+
+def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: str = "sampled",
+              feedforward: bool = False) -> Diagram:
+    """Build the SEL or SEA joint.
+
+    Parameters
+    ----------
+    params : SELParams
+        :data:`CALANCA_SEL` or :data:`CALANCA_SEA` (or a variant).
+    controller : {"force", "impedance", "open_loop"}
+        PD torque control (eq. 10), impedance control (eq. 11 over an inner PD loop) or none.
+    form : {"continuous", "sampled"}
+        Controller form: continuous (for linearization) or sampled at ``params.control_period``
+        with ``params.delay_steps`` of delay.
+    feedforward : bool
+        Add the torque reference as a feedforward to the PD law (not the paper's eq. (10)).
+    """
+    if controller not in CONTROLLERS:
+        raise ValueError(f"controller = {controller!r} is not allowed: must be one of {CONTROLLERS}")
+    if form not in ("continuous", "sampled"):
+        raise ValueError(f"form = {form!r} is not allowed: must be 'continuous' or 'sampled'")
+    b = DiagramBuilder()
+    motor = b.AddNamedSystem("motor", RotaryInertia(params.motor))
+    motor_sum = b.AddNamedSystem("motor_torques", Adder(2, 1))     # tau_m + (-tau_s)
+    b.Connect(motor_sum.get_output_port(), motor.GetInputPort("torque"))
+    surface = b.AddNamedSystem("surface_angle", PassThrough(1))
+    perturb = b.AddNamedSystem("perturbation_torque", PassThrough(1))
+    b.ExportInput(surface.get_input_port(), "surface_angle")
+    b.ExportInput(perturb.get_input_port(), "perturbation_torque")
+    k = params.stiffness
+    rate = b.AddNamedSystem("torque_rate", MatrixGain(np.array([[k, -k]])))
+    rate_mux = b.AddNamedSystem("rate_mux", Multiplexer([1, 1]))
+    b.Connect(rate_mux.get_output_port(), rate.get_input_port())
+    b.Connect(motor.GetOutputPort("angular_velocity"), rate_mux.get_input_port(0))
+    stores = [motor.GetOutputPort("stored_energy")]
+    losses = [motor.GetOutputPort("loss_power")]
+
+    if params.config == "sel":
+        link = b.AddNamedSystem("elastic_link", SeriesElasticLink(params.link))
+        b.Connect(motor.GetOutputPort("angle"), link.GetInputPort("angle"))
+        b.Connect(motor.GetOutputPort("angular_velocity"), link.GetInputPort("angular_velocity"))
+        b.Connect(surface.get_output_port(), link.GetInputPort("surface_angle"))
+        b.Connect(perturb.get_output_port(), link.GetInputPort("perturbation_torque"))
+        tau_s = link.GetOutputPort("link_torque")
+        tau_e = link.GetOutputPort("environment_torque")
+        q, qd = link.GetOutputPort("tip_angle"), link.GetOutputPort("tip_angular_velocity")
+        contact_flag = link.GetOutputPort("in_contact")
+        stores.append(link.GetOutputPort("stored_energy"))
+        losses.append(link.GetOutputPort("loss_power"))
+    else:
+        spring = b.AddNamedSystem("spring", TorsionalSpringDamper(params.sea_spring))
+        rlink = b.AddNamedSystem("rigid_link", RotaryInertia(params.sea_link))
+        contact = b.AddNamedSystem("surface", RotaryContact(params.link.contact))
+        link_sum = b.AddNamedSystem("link_torques", Adder(3, 1))
+        b.Connect(motor.GetOutputPort("angle"), spring.GetInputPort("angle_a"))
+        b.Connect(motor.GetOutputPort("angular_velocity"), spring.GetInputPort("angular_velocity_a"))
+        b.Connect(rlink.GetOutputPort("angle"), spring.GetInputPort("angle_b"))
+        b.Connect(rlink.GetOutputPort("angular_velocity"), spring.GetInputPort("angular_velocity_b"))
+        b.Connect(rlink.GetOutputPort("angle"), contact.GetInputPort("angle"))
+        b.Connect(rlink.GetOutputPort("angular_velocity"), contact.GetInputPort("angular_velocity"))
+        b.Connect(surface.get_output_port(), contact.GetInputPort("surface_angle"))
+        b.Connect(spring.GetOutputPort("torque_b"), link_sum.get_input_port(0))
+        b.Connect(contact.GetOutputPort("torque"), link_sum.get_input_port(1))
+        b.Connect(perturb.get_output_port(), link_sum.get_input_port(2))
+        b.Connect(link_sum.get_output_port(), rlink.GetInputPort("torque"))
+        tau_s = spring.GetOutputPort("torque_b")
+        tau_e = contact.GetOutputPort("environment_torque")
+        q, qd = rlink.GetOutputPort("angle"), rlink.GetOutputPort("angular_velocity")
+        contact_flag = contact.GetOutputPort("in_contact")
+        stores += [spring.GetOutputPort("stored_energy"), rlink.GetOutputPort("stored_energy"),
+                   contact.GetOutputPort("stored_energy")]
+        losses += [spring.GetOutputPort("loss_power"), rlink.GetOutputPort("loss_power"),
+                   contact.GetOutputPort("loss_power")]
+    b.Connect(qd, rate_mux.get_input_port(1))
+    neg = b.AddNamedSystem("reaction", MatrixGain(np.array([[-1.0]])))
+    b.Connect(tau_s, neg.get_input_port())
+    b.Connect(neg.get_output_port(), motor_sum.get_input_port(1))
+
+    cmd = b.AddNamedSystem("motor_torque", PassThrough(1))
+    b.Connect(cmd.get_output_port(), motor_sum.get_input_port(0))
+    kw = dict(form=form, period=params.control_period if form == "sampled" else None,
+              delay_steps=params.delay_steps if form == "sampled" else 0)
+    if controller == "open_loop":
+        b.ExportInput(cmd.get_input_port(), "motor_torque")
+    elif controller == "force":
+        c = b.AddNamedSystem("torque_controller",
+                             make_pd_force_controller(params.gains, feedforward=feedforward, **kw))
+        b.ExportInput(c.GetInputPort("torque_reference"), "torque_reference")
+    else:
+        c = b.AddNamedSystem("impedance_controller", make_impedance_controller(
+            params.impedance_stiffness, params.impedance_inner_gains, **kw))
+        b.ExportInput(c.GetInputPort("equilibrium_angle"), "equilibrium_angle")
+        b.Connect(q, c.GetInputPort("link_angle"))
+    if controller != "open_loop":
+        b.Connect(tau_s, c.GetInputPort("torque_measured"))
+        b.Connect(rate.get_output_port(), c.GetInputPort("torque_rate_measured"))
+        b.Connect(c.GetOutputPort("motor_torque"), cmd.get_input_port())
+
+    b.ExportOutput(tau_s, "link_torque")
+    b.ExportOutput(rate.get_output_port(), "link_torque_rate")
+    b.ExportOutput(tau_e, "environment_torque")
+    b.ExportOutput(cmd.get_output_port(), "motor_torque")
+    b.ExportOutput(motor.GetOutputPort("angle"), "motor_angle")
+    b.ExportOutput(motor.GetOutputPort("angular_velocity"), "motor_angular_velocity")
+    b.ExportOutput(q, "link_angle")
+    b.ExportOutput(qd, "link_angular_velocity")
+    b.ExportOutput(contact_flag, "in_contact")
+    for name, ports in (("stored_energy", stores), ("loss_power", losses)):
+        add = b.AddNamedSystem(name + "_sum", Adder(len(ports), 1))
+        for i, p in enumerate(ports):
+            b.Connect(p, add.get_input_port(i))
+        b.ExportOutput(add.get_output_port(), name)
+    d = b.Build()
+    d.set_name(f"{params.config}_{controller}")
+    return d

@@ -1,0 +1,195 @@
+"""Domain-generic partial models shared by the translational and the rotational elements.
+
+Modelica's ``PartialCompliant`` idea: a linear compliance (spring-damper between two flanges) and a
+lumped inertia on a ground spring-damper are the same equations in every mechanical domain; only
+the port names, parameter field names and units differ. The two factories here write each model
+once and are instantiated per domain:
+
+* :func:`define_spring_damper` -- ``SpringDamper`` (position/velocity/force) and
+  ``TorsionalSpringDamper`` (angle/angular_velocity/torque)::
+
+      e = k (s_b - s_a - s0) + c (v_b - v_a)      acts on flange a, -e on flange b
+
+* :func:`define_inertia` -- ``Mass`` and ``RotaryInertia``::
+
+      M v' = effort - kg (s - s0) - cg v,   s' = v
+
+Each factory returns a ``TemplateSystem`` (scalar-generic: float, AutoDiffXd, Expression).
+This module is private: the public classes live in ``spring_damper.py`` and ``rotary.py``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+__all__ = ["Domain", "TRANSLATIONAL", "ROTATIONAL", "define_spring_damper", "define_inertia"]
+
+
+@dataclass(frozen=True)
+class Domain:
+    """Port names of one mechanical domain (one quantity per port, SI units)."""
+
+    position: str      # "position" [m] or "angle" [rad]
+    velocity: str      # "velocity" [m/s] or "angular_velocity" [rad/s]
+    effort: str        # "force" [N] or "torque" [N m]
+
+
+TRANSLATIONAL = Domain("position", "velocity", "force")
+ROTATIONAL = Domain("angle", "angular_velocity", "torque")
+
+
+def define_spring_damper(name: str, params_type: type, domain: Domain, scope, doc=None):
+    """Define a two-ended linear spring-damper ``TemplateSystem`` named ``name``.
+
+    ``params_type`` must have the fields ``stiffness``, ``damping`` and ``free_offset``.
+    Inputs, in order: ``{position}_a``, ``{velocity}_a``, ``{position}_b``, ``{velocity}_b``.
+    Outputs, in order: ``{effort}`` (on a), ``{effort}_b`` (on b), ``deflection``,
+    ``stored_energy``, ``loss_power`` -- all with direct feedthrough (no state).
+    ``scope`` is the module the template belongs to (``sys.modules[__name__]`` of the caller);
+    ``doc`` the class docstring of the instantiations (default: that module's docstring).
+    """
+    short = name.rstrip("_")
+    d = domain
+
+    @TemplateSystem.define(name, scope=scope)
+    def template(T):
+        class Impl(LeafSystem_[T]):
+
+            def _construct(self, params, converter=None):
+                LeafSystem_[T].__init__(self, converter)
+                if not isinstance(params, params_type):
+                    raise TypeError(f"{short}: params must be {params_type.__name__}, "
+                                    f"got {type(params).__name__}")
+                self.params = params
+                self._xa = self.DeclareVectorInputPort(f"{d.position}_a", 1)
+                self._va = self.DeclareVectorInputPort(f"{d.velocity}_a", 1)
+                self._xb = self.DeclareVectorInputPort(f"{d.position}_b", 1)
+                self._vb = self.DeclareVectorInputPort(f"{d.velocity}_b", 1)
+                self.DeclareVectorOutputPort(d.effort, 1, self._calc_effort)
+                self.DeclareVectorOutputPort(f"{d.effort}_b", 1, self._calc_effort_b)
+                self.DeclareVectorOutputPort("deflection", 1, self._calc_deflection)
+                self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy)
+                self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss)
+
+            def _construct_copy(self, other, converter=None):
+                Impl._construct(self, other.params, converter=converter)
+
+            def _rel(self, context):
+                dx = self._xb.Eval(context)[0] - self._xa.Eval(context)[0] - self.params.free_offset
+                dv = self._vb.Eval(context)[0] - self._va.Eval(context)[0]
+                return dx, dv
+
+            def tension(self, context):
+                """k (s_b - s_a - s0) + c (v_b - v_a): the force/torque acting on flange a."""
+                dx, dv = self._rel(context)
+                return self.params.stiffness * dx + self.params.damping * dv
+
+            def _calc_effort(self, context, out):
+                out.SetAtIndex(0, self.tension(context))
+
+            def _calc_effort_b(self, context, out):
+                out.SetAtIndex(0, -self.tension(context))
+
+            def _calc_deflection(self, context, out):
+                out.SetAtIndex(0, self._rel(context)[0])
+
+            def _calc_energy(self, context, out):
+                dx, _ = self._rel(context)
+                out.SetAtIndex(0, 0.5 * self.params.stiffness * dx * dx)
+
+            def _calc_loss(self, context, out):
+                _, dv = self._rel(context)
+                out.SetAtIndex(0, self.params.damping * dv * dv)
+
+        Impl.__doc__ = doc if doc is not None else getattr(scope, "__doc__", None)
+        return Impl
+
+    return template
+
+
+def define_inertia(name: str, params_type: type, domain: Domain, scope, *, inertia_field: str,
+                   damping_field: str, stiffness_field: str, offset_field: str,
+                   ground_output: Optional[str] = None, doc=None):
+    """Define a lumped inertia on a ground spring-damper ``TemplateSystem`` named ``name``.
+
+    ``M v' = effort - kg (s - s0) - cg v`` with ``M, cg, kg, s0`` read from ``params`` fields
+    ``inertia_field``, ``damping_field``, ``stiffness_field``, ``offset_field``.
+    State ``[s, v]``. Input: ``{effort}``. Outputs, in order: ``{position}``, ``{velocity}``,
+    then ``ground_output`` (``kg (s - s0) + cg v``, only if a name is given), ``stored_energy``
+    (``M v^2/2 + kg (s - s0)^2/2``), ``loss_power`` (``cg v^2``); all depend on state only.
+    """
+    short = name.rstrip("_")
+    d = domain
+
+    @TemplateSystem.define(name, scope=scope)
+    def template(T):
+        class Impl(LeafSystem_[T]):
+
+            def _construct(self, params, converter=None):
+                LeafSystem_[T].__init__(self, converter)
+                if not isinstance(params, params_type):
+                    raise TypeError(f"{short}: params must be {params_type.__name__}, "
+                                    f"got {type(params).__name__}")
+                self.params = params
+                self._M = getattr(params, inertia_field)
+                self._cg = getattr(params, damping_field)
+                self._kg = getattr(params, stiffness_field)
+                self._s0 = getattr(params, offset_field)
+                self.DeclareContinuousState(2)  # [position, velocity]
+                self._effort = self.DeclareVectorInputPort(d.effort, 1)
+                state = {self.all_state_ticket()}
+                self.DeclareVectorOutputPort(d.position, 1, self._calc_x, prerequisites_of_calc=state)
+                self.DeclareVectorOutputPort(d.velocity, 1, self._calc_v, prerequisites_of_calc=state)
+                if ground_output is not None:
+                    self.DeclareVectorOutputPort(ground_output, 1, self._calc_ground,
+                                                 prerequisites_of_calc=state)
+                self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy,
+                                             prerequisites_of_calc=state)
+                self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss,
+                                             prerequisites_of_calc=state)
+
+            def _construct_copy(self, other, converter=None):
+                Impl._construct(self, other.params, converter=converter)
+
+            def _x(self, context):
+                s = context.get_continuous_state_vector()
+                return s.GetAtIndex(0), s.GetAtIndex(1)
+
+            def ground_force(self, context):
+                """kg (s - s0) + cg v: the force/torque the body pushes into ground."""
+                x, v = self._x(context)
+                return self._kg * (x - self._s0) + self._cg * v
+
+            def DoCalcTimeDerivatives(self, context, derivatives):
+                _, v = self._x(context)
+                f = self._effort.Eval(context)[0]
+                out = derivatives.get_mutable_vector()
+                out.SetAtIndex(0, v)
+                out.SetAtIndex(1, (f - self.ground_force(context)) / self._M)
+
+            def _calc_x(self, context, out):
+                out.SetAtIndex(0, self._x(context)[0])
+
+            def _calc_v(self, context, out):
+                out.SetAtIndex(0, self._x(context)[1])
+
+            def _calc_ground(self, context, out):
+                out.SetAtIndex(0, self.ground_force(context))
+
+            def _calc_energy(self, context, out):
+                x, v = self._x(context)
+                dx = x - self._s0
+                out.SetAtIndex(0, 0.5 * self._M * v * v + 0.5 * self._kg * dx * dx)
+
+            def _calc_loss(self, context, out):
+                _, v = self._x(context)
+                out.SetAtIndex(0, self._cg * v * v)
+
+        Impl.__doc__ = doc if doc is not None else getattr(scope, "__doc__", None)
+        return Impl
+
+    return template

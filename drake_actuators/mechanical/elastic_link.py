@@ -1,0 +1,351 @@
+"""Series elastic link (SEL): a massless compliant plastic link whose deflection is the torque sensor.
+
+Calanca, Dimo, Vicario, Fiorini, Serpelloni, Legnani, "Introducing Series Elastic Links for
+Affordable Torque-Controlled Robots", IEEE Robotics and Automation Letters.
+
+Cantilever-beam stiffness (Section II, Fig. 2, :class:`HollowTubeLinkParams`)
+-----------------------------------------------------------------------------
+A tube of length ``L``, Young's modulus ``E`` and area moment of inertia ``I`` bends under a tip
+force ``F_e`` (eq. (5)) by ``dx = -L^3 F_e / (3 I E)``; with ``dx = L (theta - q)`` and
+``tau_e = L F_e`` this is an equivalent torsional spring (eq. (6))::
+
+    tau_e = (3 I E / L) (theta - q) = k_eq (theta - q),     I = pi (R^4 - r^4) / 4   (Section IV)
+
+**The paper's tube** (Section IV: PVC, ``D = 20 mm``, ``d = 19 mm``, ``L = 350 mm``, E "about
+3 GPa"; :data:`CALANCA_SEL_TUBE`). Reported as computed, not adjusted:
+
+* with ``R = D/2 = 10 mm``, ``r = d/2 = 9.5 mm`` (radii): ``I = 1.457e-9 m^4`` and eq. (6) gives
+  ``k_eq = 37.5 N m/rad`` -- 0.37 x the paper's "range of 100 Nm/rad" and the identified
+  ``k_eq = 102 N m/rad`` of Table I (E would have to be 8.2 GPa to give 102);
+* reading the printed diameters ``D, d`` as the radii ``R, r`` (``R = 20 mm``, ``r = 19 mm``):
+  ``I = 2.331e-8 m^4`` and ``k_eq = 599 N m/rad`` (5.9 x 102).
+
+Neither reading reproduces 102 N m/rad; the model takes ``k_eq`` from Table I. With the assumed
+PVC density 1380 kg/m^3 the tube weighs 14.8 g and its inertia about the root, ``m L^2/3``, is
+``6.04e-4 kg m^2`` -- 2.0 x the identified plastic-link inertia ``J_PL = 0.295e-3 kg m^2``.
+
+SeriesElasticLink (Fig. 1(a) / Fig. 2(b), eqs. (1)-(2))
+-------------------------------------------------------
+A **massless** link of stiffness ``k`` (= ``k_eq``) with a small internal damping ``d_l`` (plastic
+hysteresis) between the motor angle ``theta`` and the tip angle ``q``. The tip may touch a surface
+at ``q_w`` (the unilateral law of :mod:`drake_actuators.mechanical.contact`, stiffness ``h``,
+damping ``c``) and carries an external perturbation torque ``tau_p`` (positive along +q, e.g. a
+hand). The massless tip balances (no algebraic loop: the node is solved here)::
+
+    k (theta - q) + d_l (w - q') + tau_p = f_c(q, q')           (link push + perturbation = contact)
+    f_c = h pen + c q'  if pen = q - q_w > 0 and h pen + c q' > 0, else 0
+
+which is piecewise linear in ``q'`` with a strictly decreasing left-minus-right side, hence a
+unique solution, in closed form per branch::
+
+    contact:  q' = (k (theta - q) + d_l w + tau_p - h pen) / (d_l + c)   if pen > 0 and f_c > 0
+    free:     q' = w + (k (theta - q) + tau_p) / d_l
+
+(the free branch is consistent whenever the contact branch is rejected). One continuous state,
+the tip angle ``q``. ``d_l > 0`` is required: with ``d_l = 0`` the free massless tip has no
+dynamics (``q`` would jump to ``theta + tau_p/k``).
+
+**Torque sensing.** ``link_torque`` is ``tau_s = k (theta - q) + d_l (w - q')``, the torque the
+link's deformation carries (the strain-gauge reading, eq. (2) plus the hysteresis term); it acts
+on the tip along +q, and its reaction on the motor is ``-tau_s`` (eq. (1),
+``J_m theta'' = tau_m - tau_s``). From the balance, ``tau_s = f_c - tau_p`` at every instant:
+Proposition 1 (the deflection measures the interaction torque) holds exactly, not only in steady
+state -- ``tau_s = tau_e`` against the surface, ``tau_s = -tau_p`` under a free perturbation.
+
+Ports::
+
+                          +-------------------+
+    angle               ->|                   |-> link_torque           [N m]   tau_s (on the tip; -tau_s on the motor)
+    angular_velocity    ->|                   |-> environment_torque    [N m]   f_c >= 0, the surface's force sensor (tau_e)
+    surface_angle       ->| SeriesElasticLink |-> tip_angle             [rad]   q, state
+    perturbation_torque ->|                   |-> tip_angular_velocity  [rad/s] q'
+                          |                   |-> in_contact            [-]     1.0 while f_c > 0 else 0.0
+                          |                   |-> stored_energy         [J]     k (theta - q)^2/2 + h pen^2/2
+                          |                   |-> loss_power            [W]     d_l (w - q')^2 + contact loss
+                          +-------------------+
+
+``angle`` is ``theta`` and ``angular_velocity`` its rate ``w`` (from the motor inertia's state);
+``surface_angle`` is ignored when ``contact is None`` (free link). Only ``tip_angle`` is free of
+direct feedthrough. Power balance, for a stationary surface::
+
+    tau_s w + tau_p q' = d/dt(stored_energy) + loss_power
+
+with the contact loss of :func:`~drake_actuators.mechanical.contact.contact_law` (``c q'^2`` while
+pushing, ``-h pen q'`` while penetrated but released).
+
+Idealisations: small deflections (linear cantilever, eq. (5)), massless link (``J_l << J_m``),
+viscous internal damping instead of hysteresis, one bending mode, no gravity.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Optional
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from drake_actuators.mechanical.contact import ContactParams
+from drake_actuators.params import check_positive, check_range
+from drake_actuators.scalar import maximum, where
+
+__all__ = ["HollowTubeLinkParams", "CALANCA_SEL_TUBE", "CalancaTableI", "CALANCA_SEL_TABLE_I",
+           "SeriesElasticLinkParams", "SeriesElasticLink", "SeriesElasticLink_",
+           "DEFAULT_LINK_DAMPING"]
+
+_MODULE_DOC = __doc__
+
+
+@dataclass(frozen=True)
+class HollowTubeLinkParams:
+    """A hollow circular tube used as a cantilever link (Section II, eqs. (5)-(6); Section IV).
+
+    Attributes
+    ----------
+    outer_diameter : float
+        D [m], > 0.
+    inner_diameter : float
+        d [m], in [0, D) (0: a solid rod).
+    length : float
+        L [m], > 0.
+    youngs_modulus : float
+        E [Pa], > 0.
+    density : float or None
+        rho [kg/m^3], > 0, optional: needed only for :attr:`mass` and :attr:`link_inertia`.
+    """
+
+    outer_diameter: float
+    inner_diameter: float
+    length: float
+    youngs_modulus: float
+    density: Optional[float] = None
+
+    def __post_init__(self):
+        check_positive(self, "outer_diameter", "m")
+        check_range(self, "inner_diameter", 0.0, self.outer_diameter, "m", hi_open=True)
+        check_positive(self, "length", "m")
+        check_positive(self, "youngs_modulus", "Pa")
+        if self.density is not None:
+            check_positive(self, "density", "kg/m^3")
+
+    @property
+    def outer_radius(self) -> float:
+        """R = D/2 [m]."""
+        return 0.5 * self.outer_diameter
+
+    @property
+    def inner_radius(self) -> float:
+        """r = d/2 [m]."""
+        return 0.5 * self.inner_diameter
+
+    @property
+    def area_moment_of_inertia(self) -> float:
+        """I = pi (R^4 - r^4)/4 [m^4] (Section IV; = pi (D^4 - d^4)/64)."""
+        return np.pi * (self.outer_radius ** 4 - self.inner_radius ** 4) / 4.0
+
+    @property
+    def bending_stiffness(self) -> float:
+        """E I [N m^2]."""
+        return self.youngs_modulus * self.area_moment_of_inertia
+
+    @property
+    def equivalent_torsional_stiffness(self) -> float:
+        """k_eq = 3 E I / L [N m/rad] (eq. (6))."""
+        return 3.0 * self.bending_stiffness / self.length
+
+    def tip_deflection(self, force):
+        """dx = -L^3 F / (3 E I) [m] of the tip under a perpendicular tip force F [N] (eq. (5))."""
+        return -self.length ** 3 * force / (3.0 * self.bending_stiffness)
+
+    @property
+    def cross_section_area(self) -> float:
+        """pi (R^2 - r^2) [m^2]."""
+        return np.pi * (self.outer_radius ** 2 - self.inner_radius ** 2)
+
+    def _need_density(self, what):
+        if self.density is None:
+            raise ValueError(f"HollowTubeLinkParams.density = None is not allowed for {what}: "
+                             "must be a value > 0 [kg/m^3]")
+        return self.density
+
+    @property
+    def mass(self) -> float:
+        """rho A L [kg] (requires ``density``)."""
+        return self._need_density("mass") * self.cross_section_area * self.length
+
+    @property
+    def link_inertia(self) -> float:
+        """m L^2/3 [kg m^2]: uniform slender tube about its root (requires ``density``)."""
+        self._need_density("link_inertia")
+        return self.mass * self.length ** 2 / 3.0
+
+
+#: Section IV: PVC tube D = 20 mm, d = 19 mm, L = 350 mm, E "about 3 GPa". The density
+#: 1380 kg/m^3 (rigid PVC) is **assumed** (the paper gives none). Eq. (6) gives
+#: k_eq = 37.5 N m/rad for it (not the identified 102; see the module docstring).
+CALANCA_SEL_TUBE = HollowTubeLinkParams(outer_diameter=0.020, inner_diameter=0.019, length=0.350,
+                                        youngs_modulus=3.0e9, density=1380.0)
+
+
+@dataclass(frozen=True)
+class CalancaTableI:
+    """Table I ("Parameters") of the paper; also readable as ``CALANCA_SEL_TABLE_I["k_eq"]``.
+
+    Attributes
+    ----------
+    J_m : float
+        Motor and drive-train inertia [kg m^2].
+    J_DT : float
+        Drive-train inertia [kg m^2].
+    J_RL : float
+        Rigid link (RL) inertia [kg m^2].
+    J_RLFS : float
+        RL with force-sensor support [kg m^2].
+    J_PL : float
+        Plastic link inertia [kg m^2].
+    k_eq : float
+        SEL stiffness [N m/rad].
+    k_sea : float
+        SEA stiffness k [N m/rad] (Table I "SEA stiffness").
+    P : float
+        Proportional gain of eq. (10) [-] (torque in, torque out).
+    D : float
+        Derivative gain of eq. (10): multiplies d(tau_s)/dt, so [N m / (N m/s)] = [s]. The paper
+        prints no unit for either gain.
+    """
+
+    J_m: float = 20.6e-3
+    J_DT: float = 0.26e-3
+    J_RL: float = 4.4e-3
+    J_RLFS: float = 10.6e-3
+    J_PL: float = 0.295e-3
+    k_eq: float = 102.0
+    k_sea: float = 78.0
+    P: float = 4.0
+    D: float = 8.0
+
+    def __getitem__(self, key: str) -> float:
+        if key not in self.keys():
+            raise KeyError(f"CalancaTableI has no entry {key!r}; entries: {self.keys()}")
+        return getattr(self, key)
+
+    def keys(self):
+        return [f.name for f in fields(self)]
+
+
+#: Table I of the paper.
+CALANCA_SEL_TABLE_I = CalancaTableI()
+
+#: Assumed plastic-link internal damping d_l [N m s/rad] (the paper gives none; it mentions "the
+#: inherent damping of plastic materials"). As a structural loss factor, d_l = eta k / omega:
+#: eta ~ 0.02 (rigid PVC, 0.01-0.05) at omega = 2 pi 32 Hz (the ~10 ms rise time of Experiment 1)
+#: with k = 102 N m/rad gives 0.01. Its time constant d_l/k_eq = 0.098 ms is 3.4 x shorter than the
+#: 0.33 ms control period (3 kHz) and about that of the 1.5 kHz strain-gauge filter (0.11 ms), so
+#: the controller cannot see it; it only makes the massless tip well posed.
+DEFAULT_LINK_DAMPING = 0.01
+
+
+@dataclass(frozen=True)
+class SeriesElasticLinkParams:
+    """Parameters of :class:`SeriesElasticLink`.
+
+    Attributes
+    ----------
+    stiffness : float
+        k [N m/rad], > 0: the equivalent torsional stiffness k_eq (eq. (6), Table I: 102).
+    link_damping : float
+        d_l [N m s/rad], > 0 (default :data:`DEFAULT_LINK_DAMPING` = 0.01, assumed).
+    contact : ContactParams or None
+        The surface at the tip (h [N m/rad], c [N m s/rad]); None: a free link (the
+        ``surface_angle`` input is then ignored).
+    """
+
+    stiffness: float
+    link_damping: float = DEFAULT_LINK_DAMPING
+    contact: Optional[ContactParams] = None
+
+    def __post_init__(self):
+        check_positive(self, "stiffness", "N m/rad")
+        check_positive(self, "link_damping", "N m s/rad")
+        if self.contact is not None and not isinstance(self.contact, ContactParams):
+            raise TypeError("SeriesElasticLinkParams.contact must be ContactParams or None, got "
+                            f"{type(self.contact).__name__}")
+
+
+@TemplateSystem.define("SeriesElasticLink_")
+def SeriesElasticLink_(T):
+    class Impl(LeafSystem_[T]):
+
+        def _construct(self, params: SeriesElasticLinkParams, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            if not isinstance(params, SeriesElasticLinkParams):
+                raise TypeError("SeriesElasticLink: params must be SeriesElasticLinkParams, "
+                                f"got {type(params).__name__}")
+            self.params = params
+            self.DeclareContinuousState(1)  # [tip angle q]
+            self._th = self.DeclareVectorInputPort("angle", 1)
+            self._w = self.DeclareVectorInputPort("angular_velocity", 1)
+            self._qw = self.DeclareVectorInputPort("surface_angle", 1)
+            self._tp = self.DeclareVectorInputPort("perturbation_torque", 1)
+            for name in ["link_torque", "environment_torque"]:
+                self.DeclareVectorOutputPort(name, 1, self._make_calc(name))
+            self.DeclareVectorOutputPort("tip_angle", 1, self._calc_q,
+                                         prerequisites_of_calc={self.all_state_ticket()})
+            for name in ["tip_angular_velocity", "in_contact", "stored_energy", "loss_power"]:
+                self.DeclareVectorOutputPort(name, 1, self._make_calc(name))
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.params, converter=converter)
+
+        def _q(self, context):
+            return context.get_continuous_state_vector().GetAtIndex(0)
+
+        def solve(self, context) -> dict:
+            """Solve the massless tip balance; returns every output quantity (see module doc)."""
+            p = self.params
+            k, dl = p.stiffness, p.link_damping
+            q = self._q(context)
+            th = self._th.Eval(context)[0]
+            w = self._w.Eval(context)[0]
+            tp = self._tp.Eval(context)[0]
+            zero = 0.0 * q
+            e = th - q
+            push = k * e + tp                       # elastic + perturbation torque on the tip
+            qd_free = w + push / dl
+            if p.contact is None:
+                qd, f, flag, e_c, loss_c = qd_free, zero, zero, zero, zero
+            else:
+                h, c = p.contact.stiffness, p.contact.damping
+                pen_raw = q - self._qw.Eval(context)[0]
+                qd_con = (push + dl * w - h * pen_raw) / (dl + c)
+                f_con = h * pen_raw + c * qd_con
+                touching = pen_raw > 0
+                qd = where(touching, where(f_con > 0, qd_con, qd_free), qd_free)
+                f = where(touching, where(f_con > 0, f_con, zero), zero)
+                flag = where(touching, where(f_con > 0, 1.0 + zero, zero), zero)
+                # while penetrated but released, the stateless surface's h pen^2/2 is dissipated
+                loss_c = where(touching, where(f_con > 0, c * qd * qd, -h * pen_raw * qd), zero)
+                pen = maximum(pen_raw, zero)
+                e_c = 0.5 * h * pen * pen
+            dv = w - qd
+            return dict(link_torque=k * e + dl * dv, environment_torque=f, tip_angle=q,
+                        tip_angular_velocity=qd, in_contact=flag,
+                        stored_energy=0.5 * k * e * e + e_c, loss_power=dl * dv * dv + loss_c)
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            derivatives.get_mutable_vector().SetAtIndex(0, self.solve(context)["tip_angular_velocity"])
+
+        def _calc_q(self, context, out):
+            out.SetAtIndex(0, self._q(context))
+
+        def _make_calc(self, key):
+            def calc(context, out):
+                out.SetAtIndex(0, self.solve(context)[key])
+            return calc
+
+    Impl.__doc__ = _MODULE_DOC
+    return Impl
+
+
+SeriesElasticLink = SeriesElasticLink_[None]
