@@ -29,6 +29,9 @@ PAPERS = {
     "leal_junior_2016": ('Leal Junior, de Andrade, Bento Filho, "Series Elastic Actuator: Design, '
                          'Analysis and Comparison", Recent Advances in Robotic Systems (2016), '
                          'DOI 10.5772/63573'),
+    "calanca_sel": ('Calanca, Dimo, Vicario, Fiorini, Serpelloni, Legnani, "Introducing Series '
+                    'Elastic Links for Affordable Torque-Controlled Robots", IEEE Robotics and '
+                    'Automation Letters'),
 }
 
 
@@ -125,7 +128,7 @@ def register(claim: Claim) -> Claim:
 
 
 def claims_for(paper: str = "all") -> list[Claim]:
-    from analysis.reproduce import leal_junior_2016  # noqa: F401  (registers its claims)
+    from analysis.reproduce import calanca_sel, leal_junior_2016  # noqa: F401  (register claims)
     if paper != "all" and paper not in PAPERS:
         raise ValueError(f"unknown paper {paper!r}: choose 'all' or one of {sorted(PAPERS)}")
     return [c for c in REGISTRY if paper == "all" or c.paper == paper]

@@ -44,8 +44,8 @@ def _jsonable(x):
 
 
 def _paper_modules(paper):
-    from analysis.reproduce import leal_junior_2016
-    mods = {"leal_junior_2016": leal_junior_2016}
+    from analysis.reproduce import calanca_sel, leal_junior_2016
+    mods = {"leal_junior_2016": leal_junior_2016, "calanca_sel": calanca_sel}
     return [m for k, m in mods.items() if paper in ("all", k)]
 
 

@@ -118,3 +118,33 @@ def test_cli(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         main(["reproduce", "nobody_2020", "--out", str(tmp_path)])
     assert e.value.code == 2
+
+
+@pytest.fixture(scope="module")
+def calanca(tmp_path_factory):
+    from analysis.reproduce.report import run
+    out = tmp_path_factory.mktemp("calanca")
+    rows = run("calanca_sel", str(out), progress=False)
+    return out, {r.claim.id: r for r in rows}
+
+
+def test_calanca_rows(calanca):
+    out, rows = calanca
+    assert len(rows) == len(claims_for("calanca_sel"))
+    # eq. (6) for the Sec. IV tube: 3 E I / L with I = pi (R^4 - r^4)/4.
+    I = math.pi * (0.010 ** 4 - 0.0095 ** 4) / 4
+    assert rows["sel_stiffness_identified"].outcome.value == pytest.approx(3 * 3e9 * I / 0.35, rel=1e-9)
+    assert rows["sel_stiffness_identified"].verdict == "differs - explained"
+    # eq. (10) as printed: static error 1/(P + 1) = 20 % for P = 4.
+    assert rows["exp1_sel_static_error"].outcome.value == pytest.approx(20.0, abs=0.3)
+    assert rows["exp1_sel_static_error"].outcome.details["feedforward_error"] < 1e-3
+    # Experiment 3: masked motor inertia (J_m + J_DT)/(P + 1), and + J_RLFS for the SEA.
+    assert rows["exp3_sel_inertia_linear"].outcome.value == pytest.approx(20.86e-3 / 5, rel=0.02)
+    assert rows["exp3_sea_inertia_linear"].outcome.value == pytest.approx(20.86e-3 / 5 + 10.6e-3,
+                                                                          rel=0.02)
+    # Proposition 2: the SEL's impact torque is lower.
+    assert rows["exp2_peak_ratio"].outcome.value < 1.0
+    # Proposition 3 with a one-sample delay: the exact bound is below d_m/(kT).
+    assert rows["appendix_prop3_delay1"].outcome.value == pytest.approx(2 / 3, rel=0.02)
+    for name in json.loads((out / "report.json").read_text())["extra"]["calanca_sel"]["figures"]:
+        assert (out / name).stat().st_size > 10_000

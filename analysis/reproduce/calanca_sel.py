@@ -1,0 +1,368 @@
+"""Claims of Calanca et al., "Introducing Series Elastic Links for Affordable Torque-Controlled
+Robots" (IEEE Robotics and Automation Letters), and how we compute each.
+
+Models: :mod:`diagrams.sel` (SEL: motor on a massless elastic link; SEA: motor, 78 N m/rad spring,
+rigid link J_RLFS), Table I, eq. (10) PD torque control and eq. (11) impedance control sampled at
+3 kHz with one sample of delay. The paper gives the experiments' protocols only qualitatively;
+the protocols used here (step size, impedance trajectory, perturbation) are in :data:`PROTOCOL`
+(one place) and none was tuned to a published number.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+
+import numpy as np
+
+from analysis.reproduce.registry import Claim, Outcome, register
+from analysis.simulate import simulate
+from analysis.stability import (max_stable_gain, proposition3_bound, sampled_closed_loop_eigenvalues,
+                                stability_grid)
+from analysis.time_response import step_metrics
+from diagrams import sel as sel_mod
+from drake_actuators.mechanical.elastic_link import CALANCA_SEL_TABLE_I, CALANCA_SEL_TUBE
+
+PAPER = "calanca_sel"
+
+T1 = CALANCA_SEL_TABLE_I
+
+#: Experiment protocols (the paper describes them qualitatively; assumed here, not tuned).
+PROTOCOL = dict(
+    exp1_step=1.0,            # N m torque reference step, link resting on the surface (angle 0)
+    exp1_t_step=0.05,         # s
+    exp1_t_final=0.8,         # s (settled: the contact loop is ~25 Hz, zeta ~0.13)
+    exp2_surface=0.05,        # rad, surface position
+    exp2_amplitude=0.25,      # rad, amplitude of the sinusoidal equilibrium angle q_ref
+    exp2_frequency=0.5,       # Hz
+    exp2_t_final=1.2,         # s (one impact and the release)
+    exp3_amplitude=0.05,      # N m, smooth "manual" perturbation: sum of sines
+    exp3_frequencies=(1.5, 2.7, 4.1),  # Hz
+    exp3_t_final=2.0,         # s
+    grid_P=(0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0),
+    grid_h=tuple(np.logspace(0, 6, 13)),
+)
+
+
+def _p(config):
+    return sel_mod.CALANCA_SEL if config == "sel" else sel_mod.CALANCA_SEA
+
+
+class Workspace:
+    def __init__(self, out_dir=None, full=False):
+        self.out_dir, self.full = out_dir, full
+
+    @functools.lru_cache(maxsize=None)
+    def exp1(self, config, feedforward=False):
+        d = sel_mod.build_sel(_p(config), "force", "sampled", feedforward=feedforward)
+        step, ts = PROTOCOL["exp1_step"], PROTOCOL["exp1_t_step"]
+        r = simulate(d, PROTOCOL["exp1_t_final"],
+                     inputs={"torque_reference": lambda t: np.array([step if t >= ts else 0.0]),
+                             "surface_angle": 0.0, "perturbation_torque": 0.0},
+                     log=["link_torque", "environment_torque"], log_period=1e-4, max_step=1e-4)
+        k = r.time >= ts
+        info = step_metrics(r.time[k] - ts, r["link_torque"][k])
+        static = float(np.mean(r["link_torque"][r.time > PROTOCOL["exp1_t_final"] - 0.1]))
+        return dict(result=r, info=info, static=static,
+                    static_error=abs(step - static) / step)
+
+    @functools.lru_cache(maxsize=None)
+    def exp2(self, config):
+        d = sel_mod.build_sel(_p(config), "impedance", "sampled")
+        a, f = PROTOCOL["exp2_amplitude"], PROTOCOL["exp2_frequency"]
+        r = simulate(d, PROTOCOL["exp2_t_final"],
+                     inputs={"equilibrium_angle": lambda t: np.array([a * np.sin(2 * np.pi * f * t)]),
+                             "surface_angle": PROTOCOL["exp2_surface"], "perturbation_torque": 0.0},
+                     log=["link_torque", "environment_torque", "link_angle", "in_contact"],
+                     log_period=1e-4, max_step=1e-4)
+        te, ts = r["environment_torque"], r["link_torque"]
+        peak = float(te.max())
+        disc = float(np.max(np.abs(ts - te)) / peak) if peak > 0 else float("nan")
+        return dict(result=r, peak=peak, discrepancy=disc)
+
+    @functools.lru_cache(maxsize=None)
+    def exp3(self, config):
+        d = sel_mod.build_sel(_p(config), "force", "sampled")
+        amp, fr = PROTOCOL["exp3_amplitude"], PROTOCOL["exp3_frequencies"]
+
+        def tau_p(t):
+            ramp = min(1.0, t / 0.5)                      # smooth start
+            return np.array([ramp * amp * sum(np.sin(2 * np.pi * f * t + i) for i, f in enumerate(fr))])
+        r = simulate(d, PROTOCOL["exp3_t_final"],
+                     inputs={"torque_reference": 0.0, "surface_angle":
+                             sel_mod.ASSUMPTIONS["free_surface_angle"]["value"],
+                             "perturbation_torque": tau_p},
+                     log=["link_angle", "link_angular_velocity", "environment_torque"],
+                     log_period=1e-4, max_step=1e-4)
+        t = r.time
+        tp = np.array([tau_p(x)[0] for x in t])
+        qd = r["link_angular_velocity"]
+        qdd = np.gradient(qd, t)
+        k = t > 0.6
+        # tau_p = J_a q'' + b q' (the viscous term is the motor's d_m masked by P + 1)
+        A = np.column_stack([qdd[k], qd[k]])
+        (ja, b), *_ = np.linalg.lstsq(A, tp[k], rcond=None)
+        pure = float(np.dot(qdd[k], tp[k]) / np.dot(qdd[k], qdd[k]))
+        return dict(result=r, J_a=float(ja), b=float(b), J_a_pure=pure, tau_p=tp, qdd=qdd)
+
+    @functools.lru_cache(maxsize=None)
+    def grid(self):
+        a = sel_mod.ASSUMPTIONS
+        return stability_grid(np.array(PROTOCOL["grid_P"]), np.array([a["control_period"]["value"]]),
+                              np.array(PROTOCOL["grid_h"]), T1["J_m"] + T1["J_DT"],
+                              a["motor_viscous_damping"]["value"], k=None, delay_steps=1)
+
+    @functools.lru_cache(maxsize=None)
+    def prop3(self, delay_steps):
+        a = sel_mod.ASSUMPTIONS
+        T, dm = a["control_period"]["value"], a["motor_viscous_damping"]["value"]
+        k = T1["k_eq"]
+        pstar = max_stable_gain(T, 1e9, T1["J_m"] + T1["J_DT"], dm, k=k, delay_steps=delay_steps)
+        return pstar, proposition3_bound(T, k, dm)
+
+
+# --------------------------------------------------------------------------- rows
+def _reg(id, where, quantity, published, unit, compute, tolerance=0.10, check="approx", how=""):
+    register(Claim(id=id, paper=PAPER, where=where, quantity=quantity, published=published,
+                   unit=unit, compute=compute, tolerance=tolerance, check=check, how=how))
+
+
+def _stiffness(ws):
+    tube = CALANCA_SEL_TUBE
+    k = tube.equivalent_torsional_stiffness
+    radii = dataclasses.replace(tube, outer_diameter=2 * tube.outer_diameter,
+                                inner_diameter=2 * tube.inner_diameter).equivalent_torsional_stiffness
+    e_needed = tube.youngs_modulus * T1["k_eq"] / k
+    l_needed = tube.length * k / T1["k_eq"]
+    return Outcome(value=k, explained=True, explanation=(
+        f"eq. (6) k = 3 E I / L with I = pi (R^4 - r^4)/4, R = 10 mm, r = 9.5 mm, E = 3 GPa, L = 0.35 m "
+        f"gives {k:.1f} N m/rad ({k / T1['k_eq']:.2f} x the identified 102); reading D, d as radii "
+        f"gives {radii:.0f}. Matching 102 would need E = {e_needed / 1e9:.1f} GPa (PVC: about 3) or "
+        f"L = {1000 * l_needed:.0f} mm: the stated tube and eq. (6) do not give the stated stiffness "
+        "(the identified value includes the clamp and the strain-gauge section, which eq. (6) does not)"),
+        details=dict(radii_reading=radii, E_needed=e_needed, L_needed=l_needed))
+
+
+_reg("sel_stiffness_range", "Sec. IV, eq. (6)", "SEL equivalent stiffness 'in the range of 100'",
+     100.0, "N m/rad", _stiffness, tolerance=0.30, how="eq. (6), hollow PVC tube of Sec. IV")
+_reg("sel_stiffness_identified", "Table I", "SEL identified stiffness k_eq", 102.0, "N m/rad",
+     _stiffness, tolerance=0.10, how="eq. (6), hollow PVC tube of Sec. IV")
+
+
+def _rise(config):
+    def compute(ws):
+        e = ws.exp1(config)
+        v = e["info"]["RiseTime"]
+        return Outcome(value=v, explanation=(
+            f"10-90 % rise of tau_s after a {PROTOCOL['exp1_step']} N m step against the surface "
+            f"(sampled 3 kHz, 1-sample delay, D read in ms, d_m = "
+            f"{sel_mod.ASSUMPTIONS['motor_viscous_damping']['value']} assumed): {1000 * v:.1f} ms, "
+            f"overshoot {e['info']['Overshoot']:.0f} %"), details=e["info"])
+    return compute
+
+
+def _static(config, published):
+    def compute(ws):
+        e = ws.exp1(config)
+        ff = ws.exp1(config, feedforward=True)
+        P = _p(config).gains.p
+        return Outcome(value=100 * e["static_error"], explained=True, explanation=(
+            f"with eq. (10) as printed, tau_m = -P (tau_s - tau_ref) - D tau_s', the motor at rest "
+            f"balances tau_m = tau_s, so tau_s = P/(P+1) tau_ref: a static error of 1/(P+1) = "
+            f"{100 / (P + 1):.0f} % for P = {P:g} (simulated {100 * e['static_error']:.1f} %). The "
+            f"paper's {published} % needs a feedforward of tau_ref (or an integrator) that eq. (10) "
+            f"does not show: with tau_m = tau_ref - P(...) our frictionless model gives "
+            f"{100 * ff['static_error']:.2f} %; the residual few % would then be friction or "
+            "calibration, not modelled here"), details=dict(static=e["static"],
+                                                           feedforward_error=ff["static_error"]))
+    return compute
+
+
+_reg("exp1_sel_rise_time", "Sec. V-A, Fig. 5", "SEL torque-step rise time", 0.010, "s",
+     _rise("sel"), tolerance=0.30, how="simulated torque step against the stiff surface")
+_reg("exp1_sea_rise_time", "Sec. V-A, Fig. 5", "SEA torque-step rise time", 0.009, "s",
+     _rise("sea"), tolerance=0.30, how="simulated torque step against the stiff surface")
+_reg("exp1_sel_static_error", "Sec. V-A, Fig. 5", "SEL static torque error", 3.5, "%",
+     _static("sel", 3.5), tolerance=0.30, how="|tau_ref - tau_s| / tau_ref after settling")
+_reg("exp1_sea_static_error", "Sec. V-A, Fig. 5", "SEA static torque error", 5.0, "%",
+     _static("sea", 5.0), tolerance=0.30, how="|tau_ref - tau_s| / tau_ref after settling")
+
+
+def _peak_ratio(ws):
+    s, a = ws.exp2("sel"), ws.exp2("sea")
+    r = s["peak"] / a["peak"]
+    return Outcome(value=r, explanation=(
+        f"peak tau_e SEL {s['peak']:.2f} N m vs SEA {a['peak']:.2f} N m (ratio {r:.2f}) hitting a "
+        f"1.2e5 N m/rad surface under impedance control (k_des 2 N m/rad, P 2, D 0)"),
+        details=dict(sel_peak=s["peak"], sea_peak=a["peak"]))
+
+
+def _disc(config):
+    def compute(ws):
+        e = ws.exp2(config)
+        return Outcome(value=e["discrepancy"], explanation=(
+            f"max |tau_s - tau_e| / peak tau_e = {e['discrepancy']:.3f} over the impacts"),
+            details=dict(peak=e["peak"]))
+    return compute
+
+
+_reg("exp2_peak_ratio", "Sec. V-B, Fig. 6, Prop. 2", "SEL / SEA peak impact torque", 1.0, "-",
+     _peak_ratio, check="less", how="impedance control, sinusoidal q_ref into the surface")
+_reg("exp2_sel_tau_match", "Sec. V-B, Fig. 6, Prop. 1", "SEL max |tau_s - tau_e| / peak", 0.1, "-",
+     _disc("sel"), check="less", how="same runs (equal by construction of the massless-link model, eq. (1)-(2))")
+_reg("exp2_sea_tau_mismatch", "Sec. V-B, Fig. 6, Prop. 1", "SEA max |tau_s - tau_e| / peak", 0.1, "-",
+     _disc("sea"), check="greater", how="same runs")
+
+
+def _ja(config):
+    def compute(ws):
+        e = ws.exp3(config)
+        formula = (T1["J_m"] + T1["J_DT"]) / (T1["P"] + 1) + (T1["J_RLFS"] if config == "sea" else 0)
+        return Outcome(value=e["J_a"], explanation=(
+            f"least squares tau_p = J_a q'' + b q': J_a = {e['J_a'] * 1e3:.2f}e-3 (b = {e['b']:.3g}); "
+            f"pure-inertia fit {e['J_a_pure'] * 1e3:.2f}e-3; (J_m + J_DT)/(P+1)"
+            f"{' + J_RLFS' if config == 'sea' else ''} = {formula * 1e3:.2f}e-3"),
+            details=dict(J_a=e["J_a"], b=e["b"], J_a_pure=e["J_a_pure"], formula=formula))
+    return compute
+
+
+def _ja_linear(config):
+    def compute(ws):
+        from analysis.linearize import linearize
+        d = sel_mod.build_sel(_p(config), "force", "continuous")
+        Y = linearize(d, "perturbation_torque", "link_angle", at={"inputs": {
+            "torque_reference": 0.0, "surface_angle":
+            sel_mod.ASSUMPTIONS["free_surface_angle"]["value"]}})
+        f = np.array([1.0, 2.0, 5.0])
+        w = 2 * np.pi * f
+        Z = 1.0 / np.array([complex(Y(1j * x)) for x in w])
+        ja = -Z.real / w ** 2                   # Z = J_a s^2 + b s + ...: Re Z = -J_a w^2
+        formula = (T1["J_m"] + T1["J_DT"]) / (T1["P"] + 1) + (T1["J_RLFS"] if config == "sea" else 0)
+        return Outcome(value=float(ja[1]), explanation=(
+            "from the linearized zero-force-mode impedance Z = tau_p/q: -Re Z / w^2 at "
+            + ", ".join(f"{a:g} Hz = {b * 1e3:.3f}e-3" for a, b in zip(f, ja))
+            + f" (formula {formula * 1e3:.2f}e-3)"), details=dict(J_a=list(map(float, ja))))
+    return compute
+
+
+_reg("exp3_sel_inertia_linear", "Sec. III eq. (8), Sec. V-C", "SEL apparent inertia, linearized",
+     4.16e-3, "kg m^2", _ja_linear("sel"), tolerance=0.05,
+     how="-Re Z(j w)/w^2 at 2 Hz, Z = perturbation torque / link angle, continuous loop")
+_reg("exp3_sea_inertia_linear", "Sec. III eqs. (8)-(9), Sec. V-C", "SEA apparent inertia, linearized",
+     14.8e-3, "kg m^2", _ja_linear("sea"), tolerance=0.05,
+     how="-Re Z(j w)/w^2 at 2 Hz, Z = perturbation torque / link angle, continuous loop")
+_reg("exp3_sel_apparent_inertia", "Sec. V-C, Fig. 7", "SEL apparent inertia (zero-force mode)",
+     4.13e-3, "kg m^2", _ja("sel"), tolerance=0.10, how="simulated perturbation, fit of eq. (12)")
+_reg("exp3_sea_apparent_inertia", "Sec. V-C, Fig. 7", "SEA apparent inertia (zero-force mode)",
+     14.4e-3, "kg m^2", _ja("sea"), tolerance=0.10, how="simulated perturbation, fit of eq. (12)")
+
+
+def _agreement(ws):
+    g = ws.grid()
+    ag = g["agreement"]
+    v = float(ag["electromagnetic"])
+    return Outcome(value=v, explained=True, explanation=(
+        f"on P x h = {len(PROTOCOL['grid_P'])} x {len(PROTOCOL['grid_h'])} points (T = 1/3000 s, "
+        f"one-sample delay, rigid robot), eq. (18) agrees with the exact sampled-data eigenvalues at "
+        f"{100 * v:.1f} % of points (printed eq. (17): {100 * ag['forward_euler_paper']:.1f} %, "
+        f"Whitney's (14): {100 * ag['whitney']:.1f} %). (18) is the forward-Euler stability region of "
+        "(16) (exact for the corrected polynomial; the printed (17) is not dimensionless), not the "
+        "sampled loop with delay, whose boundary is P h (N + 1/2) T = d_m rather than (P+1) h T = d_m"),
+        details={k: float(x) for k, x in ag.items()})
+
+
+_reg("appendix_eq18_agreement", "Appendix, eqs. (17)-(18)", "fraction of (P, h) where (18) = exact",
+     1.0, "-", _agreement, tolerance=0.02, how="analysis.stability.stability_grid")
+
+
+def _prop3(delay):
+    def compute(ws):
+        pstar, bound = ws.prop3(delay)
+        r = pstar / bound
+        others = {n: ws.prop3(n)[0] / bound for n in (0, 1, 2)}
+        return Outcome(value=r, explained=True, explanation=(
+            f"largest stable P with h = 1e9 (exact sampled loop, {delay}-sample delay) = {pstar:.3f} "
+            f"vs d_m/(k T) = {bound:.3f}: ratio {r:.2f} (delays 0, 1, 2: "
+            + ", ".join(f"{v:.2f}" for v in others.values())
+            + "); the exact bound is about d_m/((N + 1/2) k T): without delay (20) is conservative, "
+            "with one or more samples of delay it is not sufficient. The qualitative claim (a bound "
+            "independent of h, worst case h -> inf) holds"), details=dict(p_star=pstar, bound=bound))
+    return compute
+
+
+_reg("appendix_prop3_delay1", "Appendix, Prop. 3, eq. (20)",
+     "exact max stable P / d_m/(kT), 1-sample delay (Prop. 3 needs >= 1)", 1.0, "-", _prop3(1),
+     check="greater", how="bisection on the exact sampled loop, analysis.stability.max_stable_gain")
+
+
+# --------------------------------------------------------------------------- figures
+def write_figures_and_tables(ws, out_dir):
+    import os
+    import matplotlib
+    from matplotlib.figure import Figure
+    figs = {}
+
+    def save(fig, name):
+        path = os.path.join(out_dir, name)
+        fig.savefig(path, dpi=110, bbox_inches="tight")
+        figs[name] = path
+
+    fig = Figure(figsize=(9, 3.6))
+    for i, c in enumerate(("sel", "sea")):
+        ax = fig.add_subplot(1, 2, i + 1)
+        r = ws.exp1(c)["result"]
+        ax.plot(r.time, r["link_torque"], label="tau_s (ours)")
+        ax.plot(r.time, r["environment_torque"], "--", label="tau_e (ours)")
+        ax.step([0, PROTOCOL["exp1_t_step"], r.time[-1]], [0, PROTOCOL["exp1_step"], PROTOCOL["exp1_step"]],
+                where="post", color="k", lw=0.8, label="tau_ref")
+        ax.set(title=f"Fig. 5: {c.upper()} torque step", xlabel="Time [s]", ylabel="Torque [N m]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+    save(fig, "calanca_fig5_steps.png")
+
+    fig = Figure(figsize=(9, 3.6))
+    for i, c in enumerate(("sel", "sea")):
+        ax = fig.add_subplot(1, 2, i + 1)
+        r = ws.exp2(c)["result"]
+        ax.plot(r.time, r["environment_torque"], label="tau_e (ours)")
+        ax.plot(r.time, r["link_torque"], "--", label="tau_s (ours)")
+        ax.set(title=f"Fig. 6: {c.upper()} impacts", xlabel="Time [s]", ylabel="Torque [N m]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+    save(fig, "calanca_fig6_impacts.png")
+
+    fig = Figure(figsize=(9, 3.6))
+    for i, (c, pub) in enumerate((("sel", 4.13e-3), ("sea", 14.4e-3))):
+        ax = fig.add_subplot(1, 2, i + 1)
+        e = ws.exp3(c)
+        k = e["result"].time > 0.6
+        ax.plot(e["qdd"][k], e["tau_p"][k], ".", ms=1, label="simulated")
+        x = np.linspace(e["qdd"][k].min(), e["qdd"][k].max(), 2)
+        ax.plot(x, e["J_a_pure"] * x, label=f"fit J_a = {e['J_a_pure'] * 1e3:.2f}e-3")
+        ax.plot(x, pub * x, "k:", label=f"paper J_a = {pub * 1e3:.2f}e-3")
+        ax.set(title=f"Fig. 7: {c.upper()} zero-force mode", xlabel="q'' [rad/s^2]",
+               ylabel="perturbation torque [N m]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+    save(fig, "calanca_fig7_inertia.png")
+
+    g = ws.grid()
+    fig = Figure(figsize=(6, 4))
+    ax = fig.add_subplot(1, 1, 1)
+    P, h = np.array(PROTOCOL["grid_P"]), np.array(PROTOCOL["grid_h"])
+    ex = g["exact"][:, 0, :]
+    em = g["electromagnetic"][:, 0, :]
+    for i, p in enumerate(P):
+        ax.scatter(h, np.full(h.size, p), c=["tab:green" if s else "tab:red" for s in ex[i]],
+                   marker="o", s=40)
+        ax.scatter(h, np.full(h.size, p), c=["k" if s else "none" for s in em[i]], marker=".", s=8)
+    ax.set(xscale="log", yscale="log", xlabel="environment stiffness h [N m/rad]",
+           ylabel="proportional gain P [-]",
+           title="Appendix: exact stable (green) / unstable (red); eq. (18) stable (black dot)")
+    ax.grid(alpha=0.3)
+    save(fig, "calanca_appendix_stability.png")
+    return dict(intro=("Experiment protocols (the paper gives them qualitatively) are in "
+                       "`analysis.reproduce.calanca_sel.PROTOCOL`; model assumptions in "
+                       "`diagrams.sel.ASSUMPTIONS`."),
+                sections=["#### Figures\n\n" + "\n".join(f"![{n}]({n})" for n in figs)],
+                json=dict(figures=list(figs)))
