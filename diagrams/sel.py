@@ -131,7 +131,8 @@ class SELParams:
         if not (np.isfinite(self.control_period) and self.control_period > 0):
             raise ValueError(f"SELParams.control_period = {self.control_period!r} [s] is not "
                              "allowed: must be > 0")
-        if not (isinstance(self.delay_steps, int) and self.delay_steps >= 0):
+        if not (isinstance(self.delay_steps, (int, np.integer))
+                and not isinstance(self.delay_steps, (bool, np.bool_)) and self.delay_steps >= 0):
             raise ValueError(f"SELParams.delay_steps = {self.delay_steps!r} is not allowed: must "
                              "be an integer >= 0")
 
@@ -179,12 +180,16 @@ def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: 
         Controller form: continuous (for linearization) or sampled at ``params.control_period``
         with ``params.delay_steps`` of delay.
     feedforward : bool
-        Add the torque reference as a feedforward to the PD law (not the paper's eq. (10)).
+        Add the torque reference as a feedforward to the PD law (not the paper's eq. (10)); for
+        ``controller="impedance"`` to its inner PD loop. Not allowed with ``"open_loop"``.
     """
     if controller not in CONTROLLERS:
         raise ValueError(f"controller = {controller!r} is not allowed: must be one of {CONTROLLERS}")
     if form not in ("continuous", "sampled"):
         raise ValueError(f"form = {form!r} is not allowed: must be 'continuous' or 'sampled'")
+    if feedforward and controller == "open_loop":
+        raise ValueError("feedforward = True is not allowed with controller = 'open_loop': it "
+                         "needs 'force' or 'impedance'")
     b = DiagramBuilder()
     motor = b.AddNamedSystem("motor", RotaryInertia(params.motor))
     motor_sum = b.AddNamedSystem("motor_torques", Adder(2, 1))     # tau_m + (-tau_s)
@@ -254,7 +259,8 @@ def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: 
         b.ExportInput(c.GetInputPort("torque_reference"), "torque_reference")
     else:
         c = b.AddNamedSystem("impedance_controller", make_impedance_controller(
-            params.impedance_stiffness, params.impedance_inner_gains, **kw))
+            params.impedance_stiffness, params.impedance_inner_gains, feedforward=feedforward,
+            **kw))
         b.ExportInput(c.GetInputPort("equilibrium_angle"), "equilibrium_angle")
         b.Connect(q, c.GetInputPort("link_angle"))
     if controller != "open_loop":
