@@ -26,6 +26,14 @@ outputs: ``link_torque`` (tau_s, the torque the controller feeds back), ``link_t
 ``motor_angular_velocity``, ``link_angle``, ``link_angular_velocity``, ``in_contact``,
 ``stored_energy``, ``loss_power``.
 
+``link="multibody"`` (SEA only): the actuator without its link, to drive a joint of a
+MultibodyPlant (``diagrams.multibody``). The rigid link inertia and the surface contact are left
+out (the plant is the link); inputs ``link_angle`` [rad], ``link_angular_velocity`` [rad/s] (the
+joint's q, q'), then the controller input; outputs ``link_torque``, ``link_torque_rate``,
+``motor_torque``, ``motor_angle``, ``motor_angular_velocity``, ``link_torque_on_load`` (tau_s, the
+spring's torque on the link, +q; direct feedthrough from ``link_angle``), ``stored_energy`` and
+``loss_power`` (motor and spring only: the link's kinetic energy is the plant's).
+
 Everything the paper leaves out is in :data:`ASSUMPTIONS`.
 """
 
@@ -47,10 +55,11 @@ from drake_actuators.mechanical.rotary import (RotaryInertia, RotaryInertiaParam
                                                TorsionalSpringDamperParams)
 
 __all__ = ["SELParams", "build_sel", "ASSUMPTIONS", "CALANCA_SEL", "CALANCA_SEA", "CONFIGS",
-           "CONTROLLERS"]
+           "CONTROLLERS", "LINKS"]
 
 CONFIGS = ("sel", "sea")
 CONTROLLERS = ("force", "impedance", "open_loop")
+LINKS = ("internal", "multibody")
 
 _T = CALANCA_SEL_TABLE_I
 
@@ -167,7 +176,7 @@ CALANCA_SEA = CALANCA_SEL.replace(config="sea")
 
 
 def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: str = "sampled",
-              feedforward: bool = False) -> Diagram:
+              feedforward: bool = False, link: str = "internal") -> Diagram:
     """Build the SEL or SEA joint.
 
     Parameters
@@ -182,11 +191,25 @@ def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: 
     feedforward : bool
         Add the torque reference as a feedforward to the PD law (not the paper's eq. (10)); for
         ``controller="impedance"`` to its inner PD loop. Not allowed with ``"open_loop"``.
+    link : {"internal", "multibody"}
+        ``"internal"``: the link (and surface) is part of the diagram (the default, every port
+        above). ``"multibody"`` (``config="sea"`` only): no link inertia and no surface; the link
+        motion comes in through ``link_angle`` / ``link_angular_velocity`` and the spring torque
+        on the link goes out as ``link_torque_on_load``, for a MultibodyPlant joint
+        (``diagrams.multibody.connect_actuator_to_joint``).
     """
     if controller not in CONTROLLERS:
         raise ValueError(f"controller = {controller!r} is not allowed: must be one of {CONTROLLERS}")
     if form not in ("continuous", "sampled"):
         raise ValueError(f"form = {form!r} is not allowed: must be 'continuous' or 'sampled'")
+    if link not in LINKS:
+        raise ValueError(f"link = {link!r} is not allowed: must be one of {LINKS}")
+    if link == "multibody" and params.config != "sea":
+        raise ValueError(f"link = 'multibody' needs params.config = 'sea' (got "
+                         f"{params.config!r}): the SEL's elastic link has no rigid link to "
+                         "replace")
+    if link == "multibody":
+        return _build_sea_multibody(params, controller, form, feedforward)
     if feedforward and controller == "open_loop":
         raise ValueError("feedforward = True is not allowed with controller = 'open_loop': it "
                          "needs 'force' or 'impedance'")
@@ -284,4 +307,73 @@ def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: 
         b.ExportOutput(add.get_output_port(), name)
     d = b.Build()
     d.set_name(f"{params.config}_{controller}")
+    return d
+
+
+def _build_sea_multibody(params: SELParams, controller: str, form: str,
+                         feedforward: bool) -> Diagram:
+    """The SEA of :func:`build_sel` without its rigid link and surface (``link="multibody"``)."""
+    if feedforward and controller == "open_loop":
+        raise ValueError("feedforward = True is not allowed with controller = 'open_loop': it "
+                         "needs 'force' or 'impedance'")
+    b = DiagramBuilder()
+    motor = b.AddNamedSystem("motor", RotaryInertia(params.motor))
+    motor_sum = b.AddNamedSystem("motor_torques", Adder(2, 1))     # tau_m + (-tau_s)
+    b.Connect(motor_sum.get_output_port(), motor.GetInputPort("torque"))
+    q_in = b.AddNamedSystem("link_angle", PassThrough(1))
+    qd_in = b.AddNamedSystem("link_angular_velocity", PassThrough(1))
+    b.ExportInput(q_in.get_input_port(), "link_angle")
+    b.ExportInput(qd_in.get_input_port(), "link_angular_velocity")
+    q, qd = q_in.get_output_port(), qd_in.get_output_port()
+    k = params.stiffness
+    rate = b.AddNamedSystem("torque_rate", MatrixGain(np.array([[k, -k]])))
+    rate_mux = b.AddNamedSystem("rate_mux", Multiplexer([1, 1]))
+    b.Connect(rate_mux.get_output_port(), rate.get_input_port())
+    b.Connect(motor.GetOutputPort("angular_velocity"), rate_mux.get_input_port(0))
+    b.Connect(qd, rate_mux.get_input_port(1))
+    spring = b.AddNamedSystem("spring", TorsionalSpringDamper(params.sea_spring))
+    b.Connect(motor.GetOutputPort("angle"), spring.GetInputPort("angle_a"))
+    b.Connect(motor.GetOutputPort("angular_velocity"), spring.GetInputPort("angular_velocity_a"))
+    b.Connect(q, spring.GetInputPort("angle_b"))
+    b.Connect(qd, spring.GetInputPort("angular_velocity_b"))
+    tau_s = spring.GetOutputPort("torque_b")
+    neg = b.AddNamedSystem("reaction", MatrixGain(np.array([[-1.0]])))
+    b.Connect(tau_s, neg.get_input_port())
+    b.Connect(neg.get_output_port(), motor_sum.get_input_port(1))
+    cmd = b.AddNamedSystem("motor_torque", PassThrough(1))
+    b.Connect(cmd.get_output_port(), motor_sum.get_input_port(0))
+    kw = dict(form=form, period=params.control_period if form == "sampled" else None,
+              delay_steps=params.delay_steps if form == "sampled" else 0)
+    if controller == "open_loop":
+        b.ExportInput(cmd.get_input_port(), "motor_torque")
+    elif controller == "force":
+        c = b.AddNamedSystem("torque_controller",
+                             make_pd_force_controller(params.gains, feedforward=feedforward, **kw))
+        b.ExportInput(c.GetInputPort("torque_reference"), "torque_reference")
+    else:
+        c = b.AddNamedSystem("impedance_controller", make_impedance_controller(
+            params.impedance_stiffness, params.impedance_inner_gains, feedforward=feedforward,
+            **kw))
+        b.ExportInput(c.GetInputPort("equilibrium_angle"), "equilibrium_angle")
+        b.Connect(q, c.GetInputPort("link_angle"))
+    if controller != "open_loop":
+        b.Connect(tau_s, c.GetInputPort("torque_measured"))
+        b.Connect(rate.get_output_port(), c.GetInputPort("torque_rate_measured"))
+        b.Connect(c.GetOutputPort("motor_torque"), cmd.get_input_port())
+    b.ExportOutput(tau_s, "link_torque")
+    b.ExportOutput(rate.get_output_port(), "link_torque_rate")
+    b.ExportOutput(cmd.get_output_port(), "motor_torque")
+    b.ExportOutput(motor.GetOutputPort("angle"), "motor_angle")
+    b.ExportOutput(motor.GetOutputPort("angular_velocity"), "motor_angular_velocity")
+    b.ExportOutput(tau_s, "link_torque_on_load")
+    for name, ports in (("stored_energy", [motor.GetOutputPort("stored_energy"),
+                                           spring.GetOutputPort("stored_energy")]),
+                        ("loss_power", [motor.GetOutputPort("loss_power"),
+                                        spring.GetOutputPort("loss_power")])):
+        add = b.AddNamedSystem(name + "_sum", Adder(len(ports), 1))
+        for i, p in enumerate(ports):
+            b.Connect(p, add.get_input_port(i))
+        b.ExportOutput(add.get_output_port(), name)
+    d = b.Build()
+    d.set_name(f"sea_{controller}_actuator")
     return d

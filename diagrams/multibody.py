@@ -1,0 +1,303 @@
+"""Actuators on the joints of a MultibodyPlant (URDF / SDFormat robots).
+
+A MultibodyPlant joint is an inertia in the design card's causality: it takes torque in and puts
+angle and angular velocity out. An actuator diagram that drives a LeafSystem load through a torque
+output and angle / velocity inputs therefore drives a plant joint through the same ports::
+
+    actuator_1 --torque--> [gear r_1] --+                                  +--> [r_1 e_q1] --> angle_1
+    actuator_2 --torque--> [gear r_2] --+-> Mux -> [selector] -> plant --x--+--> [r_1 e_v1] --> velocity_1
+                                                    actuation or         |  ...
+                                                    generalized force    +--> [r_2 e_q2], [r_2 e_v2]
+
+* torque on the joint = ``gear_ratio`` x actuator torque/force, into the joint actuator's entry of
+  ``plant.get_actuation_input_port()``; a joint without a JointActuator gets it through its
+  velocity entry of ``plant.get_applied_generalized_force_input_port()`` instead;
+* actuator angle/position input = ``gear_ratio`` x q, velocity input = ``gear_ratio`` x v, taken
+  from ``plant.get_state_output_port()``.
+
+``gear_ratio`` is the constant moment arm when a linear actuator [m, N] drives a revolute joint
+[rad, N m] (position = r q, torque = r force: power-consistent). The helper owns the ports it uses:
+every actuated DOF of the plant that is not driven gets zero actuation. Several joints of one plant
+must therefore be connected in one call to :func:`add_joint_actuators`.
+
+Scalar conversion: MultibodyPlant (continuous, ``time_step=0``), Multiplexer and MatrixGain convert
+to AutoDiffXd and Expression, so the combined diagram clones (``analysis.simulate``) and linearizes
+(``analysis.linearize``) whenever the actuators do. :func:`build_sea_on_multibody` builds the SEA of
+Calanca et al., "Introducing Series Elastic Links for Affordable Torque-Controlled Robots", IEEE
+Robotics and Automation Letters (2019), DOI 10.1109/LRA.2018.2889719, on the one-joint model
+``models/sea_link.sdf`` (Table I's J_RLFS about a vertical axis).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import MatrixGain, Multiplexer
+
+__all__ = ["JointDrive", "JointActuation", "add_joint_actuators", "connect_actuator_to_joint",
+           "load_plant", "build_sea_on_multibody", "MODELS_DIR", "SEA_LINK_SDF"]
+
+MODELS_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "models")
+#: One revolute joint, link inertia J_RLFS = 10.6e-3 kg m^2 about a vertical axis (no gravity torque).
+SEA_LINK_SDF = os.path.join(MODELS_DIR, "sea_link.sdf")
+
+
+@dataclass(frozen=True)
+class JointDrive:
+    """How one actuator drives one joint (the value type of :func:`add_joint_actuators`).
+
+    Attributes
+    ----------
+    actuator : System
+        The actuator (LeafSystem or Diagram); added to the builder if it is not in it yet.
+    torque_output, angle_input, velocity_input : str
+        The actuator's port names: its torque [N m] (or force [N]) on the load, +q, and the
+        load's angle [rad] (position [m]) and angular velocity [rad/s] (velocity [m/s]).
+    gear_ratio : float
+        r: actuator motion = r x joint motion, joint torque = r x actuator torque/force
+        [1, or m/rad for a moment arm]; finite and non-zero.
+    """
+
+    actuator: object
+    torque_output: str = "link_torque_on_load"
+    angle_input: str = "link_angle"
+    velocity_input: str = "link_angular_velocity"
+    gear_ratio: float = 1.0
+
+
+@dataclass
+class JointActuation:
+    """What :func:`add_joint_actuators` built, per joint name.
+
+    Attributes
+    ----------
+    joints : dict[str, Joint]
+    angle_outputs, velocity_outputs : dict[str, OutputPort]
+        ``r q`` and ``r v`` of each joint (what the actuator sees), to export or log.
+    uses_actuation_port, uses_generalized_force_port : bool
+        Which plant inputs the helper connected.
+    """
+
+    joints: dict = field(default_factory=dict)
+    angle_outputs: dict = field(default_factory=dict)
+    velocity_outputs: dict = field(default_factory=dict)
+    uses_actuation_port: bool = False
+    uses_generalized_force_port: bool = False
+
+
+def _port(system, name, kind):
+    n = system.num_output_ports() if kind == "output" else system.num_input_ports()
+    get = system.get_output_port if kind == "output" else system.get_input_port
+    names = [get(i).get_name() for i in range(n)]
+    if name not in names:
+        raise ValueError(f"actuator {system.get_name()!r} has no {kind} port {name!r}; its "
+                         f"{kind} ports are {names}")
+    return get(names.index(name))
+
+
+def _find_joint(plant, name, model_instance):
+    names = [plant.get_joint(j).name() for j in plant.GetJointIndices()]
+    has = (plant.HasJointNamed(name) if model_instance is None
+           else plant.HasJointNamed(name, model_instance))
+    if not has:
+        where = "" if model_instance is None else \
+            f" in model instance {plant.GetModelInstanceName(model_instance)!r}"
+        raise ValueError(f"the plant has no joint named {name!r}{where}; available joints: "
+                         f"{names}")
+    try:
+        joint = (plant.GetJointByName(name) if model_instance is None
+                 else plant.GetJointByName(name, model_instance))
+    except RuntimeError as err:          # the same name in several model instances
+        raise ValueError(f"joint name {name!r} is ambiguous ({err}); pass model_instance")
+    if joint.num_positions() != 1 or joint.num_velocities() != 1:
+        raise ValueError(f"joint {name!r} ({joint.type_name()}) has {joint.num_positions()} "
+                         f"positions and {joint.num_velocities()} velocities; an actuator drives "
+                         "a 1-DOF joint (revolute or prismatic)")
+    return joint
+
+
+def _as_drive(spec):
+    if isinstance(spec, JointDrive):
+        return spec
+    if isinstance(spec, Mapping):
+        return JointDrive(**spec)
+    if isinstance(spec, (tuple, list)):
+        return JointDrive(*spec)
+    return JointDrive(spec)
+
+
+def add_joint_actuators(builder: DiagramBuilder, plant: MultibodyPlant,
+                        drives: Mapping[str, object], model_instance=None) -> JointActuation:
+    """Connect actuators to named 1-DOF joints of a finalized ``plant`` (already in ``builder``).
+
+    Parameters
+    ----------
+    builder : DiagramBuilder
+        The builder holding ``plant`` (the actuators are added if they are not in it).
+    plant : MultibodyPlant
+        Finalized. Its actuation input (and, if a driven joint has no JointActuator, its applied
+        generalized-force input) is connected here, zero for every DOF not driven.
+    drives : dict
+        ``{joint_name: JointDrive | actuator | (actuator, torque_output, angle_input,
+        velocity_input, gear_ratio) | dict of JointDrive fields}``.
+    model_instance : ModelInstanceIndex, optional
+        Look the joint names up in this model instance only.
+
+    Returns
+    -------
+    JointActuation
+
+    Raises
+    ------
+    ValueError
+        Unknown joint (the available joints are listed), a joint that is not 1-DOF, a joint given
+        twice (two actuators on one joint: add their torques first), an unknown actuator port (the
+        ports are listed), a port that is not of size 1, a bad gear ratio, a plant not finalized.
+    """
+    if not plant.is_finalized():
+        raise ValueError("the plant must be finalized (plant.Finalize()) before actuators are "
+                         "connected")
+    if not drives:
+        raise ValueError("drives is empty: give at least one {joint_name: actuator}")
+    in_builder = {id(s) for s in builder.GetSystems()}
+    if id(plant) not in in_builder:
+        raise ValueError("the plant is not in this builder (builder.AddSystem(plant) first)")
+    nq, nv = plant.num_positions(), plant.num_velocities()
+    nu = plant.num_actuated_dofs()
+    actuator_of = {plant.get_joint_actuator(a).joint().index(): plant.get_joint_actuator(a)
+                   for a in plant.GetJointActuatorIndices()}
+    out = JointActuation()
+    items = []
+    seen = set()
+    for name, spec in drives.items():
+        d = _as_drive(spec)
+        joint = _find_joint(plant, name, model_instance)
+        if joint.index() in seen:
+            raise ValueError(f"joint {name!r} is given twice")
+        seen.add(joint.index())
+        r = d.gear_ratio
+        if not (np.isscalar(r) and np.isfinite(r) and r != 0):
+            raise ValueError(f"gear_ratio of joint {name!r} = {r!r} is not allowed: must be "
+                             "finite and non-zero")
+        sys = d.actuator
+        tau = _port(sys, d.torque_output, "output")
+        q_in = _port(sys, d.angle_input, "input")
+        v_in = _port(sys, d.velocity_input, "input")
+        for p, what in ((tau, "output"), (q_in, "input"), (v_in, "input")):
+            if p.size() != 1:
+                raise ValueError(f"actuator {sys.get_name()!r} {what} port {p.get_name()!r} has "
+                                 f"size {p.size()}; joint {name!r} is 1-DOF, so it must have "
+                                 "size 1")
+        if id(sys) not in in_builder:
+            builder.AddSystem(sys)
+            in_builder.add(id(sys))
+        items.append((name, joint, d, tau, q_in, v_in))
+
+    n = len(items)
+    mux = builder.AddSystem(Multiplexer([1] * n))
+    mux.set_name("joint_torques_mux")
+    G_act = np.zeros((nu, n))
+    G_gen = np.zeros((nv, n))
+    state = plant.get_state_output_port()
+    for i, (name, joint, d, tau, q_in, v_in) in enumerate(items):
+        builder.Connect(tau, mux.get_input_port(i))
+        act = actuator_of.get(joint.index())
+        if act is not None:
+            G_act[act.input_start(), i] = d.gear_ratio
+        else:
+            G_gen[joint.velocity_start(), i] = d.gear_ratio
+        sel_q = np.zeros((1, nq + nv))
+        sel_q[0, joint.position_start()] = d.gear_ratio
+        sel_v = np.zeros((1, nq + nv))
+        sel_v[0, nq + joint.velocity_start()] = d.gear_ratio
+        gq = builder.AddSystem(MatrixGain(sel_q))
+        gq.set_name(f"{name}:angle")
+        gv = builder.AddSystem(MatrixGain(sel_v))
+        gv.set_name(f"{name}:velocity")
+        builder.Connect(state, gq.get_input_port())
+        builder.Connect(state, gv.get_input_port())
+        builder.Connect(gq.get_output_port(), q_in)
+        builder.Connect(gv.get_output_port(), v_in)
+        out.joints[name] = joint
+        out.angle_outputs[name] = gq.get_output_port()
+        out.velocity_outputs[name] = gv.get_output_port()
+    if nu:      # the plant has actuators: feed all of them (zero where no actuator drives one)
+        ga = builder.AddSystem(MatrixGain(G_act))
+        ga.set_name("joint_torques_to_actuation")
+        builder.Connect(mux.get_output_port(), ga.get_input_port())
+        builder.Connect(ga.get_output_port(), plant.get_actuation_input_port())
+        out.uses_actuation_port = True
+    if np.any(G_gen):
+        gg = builder.AddSystem(MatrixGain(G_gen))
+        gg.set_name("joint_torques_to_generalized_force")
+        builder.Connect(mux.get_output_port(), gg.get_input_port())
+        builder.Connect(gg.get_output_port(), plant.get_applied_generalized_force_input_port())
+        out.uses_generalized_force_port = True
+    return out
+
+
+def connect_actuator_to_joint(builder: DiagramBuilder, plant: MultibodyPlant, joint_name: str,
+                              actuator, torque_output: str = "link_torque_on_load",
+                              angle_input: str = "link_angle",
+                              velocity_input: str = "link_angular_velocity",
+                              model_instance=None, gear_ratio: float = 1.0) -> JointActuation:
+    """Connect one actuator to one joint: :func:`add_joint_actuators` with a single entry (for
+    several joints of one plant, call :func:`add_joint_actuators` once with all of them)."""
+    return add_joint_actuators(
+        builder, plant, {joint_name: JointDrive(actuator, torque_output, angle_input,
+                                                velocity_input, gear_ratio)},
+        model_instance=model_instance)
+
+
+def load_plant(builder: DiagramBuilder, model: str, gravity=None, name: str = "plant"):
+    """A continuous (``time_step=0``) MultibodyPlant from a URDF/SDFormat file, finalized and added
+    to ``builder`` (no SceneGraph: dynamics only). ``gravity`` [m/s^2] replaces the default
+    (0, 0, -9.81) if given. Returns ``(plant, model_instances)``."""
+    plant = MultibodyPlant(time_step=0.0)
+    instances = Parser(plant).AddModels(model)
+    if gravity is not None:
+        plant.mutable_gravity_field().set_gravity_vector(np.asarray(gravity, dtype=float))
+    plant.Finalize()
+    plant.set_name(name)
+    builder.AddSystem(plant)
+    return plant, instances
+
+
+def build_sea_on_multibody(params=None, controller: str = "force", form: str = "continuous",
+                           feedforward: bool = False, model: str = SEA_LINK_SDF,
+                           joint_name: str = "link_joint") -> Diagram:
+    """The SEA of ``diagrams.sel`` driving the joint of a MultibodyPlant instead of its
+    LeafSystem link (free link: no surface, no perturbation).
+
+    Exported ports: the controller input (``torque_reference``, ``equilibrium_angle`` or
+    ``motor_torque``); outputs ``link_torque``, ``link_torque_rate``, ``motor_torque``,
+    ``motor_angle``, ``motor_angular_velocity``, ``link_angle``, ``link_angular_velocity`` (the
+    joint's q and v from the plant), ``actuator_stored_energy``, ``actuator_loss_power`` (motor
+    and spring). Subsystems: ``sea`` (the actuator) and ``plant``.
+    """
+    from diagrams.sel import CALANCA_SEA, build_sel
+    params = CALANCA_SEA if params is None else params
+    b = DiagramBuilder()
+    plant, _ = load_plant(b, model)
+    sea = b.AddNamedSystem("sea", build_sel(params, controller, form, feedforward,
+                                            link="multibody"))
+    res = connect_actuator_to_joint(b, plant, joint_name, sea)
+    first = {"force": "torque_reference", "impedance": "equilibrium_angle",
+             "open_loop": "motor_torque"}[controller]
+    b.ExportInput(sea.GetInputPort(first), first)
+    for n in ("link_torque", "link_torque_rate", "motor_torque", "motor_angle",
+              "motor_angular_velocity"):
+        b.ExportOutput(sea.GetOutputPort(n), n)
+    b.ExportOutput(res.angle_outputs[joint_name], "link_angle")
+    b.ExportOutput(res.velocity_outputs[joint_name], "link_angular_velocity")
+    b.ExportOutput(sea.GetOutputPort("stored_energy"), "actuator_stored_energy")
+    b.ExportOutput(sea.GetOutputPort("loss_power"), "actuator_loss_power")
+    d = b.Build()
+    d.set_name(f"sea_{controller}_on_multibody")
+    return d

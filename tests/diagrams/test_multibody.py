@@ -1,0 +1,244 @@
+"""Actuators on MultibodyPlant joints (diagrams.multibody): the SEA of Calanca et al., "Introducing
+Series Elastic Links for Affordable Torque-Controlled Robots", IEEE Robotics and Automation Letters
+(2019), DOI 10.1109/LRA.2018.2889719, with its LeafSystem link vs the same actuator on the joint of
+``models/sea_link.sdf`` (J_RLFS = 10.6e-3 kg m^2, Table I); several joints, gear ratios, errors.
+
+Numbers these tests found: open-loop 3 Hz motor-torque sine and PD force control (continuous and
+sampled at 3 kHz) give link-angle trajectories equal to ~1e-14 rad (of 0.3-0.6 rad); the
+frequency responses torque_reference / motor_torque -> link_angle agree to ~1e-12 relative.
+"""
+
+import numpy as np
+import pytest
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import UniversalJoint, SpatialInertia, UnitInertia
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, PassThrough
+
+from analysis.linearize import linearize
+from analysis.simulate import simulate, vector_input_names, vector_output_names
+from diagrams.multibody import (SEA_LINK_SDF, JointDrive, add_joint_actuators,
+                                build_sea_on_multibody, connect_actuator_to_joint, load_plant)
+from diagrams.sel import ASSUMPTIONS, CALANCA_SEA, CALANCA_SEL, build_sel
+from drake_actuators.mechanical.rotary import TorsionalSpringDamper, TorsionalSpringDamperParams
+from drake_actuators.mechanical.spring_damper import SpringDamper, SpringDamperParams
+import os
+
+FAR = ASSUMPTIONS["free_surface_angle"]["value"]
+FIRST = {"force": "torque_reference", "impedance": "equilibrium_angle", "open_loop": "motor_torque"}
+TWO_LINK = os.path.join(os.path.dirname(SEA_LINK_SDF), "two_link_arm.urdf")
+
+
+def _leaf_inputs(controller, u):
+    return {FIRST[controller]: u, "surface_angle": FAR, "perturbation_torque": 0.0}
+
+
+# ------------------------------------------------------------------------------- the model
+
+def test_sea_link_model_has_table_i_inertia_and_no_gravity_torque():
+    b = DiagramBuilder()
+    plant, _ = load_plant(b, SEA_LINK_SDF)
+    assert plant.num_positions() == 1 and plant.num_actuators() == 1
+    assert plant.time_step() == 0.0
+    ctx = plant.CreateDefaultContext()
+    for q in (0.0, 0.7, -2.0):
+        plant.SetPositions(ctx, [q])
+        np.testing.assert_allclose(plant.CalcMassMatrix(ctx), [[10.6e-3]], rtol=1e-12)
+        np.testing.assert_allclose(plant.CalcGravityGeneralizedForces(ctx), [0.0], atol=1e-15)
+    np.testing.assert_allclose(CALANCA_SEA.sea_link.inertia, 10.6e-3, rtol=1e-15)
+
+
+def test_multibody_link_option_ports_and_errors():
+    d = build_sel(CALANCA_SEA, "force", "continuous", link="multibody")
+    assert vector_input_names(d) == ["link_angle", "link_angular_velocity", "torque_reference"]
+    assert vector_output_names(d) == ["link_torque", "link_torque_rate", "motor_torque",
+                                      "motor_angle", "motor_angular_velocity",
+                                      "link_torque_on_load", "stored_energy", "loss_power"]
+    ctx = d.CreateDefaultContext()
+    assert ctx.num_continuous_states() == 3       # motor 2 + PID integral
+    # the spring's torque on the link: k (theta - q), +q
+    ctx.SetContinuousState([0.1, 0.0, 0.0])
+    d.GetInputPort("link_angle").FixValue(ctx, [0.04])
+    d.GetInputPort("link_angular_velocity").FixValue(ctx, [0.0])
+    d.GetInputPort("torque_reference").FixValue(ctx, [0.0])
+    np.testing.assert_allclose(d.GetOutputPort("link_torque_on_load").Eval(ctx), [78.0 * 0.06],
+                               rtol=1e-14)
+    with pytest.raises(ValueError, match=r"link = 'multibody' needs params.config = 'sea'"):
+        build_sel(CALANCA_SEL, link="multibody")
+    with pytest.raises(ValueError, match=r"link = 'plant'.*'internal', 'multibody'"):
+        build_sel(CALANCA_SEA, link="plant")
+    with pytest.raises(ValueError, match=r"feedforward.*open_loop"):
+        build_sel(CALANCA_SEA, "open_loop", link="multibody", feedforward=True)
+
+
+# ------------------------------------------------------------------------------- equality
+
+def _sine(t):
+    return 0.5 * np.sin(2 * np.pi * 3.0 * t)
+
+
+@pytest.mark.parametrize("controller,form", [("open_loop", "continuous"), ("force", "continuous"),
+                                             ("force", "sampled"), ("impedance", "continuous")])
+def test_leaf_link_and_multibody_joint_simulate_the_same(controller, form):
+    leaf = build_sel(CALANCA_SEA, controller, form)
+    mb = build_sea_on_multibody(CALANCA_SEA, controller, form)
+    u = (lambda t: 0.3 * np.sin(2 * np.pi * 2.0 * t)) if controller == "impedance" else _sine
+    kw = dict(log=["link_angle", "link_torque", "motor_angle"], log_period=1e-3,
+              integrator="runge_kutta5", accuracy=1e-10, max_step=1e-3)
+    r1 = simulate(leaf, 0.4, inputs=_leaf_inputs(controller, u), **kw)
+    r2 = simulate(mb, 0.4, inputs={FIRST[controller]: u}, **kw)
+    np.testing.assert_array_equal(r1.time, r2.time)
+    assert np.max(np.abs(r1["link_angle"])) > 0.05          # the link really moves
+    for n in ("link_angle", "motor_angle"):
+        np.testing.assert_allclose(r2[n], r1[n], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(r2["link_torque"], r1["link_torque"], rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("controller", ["open_loop", "force", "impedance"])
+def test_leaf_link_and_multibody_joint_linearize_the_same(controller):
+    leaf = build_sel(CALANCA_SEA, controller, "continuous")
+    mb = build_sea_on_multibody(CALANCA_SEA, controller, "continuous")
+    outs = ["link_angle", "link_torque"]
+    s1 = linearize(leaf, FIRST[controller], outs, at={"inputs": {"surface_angle": FAR}})
+    s2 = linearize(mb, FIRST[controller], outs)
+    w = 2 * np.pi * np.array([0.1, 1.0, 5.0, 20.0, 100.0])
+    g1 = np.array([s1(1j * x) for x in w])
+    g2 = np.array([s2(1j * x) for x in w])
+    np.testing.assert_allclose(g2, g1, rtol=1e-8)
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(s2.A)),
+                               np.sort_complex(np.linalg.eigvals(s1.A)), rtol=1e-8, atol=1e-8)
+    # the open-loop SEA: poles 0, 0 (free link) and +-j sqrt(k (1/J_m + 1/J_L)) (d_m small)
+    if controller == "open_loop":
+        J_m, J_l, k = CALANCA_SEA.motor.inertia, 10.6e-3, 78.0
+        wn = np.sqrt(k * (1 / J_m + 1 / J_l))
+        assert abs(np.max(np.abs(np.linalg.eigvals(s2.A).imag)) / wn - 1) < 1e-3
+
+
+def test_plant_and_combined_diagram_convert_to_autodiff_and_symbolic():
+    mb = build_sea_on_multibody(CALANCA_SEA, "force", "continuous")
+    ad = mb.ToAutoDiffXd()
+    assert ad.num_input_ports() == mb.num_input_ports()
+    assert mb.ToSymbolic() is not None
+    b = DiagramBuilder()
+    plant, _ = load_plant(b, SEA_LINK_SDF)
+    assert plant.ToAutoDiffXd() is not None
+
+
+# ------------------------------------------------------------------------------- several joints
+
+def _two_link_with_springs(k=(30.0, 4000.0), r=(1.0, 0.05), elbow_linear=True):
+    """Torsional spring (ground -> shoulder, gear r1) and a translational spring on a moment arm
+    r2 (ground -> elbow): joint stiffness diag(r1^2 k1, r2^2 k2)."""
+    b = DiagramBuilder()
+    plant, _ = load_plant(b, TWO_LINK, gravity=[0, 0, 0])
+    s1 = b.AddNamedSystem("shoulder_spring",
+                          TorsionalSpringDamper(TorsionalSpringDamperParams(stiffness=k[0])))
+    zero = b.AddNamedSystem("ground", ConstantVectorSource([0.0]))
+    for p in ("angle_a", "angular_velocity_a"):
+        b.Connect(zero.get_output_port(), s1.GetInputPort(p))
+    drives = {"shoulder": JointDrive(s1, "torque_b", "angle_b", "angular_velocity_b", r[0])}
+    if elbow_linear:
+        s2 = b.AddNamedSystem("elbow_spring", SpringDamper(SpringDamperParams(stiffness=k[1])))
+        for p in ("position_a", "velocity_a"):
+            b.Connect(zero.get_output_port(), s2.GetInputPort(p))
+        drives["elbow"] = (s2, "force_b", "position_b", "velocity_b", r[1])
+    res = add_joint_actuators(b, plant, drives)
+    b.ExportOutput(res.angle_outputs["shoulder"], "shoulder_angle")
+    if elbow_linear:
+        b.ExportOutput(res.angle_outputs["elbow"], "elbow_position")
+    b.ExportOutput(plant.get_state_output_port(), "state")
+    return b.Build(), plant, res
+
+
+def test_two_joints_gear_ratios_and_generalized_force_fallback():
+    k, r = (30.0, 4000.0), (1.0, 0.05)
+    d, plant, res = _two_link_with_springs(k, r)
+    assert res.uses_actuation_port and res.uses_generalized_force_port   # elbow has no actuator
+    sys = linearize(d, None, "state")
+    M = plant.CalcMassMatrix(plant.CreateDefaultContext())
+    K = np.diag([r[0] ** 2 * k[0], r[1] ** 2 * k[1]])
+    w2 = np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real)
+    lam = np.linalg.eigvals(sys.A)
+    np.testing.assert_allclose(np.sort(lam.imag[lam.imag > 0]), np.sqrt(w2), rtol=1e-10)
+    np.testing.assert_allclose(lam.real, 0.0, atol=1e-10)
+    # position mapping: the elbow spring sees r2 q2
+    res_sim = simulate(d, 0.5, initial_state={"plant": [0.0, 0.2, 0.0, 0.0]},
+                       log=["elbow_position", "state"], integrator="runge_kutta5", accuracy=1e-10)
+    np.testing.assert_allclose(res_sim["elbow_position"], r[1] * res_sim["state"][:, 1],
+                               rtol=1e-14, atol=1e-15)
+    assert np.max(np.abs(res_sim["state"][:, 0])) > 1e-3     # the coupled shoulder moves too
+
+
+# ------------------------------------------------------------------------------- errors
+
+def _one_joint_builder():
+    b = DiagramBuilder()
+    plant, _ = load_plant(b, SEA_LINK_SDF)
+    sea = b.AddNamedSystem("sea", build_sel(CALANCA_SEA, "force", "continuous",
+                                            link="multibody"))
+    return b, plant, sea
+
+
+def test_error_unknown_joint_lists_available():
+    b, plant, sea = _one_joint_builder()
+    with pytest.raises(ValueError, match=r"no joint named 'elbow'.*available joints: "
+                                         r"\['link_joint'\]"):
+        connect_actuator_to_joint(b, plant, "elbow", sea)
+
+
+def test_error_unknown_port_lists_ports():
+    b, plant, sea = _one_joint_builder()
+    with pytest.raises(ValueError, match=r"no output port 'torque'.*'link_torque_on_load'"):
+        connect_actuator_to_joint(b, plant, "link_joint", sea, torque_output="torque")
+    with pytest.raises(ValueError, match=r"no input port 'angle'.*'link_angle'"):
+        connect_actuator_to_joint(b, plant, "link_joint", sea, angle_input="angle")
+
+
+def test_error_mismatched_port_size():
+    b = DiagramBuilder()
+    plant, _ = load_plant(b, SEA_LINK_SDF)
+    wide = b.AddNamedSystem("wide", PassThrough(2))
+    with pytest.raises(ValueError, match=r"output port 'y' has size 2.*'link_joint' is 1-DOF.*size 1"):
+        connect_actuator_to_joint(b, plant, "link_joint", wide, torque_output="y",
+                                  angle_input="u", velocity_input="u")
+
+
+def test_error_joint_not_one_dof_and_bad_gear():
+    plant = MultibodyPlant(0.0)
+    body = plant.AddRigidBody("ball", SpatialInertia(1.0, np.zeros(3), UnitInertia(1, 1, 1)))
+    plant.AddJoint(UniversalJoint("wrist", plant.world_frame(), body.body_frame()))
+    plant.Finalize()
+    b = DiagramBuilder()
+    b.AddSystem(plant)
+    sea = b.AddNamedSystem("sea", build_sel(CALANCA_SEA, "force", "continuous",
+                                            link="multibody"))
+    with pytest.raises(ValueError, match=r"joint 'wrist'.*2 positions.*1-DOF"):
+        connect_actuator_to_joint(b, plant, "wrist", sea)
+    b2, plant2, sea2 = _one_joint_builder()
+    with pytest.raises(ValueError, match=r"gear_ratio.*= 0.*non-zero"):
+        connect_actuator_to_joint(b2, plant2, "link_joint", sea2, gear_ratio=0.0)
+
+
+def test_joint_without_actuator_equals_joint_with_actuator():
+    """The same SEA through the generalized-force input (an SDFormat joint with effort 0 has no
+    JointActuator) gives the same response as through the actuation input."""
+    sdf = open(SEA_LINK_SDF).read().replace("<effort>-1</effort>", "<effort>0</effort>")
+    b = DiagramBuilder()
+    plant = MultibodyPlant(0.0)
+    Parser(plant).AddModelsFromString(sdf, "sdf")
+    plant.Finalize()
+    assert plant.num_actuators() == 0
+    b.AddNamedSystem("plant", plant)
+    sea = b.AddNamedSystem("sea", build_sel(CALANCA_SEA, "open_loop", "continuous",
+                                            link="multibody"))
+    res = connect_actuator_to_joint(b, plant, "link_joint", sea)
+    assert res.uses_generalized_force_port and not res.uses_actuation_port
+    b.ExportInput(sea.GetInputPort("motor_torque"), "motor_torque")
+    b.ExportOutput(res.angle_outputs["link_joint"], "link_angle")
+    d = b.Build()
+    kw = dict(inputs={"motor_torque": _sine}, log=["link_angle"], log_period=1e-3,
+              integrator="runge_kutta5", accuracy=1e-10, max_step=1e-3)
+    r1 = simulate(build_sea_on_multibody(CALANCA_SEA, "open_loop"), 0.3, **kw)
+    r2 = simulate(d, 0.3, **kw)
+    np.testing.assert_allclose(r2["link_angle"], r1["link_angle"], rtol=0, atol=1e-10)
