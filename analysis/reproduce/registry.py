@@ -128,7 +128,8 @@ def register(claim: Claim) -> Claim:
 
 
 def claims_for(paper: str = "all") -> list[Claim]:
-    from analysis.reproduce import calanca_sel, leal_junior_2016  # noqa: F401  (register claims)
+    from analysis.reproduce import leal_junior_2016  # noqa: F401  (registers its claims first)
+    from analysis.reproduce import calanca_sel  # noqa: F401
     if paper != "all" and paper not in PAPERS:
         raise ValueError(f"unknown paper {paper!r}: choose 'all' or one of {sorted(PAPERS)}")
     return [c for c in REGISTRY if paper == "all" or c.paper == paper]

@@ -107,7 +107,7 @@ def write_markdown(rows, path, extra=None, elapsed=None, interrupted=False):
         lines += ["", "### Explanations and methods", ""]
         for r in (r for r in rows if r.claim.paper == key):
             c = r.claim
-            text = r.error or (r.outcome.explanation if r.outcome and r.verdict != "reproduced" else "")
+            text = r.error or (r.outcome.explanation if r.outcome else "")
             lines.append(f"- **{c.id}** ({r.verdict}; computed as: {c.how or '-'})"
                          + (f": {text}" if text else ""))
         lines.append("")
