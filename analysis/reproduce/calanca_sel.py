@@ -40,6 +40,7 @@ PROTOCOL = dict(
     exp3_frequencies=(1.5, 2.7, 4.1),  # Hz
     exp3_t_final=2.0,         # s
     grid_P=(0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0),
+    grid_T=(1.0 / 1000.0, 1.0 / 3000.0, 1.0 / 10000.0),
     grid_h=tuple(np.logspace(0, 6, 13)),
 )
 
@@ -108,7 +109,7 @@ class Workspace:
     @functools.lru_cache(maxsize=None)
     def grid(self):
         a = sel_mod.ASSUMPTIONS
-        return stability_grid(np.array(PROTOCOL["grid_P"]), np.array([a["control_period"]["value"]]),
+        return stability_grid(np.array(PROTOCOL["grid_P"]), np.array(PROTOCOL["grid_T"]),
                               np.array(PROTOCOL["grid_h"]), T1["J_m"] + T1["J_DT"],
                               a["motor_viscous_damping"]["value"], k=None, delay_steps=1)
 
@@ -262,7 +263,8 @@ def _agreement(ws):
     ag = g["agreement"]
     v = float(ag["electromagnetic"])
     return Outcome(value=v, explained=True, explanation=(
-        f"on P x h = {len(PROTOCOL['grid_P'])} x {len(PROTOCOL['grid_h'])} points (T = 1/3000 s, "
+        f"on P x T x h = {len(PROTOCOL['grid_P'])} x {len(PROTOCOL['grid_T'])} x "
+        f"{len(PROTOCOL['grid_h'])} points (T = 1, 0.33, 0.1 ms, "
         f"one-sample delay, rigid robot), eq. (18) agrees with the exact sampled-data eigenvalues at "
         f"{100 * v:.1f} % of points (printed eq. (17): {100 * ag['forward_euler_paper']:.1f} %, "
         f"Whitney's (14): {100 * ag['whitney']:.1f} %). (18) is the forward-Euler stability region of "
@@ -271,7 +273,7 @@ def _agreement(ws):
         details={k: float(x) for k, x in ag.items()})
 
 
-_reg("appendix_eq18_agreement", "Appendix, eqs. (17)-(18)", "fraction of (P, h) where (18) = exact",
+_reg("appendix_eq18_agreement", "Appendix, eqs. (17)-(18)", "fraction of (P, T, h) where (18) = exact",
      1.0, "-", _agreement, tolerance=0.02, how="analysis.stability.stability_grid")
 
 
@@ -350,15 +352,17 @@ def write_figures_and_tables(ws, out_dir):
     fig = Figure(figsize=(6, 4))
     ax = fig.add_subplot(1, 1, 1)
     P, h = np.array(PROTOCOL["grid_P"]), np.array(PROTOCOL["grid_h"])
-    ex = g["exact"][:, 0, :]
-    em = g["electromagnetic"][:, 0, :]
+    it = int(np.argmin(np.abs(np.array(PROTOCOL["grid_T"]) - 1.0 / 3000.0)))
+    ex = g["exact"][:, it, :]
+    em = g["electromagnetic"][:, it, :]
     for i, p in enumerate(P):
         ax.scatter(h, np.full(h.size, p), c=["tab:green" if s else "tab:red" for s in ex[i]],
                    marker="o", s=40)
         ax.scatter(h, np.full(h.size, p), c=["k" if s else "none" for s in em[i]], marker=".", s=8)
     ax.set(xscale="log", yscale="log", xlabel="environment stiffness h [N m/rad]",
            ylabel="proportional gain P [-]",
-           title="Appendix: exact stable (green) / unstable (red); eq. (18) stable (black dot)")
+           title="Appendix, T = 1/3000 s: exact stable (green) / unstable (red);\n"
+                 "eq. (18) stable (black dot)")
     ax.grid(alpha=0.3)
     save(fig, "calanca_appendix_stability.png")
     return dict(intro=("Experiment protocols (the paper gives them qualitatively) are in "
