@@ -20,11 +20,14 @@ sub-assembly reflected through ``n p / 2 pi``); C_T of eq. (4) likewise. The mea
 Exported ports
 --------------
 inputs: ``force_reference`` [N] (closed loop) or ``voltage`` [V] (``controller="open_loop"``,
-the plant G(s) the PID is tuned on); ``load_velocity`` [m/s] when ``load_mode="imposed"``.
+the plant G(s) the PID is tuned on); ``load_velocity`` [m/s] when ``load_mode="imposed"``;
+``load_position`` [m], ``load_velocity`` [m/s] when ``load_mode="external"``.
 outputs: ``force`` [N], ``voltage`` [V], ``motor_angle`` [rad], ``motor_angular_velocity``
 [rad/s], ``motor_current`` [A], ``nut_position`` [m], ``nut_velocity`` [m/s], ``arm_position``
 [m], ``arm_velocity`` [m/s], ``spring_deflection`` [m], ``electrical_power`` [W],
-``stored_energy`` [J] (motor + spring + arm), ``loss_power`` [W] (all dissipation).
+``stored_energy`` [J] (motor + spring + arm), ``loss_power`` [W] (all dissipation); with
+``load_mode="external"`` also ``load_force`` [N] (last: the spring's force on the outside load,
++x, equal to ``force``), and ``arm_position``/``arm_velocity`` repeat the load inputs.
 
 Interpretations of Table 1 (all in :data:`ASSUMPTIONS`, the one place for them):
 
@@ -53,7 +56,7 @@ from drake_actuators.mechanical.mass import MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
 from drake_actuators.mechanical.transmission import RotaryToLinearParams, RotaryToLinearTransmission
 from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_controller,
-                                 add_spring_and_load)
+                                 add_spring_and_load, export_load_force, export_load_inputs)
 
 __all__ = ["ESEAParams", "build_esea", "add_motor_ball_screw", "LEAL_JUNIOR_2016_ESEA",
            "LEAL_JUNIOR_2016_ESEA_SEC4", "LEAL_JUNIOR_2016_ESEA_GAINS", "ASSUMPTIONS"]
@@ -77,7 +80,7 @@ class ESEAParams:
     gains : PidGains
         Force PID (V per N).
     load_mode : str
-        Default load side: ``"interface"``, ``"fixed"`` or ``"imposed"`` (see
+        Default load side: ``"interface"``, ``"fixed"``, ``"imposed"`` or ``"external"`` (see
         :mod:`diagrams.sea_common`).
     supply_voltage : float
         [V] > 0: the drive saturates the armature voltage at +-supply_voltage in the sampled form.
@@ -177,7 +180,7 @@ def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "co
         ``sampled``: zero-order hold at ``sample_period``, discretized PID, optional delay, voltage
         saturated at +-supply_voltage (for time simulation); ``open_loop``: no controller, the
         exported input is the armature ``voltage`` (the plant the PID is tuned on).
-    load_mode : {"interface", "fixed", "imposed"}, optional
+    load_mode : {"interface", "fixed", "imposed", "external"}, optional
         Overrides ``params.load_mode``.
     sample_period : float, optional
         [s], default ``ASSUMPTIONS["sample_period_s"]``.
@@ -200,8 +203,7 @@ def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "co
     volt = add_force_controller(b, params.gains, controller, spring.GetOutputPort("force_b"),
                                 motor.GetInputPort("voltage"), params.supply_voltage, period,
                                 delay_steps)
-    if mode == "imposed":
-        b.ExportInput(load["load_velocity_input"], "load_velocity")
+    export_load_inputs(b, load)
 
     b.ExportOutput(spring.GetOutputPort("force_b"), "force")
     b.ExportOutput(volt.get_output_port(), "voltage")
@@ -222,6 +224,7 @@ def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "co
         losses.append(load["arm"].GetOutputPort("loss_power"))
     _export_sum(b, stores, "stored_energy")
     _export_sum(b, losses, "loss_power")
+    export_load_force(b, load)
     d = b.Build()
     d.set_name("esea")
     return d

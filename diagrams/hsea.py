@@ -21,11 +21,13 @@ orifice flows from the supply and to the tank, two chambers with bulk modulus an
 Exported ports
 --------------
 inputs: ``force_reference`` [N] (or ``voltage`` [V] with ``controller="open_loop"``);
-``load_velocity`` [m/s] when ``load_mode="imposed"``.
+``load_velocity`` [m/s] when ``load_mode="imposed"``;
+``load_position`` [m], ``load_velocity`` [m/s] when ``load_mode="external"``.
 outputs: ``force`` [N], ``voltage`` [V], ``spool_position`` [-], ``pressure_a``, ``pressure_b`` [Pa],
 ``volume_flow_a`` [m^3/s], ``piston_position`` [m], ``piston_velocity`` [m/s], ``arm_position``,
 ``arm_velocity``, ``spring_deflection``, ``hydraulic_power`` [W] (the valve's load power
-p_a Q_a + p_b Q_b delivered into the chambers), ``stored_energy`` [J], ``loss_power`` [W].
+p_a Q_a + p_b Q_b delivered into the chambers), ``stored_energy`` [J], ``loss_power`` [W]; with
+``load_mode="external"`` also ``load_force`` [N] (last: the spring's force on the load, +x).
 
 Everything the paper leaves out or states ambiguously is in :data:`ASSUMPTIONS`.
 """
@@ -52,7 +54,7 @@ from drake_actuators.mechanical.mass import Mass, MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
 from diagrams.esea import _export_sum
 from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_controller,
-                                 add_spring_and_load)
+                                 add_spring_and_load, export_load_force, export_load_inputs)
 
 __all__ = ["HSEAParams", "build_hsea", "add_valve_cylinder", "LEAL_JUNIOR_2016_HSEA",
            "LEAL_JUNIOR_2016_HSEA_SEC4", "LEAL_JUNIOR_2016_HSEA_GAINS", "ASSUMPTIONS",
@@ -144,7 +146,7 @@ class HSEAParams:
     gains : PidGains
         Force PID (V per N).
     load_mode : str
-        ``"interface"``, ``"fixed"`` or ``"imposed"``.
+        ``"interface"``, ``"fixed"``, ``"imposed"`` or ``"external"``.
     """
 
     valve: ServoValveParams
@@ -253,8 +255,7 @@ def build_hsea(params: HSEAParams = LEAL_JUNIOR_2016_HSEA, controller: str = "co
     volt = add_force_controller(b, params.gains, controller, spring.GetOutputPort("force_b"),
                                 h["valve"].GetInputPort("voltage"),
                                 ASSUMPTIONS["valve_command_range_v"]["value"], period, delay_steps)
-    if mode == "imposed":
-        b.ExportInput(load["load_velocity_input"], "load_velocity")
+    export_load_inputs(b, load)
 
     c, v = h["cylinder"], h["valve"]
     pw = b.AddNamedSystem("hydraulic_power", _HydraulicPower())
@@ -284,6 +285,7 @@ def build_hsea(params: HSEAParams = LEAL_JUNIOR_2016_HSEA, controller: str = "co
         losses.append(load["arm"].GetOutputPort("loss_power"))
     _export_sum(b, stores, "stored_energy")
     _export_sum(b, losses, "loss_power")
+    export_load_force(b, load)
     d = b.Build()
     d.set_name("hsea")
     return d

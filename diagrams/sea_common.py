@@ -11,7 +11,13 @@ Analysis and Comparison", 2016, DOI 10.5772/63573):
     Section 4 where "the load stiffness and viscous damping ... is not considered";
 ``"imposed"``
     the output moved by an imposed load velocity (exported input ``load_velocity`` [m/s],
-    integrated to the position): Robinson's output-impedance test, Fig. 24.
+    integrated to the position): Robinson's output-impedance test, Fig. 24;
+``"external"``
+    no load in the diagram: the load-side motion comes in through the exported inputs
+    ``load_position`` [m] and ``load_velocity`` [m/s] and the spring's force on the load goes out
+    as ``load_force`` [N] (``force_b``, +x), so an outside system -- a LeafSystem
+    :class:`~drake_actuators.mechanical.mass.Mass`, or a MultibodyPlant joint through a moment
+    arm (``diagrams.multibody``) -- closes the loop (force in, position and velocity out).
 
 The spring is a :class:`~drake_actuators.mechanical.spring_damper.SpringDamper` with flange a on
 the drive (ball nut or piston) and flange b on the load side; the measured actuator force is the
@@ -29,9 +35,10 @@ from drake_actuators.control.pid import PidGains, make_pid_diagram
 from drake_actuators.mechanical.mass import Mass, MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamper, SpringDamperParams
 
-__all__ = ["LOAD_MODES", "CONTROLLER_FORMS", "add_spring_and_load", "add_force_controller"]
+__all__ = ["LOAD_MODES", "CONTROLLER_FORMS", "add_spring_and_load", "export_load_inputs",
+           "export_load_force", "add_force_controller"]
 
-LOAD_MODES = ("interface", "fixed", "imposed")
+LOAD_MODES = ("interface", "fixed", "imposed", "external")
 CONTROLLER_FORMS = ("continuous", "sampled", "open_loop")
 
 
@@ -44,7 +51,7 @@ def add_spring_and_load(builder: DiagramBuilder, spring: SpringDamperParams,
     builder : DiagramBuilder
     spring : SpringDamperParams
         The series elastic element.
-    load_mode : {"interface", "fixed", "imposed"}
+    load_mode : {"interface", "fixed", "imposed", "external"}
         See the module docstring.
     arm : MassParams, optional
         Required for ``"interface"``: the movable arm with the load interface.
@@ -56,8 +63,9 @@ def add_spring_and_load(builder: DiagramBuilder, spring: SpringDamperParams,
     dict
         ``spring`` (the SpringDamper, whose ``position_a``/``velocity_a`` inputs the caller
         connects to the drive), ``arm`` (the Mass or None), ``load_position`` and ``load_velocity``
-        (output ports of the load-side motion) and, for ``"imposed"``, ``load_velocity_input``
-        (the input port to export).
+        (output ports of the load-side motion), for ``"imposed"`` and ``"external"``
+        ``load_velocity_input`` and for ``"external"`` also ``load_position_input`` (the input
+        ports to export: see :func:`export_load_ports`).
     """
     if load_mode not in LOAD_MODES:
         raise ValueError(f"load_mode = {load_mode!r} is not allowed: must be one of {LOAD_MODES}")
@@ -73,6 +81,12 @@ def add_spring_and_load(builder: DiagramBuilder, spring: SpringDamperParams,
     elif load_mode == "fixed":
         ground = builder.AddNamedSystem(prefix + "ground", ConstantVectorSource(np.zeros(1)))
         xb = vb = ground.get_output_port()
+    elif load_mode == "external":
+        x_in = builder.AddNamedSystem(prefix + "load_position", PassThrough(1))
+        v_in = builder.AddNamedSystem(prefix + "load_velocity", PassThrough(1))
+        xb, vb = x_in.get_output_port(), v_in.get_output_port()
+        out["load_position_input"] = x_in.get_input_port()
+        out["load_velocity_input"] = v_in.get_input_port()
     else:
         v_in = builder.AddNamedSystem(prefix + "load_velocity", PassThrough(1))
         integ = builder.AddNamedSystem(prefix + "load_position", Integrator(1))
@@ -83,6 +97,24 @@ def add_spring_and_load(builder: DiagramBuilder, spring: SpringDamperParams,
     builder.Connect(vb, s.GetInputPort("velocity_b"))
     out["load_position"], out["load_velocity"] = xb, vb
     return out
+
+
+def export_load_inputs(builder: DiagramBuilder, load: dict):
+    """Export the load-side inputs of :func:`add_spring_and_load`'s result ``load``:
+    ``load_velocity`` (``"imposed"``), or ``load_position`` then ``load_velocity``
+    (``"external"``); nothing for the other modes."""
+    if "load_position_input" in load:
+        builder.ExportInput(load["load_position_input"], "load_position")
+    if "load_velocity_input" in load:
+        builder.ExportInput(load["load_velocity_input"], "load_velocity")
+
+
+def export_load_force(builder: DiagramBuilder, load: dict):
+    """Export ``load_force`` [N] = the spring's ``force_b`` (on the load, +x) when the load is
+    external; nothing for the other modes. Call it after the builder's other outputs so their
+    indices do not move."""
+    if "load_position_input" in load:
+        builder.ExportOutput(load["spring"].GetOutputPort("force_b"), "load_force")
 
 
 def add_force_controller(builder: DiagramBuilder, gains: PidGains, controller: str,

@@ -242,3 +242,122 @@ def test_joint_without_actuator_equals_joint_with_actuator():
     r1 = simulate(build_sea_on_multibody(CALANCA_SEA, "open_loop"), 0.3, **kw)
     r2 = simulate(d, 0.3, **kw)
     np.testing.assert_allclose(r2["link_angle"], r1["link_angle"], rtol=0, atol=1e-10)
+
+
+# ------------------------------------------------------------------------------- ESEA, Acrobot
+
+from pydrake.common import FindResourceOrThrow  # noqa: E402
+
+from analysis.linearize import find_equilibrium  # noqa: E402
+from diagrams.esea import LEAL_JUNIOR_2016_ESEA, build_esea  # noqa: E402
+from drake_actuators.mechanical.mass import Mass  # noqa: E402
+
+ACROBOT = FindResourceOrThrow("drake/examples/acrobot/Acrobot.urdf")
+ESEA_EXTERNAL = LEAL_JUNIOR_2016_ESEA.replace(arm=None, load_mode="external")
+ELBOW_ARM = 0.05        # [m/rad] moment arm of the ESEA on the Acrobot elbow
+
+
+def _esea_external_on_mass():
+    """The ESEA in load mode "external" closed by the Section 2 arm as a LeafSystem Mass."""
+    b = DiagramBuilder()
+    esea = b.AddNamedSystem("esea", build_esea(ESEA_EXTERNAL, "continuous"))
+    arm = b.AddNamedSystem("arm", Mass(LEAL_JUNIOR_2016_ESEA.arm))
+    b.Connect(esea.GetOutputPort("load_force"), arm.GetInputPort("force"))
+    b.Connect(arm.GetOutputPort("position"), esea.GetInputPort("load_position"))
+    b.Connect(arm.GetOutputPort("velocity"), esea.GetInputPort("load_velocity"))
+    b.ExportInput(esea.GetInputPort("force_reference"), "force_reference")
+    for n in ("force", "motor_angle", "nut_position", "arm_position", "arm_velocity"):
+        b.ExportOutput(esea.GetOutputPort(n), n)
+    return b.Build()
+
+
+def test_esea_external_mode_ports():
+    d = build_esea(ESEA_EXTERNAL, "continuous")
+    assert vector_input_names(d) == ["force_reference", "load_position", "load_velocity"]
+    names = vector_output_names(d)
+    assert names[-1] == "load_force" and names[:-1] == vector_output_names(build_esea())
+    ctx = d.CreateDefaultContext()
+    d.GetInputPort("force_reference").FixValue(ctx, [0.0])
+    d.GetInputPort("load_position").FixValue(ctx, [-1e-3])
+    d.GetInputPort("load_velocity").FixValue(ctx, [0.01])
+    k, c = ESEA_EXTERNAL.spring.stiffness, ESEA_EXTERNAL.spring.damping
+    # nut at 0: the spring pushes the load by k (0 - x_b) + c (0 - v_b), +x
+    np.testing.assert_allclose(d.GetOutputPort("load_force").Eval(ctx), [k * 1e-3 - c * 0.01],
+                               rtol=1e-14)
+    np.testing.assert_array_equal(d.GetOutputPort("force").Eval(ctx),
+                                  d.GetOutputPort("load_force").Eval(ctx))
+    np.testing.assert_array_equal(d.GetOutputPort("arm_position").Eval(ctx), [-1e-3])
+
+
+def test_esea_external_mode_with_mass_equals_interface_mode():
+    ref = build_esea(LEAL_JUNIOR_2016_ESEA, "continuous")        # load_mode "interface"
+    ext = _esea_external_on_mass()
+    logs = ["force", "motor_angle", "nut_position", "arm_position"]
+    kw = dict(inputs={"force_reference": 20.0}, log=logs, log_period=1e-4,
+              integrator="runge_kutta5", accuracy=1e-10, max_step=1e-4)
+    r1, r2 = simulate(ref, 0.03, **kw), simulate(ext, 0.03, **kw)
+    assert abs(r1["force"][-1] - 20.0) < 2.0                   # it really tracks the step
+    for n in logs:
+        scale = np.max(np.abs(r1[n]))
+        assert scale > 0
+        np.testing.assert_allclose(r2[n], r1[n], rtol=0, atol=1e-8 * scale)
+    s1 = linearize(ref, "force_reference", ["force", "arm_position"])
+    s2 = linearize(ext, "force_reference", ["force", "arm_position"])
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(s2.A)),
+                               np.sort_complex(np.linalg.eigvals(s1.A)), rtol=1e-9)
+    w = 2 * np.pi * np.array([1.0, 10.0, 40.0, 200.0, 1e3])
+    np.testing.assert_allclose([s2(1j * x) for x in w], [s1(1j * x) for x in w], rtol=1e-9)
+
+
+def _acrobot_with_sea_and_esea(form="continuous"):
+    """Drake's Acrobot: the SEA of diagrams.sel on the shoulder (no JointActuator: generalized
+    force input), the ESEA on the elbow (its JointActuator) through a moment arm r."""
+    b = DiagramBuilder()
+    plant, _ = load_plant(b, ACROBOT)
+    sea = b.AddNamedSystem("shoulder_sea", build_sel(CALANCA_SEA, "force", form,
+                                                     link="multibody"))
+    esea = b.AddNamedSystem("elbow_esea", build_esea(ESEA_EXTERNAL, "continuous"))
+    res = add_joint_actuators(b, plant, {
+        "shoulder": JointDrive(sea),
+        "elbow": JointDrive(esea, "load_force", "load_position", "load_velocity", ELBOW_ARM)})
+    b.ExportInput(sea.GetInputPort("torque_reference"), "shoulder_torque_reference")
+    b.ExportInput(esea.GetInputPort("force_reference"), "elbow_force_reference")
+    b.ExportOutput(res.angle_outputs["shoulder"], "shoulder_angle")
+    b.ExportOutput(res.angle_outputs["elbow"], "elbow_position")
+    b.ExportOutput(sea.GetOutputPort("link_torque"), "shoulder_torque")
+    b.ExportOutput(esea.GetOutputPort("force"), "elbow_force")
+    b.ExportOutput(plant.get_state_output_port(), "state")
+    return b.Build(), plant, res
+
+
+def test_acrobot_model_joints():
+    b = DiagramBuilder()
+    plant, _ = load_plant(b, ACROBOT)
+    assert [plant.get_joint(j).name() for j in plant.GetJointIndices()] == [
+        "base_weld", "shoulder", "elbow"]
+    assert [plant.get_joint_actuator(a).joint().name()
+            for a in plant.GetJointActuatorIndices()] == ["elbow"]
+    ctx = plant.CreateDefaultContext()        # q = 0: hanging down, no gravity torque
+    np.testing.assert_allclose(plant.CalcGravityGeneralizedForces(ctx), [0.0, 0.0], atol=1e-12)
+
+
+def test_acrobot_with_sea_and_esea_simulates_and_linearizes():
+    d, plant, res = _acrobot_with_sea_and_esea()
+    assert res.uses_actuation_port and res.uses_generalized_force_port
+    x_eq = find_equilibrium(d)                 # the hanging rest, all inputs 0
+    np.testing.assert_allclose(x_eq, 0.0, atol=1e-12)
+    sys = linearize(d, ["shoulder_torque_reference", "elbow_force_reference"],
+                    ["shoulder_angle", "elbow_force"])
+    lam = np.linalg.eigvals(sys.A)
+    assert sys.nstates == 4 + 3 + 3 + 2        # plant, SEA motor + PD, ESEA motor + PID
+    assert np.max(lam.real) <= 1e-9 * np.max(np.abs(lam))
+    # the one pole at 0 is the SEA PD controller's state (no integral action), decoupled
+    assert np.sum(np.abs(lam) < 1e-9) == 1
+    assert np.sum(lam.real < -1e-3) == len(lam) - 1
+    r = simulate(d, 0.2, inputs={"shoulder_torque_reference": 0.5, "elbow_force_reference": 5.0},
+                 log=["state", "elbow_position", "elbow_force"], log_period=1e-3)
+    assert np.all(np.isfinite(r["state"]))
+    np.testing.assert_allclose(r["elbow_position"], ELBOW_ARM * r["state"][:, 1], rtol=1e-14,
+                               atol=1e-15)
+    assert np.max(np.abs(r["state"][:, 1])) > 1e-3          # the elbow moves
+    assert abs(r["elbow_force"][-1] - 5.0) < 1.0            # and the ESEA tracks its force
