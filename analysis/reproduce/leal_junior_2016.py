@@ -617,14 +617,29 @@ def write_figures_and_tables(ws, out_dir):
                    published=[dict(label="paper: bandwidth 40 Hz, lag > 90 deg", f_hz=40.0,
                                    mag_db=-3.0, phase_deg=-90.0)],
                    mag_label="|F/F_ref|"), "fig15_esea_bode.png")
-    save(bode_plot([("HSEA, Sec. 3 set-up (ours)", fr("hsea_s3"))],
-                   title="Fig. 21: HSEA closed-loop F/F_ref" +
-                   ("" if ws.metrics("hsea_s3")["stable"] else " (UNSTABLE with Table 4 gains)"),
-                   published=[dict(label="paper: bandwidth 100 Hz at 45 deg", f_hz=100.0,
-                                   mag_db=-3.0, phase_deg=-45.0)],
-                   mag_label="|F/F_ref|"), "fig21_hsea_bode.png")
-    save(bode_plot([("ESEA, Sec. 4 (ours)", fr("esea_s4")), ("HSEA, Sec. 4 (ours)", fr("hsea_s4"))],
-                   title="Fig. 25: closed-loop F/F_ref, spring 3.336e6 N/m, output locked",
+    if ws.metrics("hsea_s3")["stable"]:
+        save(bode_plot([("HSEA, Sec. 3 set-up (ours)", fr("hsea_s3"))],
+                       title="Fig. 21: HSEA closed-loop F/F_ref",
+                       published=[dict(label="paper: bandwidth 100 Hz at 45 deg", f_hz=100.0,
+                                       mag_db=-3.0, phase_deg=-45.0)],
+                       mag_label="|F/F_ref|"), "fig21_hsea_bode.png")
+    else:  # an unstable closed loop has no meaningful frequency response: show the plant
+        save(bode_plot([("HSEA plant, valve voltage -> force (ours)",
+                         frequency_response(ws.plant("hsea_s3"), f))],
+                       title="Fig. 21 replaced: the HSEA closed loop is unstable with the Table 4 "
+                             "gains;\nthe open-loop plant F/u",
+                       published=[dict(label="paper: resonance 1100 Hz", f_hz=1100.0,
+                                       mag_db=float(20 * np.log10(abs(ws.plant("hsea_s3")(
+                                           2j * np.pi * 1100.0)))))],
+                       mag_label="|F/u|", mag_unit="dB re 1 N/V"), "fig21_hsea_bode.png")
+    s4 = [(lab, fr(key)) for key, lab in (("esea_s4", "ESEA, Sec. 4 (ours)"),
+                                          ("hsea_s4", "HSEA, Sec. 4 (ours)"))
+          if ws.metrics(key)["stable"]]
+    s4_skipped = [lab for key, lab in (("esea_s4", "ESEA"), ("hsea_s4", "HSEA"))
+                  if not ws.metrics(key)["stable"]]
+    save(bode_plot(s4,
+                   title="Fig. 25: closed-loop F/F_ref, spring 3.336e6 N/m, output locked"
+                   + (f"\n({', '.join(s4_skipped)}: unstable, not shown)" if s4_skipped else ""),
                    published=[dict(label="paper ESEA: 40 Hz at 90 deg", f_hz=40.0, mag_db=-3.0,
                                    phase_deg=-90.0),
                               dict(label="paper HSEA: 30 Hz at 55 deg", f_hz=30.0, mag_db=-3.0,
