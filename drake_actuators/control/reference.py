@@ -1,7 +1,7 @@
 """Periodic hip reference by Fourier synthesis, and the parallel-spring fit of a torque-angle profile.
 
 Reference trajectory (Penzlin et al., "Design and Analysis of a Clutched Parallel Elastic Actuator",
-Actuators 2019, 8(3), 67, DOI 10.3390/act8030067, Section 4, eq. (12) with Table 4)::
+Actuators (2019), Section 4, eq. (12) with Table 4)::
 
     phi_hip(t) = sum_{i=0}^{k} m_i cos(2 pi f_i t + dphi_i)                               (12)
 
