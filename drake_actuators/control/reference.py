@@ -110,7 +110,7 @@ PENZLIN_2019_HIP_FOURIER = FourierReference.from_degrees(
     phases_deg=(0.0, -39.16, -88.16, 88.64, 61.51, 90.33, 29.73),
 )
 """Hip reference of Penzlin et al., "Design and Analysis of a Clutched Parallel Elastic Actuator",
-Actuators 2019, DOI 10.3390/act8030067, Table 4 (for eq. (12)), read as follows:
+Actuators (2019), Table 4 (for eq. (12)), read as follows:
 
 * row "Frequency f_i" in Hz; column i = 0 is printed as "shift" and read as ``f_0 = 0`` (the
   constant offset term of the sum from ``i = 0``);
