@@ -17,7 +17,7 @@ import numpy as np
 
 from analysis.reproduce.registry import Claim, Outcome, register
 from analysis.simulate import simulate
-from analysis.stability import (max_stable_gain, proposition3_bound, sampled_closed_loop_eigenvalues,
+from analysis.stability import (max_stable_gain, proposition3_bound,
                                 stability_grid)
 from analysis.time_response import step_metrics
 from diagrams import sel as sel_mod
@@ -300,7 +300,6 @@ _reg("appendix_prop3_delay1", "Appendix, Prop. 3, eq. (20)",
 # --------------------------------------------------------------------------- figures
 def write_figures_and_tables(ws, out_dir):
     import os
-    import matplotlib
     from matplotlib.figure import Figure
     figs = {}
 

@@ -1,0 +1,203 @@
+"""Pendulum load: gravity torque element and a stand-alone pendulum inertia.
+
+The passive load of Penzlin et al., "Design and Analysis of a Clutched Parallel Elastic Actuator",
+Actuators (2019), Section 3.1, eqs. (7)-(8): a dumbbell disc of
+mass ``m`` at a lever ``l``::
+
+    tau_g,out + tau_PE = m l^2 phi_l'' + m g l sin(phi_l)                                   (7)
+
+``phi = 0`` is the pendulum hanging straight down (stable), ``+phi`` the direction of the load's
+positive torque. Table 3: ``m = 5 kg``, ``l = 0.4 m`` (Sec. 4), ``g = 9.81 m/s^2`` and
+``J_Load = 0.8 kg m^2 = m l^2`` (a point mass; :data:`PENZLIN_2019_PENDULUM`).
+
+PendulumGravity
+---------------
+Only the gravity torque of eq. (7), for a load whose inertia ``m l^2`` already belongs to a rigid
+drive body elsewhere in the diagram (e.g. lumped with the gearbox output in a ``RotaryInertia``);
+this element is stateless and adds no inertia::
+
+    torque           = -m g l sin(phi)        on the load, +phi
+    potential_energy =  m g l (1 - cos(phi))  (0 hanging down; torque = -d/dphi potential_energy)
+
+Ports::
+
+             +-----------------+
+    angle  ->| PendulumGravity |-> torque            [N m]
+             |                 |-> potential_energy  [J]
+             +-----------------+
+
+Both outputs have direct feedthrough from ``angle``.
+
+Pendulum
+--------
+The full eq. (8) for stand-alone use (inertia plus gravity, the same gravity law)::
+
+    J phi'' = torque - m g l sin(phi),      J = inertia (default m l^2)
+
+State ``[angle, angular_velocity]``. Ports::
+
+              +----------+
+    torque  ->|          |-> angle             [rad]    state
+              | Pendulum |-> angular_velocity  [rad/s]  state
+              |          |-> stored_energy     [J]      J w^2/2 + m g l (1 - cos(phi))
+              +----------+
+
+No output has direct feedthrough. Power balance: ``torque w = d/dt(stored_energy)`` (no
+friction). Small-angle natural frequency ``sqrt(m g l / J)``; with an engaged parallel spring of
+stiffness K it becomes ``sqrt((K + m g l) / J)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+from pydrake.symbolic import Expression
+from pydrake.symbolic import cos as _sym_cos
+from pydrake.symbolic import sin as _sym_sin
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from drake_actuators.params import check_positive
+
+_MODULE_DOC = __doc__
+
+__all__ = ["PendulumParams", "PENZLIN_2019_PENDULUM", "PendulumGravity", "PendulumGravity_",
+           "Pendulum", "Pendulum_"]
+
+
+@dataclass(frozen=True)
+class PendulumParams:
+    """Parameters of :class:`PendulumGravity` and :class:`Pendulum`.
+
+    Attributes
+    ----------
+    mass : float
+        m [kg], > 0 (default 5, Sec. 4).
+    length : float
+        l [m], > 0 (default 0.4): distance of the mass from the axis.
+    g : float
+        [m/s^2], > 0 (default 9.81).
+    inertia : float or None
+        J [kg m^2], > 0, about the axis; None (default) means the point mass ``m l^2``.
+        Use :attr:`effective_inertia` for the value in use.
+    """
+
+    mass: float = 5.0
+    length: float = 0.4
+    g: float = 9.81
+    inertia: Optional[float] = None
+
+    def __post_init__(self):
+        check_positive(self, "mass", "kg")
+        check_positive(self, "length", "m")
+        check_positive(self, "g", "m/s^2")
+        if self.inertia is not None:
+            check_positive(self, "inertia", "kg m^2")
+
+    @property
+    def effective_inertia(self) -> float:
+        """J [kg m^2]: ``inertia`` if given, else ``m l^2``."""
+        return self.inertia if self.inertia is not None else self.mass * self.length ** 2
+
+    @property
+    def gravity_gain(self) -> float:
+        """m g l [N m]: the amplitude of the gravity torque (its small-angle stiffness)."""
+        return self.mass * self.g * self.length
+
+
+#: Table 3 / Sec. 4 of Penzlin et al. (2019): m = 5 kg, l = 0.4 m, g = 9.81, J_Load = 0.8 kg m^2.
+PENZLIN_2019_PENDULUM = PendulumParams(mass=5.0, length=0.4, g=9.81)
+
+
+def _sin(x):
+    """``sin`` for float/AutoDiffXd (numpy ufunc) and Expression (pydrake.symbolic.sin)."""
+    return _sym_sin(x) if isinstance(x, Expression) else np.sin(x)
+
+
+def _cos(x):
+    return _sym_cos(x) if isinstance(x, Expression) else np.cos(x)
+
+
+def _check(params, who):
+    if not isinstance(params, PendulumParams):
+        raise TypeError(f"{who}: params must be PendulumParams, got {type(params).__name__}")
+
+
+@TemplateSystem.define("PendulumGravity_")
+def PendulumGravity_(T):
+    class Impl(LeafSystem_[T]):
+        def _construct(self, params: PendulumParams = PENZLIN_2019_PENDULUM, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            _check(params, "PendulumGravity")
+            self.params = params
+            self._q = self.DeclareVectorInputPort("angle", 1)
+            self.DeclareVectorOutputPort("torque", 1, self._calc_torque)
+            self.DeclareVectorOutputPort("potential_energy", 1, self._calc_energy)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.params, converter=converter)
+
+        def _calc_torque(self, context, out):
+            q = self._q.Eval(context)[0]
+            out.SetAtIndex(0, -self.params.gravity_gain * _sin(q))
+
+        def _calc_energy(self, context, out):
+            q = self._q.Eval(context)[0]
+            out.SetAtIndex(0, self.params.gravity_gain * (1.0 - _cos(q)))
+
+    Impl.__doc__ = _MODULE_DOC
+    return Impl
+
+
+PendulumGravity = PendulumGravity_[None]
+
+
+@TemplateSystem.define("Pendulum_")
+def Pendulum_(T):
+    class Impl(LeafSystem_[T]):
+        def _construct(self, params: PendulumParams = PENZLIN_2019_PENDULUM, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            _check(params, "Pendulum")
+            self.params = params
+            self._J = params.effective_inertia
+            self._mgl = params.gravity_gain
+            self.DeclareContinuousState(2)  # [angle, angular_velocity]
+            self._tau = self.DeclareVectorInputPort("torque", 1)
+            state = {self.all_state_ticket()}
+            self.DeclareVectorOutputPort("angle", 1, self._calc_q, prerequisites_of_calc=state)
+            self.DeclareVectorOutputPort("angular_velocity", 1, self._calc_w,
+                                         prerequisites_of_calc=state)
+            self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy,
+                                         prerequisites_of_calc=state)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.params, converter=converter)
+
+        def _x(self, context):
+            s = context.get_continuous_state_vector()
+            return s.GetAtIndex(0), s.GetAtIndex(1)
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            q, w = self._x(context)
+            tau = self._tau.Eval(context)[0]
+            out = derivatives.get_mutable_vector()
+            out.SetAtIndex(0, w)
+            out.SetAtIndex(1, (tau - self._mgl * _sin(q)) / self._J)
+
+        def _calc_q(self, context, out):
+            out.SetAtIndex(0, self._x(context)[0])
+
+        def _calc_w(self, context, out):
+            out.SetAtIndex(0, self._x(context)[1])
+
+        def _calc_energy(self, context, out):
+            q, w = self._x(context)
+            out.SetAtIndex(0, 0.5 * self._J * w * w + self._mgl * (1.0 - _cos(q)))
+
+    Impl.__doc__ = _MODULE_DOC
+    return Impl
+
+
+Pendulum = Pendulum_[None]
