@@ -67,13 +67,28 @@ def _as_expr(x):
     return x if isinstance(x, Expression) else Expression(x)
 
 
+def _promote(a, b):
+    """Give a float argument the other argument's AutoDiffXd type (``0 * other + value``).
+
+    Without it a saturated AutoDiffXd result would be a bare float with no gradient, and Drake's
+    linearization of such a system crashes instead of raising.
+    """
+    if isinstance(a, AutoDiffXd) and not isinstance(b, (AutoDiffXd, Expression)):
+        b = 0.0 * a + b
+    elif isinstance(b, AutoDiffXd) and not isinstance(a, (AutoDiffXd, Expression)):
+        a = 0.0 * b + a
+    return a, b
+
+
 def maximum(a, b):
     """Scalar-generic ``max(a, b)`` (derivative of the larger argument)."""
+    a, b = _promote(a, b)
     return where(a >= b, a, b)
 
 
 def minimum(a, b):
     """Scalar-generic ``min(a, b)`` (derivative of the smaller argument)."""
+    a, b = _promote(a, b)
     return where(a <= b, a, b)
 
 
