@@ -1,8 +1,8 @@
 """Whitney-type stability of digital force control against a stiff environment, checked properly.
 
 Source: Calanca, Dimo, Vicario, Fiorini, Serpelloni and Legnani, "Introducing Series Elastic Links
-for Affordable Torque-Controlled Robots", IEEE Robotics and Automation Letters (2019),
-DOI 10.1109/LRA.2018.2889719, Appendix, eqs. (13)-(20) and Proposition 3; after D. E. Whitney,
+for Affordable Torque-Controlled Robots", IEEE Robotics and Automation Letters, Appendix,
+eqs. (13)-(20) and Proposition 3; after D. E. Whitney,
 "Force feedback control of manipulator fine motions", ASME J. Dyn. Syst. Meas. Control (1977).
 
 Model (Fig. 8): a motor inertia ``J_m`` with viscous friction ``d_m`` pushes an environment spring
@@ -71,6 +71,10 @@ from __future__ import annotations
 import numpy as np
 import control
 
+from diagrams.sel import ASSUMPTIONS as _SEL_ASSUMPTIONS
+from drake_actuators.control.force_control import CALANCA_CONTROL_PERIOD as _FC_PERIOD
+from drake_actuators.mechanical.elastic_link import CALANCA_SEL_TABLE_I
+
 __all__ = ["CALANCA_MOTOR_INERTIA", "CALANCA_SEL_STIFFNESS", "CALANCA_SEA_STIFFNESS",
            "CALANCA_CONTROL_PERIOD", "ASSUMED_MOTOR_VISCOUS_DAMPING", "series_stiffness",
            "whitney_condition", "electromagnetic_condition", "series_compliance_condition",
@@ -79,16 +83,16 @@ __all__ = ["CALANCA_MOTOR_INERTIA", "CALANCA_SEL_STIFFNESS", "CALANCA_SEA_STIFFN
            "sampled_closed_loop_eigenvalues", "is_stable_sampled", "max_stable_gain",
            "stability_grid"]
 
-CALANCA_MOTOR_INERTIA = 20.6e-3
-"""J_m [kg m^2], motor and drive-train inertia (Calanca et al. 2019, Table I)."""
-CALANCA_SEL_STIFFNESS = 102.0
+CALANCA_MOTOR_INERTIA = CALANCA_SEL_TABLE_I["J_m"]
+"""J_m [kg m^2], motor and drive-train inertia (Table I of the series-elastic-link paper)."""
+CALANCA_SEL_STIFFNESS = CALANCA_SEL_TABLE_I["k_eq"]
 """k_eq [N m/rad], series elastic link (Table I)."""
-CALANCA_SEA_STIFFNESS = 78.0
+CALANCA_SEA_STIFFNESS = CALANCA_SEL_TABLE_I["k_sea"]
 """k [N m/rad], SEA spring (Table I)."""
-CALANCA_CONTROL_PERIOD = 1.0 / 3000.0
+CALANCA_CONTROL_PERIOD = _FC_PERIOD
 """T [s], the 3 kHz control/EtherCAT loop (Sec. IV)."""
-ASSUMED_MOTOR_VISCOUS_DAMPING = 0.05
-"""d_m [N m s/rad] -- assumed (not in Table I); reasoning in the module docstring."""
+ASSUMED_MOTOR_VISCOUS_DAMPING = _SEL_ASSUMPTIONS["motor_viscous_damping"]["value"]
+"""d_m [N m s/rad] -- assumed (not in Table I); the one value lives in ``diagrams.sel.ASSUMPTIONS``."""
 
 _CONTROLS = ("P_on_tau_e", "PD_on_tau_e")
 

@@ -48,7 +48,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Adder
 
 from drake_actuators.control.pid import PidGains
 from drake_actuators.electrical.dc_motor import DCMotor, DCMotorParams, LEAL_JUNIOR_2016_ESEA_MOTOR
@@ -56,7 +55,8 @@ from drake_actuators.mechanical.mass import MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
 from drake_actuators.mechanical.transmission import RotaryToLinearParams, RotaryToLinearTransmission
 from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_controller,
-                                 add_spring_and_load, export_load_force, export_load_inputs)
+                                 add_spring_and_load, export_energy, export_load_force,
+                                 export_load_inputs)
 
 __all__ = ["ESEAParams", "build_esea", "add_motor_ball_screw", "LEAL_JUNIOR_2016_ESEA",
            "LEAL_JUNIOR_2016_ESEA_SEC4", "LEAL_JUNIOR_2016_ESEA_GAINS", "ASSUMPTIONS"]
@@ -219,19 +219,8 @@ def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "co
     stores = [motor.GetOutputPort("stored_energy"), spring.GetOutputPort("stored_energy")]
     losses = [motor.GetOutputPort("loss_power"), spring.GetOutputPort("loss_power"),
               screw.GetOutputPort("loss_power")]
-    if load["arm"] is not None:
-        stores.append(load["arm"].GetOutputPort("stored_energy"))
-        losses.append(load["arm"].GetOutputPort("loss_power"))
-    _export_sum(b, stores, "stored_energy")
-    _export_sum(b, losses, "loss_power")
+    export_energy(b, stores, losses, load)
     export_load_force(b, load)
     d = b.Build()
     d.set_name("esea")
     return d
-
-
-def _export_sum(b: DiagramBuilder, ports, name: str):
-    add = b.AddNamedSystem(name + "_sum", Adder(len(ports), 1))
-    for i, p in enumerate(ports):
-        b.Connect(p, add.get_input_port(i))
-    b.ExportOutput(add.get_output_port(), name)

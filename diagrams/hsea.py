@@ -52,9 +52,9 @@ from drake_actuators.hydraulic.servo_valve import (ATMOSPHERIC_PRESSURE,
                                                    ServoValve, ServoValveParams)
 from drake_actuators.mechanical.mass import Mass, MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
-from diagrams.esea import _export_sum
 from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_controller,
-                                 add_spring_and_load, export_load_force, export_load_inputs)
+                                 add_spring_and_load, export_energy, export_load_force,
+                                 export_load_inputs)
 
 __all__ = ["HSEAParams", "build_hsea", "add_valve_cylinder", "LEAL_JUNIOR_2016_HSEA",
            "LEAL_JUNIOR_2016_HSEA_SEC4", "LEAL_JUNIOR_2016_HSEA_GAINS", "ASSUMPTIONS",
@@ -280,11 +280,7 @@ def build_hsea(params: HSEAParams = LEAL_JUNIOR_2016_HSEA, controller: str = "co
               spring.GetOutputPort("stored_energy")]
     losses = [c.GetOutputPort("loss_power"), piston.GetOutputPort("loss_power"),
               spring.GetOutputPort("loss_power")]
-    if load["arm"] is not None:
-        stores.append(load["arm"].GetOutputPort("stored_energy"))
-        losses.append(load["arm"].GetOutputPort("loss_power"))
-    _export_sum(b, stores, "stored_energy")
-    _export_sum(b, losses, "loss_power")
+    export_energy(b, stores, losses, load)
     export_load_force(b, load)
     d = b.Build()
     d.set_name("hsea")

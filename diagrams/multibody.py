@@ -24,7 +24,7 @@ Scalar conversion: MultibodyPlant (continuous, ``time_step=0``), Multiplexer and
 to AutoDiffXd and Expression, so the combined diagram clones (``analysis.simulate``) and linearizes
 (``analysis.linearize``) whenever the actuators do. :func:`build_sea_on_multibody` builds the SEA of
 Calanca et al., "Introducing Series Elastic Links for Affordable Torque-Controlled Robots", IEEE
-Robotics and Automation Letters (2019), DOI 10.1109/LRA.2018.2889719, on the one-joint model
+Robotics and Automation Letters, on the one-joint model
 ``models/sea_link.sdf`` (Table I's J_RLFS about a vertical axis).
 """
 

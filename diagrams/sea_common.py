@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, Integrator, PassThrough
+from pydrake.systems.primitives import Adder, ConstantVectorSource, Integrator, PassThrough
 
 from drake_actuators.control.pid import PidGains, make_pid_diagram
 
@@ -158,3 +158,21 @@ def add_force_controller(builder: DiagramBuilder, gains: PidGains, controller: s
     builder.Connect(measurement, pid.GetInputPort("measurement"))
     builder.Connect(pid.GetOutputPort("control"), cmd.get_input_port())
     return cmd
+
+
+def export_sum(builder: DiagramBuilder, ports, name: str):
+    """Export the sum of the size-1 output ``ports`` under ``name`` (an Adder named ``name_sum``)."""
+    add = builder.AddNamedSystem(name + "_sum", Adder(len(ports), 1))
+    for i, p in enumerate(ports):
+        builder.Connect(p, add.get_input_port(i))
+    builder.ExportOutput(add.get_output_port(), name)
+
+
+def export_energy(builder: DiagramBuilder, stores, losses, load: dict):
+    """Export ``stored_energy`` and ``loss_power``, adding the arm's when the load side has one."""
+    stores, losses = list(stores), list(losses)
+    if load.get("arm") is not None:
+        stores.append(load["arm"].GetOutputPort("stored_energy"))
+        losses.append(load["arm"].GetOutputPort("loss_power"))
+    export_sum(builder, stores, "stored_energy")
+    export_sum(builder, losses, "loss_power")

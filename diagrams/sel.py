@@ -46,13 +46,17 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer, PassThrough
 
-from drake_actuators.control.force_control import (PDForceGains, make_impedance_controller,
+from drake_actuators.control.force_control import (CALANCA_CONTROL_PERIOD,
+                                                   CALANCA_IMPEDANCE_INNER_GAINS,
+                                                   CALANCA_IMPEDANCE_STIFFNESS, PDForceGains,
+                                                   make_impedance_controller,
                                                    make_pd_force_controller)
 from drake_actuators.mechanical.contact import ContactParams, RotaryContact
 from drake_actuators.mechanical.elastic_link import (CALANCA_SEL_TABLE_I, SeriesElasticLink,
                                                      SeriesElasticLinkParams)
 from drake_actuators.mechanical.rotary import (RotaryInertia, RotaryInertiaParams, TorsionalSpringDamper,
                                                TorsionalSpringDamperParams)
+from diagrams.sea_common import export_sum
 
 __all__ = ["SELParams", "build_sel", "ASSUMPTIONS", "CALANCA_SEL", "CALANCA_SEA", "CONFIGS",
            "CONTROLLERS", "LINKS"]
@@ -79,7 +83,8 @@ ASSUMPTIONS = {
     "surface_damping": dict(value=5.0, reason=(
         "contact damping ratio about 0.1 against the SEA link inertia: 2 x 0.1 x sqrt(1.2e5 x "
         "10.6e-3) = 7 N m s/rad, rounded to 5")),
-    "control_period": dict(value=1.0 / 3000.0, reason="'The control process runs ... at 3 kHz'"),
+    "control_period": dict(value=CALANCA_CONTROL_PERIOD,
+                           reason="'The control process runs ... at 3 kHz'"),
     "delay_steps": dict(value=1, reason=(
         "one sample of computation/communication delay (EtherCAT at the control rate)")),
     "gravity": dict(value=0.0, reason="g(q) of eq. (11): the set-up is taken as horizontal"),
@@ -125,8 +130,8 @@ class SELParams:
     sea_spring: TorsionalSpringDamperParams
     sea_link: RotaryInertiaParams
     gains: PDForceGains
-    impedance_stiffness: float = 2.0
-    impedance_inner_gains: PDForceGains = PDForceGains(2.0, 0.0)
+    impedance_stiffness: float = CALANCA_IMPEDANCE_STIFFNESS
+    impedance_inner_gains: PDForceGains = CALANCA_IMPEDANCE_INNER_GAINS
     control_period: float = ASSUMPTIONS["control_period"]["value"]
     delay_steps: int = ASSUMPTIONS["delay_steps"]["value"]
 
@@ -208,24 +213,18 @@ def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: 
         raise ValueError(f"link = 'multibody' needs params.config = 'sea' (got "
                          f"{params.config!r}): the SEL's elastic link has no rigid link to "
                          "replace")
-    if link == "multibody":
-        return _build_sea_multibody(params, controller, form, feedforward)
     if feedforward and controller == "open_loop":
         raise ValueError("feedforward = True is not allowed with controller = 'open_loop': it "
                          "needs 'force' or 'impedance'")
+    if link == "multibody":
+        return _build_sea_multibody(params, controller, form, feedforward)
     b = DiagramBuilder()
-    motor = b.AddNamedSystem("motor", RotaryInertia(params.motor))
-    motor_sum = b.AddNamedSystem("motor_torques", Adder(2, 1))     # tau_m + (-tau_s)
-    b.Connect(motor_sum.get_output_port(), motor.GetInputPort("torque"))
+    motor, motor_sum = _add_motor(b, params)
     surface = b.AddNamedSystem("surface_angle", PassThrough(1))
     perturb = b.AddNamedSystem("perturbation_torque", PassThrough(1))
     b.ExportInput(surface.get_input_port(), "surface_angle")
     b.ExportInput(perturb.get_input_port(), "perturbation_torque")
-    k = params.stiffness
-    rate = b.AddNamedSystem("torque_rate", MatrixGain(np.array([[k, -k]])))
-    rate_mux = b.AddNamedSystem("rate_mux", Multiplexer([1, 1]))
-    b.Connect(rate_mux.get_output_port(), rate.get_input_port())
-    b.Connect(motor.GetOutputPort("angular_velocity"), rate_mux.get_input_port(0))
+    rate, rate_mux = _add_torque_rate(b, params, motor)
     stores = [motor.GetOutputPort("stored_energy")]
     losses = [motor.GetOutputPort("loss_power")]
 
@@ -266,30 +265,8 @@ def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: 
         losses += [spring.GetOutputPort("loss_power"), rlink.GetOutputPort("loss_power"),
                    contact.GetOutputPort("loss_power")]
     b.Connect(qd, rate_mux.get_input_port(1))
-    neg = b.AddNamedSystem("reaction", MatrixGain(np.array([[-1.0]])))
-    b.Connect(tau_s, neg.get_input_port())
-    b.Connect(neg.get_output_port(), motor_sum.get_input_port(1))
-
-    cmd = b.AddNamedSystem("motor_torque", PassThrough(1))
-    b.Connect(cmd.get_output_port(), motor_sum.get_input_port(0))
-    kw = dict(form=form, period=params.control_period if form == "sampled" else None,
-              delay_steps=params.delay_steps if form == "sampled" else 0)
-    if controller == "open_loop":
-        b.ExportInput(cmd.get_input_port(), "motor_torque")
-    elif controller == "force":
-        c = b.AddNamedSystem("torque_controller",
-                             make_pd_force_controller(params.gains, feedforward=feedforward, **kw))
-        b.ExportInput(c.GetInputPort("torque_reference"), "torque_reference")
-    else:
-        c = b.AddNamedSystem("impedance_controller", make_impedance_controller(
-            params.impedance_stiffness, params.impedance_inner_gains, feedforward=feedforward,
-            **kw))
-        b.ExportInput(c.GetInputPort("equilibrium_angle"), "equilibrium_angle")
-        b.Connect(q, c.GetInputPort("link_angle"))
-    if controller != "open_loop":
-        b.Connect(tau_s, c.GetInputPort("torque_measured"))
-        b.Connect(rate.get_output_port(), c.GetInputPort("torque_rate_measured"))
-        b.Connect(c.GetOutputPort("motor_torque"), cmd.get_input_port())
+    cmd = _close_loop(b, params, controller, form, feedforward, motor_sum, tau_s,
+                      rate.get_output_port(), q)
 
     b.ExportOutput(tau_s, "link_torque")
     b.ExportOutput(rate.get_output_port(), "link_torque_rate")
@@ -300,43 +277,39 @@ def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: 
     b.ExportOutput(q, "link_angle")
     b.ExportOutput(qd, "link_angular_velocity")
     b.ExportOutput(contact_flag, "in_contact")
-    for name, ports in (("stored_energy", stores), ("loss_power", losses)):
-        add = b.AddNamedSystem(name + "_sum", Adder(len(ports), 1))
-        for i, p in enumerate(ports):
-            b.Connect(p, add.get_input_port(i))
-        b.ExportOutput(add.get_output_port(), name)
+    export_sum(b, stores, "stored_energy")
+    export_sum(b, losses, "loss_power")
     d = b.Build()
     d.set_name(f"{params.config}_{controller}")
     return d
 
 
-def _build_sea_multibody(params: SELParams, controller: str, form: str,
-                         feedforward: bool) -> Diagram:
-    """The SEA of :func:`build_sel` without its rigid link and surface (``link="multibody"``)."""
-    if feedforward and controller == "open_loop":
-        raise ValueError("feedforward = True is not allowed with controller = 'open_loop': it "
-                         "needs 'force' or 'impedance'")
-    b = DiagramBuilder()
+def _add_motor(b: DiagramBuilder, params: SELParams):
+    """The motor-side inertia J_m + J_DT with its torque sum (input 0: tau_m, input 1: -tau_s)."""
     motor = b.AddNamedSystem("motor", RotaryInertia(params.motor))
-    motor_sum = b.AddNamedSystem("motor_torques", Adder(2, 1))     # tau_m + (-tau_s)
+    motor_sum = b.AddNamedSystem("motor_torques", Adder(2, 1))
     b.Connect(motor_sum.get_output_port(), motor.GetInputPort("torque"))
-    q_in = b.AddNamedSystem("link_angle", PassThrough(1))
-    qd_in = b.AddNamedSystem("link_angular_velocity", PassThrough(1))
-    b.ExportInput(q_in.get_input_port(), "link_angle")
-    b.ExportInput(qd_in.get_input_port(), "link_angular_velocity")
-    q, qd = q_in.get_output_port(), qd_in.get_output_port()
+    return motor, motor_sum
+
+
+def _add_torque_rate(b: DiagramBuilder, params: SELParams, motor):
+    """tau_s' = k (theta' - q'); the caller connects q' to input 1 of the returned multiplexer."""
     k = params.stiffness
     rate = b.AddNamedSystem("torque_rate", MatrixGain(np.array([[k, -k]])))
     rate_mux = b.AddNamedSystem("rate_mux", Multiplexer([1, 1]))
     b.Connect(rate_mux.get_output_port(), rate.get_input_port())
     b.Connect(motor.GetOutputPort("angular_velocity"), rate_mux.get_input_port(0))
-    b.Connect(qd, rate_mux.get_input_port(1))
-    spring = b.AddNamedSystem("spring", TorsionalSpringDamper(params.sea_spring))
-    b.Connect(motor.GetOutputPort("angle"), spring.GetInputPort("angle_a"))
-    b.Connect(motor.GetOutputPort("angular_velocity"), spring.GetInputPort("angular_velocity_a"))
-    b.Connect(q, spring.GetInputPort("angle_b"))
-    b.Connect(qd, spring.GetInputPort("angular_velocity_b"))
-    tau_s = spring.GetOutputPort("torque_b")
+    return rate, rate_mux
+
+
+def _close_loop(b: DiagramBuilder, params: SELParams, controller: str, form: str,
+                feedforward: bool, motor_sum, tau_s, tau_s_rate, q):
+    """Apply -tau_s to the motor and close the torque loop of eq. (10), or the impedance loop of
+    eq. (11), onto the motor torque; ``open_loop`` exports ``motor_torque`` instead.
+
+    ``tau_s``/``tau_s_rate`` are the sensed torque and its rate, ``q`` the link angle (impedance
+    control). Returns the motor-torque PassThrough (the command, exported as an output).
+    """
     neg = b.AddNamedSystem("reaction", MatrixGain(np.array([[-1.0]])))
     b.Connect(tau_s, neg.get_input_port())
     b.Connect(neg.get_output_port(), motor_sum.get_input_port(1))
@@ -346,7 +319,8 @@ def _build_sea_multibody(params: SELParams, controller: str, form: str,
               delay_steps=params.delay_steps if form == "sampled" else 0)
     if controller == "open_loop":
         b.ExportInput(cmd.get_input_port(), "motor_torque")
-    elif controller == "force":
+        return cmd
+    if controller == "force":
         c = b.AddNamedSystem("torque_controller",
                              make_pd_force_controller(params.gains, feedforward=feedforward, **kw))
         b.ExportInput(c.GetInputPort("torque_reference"), "torque_reference")
@@ -356,24 +330,42 @@ def _build_sea_multibody(params: SELParams, controller: str, form: str,
             **kw))
         b.ExportInput(c.GetInputPort("equilibrium_angle"), "equilibrium_angle")
         b.Connect(q, c.GetInputPort("link_angle"))
-    if controller != "open_loop":
-        b.Connect(tau_s, c.GetInputPort("torque_measured"))
-        b.Connect(rate.get_output_port(), c.GetInputPort("torque_rate_measured"))
-        b.Connect(c.GetOutputPort("motor_torque"), cmd.get_input_port())
+    b.Connect(tau_s, c.GetInputPort("torque_measured"))
+    b.Connect(tau_s_rate, c.GetInputPort("torque_rate_measured"))
+    b.Connect(c.GetOutputPort("motor_torque"), cmd.get_input_port())
+    return cmd
+
+
+def _build_sea_multibody(params: SELParams, controller: str, form: str,
+                         feedforward: bool) -> Diagram:
+    """The SEA of :func:`build_sel` without its rigid link and surface (``link="multibody"``)."""
+    b = DiagramBuilder()
+    motor, motor_sum = _add_motor(b, params)
+    q_in = b.AddNamedSystem("link_angle", PassThrough(1))
+    qd_in = b.AddNamedSystem("link_angular_velocity", PassThrough(1))
+    b.ExportInput(q_in.get_input_port(), "link_angle")
+    b.ExportInput(qd_in.get_input_port(), "link_angular_velocity")
+    q, qd = q_in.get_output_port(), qd_in.get_output_port()
+    rate, rate_mux = _add_torque_rate(b, params, motor)
+    b.Connect(qd, rate_mux.get_input_port(1))
+    spring = b.AddNamedSystem("spring", TorsionalSpringDamper(params.sea_spring))
+    b.Connect(motor.GetOutputPort("angle"), spring.GetInputPort("angle_a"))
+    b.Connect(motor.GetOutputPort("angular_velocity"), spring.GetInputPort("angular_velocity_a"))
+    b.Connect(q, spring.GetInputPort("angle_b"))
+    b.Connect(qd, spring.GetInputPort("angular_velocity_b"))
+    tau_s = spring.GetOutputPort("torque_b")
+    cmd = _close_loop(b, params, controller, form, feedforward, motor_sum, tau_s,
+                      rate.get_output_port(), q)
     b.ExportOutput(tau_s, "link_torque")
     b.ExportOutput(rate.get_output_port(), "link_torque_rate")
     b.ExportOutput(cmd.get_output_port(), "motor_torque")
     b.ExportOutput(motor.GetOutputPort("angle"), "motor_angle")
     b.ExportOutput(motor.GetOutputPort("angular_velocity"), "motor_angular_velocity")
     b.ExportOutput(tau_s, "link_torque_on_load")
-    for name, ports in (("stored_energy", [motor.GetOutputPort("stored_energy"),
-                                           spring.GetOutputPort("stored_energy")]),
-                        ("loss_power", [motor.GetOutputPort("loss_power"),
-                                        spring.GetOutputPort("loss_power")])):
-        add = b.AddNamedSystem(name + "_sum", Adder(len(ports), 1))
-        for i, p in enumerate(ports):
-            b.Connect(p, add.get_input_port(i))
-        b.ExportOutput(add.get_output_port(), name)
+    export_sum(b, [motor.GetOutputPort("stored_energy"), spring.GetOutputPort("stored_energy")],
+               "stored_energy")
+    export_sum(b, [motor.GetOutputPort("loss_power"), spring.GetOutputPort("loss_power")],
+               "loss_power")
     d = b.Build()
     d.set_name(f"sea_{controller}_actuator")
     return d

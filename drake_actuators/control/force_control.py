@@ -1,8 +1,7 @@
 """PD force control and impedance control of a series elastic actuator / series elastic link.
 
 Source: Calanca, Dimo, Vicario, Fiorini, Serpelloni and Legnani, "Introducing Series Elastic Links
-for Affordable Torque-Controlled Robots", IEEE Robotics and Automation Letters (2019),
-DOI 10.1109/LRA.2018.2889719.
+for Affordable Torque-Controlled Robots", IEEE Robotics and Automation Letters.
 
 Force law, eq. (10), with the derivative on the *measured* torque only::
 
@@ -122,7 +121,7 @@ class PDForceGains:
 
 
 CALANCA_SEL_GAINS = PDForceGains(p=4.0, d=8.0)
-"""Table I of Calanca et al. (2019) as printed: P = 4, D = 8 (no unit given; used as seconds).
+"""Table I of Calanca et al. as printed: P = 4, D = 8 (no unit given; used as seconds).
 As seconds this D is not usable (see the module docstring); prefer :data:`CALANCA_SEL_GAINS_D_MS`."""
 
 CALANCA_SEL_GAINS_D_MS = PDForceGains(p=4.0, d=8.0e-3)
@@ -131,13 +130,13 @@ plausible reading (damping ratio 0.126 at 25 Hz on the locked SEL, stable at 3 k
 of delay). Assumed interpretation, argued in the module docstring."""
 
 CALANCA_IMPEDANCE_INNER_GAINS = PDForceGains(p=2.0, d=0.0)
-"""Inner force loop of Experiment 2 (Calanca et al. 2019, Sec. V-B): P = 2, D = 0."""
+"""Inner force loop of Experiment 2 (Calanca et al., Sec. V-B): P = 2, D = 0."""
 
 CALANCA_IMPEDANCE_STIFFNESS = 2.0
-"""k_des [N m/rad] of Experiment 2 (Calanca et al. 2019, Sec. V-B)."""
+"""k_des [N m/rad] of Experiment 2 (Calanca et al., Sec. V-B)."""
 
 CALANCA_CONTROL_PERIOD = 1.0 / 3000.0
-"""Control period [s]: the 3 kHz PC/EtherCAT loop (Calanca et al. 2019, Sec. IV)."""
+"""Control period [s]: the 3 kHz PC/EtherCAT loop (Calanca et al., Sec. IV)."""
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""The Appendix of Calanca et al. (2019), "Introducing Series Elastic Links for Affordable
+"""The Appendix of Calanca et al., "Introducing Series Elastic Links for Affordable
 Torque-Controlled Robots" (eqs. 13-20, Proposition 3), checked against the exact sampled loop.
 
 Findings asserted here (J_m = 20.6e-3, k = 102, T = 1/3000, assumed d_m = 0.05):

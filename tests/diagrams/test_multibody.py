@@ -1,6 +1,6 @@
 """Actuators on MultibodyPlant joints (diagrams.multibody): the SEA of Calanca et al., "Introducing
 Series Elastic Links for Affordable Torque-Controlled Robots", IEEE Robotics and Automation Letters
-(2019), DOI 10.1109/LRA.2018.2889719, with its LeafSystem link vs the same actuator on the joint of
+(2019), with its LeafSystem link vs the same actuator on the joint of
 ``models/sea_link.sdf`` (J_RLFS = 10.6e-3 kg m^2, Table I); several joints, gear ratios, errors.
 
 Numbers these tests found: open-loop 3 Hz motor-torque sine and PD force control (continuous and

@@ -2,9 +2,8 @@
 energy balance, linearization.
 
 Calanca, Dimo, Vicario, Fiorini, Serpelloni, Legnani, "Introducing Series Elastic Links for
-Affordable Torque-Controlled Robots", IEEE Robotics and Automation Letters (2019),
-DOI 10.1109/LRA.2018.2889719: models (1)-(4), PD torque control (10), impedance control (11),
-Propositions 1-2, Experiment 3 (apparent inertia), Table I.
+Affordable Torque-Controlled Robots", IEEE Robotics and Automation Letters: models (1)-(4),
+PD torque control (10), impedance control (11), Propositions 1-2, Experiment 3 (apparent inertia), Table I.
 
 Numbers these tests found (default parameters, D read as 8 ms, 3 kHz, one sample of delay):
 

@@ -1,4 +1,4 @@
-"""PD force control (eq. 10) and impedance control (eq. 11) of Calanca et al. (2019)."""
+"""PD force control (eq. 10) and impedance control (eq. 11) of Calanca et al.."""
 
 import numpy as np
 import pytest
