@@ -40,7 +40,10 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.symbolic import Expression
+from pydrake.symbolic import cos as sym_cos
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
 
 __all__ = ["FourierReference", "PENZLIN_2019_HIP_FOURIER", "PENZLIN_2019_LOAD_INERTIA",
            "PENZLIN_2019_LOAD_MASS", "PENZLIN_2019_LOAD_ARM", "fourier_angle", "fourier_derivatives",
@@ -200,42 +203,67 @@ def harmonic_fourier_table(table):
                             phases=table.phases)
 
 
-class FourierReferenceSource(LeafSystem):
-    """Drake source of eq. (12) evaluated exactly at the context time (double only).
+def _cos(x):
+    """cos for float/AutoDiffXd (numpy) and symbolic Expression (pydrake.symbolic)."""
+    return sym_cos(x) if isinstance(x, Expression) else np.cos(x)
 
-    Ports (the Drake ``@system`` block)::
 
-        +-----------------------+
-        |                       |-> angle                 [rad]     phi(t)
-        | FourierReferenceSource|-> angular_velocity      [rad/s]   (if with_derivatives)
-        |                       |-> angular_acceleration  [rad/s^2] (if with_derivatives)
-        +-----------------------+
+@TemplateSystem.define("FourierReferenceSource_")
+def FourierReferenceSource_(T):
+    class Impl(LeafSystem_[T]):
+        """Drake source of eq. (12) evaluated exactly at the context time (scalar-generic).
 
-    With ``output_units='deg'`` the same ports carry deg, deg/s, deg/s^2 (for plotting against the
-    paper only; diagrams use rad). No inputs, no state; outputs depend on time only.
-    """
+        Ports (the Drake ``@system`` block)::
 
-    def __init__(self, table=None, output_units="rad", with_derivatives=True):
-        LeafSystem.__init__(self)
-        table = PENZLIN_2019_HIP_FOURIER if table is None else table
-        _check_table(table)
-        if output_units not in ("rad", "deg"):
-            raise ValueError(f"output_units = {output_units!r} is not allowed: "
-                             "must be 'rad' or 'deg'")
-        self.table = table
-        self.output_units = output_units
-        self._scale = 1.0 if output_units == "rad" else 180.0 / math.pi
-        time_only = {self.time_ticket()}
-        names = ["angle"] + (["angular_velocity", "angular_acceleration"] if with_derivatives else [])
-        for order, name in enumerate(names):
-            self.DeclareVectorOutputPort(name, 1, self._make_calc(order),
-                                         prerequisites_of_calc=time_only)
+            +-----------------------+
+            |                       |-> angle                 [rad]     phi(t)
+            | FourierReferenceSource|-> angular_velocity      [rad/s]   (if with_derivatives)
+            |                       |-> angular_acceleration  [rad/s^2] (if with_derivatives)
+            +-----------------------+
 
-    def _make_calc(self, order):
-        def calc(context, output):
-            output.SetAtIndex(0, self._scale * fourier_derivatives(context.get_time(), self.table,
-                                                                   order))
-        return calc
+        With ``output_units='deg'`` the same ports carry deg, deg/s, deg/s^2 (for plotting
+        against the paper only; diagrams use rad). No inputs, no state; outputs depend on time
+        only. Converts to AutoDiffXd and Expression, so a diagram that contains it linearizes.
+        """
+
+        def _construct(self, table=None, output_units="rad", with_derivatives=True,
+                       converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            table = PENZLIN_2019_HIP_FOURIER if table is None else table
+            _check_table(table)
+            if output_units not in ("rad", "deg"):
+                raise ValueError(f"output_units = {output_units!r} is not allowed: "
+                                 "must be 'rad' or 'deg'")
+            self.table = table
+            self.output_units = output_units
+            self.with_derivatives = with_derivatives
+            self._scale = 1.0 if output_units == "rad" else 180.0 / math.pi
+            time_only = {self.time_ticket()}
+            names = ["angle"] + (["angular_velocity", "angular_acceleration"]
+                                 if with_derivatives else [])
+            for order, name in enumerate(names):
+                self.DeclareVectorOutputPort(name, 1, self._make_calc(order),
+                                             prerequisites_of_calc=time_only)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.table, other.output_units, other.with_derivatives,
+                            converter=converter)
+
+        def _make_calc(self, order):
+            def calc(context, output):
+                t = context.get_time()
+                total = 0.0 * t
+                for f, m, ph in zip(self.table.frequencies, self.table.magnitudes,
+                                    self.table.phases):
+                    w = 2.0 * math.pi * f
+                    total = total + m * w ** order * _cos(w * t + ph + order * math.pi / 2)
+                output.SetAtIndex(0, self._scale * total)
+            return calc
+
+    return Impl
+
+
+FourierReferenceSource = FourierReferenceSource_[None]
 
 
 def make_hip_reference_source(table=PENZLIN_2019_HIP_FOURIER, output_units="rad",

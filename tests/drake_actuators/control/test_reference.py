@@ -173,3 +173,24 @@ def test_bad_inputs_raise():
         args = {"inertia": 0.8, "m": 5.0, "l": 0.4, "g": 9.81} | kw
         with pytest.raises(ValueError, match=list(kw)[0]):
             model_hip_torque(0.0, TAB, **args)
+
+
+def test_source_converts_to_autodiff_and_symbolic():
+    """The source is scalar-generic: AutoDiffXd and Expression copies give the float values."""
+    from pydrake.symbolic import Variable
+    from drake_actuators.control.reference import (PENZLIN_2019_HIP_FOURIER, fourier_derivatives,
+                                                   make_hip_reference_source)
+    src = make_hip_reference_source()
+    ad, sym = src.ToAutoDiffXd(), src.ToSymbolic()
+    t = 0.37
+    ctx = ad.CreateDefaultContext()
+    ctx.SetTime(t)
+    for order, name in enumerate(("angle", "angular_velocity", "angular_acceleration")):
+        want = fourier_derivatives(t, PENZLIN_2019_HIP_FOURIER, order)
+        got = ad.GetOutputPort(name).Eval(ctx)[0].value()
+        assert abs(got - want) <= 1e-12 * (1 + abs(want))
+    sctx = sym.CreateDefaultContext()
+    tv = Variable("t")
+    sctx.SetTime(tv)
+    e = sym.GetOutputPort("angle").Eval(sctx)[0]
+    assert abs(e.Evaluate({tv: t}) - fourier_derivatives(t, PENZLIN_2019_HIP_FOURIER, 0)) < 1e-12
