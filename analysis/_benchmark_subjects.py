@@ -9,7 +9,14 @@ Common test per subject (see :mod:`analysis.benchmark`):
 * SEL and SEA joints of Calanca et al., "Introducing Series Elastic Links for Affordable
   Torque-Controlled Robots", continuous PD torque control of eq. (10): force loop pressed on the
   stiff surface (the contact case of Experiment 1), impedance ``tau_p / q`` of the free link felt by
-  a hand (zero torque reference).
+  a hand (zero torque reference);
+* the PREHydrA knee (fixed load at its design angle and arm);
+* the CPEA of Penzlin et al., "Design and Analysis of a Clutched Parallel Elastic Actuator"
+  (clutch engaged, free, spring removed): its torque mode is the motor drive's current loop,
+  open loop through the harmonic drive (no joint torque sensor); force loop and task with the
+  output locked (:func:`diagrams.cpea.build_cpea_locked`), impedance of the actuator alone with a
+  zero current command, and its own cascade's position bandwidth with the pendulum;
+* the four arm-safety actuators (collision and tracking metrics only).
 
 Linear actuators get joint-equivalent values at the common moment arm
 :data:`COMMON_MOMENT_ARM` (the 110 mm average arm of the PREHydrA knee design, "Design, Control and
@@ -24,8 +31,16 @@ import functools
 import control
 import numpy as np
 
-from analysis.benchmark import Subject, register_subject
+from analysis.benchmark import TASK, Subject, register_subject
 from analysis.linearize import linearize
+
+#: [N m] task amplitude of the Calanca joints: the paper states no peak torque; its force-tracking
+#: experiment (Experiment 1) steps the reference to 1 N m against the surface.
+CALANCA_TASK_TORQUE = 1.0
+
+#: [N] the PREHydrA's stated actuator force range is -400 ... 1100 N (abstract); the task's
+#: fraction of 1100 N.
+PREHYDRA_TASK_FORCE = TASK["fraction"] * 1100.0
 
 #: [m/rad] common moment arm of the linear actuators' joint-equivalent values (stated above).
 COMMON_MOMENT_ARM = 0.110
@@ -55,6 +70,30 @@ def _hsea_peak_force():
     return (a["supply_pressure_pa"]["value"] - a["tank_pressure_pa"]["value"]) * hsea_mod.AREA
 
 
+def _sim_task(d, reference, t_final, input_name, force, power, power_kind, extra_inputs=None,
+              initial_state=None, max_step=1e-4, accuracy=1e-6):
+    from analysis.simulate import simulate
+    inputs = {input_name: reference}
+    inputs.update(extra_inputs or {})
+    res = simulate(d, t_final, inputs=inputs, initial_state=initial_state,
+                   log=[force] + list(power) + ["loss_power", "stored_energy"],
+                   log_period=1e-3, max_step=max_step, accuracy=accuracy,
+                   divergence_limit=1e9)
+    pw = res[power[0]] if len(power) == 1 else res[power[0]] * res[power[1]]
+    return dict(time=res.time, force=res[force], power=pw, power_kind=power_kind,
+                loss_power=res["loss_power"], stored_energy=res["stored_energy"])
+
+
+def _leal_task(key, reference, t_final):
+    from analysis.reproduce.leal_junior_2016 import _build
+    kind, p, _ = _leal_ws().setup(key)
+    d = _build(kind, p, controller="sampled")
+    return _sim_task(d, reference, t_final, "force_reference", "force",
+                     ["electrical_power" if kind == "esea" else "hydraulic_power"],
+                     "electrical v i" if kind == "esea" else
+                     "hydraulic p_a Q_a + p_b Q_b (into the chambers)")
+
+
 def _esea_subjects():
     from analysis.reproduce.leal_junior_2016 import SETUPS, STATED
     for key, label, mass, force, speed in (
@@ -71,6 +110,9 @@ def _esea_subjects():
             zero_force_band=(0.05, 0.2), moment_arm=COMMON_MOMENT_ARM, mass=mass,
             peak_force=force, peak_speed=speed,
             force_resolution=STATED["min_force"],
+            task=functools.partial(_leal_task, key), task_amplitude=TASK["fraction"] * force,
+            task_linear=True,
+            task_basis="half the stated peak force",
             notes=f"spring {SETUPS[key][1].spring.stiffness:.4g} N/m"))
 
 
@@ -114,6 +156,20 @@ def _sel_loop_gain(config):
     return p.gains.p * G[0, 0] + p.gains.d * G[1, 0]
 
 
+def _sel_task(config, reference, t_final):
+    from diagrams import sel
+    p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
+    d = sel.build_sel(p, "force", "continuous")
+    from analysis.simulate import simulate
+    res = simulate(d, t_final, inputs={"torque_reference": reference, "surface_angle": 0.0,
+                                       "perturbation_torque": 0.0},
+                   log=["link_torque", "motor_torque", "motor_angular_velocity"],
+                   log_period=1e-3, max_step=1e-4, divergence_limit=1e9)
+    return dict(time=res.time, force=res["link_torque"],
+                power=res["motor_torque"] * res["motor_angular_velocity"],
+                power_kind="motor mechanical tau_m w_m (no electrical model)")
+
+
 def _sel_subjects():
     from diagrams import sel
     for config, label in (("sel", "Series elastic link (Calanca)"),
@@ -126,6 +182,10 @@ def _sel_subjects():
             domain="rotary", force_loop=functools.partial(_sel_force_loop, config),
             impedance=functools.partial(_sel_impedance, config),
             loop_gain=functools.partial(_sel_loop_gain, config), zero_force_band=(0.5, 2.0),
+            task=functools.partial(_sel_task, config),
+            task_amplitude=CALANCA_TASK_TORQUE, task_linear=True,
+            task_basis=("the 1 N m torque step of the paper's Experiment 1 (no peak torque is "
+                        "stated)"),
             notes=f"stiffness {p.stiffness:.4g} N m/rad; force loop on the stiff surface"))
 
 
@@ -163,6 +223,28 @@ def _prehydra_loop_gain():
     return force_controller_tf() * _prehydra_ws().plant(_prehydra_r0(), load="fixed")
 
 
+def _prehydra_hold():
+    from analysis.reproduce.prehydra import PROTOCOL
+    from diagrams import prehydra as ph
+    return ph.PREHYDRA_LINEAR.pendulum.gravity_gain * np.sin(PROTOCOL["design_angle"]) \
+        / _prehydra_r0()
+
+
+def _prehydra_task(reference, t_final):
+    from analysis.reproduce.prehydra import PROTOCOL
+    from diagrams import prehydra as ph
+    P, th, r0 = ph.PREHYDRA_LINEAR, PROTOCOL["design_angle"], _prehydra_r0()
+    # the continuous form of the force controller (the one linearized for the force loop); the
+    # hydraulics are stiff: accuracy 1e-4 changes the force by < 1e-6 relative against 1e-6 and
+    # runs 4x faster (measured on 0.2 s of the task)
+    d = ph.build_prehydra(P, controller="force", form="continuous", load="fixed", moment_arm=r0,
+                          fixed_angle=th)
+    eq = ph.equilibrium_state(P, th, load="fixed", moment_arm=r0, force_offset=_prehydra_hold())
+    return _sim_task(d, reference, t_final, "force_reference", "force", ["motor_power"],
+                     "motor mechanical (servo drive output)",
+                     initial_state=ph.state_vector(d, eq), max_step=1e-3, accuracy=1e-4)
+
+
 def _prehydra_subject():
     register_subject(Subject(
         key="prehydra", label="PREHydrA electro-hydrostatic knee",
@@ -170,9 +252,102 @@ def _prehydra_subject():
                 'for Gait Restoration Exoskeleton Technology"'),
         domain="linear", force_loop=_prehydra_force_loop, impedance=_prehydra_impedance,
         loop_gain=_prehydra_loop_gain, zero_force_band=(2.0, 5.0),
-        moment_arm=_prehydra_r0(),
+        moment_arm=_prehydra_r0(), task=None, task_amplitude=PREHYDRA_TASK_FORCE,
+        task_offset=_prehydra_hold(), task_linear=True,
+        task_skip=("the nonlinear task is not simulated: at the held force the seal friction's "
+                   "stick regime drives the explicit integrator to ~1 us steps (0.1 s of the "
+                   "hold took 56 s, measured; ~10 min per period); the linear prediction is "
+                   "given. diagrams.prehydra has the diagram (_prehydra_task runs it)"),
+        task_basis="half the 1100 N top of the stated -400 ... 1100 N range, from the holding force",
         notes="fixed load at -16 deg, constant moment arm (its own design arm); impedance of "
               "Fig. 15 with the force loop closed"))
+
+
+@functools.lru_cache(maxsize=None)
+def _cpea_force_loop():
+    from diagrams import cpea
+    P = cpea.PENZLIN_2019_CPEA
+    i0 = 0.5 * P.drive.current_limit
+    d = cpea.build_cpea_locked(P)
+    return linearize(d, "current_command", "joint_torque",
+                     at={"inputs": {"current_command": i0},
+                         "state": {"drive": [i0, P.drive.resistance * i0 / P.drive.ki]}})
+
+
+def _cpea_loop_gain():
+    from diagrams import cpea
+    dp = cpea.PENZLIN_2019_CPEA.drive
+    # PI current law on the R-L armature, rotor locked (no back-EMF): kp (s + ki/kp)/s / (L s + R)
+    return control.tf([dp.kp, dp.ki], [1.0, 0.0]) * control.tf([1.0], [dp.inductance,
+                                                                     dp.resistance])
+
+
+@functools.lru_cache(maxsize=None)
+def _cpea_impedance(config):
+    from diagrams import cpea
+    P = cpea.PENZLIN_2019_CPEA
+    d = cpea.build_cpea(config, "open_loop", load="none", open_loop_form="continuous",
+                        external_torque=True)
+    Y = linearize(d, "external_torque", "angle",
+                  at={"inputs": {"current_command": 0.0, "external_torque": 0.0},
+                      "state": {"geared_drive": [P.spring.fixed_equilibrium, 0.0]}})
+    return _invert_siso(Y)
+
+
+def _cpea_position_loop(config):
+    from diagrams.cpea import loop_transfer_functions
+    return loop_transfer_functions(config)["position_closed"]
+
+
+_CPEA_TASK_RUNS: dict = {}
+
+
+def _cpea_task(reference, t_final):
+    from diagrams import cpea
+    P = cpea.PENZLIN_2019_CPEA
+    k = P.gear.ratio * P.drive.torque_constant
+    # the three configurations run the same locked-output task: simulate it once per reference
+    key = (float(t_final), np.round([reference(t) for t in np.arange(0.0, t_final, 1e-3)],
+                                    12).tobytes())
+    if key in _CPEA_TASK_RUNS:
+        return _CPEA_TASK_RUNS[key]
+    d = cpea.build_cpea_locked(P)
+    from analysis.simulate import simulate
+    res = simulate(d, t_final, inputs={"current_command": lambda t: reference(t) / k},
+                   log=["joint_torque", "electrical_power", "copper_loss_power", "stored_energy"],
+                   log_period=1e-3, max_step=1e-4)
+    out = dict(time=res.time, force=res["joint_torque"], power=res["electrical_power"],
+               power_kind="electrical v i", loss_power=res["copper_loss_power"],
+               stored_energy=res["stored_energy"])
+    _CPEA_TASK_RUNS[key] = out
+    return out
+
+
+def _cpea_subjects():
+    from diagrams import cpea
+    P = cpea.PENZLIN_2019_CPEA
+    src = '"Design and Analysis of a Clutched Parallel Elastic Actuator", Actuators 2019'
+    peak = P.drive.current_limit * P.drive.torque_constant * P.gear.ratio
+    f0 = float(cpea.efficiency(P.gear, 0.0, 0.0))
+    rho = P.gear.ratio ** 2 * P.gear.rotor_inertia
+    for config, label in (("engaged", "CPEA, clutch engaged (30 N m/rad)"),
+                          ("free", "CPEA, clutch free"), ("rigid", "CPEA, spring removed")):
+        register_subject(Subject(
+            key=f"cpea_{config}", label=label, source=src, domain="rotary",
+            force_loop=_cpea_force_loop, impedance=functools.partial(_cpea_impedance, config),
+            loop_gain=_cpea_loop_gain, zero_force_band=(5.0, 20.0),
+            position_loop=functools.partial(_cpea_position_loop, config),
+            peak_force=peak, task=_cpea_task, task_amplitude=TASK["fraction"] * peak,
+            task_basis="half of I_max C_tau r_g (8 A, the drive's limit)",
+            notes=("torque mode: the drive's current loop, no joint torque sensor, output locked "
+                   "(the clutch and spring carry a constant there: the three configurations "
+                   "share the force loop and the task); impedance of the actuator alone with "
+                   "zero current command at the spring's 0.35 rad. The harmonic drive's "
+                   "efficiency switches with the direction of power flow; at rest the model "
+                   f"takes the forward branch, so the apparent inertia is about J_g + r^2 J_m "
+                   f"f0 (f0 = {f0:.3f}; plus 1 % from the current loop's integral acting on the "
+                   f"back-EMF); a wearer back-driving the rotor feels J_g + r^2 J_m / f0 "
+                   f"= {P.gear.gearbox_inertia + rho / f0:.3g} kg m^2 while accelerating it")))
 
 
 def _arm_subjects():
@@ -184,10 +359,13 @@ def _arm_subjects():
         register_subject(Subject(
             key=f"arm_{name}", label=label, source=src, domain="rotary", force_loop=None,
             arm_actuator=name,
+            task_skip=("position-controlled arm joint (model-based controller, no torque mode): "
+                       "its tracking metric is the arm-safety quintic (tracking_rmse_mrad)"),
             notes="1 kHz sampled model-based controller: collision and tracking metrics only"))
 
 
 _esea_subjects()
 _sel_subjects()
 _prehydra_subject()
+_cpea_subjects()
 _arm_subjects()

@@ -27,6 +27,12 @@ that states a moment arm r [m/rad] (the joint it was designed for, or a stated c
 gets joint-equivalent values: torque ``r F``, angle ``x / r``, so ``Z_joint = r^2 Z`` and
 ``m_joint = r^2 m``. Bandwidth, phase and margins are scale-free.
 
+**Shared task** (:data:`TASK`, :func:`task_metrics`): every force-controlled subject tracks the
+same smooth torque pulse with its output locked, scaled to a stated fraction of its stated peak
+force, simulated on its nonlinear diagram: tracking RMSE, peak and RMS input power, energy per
+cycle (with the energy balance checked where the model reports its losses and stored energy),
+and the linear model's RMSE on the same reference beside it.
+
 Subjects that have an arm-collision plug-in (``diagrams.arm_actuator.ArmActuator``) also get the
 safety and tracking metrics of the arm-safety study (:func:`arm_metrics`).
 """
@@ -40,13 +46,15 @@ from typing import Callable
 
 import control
 import numpy as np
+from scipy.integrate import trapezoid as _trapz
 
 from analysis.frequency import (apparent_inertia, bandwidth, frequency_response, margins,
                                 minimal_poles, phase_at, resonances)
 
 __all__ = ["Subject", "SUBJECTS", "register_subject", "linear_metrics", "run_benchmark",
            "arm_metrics", "arm_point", "ARM_CASES", "ARM_METRIC_DEFINITIONS", "iso_speed_check",
-           "iso_point",
+           "iso_point", "TASK", "TASK_METRIC_DEFINITIONS", "task_profile", "task_metrics", "run_task",
+           "write_task_table", "write_arm_table", "benchmark_figures", "report_section",
            "write_table", "METRIC_DEFINITIONS", "builtin_subjects"]
 
 METRIC_DEFINITIONS = {
@@ -61,6 +69,8 @@ METRIC_DEFINITIONS = {
     "z_1hz_joint": "r^2 |Z(1 Hz)| with the stated moment arm r [N m/rad]",
     "z_10hz_joint": "r^2 |Z(10 Hz)| [N m/rad]",
     "apparent_inertia_joint": "r^2 m [kg m^2]",
+    "position_bandwidth_hz": ("-3 dB frequency of the closed position loop (subjects whose own "
+                              "controller is a position controller)"),
     "power_density_w_per_kg": "peak force x peak speed / mass (stated data)",
     "dynamic_range": "peak force / force resolution (stated data)",
 }
@@ -84,6 +94,25 @@ class Subject:
         r [m/rad] of a linear actuator's joint (joint-equivalent values).
     mass, peak_force, peak_speed, force_resolution : float or None
         Stated data [kg, N or N m, m/s or rad/s, N or N m] for power density and dynamic range.
+    position_loop : callable or None
+        The closed position loop (reference angle -> angle), python-control, for subjects whose
+        own controller is a position controller (the CPEA cascade): ``position_bandwidth_hz``.
+    task : callable or None
+        ``task(reference, t_final) -> dict(time, force, power, power_kind[, loss_power,
+        stored_energy])``: the subject's nonlinear diagram simulated on the shared torque task
+        (:data:`TASK`) with the force reference ``reference(t)`` [native units], output locked as
+        in ``force_loop`` (:func:`task_metrics`).
+    task_amplitude : float or None
+        Peak of the task's force reference above ``task_offset`` [N or N m].
+    task_offset : float
+        Constant force the task starts from (a load held against gravity) [N or N m].
+    task_basis : str
+        Where ``task_amplitude`` comes from (stated data).
+    task_linear : bool
+        Also drive ``force_loop`` (whose input is the force reference) with the task: the linear
+        prediction ``task_rmse_linear_pct``.
+    task_skip : str
+        Why the task is not simulated (``task`` None), when it is not.
     arm_actuator : str or None
         Name of its arm-collision plug-in (``diagrams.arm_safety.make_actuator``: "cea", "sea",
         "pa", "hpea") for the collision, tracking and ISO/TS 15066 metrics (:func:`arm_metrics`).
@@ -104,6 +133,13 @@ class Subject:
     peak_speed: float | None = None
     force_resolution: float | None = None
     arm_actuator: str | None = None
+    position_loop: Callable | None = None
+    task: Callable | None = None
+    task_amplitude: float | None = None
+    task_offset: float = 0.0
+    task_basis: str = ""
+    task_linear: bool = False
+    task_skip: str = ""
     notes: str = ""
 
     def __post_init__(self):
@@ -151,6 +187,8 @@ def linear_metrics(subject: Subject) -> dict:
         out["notes"].append("no continuous force/torque loop to linearize (sampled controller or "
                             "torque source): no frequency metrics")
         return _stated_metrics(subject, out)
+    if subject.notes:
+        out["notes"].append(subject.notes)
     T = subject.force_loop()
     stable, worst = _stable(T)
     out["stable"] = stable
@@ -187,6 +225,12 @@ def linear_metrics(subject: Subject) -> dict:
                 f"{m.get('gain_crossover_hz', float('nan')):.0f} Hz (stability margin "
                 f"{m.get('stability_margin', float('nan')):.3f}: a conditionally stable, "
                 "lightly damped mode there)")
+    if subject.position_loop is not None:
+        try:
+            out["position_bandwidth_hz"] = bandwidth(subject.position_loop(), f_min=0.01,
+                                                     f_max=2e4, n=4000)
+        except ValueError as err:
+            out["notes"].append(f"no position bandwidth: {err}")
     if subject.impedance is not None and stable:
         Z = subject.impedance()
         out["z_1hz"], out["z_10hz"] = _mag(Z, 1.0), _mag(Z, 10.0)
@@ -215,6 +259,122 @@ def _stated_metrics(subject, out):
         out["power_density_w_per_kg"] = subject.peak_force * subject.peak_speed / subject.mass
     if None not in (subject.peak_force, subject.force_resolution):
         out["dynamic_range"] = subject.peak_force / subject.force_resolution
+    return out
+
+
+#: The shared torque-tracking task (stated here, the same for every subject): a smooth push of
+#: the locked output, one per period -- rest, quintic rise 0 -> 1 in ``rise`` s, hold, quintic
+#: fall, rest -- like a joint torque pulse of gait at a brisk 1 Hz; the force reference is
+#: ``task_offset + task_amplitude * profile(t)``; the metrics use the last of ``cycles`` periods
+#: (the first settles the start-up). ``task_amplitude`` is half of each subject's stated peak
+#: force (``fraction``), so every actuator works at the same relative load.
+TASK = dict(period=1.0, cycles=2, start=0.1, rise=0.15, hold=0.2, fraction=0.5)
+
+TASK_METRIC_DEFINITIONS = {
+    "task_rmse": "RMSE of the force (torque) against its reference over the last period [native]",
+    "task_rmse_pct": "task_rmse / task_amplitude [%]",
+    "task_rmse_joint": "r task_rmse for a linear actuator at its moment arm r [N m]",
+    "task_peak_power_w": "largest |P| of the subject's input power over the last period [W]",
+    "task_rms_power_w": "RMS of the input power over the last period [W]",
+    "task_rmse_linear_pct": ("the same RMSE [%] of the linearized force loop driven by the "
+                             "task (small-signal prediction; no saturation, friction, "
+                             "efficiency map)"),
+    "task_energy_per_cycle_j": ("integral of the input power over the last period [J] (output "
+                                "locked: what the actuator dissipates; stored energy returns)"),
+}
+
+
+def _quintic(u):
+    u = np.clip(u, 0.0, 1.0)
+    return u ** 3 * (10.0 - 15.0 * u + 6.0 * u ** 2)
+
+
+def task_profile(t):
+    """The unit profile of :data:`TASK` at time(s) ``t`` [s] (0 ... 1, periodic)."""
+    T = TASK
+    tau = np.mod(np.asarray(t, dtype=float), T["period"])
+    up = _quintic((tau - T["start"]) / T["rise"])
+    t_down = T["start"] + T["rise"] + T["hold"]
+    down = _quintic((tau - t_down) / T["rise"])
+    return up - down
+
+
+def _task_grid(t0, t1):
+    return np.linspace(t0, t1, int(round((t1 - t0) / 5e-4)) + 1)
+
+
+def task_metrics(subject: Subject) -> dict:
+    """Tracking RMSE, peak/RMS input power and energy per cycle on the shared task (:data:`TASK`).
+
+    Runs ``subject.task`` (the subject's nonlinear diagram, output locked) for ``TASK["cycles"]``
+    periods and evaluates the last one. Independently, where ``subject.task_linear`` is set, the
+    linearized force loop is driven by the same reference (``control.forced_response`` about the
+    starting force): ``task_rmse_linear_pct``, the small-signal prediction of the tracking error
+    (it misses saturation, friction and the efficiency map). ``None`` where a metric does not
+    apply, with the reason in ``notes``.
+    """
+    out = {k: None for k in TASK_METRIC_DEFINITIONS}
+    out.update(key=subject.key, label=subject.label, task_amplitude=subject.task_amplitude,
+               task_basis=subject.task_basis, power_kind=None, notes=[],
+               task_rmse_linear_pct=None)
+    if (subject.task is None and not subject.task_linear) or subject.task_amplitude is None:
+        if subject.task_skip:
+            out["notes"].append(subject.task_skip)
+        return out
+    if not (subject.task_amplitude > 0 and math.isfinite(subject.task_amplitude)):
+        raise ValueError(f"Subject {subject.key!r}: task_amplitude = {subject.task_amplitude!r} "
+                         "must be > 0")
+    T = subject.force_loop() if subject.force_loop is not None else None
+    if T is not None:
+        stable, worst = _stable(T)
+        if not stable:
+            out["notes"].append(
+                f"not simulated: the linearized force loop is unstable (largest pole real part "
+                f"{worst:.3g} 1/s); the sampled loop would chatter on its limits")
+            return out
+    a, f0 = float(subject.task_amplitude), float(subject.task_offset)
+    n, period = TASK["cycles"], TASK["period"]
+    t0 = (n - 1) * period
+    grid = _task_grid(t0, n * period)
+    ref = f0 + a * task_profile(grid)
+    if subject.task_linear and T is not None:
+        tl = _task_grid(0.0, n * period)
+        u = a * task_profile(tl)            # deviation from the starting force f0
+        y = control.forced_response(T, tl, u).outputs
+        y = np.asarray(y, dtype=float).reshape(-1)
+        last = tl >= t0 - 1e-12
+        out["task_rmse_linear_pct"] = float(
+            100.0 * np.sqrt(np.mean((y[last] - a * task_profile(tl[last])) ** 2)) / a)
+    if subject.task is None:
+        if subject.task_skip:
+            out["notes"].append(subject.task_skip)
+        return out
+
+    def reference(t):
+        return f0 + a * float(task_profile(t))
+
+    res = subject.task(reference, n * period)
+    t = np.asarray(res["time"], dtype=float)
+    force = np.interp(grid, t, np.asarray(res["force"], dtype=float))
+    power = np.interp(grid, t, np.asarray(res["power"], dtype=float))
+    rmse = float(np.sqrt(np.mean((force - ref) ** 2)))
+    out.update(task_rmse=rmse, task_rmse_pct=100.0 * rmse / a,
+               task_peak_power_w=float(np.max(np.abs(power))),
+               task_rms_power_w=float(np.sqrt(np.mean(power ** 2))),
+               task_energy_per_cycle_j=float(_trapz(power, grid)),
+               power_kind=res.get("power_kind"))
+    if subject.domain == "linear" and subject.moment_arm is not None:
+        out["task_rmse_joint"] = subject.moment_arm * rmse
+    elif subject.domain == "rotary":
+        out["task_rmse_joint"] = rmse
+    if "loss_power" in res and "stored_energy" in res:
+        # energy balance over the period: input = dissipated + change of the stored energy
+        loss = np.interp(grid, t, np.asarray(res["loss_power"], dtype=float))
+        st = np.interp(grid, t, np.asarray(res["stored_energy"], dtype=float))
+        e_loss = float(_trapz(loss, grid))
+        out["task_dissipated_per_cycle_j"] = e_loss
+        out["task_energy_balance_residual_j"] = (out["task_energy_per_cycle_j"] - e_loss
+                                                 - float(st[-1] - st[0]))
     return out
 
 
@@ -293,14 +453,18 @@ def builtin_subjects() -> dict:
     return SUBJECTS
 
 
-def run_benchmark(keys=None) -> list:
-    """:func:`linear_metrics` of the subjects ``keys`` (default: all registered)."""
+def _selected(keys):
     subs = builtin_subjects()
     keys = list(subs) if keys is None else list(keys)
     unknown = [k for k in keys if k not in subs]
     if unknown:
         raise ValueError(f"unknown benchmark subject(s) {unknown}; registered: {sorted(subs)}")
-    return [linear_metrics(subs[k]) for k in keys]
+    return [subs[k] for k in keys]
+
+
+def run_benchmark(keys=None) -> list:
+    """:func:`linear_metrics` of the subjects ``keys`` (default: all registered)."""
+    return [linear_metrics(s) for s in _selected(keys)]
 
 
 _COLUMNS = [("label", "Actuator", "{}"), ("bandwidth_hz", "Bandwidth [Hz]", "{:.3g}"),
@@ -309,6 +473,7 @@ _COLUMNS = [("label", "Actuator", "{}"), ("bandwidth_hz", "Bandwidth [Hz]", "{:.
             ("z_1hz", "|Z| 1 Hz (native)", "{:.3g}"), ("z_10hz", "|Z| 10 Hz (native)", "{:.3g}"),
             ("z_10hz_joint", "|Z| 10 Hz [N m/rad]", "{:.3g}"),
             ("apparent_inertia_joint", "Apparent inertia [kg m^2]", "{:.3g}"),
+            ("position_bandwidth_hz", "Position bw [Hz]", "{:.3g}"),
             ("power_density_w_per_kg", "Power density [W/kg]", "{:.3g}"),
             ("dynamic_range", "Dynamic range", "{:.3g}")]
 
@@ -505,6 +670,34 @@ def write_arm_table(arm_rows: dict, subjects=None) -> str:
     return "\n".join(lines)
 
 
+def run_task(keys=None) -> list:
+    """:func:`task_metrics` of the subjects ``keys`` (default: all registered)."""
+    return [task_metrics(s) for s in _selected(keys)]
+
+
+_TASK_COLUMNS = [("task_amplitude", "Amplitude (native)", "{:.4g}"),
+                 ("task_rmse_pct", "RMSE [%]", "{:.3g}"),
+                 ("task_rmse_linear_pct", "RMSE, linear model [%]", "{:.3g}"),
+                 ("task_rmse_joint", "RMSE joint [N m]", "{:.3g}"),
+                 ("task_peak_power_w", "Peak power [W]", "{:.3g}"),
+                 ("task_rms_power_w", "RMS power [W]", "{:.3g}"),
+                 ("task_energy_per_cycle_j", "Energy/cycle [J]", "{:.3g}"),
+                 ("power_kind", "Power measured", "{}")]
+
+
+def write_task_table(task_rows) -> str:
+    """The shared-task table (Markdown), with the amplitude basis and notes below it."""
+    lines = ["| Actuator | " + " | ".join(c[1] for c in _TASK_COLUMNS) + " |",
+             "|---|" + "---|" * len(_TASK_COLUMNS)]
+    for r in task_rows:
+        lines.append(f"| {r['label']} | "
+                     + " | ".join(_cell(r.get(k), f) for k, _, f in _TASK_COLUMNS) + " |")
+    notes = [f"- {r['label']}: amplitude = {r['task_basis']}" for r in task_rows
+             if r.get("task_basis")]
+    notes += [f"- {r['label']}: {n}" for r in task_rows for n in r.get("notes", [])]
+    return "\n".join(lines + ([""] + notes if notes else []))
+
+
 def report_section(out_dir) -> dict:
     """The benchmark's section of the reproduction report: table, definitions, figures."""
     import os
@@ -512,6 +705,20 @@ def report_section(out_dir) -> dict:
     table = write_table(rows, os.path.join(out_dir, "benchmark.md"),
                         os.path.join(out_dir, "benchmark.json"))
     figs = benchmark_figures(rows, out_dir)
+    task_rows = run_task()
+    task_text = (
+        "### Shared torque task (output locked)\n\n"
+        f"Every force-controlled subject tracks the same pulse (period {TASK['period']:g} s: "
+        f"quintic rise in {TASK['rise']:g} s, hold {TASK['hold']:g} s, quintic fall), scaled to "
+        f"{100 * TASK['fraction']:.0f} % of its stated peak force; metrics over the last of "
+        f"{TASK['cycles']} periods, input power as each model measures it. The linear column "
+        "drives the linearized force loop with the same reference (an independent check of the "
+        "simulation where the loop is nearly linear). Output locked: the energy per cycle is "
+        "what the actuator dissipates (the energy balance input = losses + stored-energy change "
+        "holds to "
+        + ", ".join(f"{abs(r['task_energy_balance_residual_j']):.1e} J ({r['label'].split(' (')[0]})"
+                    for r in task_rows if r.get("task_energy_balance_residual_j") is not None)
+        + ").\n\n" + write_task_table(task_rows))
     arm_rows = arm_metrics(list(SUBJECTS.values()), os.path.join(out_dir, "benchmark_arm.jsonl"))
     arm_table = write_arm_table(arm_rows)
     defs = "\n".join(f"- `{k}`: {v}" for k, v in METRIC_DEFINITIONS.items())
@@ -540,8 +747,11 @@ def report_section(out_dir) -> dict:
                 "so the standard's relation over-estimates the permissible speed of a "
                 "position-controlled arm, least for the compliant pneumatic ones.\n\n"
                 + "\n".join(iso_lines))
+    task_defs = "\n".join(f"- `{k}`: {v}" for k, v in TASK_METRIC_DEFINITIONS.items())
     sections = [table, "Definitions:", defs] + [f"![{n}]({n})" for n in figs] + [
+        task_text, task_defs] + [
         "### Collision and tracking on the arm-safety task (joint 1 at 0.25 m/s into a head; "
         "`*`: under the 130 N limit)", arm_table, arm_defs, iso_text]
     return dict(title="Cross-actuator benchmark", intro=intro, sections=sections,
-                json=dict(rows=rows, arm=arm_rows, iso_speed=checks, figures=figs))
+                json=dict(rows=rows, task=task_rows, arm=arm_rows, iso_speed=checks,
+                          figures=figs))

@@ -43,7 +43,7 @@ cannot linearize a hybrid system): its engaged law ``K (phi_eq - phi)`` is then 
 Exported ports
 --------------
 inputs: ``angle_reference`` [rad] (load angle, closed loop forms) or ``current_command`` [A]
-(``open_loop``).
+(``open_loop``); with ``external_torque=True`` also ``external_torque`` [N m] on the joint.
 outputs, in this order: ``angle`` [rad] and ``angular_velocity`` [rad/s] of the load,
 ``motor_angular_velocity`` [rad/s], ``motor_current`` [A], ``current_command`` [A],
 ``motor_voltage`` [V], ``electrical_power`` [W] (``v i`` drawn from the supply, includes the copper
@@ -76,21 +76,24 @@ from drake_actuators.mechanical.clutched_spring import (ClutchedParallelSpring,
                                                         ClutchedSpringParams, EndStopParams,
                                                         EndStops, PENZLIN_2019_PE)
 from drake_actuators.mechanical.harmonic_drive import (GearedDrive, HarmonicDriveParams,
-                                                       PENZLIN_2019_HARMONIC_DRIVE, efficiency)
+                                                       PENZLIN_2019_HARMONIC_DRIVE, efficiency,
+                                                       solve_output_torque)
 from drake_actuators.mechanical.pendulum import (PENZLIN_2019_PENDULUM, PendulumGravity,
                                                  PendulumParams)
 from drake_actuators.params import check_positive
 from drake_actuators.scalar import clamp, where
 
 __all__ = ["CPEAParams", "CascadeGains", "CascadeController", "CascadeController_",
-           "JointPower", "JointPower_", "GearJointTorque", "GearJointTorque_", "design_cascade_gains", "build_cpea",
+           "JointPower", "JointPower_", "LockedGearTorque", "LockedGearTorque_",
+           "build_cpea_locked", "GearJointTorque", "GearJointTorque_", "design_cascade_gains",
+           "build_cpea",
            "speed_loop_plant", "loop_transfer_functions", "holding_current", "continuous_cascade",
            "PENZLIN_2019_CPEA", "ASSUMPTIONS",
            "CONFIGS", "CONTROLLERS", "LOADS", "CPEA_PENDULUM_SDF"]
 
 CONFIGS = ("engaged", "free", "rigid")
 CONTROLLERS = ("sampled", "continuous", "open_loop", "ilc")
-LOADS = ("leaf", "multibody")
+LOADS = ("leaf", "multibody", "none")
 CPEA_PENDULUM_SDF = os.path.join(os.path.dirname(os.path.abspath(__file__)), "models",
                                  "cpea_pendulum.sdf")
 
@@ -337,6 +340,72 @@ def JointPower_(T):
 JointPower = JointPower_[None]
 
 
+@TemplateSystem.define("LockedGearTorque_")
+def LockedGearTorque_(T):
+    class Impl(LeafSystem_[T]):
+        """Joint torque of the harmonic drive with its output locked: eq. (5) at ``w_m = 0``.
+
+        ``tau_out = r_g (tau_m - 0) f(0, tau_out)`` (forward branch; no motion, so no inertial or
+        damping torque), solved by
+        :func:`~drake_actuators.mechanical.harmonic_drive.solve_output_torque`.
+        Ports: input ``motor_torque`` [N m]; output ``joint_torque`` [N m] (feedthrough).
+        """
+
+        def _construct(self, params: HarmonicDriveParams, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            if not isinstance(params, HarmonicDriveParams):
+                raise TypeError("LockedGearTorque: params must be HarmonicDriveParams, "
+                                f"got {type(params).__name__}")
+            self.params = params
+            self._tm = self.DeclareVectorInputPort("motor_torque", 1)
+            self.DeclareVectorOutputPort("joint_torque", 1, self._calc)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.params, converter=converter)
+
+        def _calc(self, context, out):
+            tm = self._tm.Eval(context)[0]
+            out.SetAtIndex(0, solve_output_torque(self.params, self.params.ratio * tm, 0.0 * tm))
+
+    return Impl
+
+
+LockedGearTorque = LockedGearTorque_[None]
+
+
+def build_cpea_locked(params: "CPEAParams | None" = None) -> Diagram:
+    """The CPEA in torque mode with its output locked (the benchmark's force-loop test).
+
+    The motor drive's current loop (:class:`CurrentControlledDrive`) with the rotor at rest
+    (``angular_velocity = 0``) and the locked gear's static map (:class:`LockedGearTorque`).
+    The clutch and the parallel spring do not take part: at a locked joint the spring's torque is
+    a constant that the joint reaction carries, whatever the configuration. The CPEA has no joint
+    torque sensor, so its torque mode is open loop through the gear: ``current_command =
+    tau_ref / (r_g C_tau)`` leaves the gear's loss in the joint torque.
+
+    Ports: input ``current_command`` [A]; outputs ``joint_torque`` [N m], ``motor_current`` [A],
+    ``motor_voltage`` [V], ``electrical_power`` [W] (``v i``), ``copper_loss_power`` [W],
+    ``stored_energy`` [J] (``L i^2 / 2``).
+    """
+    params = PENZLIN_2019_CPEA if params is None else params
+    b = DiagramBuilder()
+    drive = b.AddNamedSystem("drive", CurrentControlledDrive(params.drive))
+    still = b.AddNamedSystem("locked_rotor", ConstantVectorSource(np.zeros(1)))
+    b.Connect(still.get_output_port(), drive.GetInputPort("angular_velocity"))
+    gear = b.AddNamedSystem("locked_gear", LockedGearTorque(params.gear))
+    b.Connect(drive.GetOutputPort("torque"), gear.GetInputPort("motor_torque"))
+    b.ExportInput(drive.GetInputPort("current_command"), "current_command")
+    b.ExportOutput(gear.GetOutputPort("joint_torque"), "joint_torque")
+    b.ExportOutput(drive.GetOutputPort("current"), "motor_current")
+    b.ExportOutput(drive.GetOutputPort("voltage"), "motor_voltage")
+    b.ExportOutput(drive.GetOutputPort("electrical_power"), "electrical_power")
+    b.ExportOutput(drive.GetOutputPort("loss_power"), "copper_loss_power")
+    b.ExportOutput(drive.GetOutputPort("stored_energy"), "stored_energy")
+    d = b.Build()
+    d.set_name("cpea_locked_torque_mode")
+    return d
+
+
 def _default_params() -> CPEAParams:
     lo, hi = ASSUMPTIONS["end_stops_rad"]["value"]
     return CPEAParams(
@@ -392,7 +461,7 @@ def _add_spring(b, params: CPEAParams, config: str, controller: str):
 
 def build_cpea(config: str = "engaged", controller: str = "sampled", load: str = "leaf",
                params: CPEAParams = PENZLIN_2019_CPEA, end_stops: bool = True,
-               open_loop_form: str = "sampled") -> Diagram:
+               open_loop_form: str = "sampled", external_torque: bool = False) -> Diagram:
     """Build the CPEA test bench of Figs. 4-7.
 
     Parameters
@@ -405,8 +474,9 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
         ``open_loop``: no position/speed loop, the exported input is ``current_command`` [A]
         (the drive's current loop stays); ``ilc``: the sampled cascade with the serial ILC of
         Fig. 7 (``params.ilc``, default :data:`ASSUMPTIONS` ``ilc`` on the gait period).
-    load : {"leaf", "multibody"}
-        ``leaf``: the pendulum inertia is lumped into :class:`GearedDrive` and its gravity is a
+    load : {"leaf", "multibody", "none"}
+        ``none``: the actuator alone (rotor, gear, spring; no pendulum inertia or gravity), for
+        the actuator's own output impedance (with ``external_torque``). ``leaf``: the pendulum inertia is lumped into :class:`GearedDrive` and its gravity is a
         :class:`PendulumGravity`; ``multibody``: the pendulum (inertia and gravity) is the
         revolute joint ``hip_joint`` of ``models/cpea_pendulum.sdf`` in a MultibodyPlant,
         connected with :func:`diagrams.multibody.add_joint_actuators`. A rigid gear couples the
@@ -420,6 +490,11 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
     open_loop_form : {"sampled", "continuous"}
         For ``controller="open_loop"``: the spring as the clutch (discrete) or as an affine law
         (so the open-loop plant can be linearized).
+    external_torque : bool
+        Export an input ``external_torque`` [N m] applied to the joint (added to the load torque;
+        positive in the direction of positive angle): the torque a wearer or a test rig applies,
+        e.g. for the output impedance ``tau / phi``. Not available with ``load="multibody"``
+        (apply it to the plant's joint there).
     """
     if config not in CONFIGS:
         raise ValueError(f"config = {config!r} is not allowed: must be one of {CONFIGS}")
@@ -428,14 +503,18 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
                          f"{CONTROLLERS}")
     if load not in LOADS:
         raise ValueError(f"load = {load!r} is not allowed: must be one of {LOADS}")
+    if external_torque and load == "multibody":
+        raise ValueError("external_torque=True is not available with load='multibody' (apply the "
+                         "torque to the MultibodyPlant's joint); use load='leaf' or 'none'")
     if open_loop_form not in ("sampled", "continuous"):
         raise ValueError(f"open_loop_form = {open_loop_form!r} is not allowed: must be "
                          "'sampled' or 'continuous'")
     b = DiagramBuilder()
     drive = b.AddNamedSystem("drive", CurrentControlledDrive(params.drive))
     plant = None
-    if load == "leaf":
-        gear = b.AddNamedSystem("geared_drive", GearedDrive(params.gear, params.load_inertia))
+    if load in ("leaf", "none"):
+        gear = b.AddNamedSystem("geared_drive", GearedDrive(
+            params.gear, params.load_inertia if load == "leaf" else 0.0))
         q_port, w_port = gear.GetOutputPort("angle"), gear.GetOutputPort("angular_velocity")
     else:
         gear, plant, q_port, w_port = _add_multibody_load(b, params)
@@ -462,6 +541,10 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
         b.Connect(q_port, stops.GetInputPort("angle"))
         b.Connect(w_port, stops.GetInputPort("angular_velocity"))
         torques.append(stops.GetOutputPort("torque"))
+    if external_torque:
+        ext = b.AddNamedSystem("external_torque", PassThrough(1))
+        b.ExportInput(ext.get_input_port(), "external_torque")
+        torques.append(ext.get_output_port())
     if torques:
         add = b.AddNamedSystem("load_torque", Adder(len(torques), 1))
         for i, p in enumerate(torques):
