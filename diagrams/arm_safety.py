@@ -423,6 +423,10 @@ def _build(actuator, head, covering, reaction, drd, params, seed, log, arm="leaf
             b.Connect(contact_torque, joint.GetInputPort("contact_torque"))
         else:
             # the head acts on the plant's end effector through its applied spatial force
+            # TODO: the point contact measures the EE's world x, which returns to the head's x on
+            # the far side of the base (theta < 0); the leaf ArmJoint mirrors x there (see
+            # drake_actuators.mechanical.arm_joint), this path does not yet. It matters only for
+            # a withdrawing arm that swings past theta = 0 (WTA of the pneumatic actuators).
             from diagrams.multibody import add_point_contact
             pa = add_point_contact(b, plant, "end_effector", [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], h,
                                    name="end_effector_point")

@@ -10,15 +10,21 @@ Study", eqs. (1), (4), (7)::
 (``tau_A1 - tau_F1`` of eq. 1; ``R_g1 (tau_M1 - tau_MF1)`` for the CEA, eq. 3);
 ``contact_torque`` is the torque the environment applies along +theta (``-tau_CT1`` of eq. 1;
 for the head of eq. 23 it is ``-L_1 F_contact``). The arm moves in a horizontal plane (no gravity).
-The end effector (EE) is at ``x = L_1 cos(theta_1)`` (Sec. 4.1, ``x_robot``).
+The end effector (EE) is at ``x = L_1 cos(theta_1)`` (Sec. 4.1, ``x_robot``) on the head's side
+of the base (``theta_1 >= 0``; the head sits at ``theta_1 ~ 1.49 rad``). The contact of eq. (23)
+is along x only, and ``L_1 cos`` returns to the head's x at ``-theta_1``, on the far side of the
+base, where the EE cannot reach the head: a withdrawing arm without joint limits swings there (the
+PA under WTA reaches -1.5 rad 0.9 s after the impact, measured) and the 1-D contact would register
+a second "impact" (137 kN in that run). So for ``theta_1 < 0`` the output is mirrored,
+``x = L_1 (2 - cos(theta_1)) >= L_1`` (continuous with its slope at 0), which never meets the head.
 
 Ports::
 
                       +----------+
     actuator_torque ->|          |-> angle                    [rad]    theta_1, state
     contact_torque  ->| ArmJoint |-> angular_velocity         [rad/s]  theta_1', state
-                      |          |-> end_effector_position    [m]      L_1 cos(theta_1)
-                      |          |-> end_effector_velocity    [m/s]    -L_1 sin(theta_1) theta_1'
+                      |          |-> end_effector_position    [m]      L_1 cos(theta_1) (theta >= 0)
+                      |          |-> end_effector_velocity    [m/s]    its time derivative
                       |          |-> stored_energy            [J]      I_r1 theta_1'^2 / 2
                       |          |-> state (2)                [rad, rad/s]  (C++ state port)
                       +----------+
@@ -36,7 +42,7 @@ from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.params import check_finite, check_nonnegative, check_positive
-from drake_actuators.scalar import sin
+from drake_actuators.scalar import cos, sin, where
 
 __all__ = ["ArmJointParams", "ArmJoint", "ArmJoint_", "UR5_JOINT1"]
 
@@ -132,11 +138,14 @@ def ArmJoint_(T):
 
         def _calc_x(self, context, out):
             q = context.get_continuous_state_vector().GetAtIndex(0)
-            out.SetAtIndex(0, self.params.length * np.cos(q))
+            c = cos(q)
+            out.SetAtIndex(0, self.params.length * where(q >= 0.0, c, 2.0 - c))
 
         def _calc_v(self, context, out):
             x = context.get_continuous_state_vector()
-            out.SetAtIndex(0, -self.params.length * np.sin(x.GetAtIndex(0)) * x.GetAtIndex(1))
+            q, w = x.GetAtIndex(0), x.GetAtIndex(1)
+            s = sin(q)
+            out.SetAtIndex(0, self.params.length * where(q >= 0.0, -s, s) * w)
 
         def _calc_e(self, context, out):
             w = context.get_continuous_state_vector().GetAtIndex(1)

@@ -70,3 +70,25 @@ def test_contact_lever_is_r_cross_f():
     check_scalar_conversion(lev, {"force": [100.0], "angle": [1.4]})
     with pytest.raises(ValueError, match="length"):
         ContactLever(-1.0)
+
+
+def test_end_effector_is_mirrored_on_the_far_side_of_the_base():
+    # the x-only contact must not meet the head at -theta_head (see the module docstring)
+    j = ArmJoint(ArmJointParams())
+    c = j.CreateDefaultContext()
+    L, w = 0.85, 0.7
+
+    def x_at(q):
+        c.SetContinuousState([q, w])
+        return (j.GetOutputPort("end_effector_position").Eval(c)[0],
+                j.GetOutputPort("end_effector_velocity").Eval(c)[0])
+
+    for q in (-1.49, -0.3, -3.0):
+        assert x_at(q)[0] >= L
+        assert x_at(q)[0] == pytest.approx(L * (2.0 - np.cos(q)))
+    assert x_at(1e-9)[0] == pytest.approx(x_at(-1e-9)[0], abs=1e-12)     # continuous at 0
+    for q in (-0.8, 0.8):                          # the velocity is the derivative of x
+        h = 1e-6
+        fd = (x_at(q + h)[0] - x_at(q - h)[0]) / (2 * h) * w
+        assert x_at(q)[1] == pytest.approx(fd, rel=1e-6)
+    check_scalar_conversion(j, {"actuator_torque": 0.0, "contact_torque": 0.0}, x=[-0.5, 0.3])
