@@ -628,13 +628,16 @@ def iso_speed_check(actuator: str, out_path: str, head: str = "constrained",
     m = np.array([np.nan if (x is None or x <= 0) else x for x in mifs])
     v_sim = None
     above = np.nonzero(m >= ISO_HEAD_LIMIT)[0]
-    if above.size and above[0] > 0 and np.all(np.isfinite(m[:above[0] + 1])):
+    note = ""
+    if above.size and above[0] > 0 and np.isfinite(m[above[0] - 1]):
         i = above[0]
         v_sim = float(sp[i - 1] + (ISO_HEAD_LIMIT - m[i - 1]) * (sp[i] - sp[i - 1])
                       / (m[i] - m[i - 1]))
-    note = "" if v_sim is not None else (
-        "no crossing of 130 N between two runs that hit the head (a run that never reaches the "
-        "head has MIF 0 and is left out)")
+    elif not above.size and np.any(np.isfinite(m)):
+        note = (f"the MIF stays under 130 N up to {sp[-1]:g} m/s: v_sim > {sp[-1]:g} m/s")
+    else:
+        note = ("no crossing of 130 N between two runs that hit the head (a run that never "
+                "reaches the head has MIF 0 and is left out)")
     return dict(actuator=actuator, head=head, covered=bool(covered), speeds=sp, note=note,
                 mif=[None if not np.isfinite(x) else float(x) for x in m],
                 model_force=[a.force_at_speed for a in model],
@@ -698,6 +701,77 @@ def write_task_table(task_rows) -> str:
     return "\n".join(lines + ([""] + notes if notes else []))
 
 
+#: Grids of the report's design exploration (analysis.design): the arm SEA's K_s1 [N m/rad], the
+#: covering thickness [m] x stiffness [N/m] for the CEA and the SEA, without reaction and with WTA
+#: after the paper's 25 ms delay.
+DESIGN_GRIDS = dict(sea_stiffness=(5e3, 1e4, 2e4, 4e4, 8e4),
+                    covering_thickness=(0.005, 0.01, 0.02, 0.03),
+                    covering_stiffness=(2.5e3, 7.5e3, 15e3, 25e3, 50e3),
+                    covering_actuators=("cea", "sea"), reactions=(("none", 0.0), ("wta", 0.025)))
+
+
+def _design_section(out_dir):
+    import os
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from analysis import design
+    g = DESIGN_GRIDS
+    sea = design.arm_sea_tradeoff(g["sea_stiffness"], os.path.join(out_dir, "design_sea.jsonl"))
+    lines = ["| K_s1 [kN m/rad] | MIF [N] | MIF, 1 cm covering [N] | tracking RMSE [mrad] |",
+             "|---|---|---|---|"]
+    for r in sea:
+        mark = " (paper)" if r["stiffness"] == design.ARM_SEA_STIFFNESS else ""
+        lines.append(f"| {r['stiffness'] / 1e3:g}{mark} | " + " | ".join(
+            _cell(r[k], "{:.0f}") for k in ("mif", "mif_covered", "tracking_rmse_mrad")) + " |")
+    results = []
+    for a in g["covering_actuators"]:
+        for reaction, drd in g["reactions"]:
+            results.append(design.covering_tradeoff(
+                a, g["covering_thickness"], g["covering_stiffness"],
+                os.path.join(out_dir, f"design_covering_{a}_{reaction}.jsonl"),
+                reaction=reaction, drd=drd or 0.025))
+    opt = ["| Actuator | Reaction | Thickness [mm] | K of least MIF [kN/m] | MIF [N] | ISO model "
+           "optimum K [kN/m] | ISO model F [N] |", "|---|---|---|---|---|---|---|"]
+    for r in results:
+        for o in design.covering_optimum(r):
+            edge = "" if o["interior"] else " (grid edge)"
+            opt.append(f"| {r['actuator'].upper()} | "
+                       + ("none" if r["reaction"] == "none" else
+                          f"{r['reaction'].upper()} {1e3 * r['drd']:g} ms")
+                       + f" | {1e3 * o['thickness']:g} | "
+                       + _cell(None if o["stiffness"] is None else o["stiffness"] / 1e3, "{:g}")
+                       + edge + " | " + _cell(o["mif"], "{:.0f}") + " | "
+                       + _cell(o.get("iso_stiffness", 0) / 1e3, "{:g}") + " | "
+                       + _cell(o.get("iso_force"), "{:.0f}") + " |")
+    fig = design.plot_covering_tradeoff(results)
+    name = "design_covering.png"
+    fig.savefig(os.path.join(out_dir, name), dpi=100)
+    plt.close(fig)
+    text = ("### Design exploration on the arm-safety task (constrained head, 0.25 m/s)\n\n"
+            "**Arm SEA spring K_s1** (`analysis.design.arm_sea_tradeoff`; the gains of eqs. "
+            "48-53 follow K_s1). Above sqrt(K_s1 / (J_1 R^2)) = w_in the torque gain K_tau_p1 "
+            "turns negative (the loop softens the spring; already so at the paper's 20 kN m/rad, "
+            "see the arm-safety section): a stiffer spring lowers the MIF but tracks worse, "
+            "until the arm lags so far that it never reaches the head (MIF 0).\n\n"
+            + "\n".join(lines)
+            + "\n\n**Covering thickness x stiffness** (`analysis.design.covering_tradeoff`; "
+            f"d_min = {design.COVERING_MIN_RATIO:g} d, assumed). For each thickness the swept "
+            "stiffness of least MIF, beside the ISO/TS 15066 two-body model's optimum for the "
+            "same covering and speed. The model, which has no controller, prefers softer and "
+            "softer foam as the sheet thickens; the simulation does not go below the force the "
+            "position controller pushes with (a soft sheet is crushed to d_min by the push), so "
+            "its optimum stays stiffer and its MIF higher, and a thicker sheet stops helping "
+            "once it no longer bottoms out. With the WTA reaction 25 ms after first contact the "
+            "push is withdrawn while the foam is still compressing: a soft, thick sheet then "
+            "keeps the MIF far below 130 N and below the model (which transfers the whole "
+            "kinetic energy), and the least MIF sits at the softest swept foam.\n\n"
+            + "\n".join(opt))
+    return text, [name]
+
+
 def report_section(out_dir) -> dict:
     """The benchmark's section of the reproduction report: table, definitions, figures."""
     import os
@@ -728,30 +802,42 @@ def report_section(out_dir) -> dict:
              f"moment arm r = {COMMON_MOMENT_ARM * 1e3:.0f} mm (PREHydrA's average knee arm). "
              "`n/a`: the metric does not apply or the data to compute it are not stated.")
     arm_defs = "\n".join(f"- `{k}`: {v}" for k, v in ARM_METRIC_DEFINITIONS.items())
-    checks = [iso_speed_check(a, os.path.join(out_dir, f"benchmark_iso_{a}.jsonl"))
-              for a in ("cea", "sea", "pa", "hpea")]
-    iso_lines = ["| Actuator | v_iso [m/s] | v_sim [m/s] | gap | MIF / model force at "
-                 "0.05 ... 0.25 m/s |", "|---|---|---|---|---|"]
+    iso_cases = (("constrained", False), ("constrained", True), ("unconstrained", False))
+    checks = [iso_speed_check(a, os.path.join(out_dir,
+                                              f"benchmark_iso_{a}_{_case_key(h, c)}.jsonl"),
+                              head=h, covered=c)
+              for h, c in iso_cases for a in ("cea", "sea", "pa", "hpea")]
+    iso_lines = ["| Actuator | Head | Covering | v_iso [m/s] | v_sim [m/s] | gap | MIF / model "
+                 "force at 0.05 ... 0.25 m/s |", "|---|---|---|---|---|---|---|"]
     for c in checks:
         ratios = ", ".join("n/a" if x is None else f"{x:.2f}" for x in c["model_ratio"])
-        iso_lines.append(f"| {c['actuator'].upper()} | {c['v_iso']:.3f} | "
-                         + ("n/a" if c["v_sim"] is None else f"{c['v_sim']:.3f}") + " | "
+        iso_lines.append(f"| {c['actuator'].upper()} | {c['head']} | "
+                         f"{'1 cm' if c['covered'] else 'none'} | {c['v_iso']:.3f} | "
+                         + (("> " + f"{c['speeds'][-1]:g}" if "stays under" in c["note"]
+                             else "n/a") if c["v_sim"] is None else f"{c['v_sim']:.3f}") + " | "
                          + ("n/a" if c["gap"] is None else f"{100 * c['gap']:+.0f} %")
                          + f" | {ratios} |")
-    iso_text = ("### ISO/TS 15066 permissible speed against the simulations (constrained head, "
-                "no covering)\n\nv_iso = F_max / sqrt(mu k) for the arm's effective mass "
-                "I_r1 / L_1^2 (`analysis.iso15066`); v_sim = the contact speed at which the "
-                "simulated MIF reaches 130 N (interpolated over 0.05, 0.1, 0.15, 0.25 m/s). The "
-                "gap is the actuator pushing during the impact: the simulated MIF is above the "
-                "two-body model's force by a margin that matters most at low speed (the ratios), "
-                "so the standard's relation over-estimates the permissible speed of a "
-                "position-controlled arm, least for the compliant pneumatic ones.\n\n"
+    iso_text = ("### ISO/TS 15066 permissible speed against the simulations\n\n"
+                "v_iso = F_max / sqrt(mu k) for the arm's effective mass I_r1 / L_1^2 "
+                "(`analysis.iso15066`; free head: mu with the 4.4 kg head; covering: the two-slope "
+                "energy law of the 1 cm, 15 kN/m foam); v_sim = the contact speed at which the "
+                "simulated MIF reaches 130 N (interpolated over 0.05, 0.1, 0.15, 0.25 m/s; "
+                "`n/a`: no crossing in that range, e.g. the MIF is under 130 N at every speed, or "
+                "a run that never reaches the head). The gap is the actuator pushing during the "
+                "impact: the simulated MIF is above the two-body model's force by a margin that "
+                "matters most at low speed (the ratios), so the standard's relation "
+                "over-estimates the permissible speed of a position-controlled arm, least for the "
+                "compliant pneumatic ones; with the covering, a ratio below 1 is the foam and the "
+                "arm's own compliance taking energy the model gives to the head.\n\n"
                 + "\n".join(iso_lines))
+    design_text, design_figs = _design_section(out_dir)
+    figs = figs + design_figs
     task_defs = "\n".join(f"- `{k}`: {v}" for k, v in TASK_METRIC_DEFINITIONS.items())
     sections = [table, "Definitions:", defs] + [f"![{n}]({n})" for n in figs] + [
         task_text, task_defs] + [
         "### Collision and tracking on the arm-safety task (joint 1 at 0.25 m/s into a head; "
-        "`*`: under the 130 N limit)", arm_table, arm_defs, iso_text]
+        "`*`: under the 130 N limit)", arm_table, arm_defs, iso_text, design_text] + [
+        f"![{n}]({n})" for n in design_figs]
     return dict(title="Cross-actuator benchmark", intro=intro, sections=sections,
                 json=dict(rows=rows, task=task_rows, arm=arm_rows, iso_speed=checks,
                           figures=figs))

@@ -20,9 +20,22 @@ resumable), for
     stiffness by the paper's method was tried: away from the chosen spring its lowest admissible
     candidate has kHz crossovers and 13 deg margins, not a design anyone would build.)
 
-The chosen designs (:data:`CHOSEN_STIFFNESS`) are marked on the plots. A metric that needs the
-arm-collision study (maximum impact force) is added by :func:`add_impact_force` when the
-arm-safety diagram provides it.
+The chosen designs (:data:`CHOSEN_STIFFNESS`) are marked on the plots.
+
+Two explorations need the arm-collision study ("Actuators for Improving Robotic Arm Safety While
+Maintaining Performance: A Comparison Study", :func:`diagrams.arm_safety.simulate_arm_collision`),
+each point a simulation run through the sweep:
+
+:func:`arm_sea_tradeoff`
+    the arm SEA's spring K_s1 (the paper's 20 kN m/rad marked; the controller gains of eqs. 48-53
+    follow K_s1 by the paper's systematic tuning): maximum impact force on the constrained head
+    without and with the 1 cm covering, and the tracking RMSE -- safety against performance;
+:func:`covering_tradeoff`
+    covering stiffness x thickness for one actuator and reaction (none, or TAO/WTA after a
+    detection delay): the MIF over the grid beside the ISO/TS 15066 two-body model's force for the
+    same covering (:mod:`analysis.iso15066`), and :func:`covering_optimum`, the stiffness of least
+    MIF at each thickness. The fully compressed thickness scales with the thickness at the paper's
+    ratio (:data:`COVERING_MIN_RATIO`).
 """
 
 from __future__ import annotations
@@ -33,7 +46,13 @@ import control
 import numpy as np
 
 __all__ = ["CHOSEN_STIFFNESS", "DESIGNS", "tradeoff_point", "stiffness_tradeoff",
-           "plot_tradeoff"]
+           "plot_tradeoff", "impact_point", "arm_sea_tradeoff", "covering_tradeoff",
+           "covering_optimum", "COVERING_MIN_RATIO", "plot_covering_tradeoff"]
+
+#: d_min / d_foam of a covering of any thickness: the paper's 2.5 mm of 10 mm (Sec. 6.1 item 6).
+#: Assumed: the paper gives one foam; a thicker sheet of the same foam compresses to the same
+#: fraction.
+COVERING_MIN_RATIO = 0.25
 
 #: The papers' chosen stiffnesses [N m/rad or N/m].
 CHOSEN_STIFFNESS = {"calanca_sea": 78.0, "calanca_sel": 102.0, "esea": 3.336e6}
@@ -134,5 +153,150 @@ def plot_tradeoff(results, design: str, ax=None):
                        color="C1")
     ax1.set_title(f"{design}: stiffness trade-off")
     ax1.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def impact_point(point: dict) -> dict:
+    """One arm-collision run (top level: picklable for sweeps): ``{"mif", "rmse"}``.
+
+    ``point``: ``actuator`` ("cea", "sea", "pa", "hpea"), optional ``spring_stiffness`` (SEA
+    K_s1 [N m/rad]), ``covering_stiffness`` [N/m] and ``covering_thickness`` [m] (no covering
+    when absent), ``head`` ("constrained"), ``reaction`` ("none"/"tao"/"wta"), ``drd`` [s].
+    """
+    import dataclasses
+    from diagrams import arm_safety as arm
+    from drake_actuators.human.head import CoveringParams
+    p = arm.ARM_SAFETY
+    if point.get("spring_stiffness") is not None:
+        k = float(point["spring_stiffness"])
+        if not (k > 0 and math.isfinite(k)):
+            raise ValueError(f"spring_stiffness = {point['spring_stiffness']!r} must be > 0")
+        p = p.replace(motor=dataclasses.replace(p.motor, spring_stiffness=k))
+    cov = None
+    if point.get("covering_thickness") is not None:
+        d = float(point["covering_thickness"])
+        cov = CoveringParams(stiffness=float(point["covering_stiffness"]), thickness=d,
+                             min_thickness=COVERING_MIN_RATIO * d)
+    from analysis.reproduce.arm_safety import PROTOCOL
+    r = arm.simulate_arm_collision(point["actuator"], head=point.get("head", "constrained"),
+                                   covering=cov, reaction=point.get("reaction", "none"),
+                                   drd=float(point.get("drd", 0.025)), params=p,
+                                   t_final=PROTOCOL["t_final"],
+                                   integrator=PROTOCOL["integrator"],
+                                   accuracy=PROTOCOL["accuracy"],
+                                   log=("contact_force", "angle", "desired"))
+    return dict(mif=float(r.mif), rmse=float(r.rmse))
+
+
+#: The arm SEA's spring in the paper [N m/rad] (Sec. 6.1 item 2).
+ARM_SEA_STIFFNESS = 20e3
+
+
+def arm_sea_tradeoff(stiffnesses, out_path: str, executor=None, progress: bool = False) -> list:
+    """MIF (constrained head, without / with the paper's covering) and tracking RMSE of the arm
+    SEA over its spring stiffness K_s1 [N m/rad]; one dict per stiffness."""
+    from analysis.sweep import sweep
+    from diagrams.arm_safety import ARM_SAFETY
+    c = ARM_SAFETY.covering
+    grid = []
+    for k in stiffnesses:
+        grid.append(dict(actuator="sea", spring_stiffness=float(k)))
+        grid.append(dict(actuator="sea", spring_stiffness=float(k),
+                         covering_stiffness=c.stiffness, covering_thickness=c.thickness))
+    res = sweep(impact_point, grid, out_path, executor=executor, progress=progress)
+    out = []
+    for i, k in enumerate(stiffnesses):
+        a, b = res[2 * i], res[2 * i + 1]
+        out.append(dict(stiffness=float(k), mif=None if a is None else a["mif"],
+                        mif_covered=None if b is None else b["mif"],
+                        tracking_rmse_mrad=None if a is None else 1e3 * a["rmse"]))
+    return out
+
+
+def covering_tradeoff(actuator: str, thicknesses, stiffnesses, out_path: str,
+                      reaction: str = "none", drd: float = 0.025, executor=None,
+                      progress: bool = False) -> dict:
+    """MIF over covering thickness x stiffness for one actuator and reaction (constrained head).
+
+    Returns ``dict(thickness=[...], stiffness=[...], mif=2-D list [thickness][stiffness],
+    iso_force=..., actuator, reaction, drd)``; ``iso_force`` is the ISO/TS 15066 two-body
+    model's peak force at the arm's contact speed for the same covering (constrained head, the
+    arm's effective mass I_r1 / L_1^2): what the standard's relation predicts without the
+    controller.
+    """
+    from pydrake.systems.framework import DiagramBuilder
+
+    from analysis import iso15066 as iso
+    from analysis.sweep import sweep
+    from diagrams.arm_actuator import ArmContext
+    from diagrams.arm_safety import ARM_SAFETY, make_actuator
+    ds, ks = [float(d) for d in thicknesses], [float(k) for k in stiffnesses]
+    for d in ds:
+        if not (d > 0 and math.isfinite(d)):
+            raise ValueError(f"thickness {d!r} [m] must be > 0")
+    for k in ks:
+        if not (k >= 0 and math.isfinite(k)):
+            raise ValueError(f"stiffness {k!r} [N/m] must be >= 0")
+    grid = [dict(actuator=actuator, covering_thickness=d, covering_stiffness=k,
+                 reaction=reaction, drd=float(drd)) for d in ds for k in ks]
+    res = sweep(impact_point, grid, out_path, executor=executor, progress=progress)
+    p = ARM_SAFETY
+    inertia = make_actuator(actuator).add_to(
+        DiagramBuilder(), ArmContext(link_inertia=p.arm_inertia)).inertia
+    m_r = iso.effective_mass_of_joint(p.arm_inertia + inertia, p.length)
+    mif = [[None if res[i * len(ks) + j] is None else res[i * len(ks) + j]["mif"]
+            for j in range(len(ks))] for i in range(len(ds))]
+    model = [[iso.assess_transient_contact(
+        "skull_forehead", m_r, speed=p.contact_speed, constrained=True,
+        covering=iso.Covering(k, d, COVERING_MIN_RATIO * d)).force_at_speed for k in ks]
+        for d in ds]
+    return dict(actuator=actuator, reaction=reaction, drd=float(drd), thickness=ds,
+                stiffness=ks, mif=mif, iso_force=model, effective_mass_kg=m_r)
+
+
+def covering_optimum(result: dict) -> list:
+    """Per thickness: the swept stiffness of least simulated MIF, that MIF, and the ISO model's
+    optimum on the same grid. A minimum at the grid's edge is flagged (``interior`` False)."""
+    out = []
+    ks = result["stiffness"]
+    for d, row, mrow in zip(result["thickness"], result["mif"], result["iso_force"]):
+        vals = np.array([np.nan if v is None else v for v in row])
+        if not np.any(np.isfinite(vals)):
+            out.append(dict(thickness=d, stiffness=None, mif=None, interior=None))
+            continue
+        j = int(np.nanargmin(vals))
+        jm = int(np.argmin(mrow))
+        out.append(dict(thickness=d, stiffness=ks[j], mif=float(vals[j]),
+                        interior=0 < j < len(ks) - 1, iso_stiffness=ks[jm],
+                        iso_force=float(mrow[jm])))
+    return out
+
+
+def plot_covering_tradeoff(results, ax=None):
+    """MIF against covering stiffness, one line per thickness, for each result; the ISO model
+    dashed. Returns the figure."""
+    import matplotlib.pyplot as plt
+    results = list(results)
+    if ax is None:
+        nc = min(2, len(results))
+        nr = -(-len(results) // nc)
+        fig, axes = plt.subplots(nr, nc, figsize=(5.5 * nc, 4 * nr), squeeze=False)
+        axes = axes.ravel()
+    else:
+        fig, axes = ax.figure, [ax]
+    for a, r in zip(axes, results):
+        ks = np.array(r["stiffness"]) / 1e3
+        for i, d in enumerate(r["thickness"]):
+            m = [np.nan if v is None else v for v in r["mif"][i]]
+            a.plot(ks, m, "o-", color=f"C{i}", label=f"{1e3 * d:g} mm")
+            a.plot(ks, r["iso_force"][i], "--", color=f"C{i}", lw=1)
+        a.axhline(130.0, color="k", lw=0.8, ls=":")
+        a.set_xlabel("covering stiffness [kN/m]")
+        a.set_ylabel("MIF [N] (dashed: ISO two-body model)")
+        title = r["actuator"].upper() + ("" if r["reaction"] == "none" else
+                                         f", {r['reaction'].upper()} after {1e3 * r['drd']:g} ms")
+        a.set_title(title)
+        a.legend(fontsize=8, title="thickness")
     fig.tight_layout()
     return fig

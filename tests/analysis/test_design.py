@@ -48,3 +48,43 @@ def test_errors(tmp_path):
         design.tradeoff_point({"design": "esea", "stiffness": -1.0})
     with pytest.raises(ValueError, match="design"):
         design.stiffness_tradeoff("tsa", [1.0], str(tmp_path / "x.jsonl"))
+
+
+def test_covering_tradeoff_against_direct_runs_and_the_iso_model(tmp_path):
+    from analysis import iso15066 as iso
+    from diagrams import arm_safety as arm
+    from drake_actuators.human.head import CoveringParams
+    r = design.covering_tradeoff("cea", [0.01, 0.02], [7.5e3, 15e3], str(tmp_path / "c.jsonl"),
+                                 executor="serial")
+    # the (10 mm, 15 kN/m) point is the paper's covering: the same run as the direct one
+    direct = arm.simulate_arm_collision("cea", covering=CoveringParams(15e3, 0.01, 0.0025),
+                                        accuracy=1e-4, log=("contact_force", "angle", "desired"))
+    assert r["mif"][0][1] == pytest.approx(direct.mif, rel=1e-9)
+    # the model column is iso15066 for the same covering (d_min = 0.25 d) at 0.25 m/s
+    m_r = r["effective_mass_kg"]
+    expect = iso.assess_transient_contact("skull_forehead", m_r, speed=0.25, constrained=True,
+                                          covering=iso.Covering(7.5e3, 0.02, 0.005))
+    assert r["iso_force"][1][0] == pytest.approx(expect.force_at_speed, rel=1e-12)
+    opt = design.covering_optimum(r)
+    for o, row in zip(opt, r["mif"]):
+        assert o["mif"] == min(row) and o["interior"] is False   # a 2-point grid has no interior
+
+
+def test_covering_optimum_picks_the_least_mif_and_flags_the_edge():
+    fake = dict(thickness=[0.01], stiffness=[1.0, 2.0, 3.0], mif=[[5.0, 3.0, 4.0]],
+                iso_force=[[9.0, 8.0, 1.0]])
+    o = design.covering_optimum(fake)[0]
+    assert (o["stiffness"], o["mif"], o["interior"], o["iso_stiffness"]) == (2.0, 3.0, True, 3.0)
+    with pytest.raises(ValueError, match="thickness"):
+        design.covering_tradeoff("cea", [0.0], [1e3], "unused.jsonl")
+    with pytest.raises(ValueError, match="spring_stiffness"):
+        design.impact_point(dict(actuator="sea", spring_stiffness=-1.0))
+
+
+def test_arm_sea_tradeoff_at_the_paper_stiffness_is_the_default_run(tmp_path):
+    from diagrams import arm_safety as arm
+    r = design.arm_sea_tradeoff([20e3], str(tmp_path / "s.jsonl"), executor="serial")[0]
+    direct = arm.simulate_arm_collision("sea", accuracy=1e-4,
+                                        log=("contact_force", "angle", "desired"))
+    assert r["mif"] == pytest.approx(direct.mif, rel=1e-9)
+    assert r["tracking_rmse_mrad"] == pytest.approx(1e3 * direct.rmse, rel=1e-9)
