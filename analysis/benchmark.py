@@ -780,6 +780,11 @@ def report_section(out_dir) -> dict:
                         os.path.join(out_dir, "benchmark.json"))
     figs = benchmark_figures(rows, out_dir)
     task_rows = run_task()
+    with open(os.path.join(out_dir, "benchmark_task.json"), "w") as f:
+        json.dump(dict(task=TASK, definitions=TASK_METRIC_DEFINITIONS, rows=task_rows), f,
+                  indent=1, default=float)
+    with open(os.path.join(out_dir, "benchmark_task.md"), "w") as f:
+        f.write(write_task_table(task_rows) + "\n")
     task_text = (
         "### Shared torque task (output locked)\n\n"
         f"Every force-controlled subject tracks the same pulse (period {TASK['period']:g} s: "

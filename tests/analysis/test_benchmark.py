@@ -78,11 +78,18 @@ def test_errors():
 def test_report_section_and_figures(tmp_path):
     from analysis.reproduce.report import write_markdown
     sec = bm.report_section(str(tmp_path))
-    for name in sec["json"]["figures"] + ["benchmark.md", "benchmark.json"]:
+    for name in sec["json"]["figures"] + ["benchmark.md", "benchmark.json", "benchmark_task.md",
+                                          "benchmark_task.json"]:
         assert (tmp_path / name).stat().st_size > 500
     write_markdown([], str(tmp_path / "report.md"), {"benchmark": sec})
     text = (tmp_path / "report.md").read_text()
     assert "## Cross-actuator benchmark" in text and "| Electric SEA" in text
+    assert "### Shared torque task" in text and "### Design exploration" in text
+    import json
+    task = {r["key"]: r for r in json.loads((tmp_path / "benchmark_task.json").read_text())["rows"]}
+    assert task["cpea_engaged"]["task_rmse"] > 0 and task["hsea_s4"]["task_rmse"] is None
+    iso = {(c["actuator"], c["head"], c["covered"]) for c in sec["json"]["iso_speed"]}
+    assert ("pa", "constrained", True) in iso and ("cea", "unconstrained", False) in iso
 
 
 def test_arm_metrics_against_a_direct_run_and_the_iso_hand_value(tmp_path):
