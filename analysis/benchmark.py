@@ -398,12 +398,21 @@ def _case_key(head, covered):
     return f"{head}{'_covered' if covered else ''}"
 
 
+def arm_run_options() -> dict:
+    """Integration settings of every arm-collision run of the benchmark and the design
+    exploration: the arm-safety reproduction's (``analysis.reproduce.arm_safety.PROTOCOL``), so
+    the same case gives the same MIF in every table."""
+    from analysis.reproduce.arm_safety import PROTOCOL
+    return dict(t_final=PROTOCOL["t_final"], integrator=PROTOCOL["integrator"],
+                accuracy=PROTOCOL["accuracy"])
+
+
 def arm_point(point: dict) -> dict:
     """One collision run (top level: picklable for :func:`analysis.sweep.sweep`)."""
     from diagrams.arm_safety import ARM_SAFETY, simulate_arm_collision
     cov = ARM_SAFETY.covering if point["covered"] else None
     r = simulate_arm_collision(point["actuator"], head=point["head"], covering=cov,
-                               log=("angle", "desired", "contact_force"))
+                               log=("angle", "desired", "contact_force"), **arm_run_options())
     return dict(mif=float(r.mif), rmse=float(r.rmse))
 
 
@@ -587,7 +596,8 @@ def iso_point(point: dict) -> float:
     p = ARM_SAFETY.replace(contact_speed=float(point["speed"]))
     cov = p.covering if point["covered"] else None
     return float(simulate_arm_collision(point["actuator"], head=point["head"], covering=cov,
-                                        params=p, log=("angle", "desired", "contact_force")).mif)
+                                        params=p, log=("angle", "desired", "contact_force"),
+                                        **arm_run_options()).mif)
 
 
 def iso_speed_check(actuator: str, out_path: str, head: str = "constrained",
@@ -827,16 +837,19 @@ def report_section(out_dir) -> dict:
                 "(`analysis.iso15066`; free head: mu with the 4.4 kg head; covering: the two-slope "
                 "energy law of the 1 cm, 15 kN/m foam); v_sim = the contact speed at which the "
                 "simulated MIF reaches 130 N (interpolated over 0.05, 0.1, 0.15, 0.25 m/s; "
-                "`n/a`: no crossing in that range, e.g. the MIF is under 130 N at every speed, or "
-                "a run that never reaches the head). The gap is the actuator pushing during the "
+                "`> 0.25`: the MIF is under 130 N at every speed; `n/a`: the lowest speed whose "
+                "run reaches the head -- the SEA lags too far at 0.05 m/s -- already exceeds "
+                "130 N). The gap is the actuator pushing during the "
                 "impact: the simulated MIF is above the two-body model's force by a margin that "
                 "matters most at low speed (the ratios), so the standard's relation "
                 "over-estimates the permissible speed of a position-controlled arm, least for the "
                 "compliant pneumatic ones; with the covering, a ratio below 1 is the foam and the "
-                "arm's own compliance taking energy the model gives to the head.\n\n"
+                "arm's own compliance taking energy the model gives to the head. On the free head "
+                "the gap is largest: the model lets the 4.4 kg head recoil (mu < m_R), while in "
+                "the simulation the neck is stiff on the impact's time scale and the MIF at 0.25 "
+                "m/s is within 1 % of the constrained one (the table above).\n\n"
                 + "\n".join(iso_lines))
     design_text, design_figs = _design_section(out_dir)
-    figs = figs + design_figs
     task_defs = "\n".join(f"- `{k}`: {v}" for k, v in TASK_METRIC_DEFINITIONS.items())
     sections = [table, "Definitions:", defs] + [f"![{n}]({n})" for n in figs] + [
         task_text, task_defs] + [
@@ -845,4 +858,4 @@ def report_section(out_dir) -> dict:
         f"![{n}]({n})" for n in design_figs]
     return dict(title="Cross-actuator benchmark", intro=intro, sections=sections,
                 json=dict(rows=rows, task=task_rows, arm=arm_rows, iso_speed=checks,
-                          figures=figs))
+                          figures=figs + design_figs))

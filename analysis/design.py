@@ -178,14 +178,12 @@ def impact_point(point: dict) -> dict:
         d = float(point["covering_thickness"])
         cov = CoveringParams(stiffness=float(point["covering_stiffness"]), thickness=d,
                              min_thickness=COVERING_MIN_RATIO * d)
-    from analysis.reproduce.arm_safety import PROTOCOL
+    from analysis.benchmark import arm_run_options
     r = arm.simulate_arm_collision(point["actuator"], head=point.get("head", "constrained"),
                                    covering=cov, reaction=point.get("reaction", "none"),
                                    drd=float(point.get("drd", 0.025)), params=p,
-                                   t_final=PROTOCOL["t_final"],
-                                   integrator=PROTOCOL["integrator"],
-                                   accuracy=PROTOCOL["accuracy"],
-                                   log=("contact_force", "angle", "desired"))
+                                   log=("contact_force", "angle", "desired"),
+                                   **arm_run_options())
     return dict(mif=float(r.mif), rmse=float(r.rmse))
 
 

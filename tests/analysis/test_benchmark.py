@@ -90,6 +90,9 @@ def test_report_section_and_figures(tmp_path):
     assert task["cpea_engaged"]["task_rmse"] > 0 and task["hsea_s4"]["task_rmse"] is None
     iso = {(c["actuator"], c["head"], c["covered"]) for c in sec["json"]["iso_speed"]}
     assert ("pa", "constrained", True) in iso and ("cea", "unconstrained", False) in iso
+    pa = [c for c in sec["json"]["iso_speed"] if c["actuator"] == "pa" and c["covered"]][0]
+    # the covered PA stays under 130 N up to 0.25 m/s: said as a bound, not as n/a
+    assert pa["v_sim"] is None and max(pa["mif"]) < 130.0 and "stays under" in pa["note"]
 
 
 def test_arm_metrics_against_a_direct_run_and_the_iso_hand_value(tmp_path):
@@ -98,7 +101,7 @@ def test_arm_metrics_against_a_direct_run_and_the_iso_hand_value(tmp_path):
     out = bm.arm_metrics([subs["arm_cea"]], str(tmp_path / "arm.jsonl"),
                          cases=(("constrained", False),), executor="serial")
     r = out["arm_cea"]
-    direct = simulate_arm_collision("cea", head="constrained")
+    direct = simulate_arm_collision("cea", head="constrained", **bm.arm_run_options())
     assert r["mif_constrained"] == pytest.approx(direct.mif, rel=1e-9)
     assert r["tracking_rmse_mrad"] == pytest.approx(1e3 * direct.rmse, rel=1e-9)
     # CEA: I_r1 = 4.75 + 3 x 0.85^2 + J_1 R^2 (1e-4 x 100^2 = 1) = 7.9175 kg m^2 -> m_R = I/L^2;
