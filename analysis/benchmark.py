@@ -53,7 +53,7 @@ from analysis.frequency import (apparent_inertia, bandwidth, frequency_response,
 
 __all__ = ["Subject", "SUBJECTS", "register_subject", "linear_metrics", "run_benchmark",
            "arm_metrics", "arm_point", "ARM_CASES", "ARM_METRIC_DEFINITIONS", "iso_speed_check",
-           "iso_point", "TASK", "TASK_METRIC_DEFINITIONS", "task_profile", "task_metrics", "run_task",
+           "iso_point", "arm_effective_mass", "arm_run_options", "TASK", "TASK_METRIC_DEFINITIONS", "task_profile", "task_metrics", "run_task",
            "write_task_table", "write_arm_table", "benchmark_figures", "report_section",
            "write_table", "METRIC_DEFINITIONS", "builtin_subjects"]
 
@@ -407,6 +407,21 @@ def arm_run_options() -> dict:
                 accuracy=PROTOCOL["accuracy"])
 
 
+def arm_effective_mass(actuator) -> float:
+    """m_R = I_r1 / L_1^2 [kg] of the arm-safety joint 1 driven by ``actuator`` (a name or an
+    ArmActuator): the link, payload and the actuator's own inertia (eq. 7) at the EE
+    (:func:`analysis.iso15066.effective_mass_of_joint`)."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from analysis import iso15066 as iso
+    from diagrams.arm_actuator import ArmContext
+    from diagrams.arm_safety import ARM_SAFETY, make_actuator
+    p = ARM_SAFETY
+    inertia = make_actuator(actuator).add_to(
+        DiagramBuilder(), ArmContext(link_inertia=p.arm_inertia)).inertia
+    return iso.effective_mass_of_joint(p.arm_inertia + inertia, p.length)
+
+
 def arm_point(point: dict) -> dict:
     """One collision run (top level: picklable for :func:`analysis.sweep.sweep`)."""
     from diagrams.arm_safety import ARM_SAFETY, simulate_arm_collision
@@ -423,12 +438,9 @@ def arm_metrics(subjects, out_path: str, executor=None, cases=ARM_CASES,
     The runs go through :func:`analysis.sweep.sweep` (parallel, resumable, ``out_path``).
     Returns ``{subject key: {metric: value}}``.
     """
-    from pydrake.systems.framework import DiagramBuilder
-
     from analysis import iso15066 as iso
     from analysis.sweep import sweep
-    from diagrams.arm_actuator import ArmContext
-    from diagrams.arm_safety import ARM_SAFETY, ISO_HEAD_LIMIT, make_actuator
+    from diagrams.arm_safety import ARM_SAFETY, ISO_HEAD_LIMIT
     subs = [s for s in subjects if s.arm_actuator is not None]
     grid = [dict(actuator=s.arm_actuator, head=h, covered=c) for s in subs for h, c in cases]
     res = sweep(arm_point, grid, out_path, executor=executor, progress=progress)
@@ -436,9 +448,7 @@ def arm_metrics(subjects, out_path: str, executor=None, cases=ARM_CASES,
     cov = iso.Covering(p.covering.stiffness, p.covering.thickness, p.covering.min_thickness)
     out = {}
     for s in subs:
-        inertia = make_actuator(s.arm_actuator).add_to(
-            DiagramBuilder(), ArmContext(link_inertia=p.arm_inertia)).inertia
-        m_r = iso.effective_mass_of_joint(p.arm_inertia + inertia, p.length)
+        m_r = arm_effective_mass(s.arm_actuator)
         row = dict(effective_mass_kg=m_r)
         for g, r in zip(grid, res):
             if g["actuator"] != s.arm_actuator or r is None:
@@ -613,21 +623,16 @@ def iso_speed_check(actuator: str, out_path: str, head: str = "constrained",
     impact (energy the two-body model has not got), below 1 the arm's compliance or friction takes
     part of the energy.
     """
-    from pydrake.systems.framework import DiagramBuilder
-
     from analysis import iso15066 as iso
     from analysis.sweep import sweep
-    from diagrams.arm_actuator import ArmContext
-    from diagrams.arm_safety import ARM_SAFETY, ISO_HEAD_LIMIT, make_actuator
+    from diagrams.arm_safety import ARM_SAFETY, ISO_HEAD_LIMIT
     sp = [float(v) for v in speeds]
     if sorted(sp) != sp or len(sp) < 2 or sp[0] <= 0:
         raise ValueError(f"speeds = {speeds!r} must be >= 2 increasing values > 0 [m/s]")
     grid = [dict(actuator=actuator, head=head, covered=bool(covered), speed=v) for v in sp]
     mifs = sweep(iso_point, grid, out_path, executor=executor, progress=False)
     p = ARM_SAFETY
-    inertia = make_actuator(actuator).add_to(
-        DiagramBuilder(), ArmContext(link_inertia=p.arm_inertia)).inertia
-    m_r = iso.effective_mass_of_joint(p.arm_inertia + inertia, p.length)
+    m_r = arm_effective_mass(actuator)
     cov = (iso.Covering(p.covering.stiffness, p.covering.thickness, p.covering.min_thickness)
            if covered else None)
     model = [iso.assess_transient_contact("skull_forehead", m_r, speed=v, covering=cov,

@@ -223,12 +223,11 @@ def covering_tradeoff(actuator: str, thicknesses, stiffnesses, out_path: str,
     arm's effective mass I_r1 / L_1^2): what the standard's relation predicts without the
     controller.
     """
-    from pydrake.systems.framework import DiagramBuilder
-
     from analysis import iso15066 as iso
+    from analysis.benchmark import arm_effective_mass
     from analysis.sweep import sweep
-    from diagrams.arm_actuator import ArmContext
-    from diagrams.arm_safety import ARM_SAFETY, make_actuator
+    from diagrams.arm_safety import ARM_SAFETY
+    m_r = arm_effective_mass(actuator)      # also checks the actuator name before any run
     ds, ks = [float(d) for d in thicknesses], [float(k) for k in stiffnesses]
     for d in ds:
         if not (d > 0 and math.isfinite(d)):
@@ -240,9 +239,6 @@ def covering_tradeoff(actuator: str, thicknesses, stiffnesses, out_path: str,
                  reaction=reaction, drd=float(drd)) for d in ds for k in ks]
     res = sweep(impact_point, grid, out_path, executor=executor, progress=progress)
     p = ARM_SAFETY
-    inertia = make_actuator(actuator).add_to(
-        DiagramBuilder(), ArmContext(link_inertia=p.arm_inertia)).inertia
-    m_r = iso.effective_mass_of_joint(p.arm_inertia + inertia, p.length)
     mif = [[None if res[i * len(ks) + j] is None else res[i * len(ks) + j]["mif"]
             for j in range(len(ks))] for i in range(len(ds))]
     model = [[iso.assess_transient_contact(

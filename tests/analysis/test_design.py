@@ -88,3 +88,9 @@ def test_arm_sea_tradeoff_at_the_paper_stiffness_is_the_default_run(tmp_path):
                                         log=("contact_force", "angle", "desired"))
     assert r["mif"] == pytest.approx(direct.mif, rel=1e-9)
     assert r["tracking_rmse_mrad"] == pytest.approx(1e3 * direct.rmse, rel=1e-9)
+
+
+def test_covering_tradeoff_rejects_an_unknown_actuator_before_any_run(tmp_path):
+    with pytest.raises(ValueError, match="actuator"):
+        design.covering_tradeoff("warp", [0.01], [1e3], str(tmp_path / "c.jsonl"))
+    assert not (tmp_path / "c.jsonl").exists()
