@@ -10,13 +10,15 @@ from .frequency import (FrequencyData, antiresonances, apparent_inertia, bandwid
 from .linearize import find_equilibrium, linearize
 from .metrics import (dynamic_range, energy, energy_per_cycle, min_resolvable_force, peak_power,
                       power_density, rms)
-from .simulate import SimulationError, SimulationResult, simulate
+from .simulate import SimulationError, SimulationResult, StepStats, simulate
+from .diagnostics import StepProfile, profile_steps
 from .sweep import grid_product, load_results, sweep
 from .time_response import max_abs, rmse, step_metrics
 
 _PLOTS = ("bode_plot", "step_plot", "impedance_plot")
 
-__all__ = ["simulate", "SimulationResult", "SimulationError", "linearize", "find_equilibrium",
+__all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "profile_steps",
+           "StepProfile", "linearize", "find_equilibrium",
            "FrequencyData", "frequency_response", "bandwidth", "phase_at", "resonances",
            "antiresonances", "margins", "output_impedance", "impedance_db", "apparent_inertia",
            "step_metrics", "rmse", "max_abs", "power_density", "min_resolvable_force",

@@ -30,7 +30,9 @@ from pydrake.systems.framework import (Diagram, DiagramBuilder, EventStatus, Lea
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource, VectorLogSink
 from pydrake.trajectories import Trajectory
 
-__all__ = ["simulate", "SimulationResult", "SimulationError", "StateOwner",
+from drake_actuators.simstats import StepStats, StepTracker
+
+__all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "StateOwner",
            "state_owners", "find_subsystem", "set_initial_state", "vector_input_names",
            "vector_output_names"]
 
@@ -347,12 +349,22 @@ class SimulationResult:
         The simulated diagram's state at ``t_final``: continuous then discrete.
     wall_time : float
         Wall-clock duration of ``AdvanceTo`` [s].
+    stats : StepStats or None
+        Step statistics of the run (:class:`drake_actuators.simstats.StepStats`: steps,
+        derivative evaluations, smallest/median/largest step and where, error-control
+        shrinkages, discrete updates, wall time); ``stats["steps"]`` or ``stats.steps``.
+    diagnostics : StepProfile or None
+        With ``simulate(..., diagnose=True)``: where the steps collapse, which leaf's state
+        dominates the error estimate there, and the cost per leaf
+        (:class:`analysis.diagnostics.StepProfile`).
     """
 
     time: np.ndarray
     signals: dict = field(default_factory=dict)
     final_state: np.ndarray = field(default_factory=lambda: np.zeros(0))
     wall_time: float = 0.0
+    stats: StepStats | None = None
+    diagnostics: object | None = None
 
     def __getitem__(self, name: str) -> np.ndarray:
         """Samples of output ``name``; a size-1 port gives a 1-D array of shape (N,)."""
@@ -399,7 +411,8 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
              integrator: str = "runge_kutta3", accuracy: float = 1e-6,
              max_step: float | None = None, log_period: float | None = None,
              divergence_limit: float = 1e12, realtime: bool | float = False,
-             defaults: str | None = None, t_start: float = 0.0) -> SimulationResult:
+             defaults: str | None = None, t_start: float = 0.0, diagnose: bool = False,
+             diagnose_options: Mapping | None = None) -> SimulationResult:
     """Simulate ``diagram`` from ``t_start`` to ``t_final`` and log named outputs.
 
     Parameters
@@ -439,11 +452,22 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
         ``None``: unconnected inputs are an error. ``'zero'``: inputs not given are fixed at 0.
     t_start : float
         Initial time [s] (default 0).
+    diagnose : bool
+        Also record the continuous state after every step and analyse the run afterwards
+        (:func:`analysis.diagnostics.profile_steps` describes what is measured);
+        the result's ``diagnostics`` holds the :class:`~analysis.diagnostics.StepProfile`.
+        Costs memory (one state vector per step) and a few extra derivative evaluations per
+        analysed step after the run; the integration itself is unchanged.
+    diagnose_options : dict, optional
+        Keyword arguments of the analysis (``collapse_fraction``, ``max_gap_steps``,
+        ``min_steps``, ``error_samples``, ``timing_samples``, ``timing_repeats``); only with
+        ``diagnose=True``.
 
     Returns
     -------
     SimulationResult
-        ``result.time`` (N,), ``result.signals[name]`` (N, size), ``result[name]``.
+        ``result.time`` (N,), ``result.signals[name]`` (N, size), ``result[name]``;
+        ``result.stats`` (step statistics, every run), ``result.diagnostics``.
 
     Raises
     ------
@@ -462,6 +486,14 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
         raise ValueError(f"log_period must be a positive finite number, got {log_period}")
     if not divergence_limit > 0:
         raise ValueError(f"divergence_limit must be > 0, got {divergence_limit}")
+    if diagnose not in (True, False):
+        raise ValueError(f"diagnose must be True or False, got {diagnose!r}")
+    if diagnose_options is not None and not diagnose:
+        raise ValueError("diagnose_options is given but diagnose=False; pass diagnose=True")
+    diagnose_options = dict(diagnose_options or {})
+    if diagnose:
+        from analysis.diagnostics import check_options
+        check_options(diagnose_options)
     inputs = dict(inputs or {})
     in_names = vector_input_names(diagram)
     all_in = [diagram.get_input_port(i).get_name() for i in range(diagram.num_input_ports())]
@@ -537,8 +569,16 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
     cont_owners = state_owners(plant, "continuous")
     disc_owners = state_owners(plant, "discrete")
     failure = {}
+    tracker = StepTracker()
+    recorder = None
+    if diagnose:
+        from analysis.diagnostics import StepRecorder
+        recorder = StepRecorder(root, plant, simulator)
 
     def monitor(root_ctx):
+        tracker.on_step(root_ctx.get_time())
+        if recorder is not None:
+            recorder.on_step(root_ctx)
         pc = plant.GetMyContextFromRoot(root_ctx)
         for kind, owners in (("continuous", cont_owners), ("discrete", disc_owners)):
             if not owners:
@@ -605,7 +645,15 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
         times = np.array([t_start, simulator.get_context().get_time()])
     pc = plant.GetMyContextFromRoot(simulator.get_context())
     final = np.concatenate([pc.get_continuous_state_vector().CopyToVector(), _get_all_discrete(pc)])
-    return SimulationResult(time=times, signals=signals, final_state=final, wall_time=wall)
+    stats = tracker.stats(simulator, wall)
+    profile = None
+    if recorder is not None:
+        from analysis.diagnostics import analyse_run
+        profile = analyse_run(recorder, stats, cont_owners, accuracy=(
+            integ.get_target_accuracy() if not integ.get_fixed_step_mode() else None),
+            integrator=scheme, **diagnose_options)
+    return SimulationResult(time=times, signals=signals, final_state=final, wall_time=wall,
+                            stats=stats, diagnostics=profile)
 
 
 def _dedupe_keep_last(t, data):

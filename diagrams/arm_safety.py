@@ -492,7 +492,14 @@ def build_arm_collision(actuator="cea", head: str = "constrained",
 # --------------------------------------------------------------------------- simulation
 @dataclass
 class ArmRun:
-    """Logged signals of one simulation (arrays over ``time``) and its wall time [s]."""
+    """Logged signals of one simulation (arrays over ``time``) and its wall time [s].
+
+    ``info`` holds the run's step statistics
+    (:meth:`drake_actuators.simstats.StepStats.to_dict`, the same fields as
+    ``analysis.simulate``'s ``result.stats``): ``steps``, ``derivative_evaluations``,
+    ``smallest_step`` and ``smallest_step_time`` [s], ``median_step``, ``largest_step``,
+    ``step_shrinkages_error_control``, ``discrete_updates``, ``wall_time``, ...
+    """
 
     time: np.ndarray
     signals: dict
@@ -524,8 +531,13 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
 
     The default error-controlled RK3 (``accuracy`` relative) is what
     ``benchmarks/arm_collision.py`` compares with the paper's fixed-step velocity Verlet.
+    The run's step statistics are in ``ArmRun.info`` (a Simulator monitor records the step
+    sizes; it does not change the integration).
     """
     from pydrake.systems.analysis import ResetIntegratorFromFlags
+    from pydrake.systems.framework import EventStatus
+
+    from drake_actuators.simstats import StepTracker
     d, loggers = _build(actuator, head, covering, reaction, drd, params, seed, set(log), arm,
                         contact_lever)
     sim = Simulator(d)
@@ -536,6 +548,13 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     integ = sim.get_mutable_integrator()
     if integrator not in ("rk2",):
         integ.set_target_accuracy(accuracy)
+    tracker = StepTracker()
+
+    def monitor(context):
+        tracker.on_step(context.get_time())
+        return EventStatus.Succeeded()
+
+    sim.set_monitor(monitor)
     sim.Initialize()
     t0 = _time.perf_counter()
     sim.AdvanceTo(t_final)
@@ -553,8 +572,7 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
             data = np.vstack([np.interp(tt, t, row) for row in data])
         sig[k] = data[0] if data.shape[0] == 1 else data
     return ArmRun(time=tt, signals=sig, wall_time=wall, params=params,
-                  info=dict(steps=integ.get_num_steps_taken(),
-                            derivative_evaluations=integ.get_num_derivative_evaluations()))
+                  info=tracker.stats(sim, wall).to_dict())
 
 
 def max_impact_force(t, force) -> float:

@@ -222,3 +222,65 @@ def test_discrete_diagram_zero_order_hold():
     # the start of the next one, so the sample logged at t_k still shows u(t_{k-1}).
     expected = np.maximum(np.ceil(r.time / 0.1 - 1e-9) - 1, 0) * 0.1
     np.testing.assert_allclose(r["y"], expected, atol=1e-12)
+
+
+# --------------------------------------------------------------------------- step statistics
+
+def _lag():
+    """x' = u - x: one continuous state, one input."""
+    b = DiagramBuilder()
+    lag = b.AddSystem(LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]))
+    lag.set_name("lag")
+    b.ExportInput(lag.get_input_port(), "u")
+    b.ExportOutput(lag.get_output_port(), "y")
+    return b.Build()
+
+
+@pytest.mark.parametrize("scheme, evals_per_step", [("explicit_euler", 1), ("runge_kutta2", 2)])
+def test_fixed_step_run_takes_t_over_h_steps(scheme, evals_per_step):
+    r = simulate(_lag(), 1.0, inputs={"u": 1.0}, integrator=scheme, max_step=0.01)
+    s = r.stats
+    assert s.steps == 100 and s["steps"] == 100
+    assert s.derivative_evaluations == evals_per_step * 100
+    assert s.step_shrinkages_error_control == 0 and s.sliver_steps == 0
+    assert s.smallest_step == pytest.approx(0.01, rel=1e-9)
+    assert s.largest_step == pytest.approx(0.01, rel=1e-9)
+    assert s.median_step == pytest.approx(0.01, rel=1e-9)
+    assert 0.0 <= s.smallest_step_time < 1.0
+    assert s.wall_time == r.wall_time
+    assert s.discrete_updates == 0
+    assert set(s.to_dict()) >= {"steps", "derivative_evaluations", "smallest_step",
+                                "smallest_step_time", "wall_time"}
+
+
+def test_rk3_evaluates_three_derivatives_per_attempted_step():
+    # Drake's RK3: 3 evaluations per attempt; a rejected attempt is retried smaller
+    r = simulate(_lag(), 1.0, inputs={"u": lambda t: np.sin(40 * t)}, accuracy=1e-7,
+                 max_step=0.05)
+    s = r.stats
+    assert s.steps > 20
+    assert s.derivative_evaluations == 3 * (s.steps + s.step_shrinkages_error_control)
+    assert s.smallest_step <= s.median_step <= s.largest_step <= 0.05 * 1.01
+    assert s.smallest_adapted_step >= s.smallest_step - 1e-15
+
+
+def test_discrete_updates_are_counted():
+    b = DiagramBuilder()
+    zoh = b.AddSystem(ZeroOrderHold(0.1, 1))
+    b.ExportInput(zoh.get_input_port(), "u")
+    b.ExportOutput(zoh.get_output_port(), "y")
+    r = simulate(b.Build(), 1.0, inputs={"u": lambda t: t})
+    assert r.stats.discrete_updates == 10          # t = 0, 0.1, ..., 0.9
+
+
+def test_diagnose_arguments_are_checked():
+    with pytest.raises(ValueError, match="diagnose must be"):
+        simulate(_lag(), 1.0, inputs={"u": 1.0}, diagnose="yes")
+    with pytest.raises(ValueError, match="diagnose=True"):
+        simulate(_lag(), 1.0, inputs={"u": 1.0}, diagnose_options={"min_steps": 2})
+    with pytest.raises(ValueError, match="unknown diagnose option"):
+        simulate(_lag(), 1.0, inputs={"u": 1.0}, diagnose=True, diagnose_options={"bogus": 1})
+    with pytest.raises(ValueError, match="collapse_fraction"):
+        simulate(_lag(), 1.0, inputs={"u": 1.0}, diagnose=True,
+                 diagnose_options={"collapse_fraction": 2.0})
+    assert simulate(_lag(), 0.1, inputs={"u": 1.0}).diagnostics is None
