@@ -1,19 +1,35 @@
 """Analysis of drake-actuators Diagrams: simulate, linearize, frequency/impedance, metrics, plots.
 
-Computation functions are imported here; the plotting functions (matplotlib) are loaded on first
-use, so ``import analysis`` stays light.
+Every public name is loaded on first use (PEP 562 module ``__getattr__``), so ``import analysis``
+-- and the command line, which imports :mod:`analysis.cli` and :mod:`analysis.reproduce.registry`
+through this package -- stays light: no pydrake, python-control, scipy or matplotlib until a name
+that needs them is used. ``from analysis import simulate, linearize`` works as before; so does
+``from analysis import closed_form as cf`` (any submodule).
+
+``simulate``, ``linearize`` and ``sweep`` are both submodules and the functions exported here;
+as before, the package attribute is the function, even after ``import analysis.simulate``.
 """
 
-from .frequency import (FrequencyData, antiresonances, apparent_inertia, bandwidth,
-                        frequency_response, impedance_db, margins, output_impedance, phase_at,
-                        resonances)
-from .linearize import find_equilibrium, linearize
-from .metrics import (dynamic_range, energy, energy_per_cycle, min_resolvable_force, peak_power,
-                      power_density, rms)
-from .simulate import SimulationError, SimulationResult, StepStats, simulate
-from .diagnostics import StepProfile, profile_steps
-from .sweep import grid_product, load_results, sweep
-from .time_response import max_abs, rmse, step_metrics
+from __future__ import annotations
+
+import importlib
+import sys
+import types
+
+#: Exported name -> submodule that defines it.
+_EXPORTS = {
+    **dict.fromkeys(("FrequencyData", "frequency_response", "bandwidth", "phase_at", "resonances",
+                     "antiresonances", "margins", "output_impedance", "impedance_db",
+                     "apparent_inertia"), "frequency"),
+    **dict.fromkeys(("linearize", "find_equilibrium"), "linearize"),
+    **dict.fromkeys(("dynamic_range", "energy", "energy_per_cycle", "min_resolvable_force",
+                     "peak_power", "power_density", "rms"), "metrics"),
+    **dict.fromkeys(("simulate", "SimulationResult", "SimulationError", "StepStats"), "simulate"),
+    **dict.fromkeys(("profile_steps", "StepProfile"), "diagnostics"),
+    **dict.fromkeys(("sweep", "grid_product", "load_results"), "sweep"),
+    **dict.fromkeys(("step_metrics", "rmse", "max_abs"), "time_response"),
+    **dict.fromkeys(("bode_plot", "step_plot", "impedance_plot"), "plots"),
+}
 
 _PLOTS = ("bode_plot", "step_plot", "impedance_plot")
 
@@ -25,9 +41,38 @@ __all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "prof
            "dynamic_range", "energy", "peak_power", "rms", "energy_per_cycle", "sweep",
            "grid_product", "load_results", *_PLOTS]
 
+#: Submodules whose name is also a function exported here: the function wins.
+_SHADOWED = frozenset(n for n, m in _EXPORTS.items() if n == m)
+
 
 def __getattr__(name):
-    if name in _PLOTS:
-        from . import plots
-        return getattr(plots, name)
-    raise AttributeError(f"module 'analysis' has no attribute {name!r}")
+    mod = _EXPORTS.get(name)
+    if mod is not None:
+        value = getattr(importlib.import_module(f"{__name__}.{mod}"), name)
+        globals()[name] = value
+        return value
+    if not name.startswith("__"):
+        try:
+            return importlib.import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"{__name__}.{name}":
+                raise
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
+
+class _Package(types.ModuleType):
+    """Keeps ``analysis.simulate`` etc. the exported functions when the import system binds the
+    submodule of the same name on the package (it does so on the submodule's first import)."""
+
+    def __setattr__(self, name, value):
+        if name in _SHADOWED and isinstance(value, types.ModuleType) \
+                and value.__name__ == f"{__name__}.{name}":
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package

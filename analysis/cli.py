@@ -1,12 +1,20 @@
-"""Command line: ``drake-actuators reproduce [paper|all] --out DIR [--full] [--no-figures]``."""
+"""Command line: ``drake-actuators reproduce [paper|all] --out DIR [--full] [--no-figures]``,
+``drake-actuators list`` and ``drake-actuators index [--write] [--times REPORT_JSON]``.
+
+Start-up is part of speed (DESIGN.md): ``--help`` and ``list`` import neither pydrake,
+python-control, scipy, matplotlib nor the paper modules. ``list`` reads the static claim index
+(:mod:`analysis.reproduce.claims_index`, generated from the registry by ``index --write``); only
+``reproduce`` and ``index`` import the paper modules.
+"""
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 
-def main(argv=None) -> int:
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="drake-actuators",
                                      description="Compliant-actuator models on Drake.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -17,20 +25,89 @@ def main(argv=None) -> int:
     rep.add_argument("--full", action="store_true", help="full resolution for long sweeps")
     rep.add_argument("--no-figures", action="store_true", help="skip figures and extra tables")
     rep.add_argument("--quiet", action="store_true", help="no progress bar")
-    sub.add_parser("list", help="list the papers and their claims")
-    args = parser.parse_args(argv)
+    sub.add_parser("list", help="list the papers, their claims and last measured run times")
+    idx = sub.add_parser("index", help="check (or --write) the static claim index that 'list' "
+                                       "reads, against the registry")
+    idx.add_argument("--write", action="store_true",
+                     help="regenerate analysis/reproduce/claims_index.py from the registry")
+    idx.add_argument("--times", metavar="REPORT_JSON",
+                     help="with --write: take the per-paper run times from this report.json "
+                          "(default: keep the index's current run times)")
+    return parser
 
-    import matplotlib
-    matplotlib.use("Agg")
-    from analysis.reproduce.registry import PAPERS, claims_for
-    if args.command == "list":
-        for key, cite in PAPERS.items():
-            print(f"{key}: {cite}")
-            for c in claims_for(key):
-                print(f"    {c.id}: {c.quantity} ({c.where}) = {c.published_text()} {c.unit}")
+
+def _list() -> int:
+    from analysis.reproduce.registry import PAPERS
+    try:
+        from analysis.reproduce import claims_index as ci
+        index, source, other = ci.INDEX, ci.RUN_TIMES_SOURCE, ci.OTHER_RUN_TIMES_S
+    except ImportError:
+        index, source, other = {}, "", {}
+    total = 0
+    for key, cite in PAPERS.items():
+        print(f"{key}: {cite}")
+        entry = index.get(key)
+        if entry is None:  # the index is stale: the registry is the truth (slow path)
+            print(f"warning: {key} is not in the static claim index; importing its module "
+                  "(run 'drake-actuators index --write')", file=sys.stderr)
+            from analysis.reproduce.registry import claims_for
+            claims = [dict(id=c.id, where=c.where, quantity=c.quantity,
+                           published=c.published_text(), unit=c.unit) for c in claims_for(key)]
+            entry = dict(claims=claims, run_time_s=None)
+        claims, t = entry["claims"], entry.get("run_time_s")
+        total += len(claims)
+        print(f"    {len(claims)} claims; last measured run time "
+              + (f"{t:.0f} s" if t is not None else "unknown"))
+        for c in claims:
+            print(f"    {c['id']}: {c['quantity']} ({c['where']}) = {c['published']} {c['unit']}")
+    print(f"{total} claims in {len(PAPERS)} papers"
+          + "".join(f"; {k} section {v:.0f} s" for k, v in other.items())
+          + (f". Run times from {source}" if source else ""))
+    return 0
+
+
+def _index(args) -> int:
+    from analysis.reproduce import registry
+    path = os.path.join(os.path.dirname(registry.__file__), "claims_index.py")
+    index = registry.claim_index()
+    try:
+        from analysis.reproduce import claims_index as ci
+        old, times = ci.INDEX, {**{k: v.get("run_time_s") for k, v in ci.INDEX.items()},
+                                **ci.OTHER_RUN_TIMES_S}
+        source = ci.RUN_TIMES_SOURCE
+    except ImportError:
+        old, times, source = {}, {}, "not measured"
+    if not args.write:
+        stale = sorted(k for k in set(index) | set(old)
+                       if index.get(k) != (old.get(k) or {}).get("claims"))
+        if stale:
+            print(f"{path} is stale for {', '.join(stale)}: run 'drake-actuators index --write'")
+            return 1
+        print(f"{path} is up to date ({sum(map(len, index.values()))} claims)")
         return 0
+    if args.times:
+        new_times, source = registry.run_times_from_report(args.times)
+        times.update(new_times)
+    times = {k: v for k, v in times.items() if v is not None}
+    with open(path, "w") as f:
+        f.write(registry.render_claims_index(index, times, source))
+    print(f"wrote {path} ({sum(map(len, index.values()))} claims)")
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.command == "list":
+        return _list()
+    if args.command == "index":
+        return _index(args)
+
+    from analysis.reproduce.registry import PAPERS
     if args.paper != "all" and args.paper not in PAPERS:
         parser.error(f"unknown paper {args.paper!r}: choose 'all' or one of {sorted(PAPERS)}")
+    import matplotlib
+    matplotlib.use("Agg")
     from analysis.reproduce.report import run
     rows = run(args.paper, args.out, full=args.full, figures=not args.no_figures,
                progress=not args.quiet)

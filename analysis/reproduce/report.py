@@ -65,22 +65,35 @@ def run(paper: str = "all", out_dir: str = "report", full: bool = False, figures
     except ImportError:  # pragma: no cover
         it = claims
     extra = {}
+    # Wall time per paper (its claims plus its figures and tables; "benchmark" for the benchmark
+    # section), kept in report.json as ``elapsed_by_paper_s`` for the static claim index.
+    by_paper = {}
+
+    def _timed(key, fn, *args):
+        t = time.perf_counter()
+        try:
+            return fn(*args)
+        finally:
+            by_paper[key] = by_paper.get(key, 0.0) + time.perf_counter() - t
+
     try:
         for c in it:
-            rows.append(evaluate(c, workspaces[c.paper]))
+            rows.append(_timed(c.paper, evaluate, c, workspaces[c.paper]))
         if figures:
             for m in mods:
-                extra[m.PAPER] = m.write_figures_and_tables(workspaces[m.PAPER], out_dir)
+                extra[m.PAPER] = _timed(m.PAPER, m.write_figures_and_tables,
+                                        workspaces[m.PAPER], out_dir)
             if paper == "all":
                 from analysis.benchmark import report_section
-                extra["benchmark"] = report_section(out_dir)
+                extra["benchmark"] = _timed("benchmark", report_section, out_dir)
     except KeyboardInterrupt:
         interrupted = True
     elapsed = time.perf_counter() - t0
     write_markdown(rows, os.path.join(out_dir, "report.md"), extra, elapsed, interrupted)
     with open(os.path.join(out_dir, "report.json"), "w") as f:
         json.dump(_jsonable(dict(rows=[r.to_dict() for r in rows], interrupted=interrupted,
-                                 elapsed_s=elapsed, full_resolution=full,
+                                 elapsed_s=elapsed, elapsed_by_paper_s=by_paper,
+                                 figures=figures, full_resolution=full,
                                  extra={k: v.get("json", {}) for k, v in extra.items()})),
                   f, indent=1)
     return rows
