@@ -24,15 +24,20 @@ state whenever a discrete or unrestricted update happened). After the run it rep
     which ranks the states the same way for a smooth problem but is not that scheme's own
     estimate. Global continuous-state indices are mapped to leaves with
     :func:`analysis.simulate.state_owners`.
+    Each window also gets the eigenvalues of the finite-difference Jacobian of the continuous
+    state at its middle step: ``h_lambda`` near the explicit scheme's stability limit says a
+    stiff mode holds the step there (see :class:`CollapseWindow`).
 (c) **cost per leaf**: on ``timing_samples`` recorded states (spread over the run, half of them
     inside the windows if there are any) each leaf system gets a standalone context with its
     inputs fixed at the values they had there; the time of invalidating that context and
     evaluating every output port and (for a leaf with continuous state) its time derivatives,
     minus the time of the invalidation alone, is the leaf's cost of one full evaluation of its
-    callbacks [us]. It is measured outside the integrator, so it counts the leaf's own
+    callbacks [us] (process CPU time, fastest of 3 batches of ``timing_repeats``, median over
+    the samples). It is measured outside the integrator, so it counts the leaf's own
     computation (Python callbacks and Drake's port machinery for that leaf), not how often the
     integrator calls it. The whole diagram's ``EvalTimeDerivatives`` is timed the same way; times
-    ``derivative_evaluations`` it estimates the run's time in derivatives.
+    ``derivative_evaluations`` it estimates the run's CPU time in derivatives, to compare with
+    the run's ``cpu_time``.
 
 Timings depend on the machine and its load; the step and error results do not.
 """
@@ -53,6 +58,11 @@ from .simulate import StateOwner, _get_all_discrete, _owner_of, _set_all_discret
 
 __all__ = ["profile_steps", "StepProfile", "CollapseWindow", "DominantState", "LeafTiming",
            "collapse_windows", "time_weighted_median"]
+
+#: CPU time of this process: less disturbed than wall time by other processes on the machine.
+_clock = _time.process_time
+#: Timing batches per measurement; the fastest counts (as ``timeit`` does).
+_BATCHES = 3
 
 _DEFAULTS = dict(collapse_fraction=0.01, max_gap_steps=5, min_steps=3, error_samples=100,
                  timing_samples=8, timing_repeats=20, max_windows=10)
@@ -176,6 +186,22 @@ class _Scratch:
         x1 = x0 + h / 6 * (k1 + 4 * k2 + k3)
         return np.abs(x0 + h * k2 - x1), x1
 
+    def jacobian(self, j0: int, j1: int):
+        """Central-difference Jacobian d xdot / d x of the user diagram's continuous state at the
+        start of the step from record j0 to j1 (relative perturbation 1e-7)."""
+        self.at_step_start(j0, j1)
+        self.reset_guards()
+        t0, x0 = self.rec.times[j0], np.array(self.rec.states[j0], dtype=float)
+        n = x0.size
+        J = np.zeros((n, n))
+        for i in range(n):
+            d = 1e-7 * max(1.0, abs(x0[i]))
+            xp, xm = x0.copy(), x0.copy()
+            xp[i] += d
+            xm[i] -= d
+            J[:, i] = (self.f(t0, xp) - self.f(t0, xm)) / (2 * d)
+        return J
+
 
 # --------------------------------------------------------------------------- results
 
@@ -200,7 +226,12 @@ class CollapseWindow:
     collapse threshold; ``dominant`` ranks the states by how often they had the largest
     weighted error estimate among ``analysed_steps`` of the window's steps; ``error_ratio`` is
     the median of (estimated error norm / accuracy) over them (about 0.1-1 where error control
-    sets the step; ``nan`` without an accuracy).
+    sets the step; ``nan`` without an accuracy). ``fastest_rate`` [1/s] is the largest
+    eigenvalue magnitude of the finite-difference Jacobian of the continuous state at the
+    window's middle analysed step, ``fastest_mode`` the states with the largest components of
+    its eigenvector, ``h_lambda = median_step * fastest_rate``: about 1-2.5 means the explicit
+    step is held at its stability limit (RK3's region reaches 2.5 on the negative real axis,
+    1.7 on the imaginary one) -- a stiff mode, not accuracy, sets the step.
     """
 
     t_start: float
@@ -212,6 +243,9 @@ class CollapseWindow:
     analysed_steps: int = 0
     dominant: tuple = ()
     error_ratio: float = math.nan
+    fastest_rate: float = math.nan
+    fastest_mode: tuple = ()
+    h_lambda: float = math.nan
 
     @property
     def duration(self) -> float:
@@ -263,7 +297,7 @@ class StepProfile:
     derivative_us : float
         One ``EvalTimeDerivatives`` of the whole diagram [us] (median over the samples).
     estimated_derivative_time : float
-        ``derivative_us * derivative_evaluations`` [s].
+        ``derivative_us * derivative_evaluations`` [s] (CPU time; compare ``stats.cpu_time``).
     step_times : ndarray
         Monitor times [s] (start time first); ``np.diff`` gives the step sizes.
     """
@@ -293,21 +327,27 @@ class StepProfile:
                  f" {len(self.windows)} window(s) listed, {self.steps_in_windows} steps "
                  f"({_pct(self.steps_in_windows, s.steps)}) inside windows"]
         if self.windows:
+            lines.append("(err/acc: median recomputed error norm / accuracy; << 1 means the step "
+                         "was not set by error control: an event time, a witness, a slow step)")
+            lines.append("(h*lam: median step x the Jacobian's largest |eigenvalue|; ~1-2.5 = an "
+                         "explicit step held at its stability limit by that mode)")
             lines.append(f"{'t_start [s]':>12} {'t_end [s]':>12} {'steps':>8} {'min h [s]':>10} "
-                         f"{'med h [s]':>10} {'err/acc':>8}  dominant state (share of analysed)")
+                         f"{'med h [s]':>10} {'err/acc':>8} {'h*lam':>7}  dominant state "
+                         "(share of analysed) | fastest mode")
             for w in self.windows:
                 dom = ", ".join(str(d) for d in w.dominant[:3]) or "-"
+                fm = ", ".join(str(d) for d in w.fastest_mode[:2]) or "-"
                 lines.append(f"{w.t_start:12.6f} {w.t_end:12.6f} {w.steps:8d} "
                              f"{w.smallest_step:10.3g} {w.median_step:10.3g} "
-                             f"{w.error_ratio:8.2f}  {dom}")
+                             f"{w.error_ratio:8.2f} {w.h_lambda:7.2f}  {dom} | {fm}")
         dom = ", ".join(str(d) for d in self.run_dominant[:3]) or "-"
         lines.append(f"whole run (sampled steps): dominant {dom}; median err/acc "
                      f"{self.run_error_ratio:.2f}; RK3 re-take vs recorded "
                      f"{self.reproduction_error:.2g}")
         if self.leaf_timings:
             lines.append(f"derivative evaluation of the whole diagram: {self.derivative_us:.1f} us"
-                         f" x {s.derivative_evaluations} = {self.estimated_derivative_time:.3g} s "
-                         f"of {s.wall_time:.3g} s wall")
+                         f" CPU x {s.derivative_evaluations} = {self.estimated_derivative_time:.3g} s"
+                         f" of the run's {s.cpu_time:.3g} s CPU")
             lines.append(f"{'leaf':<44} {'type':<26} {'outputs us':>10} {'xdot us':>8}")
             for lt in self.leaf_timings[:leaves]:
                 xd = "-" if math.isnan(lt.derivatives_us) else f"{lt.derivatives_us:.1f}"
@@ -384,6 +424,28 @@ def _dominant(errors, owners):
     return tuple(out), [float(np.max(e)) for e in errors]
 
 
+def _fastest_mode(scratch, j0, j1, owners):
+    """(largest |eigenvalue| [1/s], DominantState tuple of its eigenvector's main states)."""
+    try:
+        J = scratch.jacobian(j0, j1)
+        if not np.all(np.isfinite(J)):
+            return math.nan, ()
+        lam, vec = np.linalg.eig(J)
+    except Exception:
+        return math.nan, ()
+    k = int(np.argmax(np.abs(lam)))
+    v = np.abs(vec[:, k])
+    v = v / v.sum() if v.sum() > 0 else v
+    mode = []
+    for i in np.argsort(v)[::-1][:3]:
+        if v[i] < 0.05:
+            break
+        o = _owner_of(owners, int(i))
+        mode.append(DominantState(o.path if o else "?", o.locate(int(i)) if o else int(i),
+                                  int(i), float(v[i])))
+    return float(np.abs(lam[k])), tuple(mode)
+
+
 def _sample(indices, n):
     indices = np.asarray(indices)
     if n <= 0 or indices.size == 0:
@@ -439,9 +501,12 @@ def analyse_run(recorder: StepRecorder, stats: StepStats, owners: list[StateOwne
         errs = errors_of(_sample(np.arange(a, b + 1), o["error_samples"]))
         dom, norms = _dominant(errs, owners)
         ratio = (float(np.median(norms)) / accuracy) if (errs and accuracy) else math.nan
+        mid = (a + b) // 2
+        rate, mode = _fastest_mode(scratch, int(rec[mid]), int(rec[mid + 1]), owners)
         windows.append(CollapseWindow(float(times[a]), float(times[b + 1]), b - a + 1,
                                       int(np.sum(hs < thr)), float(hs.min()),
-                                      float(np.median(hs)), len(errs), dom, ratio))
+                                      float(np.median(hs)), len(errs), dom, ratio,
+                                      rate, mode, float(np.median(hs)) * rate))
     profile.windows = windows
     errs = errors_of(_sample(np.arange(h.size), o["error_samples"]))
     profile.run_dominant, norms = _dominant(errs, owners)
@@ -515,11 +580,14 @@ def _time_leaf(leaf, sc, repeats):
         leaf.EvalTimeDerivatives(lc)
 
     def loop(fn):
-        t0 = _time.perf_counter()
-        for _ in range(repeats):
-            _invalidate(lc, fixed, t, xc, xd)
-            fn()
-        return (_time.perf_counter() - t0) / repeats
+        best = math.inf
+        for _ in range(_BATCHES):
+            t0 = _clock()
+            for _ in range(repeats):
+                _invalidate(lc, fixed, t, xc, xd)
+                fn()
+            best = min(best, (_clock() - t0) / repeats)
+        return best
 
     base = loop(lambda: None)
     outs = loop(lambda: [p.EvalAbstract(lc) for p in good]) - base
@@ -551,13 +619,16 @@ def _time_leaves(profile: StepProfile, scratch: _Scratch, records, repeats):
         t = ctx.get_time()
 
         def loop(fn):
-            scratch.reset_guards()
-            t0 = _time.perf_counter()
-            for _ in range(repeats):
-                ctx.SetTime(t)
-                ctx.SetContinuousState(xr)
-                fn()
-            return (_time.perf_counter() - t0) / repeats
+            best = math.inf
+            for _ in range(_BATCHES):
+                scratch.reset_guards()
+                t0 = _clock()
+                for _ in range(repeats):
+                    ctx.SetTime(t)
+                    ctx.SetContinuousState(xr)
+                    fn()
+                best = min(best, (_clock() - t0) / repeats)
+            return best
         base = loop(lambda: None)
         der_us.append(max(loop(lambda: root.EvalTimeDerivatives(ctx)) - base, 0.0) * 1e6)
     timings = [LeafTiming(name, typ, float(np.median(o)),

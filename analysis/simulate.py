@@ -598,7 +598,7 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
         return EventStatus.Succeeded()
 
     simulator.set_monitor(monitor)
-    t0 = _time.perf_counter()
+    t0, c0 = _time.perf_counter(), _time.process_time()
     try:
         simulator.Initialize()
         simulator.AdvanceTo(t_final)
@@ -629,7 +629,7 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
                 "extremely stiff system)", time=t_fail) from None
         raise SimulationError(f"simulation failed at t = {t_fail:.6g} s "
                               f"(integrator {scheme!r}): {err}", time=t_fail) from err
-    wall = _time.perf_counter() - t0
+    wall, cpu = _time.perf_counter() - t0, _time.process_time() - c0
 
     signals = {}
     times = None
@@ -645,7 +645,7 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
         times = np.array([t_start, simulator.get_context().get_time()])
     pc = plant.GetMyContextFromRoot(simulator.get_context())
     final = np.concatenate([pc.get_continuous_state_vector().CopyToVector(), _get_all_discrete(pc)])
-    stats = tracker.stats(simulator, wall)
+    stats = tracker.stats(simulator, wall, cpu)
     profile = None
     if recorder is not None:
         from analysis.diagnostics import analyse_run

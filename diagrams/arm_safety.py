@@ -556,9 +556,9 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
 
     sim.set_monitor(monitor)
     sim.Initialize()
-    t0 = _time.perf_counter()
+    t0, c0 = _time.perf_counter(), _time.process_time()
     sim.AdvanceTo(t_final)
-    wall = _time.perf_counter() - t0
+    wall, cpu = _time.perf_counter() - t0, _time.process_time() - c0
     ctx = sim.get_context()
     sig, tt = {}, None
     for k, sink in loggers.items():
@@ -572,7 +572,7 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
             data = np.vstack([np.interp(tt, t, row) for row in data])
         sig[k] = data[0] if data.shape[0] == 1 else data
     return ArmRun(time=tt, signals=sig, wall_time=wall, params=params,
-                  info=tracker.stats(sim, wall).to_dict())
+                  info=tracker.stats(sim, wall, cpu).to_dict())
 
 
 def max_impact_force(t, force) -> float:

@@ -83,6 +83,9 @@ class StepStats:
         Publish events (``get_num_publishes``; per-step logging publishes once per step).
     wall_time : float
         Wall-clock duration of the run [s], as measured by the caller.
+    cpu_time : float
+        CPU time of the process during the run [s] (``time.process_time``), if the caller
+        measured it (``nan`` otherwise): less disturbed than ``wall_time`` on a busy machine.
     """
 
     steps: int
@@ -101,6 +104,7 @@ class StepStats:
     unrestricted_updates: int
     publishes: int
     wall_time: float
+    cpu_time: float = math.nan
 
     def to_dict(self) -> dict:
         """The fields as a plain dict (JSON-serialisable numbers)."""
@@ -129,7 +133,7 @@ class StepStats:
                 f"sliver steps\n"
                 f"{self.discrete_updates} discrete updates, {self.unrestricted_updates} "
                 f"unrestricted updates, {self.publishes} publishes, wall time "
-                f"{self.wall_time:.3g} s")
+                f"{self.wall_time:.3g} s (CPU {self.cpu_time:.3g} s)")
 
     def __str__(self):
         return self.summary()
@@ -162,9 +166,11 @@ class StepTracker:
         """Step sizes [s], ``diff(times)``."""
         return np.diff(self.times)
 
-    def stats(self, simulator, wall_time: float = math.nan) -> StepStats:
+    def stats(self, simulator, wall_time: float = math.nan,
+              cpu_time: float = math.nan) -> StepStats:
         """The counters of ``simulator`` (a pydrake ``Simulator`` after ``AdvanceTo``) and the
-        recorded step sizes, with ``wall_time`` [s] as measured by the caller."""
+        recorded step sizes, with ``wall_time`` and ``cpu_time`` [s] as measured by the
+        caller."""
         integ = simulator.get_integrator()
         t = self.times
         sliver = sliver_mask(t) if t.size else np.zeros(0, bool)
@@ -190,4 +196,4 @@ class StepTracker:
             discrete_updates=int(simulator.get_num_discrete_updates()),
             unrestricted_updates=int(simulator.get_num_unrestricted_updates()),
             publishes=int(simulator.get_num_publishes()),
-            wall_time=float(wall_time))
+            wall_time=float(wall_time), cpu_time=float(cpu_time))

@@ -79,6 +79,10 @@ def test_profile_steps_finds_the_stiff_window_and_its_leaf():
     assert w.analysed_steps == 40
     # error control keeps the (recomputed) error norm just below the accuracy
     assert 0.05 < w.error_ratio <= 1.0
+    # the stiff mode's rate is 1 / tau and holds the RK3 step at its stability limit (2.5)
+    assert w.fastest_rate == pytest.approx(1 / TAU_STIFF, rel=1e-3)
+    assert w.fastest_mode[0].system == "lag" and w.fastest_mode[0].share > 0.99
+    assert 1.5 < w.h_lambda < 2.6
     # the recomputed RK3 step is the one Drake took
     assert p.reproduction_error < 1e-9
     names = {lt.system for lt in p.leaf_timings}
