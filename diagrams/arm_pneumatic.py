@@ -61,7 +61,9 @@ ASSUMED_DEAD_VOLUME = 2e-5
 #: Rack stroke [m]: the 75 mm stroke of the SMC CQ2A40TN-75DMZ cylinders named in Section 6.1
 #: (the "-75" of the part number); theta = 0 is taken at the CG-1 end of the stroke, so the
 #: stroke spans theta in [0, 0.075 / r_p] = [0, 2.38] rad, which contains the trajectory
-#: (0.39 ... 1.8 rad).
+#: (0.39 ... 1.8 rad). Beyond it the pistons rest on their end caps (the chamber volumes stay at
+#: the dead volume, :class:`~drake_actuators.pneumatic.actuator.PneumaticRotaryActuator`'s "End of
+#: stroke"): a withdraw reaction (WTA) drives the arm past theta = 0 about 0.6 s after the impact.
 ASSUMED_STROKE = 0.075
 #: Half-width of the seal-friction stick band on the rack [m/s]: *assumed* 1e-4 m/s
 #: (3.2 mrad/s at the joint), small against the trajectory's 0.067 m/s rack speed at the
@@ -86,7 +88,9 @@ ASSUMPTIONS = {
     "dead_volume": _A(ASSUMED_DEAD_VOLUME, "m^3", "V_01 (and V_02 - A_g stroke) not given; "
                       "ports, cushions and tubing of two 40 mm cylinders"),
     "stroke": _A(ASSUMED_STROKE, "m", "from the cylinder part number CQ2A40TN-75DMZ; theta = 0 at "
-                 "the CG-1 end, so V_01 = dead volume, V_02 = dead volume + A_g stroke"),
+                 "the CG-1 end, so V_01 = dead volume, V_02 = dead volume + A_g stroke; beyond "
+                 "the stroke each chamber keeps its dead volume (piston on its end cap; no "
+                 "end-stop force on the shaft)"),
     "stick_velocity": _A(ASSUMED_STICK_VELOCITY, "m/s", "Karnopp band for the v = 0 cases of eq. "
                          "21 (a continuous integrator never lands on v = 0)"),
     "viscous_friction_on_rack": _A(355.0, "N s/m", "eq. 21 prints C_vf theta_dot; read as "
@@ -150,7 +154,7 @@ PA_PARAMS = PneumaticArmParams(actuator=PneumaticActuatorParams(
     volume_1_at_zero=ASSUMED_DEAD_VOLUME,
     volume_2_at_zero=ASSUMED_DEAD_VOLUME + _AG * ASSUMED_STROKE,
     coulomb_friction=104.0, static_friction=144.0, viscous_friction=355.0,
-    stick_velocity=ASSUMED_STICK_VELOCITY, motor_torque_limit=0.0))
+    stick_velocity=ASSUMED_STICK_VELOCITY, motor_torque_limit=0.0, stroke=ASSUMED_STROKE))
 
 #: The HPEA: the PA plus the MTI T0852J0001 brushless direct-drive motor,
 #: tau_M,HPEA,max = 11.6 N m (Section 6.1 item 3).

@@ -62,9 +62,23 @@ State: ``[P_1, P_2]`` [Pa] (continuous), default ``initial_pressures`` (both
 Energy: ``pneumatic_power`` is the mechanical power the gas delivers to the shaft,
 ``friction_loss_power`` the power dissipated by the seals (>= 0).
 
+End of stroke: with ``stroke`` given, eq. (15) holds for the rack position ``x = r_p theta`` in
+``[0, stroke]``; beyond either end the piston rests on its end cap, so the chamber keeps its
+end-of-stroke volume (the dead volume: ``V_1 = V_01`` for ``x < 0``, ``V_2 = V_02 - A_g stroke``
+for ``x > stroke``) with ``V_j_dot = 0`` while the shaft turns on. Without ``stroke`` the volumes
+follow eq. (15) until the numerical floor ``minimum_volume``. That floor is no physical volume: a
+chamber held at 1e-7 m^3 (0.5 % of the arm PA's dead volume) and vented at full opening has the
+pressure eigenvalue ``-k R T A_v dmu/dP / V`` = -3.3e6 1/s at ``P = P_atm`` (the regularised
+root of eq. 17, slope ``1/sqrt(w)``), which limits explicit RK3 to 0.76 us steps (measured: the PA
+after a withdraw reaction swings past ``theta = 0`` and spent 420,000 steps there); at the dead
+volume the same eigenvalue is -1.7e4 1/s. Give ``stroke`` whenever the shaft can leave the
+stroke.
+
 Idealisations: see :mod:`~drake_actuators.pneumatic.valve` and
-:mod:`~drake_actuators.pneumatic.chamber`; no end-of-stroke stop (each volume bounded below by
-``minimum_volume``), rigid rack and pinion without backlash, both cylinders of a group lumped.
+:mod:`~drake_actuators.pneumatic.chamber`; no end-stop *force*: a shaft driven past the end of
+the stroke is not stopped by the actuator (the end cap's impact on the rack and the mechanism's
+joint limit are not modelled; the chamber volume stops changing, see above), rigid rack and
+pinion without backlash, both cylinders of a group lumped.
 """
 
 from __future__ import annotations
@@ -80,7 +94,7 @@ from drake_actuators.params import check_nonnegative, check_positive
 from drake_actuators.pneumatic.chamber import chamber_volume, pressure_rate
 from drake_actuators.pneumatic.valve import (AIR_GAS_CONSTANT, ProportionalValveParams,
                                              critical_pressure_ratio, valve_mass_flow)
-from drake_actuators.scalar import clamp
+from drake_actuators.scalar import clamp, where
 
 __all__ = ["PneumaticActuatorParams", "PneumaticRotaryActuator", "PneumaticRotaryActuator_"]
 
@@ -115,6 +129,11 @@ class PneumaticActuatorParams:
         [m^3], > 0: lower bound of each volume (default 1e-7).
     initial_pressures : tuple of 2 floats or None
         Default [P_1, P_2] [Pa]; None gives both ``(P_atm + P_s)/2``.
+    stroke : float or None
+        [m], > 0, or None (default): the rack stroke. The volumes follow eq. (15) for
+        ``0 <= r_p theta <= stroke`` and keep their end-of-stroke values beyond (module
+        docstring, "End of stroke"); ``volume_2_at_zero - piston_area stroke`` (CG 2's dead
+        volume) must be > 0. None: eq. (15) down to ``minimum_volume``.
     """
 
     valve: ProportionalValveParams
@@ -130,6 +149,7 @@ class PneumaticActuatorParams:
     gas_constant: float = AIR_GAS_CONSTANT
     minimum_volume: float = 1e-7
     initial_pressures: tuple | None = None
+    stroke: float | None = None
 
     def __post_init__(self):
         if not isinstance(self.valve, ProportionalValveParams):
@@ -150,6 +170,17 @@ class PneumaticActuatorParams:
         check_nonnegative(self, "motor_torque_limit", "N m")
         check_positive(self, "gas_constant", "J/(kg K)")
         check_positive(self, "minimum_volume", "m^3")
+        if self.stroke is not None:
+            if not (isinstance(self.stroke, (int, float)) and np.isfinite(self.stroke)
+                    and self.stroke > 0):
+                raise ValueError(f"PneumaticActuatorParams.stroke = {self.stroke!r} [m] is not "
+                                 "allowed: must be a finite value > 0 or None")
+            dead_2 = self.volume_2_at_zero - self.piston_area * self.stroke
+            if not dead_2 > 0:
+                raise ValueError(f"PneumaticActuatorParams.stroke = {self.stroke!r} [m] is not "
+                                 f"allowed: CG 2's end-of-stroke volume volume_2_at_zero - "
+                                 f"piston_area stroke = {dead_2!r} m^3 must be > 0 (stroke < "
+                                 f"{self.volume_2_at_zero / self.piston_area!r} m)")
         if self.initial_pressures is not None:
             p = tuple(self.initial_pressures)
             if len(p) != 2 or not all(np.isfinite(v) and v > 0 for v in p):
@@ -172,9 +203,14 @@ class PneumaticActuatorParams:
                      * (self.valve.supply_pressure - self.valve.atmospheric_pressure))
 
     def volumes(self, angle, angular_velocity):
-        """((V_1, V_1_dot), (V_2, V_2_dot)) of eq. (15) [m^3, m^3/s] (any scalar type)."""
+        """((V_1, V_1_dot), (V_2, V_2_dot)) of eq. (15) [m^3, m^3/s] (any scalar type); with
+        ``stroke``, constant at the end-of-stroke volumes beyond the stroke."""
         x = self.pinion_radius * angle
         xd = self.pinion_radius * angular_velocity
+        if self.stroke is not None:
+            zero = 0.0 * xd
+            xd = where(x < 0.0 * x, zero, where(x > 0.0 * x + self.stroke, zero, xd))
+            x = clamp(x, 0.0, self.stroke)
         return (chamber_volume(x, xd, self.volume_1_at_zero, self.piston_area, 1.0,
                                self.minimum_volume),
                 chamber_volume(x, xd, self.volume_2_at_zero, self.piston_area, -1.0,
@@ -215,6 +251,7 @@ def _float_pressure_rates(p: PneumaticActuatorParams):
     umax, gain, Ps, Pa = v.max_voltage, v.area_gain, v.supply_pressure, v.atmospheric_pressure
     A, rp, vmin = p.piston_area, p.pinion_radius, p.minimum_volume
     V01, V02 = p.volume_1_at_zero, p.volume_2_at_zero
+    stroke = p.stroke
 
     def mdot(u, P):
         u = umax if u > umax else (-umax if u < -umax else u)
@@ -232,6 +269,11 @@ def _float_pressure_rates(p: PneumaticActuatorParams):
 
     def rates(P1, P2, u1, u2, theta, omega):
         xs, xd = rp * theta, A * rp * omega
+        if stroke is not None:
+            if xs < 0.0:
+                xs, xd = 0.0, 0.0
+            elif xs > stroke:
+                xs, xd = stroke, 0.0
         V1 = V01 + A * xs
         V1d = xd
         if V1 < vmin:

@@ -206,3 +206,24 @@ def test_plug_in_converts_and_differentiates():
     tau = ad.GetOutputPort("torque").Eval(ctx)[0]
     assert tau.derivatives()[0] == pytest.approx(-355.0 * 0.0315 ** 2, rel=1e-12)
     assert tau.value() == pytest.approx(-0.0315 * (104.0 + 355.0 * 0.0315 * 0.8), rel=1e-12)
+
+
+def test_withdraw_past_the_end_of_the_stroke_keeps_the_dead_volume():
+    """WTA from the start drives the PA past theta = 0 (the CG-1 end of the stroke) at ~0.53 s.
+    There the pistons rest on their end caps: CG 1 keeps its dead volume, vented to exactly P_atm,
+    CG 2 fills to P_s, and RK3 keeps normal steps (5,258 to 0.7 s; 173,898 when CG 1 fell to the
+    1e-7 m^3 floor, its pressure eigenvalue -3.3e6 1/s)."""
+    assert PA_PARAMS.actuator.stroke == HPEA_PARAMS.actuator.stroke == 0.075
+    d, ports, logs = _harness(False, reaction=2)
+    sim = Simulator(d)
+    sim.get_mutable_integrator().set_target_accuracy(1e-4)
+    sim.AdvanceTo(0.7)
+    ctx = sim.get_context()
+    th = logs["angle"].FindLog(ctx).data()[0]
+    P = logs["pressure"].FindLog(ctx).data()
+    assert th[-1] < -0.8                                   # well past the end of the stroke
+    past = (th < -0.2)
+    assert past.sum() > 50
+    np.testing.assert_allclose(P[0, past], 1.01325e5, rtol=1e-9)  # vented, V_1 = V_01
+    assert P[1, -1] == pytest.approx(6e5, rel=1e-6)       # filled to the supply
+    assert sim.get_integrator().get_num_steps_taken() < 10_000

@@ -156,3 +156,74 @@ def test_float_fast_path_matches_the_generic_equations():
         fast = s.EvalTimeDerivatives(ctx).CopyToVector()
         generic, _ = P.pressure_rates(x, u, th, w)
         np.testing.assert_allclose(fast, generic, rtol=1e-12, atol=1e-6)
+
+
+# ---------------------------------------------------------------- end of stroke
+STROKE = 0.075
+PS = dataclasses.replace(P, stroke=STROKE)     # the arm PA's stroke (SMC CQ2A40TN-75DMZ)
+KRT = 1.4 * RT
+
+
+def test_volumes_follow_eq_15_on_the_stroke_and_stop_at_its_ends():
+    th_end = STROKE / RP
+    for th, w in [(0.3, 1.5), (1.0, -0.8), (th_end - 1e-9, 2.0)]:
+        assert PS.volumes(th, w) == P.volumes(th, w)          # eq. (15) unchanged inside
+    (V1, V1d), (V2, V2d) = PS.volumes(-0.4, -5.0)                # past the CG-1 end
+    assert (V1, V1d, V2d) == (V01, 0.0, 0.0) and V2 == pytest.approx(V02, rel=1e-15)
+    (V1, V1d), (V2, V2d) = PS.volumes(th_end + 0.3, 4.0)        # past the CG-2 end
+    assert V2 == pytest.approx(V02 - AG * STROKE, rel=1e-12) and (V1d, V2d) == (0.0, 0.0)
+    assert V1 == pytest.approx(V01 + AG * STROKE, rel=1e-12)
+    # without a stroke the CG-1 volume falls to the numerical floor there
+    assert P.volumes(-0.4, -5.0)[0] == (P.minimum_volume, 0.0)
+    # the system's volume output and derivatives use the same law
+    s = PneumaticRotaryActuator(PS)
+    ctx = _ctx(s, {**INPUTS, "angle": -0.4, "angular_velocity": -5.0})
+    np.testing.assert_allclose(s.GetOutputPort("volume").Eval(ctx), [V01, V02], rtol=1e-15)
+    m1 = valve_mass_flow(3.0, X[0], ARM_SAFETY_VALVE)
+    assert s.EvalTimeDerivatives(ctx)[0] == pytest.approx(KRT * m1 / V01, rel=1e-13)
+
+
+def test_vented_chamber_eigenvalue_at_the_end_of_stroke():
+    """d(P_1_dot)/dP_1 of a fully vented CG 1 at P_1 = P_atm past the end of the stroke: with the
+    stroke it is -k R T A_v dmu/dP / V_01; without, V_01 becomes the 1e-7 m^3 floor (200x
+    stiffer: the explicit-RK3 step limit 2.51/|lambda| drops from 150 us to 0.76 us)."""
+    from pydrake.autodiffutils import AutoDiffXd
+    v = ARM_SAFETY_VALVE
+    pa = v.atmospheric_pressure
+    # slope of eq. (17) at P_u = P_d = P_atm with the signed root x / (x^2 + w^2)^(1/4) (slope
+    # 1/sqrt(w) at x = 0): mu ~ C2 Cf P_atm / sqrt(T) x / sqrt(w), x ~ (k-1)/k dP/P_atm
+    dmu = v.subsonic_coefficient * v.discharge_coefficient / np.sqrt(v.temperature) \
+        * (0.4 / 1.4) / np.sqrt(v.regularisation)
+    area = v.max_voltage * v.area_gain
+    lams = {}
+    for name, prm in (("stroke", PS), ("no_stroke", P)):
+        x = [AutoDiffXd(pa, np.ones(1)), AutoDiffXd(6e5, np.zeros(1))]
+        (r1, _), _ = prm.pressure_rates(x, [-10.0, 10.0], -0.4, -5.0)
+        assert r1.value() == pytest.approx(0.0, abs=1e-6)
+        lams[name] = r1.derivatives()[0]
+    assert lams["stroke"] == pytest.approx(-KRT * area * dmu / V01, rel=1e-6)
+    assert lams["no_stroke"] == pytest.approx(-KRT * area * dmu / P.minimum_volume, rel=1e-6)
+    assert lams["stroke"] == pytest.approx(-1.65e4, rel=0.01)
+    assert lams["no_stroke"] == pytest.approx(-3.30e6, rel=0.01)
+
+
+@pytest.mark.parametrize("value", [0.0, -0.01, float("nan"), 0.1])
+def test_bad_stroke_is_a_value_error(value):
+    # 0.1 m: CG 2's end-of-stroke volume V_02 - A_g stroke would be negative
+    with pytest.raises(ValueError, match="stroke"):
+        dataclasses.replace(P, stroke=value)
+
+
+def test_float_fast_path_matches_the_generic_equations_with_a_stroke():
+    s = PneumaticRotaryActuator(PS)
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        x = rng.uniform(0.9e5, 6.2e5, 2)
+        u = rng.uniform(-12, 12, 2)
+        th, w = rng.uniform(-0.5, 2.9), rng.uniform(-6, 6)
+        ctx = _ctx(s, {"voltage": u, "angle": th, "angular_velocity": w, "motor_torque": 0.0}, x)
+        fast = s.EvalTimeDerivatives(ctx).CopyToVector()
+        generic, _ = PS.pressure_rates(x, u, th, w)
+        np.testing.assert_allclose(fast, generic, rtol=1e-12, atol=1e-6)
+    check_scalar_conversion(s, {**INPUTS, "angle": -0.3}, x=X)
+    check_scalar_conversion(s, {**INPUTS, "angle": 2.6}, x=X)
