@@ -49,7 +49,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector
+
+from drake_actuators.compiled import FloatOnlySystem
 
 from drake_actuators.mechanical.friction import stick_slip_friction
 
@@ -149,7 +151,7 @@ def quintic_reference(t, spec: TrajectorySpec = TRAJECTORY_SEC61, order: int = 3
     return out
 
 
-class QuinticReference(LeafSystem):
+class QuinticReference(FloatOnlySystem):
     """Source of ``desired`` = [theta_d, theta_d', theta_d'', theta_d'''] (rad, /s, /s^2, /s^3)."""
 
     def __init__(self, spec: TrajectorySpec = TRAJECTORY_SEC61):
@@ -248,7 +250,7 @@ class CEAControllerParams:
                  nonnegative=("coulomb", "viscous"))
 
 
-class _SampledJointController(LeafSystem):
+class _SampledJointController(FloatOnlySystem):
     """Common part: inputs, discrete state layout helpers, reaction handling."""
 
     def _declare_common(self, nstate, x0, period):
@@ -427,7 +429,7 @@ class SEAController(_SampledJointController):
 
 
 # --------------------------------------------------------------------------- detection
-class CollisionDetector(LeafSystem):
+class CollisionDetector(FloatOnlySystem):
     """Contact detection with a detection-and-reaction delay (DRD), sampled.
 
     At every sample (period ``T``) the first sample with ``contact > threshold`` latches

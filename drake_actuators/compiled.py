@@ -1,0 +1,801 @@
+"""A compiled path for float simulation: generated code from the components' own symbolic form.
+
+:func:`compile_diagram` takes a built ``Diagram`` and returns a new ``Diagram`` with the same
+exported input and output ports (names, sizes, order) in which every *compilable* leaf system --
+one that converts to ``symbolic.Expression``, has no discrete or abstract state, no events and
+only vector ports -- is fused with its compilable neighbours into one :class:`CompiledSubsystem`.
+The fused subsystem's time derivatives and outputs are the components' own equations: the
+fused leaves are wired into a sub-diagram, converted with ``ToSymbolic()``, evaluated once on
+symbolic state, input and time variables, and the resulting ``Expression`` trees are printed as
+straight-line Python (one assignment per distinct sub-expression) and compiled with numba
+(``njit``, ``error_model="numpy"``) when numba is installed. There is no second hand-written
+copy of any equation.
+
+Leaves that cannot be compiled (sampled controllers, log sinks, MultibodyPlant if excluded,
+float-only Python systems) are kept as they are (``Clone()``, or ``recreate()`` for a
+:class:`FloatOnlySystem`); the uncompiled diagram stays the source for AutoDiffXd, symbolic
+analysis and linearization.
+
+Semantics and limits
+--------------------
+* ``if_then_else`` becomes a Python conditional expression, so the branch not taken is not
+  evaluated, as in the components' float code; sub-expressions shared by both branches are
+  hoisted and evaluated eagerly (``error_model="numpy"``: a NaN there is harmless because it
+  is not selected).
+* The compiled subsystem declares each output's true dependencies (time, state, which inputs)
+  from the variables of its expression, so fusing never creates an algebraic loop that the
+  original diagram did not have, and output values are cached by Drake as tightly as possible.
+* Float only: the compiled subsystem has no scalar conversion. Linearize the original diagram.
+* The generated source is kept (``CompiledSubsystem.source``) and, with numba, cached on disk
+  under ``$DRAKE_ACTUATORS_CACHE`` (default ``~/.cache/drake_actuators``) by the source's hash,
+  so a second process compiles nothing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import math
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.symbolic import Expression, ExpressionKind, FormulaKind, Variable
+from pydrake.systems.framework import (BasicVector, Diagram, DiagramBuilder, LeafSystem,
+                                       PortDataType)
+
+__all__ = ["compile_diagram", "CompiledSubsystem", "FloatOnlySystem", "codegen", "transfer_state",
+           "CompileError"]
+
+
+class CompileError(ValueError):
+    """A diagram (or expression) cannot be compiled; the message says which part and why."""
+
+
+# --------------------------------------------------------------------------- float-only systems
+
+class FloatOnlySystem(LeafSystem):
+    """Base of the project's float-only Python LeafSystems: records its constructor arguments
+    so that diagram transforms (:func:`compile_diagram`) can build an equal, independent copy
+    with :meth:`recreate` (``Clone()`` needs scalar conversion, which these systems lack)."""
+
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        init = cls.__dict__.get("__init__")
+        if init is None:
+            return
+
+        def __init__(self, *args, __init=init, __cls=cls, **kwargs):
+            if type(self) is __cls:
+                self._recreate_args = (args, kwargs)
+            __init(self, *args, **kwargs)
+
+        __init__.__doc__ = init.__doc__
+        cls.__init__ = __init__
+
+    def recreate(self):
+        """A new system built with the same constructor arguments (and the same name)."""
+        args, kwargs = getattr(self, "_recreate_args", ((), {}))
+        new = type(self)(*args, **kwargs)
+        new.set_name(self.get_name())
+        return new
+
+
+def _copy_leaf(leaf):
+    try:
+        return leaf.Clone()
+    except Exception as err:
+        if isinstance(leaf, FloatOnlySystem):
+            return leaf.recreate()
+        raise CompileError(
+            f"system {leaf.get_name()!r} of type {type(leaf).__name__} can neither be cloned "
+            f"({err}) nor recreated; derive it from drake_actuators.compiled.FloatOnlySystem or "
+            "give it scalar conversion (TemplateSystem)") from err
+
+
+# --------------------------------------------------------------------------- diagram graph
+
+@dataclass
+class _Graph:
+    leaves: list = field(default_factory=list)      # [(path, leaf)]
+    edges: dict = field(default_factory=dict)       # (leaf, in_idx) -> (leaf, out_idx)
+    inputs: list = field(default_factory=list)      # [(name, [(leaf, in_idx)])]
+    outputs: list = field(default_factory=list)     # [(name, (leaf, out_idx))]
+
+
+def _resolve_out(system, index):
+    while isinstance(system, Diagram):
+        system, index = system.get_output_port_locator(index)
+    return system, int(index)
+
+
+def _resolve_in(system, index):
+    if not isinstance(system, Diagram):
+        return [(system, int(index))]
+    out = []
+    for sub, i in system.GetInputPortLocators(index):
+        out += _resolve_in(sub, i)
+    return out
+
+
+def _flatten(diagram) -> _Graph:
+    g = _Graph()
+
+    def walk(d, prefix):
+        for sub in d.GetSystems():
+            path = prefix + sub.get_name()
+            if isinstance(sub, Diagram):
+                walk(sub, path + "/")
+            else:
+                g.leaves.append((path, sub))
+        for (dst, i), (src, j) in d.connection_map().items():
+            s = _resolve_out(src, j)
+            for leaf_in in _resolve_in(dst, i):
+                g.edges[leaf_in] = s
+
+    walk(diagram, "")
+    from pydrake.systems.framework import InputPortIndex, OutputPortIndex
+    for i in range(diagram.num_input_ports()):
+        g.inputs.append((diagram.get_input_port(i).get_name(),
+                         _resolve_in(diagram, InputPortIndex(i))))
+    for i in range(diagram.num_output_ports()):
+        g.outputs.append((diagram.get_output_port(i).get_name(),
+                          _resolve_out(diagram, OutputPortIndex(i))))
+    return g
+
+
+def _operating_inputs(leaf, root_ctx) -> dict:
+    """The leaf's input values in the diagram's default context (those that can be evaluated)."""
+    out = {}
+    try:
+        ctx = leaf.GetMyContextFromRoot(root_ctx)
+    except Exception:
+        return out
+    for i in range(leaf.num_input_ports()):
+        try:
+            out[i] = np.array(leaf.get_input_port(i).Eval(ctx), float)
+        except Exception:
+            pass
+    return out
+
+
+def _compilable(leaf, exclude, operating_inputs) -> tuple[bool, str]:
+    """(True, '') or (False, reason)."""
+    name = leaf.get_name()
+    if name in exclude or type(leaf).__name__ in exclude:
+        return False, "excluded"
+    ports = [leaf.get_input_port(i) for i in range(leaf.num_input_ports())] + \
+            [leaf.get_output_port(i) for i in range(leaf.num_output_ports())]
+    if any(p.get_data_type() != PortDataType.kVectorValued for p in ports):
+        return False, "abstract-valued port"
+    ctx = leaf.CreateDefaultContext()
+    if ctx.num_abstract_states() or ctx.num_discrete_state_groups():
+        return False, "discrete or abstract state"
+    if ctx.num_abstract_parameters():
+        return False, "abstract parameters"
+    try:
+        if leaf.GetWitnessFunctions(ctx):
+            return False, "witness functions"
+    except Exception:
+        pass
+    if leaf.num_output_ports() == 0 and ctx.num_continuous_states() == 0:
+        return False, "no outputs and no state (a sink)"
+    if "LogSink" in type(leaf).__name__:
+        return False, "log sink"
+    try:
+        sym = leaf.ToSymbolic()
+    except Exception:
+        return False, "no symbolic scalar conversion"
+    why = _symbolic_differs(leaf, sym, operating_inputs)
+    if why:
+        return False, why
+    return True, ""
+
+
+def _evaluate(v):
+    return np.array([e.Evaluate() if isinstance(e, Expression) else float(e) for e in v])
+
+
+def _symbolic_differs(leaf, sym, operating_inputs, n_points=4, seed=0):
+    """'' if ``leaf``'s symbolic form gives its float outputs and derivatives at a few points
+    (the operating point ``operating_inputs`` and random perturbations of it and of the default
+    state), else the reason. Some components give their Expression form a deliberately
+    different law (an encoder's quantization is left out so that it linearizes); they must
+    stay as they are."""
+    rng = np.random.default_rng(seed)
+    fctx = leaf.CreateDefaultContext()
+    sctx = sym.CreateDefaultContext()
+    x0 = fctx.get_continuous_state_vector().CopyToVector()
+    u0 = [np.asarray(operating_inputs.get(i, np.zeros(leaf.get_input_port(i).size())), float)
+          for i in range(leaf.num_input_ports())]
+    compared = 0
+    for k in range(n_points):
+        r = (lambda v: v) if k == 0 else (
+            lambda v: v * (1 + 0.1 * rng.standard_normal(v.shape)) + 0.1 * rng.standard_normal(v.shape))
+        x, us, t = r(x0), [r(u) for u in u0], 0.0 if k == 0 else float(rng.uniform(0, 2))
+        try:
+            fctx.SetTime(t)
+            if x.size:
+                fctx.SetContinuousState(x)
+            for i, u in enumerate(us):
+                leaf.get_input_port(i).FixValue(fctx, u)
+            want = [leaf.get_output_port(j).Eval(fctx).copy() for j in range(leaf.num_output_ports())]
+            if x.size:
+                want.append(leaf.EvalTimeDerivatives(fctx).CopyToVector())
+        except Exception:
+            continue              # not a valid point for the float law: say nothing about it
+        try:
+            sctx.SetTime(t)
+            if x.size:
+                sctx.SetContinuousState([Expression(v) for v in x])
+            for i, u in enumerate(us):
+                sym.get_input_port(i).FixValue(sctx, [Expression(v) for v in u])
+            got = [_evaluate(sym.get_output_port(j).Eval(sctx)) for j in range(sym.num_output_ports())]
+            if x.size:
+                got.append(_evaluate(sym.EvalTimeDerivatives(sctx).CopyToVector()))
+        except Exception as err:
+            return f"symbolic form fails where the float law does not ({err})"
+        for a, b in zip(want, got):
+            if not np.allclose(a, b, rtol=1e-12, atol=1e-12 * (1 + np.max(np.abs(a), initial=0))):
+                return f"symbolic form differs from the float law (e.g. {a} vs {b})"
+        compared += 1
+    if compared == 0:
+        return "float law could not be evaluated at any test point"
+    return ""
+
+
+# --------------------------------------------------------------------------- code generation
+
+_UNARY = {
+    ExpressionKind.Log: "math.log", ExpressionKind.Exp: "math.exp",
+    ExpressionKind.Sqrt: "math.sqrt", ExpressionKind.Sin: "math.sin",
+    ExpressionKind.Cos: "math.cos", ExpressionKind.Tan: "math.tan",
+    ExpressionKind.Asin: "math.asin", ExpressionKind.Acos: "math.acos",
+    ExpressionKind.Atan: "math.atan", ExpressionKind.Sinh: "math.sinh",
+    ExpressionKind.Cosh: "math.cosh", ExpressionKind.Tanh: "math.tanh",
+    ExpressionKind.Abs: "abs", ExpressionKind.Ceil: "math.ceil",
+    ExpressionKind.Floor: "math.floor",
+}
+_BINARY = {ExpressionKind.Atan2: "math.atan2", ExpressionKind.Min: "min",
+           ExpressionKind.Max: "max"}
+_CMP = {FormulaKind.Eq: "==", FormulaKind.Neq: "!=", FormulaKind.Gt: ">", FormulaKind.Geq: ">=",
+        FormulaKind.Lt: "<", FormulaKind.Leq: "<="}
+
+
+class _Printer:
+    """Prints Expression/Formula trees as straight-line Python with common sub-expressions
+    shared. Nodes are keyed structurally (kind + the keys of their children), so a sub-tree
+    that occurs many times is printed once."""
+
+    def __init__(self, names: dict):
+        self.names = names          # Variable id -> source text ("x[0]", "t", ...)
+        self.lines: list[str] = []
+        self.memo: dict = {}
+
+    def _tmp(self, key, text):
+        v = self.memo.get(key)
+        if v is None:
+            v = f"_{len(self.memo)}"
+            self.memo[key] = v
+            self.lines.append(f"    {v} = {text}")
+        return v
+
+    def expr(self, e) -> str:
+        if isinstance(e, (float, int)):
+            return repr(float(e))
+        k = e.get_kind()
+        if k == ExpressionKind.Constant:
+            return repr(float(e.Evaluate()))
+        if k == ExpressionKind.Var:
+            var = list(e.GetVariables())[0]
+            try:
+                return self.names[var.get_id()]
+            except KeyError:
+                raise CompileError(f"expression has a free variable {var.get_name()!r} that is "
+                                   "neither a state, an input nor time") from None
+        if k == ExpressionKind.NaN:
+            return "math.nan"
+        if k == ExpressionKind.UninterpretedFunction:
+            raise CompileError(f"cannot compile an uninterpreted function: {e}")
+        _, args = e.Unapply()
+        if k == ExpressionKind.IfThenElse:
+            c = self.formula(args[0])
+            a, b = self.expr(args[1]), self.expr(args[2])
+            return self._tmp(("ite", c, a, b), f"({a} if {c} else {b})")
+        sub = [self.expr(a) for a in args]
+        if k == ExpressionKind.Add:
+            return self._tmp(("+",) + tuple(sub), " + ".join(sub))
+        if k == ExpressionKind.Mul:
+            return self._tmp(("*",) + tuple(sub), " * ".join(sub))
+        if k == ExpressionKind.Div:
+            return self._tmp(("/",) + tuple(sub), f"{sub[0]} / {sub[1]}")
+        if k == ExpressionKind.Pow:
+            base, ex = sub
+            if ex == "2.0":
+                return self._tmp(("^2", base), f"{base} * {base}")
+            return self._tmp(("^", base, ex), f"{base} ** {ex}")
+        if k in _UNARY:
+            return self._tmp((_UNARY[k], sub[0]), f"{_UNARY[k]}({sub[0]})")
+        if k in _BINARY:
+            return self._tmp((_BINARY[k],) + tuple(sub), f"{_BINARY[k]}({sub[0]}, {sub[1]})")
+        raise CompileError(f"cannot compile expression kind {k}: {e}")
+
+    def formula(self, f) -> str:
+        k = f.get_kind()
+        if k == FormulaKind.True_:
+            return "True"
+        if k == FormulaKind.False_:
+            return "False"
+        _, args = f.Unapply()
+        if k in _CMP:
+            a, b = self.expr(args[0]), self.expr(args[1])
+            return self._tmp((_CMP[k], a, b), f"({a} {_CMP[k]} {b})")
+        if k in (FormulaKind.And, FormulaKind.Or):
+            op = " and " if k == FormulaKind.And else " or "
+            sub = sorted(self.formula(a) for a in args)
+            return self._tmp((op,) + tuple(sub), "(" + op.join(sub) + ")")
+        if k == FormulaKind.Not:
+            a = self.formula(args[0])
+            return self._tmp(("not", a), f"(not {a})")
+        raise CompileError(f"cannot compile formula kind {k}: {f}")
+
+
+def codegen(functions: dict, names: dict) -> str:
+    """Python source of one function per entry of ``functions``.
+
+    ``functions`` maps a function name to a list of scalar ``Expression``s; each generated
+    function has the signature ``name(t, x, u, out)`` and writes ``out[i] = expressions[i]``.
+    ``names`` maps ``Variable.get_id()`` to the source text that reads it (``"t"``,
+    ``"x[3]"``, ``"u[0]"``).
+    """
+    src = ["import math", ""]
+    for fname, exprs in functions.items():
+        p = _Printer(names)
+        results = [p.expr(e) for e in exprs]
+        src.append(f"def {fname}(t, x, u, out):")
+        src += p.lines
+        src += [f"    out[{i}] = {r}" for i, r in enumerate(results)]
+        if not results:
+            src.append("    pass")
+        src.append("")
+    return "\n".join(src)
+
+
+def _cache_dir() -> Path:
+    return Path(os.environ.get("DRAKE_ACTUATORS_CACHE",
+                               Path.home() / ".cache" / "drake_actuators"))
+
+
+def _load(source: str, fnames, backend: str):
+    """The generated functions, jitted with numba (``backend='numba'``) or plain Python."""
+    digest = hashlib.sha1((backend + source).encode()).hexdigest()[:16]
+    if backend == "python":
+        ns: dict = {"math": math}
+        exec(compile(source, f"<compiled {digest}>", "exec"), ns)
+        return {f: ns[f] for f in fnames}
+    if backend != "numba":
+        raise ValueError(f"backend = {backend!r} is not allowed: must be 'numba' or 'python'")
+    header = ("import math\nimport numba\n"
+              "_jit = numba.njit(cache=True, error_model='numpy', fastmath=False)\n")
+    body = source.replace("import math\n", "", 1)
+    body = body.replace("\ndef ", "\n@_jit\ndef ")
+    text = header + body
+    d = _cache_dir()
+    d.mkdir(parents=True, exist_ok=True)
+    path = d / f"da_compiled_{digest}.py"
+    if not path.exists():
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    modname = f"da_compiled_{digest}"
+    mod = sys.modules.get(modname)
+    if mod is None:
+        spec = importlib.util.spec_from_file_location(modname, path)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        sys.modules[modname] = mod
+    return {f: getattr(mod, f) for f in fnames}
+
+
+# --------------------------------------------------------------------------- compiled system
+
+class CompiledSubsystem(LeafSystem):
+    """Generated continuous dynamics and outputs of a fused group of leaf systems.
+
+    Ports: ``u0 .. u{m-1}`` (the group's inputs, in the order of :attr:`input_names`) and
+    ``y0 .. y{p-1}`` (its outputs, :attr:`output_names`); continuous state: the fused leaves'
+    states concatenated (:attr:`state_layout`).
+    """
+
+    def __init__(self, *, n_state, x0, input_sizes, output_sizes, fns, output_deps,
+                 source, input_names, output_names, state_layout, members):
+        super().__init__()
+        self.source = source
+        self.input_names, self.output_names = input_names, output_names
+        self.state_layout, self.members = state_layout, members
+        self._n = n_state
+        self._in = [self.DeclareVectorInputPort(f"u{i}", s) for i, s in enumerate(input_sizes)]
+        self._u = np.zeros(sum(input_sizes))
+        self._uslices = []
+        k = 0
+        for s in input_sizes:
+            self._uslices.append(slice(k, k + s))
+            k += s
+        self._f = fns["xdot"]
+        if n_state:
+            self.DeclareContinuousState(BasicVector(np.asarray(x0, float)))
+        self._y = []
+        for j, size in enumerate(output_sizes):
+            fn = fns[f"y{j}"]
+            t_dep, x_dep, ins = output_deps[j]
+            tickets = set()
+            if t_dep:
+                tickets.add(self.time_ticket())
+            if x_dep:
+                tickets.add(self.xc_ticket())
+            for i in ins:
+                tickets.add(self.input_port_ticket(self._in[i].get_index()))
+            if not tickets:
+                tickets.add(self.nothing_ticket())
+            self._y.append(self.DeclareVectorOutputPort(
+                f"y{j}", size, self._make_calc(fn, size, ins), prerequisites_of_calc=tickets))
+
+    def _read_u(self, context, which=None):
+        u = self._u
+        for i in (range(len(self._in)) if which is None else which):
+            u[self._uslices[i]] = self._in[i].Eval(context)
+        return u
+
+    def _make_calc(self, fn, size, ins):
+        empty = np.zeros(0)
+        n = self._n
+
+        def calc(context, out):
+            x = context.get_continuous_state_vector().value() if n else empty
+            fn(context.get_time(), x, self._read_u(context, ins), out.get_mutable_value())
+        return calc
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        self._f(context.get_time(), context.get_continuous_state_vector().value(),
+                self._read_u(context), derivatives.get_mutable_vector().get_mutable_value())
+
+
+def _group_symbolic(members, g, group_inputs, group_outputs, shift=False):
+    """Wire clones of ``members`` into a float sub-diagram, convert it to Expression and return
+    a dict: ``xdot`` and ``outs`` (Expressions), ``names`` (variable id -> source text),
+    ``n``, ``x0``, ``layout`` (member path, start, size), ``deps`` per output (time, state,
+    input indices), and the variables ``t``, ``xs``, ``us``."""
+    b = DiagramBuilder()
+    clones = {}
+    for path, leaf in members:
+        c = b.AddSystem(leaf.Clone())
+        c.set_name(path.replace("/", "__"))
+        clones[id(leaf)] = c
+    member_ids = set(clones)
+    for (dst, i), (src, j) in g.edges.items():
+        if id(dst) in member_ids and id(src) in member_ids:
+            b.Connect(clones[id(src)].get_output_port(j), clones[id(dst)].get_input_port(i))
+    for k, locs in enumerate(group_inputs):
+        first = True
+        for leaf, i in locs:
+            port = clones[id(leaf)].get_input_port(i)
+            if first:
+                b.ExportInput(port, f"u{k}")
+                first = False
+                idx = b.num_input_ports() - 1
+            else:
+                from pydrake.systems.framework import InputPortIndex
+                b.ConnectInput(InputPortIndex(idx), port)
+    for k, (leaf, j) in enumerate(group_outputs):
+        b.ExportOutput(clones[id(leaf)].get_output_port(j), f"y{k}")
+    sub = b.Build()
+    fctx = sub.CreateDefaultContext()
+    x0 = fctx.get_continuous_state_vector().CopyToVector()
+    layout = []
+    k = 0
+    for path, leaf in members:
+        n = sub.GetSubsystemContext(clones[id(leaf)], fctx).num_continuous_states()
+        if n:
+            layout.append((path, k, n))
+            k += n
+    sym = sub.ToSymbolic()
+    ctx = sym.CreateDefaultContext()
+    n = ctx.num_continuous_states()
+    names = {}
+    t = Variable("t")
+    names[t.get_id()] = "t"
+    ctx.SetTime(Expression(t))
+    xs = [Variable(f"x{i}") for i in range(n)]
+    for i, v in enumerate(xs):
+        names[v.get_id()] = f"x[{i}]"
+    if n:
+        # shift=True: the state variable is the deviation from the default state (x = x0 + z),
+        # so a system whose default state is zero (SymbolicVectorSystem) starts at x0
+        ctx.SetContinuousState([Expression(v) + float(a) if shift and a != 0 else Expression(v)
+                                for v, a in zip(xs, x0)])
+    in_ids = []
+    us_all = []
+    off = 0
+    for k in range(sym.num_input_ports()):
+        size = sym.get_input_port(k).size()
+        vs = [Variable(f"u{k}_{i}") for i in range(size)]
+        us_all += vs
+        for i, v in enumerate(vs):
+            names[v.get_id()] = f"u[{off + i}]"
+        in_ids.append({v.get_id() for v in vs})
+        sym.get_input_port(k).FixValue(ctx, [Expression(v) for v in vs])
+        off += size
+    xdot = list(sym.EvalTimeDerivatives(ctx).CopyToVector()) if n else []
+    outs = [list(sym.get_output_port(k).Eval(ctx)) for k in range(sym.num_output_ports())]
+    deps = []
+    for exprs in outs:
+        ids = set()
+        for e in exprs:
+            if isinstance(e, Expression):
+                ids |= {v.get_id() for v in e.GetVariables()}
+        deps.append((t.get_id() in ids, any(v.get_id() in ids for v in xs),
+                     [k for k, s in enumerate(in_ids) if ids & s]))
+    return dict(xdot=xdot, outs=outs, names=names, n=n, x0=x0, layout=layout, deps=deps,
+                t=t, xs=xs, us=us_all)
+
+
+def _add_drake_group(b, gs, in_sizes, info):
+    """The fused group as C++ systems: ``SymbolicVectorSystem`` dynamics (state x, input u,
+    outputs that do not depend on u), a stateless ``SymbolicVectorSystem`` for the outputs
+    that do (input [x; u]), a ``Multiplexer`` gathering the group's inputs and
+    ``Demultiplexer``s splitting the outputs. No Python runs in a derivative evaluation."""
+    from pydrake.systems.primitives import Demultiplexer, Multiplexer, SymbolicVectorSystem
+    t, xs, us = gs["t"], gs["xs"], gs["us"]
+    outs, deps = gs["outs"], gs["deps"]
+    ports_in = []
+    mux = None
+    if in_sizes:
+        mux = b.AddNamedSystem("compiled_inputs", Multiplexer(list(in_sizes)))
+        ports_in = [mux.get_input_port(k) for k in range(len(in_sizes))]
+    free = [j for j, d in enumerate(deps) if not d[2]]
+    fed = [j for j, d in enumerate(deps) if d[2]]
+    out_ports = [None] * len(outs)
+
+    def split(system, js, name):
+        sizes = [len(outs[j]) for j in js]
+        if not js:
+            return
+        dm = b.AddNamedSystem(name, Demultiplexer(sizes))
+        b.Connect(system.get_output_port(0), dm.get_input_port(0))
+        for k, j in enumerate(js):
+            out_ports[j] = dm.get_output_port(k)
+
+    dyn = None
+    n = gs["n"]
+    if n:
+        y1 = [e for j in free for e in outs[j]]
+        x_of_z = [Expression(z) + float(a) if a != 0 else Expression(z)
+                  for z, a in zip(xs, gs["x0"])]
+        kw = dict(time=t, state=xs, dynamics=gs["xdot"], output=x_of_z + y1)
+        if us:
+            kw["input"] = us
+        dyn = b.AddNamedSystem("compiled_dynamics", SymbolicVectorSystem(**kw))
+        if us:
+            b.Connect(mux.get_output_port(0), dyn.get_input_port(0))
+        info["state_system"] = "compiled_dynamics"
+        sizes = [n] + [len(outs[j]) for j in free]
+        dm = b.AddNamedSystem("compiled_state_outputs", Demultiplexer(sizes))
+        b.Connect(dyn.get_output_port(0), dm.get_input_port(0))
+        x_port = dm.get_output_port(0)
+        for k, j in enumerate(free):
+            out_ports[j] = dm.get_output_port(k + 1)
+        rest = fed
+    else:
+        x_port = None
+        rest = free + fed
+    if rest:
+        y2 = [e for j in rest for e in outs[j]]
+        inputs = (list(xs) if n else []) + list(us)
+        # a SymbolicVectorSystem must have dynamics: one dummy state with zero derivative
+        # (its error estimate is zero, so it never limits a step)
+        dummy = Variable("compiled_dummy_state")
+        kw = dict(time=t, output=y2, state=[dummy], dynamics=[Expression(0.0)])
+        if inputs:
+            kw["input"] = inputs
+        ff = b.AddNamedSystem("compiled_outputs", SymbolicVectorSystem(**kw))
+        if inputs:
+            if n and us:
+                cat = b.AddNamedSystem("compiled_state_and_inputs", Multiplexer([n, len(us)]))
+                b.Connect(x_port, cat.get_input_port(0))
+                b.Connect(mux.get_output_port(0), cat.get_input_port(1))
+                b.Connect(cat.get_output_port(0), ff.get_input_port(0))
+            elif n:
+                b.Connect(x_port, ff.get_input_port(0))
+            else:
+                b.Connect(mux.get_output_port(0), ff.get_input_port(0))
+        split(ff, rest, "compiled_output_split")
+    if dyn is not None:
+        info["state_offset"] = np.asarray(gs["x0"], float)   # state z = x - x0
+    return ports_in, out_ports
+
+
+def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagram:
+    """A Diagram equal to ``diagram`` whose compilable leaves run as generated code.
+
+    Parameters
+    ----------
+    diagram : pydrake Diagram (float)
+    exclude : iterable of str
+        Leaf names or type names to keep as they are.
+    backend : {None, 'numba', 'python'}
+        ``None``: numba if it is installed, else plain Python (correct but not faster).
+
+    Returns
+    -------
+    Diagram
+        Same exported ports (names, sizes, order). ``compiled.compile_info`` is a dict with the
+        fused members, the kept leaves with the reason, and the generated source.
+
+    Raises
+    ------
+    CompileError
+        A kept leaf that can neither be cloned nor recreated, or an expression that cannot be
+        printed.
+    """
+    if not isinstance(diagram, Diagram):
+        raise TypeError(f"compile_diagram() needs a pydrake Diagram, got {type(diagram).__name__}")
+    if backend is None:
+        backend = "drake"
+    if backend not in ("drake", "numba", "python"):
+        raise ValueError(f"backend = {backend!r} is not allowed: must be 'drake', 'numba' or "
+                         "'python'")
+    exclude = set(exclude)
+    g = _flatten(diagram)
+    members, kept = [], []
+    root_ctx = diagram.CreateDefaultContext()
+    for path, leaf in g.leaves:
+        ok, why = _compilable(leaf, exclude, _operating_inputs(leaf, root_ctx))
+        (members if ok else kept).append((path, leaf, why) if not ok else (path, leaf))
+    member_ids = {id(leaf) for _, leaf in members}
+
+    # the group's inputs: distinct sources outside the group (a kept leaf's output or an
+    # exported diagram input), each once
+    group_inputs, in_key = [], {}
+    ext_in = {}
+    for name, locs in g.inputs:
+        for loc in locs:
+            ext_in[(id(loc[0]), loc[1])] = name
+    for path, leaf in members:
+        for i in range(leaf.num_input_ports()):
+            key_dst = (leaf, i)
+            if key_dst in g.edges:
+                src = g.edges[key_dst]
+                if id(src[0]) in member_ids:
+                    continue
+                key = ("leaf", id(src[0]), src[1])
+            elif (id(leaf), i) in ext_in:
+                key = ("export", ext_in[(id(leaf), i)])
+            else:
+                continue            # unconnected: stays unconnected (an error if evaluated)
+            if key not in in_key:
+                in_key[key] = len(group_inputs)
+                group_inputs.append({"key": key, "locs": [], "size": leaf.get_input_port(i).size(),
+                                     "src": g.edges.get(key_dst)})
+            group_inputs[in_key[key]]["locs"].append((leaf, i))
+    # the group's outputs: member outputs read by a kept leaf or exported
+    group_outputs, out_key = [], {}
+
+    def need_out(src):
+        k = (id(src[0]), src[1])
+        if k not in out_key:
+            out_key[k] = len(group_outputs)
+            group_outputs.append(src)
+        return out_key[k]
+    for (dst, i), src in g.edges.items():
+        if id(src[0]) in member_ids and id(dst) not in member_ids:
+            need_out(src)
+    for name, src in g.outputs:
+        if id(src[0]) in member_ids:
+            need_out(src)
+
+    b = DiagramBuilder()
+    info = {"members": [p for p, _ in members], "kept": {p: why for p, _, why in kept},
+            "backend": backend, "source": ""}
+    comp = None
+    group_in, group_out = [], []
+    if members:
+        gs = _group_symbolic(members, g, [gi["locs"] for gi in group_inputs], group_outputs,
+                             shift=(backend == "drake"))
+        info["state_layout"] = gs["layout"]
+        in_sizes = [gi["size"] for gi in group_inputs]
+        out_names = [f"{src[0].get_name()}.{src[0].get_output_port(src[1]).get_name()}"
+                     for src in group_outputs]
+        if backend == "drake":
+            group_in, group_out = _add_drake_group(b, gs, in_sizes, info)
+        else:
+            fns = {"xdot": gs["xdot"]}
+            fns.update({f"y{j}": o for j, o in enumerate(gs["outs"])})
+            source = codegen(fns, gs["names"])
+            comp = CompiledSubsystem(
+                n_state=gs["n"], x0=gs["x0"], input_sizes=in_sizes,
+                output_sizes=[len(o) for o in gs["outs"]], fns=_load(source, list(fns), backend),
+                output_deps=gs["deps"], source=source,
+                input_names=[str(gi["key"]) for gi in group_inputs], output_names=out_names,
+                state_layout=gs["layout"], members=[p for p, _ in members])
+            comp.set_name("compiled")
+            b.AddSystem(comp)
+            info["source"] = source
+            info["state_system"] = "compiled"
+            group_in = [comp.get_input_port(k) for k in range(len(in_sizes))]
+            group_out = [comp.get_output_port(j) for j in range(len(out_names))]
+    copies = {}
+    for path, leaf, _ in kept:
+        c = b.AddSystem(_copy_leaf(leaf))
+        c.set_name(path.replace("/", "__"))
+        copies[id(leaf)] = c
+
+    def out_port(src):
+        leaf, j = src
+        if id(leaf) in member_ids:
+            return group_out[out_key[(id(leaf), j)]]
+        return copies[id(leaf)].get_output_port(j)
+
+    # kept leaves' inputs
+    for (dst, i), src in g.edges.items():
+        if id(dst) in copies:
+            b.Connect(out_port(src), copies[id(dst)].get_input_port(i))
+    # the compiled group's inputs that come from kept leaves
+    for k, gi in enumerate(group_inputs):
+        if gi["key"][0] == "leaf":
+            b.Connect(out_port(gi["src"]), group_in[k])
+    # exported inputs
+    from pydrake.systems.framework import InputPortIndex
+    for name, locs in g.inputs:
+        targets = []
+        for leaf, i in locs:
+            if id(leaf) in member_ids:
+                port = group_in[in_key[("export", name)]]
+            else:
+                port = copies[id(leaf)].get_input_port(i)
+            if all(p is not port for p in targets):
+                targets.append(port)
+        idx = None
+        for port in targets:
+            if idx is None:
+                b.ExportInput(port, name)
+                idx = InputPortIndex(b.num_input_ports() - 1)
+            else:
+                b.ConnectInput(idx, port)
+        if idx is None:
+            raise CompileError(f"exported input {name!r} feeds no leaf")
+    for name, src in g.outputs:
+        b.ExportOutput(out_port(src), name)
+    d = b.Build()
+    d.set_name(diagram.get_name())
+    d.compile_info = info
+    d._compiled_from = diagram
+    return d
+
+
+def transfer_state(source_diagram, source_context, compiled, compiled_context):
+    """Copy the state of ``source_diagram`` (in its own root context ``source_context``) into
+    ``compiled`` (made by :func:`compile_diagram` from it), in ``compiled_context``."""
+    src = _flatten(source_diagram)
+    by_path = {path: leaf.GetMyContextFromRoot(source_context) for path, leaf in src.leaves}
+    info = getattr(compiled, "compile_info", {})
+    state_system = info.get("state_system")
+    for sub in compiled.GetSystems():
+        sc = compiled.GetMutableSubsystemContext(sub, compiled_context)
+        if sub.get_name() == state_system:
+            x = np.zeros(sc.num_continuous_states())
+            for path, start, n in info["state_layout"]:
+                x[start:start + n] = by_path[path].get_continuous_state_vector().CopyToVector()
+            sc.SetContinuousState(x - info.get("state_offset", 0.0))
+            continue
+        if sub.get_name().startswith("compiled"):
+            continue
+        path = sub.get_name().replace("__", "/")
+        oc = by_path[path]
+        if oc.num_continuous_states():
+            sc.SetContinuousState(oc.get_continuous_state_vector().CopyToVector())
+        for gi in range(oc.num_discrete_state_groups()):
+            sc.SetDiscreteState(gi, oc.get_discrete_state(gi).CopyToVector())
+        for ai in range(oc.num_abstract_states()):
+            sc.get_mutable_abstract_state(ai).SetFrom(oc.get_abstract_state(ai))

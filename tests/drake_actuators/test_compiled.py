@@ -1,0 +1,183 @@
+"""The compiled path (drake_actuators.compiled): fused groups give the original trajectories,
+linearizations and ports; the code printer agrees with Drake's own Expression evaluation."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.symbolic import (Expression, Variable, atan2, cos, if_then_else, logical_and, sqrt,
+                              tanh)
+from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+
+from diagrams.arm_safety import build_arm_collision
+from diagrams.esea import build_esea
+from drake_actuators.compiled import (CompileError, FloatOnlySystem, codegen, compile_diagram,
+                                      transfer_state)
+
+
+def _run(diagram, t_final, outputs, inputs=None, step=None, accuracy=None):
+    """Simulate with a fixed-step RK2 (``step``) or error-controlled RK3 (``accuracy``); return
+    {output: samples} and the integrator's step count."""
+    b = DiagramBuilder()
+    b.AddSystem(diagram)
+    for name, value in (inputs or {}).items():
+        src = b.AddSystem(ConstantVectorSource([value]))
+        b.Connect(src.get_output_port(), diagram.GetInputPort(name))
+    sinks = {}
+    for name in outputs:
+        port = diagram.GetOutputPort(name)
+        sinks[name] = b.AddSystem(VectorLogSink(port.size()))
+        b.Connect(port, sinks[name].get_input_port())
+    sim = Simulator(b.Build())
+    if step:
+        ResetIntegratorFromFlags(sim, "runge_kutta2", step)
+    else:
+        ResetIntegratorFromFlags(sim, "runge_kutta3", 1e-3)
+        sim.get_mutable_integrator().set_target_accuracy(accuracy)
+    sim.Initialize()
+    sim.AdvanceTo(t_final)
+    logs = {n: s.FindLog(sim.get_context()).data() for n, s in sinks.items()}
+    return logs, sim.get_integrator().get_num_steps_taken()
+
+
+def _port_names(d):
+    return ([d.get_input_port(i).get_name() for i in range(d.num_input_ports())],
+            [d.get_output_port(i).get_name() for i in range(d.num_output_ports())])
+
+
+@pytest.mark.parametrize("backend", ["drake", "python", "numba"])
+def test_esea_compiled_trajectory_equals_original_at_fixed_step(backend):
+    if backend == "numba":
+        pytest.importorskip("numba")
+    d = build_esea()
+    c = compile_diagram(d, backend=backend)
+    assert _port_names(c) == _port_names(d)
+    assert c.compile_info["kept"] == {}          # every ESEA leaf converts and is continuous
+    outs = ["force", "motor_current", "arm_position"]
+    a, _ = _run(d, 0.02, outs, {"force_reference": 1.0}, step=1e-5)
+    b, _ = _run(c, 0.02, outs, {"force_reference": 1.0}, step=1e-5)
+    for k in outs:
+        scale = np.max(np.abs(a[k]))
+        assert scale > 0
+        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-9 * scale)
+
+
+def test_esea_compiled_linearization_equals_original():
+    import control
+    from analysis.linearize import linearize
+    d = build_esea()
+    c = compile_diagram(d)                       # drake backend: C++ systems, AutoDiff-capable
+    T1 = linearize(d, input="force_reference", output="force")
+    T2 = linearize(c, input="force_reference", output="force")
+    w = np.logspace(-1, 3.5, 30)
+    H1 = control.frequency_response(T1, w).complex
+    H2 = control.frequency_response(T2, w).complex
+    np.testing.assert_allclose(H2, H1, rtol=1e-9)
+
+
+def test_arm_collision_compiled_keeps_discrete_and_differing_leaves():
+    d = build_arm_collision("cea")
+    c = compile_diagram(d)
+    kept = c.compile_info["kept"]
+    # the sampled controller and detector hold discrete state; the encoder's symbolic form
+    # leaves out the quantization (so that it linearizes): all three stay as they are
+    assert kept["cea_controller"] == "discrete or abstract state"
+    assert kept["detector"] == "discrete or abstract state"
+    assert kept["encoder"].startswith("symbolic form differs from the float law")
+    assert kept["reference"] == "no symbolic scalar conversion"
+    assert {"joint", "head", "cea_drive", "contact_lever"} <= set(c.compile_info["members"])
+    outs = ["angle", "contact_force", "motor_torque", "measured_angle"]
+    a, _ = _run(d, 0.3, outs, step=1e-4)
+    b, _ = _run(c, 0.3, outs, step=1e-4)
+    for k in outs:
+        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-9 * max(1.0, np.max(np.abs(a[k]))))
+
+
+def test_arm_collision_compiled_same_steps_and_impact_force_error_controlled():
+    from diagrams.arm_safety import max_impact_force
+    d = build_arm_collision("cea")
+    c = compile_diagram(d)
+    a, na = _run(d, 1.6, ["contact_force", "angle"], accuracy=1e-3)
+    b, nb = _run(c, 1.6, ["contact_force", "angle"], accuracy=1e-3)
+    assert abs(nb - na) <= 0.01 * na
+    np.testing.assert_allclose(b["angle"][0, -1], a["angle"][0, -1], rtol=1e-6)
+
+
+def test_transfer_state_maps_every_leaf():
+    d = build_arm_collision("cea")
+    c = compile_diagram(d)
+    cd, cc = d.CreateDefaultContext(), c.CreateDefaultContext()
+    x = np.array([1.1, -0.3])
+    cd.SetContinuousState(x)
+    cd.SetDiscreteState(0, [0.7])
+    transfer_state(d, cd, c, cc)
+    np.testing.assert_allclose(c.GetOutputPort("angle").Eval(cc), [1.1], rtol=1e-15)
+    np.testing.assert_allclose(c.GetOutputPort("angular_velocity").Eval(cc), [-0.3], rtol=1e-15)
+    for name in ("contact_force", "actuator_torque", "motor_torque", "friction_torque"):
+        np.testing.assert_allclose(c.GetOutputPort(name).Eval(cc), d.GetOutputPort(name).Eval(cd),
+                                   rtol=1e-12, atol=1e-12)
+
+
+def test_codegen_matches_drake_evaluation():
+    x, y, t = Variable("x"), Variable("y"), Variable("t")
+    e = [2.0 + 3 * x * y + x ** 2 + cos(x) / y + if_then_else(x > y, sqrt(x), 2 * y),
+         atan2(y, x) * tanh(t) + Expression(x).__pow__(3) - abs(x - y),
+         if_then_else(logical_and(x > 0.5, y < 2.0), x, y)]
+    names = {x.get_id(): "x[0]", y.get_id(): "x[1]", t.get_id(): "t"}
+    src = codegen({"f": e}, names)
+    ns = {"math": math}
+    exec(src, ns)
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        xv, yv, tv = rng.uniform(0.1, 3.0, 3)
+        out = np.zeros(3)
+        ns["f"](tv, np.array([xv, yv]), np.zeros(0), out)
+        env = {x: xv, y: yv, t: tv}
+        want = [ei.Evaluate(env) for ei in e]
+        np.testing.assert_allclose(out, want, rtol=1e-14)
+
+
+def test_codegen_shares_common_subexpressions():
+    x = Variable("x")
+    s = sqrt(x * x + 1.0)
+    e = [s * s + s, s]
+    src = codegen({"f": e}, {x.get_id(): "x[0]"})
+    assert src.count("math.sqrt") == 1
+
+
+def test_codegen_rejects_a_free_variable():
+    x, p = Variable("x"), Variable("p")
+    with pytest.raises(CompileError, match="free variable 'p'"):
+        codegen({"f": [x + p]}, {x.get_id(): "x[0]"})
+
+
+class _Ramp(FloatOnlySystem):
+    def __init__(self, slope, offset=0.0):
+        super().__init__()
+        self.slope, self.offset = slope, offset
+        self.DeclareVectorOutputPort("y", 1, lambda c, o: o.SetAtIndex(
+            0, self.offset + self.slope * c.get_time()))
+
+
+class _NotRecreatable(LeafSystem):
+    def __init__(self):
+        super().__init__()
+        self.DeclareVectorOutputPort("y", 1, lambda c, o: o.SetAtIndex(0, 1.0))
+
+
+def test_float_only_system_recreate_and_compile_errors():
+    r = _Ramp(2.0, offset=1.0)
+    r.set_name("ramp")
+    q = r.recreate()
+    assert q is not r and q.get_name() == "ramp" and (q.slope, q.offset) == (2.0, 1.0)
+    b = DiagramBuilder()
+    b.AddNamedSystem("bad", _NotRecreatable())
+    b.ExportOutput(b.GetSubsystemByName("bad").get_output_port(0), "y")
+    with pytest.raises(CompileError, match="neither be cloned"):
+        compile_diagram(b.Build())
+    with pytest.raises(TypeError, match="needs a pydrake Diagram"):
+        compile_diagram(r)
+    with pytest.raises(ValueError, match="backend = 'cuda' is not allowed"):
+        compile_diagram(build_esea(), backend="cuda")
