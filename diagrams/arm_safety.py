@@ -526,8 +526,14 @@ DEFAULT_LOG = ("angle", "desired", "contact_force", "actuator_torque", "motor_to
 def simulate_arm_collision(actuator="cea", head="constrained", covering=None, reaction="none",
                            drd=0.025, params: ArmSafetyParams = ARM_SAFETY, seed=0,
                            t_final=3.0, accuracy=1e-3, max_step=None, integrator="rk3",
-                           log=DEFAULT_LOG, arm="leaf", contact_lever="small_angle") -> ArmRun:
+                           log=DEFAULT_LOG, arm="leaf", contact_lever="small_angle",
+                           compiled: bool = True) -> ArmRun:
     """Build and simulate the collision diagram; logs every integrator step.
+
+    ``compiled=True`` (the default) runs the diagram's continuous leaves fused into C++
+    ``SymbolicVectorSystem``s (:func:`drake_actuators.compiled.compile_diagram`): the same
+    equations and the same integrator steps, without a Python call per derivative evaluation.
+    ``compiled=False`` runs the Python leaves as built.
 
     The default error-controlled RK3 (``accuracy`` relative) is what
     ``benchmarks/arm_collision.py`` compares with the paper's fixed-step velocity Verlet.
@@ -540,6 +546,12 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     from drake_actuators.simstats import StepTracker
     d, loggers = _build(actuator, head, covering, reaction, drd, params, seed, set(log), arm,
                         contact_lever)
+    if not isinstance(compiled, bool):
+        raise TypeError(f"compiled must be True or False, got {compiled!r}")
+    if compiled:
+        from drake_actuators.compiled import compile_diagram
+        d = compile_diagram(d)
+        loggers = {k: d.GetSubsystemByName(s.get_name()) for k, s in loggers.items()}
     sim = Simulator(d)
     ResetIntegratorFromFlags(sim, {"rk3": "runge_kutta3", "rk2": "runge_kutta2",
                                    "rk45": "runge_kutta5", "radau": "radau3",
