@@ -30,6 +30,7 @@ from pydrake.systems.framework import (Diagram, DiagramBuilder, EventStatus, Lea
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource, VectorLogSink
 from pydrake.trajectories import Trajectory
 
+from drake_actuators.compiled import compile_diagram, transfer_state
 from drake_actuators.simstats import StepStats, StepTracker
 
 __all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "StateOwner",
@@ -412,7 +413,8 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
              max_step: float | None = None, log_period: float | None = None,
              divergence_limit: float = 1e12, realtime: bool | float = False,
              defaults: str | None = None, t_start: float = 0.0, diagnose: bool = False,
-             diagnose_options: Mapping | None = None) -> SimulationResult:
+             diagnose_options: Mapping | None = None,
+             compiled: bool = False) -> SimulationResult:
     """Simulate ``diagram`` from ``t_start`` to ``t_final`` and log named outputs.
 
     Parameters
@@ -462,6 +464,12 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
         Keyword arguments of the analysis (``collapse_fraction``, ``max_gap_steps``,
         ``min_steps``, ``error_samples``, ``timing_samples``, ``timing_repeats``); only with
         ``diagnose=True``.
+    compiled : bool
+        Run the diagram's compilable leaves fused into C++ ``SymbolicVectorSystem``s
+        (:func:`drake_actuators.compiled.compile_diagram`): the same equations and ports,
+        no Python call per derivative evaluation. ``initial_state`` still names the original
+        subsystems. The results equal the uncompiled run up to round-off (the fused
+        expressions may order floating-point operations differently).
 
     Returns
     -------
@@ -519,7 +527,12 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
                          f"{out_names} (all outputs: {all_out})")
 
     has_continuous = diagram.CreateDefaultContext().num_continuous_states() > 0
-    plant = _clone_for_wrapping(diagram)
+    if not isinstance(compiled, bool):
+        raise TypeError(f"compiled must be True or False, got {compiled!r}")
+    if compiled:
+        plant = compile_diagram(diagram)
+    else:
+        plant = _clone_for_wrapping(diagram)
     if plant is diagram:
         diagram._analysis_used = True
     builder = DiagramBuilder()
@@ -547,7 +560,13 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
     simulator = Simulator(root)
     ctx = simulator.get_mutable_context()
     ctx.SetTime(t_start)
-    set_initial_state(plant, ctx, initial_state)
+    if compiled:
+        octx = diagram.CreateDefaultContext()
+        octx.SetTime(t_start)
+        set_initial_state(diagram, octx, initial_state)
+        transfer_state(diagram, octx, plant, plant.GetMyMutableContextFromRoot(ctx))
+    else:
+        set_initial_state(plant, ctx, initial_state)
 
     scheme = integrator
     step = max_step if max_step is not None else (t_final - t_start) / 100.0

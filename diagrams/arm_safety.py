@@ -46,6 +46,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Gain, VectorLogSink
 
 from diagrams.arm_actuator import REACTIONS, ArmActuatorPorts, ArmContext
+from drake_actuators.compiled import compile_diagram
 from drake_actuators.control.arm_control import (CEAControllerParams, CEAController,
                                                  CollisionDetector, QuinticReference,
                                                  SEAController, SEAControllerParams,
@@ -549,7 +550,6 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     if not isinstance(compiled, bool):
         raise TypeError(f"compiled must be True or False, got {compiled!r}")
     if compiled:
-        from drake_actuators.compiled import compile_diagram
         d = compile_diagram(d)
         loggers = {k: d.GetSubsystemByName(s.get_name()) for k, s in loggers.items()}
     sim = Simulator(d)

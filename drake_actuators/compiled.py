@@ -83,16 +83,38 @@ class FloatOnlySystem(LeafSystem):
         return new
 
 
+def _same_default_state(a, b) -> bool:
+    ca, cb = a.CreateDefaultContext(), b.CreateDefaultContext()
+    if ca.num_continuous_states() != cb.num_continuous_states():
+        return False
+    if not np.array_equal(ca.get_continuous_state_vector().CopyToVector(),
+                          cb.get_continuous_state_vector().CopyToVector()):
+        return False
+    return all(np.array_equal(ca.get_discrete_state(i).CopyToVector(),
+                              cb.get_discrete_state(i).CopyToVector())
+               for i in range(ca.num_discrete_state_groups()))
+
+
 def _copy_leaf(leaf):
+    """An independent copy of ``leaf`` with the same default state.
+
+    ``MultibodyPlant.Clone()`` (drake 1.51) resets the joints' default positions to zero; they
+    are copied back. Any other copy whose default state differs is an error."""
     try:
-        return leaf.Clone()
+        copy = leaf.Clone()
     except Exception as err:
-        if isinstance(leaf, FloatOnlySystem):
-            return leaf.recreate()
-        raise CompileError(
-            f"system {leaf.get_name()!r} of type {type(leaf).__name__} can neither be cloned "
-            f"({err}) nor recreated; derive it from drake_actuators.compiled.FloatOnlySystem or "
-            "give it scalar conversion (TemplateSystem)") from err
+        if not isinstance(leaf, FloatOnlySystem):
+            raise CompileError(
+                f"system {leaf.get_name()!r} of type {type(leaf).__name__} can neither be cloned "
+                f"({err}) nor recreated; derive it from drake_actuators.compiled.FloatOnlySystem "
+                "or give it scalar conversion (TemplateSystem)") from err
+        copy = leaf.recreate()
+    if not _same_default_state(leaf, copy) and hasattr(leaf, "GetDefaultPositions"):
+        copy.SetDefaultPositions(leaf.GetDefaultPositions())
+    if not _same_default_state(leaf, copy):
+        raise CompileError(f"the copy of system {leaf.get_name()!r} ({type(leaf).__name__}) has "
+                           "another default state than the original")
+    return copy
 
 
 # --------------------------------------------------------------------------- diagram graph

@@ -181,3 +181,18 @@ def test_float_only_system_recreate_and_compile_errors():
         compile_diagram(r)
     with pytest.raises(ValueError, match="backend = 'cuda' is not allowed"):
         compile_diagram(build_esea(), backend="cuda")
+
+
+def test_simulate_compiled_switch_and_initial_state_by_subsystem_name():
+    from analysis.simulate import simulate
+    d = build_esea()
+    x_arm = [0.002, 0.0]
+    kw = dict(inputs={"force_reference": 1.0}, integrator="runge_kutta2", max_step=1e-5,
+              log=["force", "arm_position"], initial_state={"arm": x_arm})
+    a = simulate(d, 0.01, **kw)
+    b = simulate(d, 0.01, compiled=True, **kw)
+    assert b["arm_position"][0] == pytest.approx(0.002, rel=1e-15)
+    for k in ("force", "arm_position"):
+        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-9 * np.max(np.abs(a[k])))
+    with pytest.raises(TypeError, match="compiled must be True or False"):
+        simulate(d, 0.01, compiled="yes", **kw)
