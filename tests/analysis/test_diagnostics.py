@@ -144,7 +144,7 @@ def test_profile_steps_rejects_bad_options():
 
 def test_arm_run_info_has_the_step_statistics():
     from diagrams.arm_safety import simulate_arm_collision
-    r = simulate_arm_collision("cea", "constrained", t_final=0.05, accuracy=1e-4)
+    r = simulate_arm_collision("cea", "constrained", t_final=0.05, accuracy=1e-4, compiled=False)
     info = r.info
     assert info["steps"] > 0 and info["derivative_evaluations"] >= 3 * info["steps"]
     assert 0.0 < info["smallest_step"] <= info["largest_step"] <= 1e-3 * 1.01
