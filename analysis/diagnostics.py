@@ -8,9 +8,10 @@ state whenever a discrete or unrestricted update happened). After the run it rep
 (a) **collapse windows**: maximal runs of steps shorter than ``collapse_fraction`` times the
     run's time-weighted median step (:func:`time_weighted_median`: the step size that covers
     half of the simulated time; a plain median over steps would sit inside a long stiff phase
-    that takes most of the steps) (up to ``max_gap_steps`` longer steps inside a run are bridged; runs with
-    fewer than ``min_steps`` short steps, e.g. single steps cut short by a discrete-update time,
-    are dropped), with the number of steps in each;
+    that takes most of the steps), with the number of steps in each. Up to ``max_gap_steps``
+    longer steps inside a run are bridged; runs with fewer than ``min_steps`` short steps (e.g.
+    single steps cut short by a discrete-update time) are dropped; round-off slivers
+    (:data:`drake_actuators.simstats.SLIVER`) are merged into the step before them;
 (b) **the dominant state** in each window (and, for comparison, over the whole run). Drake 1.51's
     Python bindings do not expose ``IntegratorBase::get_error_estimate()``, so the diagnostic
     recomputes it: for each analysed step it re-takes the step from the recorded state with
@@ -345,9 +346,10 @@ class StepProfile:
                      f"{self.run_error_ratio:.2f}; RK3 re-take vs recorded "
                      f"{self.reproduction_error:.2g}")
         if self.leaf_timings:
-            lines.append(f"derivative evaluation of the whole diagram: {self.derivative_us:.1f} us"
-                         f" CPU x {s.derivative_evaluations} = {self.estimated_derivative_time:.3g} s"
-                         f" of the run's {s.cpu_time:.3g} s CPU")
+            lines.append(f"derivative evaluation of the whole diagram: {self.derivative_us:.1f} "
+                         f"us CPU x {s.derivative_evaluations} = "
+                         f"{self.estimated_derivative_time:.3g} s of the run's {s.cpu_time:.3g} s "
+                         "CPU")
             lines.append(f"{'leaf':<44} {'type':<26} {'outputs us':>10} {'xdot us':>8}")
             for lt in self.leaf_timings[:leaves]:
                 xd = "-" if math.isnan(lt.derivatives_us) else f"{lt.derivatives_us:.1f}"

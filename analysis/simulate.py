@@ -53,6 +53,11 @@ class SimulationError(RuntimeError):
         Index in the simulated diagram's continuous (or discrete) state vector.
     value : float or None
         The offending value.
+    stats : StepStats or None
+        Step statistics up to the failure (set by :func:`simulate`).
+    diagnostics : StepProfile or None
+        With ``simulate(..., diagnose=True)``: the profile of the steps up to the failure
+        (without leaf timings).
     """
 
     def __init__(self, message, time=None, system=None, state_index=None, global_index=None,
@@ -63,6 +68,8 @@ class SimulationError(RuntimeError):
         self.state_index = state_index
         self.global_index = global_index
         self.value = value
+        self.stats = None
+        self.diagnostics = None
 
 
 # --------------------------------------------------------------------------- port / state helpers
@@ -622,32 +629,38 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
         simulator.Initialize()
         simulator.AdvanceTo(t_final)
     except RuntimeError as err:
-        if failure:
-            f = failure
-            raise SimulationError(
-                f"simulation diverged at t = {f['time']:.6g} s: {f['kind']} state {f['state_index']} "
-                f"of system {f['system']!r} (global index {f['global_index']}) = {f['value']:.6g} "
-                f"{f['why']}", time=f["time"], system=f["system"], state_index=f["state_index"],
-                global_index=f["global_index"], value=f["value"]) from err
-        t_fail = simulator.get_context().get_time()
-        if isinstance(err, _StallError) or "integrator stalled" in str(err):
-            pc = plant.GetMyContextFromRoot(simulator.get_context())
-            hit = _nonfinite_derivative(plant, pc, cont_owners)
-            if hit:
-                o, li, k, v = hit
-                path = o.path if o else "?"
+        try:
+            if failure:
+                f = failure
                 raise SimulationError(
-                    f"simulation diverged at t = {t_fail:.6g} s: the derivative of continuous state "
-                    f"{li} of system {path!r} (global index {k}) becomes {v} at (or just "
-                    f"ahead of) the current state; the integrator "
-                    f"{scheme!r} cannot step past it", time=t_fail, system=path, state_index=li,
-                    global_index=k, value=v) from None
-            raise SimulationError(
-                f"simulation failed at t = {t_fail:.6g} s: integrator {scheme!r} stalled (step size "
-                "collapsed; a NaN/inf in an intermediate derivative, a discontinuity or an "
-                "extremely stiff system)", time=t_fail) from None
-        raise SimulationError(f"simulation failed at t = {t_fail:.6g} s "
-                              f"(integrator {scheme!r}): {err}", time=t_fail) from err
+                    f"simulation diverged at t = {f['time']:.6g} s: {f['kind']} state "
+                    f"{f['state_index']} of system {f['system']!r} (global index "
+                    f"{f['global_index']}) = {f['value']:.6g} {f['why']}", time=f["time"],
+                    system=f["system"], state_index=f["state_index"],
+                    global_index=f["global_index"], value=f["value"]) from err
+            t_fail = simulator.get_context().get_time()
+            if isinstance(err, _StallError) or "integrator stalled" in str(err):
+                pc = plant.GetMyContextFromRoot(simulator.get_context())
+                hit = _nonfinite_derivative(plant, pc, cont_owners)
+                if hit:
+                    o, li, k, v = hit
+                    path = o.path if o else "?"
+                    raise SimulationError(
+                        f"simulation diverged at t = {t_fail:.6g} s: the derivative of continuous "
+                        f"state {li} of system {path!r} (global index {k}) becomes {v} at (or "
+                        f"just ahead of) the current state; the integrator "
+                        f"{scheme!r} cannot step past it", time=t_fail, system=path,
+                        state_index=li, global_index=k, value=v) from None
+                raise SimulationError(
+                    f"simulation failed at t = {t_fail:.6g} s: integrator {scheme!r} stalled "
+                    "(step size collapsed; a NaN/inf in an intermediate derivative, a "
+                    "discontinuity or an extremely stiff system)", time=t_fail) from None
+            raise SimulationError(f"simulation failed at t = {t_fail:.6g} s "
+                                  f"(integrator {scheme!r}): {err}", time=t_fail) from err
+        except SimulationError as failed:
+            _annotate_failure(failed, tracker, recorder, simulator, t0, c0, cont_owners,
+                              integ, scheme, diagnose_options)
+            raise
     wall, cpu = _time.perf_counter() - t0, _time.process_time() - c0
 
     signals = {}
@@ -673,6 +686,23 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
             integrator=scheme, **diagnose_options)
     return SimulationResult(time=times, signals=signals, final_state=final, wall_time=wall,
                             stats=stats, diagnostics=profile)
+
+
+def _annotate_failure(failed, tracker, recorder, simulator, t0, c0, owners, integ, scheme,
+                      diagnose_options):
+    """Give a SimulationError the step statistics up to the failure (and, in diagnose mode, the
+    profile of the steps recorded so far, without leaf timings); never masks the error."""
+    try:
+        failed.stats = tracker.stats(simulator, _time.perf_counter() - t0,
+                                     _time.process_time() - c0)
+        if recorder is not None and len(recorder.times) > 1:
+            from analysis.diagnostics import analyse_run
+            opts = {**diagnose_options, "timing_samples": 0}
+            failed.diagnostics = analyse_run(recorder, failed.stats, owners, accuracy=(
+                integ.get_target_accuracy() if not integ.get_fixed_step_mode() else None),
+                integrator=scheme, **opts)
+    except Exception:
+        pass
 
 
 def _dedupe_keep_last(t, data):

@@ -151,3 +151,32 @@ def test_arm_run_info_has_the_step_statistics():
     assert 0.0 <= info["smallest_step_time"] < 0.05
     assert info["discrete_updates"] == 50            # the 1 kHz controller samples
     assert info["wall_time"] == r.wall_time
+
+
+class _Blowup(LeafSystem):
+    """x' = x^2 from x(0) = 1: finite-time blow-up at t = 1."""
+
+    def __init__(self):
+        super().__init__()
+        self.DeclareContinuousState(1)
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        x = context.get_continuous_state_vector()[0]
+        derivatives.get_mutable_vector().SetAtIndex(0, x * x)
+
+
+def test_a_failed_run_carries_its_step_statistics_and_profile():
+    from analysis import SimulationError
+    b = DiagramBuilder()
+    b.AddNamedSystem("blowup", _Blowup())
+    d = b.Build()
+    with pytest.raises(SimulationError) as info:
+        simulate(d, 2.0, initial_state=[1.0], max_step=0.05, divergence_limit=1e6,
+                 diagnose=True, diagnose_options={"error_samples": 10})
+    err = info.value
+    assert err.system == "blowup" and err.time < 1.0
+    assert err.stats is not None and err.stats.steps > 10
+    # the step shrinks as x grows: the smallest one is the last few before the blow-up
+    assert err.stats.smallest_step_time > 0.9
+    assert err.diagnostics is not None and err.diagnostics.leaf_timings == []
+    assert err.diagnostics.run_dominant[0].system == "blowup"
