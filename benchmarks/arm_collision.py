@@ -1,14 +1,18 @@
 """Benchmark: CEA, constrained head, no covering, 3 s -- library vs plain NumPy velocity Verlet.
 
-The library run is ``diagrams.arm_safety.simulate_arm_collision("cea")`` (error-controlled RK3,
-the 1 kHz controller as a discrete system). The NumPy reference integrates the same equations
+The library runs are ``diagrams.arm_safety.simulate_arm_collision("cea")`` (error-controlled RK3
+at the arm-safety protocol's accuracy 1e-4, the 1 kHz controller as a discrete system), compiled
+(the default: continuous leaves fused into C++ SymbolicVectorSystems) and with the Python leaves
+as built, and compiled at accuracy 1e-3. The NumPy reference integrates the same equations
 (eqs. 1, 3-5, 22-23, 30-31 with the Sec. 6.2 encoder and friction estimates) with the paper's
 fixed-step velocity Verlet at dt = 1e-5 s in a plain Python loop. The converged reference MIF is
-the library at a tight accuracy (``--ref-accuracy``, default 1e-6) cross-checked against a
-Richardson extrapolation of Verlet at dt and dt/2 (``--richardson``).
+the Richardson extrapolation of Verlet at dt and dt/2 (cheap: two Verlet runs);
+``--ref-accuracy 1e-6`` cross-checks it with the compiled library at a tight accuracy.
 
-Usage: ``python benchmarks/arm_collision.py [--richardson]``; prints wall times, their ratio
-and each MIF's error against the converged value.
+Usage: ``python benchmarks/arm_collision.py [--accuracy A] [--ref-accuracy A]``; prints wall and
+CPU times (CPU time is the fair measure on a shared machine), steps, derivative evaluations,
+each MIF's error against the converged value and the NumPy/library CPU ratio (> 1: library
+faster). Exit code 1 if a library MIF is more than 1 % from the reference.
 """
 
 from __future__ import annotations
@@ -80,33 +84,51 @@ def numpy_verlet(dt=1e-5, t_final=3.0, p=ARM_SAFETY):
     return fmax
 
 
+def _cpu(fn):
+    t0, c0 = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - t0, time.process_time() - c0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--dt", type=float, default=1e-5)
-    ap.add_argument("--accuracy", type=float, default=1e-3)
-    ap.add_argument("--ref-accuracy", type=float, default=1e-6)
-    ap.add_argument("--richardson", action="store_true")
+    ap.add_argument("--dt", type=float, default=1e-5, help="Verlet step [s]")
+    ap.add_argument("--accuracy", type=float, default=1e-4,
+                    help="RK3 accuracy of the library runs (the arm-safety protocol's 1e-4)")
+    ap.add_argument("--ref-accuracy", type=float, default=None,
+                    help="also run the compiled library at this accuracy as a second reference "
+                         "(1e-6 takes ~30 s, 1e-7 ~250 s)")
     a = ap.parse_args(argv)
-    r = simulate_arm_collision("cea", accuracy=a.accuracy, log=("contact_force", "angle", "desired"))
-    t0 = time.perf_counter()
-    mif_np = numpy_verlet(a.dt)
-    wall_np = time.perf_counter() - t0
-    ref = simulate_arm_collision("cea", accuracy=a.ref_accuracy, max_step=1e-4,
-                                 log=("contact_force", "angle", "desired"))
-    print(f"library (RK3, accuracy {a.accuracy:g}): {r.wall_time:.2f} s wall, "
-          f"{r.info['steps']} steps, MIF {r.mif:.2f} N")
-    print(f"NumPy velocity Verlet (dt {a.dt:g}):   {wall_np:.2f} s wall, MIF {mif_np:.2f} N")
-    print(f"speed ratio NumPy/library: {wall_np / r.wall_time:.2f} (> 1: library faster)")
-    print(f"converged reference (RK3, accuracy {a.ref_accuracy:g}, {ref.wall_time:.1f} s): "
-          f"MIF {ref.mif:.3f} N")
-    print(f"MIF error vs reference: library {100 * (r.mif / ref.mif - 1):+.3f} %, "
-          f"NumPy {100 * (mif_np / ref.mif - 1):+.3f} %")
-    if a.richardson:
-        m2 = numpy_verlet(a.dt / 2)
-        rich = m2 + (m2 - mif_np) / 3.0     # second-order method
-        print(f"Richardson (Verlet dt, dt/2): MIF {rich:.3f} N "
-              f"({100 * (rich / ref.mif - 1):+.3f} % vs the RK3 reference)")
+    log = ("contact_force", "angle", "desired")
+    runs = {}
+    for label, kw in (("compiled", dict(compiled=True)), ("python leaves", dict(compiled=False)),
+                      ("compiled, accuracy 1e-3", dict(compiled=True, accuracy=1e-3))):
+        kw.setdefault("accuracy", a.accuracy)
+        r, wall, cpu = _cpu(lambda: simulate_arm_collision("cea", log=log, **kw))
+        runs[label] = (r, wall, cpu, kw["accuracy"])
+    mif_np, wall_np, cpu_np = _cpu(lambda: numpy_verlet(a.dt))
+    mif_np2, _, _ = _cpu(lambda: numpy_verlet(a.dt / 2))
+    ref = mif_np2 + (mif_np2 - mif_np) / 3.0      # Richardson: Verlet is second order
+    print(f"converged reference MIF (Richardson of Verlet at dt {a.dt:g} and {a.dt / 2:g}): "
+          f"{ref:.3f} N")
+    if a.ref_accuracy:
+        r, _, cpu = _cpu(lambda: simulate_arm_collision("cea", log=log, accuracy=a.ref_accuracy))
+        print(f"  cross-check: compiled RK3 at accuracy {a.ref_accuracy:g}: MIF {r.mif:.3f} N "
+              f"({100 * (r.mif / ref - 1):+.3f} %), {r.info['steps']} steps, {cpu:.1f} s CPU")
+    print(f"{'run':34s} {'wall s':>7s} {'CPU s':>7s} {'steps':>7s} {'evals':>7s} "
+          f"{'MIF N':>9s} {'MIF err':>8s} {'NumPy/lib (CPU)':>15s}")
+    print(f"{'NumPy velocity Verlet dt %g' % a.dt:34s} {wall_np:7.2f} {cpu_np:7.2f} "
+          f"{int(round(3.0 / a.dt)):7d} {'':>7s} {mif_np:9.3f} {100 * (mif_np / ref - 1):+7.3f}% "
+          f"{1.0:15.2f}")
+    for label, (r, wall, cpu, acc) in runs.items():
+        name = f"library RK3 {label}" if "accuracy" in label else \
+            f"library RK3 {acc:g}, {label}"
+        print(f"{name:34s} {wall:7.2f} {cpu:7.2f} {r.info['steps']:7d} "
+              f"{r.info['derivative_evaluations']:7d} {r.mif:9.3f} "
+              f"{100 * (r.mif / ref - 1):+7.3f}% {cpu_np / cpu:15.2f}")
+    ok = all(abs(r.mif / ref - 1) < 0.01 for r, *_ in runs.values())
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
