@@ -59,7 +59,8 @@ from drake_actuators.electrical.servo_drive import (PREHYDRA_SERVO_DRIVE, ServoD
                                                     ServoDriveParams)
 from drake_actuators.hydraulic.hydrostatic import (PREHYDRA_HYDROSTATIC, PREHYDRA_SEAL_FRICTION,
                                                    HydrostaticParams, HydrostaticTransmission,
-                                                   SealFriction, SealFrictionParams)
+                                                   SealFriction, SealFrictionParams,
+                                                   hydrostatic_state)
 from drake_actuators.mechanical.knee import (PREHYDRA_INITIAL_ANGLE, PREHYDRA_KNEE,
                                              PREHYDRA_PENDULUM, KneeGeometryParams, KneeLinkage,
                                              actuator_extension)
@@ -352,7 +353,8 @@ def equilibrium_state(params: PREHydrAParams = PREHYDRA, angle: float = -16 * np
     balances the piston (return element, spring, no stops), the input piston at the same
     displacement, the drive integral that holds the fluid force, controller states 0 (their error
     is 0 there). With ``load="fixed"`` the angle is the fixed angle and ``force_offset`` is F*.
-    Also contains the key ``"force"`` (F*) and ``"pressure"`` [Pa].
+    Also contains the key ``"force"`` (F*) and ``"pressure"`` [Pa] (the ``"hydraulics"`` state
+    holds it in MPa: :func:`drake_actuators.hydraulic.hydrostatic.hydrostatic_state`).
     """
     P = params
     knee = P.knee.with_constant_arm(moment_arm)
@@ -372,7 +374,7 @@ def equilibrium_state(params: PREHydrAParams = PREHYDRA, angle: float = -16 * np
     f_fluid = -hyd.area_a * (p - hyd.ambient_pressure)
     D = P.drive
     z = -f_fluid / (D.reflected_mass * D.loop_frequency ** 2 / 4.0)
-    out = {"drive": [x_in, 0.0, z], "hydraulics": [p, p, 0.0, 0.0],
+    out = {"drive": [x_in, 0.0, z], "hydraulics": hydrostatic_state(p),
            "output_piston": [x_out, 0.0], "force": f_star, "pressure": p}
     if load == "pendulum":
         out["pendulum"] = [angle, 0.0]

@@ -57,9 +57,20 @@ Ports::
                   |                         |-> loss_power       [W]     R Q^2, state only
                   +-------------------------+
 
-State ``[z_a, z_b, Q, t_cav]``. Idealisations: constant bulk moduli, isothermal, no leakage past
-the seals (the paper's filling procedure keeps the column closed), laminar hose flow, lumped
-(one-mode) hose, cavitation as an instant phase change at ``p_min`` with no gas release delay.
+State ``[z_a / p_u, z_b / p_u, Q, t_cav]`` with ``p_u`` = :data:`PRESSURE_STATE_UNIT` = 1 MPa: the
+pressure states are held in MPa (:func:`hydrostatic_state` builds the vector from pressures in Pa;
+every port stays SI). The equations are the ones above, in the variable ``z / p_u``. The reason is
+the integrator, not the physics: Drake 1.51's error-controlled integrators measure the local error
+as the unweighted infinity norm of the continuous state (pydrake exposes no state weights), so
+``accuracy`` is an absolute tolerance in the state's own unit. In Pa, ``accuracy = 1e-4`` asked for
+1e-4 Pa per step (1.6e-8 N on the 1.6 cm^2 piston, 3e-11 of a 3 MPa working pressure) while the
+positions and velocities beside it were held to 1e-4 m and m/s: the pressure states set every step
+(RK3 took ~1 us steps at a held force). In MPa the same accuracy is 100 Pa (0.016 N on the piston),
+in line with the rest of the diagram.
+
+Idealisations: constant bulk moduli, isothermal, no leakage past the seals (the paper's filling
+procedure keeps the column closed), laminar hose flow, lumped (one-mode) hose, cavitation as an
+instant phase change at ``p_min`` with no gas release delay.
 
 SealFriction
 ------------
@@ -91,7 +102,25 @@ _MODULE_DOC = __doc__
 
 __all__ = ["HydrostaticParams", "HydrostaticTransmission", "HydrostaticTransmission_",
            "SealFrictionParams", "SealFriction", "SealFriction_", "CLIPPARD_H9C_6D_AREA",
-           "CLIPPARD_H9C_6D_STROKE", "PREHYDRA_HYDROSTATIC", "PREHYDRA_SEAL_FRICTION"]
+           "CLIPPARD_H9C_6D_STROKE", "PREHYDRA_HYDROSTATIC", "PREHYDRA_SEAL_FRICTION",
+           "PRESSURE_STATE_UNIT", "hydrostatic_state"]
+
+#: [Pa] unit of the pressure states of :class:`HydrostaticTransmission` (1 MPa; see its docstring:
+#: Drake's error control is absolute in the state's unit).
+PRESSURE_STATE_UNIT = 1.0e6
+
+
+def hydrostatic_state(pressure_a, pressure_b=None, volume_flow=0.0, cavitation_time=0.0) -> list:
+    """The continuous state of :class:`HydrostaticTransmission` for the (unbounded) pressures
+    ``z_a``, ``z_b`` [Pa] (``pressure_b`` default ``pressure_a``), hose flow [m^3/s] and
+    cavitation time [s]: ``[z_a / p_u, z_b / p_u, Q, t_cav]``, ``p_u`` = :data:`PRESSURE_STATE_UNIT`."""
+    pb = pressure_a if pressure_b is None else pressure_b
+    for name, v in (("pressure_a", pressure_a), ("pressure_b", pb), ("volume_flow", volume_flow),
+                    ("cavitation_time", cavitation_time)):
+        if not np.isfinite(v):
+            raise ValueError(f"hydrostatic_state: {name} = {v!r} must be finite")
+    return [pressure_a / PRESSURE_STATE_UNIT, pb / PRESSURE_STATE_UNIT, volume_flow,
+            cavitation_time]
 
 #: Assumed from the Clippard part code (9/16 in bore, 6 in stroke): pi (14.29 mm / 2)^2 [m^2].
 CLIPPARD_H9C_6D_AREA = np.pi * (9.0 / 16.0 * 0.0254 / 2.0) ** 2
@@ -217,8 +246,7 @@ def HydrostaticTransmission_(T):
             self.params = params
             self._I = params.inertance
             self._R = params.resistance
-            p0 = params.initial_pressure
-            self.DeclareContinuousState(BasicVector_[T]([p0, p0, 0.0, 0.0]))
+            self.DeclareContinuousState(BasicVector_[T](hydrostatic_state(params.initial_pressure)))
             self._xa = self.DeclareVectorInputPort("position_a", 1)
             self._va = self.DeclareVectorInputPort("velocity_a", 1)
             self._xb = self.DeclareVectorInputPort("position_b", 1)
@@ -250,8 +278,10 @@ def HydrostaticTransmission_(T):
             Impl._construct(self, other.params, converter=converter)
 
         def _x(self, context):
+            """(z_a, z_b [Pa], Q [m^3/s], t_cav [s]) from the state (pressures held in MPa)."""
             s = context.get_continuous_state_vector()
-            return tuple(s.GetAtIndex(i) for i in range(4))
+            u = PRESSURE_STATE_UNIT
+            return (u * s.GetAtIndex(0), u * s.GetAtIndex(1), s.GetAtIndex(2), s.GetAtIndex(3))
 
         def _p(self, context):
             pmin = self.params.minimum_pressure
@@ -287,12 +317,13 @@ def HydrostaticTransmission_(T):
             vb = self._vb.Eval(context)[0]
             pmin = P.minimum_pressure
             d = derivatives.get_mutable_vector()
+            u = PRESSURE_STATE_UNIT                   # the pressure states are z / u
             if P.fluid_inertia:
-                d.SetAtIndex(0, (P.area_a * va - q) / ca)
-                d.SetAtIndex(1, (q - P.area_b * vb) / cb)
+                d.SetAtIndex(0, (P.area_a * va - q) / (ca * u))
+                d.SetAtIndex(1, (q - P.area_b * vb) / (cb * u))
                 d.SetAtIndex(2, (pa - pb - self._R * q) / self._I)
             else:
-                rate = (P.area_a * va - P.area_b * vb) / (ca + cb)
+                rate = (P.area_a * va - P.area_b * vb) / ((ca + cb) * u)
                 d.SetAtIndex(0, rate)
                 d.SetAtIndex(1, rate)
                 d.SetAtIndex(2, 0.0 * q)

@@ -10,7 +10,8 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_actuators.hydraulic.hydrostatic import (CLIPPARD_H9C_6D_AREA, PREHYDRA_HYDROSTATIC,
                                                    PREHYDRA_SEAL_FRICTION, HydrostaticTransmission,
-                                                   SealFriction, SealFrictionParams)
+                                                   PRESSURE_STATE_UNIT, SealFriction,
+                                                   SealFrictionParams, hydrostatic_state)
 from drake_actuators.hydraulic.servo_valve import ATMOSPHERIC_PRESSURE
 from tests.conformity import (check_feedthrough, check_linearization_fd, check_scalar_conversion,
                               fix_inputs)
@@ -20,7 +21,7 @@ PR = PREHYDRA_HYDROSTATIC            # the rigid-column default
 A = CLIPPARD_H9C_6D_AREA
 PATM = ATMOSPHERIC_PRESSURE
 INPUTS = {"position_a": 0.05, "velocity_a": 0.1, "position_b": 0.06, "velocity_b": 0.08}
-X = [12e5, 11.5e5, 2e-6, 0.0]
+X = hydrostatic_state(12e5, 11.5e5, 2e-6)      # pressures in Pa -> state (MPa)
 
 
 def _ctx(sys, x, inputs):
@@ -45,7 +46,8 @@ def test_derivatives_and_forces_closed_form():
     ctx = _ctx(h, X, INPUTS)
     ca, cb = P.compliances(0.05, 0.06)
     xd = h.EvalTimeDerivatives(ctx).CopyToVector()
-    np.testing.assert_allclose(xd, [(A * 0.1 - 2e-6) / ca, (2e-6 - A * 0.08) / cb,
+    u = PRESSURE_STATE_UNIT
+    np.testing.assert_allclose(xd, [(A * 0.1 - 2e-6) / ca / u, (2e-6 - A * 0.08) / cb / u,
                                     (0.5e5 - P.resistance * 2e-6) / P.inertance, 0.0], rtol=1e-12)
     assert h.GetOutputPort("force_a").Eval(ctx)[0] == pytest.approx(-A * (12e5 - PATM))
     assert h.GetOutputPort("force_b").Eval(ctx)[0] == pytest.approx(A * (11.5e5 - PATM))
@@ -55,16 +57,17 @@ def test_derivatives_and_forces_closed_form():
 def test_rigid_column_mode_is_one_volume():
     assert PR.fluid_inertia is False
     h = HydrostaticTransmission(PR)
-    ctx = _ctx(h, [12e5, 12e5, 0.0, 0.0], INPUTS)
+    x = hydrostatic_state(12e5)
+    ctx = _ctx(h, x, INPUTS)
     ca, cb = PR.compliances(0.05, 0.06)
     xd = h.EvalTimeDerivatives(ctx).CopyToVector()
-    rate = A * (0.1 - 0.08) / (ca + cb)
+    rate = A * (0.1 - 0.08) / (ca + cb) / PRESSURE_STATE_UNIT
     np.testing.assert_allclose(xd, [rate, rate, 0.0, 0.0], rtol=1e-12)
-    dE, ctx = _energy_rate(h, [12e5, 12e5, 0.0, 0.0], INPUTS)
+    dE, ctx = _energy_rate(h, x, INPUTS)
     fa = h.GetOutputPort("force_a").Eval(ctx)[0]
     fb = h.GetOutputPort("force_b").Eval(ctx)[0]
     assert dE == pytest.approx(-fa * 0.1 - fb * 0.08, rel=1e-6)
-    check_scalar_conversion(h, INPUTS, [12e5, 12e5, 0.0, 0.0])
+    check_scalar_conversion(h, INPUTS, x)
 
 
 def _energy_rate(h, x, inputs):
@@ -76,7 +79,7 @@ def _energy_rate(h, x, inputs):
     return (e(np.asarray(x) + eps * xd) - e(np.asarray(x) - eps * xd)) / (2 * eps), ctx
 
 
-@pytest.mark.parametrize("x", [X, [-3e5, 4e5, -1e-6, 0.0]])   # second: input side cavitating
+@pytest.mark.parametrize("x", [X, hydrostatic_state(-3e5, 4e5, -1e-6)])   # second: input side cavitating
 def test_power_balance_fixed_positions(x):
     h = HydrostaticTransmission(P)
     dE, ctx = _energy_rate(h, x, INPUTS)
@@ -99,7 +102,7 @@ def test_the_fluid_column_never_pulls_and_records_the_cavity():
     d = b.Build()
     sim = Simulator(d)
     ctx = h.GetMyContextFromRoot(sim.get_context())
-    ctx.SetContinuousState([3e5, 3e5, 0.0, 0.0])
+    ctx.SetContinuousState(hydrostatic_state(3e5))
     sim.get_mutable_integrator().set_target_accuracy(1e-8)
     ts, pa, fa, cav = [], [], [], []
     for t in np.linspace(0.002, 0.05, 25):
@@ -150,3 +153,19 @@ def test_bad_parameters_name_the_field(field, value):
         dataclasses.replace(P, **{field: value})
     with pytest.raises(ValueError, match="velocity_width"):
         SealFrictionParams(1.0, 1.0, velocity_width=0.0)
+
+
+def test_pressure_state_is_held_in_mpa():
+    """The pressure states are z / 1 MPa (Drake's error control is absolute in the state's unit);
+    ports and the default state are unchanged in SI."""
+    assert PRESSURE_STATE_UNIT == 1e6
+    assert hydrostatic_state(3.2e6, 1e5, 1e-6, 0.5) == [3.2, 0.1, 1e-6, 0.5]
+    h = HydrostaticTransmission(PR)
+    ctx = h.CreateDefaultContext()
+    np.testing.assert_allclose(ctx.get_continuous_state_vector().CopyToVector(),
+                               [PATM / 1e6, PATM / 1e6, 0.0, 0.0], rtol=1e-15)
+    ctx = _ctx(h, hydrostatic_state(3.2e6), INPUTS)
+    assert h.GetOutputPort("pressure_b").Eval(ctx)[0] == pytest.approx(3.2e6, rel=1e-15)
+    assert h.GetOutputPort("force_b").Eval(ctx)[0] == pytest.approx(A * (3.2e6 - PATM), rel=1e-14)
+    with pytest.raises(ValueError, match="pressure_a"):
+        hydrostatic_state(float("nan"))
