@@ -36,8 +36,9 @@ PROTOCOL = dict(
     sweep_stiffness=(0.0, 2.5e3, 7.5e3, 15e3, 25e3, 50e3),       # N/m
     sweep_stiffness_full=(0.0, 1e3, 2.5e3, 5e3, 7.5e3, 10e3, 12.5e3, 15e3, 17.5e3, 20e3,
                           25e3, 30e3, 40e3, 50e3, 75e3, 100e3),
-    sweep_actuators=("cea", "sea"),            # + "pa", "hpea" with full=True: their WTA runs
-                                               # take 40-110 s each (~20 min for the sweep)
+    sweep_actuators=("cea", "sea", "pa", "hpea"),   # PA/HPEA WTA runs: ~17k RK3 steps, ~10 s
+                                                    # CPU each since their chambers stop at the
+                                                    # end of the stroke (430k steps before)
     drd_fig15=0.025,                           # s
     drd_fig16=(0.005, 0.025, 0.05),            # s (+ 0.1 with full=True)
     little_reduction_ratio=0.8,   # "little or no reduction" (Fig. 16, DRD >= 50 ms): >= this
@@ -293,13 +294,13 @@ for _a, _bound, _check in (("cea", 3.5, "less"), ("hpea", 5.5, "less"), ("sea", 
 
 # --------------------------------------------------------------------------- Figs. 15-16
 def _swept(ws):
-    return list(PROTOCOL["sweep_actuators"]) + (["pa", "hpea"] if ws.full else [])
+    return [a for a in PROTOCOL["sweep_actuators"] if _PNEUMATIC or a in ("cea", "sea")]
 
 
 def _not_swept(a):
     return Outcome(float("nan"), explanation=(
-        f"not computed on the defaults: the {a.upper()} is in the Figs. 15-16 sweep only with "
-        "--full (its WTA runs take 40-110 s each, about 20 min for its share of the sweep)"))
+        f"not computed: the {a.upper()} is not in PROTOCOL['sweep_actuators'] of the Figs. 15-16 "
+        "sweep" + ("" if _PNEUMATIC else " (diagrams.arm_pneumatic is not installed)")))
 
 
 def _opt(a, reaction, drd):
@@ -501,8 +502,9 @@ def write_figures_and_tables(ws, out_dir):
              "computed with `diagrams.arm_safety` on the Sec. 6.1 parameters." +
              ("" if _PNEUMATIC else " PA/HPEA rows are absent: `diagrams.arm_pneumatic` is not "
               "installed.") + " Figs. 15-16 (MIF vs covering stiffness) are swept for "
-             + ("all four actuators" if ws.full else "the CEA and SEA (PA/HPEA with --full)")
-             + " at the stiffnesses of PROTOCOL.")
+             + ", ".join(a.upper() for a in _swept(ws))
+             + " at the stiffnesses of PROTOCOL (" + ("full" if ws.full else "reduced")
+             + " resolution).")
     sections = ["### Assumed values\n\n" + assumed,
                 "### Sensitivity of the constrained, uncovered MIF to each assumed value\n\n"
                 + "\n".join(tab)]

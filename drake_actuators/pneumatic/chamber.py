@@ -15,7 +15,12 @@ including the dead volume of ports and tubing. ``k = 1`` is the isothermal, ``k 
 adiabatic chamber: with ``m_dot = 0`` eq. (13) integrates to ``P V^k = const``.
 
 The volume is bounded below by ``minimum_volume`` (a piston driven past the end of its stroke is
-not modelled: the end stop belongs to the mechanism), so eq. (14) never divides by zero.
+not modelled: the end stop belongs to the mechanism), so eq. (14) never divides by zero. That
+floor is a numerical guard, not a volume: the pressure's time constant scales with ``V``, so a
+chamber held at it is orders of magnitude stiffer than any real one (the arm PA vented at 1e-7
+m^3: eigenvalue -3.3e6 1/s). Where the piston can be driven past its stroke, limit the position
+to the stroke instead (:class:`~drake_actuators.pneumatic.actuator.PneumaticActuatorParams`
+``stroke``: the volume stays at the dead volume).
 
 Ports of :class:`ChamberGroup` (the Drake ``@system`` block)::
 
