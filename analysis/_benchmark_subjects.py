@@ -71,13 +71,13 @@ def _hsea_peak_force():
 
 
 def _sim_task(d, reference, t_final, input_name, force, power, power_kind, extra_inputs=None,
-              initial_state=None, max_step=1e-4, accuracy=1e-6):
+              initial_state=None, max_step=1e-4, accuracy=1e-6, log_period=1e-3):
     from analysis.simulate import simulate
     inputs = {input_name: reference}
     inputs.update(extra_inputs or {})
     res = simulate(d, t_final, inputs=inputs, initial_state=initial_state,
                    log=[force] + list(power) + ["loss_power", "stored_energy"],
-                   log_period=1e-3, max_step=max_step, accuracy=accuracy,
+                   log_period=log_period, max_step=max_step, accuracy=accuracy,
                    divergence_limit=1e9)
     pw = res[power[0]] if len(power) == 1 else res[power[0]] * res[power[1]]
     return dict(time=res.time, force=res[force], power=pw, power_kind=power_kind,
@@ -233,16 +233,22 @@ def _prehydra_hold():
 def _prehydra_task(reference, t_final):
     from analysis.reproduce.prehydra import PROTOCOL
     from diagrams import prehydra as ph
-    P, th, r0 = ph.PREHYDRA_LINEAR, PROTOCOL["design_angle"], _prehydra_r0()
-    # the continuous form of the force controller (the one linearized for the force loop); the
-    # hydraulics are stiff: accuracy 1e-4 changes the force by < 1e-6 relative against 1e-6 and
-    # runs 4x faster (measured on 0.2 s of the task)
+    # the full model (Coulomb seal friction included: PREHYDRA, not PREHYDRA_LINEAR) with the
+    # continuous form of the force controller (the one linearized for the force loop). At the
+    # held force (517.8 N) the series spring rests on its housing stop (464 N = k s), where the
+    # force loop has 15x its design plant stiffness and is unstable in the small: the force
+    # buzzes there in a ~380 Hz limit cycle of ~19 N peak to peak. It is logged after every
+    # integrator step (log_period=None: ~80 us steps in the hold), because a 1 ms log aliases
+    # the buzz and the energy balance no longer closes. Accuracy 1e-4 (the hydraulic states in
+    # MPa, see drake_actuators.hydraulic.hydrostatic)
+    P, th, r0 = ph.PREHYDRA, PROTOCOL["design_angle"], _prehydra_r0()
     d = ph.build_prehydra(P, controller="force", form="continuous", load="fixed", moment_arm=r0,
                           fixed_angle=th)
     eq = ph.equilibrium_state(P, th, load="fixed", moment_arm=r0, force_offset=_prehydra_hold())
     return _sim_task(d, reference, t_final, "force_reference", "force", ["motor_power"],
                      "motor mechanical (servo drive output)",
-                     initial_state=ph.state_vector(d, eq), max_step=1e-3, accuracy=1e-4)
+                     initial_state=ph.state_vector(d, eq), max_step=1e-3, accuracy=1e-4,
+                     log_period=None)
 
 
 def _prehydra_subject():
@@ -252,15 +258,12 @@ def _prehydra_subject():
                 'for Gait Restoration Exoskeleton Technology"'),
         domain="linear", force_loop=_prehydra_force_loop, impedance=_prehydra_impedance,
         loop_gain=_prehydra_loop_gain, zero_force_band=(2.0, 5.0),
-        moment_arm=_prehydra_r0(), task=None, task_amplitude=PREHYDRA_TASK_FORCE,
+        moment_arm=_prehydra_r0(), task=_prehydra_task, task_amplitude=PREHYDRA_TASK_FORCE,
         task_offset=_prehydra_hold(), task_linear=True,
-        task_skip=("the nonlinear task is not simulated: at the held force the seal friction's "
-                   "stick regime drives the explicit integrator to ~1 us steps (0.1 s of the "
-                   "hold took 56 s, measured; ~10 min per period); the linear prediction is "
-                   "given. diagrams.prehydra has the diagram (_prehydra_task runs it)"),
         task_basis="half the 1100 N top of the stated -400 ... 1100 N range, from the holding force",
         notes="fixed load at -16 deg, constant moment arm (its own design arm); impedance of "
-              "Fig. 15 with the force loop closed"))
+              "Fig. 15 with the force loop closed; the task's 517.8 N hold is beyond the series "
+              "spring's 464 N stroke (Sec. III-B), so the spring rests on its housing stop there"))
 
 
 @functools.lru_cache(maxsize=None)

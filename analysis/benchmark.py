@@ -303,6 +303,17 @@ def _task_grid(t0, t1):
     return np.linspace(t0, t1, int(round((t1 - t0) / 5e-4)) + 1)
 
 
+def _integral(t, y, t0, t1):
+    """Trapezoidal integral of the samples (t, y) over [t0, t1], on the samples themselves (the
+    ends interpolated): exact for a per-step log whose steps resolve a fast oscillation that the
+    metrics' 0.5 ms grid would alias; equal to the grid's integral for a log on a coarser
+    uniform period (the grid then only interpolates between the samples)."""
+    inside = (t > t0) & (t < t1)
+    tt = np.concatenate([[t0], t[inside], [t1]])
+    yy = np.concatenate([[np.interp(t0, t, y)], y[inside], [np.interp(t1, t, y)]])
+    return float(_trapz(yy, tt))
+
+
 def task_metrics(subject: Subject) -> dict:
     """Tracking RMSE, peak/RMS input power and energy per cycle on the shared task (:data:`TASK`).
 
@@ -361,7 +372,8 @@ def task_metrics(subject: Subject) -> dict:
     out.update(task_rmse=rmse, task_rmse_pct=100.0 * rmse / a,
                task_peak_power_w=float(np.max(np.abs(power))),
                task_rms_power_w=float(np.sqrt(np.mean(power ** 2))),
-               task_energy_per_cycle_j=float(_trapz(power, grid)),
+               task_energy_per_cycle_j=_integral(t, np.asarray(res["power"], dtype=float),
+                                                 grid[0], grid[-1]),
                power_kind=res.get("power_kind"))
     if subject.domain == "linear" and subject.moment_arm is not None:
         out["task_rmse_joint"] = subject.moment_arm * rmse
@@ -369,9 +381,8 @@ def task_metrics(subject: Subject) -> dict:
         out["task_rmse_joint"] = rmse
     if "loss_power" in res and "stored_energy" in res:
         # energy balance over the period: input = dissipated + change of the stored energy
-        loss = np.interp(grid, t, np.asarray(res["loss_power"], dtype=float))
         st = np.interp(grid, t, np.asarray(res["stored_energy"], dtype=float))
-        e_loss = float(_trapz(loss, grid))
+        e_loss = _integral(t, np.asarray(res["loss_power"], dtype=float), grid[0], grid[-1])
         out["task_dissipated_per_cycle_j"] = e_loss
         out["task_energy_balance_residual_j"] = (out["task_energy_per_cycle_j"] - e_loss
                                                  - float(st[-1] - st[0]))

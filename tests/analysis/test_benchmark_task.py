@@ -72,11 +72,28 @@ def test_cpea_torque_mode_against_the_static_gear_map(task):
     assert task["cpea_rigid"]["task_rmse"] == r["task_rmse"]
 
 
+def test_prehydra_task_runs_its_nonlinear_model(task):
+    # issue 13: the full model (Coulomb seals, series-spring stops, cavitation floor) on the
+    # task. Output locked and back at rest after the pulse: the motor's energy is dissipated
+    # (seals, stops, return element) up to the stored-energy change, and the balance closes on
+    # the per-step log (the buzz on the housing stop is resolved, not aliased)
+    from drake_actuators.mechanical.series_spring import PREHYDRA_SERIES_SPRING as S
+    r = task["prehydra"]
+    assert r["notes"] == []
+    assert r["task_amplitude"] == 550.0
+    # the hold is beyond the series spring's stroke (k s = 464 N, Sec. III-B): on the stop
+    hold = bm.SUBJECTS["prehydra"].task_offset + r["task_amplitude"]
+    assert S.stiffness * S.stroke == pytest.approx(464.0, rel=1e-3) and hold > 464.0
+    assert r["task_energy_per_cycle_j"] > 0 and r["task_dissipated_per_cycle_j"] > 0
+    assert abs(r["task_energy_balance_residual_j"]) < 5e-3 * r["task_energy_per_cycle_j"]
+    # tracking: the linearized loop's prediction and the nonlinear run are both a few percent
+    assert 0 < r["task_rmse_linear_pct"] < r["task_rmse_pct"] < 5.0
+    assert r["task_rmse_joint"] == pytest.approx(bm.SUBJECTS["prehydra"].moment_arm
+                                                 * r["task_rmse"])
+
+
 def test_subjects_without_a_task_say_why(task):
     assert task["hsea_s4"]["task_rmse"] is None and "unstable" in task["hsea_s4"]["notes"][0]
-    assert task["prehydra"]["task_rmse"] is None
-    assert 0 < task["prehydra"]["task_rmse_linear_pct"] < 100
-    assert "stick" in task["prehydra"]["notes"][0]
     assert task["arm_sea"]["task_rmse"] is None and "position-controlled" in \
         task["arm_sea"]["notes"][0]
     text = bm.write_task_table(list(task.values()))
