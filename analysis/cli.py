@@ -33,6 +33,8 @@ def _parser() -> argparse.ArgumentParser:
     idx.add_argument("--times", metavar="REPORT_JSON",
                      help="with --write: take the per-paper run times from this report.json "
                           "(default: keep the index's current run times)")
+    idx.add_argument("--note", default="",
+                     help="with --times: appended to the run times' source (e.g. the machine load)")
     return parser
 
 
@@ -88,6 +90,8 @@ def _index(args) -> int:
     if args.times:
         new_times, source = registry.run_times_from_report(args.times)
         times.update(new_times)
+        if args.note:
+            source = f"{source}; {args.note}"
     times = {k: v for k, v in times.items() if v is not None}
     with open(path, "w") as f:
         f.write(registry.render_claims_index(index, times, source))

@@ -201,14 +201,18 @@ def run_times_from_report(path: str) -> tuple:
         data = json.load(f)
     if "elapsed_by_paper_s" not in data:
         raise ValueError(f"{path} has no elapsed_by_paper_s (written before per-paper timing)")
-    if data.get("interrupted"):
-        raise ValueError(f"{path} is from an interrupted run")
+    times = data["elapsed_by_paper_s"]
+    if data.get("interrupted"):  # keep the parts that finished before Ctrl-C
+        if "elapsed_complete" not in data:
+            raise ValueError(f"{path} is from an interrupted run")
+        times = {k: v for k, v in times.items() if k in data["elapsed_complete"]}
     day = datetime.datetime.fromtimestamp(os.path.getmtime(path), datetime.timezone.utc).date()
     source = (f"report.json of {day.isoformat()}: drake-actuators reproduce "
               f"({'full' if data.get('full_resolution') else 'default'} resolution, "
               f"{'with' if data.get('figures', True) else 'without'} figures), "
-              f"total {data['elapsed_s']:.0f} s, on a {os.cpu_count()}-core machine")
-    return {k: round(float(v), 1) for k, v in data["elapsed_by_paper_s"].items()}, source
+              + ("interrupted after " if data.get("interrupted") else "total ")
+              + f"{data['elapsed_s']:.0f} s, on a {os.cpu_count()}-core machine")
+    return {k: round(float(v), 1) for k, v in times.items()}, source
 
 
 _INDEX_HEADER = '''"""Static index of the registered claims, for ``drake-actuators list`` (no paper module imported).

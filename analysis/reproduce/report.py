@@ -89,10 +89,14 @@ def run(paper: str = "all", out_dir: str = "report", full: bool = False, figures
     except KeyboardInterrupt:
         interrupted = True
     elapsed = time.perf_counter() - t0
+    # the keys whose time is complete: all, or after Ctrl-C those whose figures were written
+    # (a paper's figures come after all its claims)
+    complete = list(by_paper) if not interrupted else [k for k in extra if k in by_paper]
     write_markdown(rows, os.path.join(out_dir, "report.md"), extra, elapsed, interrupted)
     with open(os.path.join(out_dir, "report.json"), "w") as f:
         json.dump(_jsonable(dict(rows=[r.to_dict() for r in rows], interrupted=interrupted,
                                  elapsed_s=elapsed, elapsed_by_paper_s=by_paper,
+                                 elapsed_complete=complete,
                                  figures=figures, full_resolution=full,
                                  extra={k: v.get("json", {}) for k, v in extra.items()})),
                   f, indent=1)

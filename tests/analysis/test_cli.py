@@ -112,3 +112,11 @@ def test_report_records_per_paper_run_times(tmp_path, monkeypatch):
     assert sum(data["elapsed_by_paper_s"].values()) <= data["elapsed_s"]
     times, source = registry.run_times_from_report(str(tmp_path / "report.json"))
     assert set(times) == {"leal_junior_2016", "calanca_sel"} and "default resolution" in source
+    assert data["elapsed_complete"] == list(data["elapsed_by_paper_s"])
+
+    def stop(c, ws):  # Ctrl-C during the claims: no paper's time is complete
+        raise KeyboardInterrupt
+    monkeypatch.setattr(report, "evaluate", stop)
+    report.run("leal_junior_2016", str(tmp_path), progress=False)
+    times, source = registry.run_times_from_report(str(tmp_path / "report.json"))
+    assert times == {} and "interrupted" in source
