@@ -183,37 +183,68 @@ def _operating_inputs(leaf, root_ctx) -> dict:
     return out
 
 
-def _compilable(leaf, exclude, operating_inputs) -> tuple[bool, str]:
-    """(True, '') or (False, reason)."""
+def _classify(leaf, exclude, operating_inputs):
+    """``(group key, '')`` for a compilable leaf -- ``"continuous"`` (continuous state or none)
+    or ``("discrete", period)`` (discrete state only, one periodic update at offset 0) -- or
+    ``(None, reason)``."""
     name = leaf.get_name()
     if name in exclude or type(leaf).__name__ in exclude:
-        return False, "excluded"
+        return None, "excluded"
     ports = [leaf.get_input_port(i) for i in range(leaf.num_input_ports())] + \
             [leaf.get_output_port(i) for i in range(leaf.num_output_ports())]
     if any(p.get_data_type() != PortDataType.kVectorValued for p in ports):
-        return False, "abstract-valued port"
+        return None, "abstract-valued port"
     ctx = leaf.CreateDefaultContext()
-    if ctx.num_abstract_states() or ctx.num_discrete_state_groups():
-        return False, "discrete or abstract state"
+    if ctx.num_abstract_states():
+        return None, "abstract state"
     if ctx.num_abstract_parameters():
-        return False, "abstract parameters"
+        return None, "abstract parameters"
     try:
         if leaf.GetWitnessFunctions(ctx):
-            return False, "witness functions"
+            return None, "witness functions"
     except Exception:
         pass
     if leaf.num_output_ports() == 0 and ctx.num_continuous_states() == 0:
-        return False, "no outputs and no state (a sink)"
+        return None, "no outputs and no state (a sink)"
     if "LogSink" in type(leaf).__name__:
-        return False, "log sink"
+        return None, "log sink"
+    key = "continuous"
+    if ctx.num_discrete_state_groups():
+        if ctx.num_continuous_states():
+            return None, "both continuous and discrete state"
+        attr = leaf.GetUniquePeriodicDiscreteUpdateAttribute()
+        if attr is None:
+            return None, "discrete state without one periodic update"
+        if attr.offset_sec() != 0.0:
+            return None, f"periodic update with offset {attr.offset_sec():g} s (only 0 fuses)"
+        key = ("discrete", attr.period_sec())
     try:
         sym = leaf.ToSymbolic()
     except Exception:
-        return False, "no symbolic scalar conversion"
+        return None, "no symbolic scalar conversion"
     why = _symbolic_differs(leaf, sym, operating_inputs)
     if why:
-        return False, why
-    return True, ""
+        return None, why
+    return key, ""
+
+
+def _get_discrete(ctx):
+    n = ctx.num_discrete_state_groups()
+    return np.concatenate([ctx.get_discrete_state(i).CopyToVector() for i in range(n)]) \
+        if n else np.zeros(0)
+
+
+def _set_discrete(ctx, x):
+    k = 0
+    for i in range(ctx.num_discrete_state_groups()):
+        m = ctx.get_discrete_state(i).size()
+        ctx.SetDiscreteState(i, x[k:k + m])
+        k += m
+
+
+def _discrete_update(system, ctx):
+    dv = system.EvalUniquePeriodicDiscreteUpdate(ctx)
+    return np.concatenate([dv.get_vector(i).CopyToVector() for i in range(dv.num_groups())])
 
 
 def _evaluate(v):
@@ -230,6 +261,7 @@ def _symbolic_differs(leaf, sym, operating_inputs, n_points=4, seed=0):
     fctx = leaf.CreateDefaultContext()
     sctx = sym.CreateDefaultContext()
     x0 = fctx.get_continuous_state_vector().CopyToVector()
+    d0 = _get_discrete(fctx)
     u0 = [np.asarray(operating_inputs.get(i, np.zeros(leaf.get_input_port(i).size())), float)
           for i in range(leaf.num_input_ports())]
     compared = 0
@@ -237,26 +269,35 @@ def _symbolic_differs(leaf, sym, operating_inputs, n_points=4, seed=0):
         r = (lambda v: v) if k == 0 else (
             lambda v: v * (1 + 0.1 * rng.standard_normal(v.shape)) + 0.1 * rng.standard_normal(v.shape))
         x, us, t = r(x0), [r(u) for u in u0], 0.0 if k == 0 else float(rng.uniform(0, 2))
+        xd = r(d0)
         try:
             fctx.SetTime(t)
             if x.size:
                 fctx.SetContinuousState(x)
+            if xd.size:
+                _set_discrete(fctx, xd)
             for i, u in enumerate(us):
                 leaf.get_input_port(i).FixValue(fctx, u)
             want = [leaf.get_output_port(j).Eval(fctx).copy() for j in range(leaf.num_output_ports())]
             if x.size:
                 want.append(leaf.EvalTimeDerivatives(fctx).CopyToVector())
+            if xd.size:
+                want.append(_discrete_update(leaf, fctx))
         except Exception:
             continue              # not a valid point for the float law: say nothing about it
         try:
             sctx.SetTime(t)
             if x.size:
                 sctx.SetContinuousState([Expression(v) for v in x])
+            if xd.size:
+                _set_discrete(sctx, [Expression(v) for v in xd])
             for i, u in enumerate(us):
                 sym.get_input_port(i).FixValue(sctx, [Expression(v) for v in u])
             got = [_evaluate(sym.get_output_port(j).Eval(sctx)) for j in range(sym.num_output_ports())]
             if x.size:
                 got.append(_evaluate(sym.EvalTimeDerivatives(sctx).CopyToVector()))
+            if xd.size:
+                got.append(_evaluate(_discrete_update(sym, sctx)))
         except Exception as err:
             return f"symbolic form fails where the float law does not ({err})"
         for a, b in zip(want, got):
@@ -265,6 +306,26 @@ def _symbolic_differs(leaf, sym, operating_inputs, n_points=4, seed=0):
         compared += 1
     if compared == 0:
         return "float law could not be evaluated at any test point"
+    # and on free variables: a law that evaluates its Expression to a number internally
+    # (value_of) works on constants but not on the symbols the fused group is built from
+    try:
+        sctx.SetTime(Expression(Variable("t")))
+        if x0.size:
+            sctx.SetContinuousState([Expression(Variable(f"x{i}")) for i in range(x0.size)])
+        if d0.size:
+            _set_discrete(sctx, [Expression(Variable(f"d{i}")) for i in range(d0.size)])
+        for i in range(sym.num_input_ports()):
+            n = sym.get_input_port(i).size()
+            sym.get_input_port(i).FixValue(sctx, [Expression(Variable(f"u{i}_{j}"))
+                                                  for j in range(n)])
+        for j in range(sym.num_output_ports()):
+            sym.get_output_port(j).Eval(sctx)
+        if x0.size:
+            sym.EvalTimeDerivatives(sctx)
+        if d0.size:
+            _discrete_update(sym, sctx)
+    except Exception as err:
+        return f"symbolic form needs numeric values ({str(err).splitlines()[0]})"
     return ""
 
 
@@ -424,20 +485,22 @@ def _load(source: str, fnames, backend: str):
 # --------------------------------------------------------------------------- compiled system
 
 class CompiledSubsystem(LeafSystem):
-    """Generated continuous dynamics and outputs of a fused group of leaf systems.
+    """Generated dynamics and outputs of a fused group of leaf systems, behind one Python leaf.
 
     Ports: ``u0 .. u{m-1}`` (the group's inputs, in the order of :attr:`input_names`) and
-    ``y0 .. y{p-1}`` (its outputs, :attr:`output_names`); continuous state: the fused leaves'
-    states concatenated (:attr:`state_layout`).
+    ``y0 .. y{p-1}`` (its outputs, :attr:`output_names`). State: the fused leaves' states
+    concatenated (:attr:`state_layout`): continuous, or -- with ``period`` -- discrete, updated
+    by one periodic event (offset 0) with the generated ``xdot`` function as the update.
     """
 
     def __init__(self, *, n_state, x0, input_sizes, output_sizes, fns, output_deps,
-                 source, input_names, output_names, state_layout, members):
+                 source, input_names, output_names, state_layout, members, period=None):
         super().__init__()
         self.source = source
         self.input_names, self.output_names = input_names, output_names
         self.state_layout, self.members = state_layout, members
         self._n = n_state
+        self._discrete = period is not None
         self._in = [self.DeclareVectorInputPort(f"u{i}", s) for i, s in enumerate(input_sizes)]
         self._u = np.zeros(sum(input_sizes))
         self._uslices = []
@@ -446,7 +509,10 @@ class CompiledSubsystem(LeafSystem):
             self._uslices.append(slice(k, k + s))
             k += s
         self._f = fns["xdot"]
-        if n_state:
+        if n_state and self._discrete:
+            self.DeclareDiscreteState(BasicVector(np.asarray(x0, float)))
+            self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        elif n_state:
             self.DeclareContinuousState(BasicVector(np.asarray(x0, float)))
         self._y = []
         for j, size in enumerate(output_sizes):
@@ -456,7 +522,7 @@ class CompiledSubsystem(LeafSystem):
             if t_dep:
                 tickets.add(self.time_ticket())
             if x_dep:
-                tickets.add(self.xc_ticket())
+                tickets.add(self.xd_ticket() if self._discrete else self.xc_ticket())
             for i in ins:
                 tickets.add(self.input_port_ticket(self._in[i].get_index()))
             if not tickets:
@@ -470,21 +536,37 @@ class CompiledSubsystem(LeafSystem):
             u[self._uslices[i]] = self._in[i].Eval(context)
         return u
 
-    def _make_calc(self, fn, size, ins):
-        empty = np.zeros(0)
-        n = self._n
+    def _x(self, context):
+        if not self._n:
+            return np.zeros(0)
+        if self._discrete:
+            return context.get_discrete_state_vector().value()
+        return context.get_continuous_state_vector().value()
 
+    def _make_calc(self, fn, size, ins):
         def calc(context, out):
-            x = context.get_continuous_state_vector().value() if n else empty
-            fn(context.get_time(), x, self._read_u(context, ins), out.get_mutable_value())
+            fn(context.get_time(), self._x(context), self._read_u(context, ins),
+               out.get_mutable_value())
         return calc
+
+    def _update(self, context, discrete_state):
+        x = context.get_discrete_state_vector().CopyToVector()
+        out = np.empty_like(x)
+        self._f(context.get_time(), x, self._read_u(context), out)
+        discrete_state.get_mutable_vector().SetFromVector(out)
+
+
+class _CompiledContinuousSubsystem(CompiledSubsystem):
+    """A :class:`CompiledSubsystem` with continuous state. (Only this one overrides
+    ``DoCalcTimeDerivatives``: Drake calls a Python override at every derivative evaluation,
+    even for a leaf without continuous state.)"""
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         self._f(context.get_time(), context.get_continuous_state_vector().value(),
                 self._read_u(context), derivatives.get_mutable_vector().get_mutable_value())
 
 
-def _group_symbolic(members, g, group_inputs, group_outputs, shift=False):
+def _group_symbolic(members, g, group_inputs, group_outputs, shift=False, discrete=False):
     """Wire clones of ``members`` into a float sub-diagram, convert it to Expression and return
     a dict: ``xdot`` and ``outs`` (Expressions), ``names`` (variable id -> source text),
     ``n``, ``x0``, ``layout`` (member path, start, size), ``deps`` per output (time, state,
@@ -514,17 +596,18 @@ def _group_symbolic(members, g, group_inputs, group_outputs, shift=False):
         b.ExportOutput(clones[id(leaf)].get_output_port(j), f"y{k}")
     sub = b.Build()
     fctx = sub.CreateDefaultContext()
-    x0 = fctx.get_continuous_state_vector().CopyToVector()
+    x0 = _get_discrete(fctx) if discrete else fctx.get_continuous_state_vector().CopyToVector()
     layout = []
     k = 0
     for path, leaf in members:
-        n = sub.GetSubsystemContext(clones[id(leaf)], fctx).num_continuous_states()
+        lc = sub.GetSubsystemContext(clones[id(leaf)], fctx)
+        n = _get_discrete(lc).size if discrete else lc.num_continuous_states()
         if n:
             layout.append((path, k, n))
             k += n
     sym = sub.ToSymbolic()
     ctx = sym.CreateDefaultContext()
-    n = ctx.num_continuous_states()
+    n = x0.size
     names = {}
     t = Variable("t")
     names[t.get_id()] = "t"
@@ -535,8 +618,12 @@ def _group_symbolic(members, g, group_inputs, group_outputs, shift=False):
     if n:
         # shift=True: the state variable is the deviation from the default state (x = x0 + z),
         # so a system whose default state is zero (SymbolicVectorSystem) starts at x0
-        ctx.SetContinuousState([Expression(v) + float(a) if shift and a != 0 else Expression(v)
-                                for v, a in zip(xs, x0)])
+        xe = [Expression(v) + float(a) if shift and a != 0 else Expression(v)
+              for v, a in zip(xs, x0)]
+        if discrete:
+            _set_discrete(ctx, xe)
+        else:
+            ctx.SetContinuousState(xe)
     in_ids = []
     us_all = []
     off = 0
@@ -549,7 +636,12 @@ def _group_symbolic(members, g, group_inputs, group_outputs, shift=False):
         in_ids.append({v.get_id() for v in vs})
         sym.get_input_port(k).FixValue(ctx, [Expression(v) for v in vs])
         off += size
-    xdot = list(sym.EvalTimeDerivatives(ctx).CopyToVector()) if n else []
+    if discrete:
+        # the update of the deviation: z+ = f(x0 + z) - x0
+        xdot = [e - float(a) if shift and a != 0 else e
+                for e, a in zip(_discrete_update(sym, ctx), x0)]
+    else:
+        xdot = list(sym.EvalTimeDerivatives(ctx).CopyToVector()) if n else []
     outs = [list(sym.get_output_port(k).Eval(ctx)) for k in range(sym.num_output_ports())]
     deps = []
     for exprs in outs:
@@ -563,7 +655,7 @@ def _group_symbolic(members, g, group_inputs, group_outputs, shift=False):
                 t=t, xs=xs, us=us_all)
 
 
-def _add_drake_group(b, gs, in_sizes, info):
+def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0):
     """The fused group as C++ systems: ``SymbolicVectorSystem`` dynamics (state x, input u,
     outputs that do not depend on u), a stateless ``SymbolicVectorSystem`` for the outputs
     that do (input [x; u]), a ``Multiplexer`` gathering the group's inputs and
@@ -574,7 +666,7 @@ def _add_drake_group(b, gs, in_sizes, info):
     ports_in = []
     mux = None
     if in_sizes:
-        mux = b.AddNamedSystem("compiled_inputs", Multiplexer(list(in_sizes)))
+        mux = b.AddNamedSystem(f"{prefix}_inputs", Multiplexer(list(in_sizes)))
         ports_in = [mux.get_input_port(k) for k in range(len(in_sizes))]
     free = [j for j, d in enumerate(deps) if not d[2]]
     fed = [j for j, d in enumerate(deps) if d[2]]
@@ -590,20 +682,22 @@ def _add_drake_group(b, gs, in_sizes, info):
             out_ports[j] = dm.get_output_port(k)
 
     dyn = None
+    state_system = None
     n = gs["n"]
     if n:
         y1 = [e for j in free for e in outs[j]]
         x_of_z = [Expression(z) + float(a) if a != 0 else Expression(z)
                   for z, a in zip(xs, gs["x0"])]
-        kw = dict(time=t, state=xs, dynamics=gs["xdot"], output=x_of_z + y1)
+        kw = dict(time=t, state=xs, dynamics=gs["xdot"], output=x_of_z + y1,
+                  time_period=period)
         if us:
             kw["input"] = us
-        dyn = b.AddNamedSystem("compiled_dynamics", SymbolicVectorSystem(**kw))
+        dyn = b.AddNamedSystem(f"{prefix}_dynamics", SymbolicVectorSystem(**kw))
         if us:
             b.Connect(mux.get_output_port(0), dyn.get_input_port(0))
-        info["state_system"] = "compiled_dynamics"
+        state_system = f"{prefix}_dynamics"
         sizes = [n] + [len(outs[j]) for j in free]
-        dm = b.AddNamedSystem("compiled_state_outputs", Demultiplexer(sizes))
+        dm = b.AddNamedSystem(f"{prefix}_state_outputs", Demultiplexer(sizes))
         b.Connect(dyn.get_output_port(0), dm.get_input_port(0))
         x_port = dm.get_output_port(0)
         for k, j in enumerate(free):
@@ -617,14 +711,14 @@ def _add_drake_group(b, gs, in_sizes, info):
         inputs = (list(xs) if n else []) + list(us)
         # a SymbolicVectorSystem must have dynamics: one dummy state with zero derivative
         # (its error estimate is zero, so it never limits a step)
-        dummy = Variable("compiled_dummy_state")
+        dummy = Variable(f"{prefix}_dummy_state")
         kw = dict(time=t, output=y2, state=[dummy], dynamics=[Expression(0.0)])
         if inputs:
             kw["input"] = inputs
-        ff = b.AddNamedSystem("compiled_outputs", SymbolicVectorSystem(**kw))
+        ff = b.AddNamedSystem(f"{prefix}_outputs", SymbolicVectorSystem(**kw))
         if inputs:
             if n and us:
-                cat = b.AddNamedSystem("compiled_state_and_inputs", Multiplexer([n, len(us)]))
+                cat = b.AddNamedSystem(f"{prefix}_state_and_inputs", Multiplexer([n, len(us)]))
                 b.Connect(x_port, cat.get_input_port(0))
                 b.Connect(mux.get_output_port(0), cat.get_input_port(1))
                 b.Connect(cat.get_output_port(0), ff.get_input_port(0))
@@ -632,10 +726,12 @@ def _add_drake_group(b, gs, in_sizes, info):
                 b.Connect(x_port, ff.get_input_port(0))
             else:
                 b.Connect(mux.get_output_port(0), ff.get_input_port(0))
-        split(ff, rest, "compiled_output_split")
-    if dyn is not None:
-        info["state_offset"] = np.asarray(gs["x0"], float)   # state z = x - x0
-    return ports_in, out_ports
+        split(ff, rest, f"{prefix}_output_split")
+    state = None
+    if dyn is not None:        # the SVS's state z = x - x0
+        state = dict(system=state_system, layout=gs["layout"],
+                     offset=np.asarray(gs["x0"], float), discrete=period > 0)
+    return ports_in, out_ports, state
 
 
 def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagram:
@@ -670,83 +766,105 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
                          "'python'")
     exclude = set(exclude)
     g = _flatten(diagram)
-    members, kept = [], []
     root_ctx = diagram.CreateDefaultContext()
+    groups, kept = {}, []
     for path, leaf in g.leaves:
-        ok, why = _compilable(leaf, exclude, _operating_inputs(leaf, root_ctx))
-        (members if ok else kept).append((path, leaf, why) if not ok else (path, leaf))
-    member_ids = {id(leaf) for _, leaf in members}
-
-    # the group's inputs: distinct sources outside the group (a kept leaf's output or an
-    # exported diagram input), each once
-    group_inputs, in_key = [], {}
+        key, why = _classify(leaf, exclude, _operating_inputs(leaf, root_ctx))
+        if key is None:
+            kept.append((path, leaf, why))
+        else:
+            groups.setdefault(key, []).append((path, leaf))
+    group_of = {id(leaf): key for key, mem in groups.items() for _, leaf in mem}
     ext_in = {}
     for name, locs in g.inputs:
-        for loc in locs:
-            ext_in[(id(loc[0]), loc[1])] = name
-    for path, leaf in members:
-        for i in range(leaf.num_input_ports()):
-            key_dst = (leaf, i)
-            if key_dst in g.edges:
-                src = g.edges[key_dst]
-                if id(src[0]) in member_ids:
-                    continue
-                key = ("leaf", id(src[0]), src[1])
-            elif (id(leaf), i) in ext_in:
-                key = ("export", ext_in[(id(leaf), i)])
-            else:
-                continue            # unconnected: stays unconnected (an error if evaluated)
-            if key not in in_key:
-                in_key[key] = len(group_inputs)
-                group_inputs.append({"key": key, "locs": [], "size": leaf.get_input_port(i).size(),
-                                     "src": g.edges.get(key_dst)})
-            group_inputs[in_key[key]]["locs"].append((leaf, i))
-    # the group's outputs: member outputs read by a kept leaf or exported
-    group_outputs, out_key = [], {}
+        for leaf, i in locs:
+            ext_in[(id(leaf), i)] = name
+
+    # each group's inputs: distinct sources outside it (a kept leaf's or another group's output,
+    # or an exported diagram input), each once; its outputs: those read outside it or exported
+    ginfo = {}
+    for key, mem in groups.items():
+        gin, in_key = [], {}
+        for path, leaf in mem:
+            for i in range(leaf.num_input_ports()):
+                src = g.edges.get((leaf, i))
+                if src is not None:
+                    if group_of.get(id(src[0])) == key:
+                        continue
+                    k = ("leaf", id(src[0]), src[1])
+                elif (id(leaf), i) in ext_in:
+                    k = ("export", ext_in[(id(leaf), i)])
+                else:
+                    continue        # unconnected: stays unconnected (an error if evaluated)
+                if k not in in_key:
+                    in_key[k] = len(gin)
+                    gin.append({"key": k, "locs": [], "size": leaf.get_input_port(i).size(),
+                                "src": src})
+                gin[in_key[k]]["locs"].append((leaf, i))
+        ginfo[key] = {"members": mem, "inputs": gin, "in_key": in_key, "outputs": [],
+                      "out_key": {}, "in_ports": [], "out_ports": []}
 
     def need_out(src):
+        gi = ginfo[group_of[id(src[0])]]
         k = (id(src[0]), src[1])
-        if k not in out_key:
-            out_key[k] = len(group_outputs)
-            group_outputs.append(src)
-        return out_key[k]
+        if k not in gi["out_key"]:
+            gi["out_key"][k] = len(gi["outputs"])
+            gi["outputs"].append(src)
     for (dst, i), src in g.edges.items():
-        if id(src[0]) in member_ids and id(dst) not in member_ids:
+        if id(src[0]) in group_of and group_of.get(id(dst)) != group_of[id(src[0])]:
             need_out(src)
     for name, src in g.outputs:
-        if id(src[0]) in member_ids:
+        if id(src[0]) in group_of:
             need_out(src)
 
     b = DiagramBuilder()
-    info = {"members": [p for p, _ in members], "kept": {p: why for p, _, why in kept},
-            "backend": backend, "source": ""}
-    comp = None
-    group_in, group_out = [], []
-    if members:
-        gs = _group_symbolic(members, g, [gi["locs"] for gi in group_inputs], group_outputs,
-                             shift=(backend == "drake"))
-        info["state_layout"] = gs["layout"]
-        in_sizes = [gi["size"] for gi in group_inputs]
-        out_names = [f"{src[0].get_name()}.{src[0].get_output_port(src[1]).get_name()}"
-                     for src in group_outputs]
-        if backend == "drake":
-            group_in, group_out = _add_drake_group(b, gs, in_sizes, info)
+    info = {"members": [p for mem in groups.values() for p, _ in mem],
+            "groups": {("continuous" if k == "continuous" else f"discrete {k[1]:g} s"):
+                       [p for p, _ in mem] for k, mem in groups.items()},
+            "kept": {p: why for p, _, why in kept}, "backend": backend, "source": "",
+            "states": []}
+    n_discrete = 0
+    for key, gi in ginfo.items():
+        discrete = key != "continuous"
+        group_backend = backend
+        if discrete and backend == "drake":
+            # drake 1.51: a discrete SymbolicVectorSystem asserts when the Simulator evaluates
+            # the diagram's time derivatives, so a discrete group runs as generated code
+            group_backend = "python"
+        gs = _group_symbolic(gi["members"], g, [x["locs"] for x in gi["inputs"]], gi["outputs"],
+                             shift=(group_backend == "drake"), discrete=discrete)
+        in_sizes = [x["size"] for x in gi["inputs"]]
+        if group_backend == "drake":
+            prefix = "compiled" if not discrete else f"compiled_discrete{n_discrete}"
+            n_discrete += discrete
+            gi["in_ports"], gi["out_ports"], state = _add_drake_group(
+                b, gs, in_sizes, prefix=prefix, period=key[1] if discrete else 0.0)
+            if state:
+                info["states"].append(state)
         else:
             fns = {"xdot": gs["xdot"]}
             fns.update({f"y{j}": o for j, o in enumerate(gs["outs"])})
             source = codegen(fns, gs["names"])
-            comp = CompiledSubsystem(
+            name = "compiled" if not discrete else f"compiled_discrete{n_discrete}"
+            n_discrete += discrete
+            cls = _CompiledContinuousSubsystem if gs["n"] and not discrete else CompiledSubsystem
+            comp = cls(
+                period=key[1] if discrete else None,
                 n_state=gs["n"], x0=gs["x0"], input_sizes=in_sizes,
-                output_sizes=[len(o) for o in gs["outs"]], fns=_load(source, list(fns), backend),
+                output_sizes=[len(o) for o in gs["outs"]], fns=_load(source, list(fns), group_backend),
                 output_deps=gs["deps"], source=source,
-                input_names=[str(gi["key"]) for gi in group_inputs], output_names=out_names,
-                state_layout=gs["layout"], members=[p for p, _ in members])
-            comp.set_name("compiled")
+                input_names=[str(x["key"]) for x in gi["inputs"]],
+                output_names=[f"{src[0].get_name()}.{src[0].get_output_port(src[1]).get_name()}"
+                              for src in gi["outputs"]],
+                state_layout=gs["layout"], members=[p for p, _ in gi["members"]])
+            comp.set_name(name)
             b.AddSystem(comp)
-            info["source"] = source
-            info["state_system"] = "compiled"
-            group_in = [comp.get_input_port(k) for k in range(len(in_sizes))]
-            group_out = [comp.get_output_port(j) for j in range(len(out_names))]
+            info["source"] += source
+            if gs["n"]:
+                info["states"].append(dict(system=name, layout=gs["layout"],
+                                           offset=np.zeros(gs["n"]), discrete=discrete))
+            gi["in_ports"] = [comp.get_input_port(k) for k in range(len(in_sizes))]
+            gi["out_ports"] = [comp.get_output_port(j) for j in range(len(gi["outputs"]))]
     copies = {}
     for path, leaf, _ in kept:
         c = b.AddSystem(_copy_leaf(leaf))
@@ -755,25 +873,25 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
 
     def out_port(src):
         leaf, j = src
-        if id(leaf) in member_ids:
-            return group_out[out_key[(id(leaf), j)]]
+        if id(leaf) in group_of:
+            gi = ginfo[group_of[id(leaf)]]
+            return gi["out_ports"][gi["out_key"][(id(leaf), j)]]
         return copies[id(leaf)].get_output_port(j)
 
-    # kept leaves' inputs
-    for (dst, i), src in g.edges.items():
+    for (dst, i), src in g.edges.items():             # kept leaves' inputs
         if id(dst) in copies:
             b.Connect(out_port(src), copies[id(dst)].get_input_port(i))
-    # the compiled group's inputs that come from kept leaves
-    for k, gi in enumerate(group_inputs):
-        if gi["key"][0] == "leaf":
-            b.Connect(out_port(gi["src"]), group_in[k])
-    # exported inputs
+    for gi in ginfo.values():                         # groups' inputs from outside them
+        for k, x in enumerate(gi["inputs"]):
+            if x["key"][0] == "leaf":
+                b.Connect(out_port(x["src"]), gi["in_ports"][k])
     from pydrake.systems.framework import InputPortIndex
-    for name, locs in g.inputs:
+    for name, locs in g.inputs:                       # exported inputs
         targets = []
         for leaf, i in locs:
-            if id(leaf) in member_ids:
-                port = group_in[in_key[("export", name)]]
+            if id(leaf) in group_of:
+                gi = ginfo[group_of[id(leaf)]]
+                port = gi["in_ports"][gi["in_key"][("export", name)]]
             else:
                 port = copies[id(leaf)].get_input_port(i)
             if all(p is not port for p in targets):
@@ -792,7 +910,6 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
     d = b.Build()
     d.set_name(diagram.get_name())
     d.compile_info = info
-    d._compiled_from = diagram
     return d
 
 
@@ -802,14 +919,20 @@ def transfer_state(source_diagram, source_context, compiled, compiled_context):
     src = _flatten(source_diagram)
     by_path = {path: leaf.GetMyContextFromRoot(source_context) for path, leaf in src.leaves}
     info = getattr(compiled, "compile_info", {})
-    state_system = info.get("state_system")
+    states = {st["system"]: st for st in info.get("states", [])}
     for sub in compiled.GetSystems():
         sc = compiled.GetMutableSubsystemContext(sub, compiled_context)
-        if sub.get_name() == state_system:
-            x = np.zeros(sc.num_continuous_states())
-            for path, start, n in info["state_layout"]:
-                x[start:start + n] = by_path[path].get_continuous_state_vector().CopyToVector()
-            sc.SetContinuousState(x - info.get("state_offset", 0.0))
+        st = states.get(sub.get_name())
+        if st is not None:
+            x = np.zeros(st["offset"].size)
+            for path, start, n in st["layout"]:
+                oc = by_path[path]
+                x[start:start + n] = (_get_discrete(oc) if st["discrete"] else
+                                      oc.get_continuous_state_vector().CopyToVector())
+            if st["discrete"]:
+                sc.SetDiscreteState(0, x - st["offset"])
+            else:
+                sc.SetContinuousState(x - st["offset"])
             continue
         if sub.get_name().startswith("compiled"):
             continue

@@ -49,16 +49,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import BasicVector
-
-from drake_actuators.compiled import FloatOnlySystem
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.mechanical.friction import stick_slip_friction
+from drake_actuators.scalar import clamp, where
 
 __all__ = ["TRAJECTORY_SEC61", "TrajectorySpec", "quintic_reference", "QuinticReference",
            "natural_frequency", "cea_gains", "sea_gains", "CEAGains", "SEAGains",
            "CEAControllerParams", "SEAControllerParams", "CEAController", "SEAController",
-           "CollisionDetector", "lowpass_alpha"]
+           "CollisionDetector", "lowpass_alpha", "QuinticReference_", "CEAController_",
+           "SEAController_", "CollisionDetector_"]
 
 
 # --------------------------------------------------------------------------- trajectory
@@ -151,16 +152,63 @@ def quintic_reference(t, spec: TrajectorySpec = TRAJECTORY_SEC61, order: int = 3
     return out
 
 
-class QuinticReference(FloatOnlySystem):
-    """Source of ``desired`` = [theta_d, theta_d', theta_d'', theta_d'''] (rad, /s, /s^2, /s^3)."""
+def _quintic_segments(spec):
+    """Per segment, the coefficients of the spline and of its first five derivatives."""
+    key = id(spec)
+    if key not in _COEFF_CACHE or _COEFF_CACHE[key][0] is not spec:
+        quintic_reference(spec.times[0], spec)
+    return _COEFF_CACHE[key][1]
 
-    def __init__(self, spec: TrajectorySpec = TRAJECTORY_SEC61):
-        super().__init__()
-        self.spec = spec
-        self.DeclareVectorOutputPort("desired", 4, self._calc)
 
-    def _calc(self, context, out):
-        out.SetFromVector(quintic_reference(context.get_time(), self.spec))
+def _quintic_expression(t, spec, order=3):
+    """:func:`quintic_reference` for a non-float ``t`` (AutoDiffXd or Expression): the same
+    Horner polynomials, the segment chosen by ``where``."""
+    segs = _quintic_segments(spec)
+    tk = spec.times
+    zero = 0.0 * t
+    out = []
+    for k in range(order + 1):
+        before = zero + (spec.angles[0] if k == 0 else 0.0)
+        after = (zero + spec.angles[-1] + spec.velocities[-1] * (t - tk[-1]) if k == 0 else
+                 zero + (spec.velocities[-1] if k == 1 else 0.0))
+        val = after
+        for i in reversed(range(len(segs))):
+            s_ = t - tk[i]
+            acc = zero
+            for c in reversed(segs[i][k]):
+                acc = acc * s_ + c
+            val = where(t < tk[i + 1], acc, val)
+        out.append(where(t <= tk[0], before, val))
+    return out
+
+
+@TemplateSystem.define("QuinticReference_")
+def QuinticReference_(T):
+    class Impl(LeafSystem_[T]):
+        """Source of ``desired``: theta_d and its first three time derivatives (rad, rad/s,
+        rad/s^2, rad/s^3)."""
+
+        def _construct(self, spec: TrajectorySpec = TRAJECTORY_SEC61, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.spec = spec
+            self._float = T is float
+            self.DeclareVectorOutputPort("desired", 4, self._calc,
+                                         prerequisites_of_calc={self.time_ticket()})
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.spec, converter=converter)
+
+        def _calc(self, context, out):
+            t = context.get_time()
+            if self._float:
+                out.SetFromVector(quintic_reference(t, self.spec))
+            else:
+                out.SetFromVector(_quintic_expression(t, self.spec))
+
+    return Impl
+
+
+QuinticReference = QuinticReference_[None]
 
 
 # --------------------------------------------------------------------------- tuning
@@ -250,18 +298,20 @@ class CEAControllerParams:
                  nonnegative=("coulomb", "viscous"))
 
 
-class _SampledJointController(FloatOnlySystem):
-    """Common part: inputs, discrete state layout helpers, reaction handling."""
+class _SampledJointMixin:
+    """Common part of the sampled joint controllers: inputs, the discrete state layout, the
+    reaction. Scalar-generic; the float path keeps plain Python branches."""
 
-    def _declare_common(self, nstate, x0, period):
+    def _declare_common(self, T, x0, period):
         # Discrete state in two groups: [tau_M1] (exported by a C++ state output port, so the
         # continuous path evaluates no Python callback for it) and the estimator memory.
+        self._float = T is float
         self._theta = self.DeclareVectorInputPort("measured_angle", 1)
         self._des = self.DeclareVectorInputPort("desired", 4)
         self._react = self.DeclareVectorInputPort("reaction", 1)
         x0 = np.asarray(x0, float)
-        self._xu = self.DeclareDiscreteState(BasicVector(x0[:1]))
-        self._xm = self.DeclareDiscreteState(BasicVector(x0[1:]))
+        self._xu = self.DeclareDiscreteState(BasicVector_[T](list(x0[:1])))
+        self._xm = self.DeclareDiscreteState(BasicVector_[T](list(x0[1:])))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareStateOutputPort("motor_torque", self._xu)
 
@@ -279,54 +329,72 @@ class _SampledJointController(FloatOnlySystem):
             out.SetAtIndex(0, context.get_discrete_state(self._xm).GetAtIndex(i - 1))
         return calc
 
+    def _limit(self, tau, tmax):
+        if self._float:
+            return min(max(tau, -tmax), tmax)
+        return clamp(tau, -tmax, tmax)
+
     def _react_torque(self, context, tau, tmax):
         r = self._react.Eval(context)[0]
-        if r == 1:
-            return 0.0
-        if r == 2:
-            return -tmax
-        return tau
+        if self._float:
+            if r == 1:
+                return 0.0
+            if r == 2:
+                return -tmax
+            return tau
+        return where(r == 1.0, 0.0 * tau, where(r == 2.0, 0.0 * tau - tmax, tau))
 
 
-class CEAController(_SampledJointController):
-    """Computed-torque controller of the CEA, eq. (30), sampled at 1 kHz.
+@TemplateSystem.define("CEAController_")
+def CEAController_(T):
+    class Impl(_SampledJointMixin, LeafSystem_[T]):
+        """Computed-torque controller of the CEA, eq. (30), sampled at 1 kHz.
 
-    ``tau_M1 = I^/R [theta_d'' + K_p e + K_d (theta_d' - v_hat)] + tau^_MF1``, ``|tau_M1| <= tau_max``.
+        ``tau_M1 = I^/R [theta_d'' + K_p e + K_d (theta_d' - v_hat)] + tau^_MF1``, ``|tau_M1| <= tau_max``.
 
-    Ports::
+        Ports::
 
-        measured_angle  ->|               |-> motor_torque        [N m] tau_M1 (held)
-        desired (4)     ->| CEAController |-> friction_estimate   [N m] tau^_MF1 (motor side)
-        reaction        ->|               |-> velocity_estimate   [rad/s] v_hat (joint)
-                                          |-> state
+            measured_angle  ->|               |-> motor_torque        [N m] tau_M1 (held)
+            desired (4)     ->| CEAController |-> friction_estimate   [N m] tau^_MF1 (motor side)
+            reaction        ->|               |-> velocity_estimate   [rad/s] v_hat (joint)
+                                              |-> state
 
-    Discrete state ``[tau_M1]`` + ``[theta_hat_prev, v_hat, tau^_MF1]`` (two groups);
-    ``initial_angle`` seeds
-    ``theta_hat_prev`` (so the first difference is zero).
-    """
+        Discrete state ``[tau_M1]`` + ``[theta_hat_prev, v_hat, tau^_MF1]`` (two groups);
+        ``initial_angle`` seeds
+        ``theta_hat_prev`` (so the first difference is zero).
+        """
 
-    def __init__(self, params: CEAControllerParams, initial_angle: float = 1.257):
-        super().__init__()
-        self.params = params
-        self.gains = cea_gains(params.bandwidth_hz, params.zeta)
-        self._alpha = lowpass_alpha(params.velocity_cutoff_hz, params.sample_period)
-        self._declare_common(4, [0.0, initial_angle, 0.0, 0.0], params.sample_period)
-        for name, i in (("velocity_estimate", 2), ("friction_estimate", 3)):
-            self.DeclareVectorOutputPort(name, 1, self._make_out(i),
-                                         prerequisites_of_calc={self.xd_ticket()})
+        def _construct(self, params: CEAControllerParams, initial_angle: float = 1.257,
+                       converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.params, self.initial_angle = params, initial_angle
+            self.gains = cea_gains(params.bandwidth_hz, params.zeta)
+            self._alpha = lowpass_alpha(params.velocity_cutoff_hz, params.sample_period)
+            self._declare_common(T, [0.0, initial_angle, 0.0, 0.0], params.sample_period)
+            for name, i in (("velocity_estimate", 2), ("friction_estimate", 3)):
+                self.DeclareVectorOutputPort(name, 1, self._make_out(i),
+                                             prerequisites_of_calc={self.xd_ticket()})
 
-    def _update(self, context, dstate):
-        p, g = self.params, self.gains
-        x = self._memory(context)
-        th = self._theta.Eval(context)[0]
-        qd, vd, ad, _ = self._des.Eval(context)
-        v = x[2] + self._alpha * ((th - x[1]) / p.sample_period - x[2])
-        tau_nom = p.inertia / p.gear_ratio * (ad + g.kp * (qd - th) + g.kd * (vd - v))
-        f_hat = stick_slip_friction(p.gear_ratio * v, tau_nom, p.coulomb, p.coulomb, p.viscous,
-                                    p.stick_velocity)
-        tau = min(max(tau_nom + f_hat, -p.torque_limit), p.torque_limit)
-        tau = self._react_torque(context, tau, p.torque_limit)
-        self._store(dstate, [tau, th, v, f_hat])
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.params, other.initial_angle, converter=converter)
+
+        def _update(self, context, dstate):
+            p, g = self.params, self.gains
+            x = self._memory(context)
+            th = self._theta.Eval(context)[0]
+            qd, vd, ad, _ = self._des.Eval(context)
+            v = x[2] + self._alpha * ((th - x[1]) / p.sample_period - x[2])
+            tau_nom = p.inertia / p.gear_ratio * (ad + g.kp * (qd - th) + g.kd * (vd - v))
+            f_hat = stick_slip_friction(p.gear_ratio * v, tau_nom, p.coulomb, p.coulomb, p.viscous,
+                                        p.stick_velocity)
+            tau = self._limit(tau_nom + f_hat, p.torque_limit)
+            tau = self._react_torque(context, tau, p.torque_limit)
+            self._store(dstate, [tau, th, v, f_hat])
+
+    return Impl
+
+
+CEAController = CEAController_[None]
 
 
 @dataclass(frozen=True)
@@ -365,106 +433,147 @@ class SEAControllerParams:
                  nonnegative=("coulomb", "viscous"), finite=("inertia_compensation",))
 
 
-class SEAController(_SampledJointController):
-    """SEA cascade, eqs. (38)-(42), sampled at 1 kHz.
+@TemplateSystem.define("SEAController_")
+def SEAController_(T):
+    class Impl(_SampledJointMixin, LeafSystem_[T]):
+        """SEA cascade, eqs. (38)-(42), sampled at 1 kHz.
 
-    Outer loop (38): ``tau_A1d = I^ theta_d'' + K_dp e + K_dd (theta_d' - v_hat)``; its
-    derivatives (41)-(42) use the estimated velocity/acceleration and the reference's jerk and
-    snap (the snap by backward differencing the jerk, the ``desired`` port carrying up to the
-    jerk). Inner loop (39)::
+        Outer loop (38): ``tau_A1d = I^ theta_d'' + K_dp e + K_dd (theta_d' - v_hat)``; its
+        derivatives (41)-(42) use the estimated velocity/acceleration and the reference's jerk and
+        snap (the snap by backward differencing the jerk, the ``desired`` port carrying up to the
+        jerk). Inner loop (39)::
 
-        tau_M1 = tau_A1d/R + J^ R/K_s tau_A1d'' + K_tp (tau_A1d - tau_A1)
-                 + K_td (tau_A1d' - tau_A1') + K_b J^ R a_hat + tau^_F1
+            tau_M1 = tau_A1d/R + J^ R/K_s tau_A1d'' + K_tp (tau_A1d - tau_A1)
+                     + K_td (tau_A1d' - tau_A1') + K_b J^ R a_hat + tau^_F1
 
-    with the spring torque ``tau_A1 = K_s (theta_M/R - theta_hat)`` from the (ideal, assumed)
-    motor encoder and the joint encoder, and ``tau_A1'`` from eq. (40) with estimated velocities.
+        with the spring torque ``tau_A1 = K_s (theta_M/R - theta_hat)`` from the (ideal, assumed)
+        motor encoder and the joint encoder, and ``tau_A1'`` from eq. (40) with estimated velocities.
 
-    Ports: ``measured_angle``, ``desired`` (4), ``reaction``, ``motor_angle`` inputs;
-    ``motor_torque``, ``friction_estimate``, ``velocity_estimate``, ``desired_torque`` outputs.
+        Ports: ``measured_angle``, ``desired`` (4), ``reaction``, ``motor_angle`` inputs;
+        ``motor_torque``, ``friction_estimate``, ``velocity_estimate``, ``desired_torque`` outputs.
 
-    Discrete state ``[tau_M1, theta_prev, v_hat, a_hat, thetaM_prev, vM_hat, jerk_prev, f_hat,
-    tau_A1d]``.
-    """
+        Discrete state ``[tau_M1, theta_prev, v_hat, a_hat, thetaM_prev, vM_hat, jerk_prev, f_hat,
+        tau_A1d]``.
+        """
 
-    def __init__(self, params: SEAControllerParams, initial_angle: float = 1.257):
-        super().__init__()
-        self.params = params
-        self.gains = sea_gains(params.inertia, params.motor_inertia, params.gear_ratio,
-                               params.spring_stiffness, params.bandwidth_hz, params.zeta_out,
-                               params.zeta_in, params.inner_factor)
-        self._alpha = lowpass_alpha(params.velocity_cutoff_hz, params.sample_period)
-        x0 = [0.0, initial_angle, 0.0, 0.0, params.gear_ratio * initial_angle, 0.0, 0.0, 0.0, 0.0]
-        self._declare_common(9, x0, params.sample_period)
-        self._thm = self.DeclareVectorInputPort("motor_angle", 1)
-        for name, i in (("velocity_estimate", 2), ("friction_estimate", 7),
-                        ("desired_torque", 8)):
-            self.DeclareVectorOutputPort(name, 1, self._make_out(i),
-                                         prerequisites_of_calc={self.xd_ticket()})
+        def _construct(self, params: SEAControllerParams, initial_angle: float = 1.257,
+                       converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.params, self.initial_angle = params, initial_angle
+            self.gains = sea_gains(params.inertia, params.motor_inertia, params.gear_ratio,
+                                   params.spring_stiffness, params.bandwidth_hz, params.zeta_out,
+                                   params.zeta_in, params.inner_factor)
+            self._alpha = lowpass_alpha(params.velocity_cutoff_hz, params.sample_period)
+            x0 = [0.0, initial_angle, 0.0, 0.0, params.gear_ratio * initial_angle, 0.0, 0.0, 0.0, 0.0]
+            self._declare_common(T, x0, params.sample_period)
+            self._thm = self.DeclareVectorInputPort("motor_angle", 1)
+            for name, i in (("velocity_estimate", 2), ("friction_estimate", 7),
+                            ("desired_torque", 8)):
+                self.DeclareVectorOutputPort(name, 1, self._make_out(i),
+                                             prerequisites_of_calc={self.xd_ticket()})
 
-    def _update(self, context, dstate):
-        p, g, al = self.params, self.gains, self._alpha
-        T, R, K, J, I = (p.sample_period, p.gear_ratio, p.spring_stiffness, p.motor_inertia,
-                         p.inertia)
-        x = self._memory(context)
-        th = self._theta.Eval(context)[0]
-        thm = self._thm.Eval(context)[0]
-        qd, vd, ad, jd = self._des.Eval(context)
-        v = x[2] + al * ((th - x[1]) / T - x[2])
-        a = x[3] + al * ((v - x[2]) / T - x[3])
-        vm = x[5] + al * ((thm - x[4]) / T - x[5])
-        snap = (jd - x[6]) / T
-        e, ed = qd - th, vd - v
-        tau_ad = I * ad + g.k_dp * e + g.k_dd * ed
-        tau_ad_d = I * jd + g.k_dp * ed + g.k_dd * (ad - a)
-        tau_ad_dd = I * snap + g.k_dp * (ad - a)
-        tau_a = K * (thm / R - th)
-        tau_a_d = K * (vm / R - v)
-        tau_nom = (tau_ad / R + J * R / K * tau_ad_dd + g.k_tau_p * (tau_ad - tau_a)
-                   + g.k_tau_d * (tau_ad_d - tau_a_d) + p.inertia_compensation * J * R * a)
-        f_hat = stick_slip_friction(vm, tau_nom - tau_a / R, p.coulomb, p.coulomb, p.viscous,
-                                    p.stick_velocity)
-        tau = min(max(tau_nom + f_hat, -p.torque_limit), p.torque_limit)
-        tau = self._react_torque(context, tau, p.torque_limit)
-        self._store(dstate, [tau, th, v, a, thm, vm, jd, f_hat, tau_ad])
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.params, other.initial_angle, converter=converter)
+
+        def _update(self, context, dstate):
+            p, g, al = self.params, self.gains, self._alpha
+            T, R, K, J, I = (p.sample_period, p.gear_ratio, p.spring_stiffness, p.motor_inertia,
+                             p.inertia)
+            x = self._memory(context)
+            th = self._theta.Eval(context)[0]
+            thm = self._thm.Eval(context)[0]
+            qd, vd, ad, jd = self._des.Eval(context)
+            v = x[2] + al * ((th - x[1]) / T - x[2])
+            a = x[3] + al * ((v - x[2]) / T - x[3])
+            vm = x[5] + al * ((thm - x[4]) / T - x[5])
+            snap = (jd - x[6]) / T
+            e, ed = qd - th, vd - v
+            tau_ad = I * ad + g.k_dp * e + g.k_dd * ed
+            tau_ad_d = I * jd + g.k_dp * ed + g.k_dd * (ad - a)
+            tau_ad_dd = I * snap + g.k_dp * (ad - a)
+            tau_a = K * (thm / R - th)
+            tau_a_d = K * (vm / R - v)
+            tau_nom = (tau_ad / R + J * R / K * tau_ad_dd + g.k_tau_p * (tau_ad - tau_a)
+                       + g.k_tau_d * (tau_ad_d - tau_a_d) + p.inertia_compensation * J * R * a)
+            f_hat = stick_slip_friction(vm, tau_nom - tau_a / R, p.coulomb, p.coulomb, p.viscous,
+                                        p.stick_velocity)
+            tau = self._limit(tau_nom + f_hat, p.torque_limit)
+            tau = self._react_torque(context, tau, p.torque_limit)
+            self._store(dstate, [tau, th, v, a, thm, vm, jd, f_hat, tau_ad])
+
+    return Impl
+
+
+SEAController = SEAController_[None]
 
 
 # --------------------------------------------------------------------------- detection
-class CollisionDetector(FloatOnlySystem):
-    """Contact detection with a detection-and-reaction delay (DRD), sampled.
+@TemplateSystem.define("CollisionDetector_")
+def CollisionDetector_(T):
+    class Impl(LeafSystem_[T]):
+        """Contact detection with a detection-and-reaction delay (DRD), sampled.
 
-    At every sample (period ``T``) the first sample with ``contact > threshold`` latches
-    its time ``t_c``; ``reaction`` is ``code`` (1 TAO, 2 WTA; 0 disables) for ``t >= t_c + drd``
-    and 0 before. Set ``drd`` to a multiple of ``T`` for the reaction to start exactly ``drd``
-    after the detecting sample.
+        At every sample (period ``T``) the first sample with ``contact > threshold`` latches
+        its time ``t_c``; ``reaction`` is ``code`` (1 TAO, 2 WTA; 0 disables) for
+        ``t >= t_c + drd`` and 0 before. Set ``drd`` to a multiple of ``T`` for the reaction to
+        start exactly ``drd`` after the detecting sample.
 
-    Ports::
+        Ports::
 
-        contact  ->| CollisionDetector |-> reaction  [-]  0 / code
-        (any signal > 0 in contact: the head's overlap [m] or force [N])
-                                                |-> contact_time [s] (-1 before detection)
-    """
+            contact  ->| CollisionDetector |-> reaction  [-]  0 / code
+            (any signal > 0 in contact: the head's overlap [m] or force [N])
+                                                    |-> contact_time [s] (-1 before detection)
+        """
 
-    def __init__(self, drd: float = 0.025, code: int = 0, sample_period: float = 1e-3,
-                 threshold: float = 0.0):
-        super().__init__()
-        if not drd >= 0:
-            raise ValueError(f"CollisionDetector: drd = {drd!r} [s] is not allowed: must be >= 0")
-        if code not in (0, 1, 2):
-            raise ValueError(f"CollisionDetector: code = {code!r} must be 0, 1 or 2")
-        self.drd, self.code, self.threshold = drd, code, threshold
-        self._f = self.DeclareVectorInputPort("contact", 1)
-        self._xd = self.DeclareDiscreteState(BasicVector([-1.0]))
-        self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._update)
-        self.DeclareVectorOutputPort("reaction", 1, self._calc,
-                                     prerequisites_of_calc={self.xd_ticket(), self.time_ticket()})
-        self.DeclareStateOutputPort("contact_time", self._xd)
+        def _construct(self, drd: float = 0.025, code: int = 0, sample_period: float = 1e-3,
+                       threshold: float = 0.0, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            if not drd >= 0:
+                raise ValueError(f"CollisionDetector: drd = {drd!r} [s] is not allowed: "
+                                 "must be >= 0")
+            if code not in (0, 1, 2):
+                raise ValueError(f"CollisionDetector: code = {code!r} must be 0, 1 or 2")
+            self.drd, self.code, self.threshold = drd, code, threshold
+            self.sample_period = sample_period
+            self._float = T is float
+            self._f = self.DeclareVectorInputPort("contact", 1)
+            self._xd = self.DeclareDiscreteState(BasicVector_[T]([-1.0]))
+            self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._update)
+            self.DeclareVectorOutputPort("reaction", 1, self._calc,
+                                         prerequisites_of_calc={self.xd_ticket(),
+                                                                self.time_ticket()})
+            self.DeclareStateOutputPort("contact_time", self._xd)
 
-    def _update(self, context, dstate):
-        tc = context.get_discrete_state_vector().GetAtIndex(0)
-        if tc < 0 and self._f.Eval(context)[0] > self.threshold:
-            dstate.get_mutable_vector().SetAtIndex(0, context.get_time())
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.drd, other.code, other.sample_period, other.threshold,
+                            converter=converter)
 
-    def _calc(self, context, out):
-        tc = context.get_discrete_state_vector().GetAtIndex(0)
-        on = self.code != 0 and tc >= 0 and context.get_time() >= tc + self.drd - 1e-9
-        out.SetAtIndex(0, float(self.code) if on else 0.0)
+        def _update(self, context, dstate):
+            tc = context.get_discrete_state_vector().GetAtIndex(0)
+            f = self._f.Eval(context)[0]
+            if self._float:
+                if tc < 0 and f > self.threshold:
+                    dstate.get_mutable_vector().SetAtIndex(0, context.get_time())
+                return
+            t = context.get_time()
+            dstate.get_mutable_vector().SetAtIndex(
+                0, where(tc < 0.0, where(f > self.threshold, 0.0 * tc + t, tc), tc))
+
+        def _calc(self, context, out):
+            tc = context.get_discrete_state_vector().GetAtIndex(0)
+            t = context.get_time()
+            if self._float:
+                on = self.code != 0 and tc >= 0 and t >= tc + self.drd - 1e-9
+                out.SetAtIndex(0, float(self.code) if on else 0.0)
+                return
+            zero = 0.0 * tc
+            if self.code == 0:
+                out.SetAtIndex(0, zero)
+                return
+            out.SetAtIndex(0, where(tc >= 0.0, where(t >= tc + self.drd - 1e-9,
+                                                     zero + float(self.code), zero), zero))
+
+    return Impl
+
+
+CollisionDetector = CollisionDetector_[None]

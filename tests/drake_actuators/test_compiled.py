@@ -77,17 +77,17 @@ def test_esea_compiled_linearization_equals_original():
     np.testing.assert_allclose(H2, H1, rtol=1e-9)
 
 
-def test_arm_collision_compiled_keeps_discrete_and_differing_leaves():
+def test_arm_collision_compiled_groups_and_kept_leaves():
     d = build_arm_collision("cea")
     c = compile_diagram(d)
-    kept = c.compile_info["kept"]
-    # the sampled controller and detector hold discrete state; the encoder's symbolic form
-    # leaves out the quantization (so that it linearizes): all three stay as they are
-    assert kept["cea_controller"] == "discrete or abstract state"
-    assert kept["detector"] == "discrete or abstract state"
-    assert kept["encoder"].startswith("symbolic form differs from the float law")
-    assert kept["reference"] == "no symbolic scalar conversion"
-    assert {"joint", "head", "cea_drive", "contact_lever"} <= set(c.compile_info["members"])
+    info = c.compile_info
+    # the encoder's symbolic form leaves out the quantization (so that it linearizes): it
+    # stays as it is; the sampled controller and detector fuse into one 1 kHz discrete group
+    assert set(info["kept"]) == {"encoder"}
+    assert info["kept"]["encoder"].startswith("symbolic form differs from the float law")
+    assert set(info["groups"]["discrete 0.001 s"]) == {"cea_controller", "detector"}
+    assert {"joint", "head", "cea_drive", "contact_lever", "reference"} <= \
+        set(info["groups"]["continuous"])
     outs = ["angle", "contact_force", "motor_torque", "measured_angle"]
     a, _ = _run(d, 0.3, outs, step=1e-4)
     b, _ = _run(c, 0.3, outs, step=1e-4)
@@ -165,6 +165,13 @@ class _NotRecreatable(LeafSystem):
     def __init__(self):
         super().__init__()
         self.DeclareVectorOutputPort("y", 1, lambda c, o: o.SetAtIndex(0, 1.0))
+
+
+def test_pneumatic_sensor_with_numeric_only_symbolic_form_is_kept():
+    d = build_arm_collision("pa")
+    info = compile_diagram(d).compile_info
+    assert info["kept"]["pa_pressure_sensor"].startswith("symbolic form needs numeric values")
+    assert "pa_controller" in info["groups"]["discrete 0.001 s"]
 
 
 def test_float_only_system_recreate_and_compile_errors():
