@@ -1,34 +1,44 @@
-"""A compiled path for float simulation: generated code from the components' own symbolic form.
+"""A compiled path for float simulation: fused groups built from the components' own symbolic form.
 
 :func:`compile_diagram` takes a built ``Diagram`` and returns a new ``Diagram`` with the same
-exported input and output ports (names, sizes, order) in which every *compilable* leaf system --
-one that converts to ``symbolic.Expression``, has no discrete or abstract state, no events and
-only vector ports -- is fused with its compilable neighbours into one :class:`CompiledSubsystem`.
-The fused subsystem's time derivatives and outputs are the components' own equations: the
-fused leaves are wired into a sub-diagram, converted with ``ToSymbolic()``, evaluated once on
-symbolic state, input and time variables, and the resulting ``Expression`` trees are printed as
-straight-line Python (one assignment per distinct sub-expression) and compiled with numba
-(``njit``, ``error_model="numpy"``) when numba is installed. There is no second hand-written
-copy of any equation.
+exported input and output ports (names, sizes, order) in which the *compilable* leaf systems are
+fused: a leaf is compilable when it converts to ``symbolic.Expression``, has only vector ports,
+no abstract state and no witness functions, and its symbolic form gives its float law at the
+operating point and at perturbations of it (some components leave a non-smooth detail out of
+their Expression form on purpose, so that they linearize: those stay as they are). The fused
+leaves are wired into a sub-diagram, converted with ``ToSymbolic()`` and evaluated once on
+symbolic state, input and time variables, so there is no second hand-written copy of any
+equation. Two kinds of group:
 
-Leaves that cannot be compiled (sampled controllers, log sinks, MultibodyPlant if excluded,
-float-only Python systems) are kept as they are (``Clone()``, or ``recreate()`` for a
-:class:`FloatOnlySystem`); the uncompiled diagram stays the source for AutoDiffXd, symbolic
-analysis and linearization.
+* **continuous** (continuous state or none): by default (``backend="drake"``) C++
+  ``SymbolicVectorSystem``s, a ``Multiplexer`` for the inputs and ``Demultiplexer``s for the
+  outputs -- a derivative evaluation calls no Python; or (``"numba"``/``"python"``) the
+  expression trees printed as straight-line code (:func:`codegen`, one assignment per distinct
+  sub-expression) behind one Python leaf, jitted by numba (``error_model="numpy"``) if asked.
+* **discrete** (discrete state only, one periodic update at offset 0), one per period: the
+  update and outputs as generated Python behind one leaf (drake 1.51's discrete
+  ``SymbolicVectorSystem`` cannot sit in a diagram with continuous state).
+
+Leaves that are not compiled are kept as they are (``Clone()``, or ``recreate()`` for a
+:class:`FloatOnlySystem`); ``compiled.compile_info`` lists the groups and, for every kept
+leaf, why. The uncompiled diagram stays the source for AutoDiffXd, symbolic analysis and
+linearization (with the drake backend the compiled diagram converts to AutoDiffXd too when
+every kept leaf does).
 
 Semantics and limits
 --------------------
-* ``if_then_else`` becomes a Python conditional expression, so the branch not taken is not
-  evaluated, as in the components' float code; sub-expressions shared by both branches are
-  hoisted and evaluated eagerly (``error_model="numpy"``: a NaN there is harmless because it
-  is not selected).
-* The compiled subsystem declares each output's true dependencies (time, state, which inputs)
-  from the variables of its expression, so fusing never creates an algebraic loop that the
-  original diagram did not have, and output values are cached by Drake as tightly as possible.
-* Float only: the compiled subsystem has no scalar conversion. Linearize the original diagram.
-* The generated source is kept (``CompiledSubsystem.source``) and, with numba, cached on disk
-  under ``$DRAKE_ACTUATORS_CACHE`` (default ``~/.cache/drake_actuators``) by the source's hash,
-  so a second process compiles nothing.
+* ``if_then_else`` becomes a conditional expression; sub-expressions shared by both branches
+  are hoisted and evaluated eagerly, through wrappers that return inf/NaN where plain Python
+  would raise (``codegen(..., safe=True)``), so an untaken branch cannot fail.
+* Each output declares its true dependencies (time, state, which inputs) from the variables of
+  its expression, so fusing never creates an algebraic loop the original did not have, and
+  Drake caches output values as tightly as possible.
+* The drake backend's ``SymbolicVectorSystem`` starts at zero state, so its state is the
+  deviation from the default state (``x = x0 + z``): results equal the original up to
+  round-off, not to the bit (Drake also reorders the floating-point operations of an
+  Expression). :func:`transfer_state` maps a state of the original diagram onto the compiled one.
+* numba-generated modules are cached under ``$DRAKE_ACTUATORS_CACHE`` (default
+  ``~/.cache/drake_actuators``) by the source's hash.
 """
 
 from __future__ import annotations
@@ -352,8 +362,9 @@ class _Printer:
     shared. Nodes are keyed structurally (kind + the keys of their children), so a sub-tree
     that occurs many times is printed once."""
 
-    def __init__(self, names: dict):
-        self.names = names          # Variable id -> source text ("x[0]", "t", ...)
+    def __init__(self, names: dict, safe: bool = False):
+        self.names = names
+        self.safe = safe          # Variable id -> source text ("x[0]", "t", ...)
         self.lines: list[str] = []
         self.memo: dict = {}
 
@@ -393,14 +404,19 @@ class _Printer:
         if k == ExpressionKind.Mul:
             return self._tmp(("*",) + tuple(sub), " * ".join(sub))
         if k == ExpressionKind.Div:
-            return self._tmp(("/",) + tuple(sub), f"{sub[0]} / {sub[1]}")
+            text = f"_div({sub[0]}, {sub[1]})" if self.safe else f"{sub[0]} / {sub[1]}"
+            return self._tmp(("/",) + tuple(sub), text)
         if k == ExpressionKind.Pow:
             base, ex = sub
             if ex == "2.0":
                 return self._tmp(("^2", base), f"{base} * {base}")
-            return self._tmp(("^", base, ex), f"{base} ** {ex}")
+            text = f"_pow({base}, {ex})" if self.safe else f"{base} ** {ex}"
+            return self._tmp(("^", base, ex), text)
         if k in _UNARY:
-            return self._tmp((_UNARY[k], sub[0]), f"{_UNARY[k]}({sub[0]})")
+            fn = _UNARY[k]
+            if self.safe and fn in _SAFE:
+                fn = _SAFE[fn]
+            return self._tmp((fn, sub[0]), f"{fn}({sub[0]})")
         if k in _BINARY:
             return self._tmp((_BINARY[k],) + tuple(sub), f"{_BINARY[k]}({sub[0]}, {sub[1]})")
         raise CompileError(f"cannot compile expression kind {k}: {e}")
@@ -425,17 +441,55 @@ class _Printer:
         raise CompileError(f"cannot compile formula kind {k}: {f}")
 
 
-def codegen(functions: dict, names: dict) -> str:
+_SAFE = {"math.sqrt": "_sqrt", "math.log": "_log", "math.asin": "_asin", "math.acos": "_acos",
+         "math.exp": "_exp"}
+
+#: Plain-Python versions of the operations that raise where C returns inf/NaN; the generated
+#: code hoists sub-expressions out of conditionals, so a branch that is not taken may still
+#: compute, e.g., the square root of a negative pressure difference. (numba's
+#: ``error_model="numpy"`` gives the C semantics without these.)
+_SAFE_PRELUDE = """
+def _div(a, b):
+    try:
+        return a / b
+    except ZeroDivisionError:
+        return math.copysign(math.inf, a) if a != 0 else math.nan
+
+
+def _pow(a, b):
+    try:
+        r = a ** b
+    except (ZeroDivisionError, OverflowError):
+        return math.inf
+    return r if isinstance(r, float) else math.nan
+
+
+def _domain(f):
+    def g(x):
+        try:
+            return f(x)
+        except (ValueError, OverflowError):
+            return math.nan if x == x and f is not math.exp else math.inf
+    return g
+
+
+_sqrt, _log, _asin, _acos, _exp = (_domain(f) for f in (math.sqrt, math.log, math.asin,
+                                                        math.acos, math.exp))
+"""
+
+
+def codegen(functions: dict, names: dict, safe: bool = False) -> str:
     """Python source of one function per entry of ``functions``.
 
     ``functions`` maps a function name to a list of scalar ``Expression``s; each generated
     function has the signature ``name(t, x, u, out)`` and writes ``out[i] = expressions[i]``.
     ``names`` maps ``Variable.get_id()`` to the source text that reads it (``"t"``,
-    ``"x[3]"``, ``"u[0]"``).
+    ``"x[3]"``, ``"u[0]"``). ``safe=True`` (for plain Python) prints division, powers and the
+    partial functions through wrappers that return inf/NaN instead of raising.
     """
-    src = ["import math", ""]
+    src = ["import math", _SAFE_PRELUDE if safe else "", ""]
     for fname, exprs in functions.items():
-        p = _Printer(names)
+        p = _Printer(names, safe)
         results = [p.expr(e) for e in exprs]
         src.append(f"def {fname}(t, x, u, out):")
         src += p.lines
@@ -844,7 +898,7 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
         else:
             fns = {"xdot": gs["xdot"]}
             fns.update({f"y{j}": o for j, o in enumerate(gs["outs"])})
-            source = codegen(fns, gs["names"])
+            source = codegen(fns, gs["names"], safe=(group_backend == "python"))
             name = "compiled" if not discrete else f"compiled_discrete{n_discrete}"
             n_discrete += discrete
             cls = _CompiledContinuousSubsystem if gs["n"] and not discrete else CompiledSubsystem
