@@ -113,12 +113,18 @@ def _copy_leaf(leaf):
     try:
         copy = leaf.Clone()
     except Exception as err:
-        if not isinstance(leaf, FloatOnlySystem):
+        if hasattr(leaf, "_construct_copy"):
+            # a TemplateSystem restricted to float (T_list=[float]) has no T -> T converter
+            # for Clone(), but its copy constructor works
+            copy = type(leaf)(leaf)
+            copy.set_name(leaf.get_name())
+        elif not isinstance(leaf, FloatOnlySystem):
             raise CompileError(
                 f"system {leaf.get_name()!r} of type {type(leaf).__name__} can neither be cloned "
                 f"({err}) nor recreated; derive it from drake_actuators.compiled.FloatOnlySystem "
                 "or give it scalar conversion (TemplateSystem)") from err
-        copy = leaf.recreate()
+        else:
+            copy = leaf.recreate()
     if not _same_default_state(leaf, copy) and hasattr(leaf, "GetDefaultPositions"):
         copy.SetDefaultPositions(leaf.GetDefaultPositions())
     if not _same_default_state(leaf, copy):
@@ -193,6 +199,10 @@ def _operating_inputs(leaf, root_ctx) -> dict:
     return out
 
 
+#: A leaf with more states than this (e.g. the ILC's per-sample buffers) is not fused.
+MAX_LEAF_STATES = 64
+
+
 def _classify(leaf, exclude, operating_inputs):
     """``(group key, '')`` for a compilable leaf -- ``"continuous"`` (continuous state or none)
     or ``("discrete", period)`` (discrete state only, one periodic update at offset 0) -- or
@@ -218,6 +228,10 @@ def _classify(leaf, exclude, operating_inputs):
         return None, "no outputs and no state (a sink)"
     if "LogSink" in type(leaf).__name__:
         return None, "log sink"
+    n_states = ctx.num_continuous_states() + _get_discrete(ctx).size
+    if n_states > MAX_LEAF_STATES:
+        return None, (f"{n_states} states (more than MAX_LEAF_STATES = {MAX_LEAF_STATES}: a "
+                      "buffer, whose symbolic form would be too large to fuse)")
     key = "continuous"
     if ctx.num_discrete_state_groups():
         if ctx.num_continuous_states():
@@ -255,6 +269,46 @@ def _set_discrete(ctx, x):
 def _discrete_update(system, ctx):
     dv = system.EvalUniquePeriodicDiscreteUpdate(ctx)
     return np.concatenate([dv.get_vector(i).CopyToVector() for i in range(dv.num_groups())])
+
+
+#: Largest expanded tree (nodes visited without sharing) a fused group may print or hand to a
+#: SymbolicVectorSystem: Drake evaluates an Expression as a tree, so a law that reuses a
+#: sub-expression inside nested conditionals can grow exponentially when leaves are fused.
+MAX_TREE_NODES = 200_000
+
+
+class _TooLarge(Exception):
+    pass
+
+
+def _tree_size(exprs, budget=MAX_TREE_NODES) -> int:
+    """Nodes of the expanded trees of ``exprs`` (Expressions or floats), stopping at
+    ``budget`` (then :class:`_TooLarge`)."""
+    count = 0
+    stack = [e for e in exprs if isinstance(e, Expression)]
+    while stack:
+        e = stack.pop()
+        count += 1
+        if count > budget:
+            raise _TooLarge(count)
+        if e.get_kind() in (ExpressionKind.Constant, ExpressionKind.Var, ExpressionKind.NaN):
+            continue
+        for a in e.Unapply()[1]:
+            if isinstance(a, Expression):
+                stack.append(a)
+            elif not isinstance(a, (float, int)):          # the Formula of an if-then-else
+                stack.extend(_formula_exprs(a))
+    return count
+
+
+def _formula_exprs(f):
+    k = f.get_kind()
+    if k in (FormulaKind.True_, FormulaKind.False_):
+        return []
+    args = f.Unapply()[1]
+    if k in _CMP:
+        return [a for a in args if isinstance(a, Expression)]
+    return [x for a in args for x in _formula_exprs(a)]
 
 
 def _evaluate(v):
@@ -328,14 +382,19 @@ def _symbolic_differs(leaf, sym, operating_inputs, n_points=4, seed=0):
             n = sym.get_input_port(i).size()
             sym.get_input_port(i).FixValue(sctx, [Expression(Variable(f"u{i}_{j}"))
                                                   for j in range(n)])
+        exprs = []
         for j in range(sym.num_output_ports()):
-            sym.get_output_port(j).Eval(sctx)
+            exprs += list(sym.get_output_port(j).Eval(sctx))
         if x0.size:
-            sym.EvalTimeDerivatives(sctx)
+            exprs += list(sym.EvalTimeDerivatives(sctx).CopyToVector())
         if d0.size:
-            _discrete_update(sym, sctx)
+            exprs += list(_discrete_update(sym, sctx))
     except Exception as err:
         return f"symbolic form needs numeric values ({str(err).splitlines()[0]})"
+    try:
+        _tree_size(exprs, MAX_TREE_NODES // 10)
+    except _TooLarge:
+        return f"symbolic form larger than {MAX_TREE_NODES // 10} tree nodes"
     return ""
 
 
@@ -710,34 +769,36 @@ def _group_symbolic(members, g, group_inputs, group_outputs, shift=False, discre
 
 
 def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0):
-    """The fused group as C++ systems: ``SymbolicVectorSystem`` dynamics (state x, input u,
-    outputs that do not depend on u), a stateless ``SymbolicVectorSystem`` for the outputs
-    that do (input [x; u]), a ``Multiplexer`` gathering the group's inputs and
-    ``Demultiplexer``s splitting the outputs. No Python runs in a derivative evaluation."""
+    """The fused group as C++ systems: a ``SymbolicVectorSystem`` for the dynamics (state x,
+    all inputs u, the outputs that depend on no input), one stateless ``SymbolicVectorSystem``
+    per set of inputs the other outputs depend on (input [x; those inputs] -- one SVS for all of
+    them would make every such output depend on every input, and so close loops that the
+    original diagram does not have), ``Multiplexer``s gathering inputs and ``Demultiplexer``s
+    splitting outputs. No Python runs in a derivative evaluation.
+
+    Returns ``(ports_in, out_ports, state)``: for each group input the list of ports its
+    source must feed, for each group output its port, and the state record (or None)."""
     from pydrake.systems.primitives import Demultiplexer, Multiplexer, SymbolicVectorSystem
     t, xs, us = gs["t"], gs["xs"], gs["us"]
     outs, deps = gs["outs"], gs["deps"]
-    ports_in = []
-    mux = None
-    if in_sizes:
-        mux = b.AddNamedSystem(f"{prefix}_inputs", Multiplexer(list(in_sizes)))
-        ports_in = [mux.get_input_port(k) for k in range(len(in_sizes))]
-    free = [j for j, d in enumerate(deps) if not d[2]]
-    fed = [j for j, d in enumerate(deps) if d[2]]
+    ports_in = [[] for _ in in_sizes]
+    u_of, k0 = [], 0
+    for size in in_sizes:
+        u_of.append(list(us[k0:k0 + size]))
+        k0 += size
     out_ports = [None] * len(outs)
 
     def split(system, js, name):
-        sizes = [len(outs[j]) for j in js]
-        if not js:
-            return
-        dm = b.AddNamedSystem(name, Demultiplexer(sizes))
+        dm = b.AddNamedSystem(name, Demultiplexer([len(outs[j]) for j in js]))
         b.Connect(system.get_output_port(0), dm.get_input_port(0))
         for k, j in enumerate(js):
             out_ports[j] = dm.get_output_port(k)
 
+    free = [j for j, d in enumerate(deps) if not d[2]]
     dyn = None
     state_system = None
     n = gs["n"]
+    x_port = None
     if n:
         y1 = [e for j in free for e in outs[j]]
         x_of_z = [Expression(z) + float(a) if a != 0 else Expression(z)
@@ -748,7 +809,10 @@ def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0):
             kw["input"] = us
         dyn = b.AddNamedSystem(f"{prefix}_dynamics", SymbolicVectorSystem(**kw))
         if us:
+            mux = b.AddNamedSystem(f"{prefix}_inputs", Multiplexer(list(in_sizes)))
             b.Connect(mux.get_output_port(0), dyn.get_input_port(0))
+            for k in range(len(in_sizes)):
+                ports_in[k].append(mux.get_input_port(k))
         state_system = f"{prefix}_dynamics"
         sizes = [n] + [len(outs[j]) for j in free]
         dm = b.AddNamedSystem(f"{prefix}_state_outputs", Demultiplexer(sizes))
@@ -756,36 +820,83 @@ def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0):
         x_port = dm.get_output_port(0)
         for k, j in enumerate(free):
             out_ports[j] = dm.get_output_port(k + 1)
-        rest = fed
+        rest = [j for j in range(len(outs)) if j not in free]
     else:
-        x_port = None
-        rest = free + fed
-    if rest:
-        y2 = [e for j in rest for e in outs[j]]
-        inputs = (list(xs) if n else []) + list(us)
+        rest = list(range(len(outs)))
+    by_inputs = {}
+    for j in rest:
+        by_inputs.setdefault(tuple(deps[j][2]), []).append(j)
+    for q, (ins, js) in enumerate(by_inputs.items()):
+        y2 = [e for j in js for e in outs[j]]
+        inputs = (list(xs) if n else []) + [v for i in ins for v in u_of[i]]
         # a SymbolicVectorSystem must have dynamics: one dummy state with zero derivative
         # (its error estimate is zero, so it never limits a step)
-        dummy = Variable(f"{prefix}_dummy_state")
+        dummy = Variable(f"{prefix}_dummy_state{q}")
         kw = dict(time=t, output=y2, state=[dummy], dynamics=[Expression(0.0)])
         if inputs:
             kw["input"] = inputs
-        ff = b.AddNamedSystem(f"{prefix}_outputs", SymbolicVectorSystem(**kw))
+        ff = b.AddNamedSystem(f"{prefix}_outputs{q}", SymbolicVectorSystem(**kw))
         if inputs:
-            if n and us:
-                cat = b.AddNamedSystem(f"{prefix}_state_and_inputs", Multiplexer([n, len(us)]))
+            sizes = ([n] if n else []) + [in_sizes[i] for i in ins]
+            cat = b.AddNamedSystem(f"{prefix}_outputs{q}_inputs", Multiplexer(sizes))
+            b.Connect(cat.get_output_port(0), ff.get_input_port(0))
+            if n:
                 b.Connect(x_port, cat.get_input_port(0))
-                b.Connect(mux.get_output_port(0), cat.get_input_port(1))
-                b.Connect(cat.get_output_port(0), ff.get_input_port(0))
-            elif n:
-                b.Connect(x_port, ff.get_input_port(0))
-            else:
-                b.Connect(mux.get_output_port(0), ff.get_input_port(0))
-        split(ff, rest, f"{prefix}_output_split")
+            for m, i in enumerate(ins):
+                ports_in[i].append(cat.get_input_port(m + (1 if n else 0)))
+        split(ff, js, f"{prefix}_outputs{q}_split")
     state = None
     if dyn is not None:        # the SVS's state z = x - x0
         state = dict(system=state_system, layout=gs["layout"],
                      offset=np.asarray(gs["x0"], float), discrete=period > 0)
     return ports_in, out_ports, state
+
+
+def _plan(g, groups):
+    """Each group's inputs (distinct sources outside it, each once) and outputs (read outside it
+    or exported); returns ``(group_of, ginfo)``."""
+    group_of = {id(leaf): key for key, mem in groups.items() for _, leaf in mem}
+    ext_in = {}
+    for name, locs in g.inputs:
+        for leaf, i in locs:
+            ext_in[(id(leaf), i)] = name
+
+    ginfo = {}
+    for key, mem in groups.items():
+        gin, in_key = [], {}
+        for path, leaf in mem:
+            for i in range(leaf.num_input_ports()):
+                src = g.edges.get((leaf, i))
+                if src is not None:
+                    if group_of.get(id(src[0])) == key:
+                        continue
+                    k = ("leaf", id(src[0]), src[1])
+                elif (id(leaf), i) in ext_in:
+                    k = ("export", ext_in[(id(leaf), i)])
+                else:
+                    continue        # unconnected: stays unconnected (an error if evaluated)
+                if k not in in_key:
+                    in_key[k] = len(gin)
+                    gin.append({"key": k, "locs": [], "size": leaf.get_input_port(i).size(),
+                                "src": src})
+                gin[in_key[k]]["locs"].append((leaf, i))
+        ginfo[key] = {"members": mem, "inputs": gin, "in_key": in_key, "outputs": [],
+                      "out_key": {}, "in_ports": [], "out_ports": []}
+
+    def need_out(src):
+        gi = ginfo[group_of[id(src[0])]]
+        k = (id(src[0]), src[1])
+        if k not in gi["out_key"]:
+            gi["out_key"][k] = len(gi["outputs"])
+            gi["outputs"].append(src)
+    for (dst, i), src in g.edges.items():
+        if id(src[0]) in group_of and group_of.get(id(dst)) != group_of[id(src[0])]:
+            need_out(src)
+    for name, src in g.outputs:
+        if id(src[0]) in group_of:
+            need_out(src)
+
+    return group_of, ginfo
 
 
 def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagram:
@@ -828,48 +939,27 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
             kept.append((path, leaf, why))
         else:
             groups.setdefault(key, []).append((path, leaf))
-    group_of = {id(leaf): key for key, mem in groups.items() for _, leaf in mem}
-    ext_in = {}
-    for name, locs in g.inputs:
-        for leaf, i in locs:
-            ext_in[(id(leaf), i)] = name
-
-    # each group's inputs: distinct sources outside it (a kept leaf's or another group's output,
-    # or an exported diagram input), each once; its outputs: those read outside it or exported
-    ginfo = {}
-    for key, mem in groups.items():
-        gin, in_key = [], {}
-        for path, leaf in mem:
-            for i in range(leaf.num_input_ports()):
-                src = g.edges.get((leaf, i))
-                if src is not None:
-                    if group_of.get(id(src[0])) == key:
-                        continue
-                    k = ("leaf", id(src[0]), src[1])
-                elif (id(leaf), i) in ext_in:
-                    k = ("export", ext_in[(id(leaf), i)])
-                else:
-                    continue        # unconnected: stays unconnected (an error if evaluated)
-                if k not in in_key:
-                    in_key[k] = len(gin)
-                    gin.append({"key": k, "locs": [], "size": leaf.get_input_port(i).size(),
-                                "src": src})
-                gin[in_key[k]]["locs"].append((leaf, i))
-        ginfo[key] = {"members": mem, "inputs": gin, "in_key": in_key, "outputs": [],
-                      "out_key": {}, "in_ports": [], "out_ports": []}
-
-    def need_out(src):
-        gi = ginfo[group_of[id(src[0])]]
-        k = (id(src[0]), src[1])
-        if k not in gi["out_key"]:
-            gi["out_key"][k] = len(gi["outputs"])
-            gi["outputs"].append(src)
-    for (dst, i), src in g.edges.items():
-        if id(src[0]) in group_of and group_of.get(id(dst)) != group_of[id(src[0])]:
-            need_out(src)
-    for name, src in g.outputs:
-        if id(src[0]) in group_of:
-            need_out(src)
+    while True:
+        group_of, ginfo = _plan(g, groups)
+        too_large = None
+        for key, gi in ginfo.items():
+            discrete = key != "continuous"
+            # drake 1.51: a discrete SymbolicVectorSystem asserts when the Simulator evaluates
+            # the diagram's time derivatives, so a discrete group runs as generated code
+            gi["backend"] = "python" if discrete and backend == "drake" else backend
+            gi["gs"] = _group_symbolic(gi["members"], g, [x["locs"] for x in gi["inputs"]],
+                                       gi["outputs"], shift=(gi["backend"] == "drake"),
+                                       discrete=discrete)
+            try:
+                _tree_size(list(gi["gs"]["xdot"]) + [e for o in gi["gs"]["outs"] for e in o])
+            except _TooLarge:
+                too_large = key
+                break
+        if too_large is None:
+            break
+        for path, leaf in groups.pop(too_large):      # keep that group's leaves as they are
+            kept.append((path, leaf, f"its fused group's expressions exceed {MAX_TREE_NODES} "
+                                     "tree nodes"))
 
     b = DiagramBuilder()
     info = {"members": [p for mem in groups.values() for p, _ in mem],
@@ -880,13 +970,7 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
     n_discrete = 0
     for key, gi in ginfo.items():
         discrete = key != "continuous"
-        group_backend = backend
-        if discrete and backend == "drake":
-            # drake 1.51: a discrete SymbolicVectorSystem asserts when the Simulator evaluates
-            # the diagram's time derivatives, so a discrete group runs as generated code
-            group_backend = "python"
-        gs = _group_symbolic(gi["members"], g, [x["locs"] for x in gi["inputs"]], gi["outputs"],
-                             shift=(group_backend == "drake"), discrete=discrete)
+        group_backend, gs = gi["backend"], gi["gs"]
         in_sizes = [x["size"] for x in gi["inputs"]]
         if group_backend == "drake":
             prefix = "compiled" if not discrete else f"compiled_discrete{n_discrete}"
@@ -917,7 +1001,7 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
             if gs["n"]:
                 info["states"].append(dict(system=name, layout=gs["layout"],
                                            offset=np.zeros(gs["n"]), discrete=discrete))
-            gi["in_ports"] = [comp.get_input_port(k) for k in range(len(in_sizes))]
+            gi["in_ports"] = [[comp.get_input_port(k)] for k in range(len(in_sizes))]
             gi["out_ports"] = [comp.get_output_port(j) for j in range(len(gi["outputs"]))]
     copies = {}
     for path, leaf, _ in kept:
@@ -938,18 +1022,20 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
     for gi in ginfo.values():                         # groups' inputs from outside them
         for k, x in enumerate(gi["inputs"]):
             if x["key"][0] == "leaf":
-                b.Connect(out_port(x["src"]), gi["in_ports"][k])
+                for port in gi["in_ports"][k]:
+                    b.Connect(out_port(x["src"]), port)
     from pydrake.systems.framework import InputPortIndex
     for name, locs in g.inputs:                       # exported inputs
         targets = []
         for leaf, i in locs:
             if id(leaf) in group_of:
                 gi = ginfo[group_of[id(leaf)]]
-                port = gi["in_ports"][gi["in_key"][("export", name)]]
+                ports = gi["in_ports"][gi["in_key"][("export", name)]]
             else:
-                port = copies[id(leaf)].get_input_port(i)
-            if all(p is not port for p in targets):
-                targets.append(port)
+                ports = [copies[id(leaf)].get_input_port(i)]
+            for port in ports:
+                if all(p is not port for p in targets):
+                    targets.append(port)
         idx = None
         for port in targets:
             if idx is None:
