@@ -30,7 +30,8 @@ from pydrake.systems.framework import (Diagram, DiagramBuilder, EventStatus, Lea
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource, VectorLogSink
 from pydrake.trajectories import Trajectory
 
-from drake_actuators.compiled import compile_diagram, transfer_state
+from drake_actuators.compiled import (compile_diagram, get_all_discrete_state,
+                                      set_all_discrete_state, transfer_state)
 from drake_actuators.simstats import StepStats, StepTracker
 
 __all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "StateOwner",
@@ -176,17 +177,9 @@ def state_owners(diagram, kind: str = "continuous") -> list[StateOwner]:
     return sorted(owners, key=lambda o: o.start)
 
 
-def _get_all_discrete(ctx) -> np.ndarray:
-    groups = [ctx.get_discrete_state(i).CopyToVector() for i in range(ctx.num_discrete_state_groups())]
-    return np.concatenate(groups) if groups else np.zeros(0)
-
-
-def _set_all_discrete(ctx, x):
-    k = 0
-    for i in range(ctx.num_discrete_state_groups()):
-        m = ctx.get_discrete_state(i).size()
-        ctx.SetDiscreteState(i, x[k:k + m])
-        k += m
+# every discrete group of a context as one vector, and back (one implementation, shared)
+_get_all_discrete = get_all_discrete_state
+_set_all_discrete = set_all_discrete_state
 
 
 def _owner_of(owners, index):

@@ -57,7 +57,7 @@ from pydrake.systems.framework import (BasicVector, Diagram, DiagramBuilder, Lea
                                        PortDataType)
 
 __all__ = ["compile_diagram", "CompiledSubsystem", "FloatOnlySystem", "codegen", "transfer_state",
-           "CompileError"]
+           "CompileError", "get_all_discrete_state", "set_all_discrete_state"]
 
 
 class CompileError(ValueError):
@@ -252,18 +252,24 @@ def _classify(leaf, exclude, operating_inputs):
     return key, ""
 
 
-def _get_discrete(ctx):
+def get_all_discrete_state(ctx) -> np.ndarray:
+    """Every discrete state group of ``ctx``, concatenated in group order."""
     n = ctx.num_discrete_state_groups()
     return np.concatenate([ctx.get_discrete_state(i).CopyToVector() for i in range(n)]) \
         if n else np.zeros(0)
 
 
-def _set_discrete(ctx, x):
+def set_all_discrete_state(ctx, x):
+    """Set every discrete state group of ``ctx`` from one vector (the inverse of
+    :func:`get_all_discrete_state`)."""
     k = 0
     for i in range(ctx.num_discrete_state_groups()):
         m = ctx.get_discrete_state(i).size()
         ctx.SetDiscreteState(i, x[k:k + m])
         k += m
+
+
+_get_discrete, _set_discrete = get_all_discrete_state, set_all_discrete_state
 
 
 def _discrete_update(system, ctx):
