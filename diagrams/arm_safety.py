@@ -532,8 +532,10 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     """Build and simulate the collision diagram; logs every integrator step.
 
     ``compiled=True`` (the default) runs the diagram's continuous leaves fused into C++
-    ``SymbolicVectorSystem``s (:func:`drake_actuators.compiled.compile_diagram`): the same
-    equations and the same integrator steps, without a Python call per derivative evaluation.
+    ``SymbolicVectorSystem``s and its 1 kHz controller and detector fused into one generated
+    update (:func:`drake_actuators.compiled.compile_diagram`): the same equations, without a
+    Python call per derivative evaluation. Results equal the Python leaves' up to round-off,
+    which the stick-slip friction can amplify (the SEA's MIF by ~1 %; docs/DESIGN_NOTES.md).
     ``compiled=False`` runs the Python leaves as built.
 
     The default error-controlled RK3 (``accuracy`` relative) is what

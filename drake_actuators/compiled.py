@@ -906,27 +906,36 @@ def _plan(g, groups):
 
 
 def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagram:
-    """A Diagram equal to ``diagram`` whose compilable leaves run as generated code.
+    """A Diagram equal to ``diagram`` whose compilable leaves run fused (see the module
+    docstring for what is compilable and how each kind of group runs).
 
     Parameters
     ----------
     diagram : pydrake Diagram (float)
     exclude : iterable of str
         Leaf names or type names to keep as they are.
-    backend : {None, 'numba', 'python'}
-        ``None``: numba if it is installed, else plain Python (correct but not faster).
+    backend : {None, 'drake', 'numba', 'python'}
+        Continuous groups: ``None``/``'drake'`` as C++ ``SymbolicVectorSystem``s (the fastest
+        measured here), ``'numba'`` or ``'python'`` as generated code behind one Python leaf.
+        Discrete groups always run as generated Python.
 
     Returns
     -------
     Diagram
-        Same exported ports (names, sizes, order). ``compiled.compile_info`` is a dict with the
-        fused members, the kept leaves with the reason, and the generated source.
+        Same exported ports (names, sizes, order). ``compiled.compile_info`` is a dict:
+        ``groups`` (group name -> fused leaf paths), ``kept`` (leaf path -> why it is not
+        fused), ``states`` (how each fused state maps to the original leaves, used by
+        :func:`transfer_state`), ``source`` (generated code, if any).
 
     Raises
     ------
+    TypeError
+        ``diagram`` is not a Diagram.
+    ValueError
+        An unknown ``backend``.
     CompileError
-        A kept leaf that can neither be cloned nor recreated, or an expression that cannot be
-        printed.
+        A kept leaf that can neither be copied nor recreated, a copy whose default state
+        differs, or an expression that cannot be printed.
     """
     if not isinstance(diagram, Diagram):
         raise TypeError(f"compile_diagram() needs a pydrake Diagram, got {type(diagram).__name__}")
