@@ -55,9 +55,11 @@ def numpy_verlet(dt=1e-5, t_final=3.0, p=ARM_SAFETY):
         return h if h * v >= 0 else 0.0
 
     def acc(th, w, tau_m):
-        tau = R * (tau_m - fric(R * w, tau_m, tc, tc, cv, vs))
         F = kh * (xh - L * cos(th))
         F = F if F > 0 else 0.0
+        # eq. (5): the stuck case holds the motor against its driving torque, the motor
+        # torque plus the reflected contact torque -L F / R (CEADrive's load_torque)
+        tau = R * (tau_m - fric(R * w, tau_m - L * F / R, tc, tc, cv, vs))
         return (tau - L * F) / I, F
 
     th, w = p.initial_angle, 0.0

@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Gain, VectorLogSink
+from pydrake.systems.primitives import Gain, Multiplexer, VectorLogSink
 
 from diagrams.arm_actuator import REACTIONS, ArmActuatorPorts, ArmContext
 from drake_actuators.compiled import compile_diagram
@@ -190,7 +190,7 @@ class CEAActuator:
             angular_velocity=drive.GetInputPort("angular_velocity"),
             measured_angle=ctrl.GetInputPort("measured_angle"),
             desired=ctrl.GetInputPort("desired"), reaction=ctrl.GetInputPort("reaction"),
-            inertia=m.reflected_inertia,
+            inertia=m.reflected_inertia, load_torque=drive.GetInputPort("load_torque"),
             outputs={"motor_torque": ctrl.GetOutputPort("motor_torque"),
                      "friction_torque": drive.GetOutputPort("friction_torque"),
                      "friction_estimate": ctrl.GetOutputPort("friction_estimate"),
@@ -447,13 +447,22 @@ def _build(actuator, head, covering, reaction, drd, params, seed, log, arm="leaf
         b.Connect(contact_torque, ports.load_torque)
     for k, port in ports.outputs.items():
         outs.setdefault(k, port)
-    loggers = {}
+    # one sink for every logged signal (a Multiplexer in front): one publish per step instead
+    # of one per signal; ``loggers`` maps each signal to its rows of that sink's log
+    loggers, logged = {}, []
     for k, port in outs.items():
         b.ExportOutput(port, k)
         if log is not None and k in log:
-            sink = b.AddNamedSystem(f"log_{k}", VectorLogSink(port.size()))
-            b.Connect(port, sink.get_input_port())
-            loggers[k] = sink
+            logged.append((k, port))
+    if logged:
+        mux = b.AddNamedSystem("log_mux", Multiplexer([p.size() for _, p in logged]))
+        sink = b.AddNamedSystem("log", VectorLogSink(mux.get_output_port().size()))
+        b.Connect(mux.get_output_port(), sink.get_input_port())
+        row = 0
+        for i, (k, port) in enumerate(logged):
+            b.Connect(port, mux.get_input_port(i))
+            loggers[k] = (sink, row, port.size())
+            row += port.size()
     d = b.Build()
     d.set_name(f"arm_collision_{getattr(act, 'name', 'actuator')}_{head}")
     return d, loggers
@@ -553,7 +562,8 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
         raise TypeError(f"compiled must be True or False, got {compiled!r}")
     if compiled:
         d = compile_diagram(d)
-        loggers = {k: d.GetSubsystemByName(s.get_name()) for k, s in loggers.items()}
+        loggers = {k: (d.GetSubsystemByName(s.get_name()), r, n)
+                   for k, (s, r, n) in loggers.items()}
     sim = Simulator(d)
     ResetIntegratorFromFlags(sim, {"rk3": "runge_kutta3", "rk2": "runge_kutta2",
                                    "rk45": "runge_kutta5", "radau": "radau3",
@@ -575,16 +585,13 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     wall, cpu = _time.perf_counter() - t0, _time.process_time() - c0
     ctx = sim.get_context()
     sig, tt = {}, None
-    for k, sink in loggers.items():
+    for k, (sink, row, n) in loggers.items():
         lg = sink.FindLog(ctx)
-        t, data = lg.sample_times(), lg.data()
+        t, data = lg.sample_times(), lg.data()[row:row + n]
         # drop repeated time stamps (publish at the initialization and at events)
         keep = np.concatenate([np.diff(t) > 0, [True]])
-        t, data = t[keep], data[:, keep]
-        tt = t if tt is None else tt
-        if len(t) != len(tt):
-            data = np.vstack([np.interp(tt, t, row) for row in data])
-        sig[k] = data[0] if data.shape[0] == 1 else data
+        tt, data = t[keep], data[:, keep]
+        sig[k] = data[0] if n == 1 else data
     return ArmRun(time=tt, signals=sig, wall_time=wall, params=params,
                   info=tracker.stats(sim, wall, cpu).to_dict())
 

@@ -243,13 +243,22 @@ def _classify(leaf, exclude, operating_inputs):
             return None, f"periodic update with offset {attr.offset_sec():g} s (only 0 fuses)"
         key = ("discrete", attr.period_sec())
     try:
-        sym = leaf.ToSymbolic()
+        sym = _law_leaf(leaf).ToSymbolic()
     except Exception:
         return None, "no symbolic scalar conversion"
     why = _symbolic_differs(leaf, sym, operating_inputs)
     if why:
         return None, why
     return key, ""
+
+
+def _law_leaf(leaf):
+    """The leaf whose ``Expression`` form is fused: ``leaf.compiled_form()`` where the leaf has
+    one (a float copy whose symbolic form keeps what the leaf's own leaves out so that it
+    linearizes, e.g. an encoder's quantization), else the leaf. The per-leaf check still
+    compares that form with the leaf's own float law."""
+    form = getattr(leaf, "compiled_form", None)
+    return form() if callable(form) else leaf
 
 
 def get_all_discrete_state(ctx) -> np.ndarray:
@@ -693,7 +702,7 @@ def _group_symbolic(members, g, group_inputs, group_outputs, shift=False, discre
     b = DiagramBuilder()
     clones = {}
     for path, leaf in members:
-        c = b.AddSystem(leaf.Clone())
+        c = b.AddSystem(_law_leaf(leaf).Clone())
         c.set_name(path.replace("/", "__"))
         clones[id(leaf)] = c
     member_ids = set(clones)
@@ -705,12 +714,10 @@ def _group_symbolic(members, g, group_inputs, group_outputs, shift=False, discre
         for leaf, i in locs:
             port = clones[id(leaf)].get_input_port(i)
             if first:
-                b.ExportInput(port, f"u{k}")
+                idx = b.ExportInput(port, f"u{k}")
                 first = False
-                idx = b.num_input_ports() - 1
             else:
-                from pydrake.systems.framework import InputPortIndex
-                b.ConnectInput(InputPortIndex(idx), port)
+                b.ConnectInput(idx, port)
     for k, (leaf, j) in enumerate(group_outputs):
         b.ExportOutput(clones[id(leaf)].get_output_port(j), f"y{k}")
     sub = b.Build()
@@ -809,7 +816,11 @@ def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0):
         y1 = [e for j in free for e in outs[j]]
         x_of_z = [Expression(z) + float(a) if a != 0 else Expression(z)
                   for z, a in zip(xs, gs["x0"])]
-        kw = dict(time=t, state=xs, dynamics=gs["xdot"], output=x_of_z + y1,
+        rest = [j for j in range(len(outs)) if j not in free]
+        # the stateless output systems below are written in the SVS's own state z = x - x0
+        # (the variables xs), so they are fed z, not x
+        z_out = [Expression(z) for z in xs] if rest else []
+        kw = dict(time=t, state=xs, dynamics=gs["xdot"], output=x_of_z + y1 + z_out,
                   time_period=period)
         if us:
             kw["input"] = us
@@ -820,13 +831,13 @@ def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0):
             for k in range(len(in_sizes)):
                 ports_in[k].append(mux.get_input_port(k))
         state_system = f"{prefix}_dynamics"
-        sizes = [n] + [len(outs[j]) for j in free]
+        sizes = [n] + [len(outs[j]) for j in free] + ([n] if rest else [])
         dm = b.AddNamedSystem(f"{prefix}_state_outputs", Demultiplexer(sizes))
         b.Connect(dyn.get_output_port(0), dm.get_input_port(0))
-        x_port = dm.get_output_port(0)
+        if rest:
+            x_port = dm.get_output_port(len(sizes) - 1)      # z
         for k, j in enumerate(free):
             out_ports[j] = dm.get_output_port(k + 1)
-        rest = [j for j in range(len(outs)) if j not in free]
     else:
         rest = list(range(len(outs)))
     by_inputs = {}
@@ -1039,7 +1050,6 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
             if x["key"][0] == "leaf":
                 for port in gi["in_ports"][k]:
                     b.Connect(out_port(x["src"]), port)
-    from pydrake.systems.framework import InputPortIndex
     for name, locs in g.inputs:                       # exported inputs
         targets = []
         for leaf, i in locs:
@@ -1054,8 +1064,7 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
         idx = None
         for port in targets:
             if idx is None:
-                b.ExportInput(port, name)
-                idx = InputPortIndex(b.num_input_ports() - 1)
+                idx = b.ExportInput(port, name)
             else:
                 b.ConnectInput(idx, port)
         if idx is None:

@@ -253,14 +253,24 @@ def CEADrive_(T):
         """Rigid motor + harmonic drive of the CEA (eqs. 2, 3, 5); its inertia J_1 R^2 is lumped
         into the joint (eq. 4, :class:`ArmJoint` ``actuator_inertia``).
 
-        ``torque = R (tau_M1 - tau_MF1)``, ``tau_MF1 = stick_slip_friction(R w, tau_M1, tau_C1,
-        tau_C1, C_v1, band)`` (eq. 5 with the motor torque as the driving torque, as printed).
+        ``torque = R (tau_M1 - tau_MF1)``, ``tau_MF1 = stick_slip_friction(R w, tau_M1 +
+        tau_L/R, tau_C1, tau_C1, C_v1, band)``: eq. (5) with the driving torque on the motor
+        shaft. As printed, eq. (5) names ``tau_M1``, which is the whole driving torque in free
+        motion; a joint pressed against a head also carries the contact torque ``tau_L``
+        (reflected ``tau_L/R``). The optional ``load_torque`` input (the other torques on joint
+        1 in its positive direction; unconnected 0, the literal eq. 5) lets the stuck case hold
+        the joint against them, as :class:`SEADrive` (spring torque) and the pneumatic
+        actuator's seal friction (eq. 21) do. Without it a motor pressed against a head with
+        ``|tau_M1| > tau_C1`` can never stick (the held torque is clamped at ``tau_C1`` against
+        the motor alone): the joint chatters through the stick band with the friction flipping
+        sign, the sliding mode of the Filippov solution done by many short integrator steps.
 
         Ports::
 
             motor_torque     ->|          |-> torque           [N m]  on joint 1
             angular_velocity ->| CEADrive |-> friction_torque  [N m]  tau_MF1 (motor side)
-                                           |-> loss_power       [W]    tau_MF1 R w (>= 0)
+            load_torque      ->|          |-> loss_power       [W]    tau_MF1 R w (>= 0)
+             (optional, 0)
 
         No state; all outputs have direct feedthrough.
         """
@@ -272,6 +282,7 @@ def CEADrive_(T):
             self.params = params
             self._tm = self.DeclareVectorInputPort("motor_torque", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
+            self._tl = self.DeclareVectorInputPort("load_torque", 1)
             self.DeclareVectorOutputPort("torque", 1, self._calc_tau)
             self.DeclareVectorOutputPort("friction_torque", 1, self._calc_f)
             self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss)
@@ -279,18 +290,21 @@ def CEADrive_(T):
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, converter=converter)
 
-        def friction(self, context):
+        def _friction(self, context, tm):
             p = self.params
-            return stick_slip_friction(p.gear_ratio * self._w.Eval(context)[0],
-                                       self._tm.Eval(context)[0], p.coulomb, p.coulomb,
-                                       p.viscous, p.stick_velocity)
+            drive = tm
+            if self._tl.HasValue(context):
+                drive = tm + self._tl.Eval(context)[0] / p.gear_ratio
+            return stick_slip_friction(p.gear_ratio * self._w.Eval(context)[0], drive,
+                                       p.coulomb, p.coulomb, p.viscous, p.stick_velocity)
+
+        def friction(self, context):
+            return self._friction(context, self._tm.Eval(context)[0])
 
         def _calc_tau(self, context, out):
             p = self.params
             tm = self._tm.Eval(context)[0]
-            f = stick_slip_friction(p.gear_ratio * self._w.Eval(context)[0], tm, p.coulomb,
-                                    p.coulomb, p.viscous, p.stick_velocity)
-            out.SetAtIndex(0, p.gear_ratio * (tm - f))
+            out.SetAtIndex(0, p.gear_ratio * (tm - self._friction(context, tm)))
 
         def _calc_f(self, context, out):
             out.SetAtIndex(0, self.friction(context))

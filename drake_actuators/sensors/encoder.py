@@ -21,7 +21,10 @@ Two forms:
 
 Scalar types: quantization is evaluated for ``float``; for ``AutoDiffXd``/``Expression`` the
 output is the unquantized angle (the linearization of the quantizer as a unit gain, the usual
-"quantization as additive noise" model).
+"quantization as additive noise" model). ``exact_symbolic=True`` gives the ``Expression`` form the
+quantization too (``floor`` in an if-then-else); :meth:`compiled_form` returns that copy, which
+is what :func:`drake_actuators.compiled.compile_diagram` fuses, so a compiled diagram quantizes
+in C++ while the original still linearizes.
 
 Ports::
 
@@ -35,6 +38,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.symbolic import Expression, floor, if_then_else
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
@@ -82,7 +86,8 @@ def quantize_angle(theta, counts_per_revolution=80_000):
 def QuantizingEncoder_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: EncoderParams = QR12_ENCODER, sample_period=None,
-                       initial_angle: float = 0.0, converter=None):
+                       initial_angle: float = 0.0, exact_symbolic: bool = False,
+                       converter=None):
             LeafSystem_[T].__init__(self, converter)
             if not isinstance(params, EncoderParams):
                 raise TypeError(f"QuantizingEncoder: params must be EncoderParams, "
@@ -90,8 +95,13 @@ def QuantizingEncoder_(T):
             if sample_period is not None and not sample_period > 0:
                 raise ValueError(f"QuantizingEncoder: sample_period = {sample_period!r} [s] is "
                                  "not allowed: must be > 0 or None")
+            if not isinstance(exact_symbolic, bool):
+                raise TypeError(f"QuantizingEncoder: exact_symbolic must be True or False, got "
+                                f"{exact_symbolic!r}")
             self.params, self.sample_period, self.initial_angle = params, sample_period, initial_angle
+            self.exact_symbolic = exact_symbolic
             self._float = T is float
+            self._exact_expr = exact_symbolic and T is Expression
             self._u = self.DeclareVectorInputPort("angle", 1)
             if sample_period is None:
                 self.DeclareVectorOutputPort("measured_angle", 1, self._calc_direct)
@@ -103,11 +113,20 @@ def QuantizingEncoder_(T):
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.sample_period, other.initial_angle,
-                            converter=converter)
+                            other.exact_symbolic, converter=converter)
+
+        def compiled_form(self):
+            """A float copy whose ``Expression`` form quantizes too (for compile_diagram)."""
+            return QuantizingEncoder_[float](self.params, self.sample_period, self.initial_angle,
+                                             exact_symbolic=True)
 
         def _quantize(self, theta):
             if self._float:
                 return quantize_angle(theta, self.params.counts_per_revolution)
+            if self._exact_expr:         # the same operations as quantize_angle, as Expression
+                q = 2 * np.pi / self.params.counts_per_revolution
+                x = theta / q
+                return if_then_else(x >= 0, floor(x + 0.5), -floor(-x + 0.5)) * q
             return theta
 
         def _calc_direct(self, context, out):

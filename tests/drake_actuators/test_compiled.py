@@ -81,12 +81,12 @@ def test_arm_collision_compiled_groups_and_kept_leaves():
     d = build_arm_collision("cea")
     c = compile_diagram(d)
     info = c.compile_info
-    # the encoder's symbolic form leaves out the quantization (so that it linearizes): it
-    # stays as it is; the sampled controller and detector fuse into one 1 kHz discrete group
-    assert set(info["kept"]) == {"encoder"}
-    assert info["kept"]["encoder"].startswith("symbolic form differs from the float law")
+    # the encoder's own symbolic form leaves out the quantization (so that it linearizes);
+    # its compiled_form() keeps it, so it fuses; the sampled controller and detector fuse into
+    # one 1 kHz discrete group
+    assert info["kept"] == {}
     assert set(info["groups"]["discrete 0.001 s"]) == {"cea_controller", "detector"}
-    assert {"joint", "head", "cea_drive", "contact_lever", "reference"} <= \
+    assert {"joint", "head", "cea_drive", "contact_lever", "reference", "encoder"} <= \
         set(info["groups"]["continuous"])
     outs = ["angle", "contact_force", "motor_torque", "measured_angle"]
     a, _ = _run(d, 0.3, outs, step=1e-4)
@@ -203,3 +203,32 @@ def test_simulate_compiled_switch_and_initial_state_by_subsystem_name():
         np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-9 * np.max(np.abs(a[k])))
     with pytest.raises(TypeError, match="compiled must be True or False"):
         simulate(d, 0.01, compiled="yes", **kw)
+
+
+def test_output_of_state_and_input_with_nonzero_default_state():
+    """A fused output that depends on an input *and* on a state whose default is not zero runs
+    in a stateless SymbolicVectorSystem fed the dynamics system's state; that state is the
+    deviation z = x - x0, and the output must see x (regression: it once saw x0 twice)."""
+    from drake_actuators.mechanical.arm_joint import GearedMotorParams, SEADrive
+    b = DiagramBuilder()
+    s = b.AddNamedSystem("sea_drive", SEADrive(GearedMotorParams(), initial_angle=0.5))
+    b.ExportInput(s.GetInputPort("motor_torque"), "motor_torque")
+    b.ExportInput(s.GetInputPort("angle"), "angle")
+    for name in ("torque", "friction_torque", "stored_energy", "motor_angle"):
+        b.ExportOutput(s.GetOutputPort(name), name)
+    d = b.Build()
+    c = compile_diagram(d)
+    assert c.compile_info["groups"]["continuous"] == ["sea_drive"]
+    def outputs(system):
+        ctx = system.CreateDefaultContext()
+        system.GetInputPort("motor_torque").FixValue(ctx, [0.1])
+        system.GetInputPort("angle").FixValue(ctx, [0.5001])
+        return {k: system.GetOutputPort(k).Eval(ctx)[0]
+                for k in ("torque", "friction_torque", "stored_energy", "motor_angle")}
+
+    want, got = outputs(d), outputs(c)
+    for k, v in want.items():
+        assert got[k] == pytest.approx(v, rel=1e-12, abs=1e-12), k
+    assert want["motor_angle"] == pytest.approx(50.0)
+    # stuck: the friction holds the motor against tau_M - tau_A/R (both nonzero here)
+    assert want["friction_torque"] == pytest.approx(0.1 - 20e3 * (0.5 - 0.5001) / 100)

@@ -40,6 +40,27 @@ def test_cea_drive_eq3_eq5():
     check_scalar_conversion(d, {"motor_torque": 1.0, "angular_velocity": 2.0})
 
 
+def test_cea_drive_holds_against_the_load_torque():
+    """With ``load_torque`` connected the stuck case of eq. (5) balances the motor torque plus
+    the reflected load: a joint pressed against a head with 1.5 N m on the motor stays held
+    (joint torque = -load) when the net driving torque is below tau_C1, and slips with the
+    Coulomb torque against the net torque's direction otherwise."""
+    m = GearedMotorParams()
+    d = CEADrive(m)
+    c = d.CreateDefaultContext()
+    fix_inputs(d, c, {"motor_torque": 1.5, "angular_velocity": 0.0, "load_torque": -140.0})
+    assert d.GetOutputPort("friction_torque").Eval(c)[0] == pytest.approx(1.5 - 1.4)
+    assert d.GetOutputPort("torque").Eval(c)[0] == pytest.approx(140.0)     # = -load: held
+    fix_inputs(d, c, {"motor_torque": 1.5, "angular_velocity": 0.0, "load_torque": -100.0})
+    assert d.GetOutputPort("friction_torque").Eval(c)[0] == pytest.approx(0.165)
+    # unconnected: the literal eq. (5), the motor torque alone is the driving torque
+    c2 = d.CreateDefaultContext()
+    fix_inputs(d, c2, {"motor_torque": 1.5, "angular_velocity": 0.0})
+    assert d.GetOutputPort("friction_torque").Eval(c2)[0] == pytest.approx(0.165)
+    check_scalar_conversion(d, {"motor_torque": 1.5, "angular_velocity": 0.0,
+                                "load_torque": -140.0})
+
+
 def test_sea_drive_eq8_eq9_and_linearization():
     m = GearedMotorParams()
     s = SEADrive(m, initial_angle=0.5)

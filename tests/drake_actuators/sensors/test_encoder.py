@@ -58,3 +58,18 @@ def test_scalar_conversion_passes_the_angle_through():
     x = Variable("x")
     sym.get_input_port(0).FixValue(cs, [Expression(x)])
     assert sym.get_output_port(0).Eval(cs)[0].EqualTo(Expression(x))
+
+
+def test_compiled_form_quantizes_in_its_symbolic_form():
+    """compiled_form() (what compile_diagram fuses) gives the float law in Expression form."""
+    from pydrake.symbolic import Expression
+    s = QuantizingEncoder()
+    sym = s.compiled_form().ToSymbolic()
+    cs = sym.CreateDefaultContext()
+    for theta in (0.3 + 0.4 * Q, 0.3 + 0.6 * Q, -0.3 - 0.4 * Q, -0.3 - 0.6 * Q, 2.5 * Q, -2.5 * Q,
+                  0.0, 1.257):
+        sym.get_input_port(0).FixValue(cs, [Expression(theta)])
+        got = sym.get_output_port(0).Eval(cs)[0].Evaluate()
+        assert got == quantize_angle(theta), theta
+    with pytest.raises(TypeError, match="exact_symbolic"):
+        QuantizingEncoder(exact_symbolic="yes")
