@@ -551,6 +551,12 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     ``benchmarks/arm_collision.py`` compares with the paper's fixed-step velocity Verlet.
     The run's step statistics are in ``ArmRun.info`` (a Simulator monitor records the step
     sizes; it does not change the integration).
+
+    ``max_step`` defaults to twice the controllers' sample period: the periodic updates
+    already end every step at the next sample instant ``k T``. A maximum step of exactly
+    ``T`` made a full-period step end at ``t_k + T``, one ulp short of ``(k+1) T`` half the
+    time, and the Simulator then took a 2.2e-16 s step to the update (731 of the CEA run's
+    4,032 steps).
     """
     from pydrake.systems.analysis import ResetIntegratorFromFlags
     from pydrake.systems.framework import EventStatus
@@ -568,7 +574,7 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     ResetIntegratorFromFlags(sim, {"rk3": "runge_kutta3", "rk2": "runge_kutta2",
                                    "rk45": "runge_kutta5", "radau": "radau3",
                                    "implicit_euler": "implicit_euler"}.get(integrator, integrator),
-                             max_step if max_step else 1e-3)
+                             max_step if max_step else 2 * params.sample_period)
     integ = sim.get_mutable_integrator()
     if integrator not in ("rk2",):
         integ.set_target_accuracy(accuracy)

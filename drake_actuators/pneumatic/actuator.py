@@ -56,7 +56,8 @@ and ``friction_loss_power`` from ``angular_velocity``, ``motor_torque`` and ``lo
 depend on the state only. The derivatives depend on ``voltage``, ``angle`` and
 ``angular_velocity``, not on ``motor_torque`` or ``load_torque``.
 
-State: ``[P_1, P_2]`` [Pa] (continuous), default ``initial_pressures`` (both
+State: ``[P_1, P_2] / PRESSURE_STATE_UNIT`` [bar] (continuous; the ports are in Pa), default
+``initial_pressures`` (both
 ``(P_atm + P_s)/2`` unless given: the equilibrium of eqs. (67)-(68) at rest with no load).
 
 Energy: ``pneumatic_power`` is the mechanical power the gas delivers to the shaft,
@@ -96,7 +97,8 @@ from drake_actuators.pneumatic.valve import (AIR_GAS_CONSTANT, ProportionalValve
                                              critical_pressure_ratio, valve_mass_flow)
 from drake_actuators.scalar import clamp, where
 
-__all__ = ["PneumaticActuatorParams", "PneumaticRotaryActuator", "PneumaticRotaryActuator_"]
+__all__ = ["PneumaticActuatorParams", "PneumaticRotaryActuator", "PneumaticRotaryActuator_",
+           "PRESSURE_STATE_UNIT"]
 
 
 @dataclass(frozen=True)
@@ -288,6 +290,16 @@ def _float_pressure_rates(p: PneumaticActuatorParams):
     return rates
 
 
+#: [Pa] The chamber pressures are held in the state as ``P / PRESSURE_STATE_UNIT`` (bar).
+#: Drake's error control is absolute in each state's own unit (docs/DESIGN_NOTES.md, "Where
+#: the integrator's steps go"): held in Pa, accuracy 1e-4 asked for 1e-4 Pa on 1e5-6e5 Pa
+#: and the arm runs took 10,500 steps in 3 s; held in bar they take 2,000-3,000 (the 1 kHz
+#: sample instants) with MIF and RMSE within 0.11 % of a converged run (accuracy 1e-7).
+#: (The hydraulic models hold MPa, :data:`drake_actuators.hydraulic.hydrostatic.PRESSURE_STATE_UNIT`:
+#: their pressures are ten to a hundred times higher.)
+PRESSURE_STATE_UNIT = 1.0e5
+
+
 @TemplateSystem.define("PneumaticRotaryActuator_")
 def PneumaticRotaryActuator_(T):
     class Impl(LeafSystem_[T]):
@@ -299,7 +311,8 @@ def PneumaticRotaryActuator_(T):
                 raise TypeError(f"PneumaticRotaryActuator: params must be "
                                 f"PneumaticActuatorParams, got {type(params).__name__}")
             self.params = params
-            self.DeclareContinuousState(BasicVector_[T](list(params.default_pressures)))
+            u = PRESSURE_STATE_UNIT
+            self.DeclareContinuousState(BasicVector_[T]([v / u for v in params.default_pressures]))
             self._u = self.DeclareVectorInputPort("voltage", 2)
             self._th = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
@@ -333,7 +346,7 @@ def PneumaticRotaryActuator_(T):
         # ------------------------------------------------------------------ helpers
         def _pressures(self, context):
             x = context.get_continuous_state_vector()
-            return x.GetAtIndex(0), x.GetAtIndex(1)
+            return x.GetAtIndex(0) * PRESSURE_STATE_UNIT, x.GetAtIndex(1) * PRESSURE_STATE_UNIT
 
         def pneumatic_torque(self, context):
             """tau_P1 = r_p A_g (P_1 - P_2) [N m] (eqs. 11-12)."""
@@ -353,7 +366,8 @@ def PneumaticRotaryActuator_(T):
             if self._fast is not None:          # float: the same equations without dispatch
                 p = self.params
                 x = context.get_continuous_state_vector()
-                tp = p.pinion_radius * p.piston_area * (x.GetAtIndex(0) - x.GetAtIndex(1))
+                tp = p.pinion_radius * p.piston_area * PRESSURE_STATE_UNIT * (
+                    x.GetAtIndex(0) - x.GetAtIndex(1))
                 tm = 0.0
                 if self._tm.HasValue(context):
                     lim = p.motor_torque_limit
@@ -374,18 +388,19 @@ def PneumaticRotaryActuator_(T):
             if self._fast is not None:
                 x = context.get_continuous_state_vector()
                 u = self._u.Eval(context)
-                r1, r2 = self._fast(x.GetAtIndex(0), x.GetAtIndex(1), u[0], u[1],
+                r1, r2 = self._fast(x.GetAtIndex(0) * PRESSURE_STATE_UNIT,
+                                    x.GetAtIndex(1) * PRESSURE_STATE_UNIT, u[0], u[1],
                                     self._th.Eval(context)[0], self._w.Eval(context)[0])
                 d = derivatives.get_mutable_vector()
-                d.SetAtIndex(0, r1)
-                d.SetAtIndex(1, r2)
+                d.SetAtIndex(0, r1 / PRESSURE_STATE_UNIT)
+                d.SetAtIndex(1, r2 / PRESSURE_STATE_UNIT)
                 return
             rates, _ = self.params.pressure_rates(self._pressures(context), self._u.Eval(context),
                                                   self._th.Eval(context)[0],
                                                   self._w.Eval(context)[0])
             d = derivatives.get_mutable_vector()
-            d.SetAtIndex(0, rates[0])
-            d.SetAtIndex(1, rates[1])
+            d.SetAtIndex(0, rates[0] / PRESSURE_STATE_UNIT)
+            d.SetAtIndex(1, rates[1] / PRESSURE_STATE_UNIT)
 
         # ------------------------------------------------------------------ outputs
         def _calc_torque(self, context, out):

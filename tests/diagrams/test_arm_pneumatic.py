@@ -8,6 +8,7 @@ from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from diagrams.arm_actuator import ArmContext
 from diagrams.arm_pneumatic import (ASSUMPTIONS, HPEA_PARAMS, PA_PARAMS, PneumaticArmActuator)
+from drake_actuators.pneumatic.actuator import PRESSURE_STATE_UNIT
 
 L1 = 0.85
 I_R = 4.75 + 3.0 * L1 ** 2          # eq. 7
@@ -211,8 +212,9 @@ def test_plug_in_converts_and_differentiates():
 def test_withdraw_past_the_end_of_the_stroke_keeps_the_dead_volume():
     """WTA from the start drives the PA past theta = 0 (the CG-1 end of the stroke) at ~0.53 s.
     There the pistons rest on their end caps: CG 1 keeps its dead volume, vented to exactly P_atm,
-    CG 2 fills to P_s, and RK3 keeps normal steps (5,258 to 0.7 s; 173,898 when CG 1 fell to the
-    1e-7 m^3 floor, its pressure eigenvalue -3.3e6 1/s)."""
+    CG 2 fills to P_s, and RK3 keeps normal steps (1,651 to 0.7 s with the pressures held in bar,
+    5,258 in Pa; 173,898 when CG 1 fell to the 1e-7 m^3 floor, its pressure eigenvalue
+    -3.3e6 1/s)."""
     assert PA_PARAMS.actuator.stroke == HPEA_PARAMS.actuator.stroke == 0.075
     d, ports, logs = _harness(False, reaction=2)
     sim = Simulator(d)
@@ -224,6 +226,8 @@ def test_withdraw_past_the_end_of_the_stroke_keeps_the_dead_volume():
     assert th[-1] < -0.8                                   # well past the end of the stroke
     past = (th < -0.2)
     assert past.sum() > 50
-    np.testing.assert_allclose(P[0, past], 1.01325e5, rtol=1e-9)  # vented, V_1 = V_01
+    # vented, V_1 = V_01: at P_atm to the integrator's accuracy, 1e-4 in the state's unit
+    # (the pressures are held in bar: 10 Pa)
+    np.testing.assert_allclose(P[0, past], 1.01325e5, rtol=0, atol=1e-4 * PRESSURE_STATE_UNIT)
     assert P[1, -1] == pytest.approx(6e5, rel=1e-6)       # filled to the supply
     assert sim.get_integrator().get_num_steps_taken() < 10_000

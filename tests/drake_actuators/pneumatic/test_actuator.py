@@ -3,7 +3,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from drake_actuators.pneumatic.actuator import PneumaticActuatorParams, PneumaticRotaryActuator
+from drake_actuators.pneumatic.actuator import (PRESSURE_STATE_UNIT, PneumaticActuatorParams,
+                                                PneumaticRotaryActuator)
 from drake_actuators.pneumatic.valve import ARM_SAFETY_VALVE, valve_mass_flow
 from tests.conformity import (check_feedthrough, check_linearization_fd,
                               check_scalar_conversion, fix_inputs)
@@ -14,15 +15,18 @@ P = PneumaticActuatorParams(valve=ARM_SAFETY_VALVE, piston_area=AG, pinion_radiu
                             volume_1_at_zero=V01, volume_2_at_zero=V02, coulomb_friction=104.0,
                             static_friction=144.0, viscous_friction=355.0, stick_velocity=1e-4,
                             motor_torque_limit=11.6)
-X = [4.1e5, 2.6e5]
+X = [4.1e5, 2.6e5]                 # [Pa]
+U = PRESSURE_STATE_UNIT             # the state is the pressures in this unit (bar)
+XS = [v / U for v in X]
 INPUTS = {"voltage": [3.0, -2.0], "angle": 1.0, "angular_velocity": 0.8, "motor_torque": 5.0,
           "load_torque": 0.0}
 RT = 287.0 * 293.15
 
 
 def _ctx(s, inputs=INPUTS, x=X):
+    """A context at pressures ``x`` [Pa]."""
     ctx = s.CreateDefaultContext()
-    ctx.SetContinuousState(x)
+    ctx.SetContinuousState(np.asarray(x, float) / U)
     return fix_inputs(s, ctx, inputs)
 
 
@@ -38,7 +42,8 @@ def test_ports():
 def test_default_state_is_the_rest_equilibrium_of_eqs_67_68():
     s = PneumaticRotaryActuator(P)
     x0 = s.CreateDefaultContext().get_continuous_state_vector().CopyToVector()
-    np.testing.assert_allclose(x0, [0.5 * (1.01325e5 + 6e5)] * 2, rtol=1e-15)
+    np.testing.assert_allclose(x0 * U, [0.5 * (1.01325e5 + 6e5)] * 2, rtol=1e-15)
+    assert U == 1e5
     assert P.max_pneumatic_torque == pytest.approx(RP * AG * (6e5 - 1.01325e5))
 
 
@@ -90,18 +95,18 @@ def test_motor_torque_clamped_and_zero_when_unconnected():
     tp = RP * AG * (X[0] - X[1])
     assert s.GetOutputPort("actuator_torque").Eval(ctx)[0] == pytest.approx(tp + 11.6)
     ctx = s.CreateDefaultContext()
-    ctx.SetContinuousState(X)
+    ctx.SetContinuousState(XS)
     fix_inputs(s, ctx, {k: v for k, v in INPUTS.items()
                         if k not in ("motor_torque", "load_torque")})
     assert s.GetOutputPort("actuator_torque").Eval(ctx)[0] == pytest.approx(tp, rel=1e-14)
     check_scalar_conversion(s, {k: v for k, v in INPUTS.items()
-                                if k not in ("motor_torque", "load_torque")}, x=X)
+                                if k not in ("motor_torque", "load_torque")}, x=XS)
 
 
 def test_pressure_derivatives_eqs_14_to_20():
     s = PneumaticRotaryActuator(P)
     ctx = _ctx(s)
-    xd = s.EvalTimeDerivatives(ctx).CopyToVector()
+    xd = s.EvalTimeDerivatives(ctx).CopyToVector() * U
     m1 = valve_mass_flow(3.0, X[0], ARM_SAFETY_VALVE)
     m2 = valve_mass_flow(-2.0, X[1], ARM_SAFETY_VALVE)
     V1, V2 = V01 + AG * RP * 1.0, V02 - AG * RP * 1.0
@@ -122,18 +127,18 @@ def test_closed_valves_at_rest_are_an_equilibrium():
 
 def test_conversion_feedthrough_linearization():
     s = PneumaticRotaryActuator(P)
-    check_scalar_conversion(s, INPUTS, x=X)
-    check_scalar_conversion(s, {**INPUTS, "angular_velocity": 0.0}, x=X)
+    check_scalar_conversion(s, INPUTS, x=XS)
+    check_scalar_conversion(s, {**INPUTS, "angular_velocity": 0.0}, x=XS)
     check_feedthrough(s, {("voltage", "torque"): False, ("angle", "torque"): False,
                           ("angular_velocity", "torque"): True, ("motor_torque", "torque"): True,
                           ("load_torque", "torque"): True, ("load_torque", "pressure"): False,
                           ("voltage", "pressure"): False, ("angular_velocity", "pressure"): False,
                           ("voltage", "mass_flow"): True, ("angle", "volume"): True})
-    lin = check_linearization_fd(s, INPUTS, X, "angular_velocity", "torque")
+    lin = check_linearization_fd(s, INPUTS, XS, "angular_velocity", "torque")
     assert lin.D()[0, 0] == pytest.approx(-355.0 * RP ** 2, rel=1e-9)
-    check_linearization_fd(s, INPUTS, X, "voltage", "mass_flow")
-    lin = check_linearization_fd(s, INPUTS, X, "angle", "pressure")
-    assert lin.C()[0, 0] == 1.0 and lin.C()[0, 1] == 0.0
+    check_linearization_fd(s, INPUTS, XS, "voltage", "mass_flow")
+    lin = check_linearization_fd(s, INPUTS, XS, "angle", "pressure")
+    assert lin.C()[0, 0] == U and lin.C()[0, 1] == 0.0        # [Pa] per state unit
 
 
 @pytest.mark.parametrize("field,value", [("piston_area", 0.0), ("pinion_radius", -1.0),
@@ -153,7 +158,7 @@ def test_float_fast_path_matches_the_generic_equations():
         u = rng.uniform(-12, 12, 2)
         th, w = rng.uniform(-0.2, 2.6), rng.uniform(-3, 3)
         ctx = _ctx(s, {"voltage": u, "angle": th, "angular_velocity": w, "motor_torque": 0.0}, x)
-        fast = s.EvalTimeDerivatives(ctx).CopyToVector()
+        fast = s.EvalTimeDerivatives(ctx).CopyToVector() * U
         generic, _ = P.pressure_rates(x, u, th, w)
         np.testing.assert_allclose(fast, generic, rtol=1e-12, atol=1e-6)
 
@@ -180,7 +185,7 @@ def test_volumes_follow_eq_15_on_the_stroke_and_stop_at_its_ends():
     ctx = _ctx(s, {**INPUTS, "angle": -0.4, "angular_velocity": -5.0})
     np.testing.assert_allclose(s.GetOutputPort("volume").Eval(ctx), [V01, V02], rtol=1e-15)
     m1 = valve_mass_flow(3.0, X[0], ARM_SAFETY_VALVE)
-    assert s.EvalTimeDerivatives(ctx)[0] == pytest.approx(KRT * m1 / V01, rel=1e-13)
+    assert s.EvalTimeDerivatives(ctx)[0] * U == pytest.approx(KRT * m1 / V01, rel=1e-13)
 
 
 def test_vented_chamber_eigenvalue_at_the_end_of_stroke():
@@ -222,8 +227,8 @@ def test_float_fast_path_matches_the_generic_equations_with_a_stroke():
         u = rng.uniform(-12, 12, 2)
         th, w = rng.uniform(-0.5, 2.9), rng.uniform(-6, 6)
         ctx = _ctx(s, {"voltage": u, "angle": th, "angular_velocity": w, "motor_torque": 0.0}, x)
-        fast = s.EvalTimeDerivatives(ctx).CopyToVector()
+        fast = s.EvalTimeDerivatives(ctx).CopyToVector() * U
         generic, _ = PS.pressure_rates(x, u, th, w)
         np.testing.assert_allclose(fast, generic, rtol=1e-12, atol=1e-6)
-    check_scalar_conversion(s, {**INPUTS, "angle": -0.3}, x=X)
-    check_scalar_conversion(s, {**INPUTS, "angle": 2.6}, x=X)
+    check_scalar_conversion(s, {**INPUTS, "angle": -0.3}, x=XS)
+    check_scalar_conversion(s, {**INPUTS, "angle": 2.6}, x=XS)
