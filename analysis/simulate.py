@@ -407,6 +407,11 @@ def _raise_no_clone(diagram, err):
         "conversion (TemplateSystem) so it can be cloned") from err
 
 
+#: The divergence monitor checks the discrete state after every this many discrete or
+#: unrestricted updates (the continuous state after every step).
+DISCRETE_CHECK_UPDATES = 32
+
+
 def simulate(diagram, t_final: float, inputs: Mapping | None = None,
              log: Sequence[str] | None = None, initial_state=None,
              integrator: str = "runge_kutta3", accuracy: float = 1e-6,
@@ -594,6 +599,12 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
         from analysis.diagnostics import StepRecorder
         recorder = StepRecorder(root, plant, simulator)
 
+    # the discrete state changes only at discrete or unrestricted updates: it is checked when
+    # their count has moved by DISCRETE_CHECK_UPDATES since the last check (a CPEA gait run
+    # holds 4,218 ILC states updated at every step; copying them at every step cost a fifth of
+    # the run). A diverging discrete state is so found within that many updates.
+    n_updates = [-DISCRETE_CHECK_UPDATES]
+
     def monitor(root_ctx):
         tracker.on_step(root_ctx.get_time())
         if recorder is not None:
@@ -602,8 +613,16 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
         for kind, owners in (("continuous", cont_owners), ("discrete", disc_owners)):
             if not owners:
                 continue
-            x = (pc.get_continuous_state_vector().CopyToVector() if kind == "continuous"
-                 else _get_all_discrete(pc))
+            if kind == "continuous":
+                x = pc.get_continuous_state_vector().CopyToVector()
+            else:
+                n = simulator.get_num_discrete_updates() + simulator.get_num_unrestricted_updates()
+                if n - n_updates[0] < DISCRETE_CHECK_UPDATES:
+                    continue
+                n_updates[0] = n
+                x = _get_all_discrete(pc)
+            if x.size and np.abs(x).max() <= divergence_limit:      # False for NaN
+                continue
             finite = np.isfinite(x)
             ax = np.where(finite, np.abs(x), np.inf)
             if ax.size and ax.max() > divergence_limit:

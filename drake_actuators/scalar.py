@@ -61,6 +61,10 @@ def where(cond, a, b):
         Values for the true and the false branch. For AutoDiffXd the derivative is the
         selected branch's.
     """
+    if cond is True:                 # the float fast path (a comparison of floats)
+        return a
+    if cond is False:
+        return b
     if isinstance(cond, Formula):
         return if_then_else(cond, _as_expr(a), _as_expr(b))
     if isinstance(cond, (np.ndarray,)):
@@ -92,20 +96,33 @@ def _promote(a, b):
     return a, b
 
 
+#: Types for which the helpers below take the plain-Python path (same results, no dispatch).
+_FLOAT_TYPES = (float, int, np.float64)
+
+
 def maximum(a, b):
     """Scalar-generic ``max(a, b)`` (derivative of the larger argument)."""
+    if type(a) in _FLOAT_TYPES and type(b) in _FLOAT_TYPES:
+        return a if a >= b else b
     a, b = _promote(a, b)
     return where(a >= b, a, b)
 
 
 def minimum(a, b):
     """Scalar-generic ``min(a, b)`` (derivative of the smaller argument)."""
+    if type(a) in _FLOAT_TYPES and type(b) in _FLOAT_TYPES:
+        return a if a <= b else b
     a, b = _promote(a, b)
     return where(a <= b, a, b)
 
 
 def clamp(x, lo, hi):
     """Scalar-generic saturation of ``x`` to ``[lo, hi]``; requires ``lo <= hi``."""
+    if type(x) in _FLOAT_TYPES and type(lo) in _FLOAT_TYPES and type(hi) in _FLOAT_TYPES:
+        if lo > hi:
+            raise ValueError(f"clamp: lower bound {lo} is above upper bound {hi}")
+        v = x if x >= lo else lo
+        return v if v <= hi else hi
     if not (isinstance(lo, (Expression, AutoDiffXd)) or isinstance(hi, (Expression, AutoDiffXd))):
         if lo > hi:
             raise ValueError(f"clamp: lower bound {lo} is above upper bound {hi}")
