@@ -1,5 +1,6 @@
-"""Command line: ``drake-actuators reproduce [paper|all] --out DIR [--full] [--no-figures]``,
-``drake-actuators list`` and ``drake-actuators index [--write] [--times REPORT_JSON]``.
+"""Command line: ``drake-actuators reproduce [paper|all] --out DIR [--full] [--no-figures]
+[--jobs N]``, ``drake-actuators list`` and
+``drake-actuators index [--write] [--times REPORT_JSON]``.
 
 Start-up is part of speed (DESIGN.md): ``--help`` and ``list`` import neither pydrake,
 python-control, scipy, matplotlib nor the paper modules. ``list`` reads the static claim index
@@ -25,6 +26,9 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--full", action="store_true", help="full resolution for long sweeps")
     rep.add_argument("--no-figures", action="store_true", help="skip figures and extra tables")
     rep.add_argument("--quiet", action="store_true", help="no progress bar")
+    rep.add_argument("--jobs", type=int, default=None,
+                     help="worker processes, one paper each (default: one per core; 1: all in "
+                          "this process)")
     sub.add_parser("list", help="list the papers, their claims and last measured run times")
     idx = sub.add_parser("index", help="check (or --write) the static claim index that 'list' "
                                        "reads, against the registry")
@@ -113,8 +117,10 @@ def main(argv=None) -> int:
     import matplotlib
     matplotlib.use("Agg")
     from analysis.reproduce.report import run
+    if args.jobs is not None and args.jobs < 1:
+        parser.error(f"--jobs {args.jobs} is not allowed: must be >= 1")
     rows = run(args.paper, args.out, full=args.full, figures=not args.no_figures,
-               progress=not args.quiet)
+               progress=not args.quiet, jobs=args.jobs)
     counts = {}
     for r in rows:
         counts[r.verdict] = counts.get(r.verdict, 0) + 1

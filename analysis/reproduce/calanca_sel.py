@@ -60,7 +60,8 @@ class Workspace:
         r = simulate(d, PROTOCOL["exp1_t_final"],
                      inputs={"torque_reference": lambda t: np.array([step if t >= ts else 0.0]),
                              "surface_angle": 0.0, "perturbation_torque": 0.0},
-                     log=["link_torque", "environment_torque"], log_period=1e-4, max_step=1e-4)
+                     log=["link_torque", "environment_torque"], log_period=1e-4, max_step=1e-4,
+                     compiled=True)
         k = r.time >= ts
         info = step_metrics(r.time[k] - ts, r["link_torque"][k])
         static = float(np.mean(r["link_torque"][r.time > PROTOCOL["exp1_t_final"] - 0.1]))
@@ -75,7 +76,7 @@ class Workspace:
                      inputs={"equilibrium_angle": lambda t: np.array([a * np.sin(2 * np.pi * f * t)]),
                              "surface_angle": PROTOCOL["exp2_surface"], "perturbation_torque": 0.0},
                      log=["link_torque", "environment_torque", "link_angle", "in_contact"],
-                     log_period=1e-4, max_step=1e-4)
+                     log_period=1e-4, max_step=1e-4, compiled=True)
         te, ts = r["environment_torque"], r["link_torque"]
         peak = float(te.max())
         disc = float(np.max(np.abs(ts - te)) / peak) if peak > 0 else float("nan")
@@ -94,7 +95,7 @@ class Workspace:
                              sel_mod.ASSUMPTIONS["free_surface_angle"]["value"],
                              "perturbation_torque": tau_p},
                      log=["link_angle", "link_angular_velocity", "environment_torque"],
-                     log_period=1e-4, max_step=1e-4)
+                     log_period=1e-4, max_step=1e-4, compiled=True)
         t = r.time
         tp = np.array([tau_p(x)[0] for x in t])
         qd = r["link_angular_velocity"]

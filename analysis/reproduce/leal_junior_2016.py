@@ -188,7 +188,7 @@ class Workspace:
         d = _build(kind, p, controller="sampled")
         try:
             res = simulate(d, t_final, inputs={"force_reference": 1.0}, log=["force"],
-                           log_period=2e-5, max_step=1e-4, divergence_limit=1e9)
+                           log_period=2e-5, max_step=1e-4, divergence_limit=1e9, compiled=True)
         except SimulationError as e:
             return None, None, str(e).splitlines()[0]
         return step_metrics(res.time, res["force"], final_value=1.0), res, ""

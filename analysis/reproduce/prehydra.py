@@ -138,7 +138,7 @@ class Workspace:
                           "input_velocity", "cavity_volume", "cavitation_time",
                           "force_reference"],
                      integrator=PROTOCOL["integrator"], max_step=PROTOCOL["step"],
-                     log_period=1e-3)
+                     log_period=1e-3, compiled=True)
         q = r["pendulum_angle"]
         return dict(result=r, q_rest=q_rest,
                     overshoot_deg=float(np.degrees(q.max() - PROTOCOL["theta_f"])),
@@ -163,7 +163,8 @@ class Workspace:
                      initial_state={k: eq[k] for k in ("drive", "hydraulics", "output_piston",
                                                        "imposed_angle")},
                      log=["force", "pendulum_angle", "moment_arm", "output_pressure"],
-                     integrator=PROTOCOL["integrator"], max_step=PROTOCOL["step"], log_period=2e-4)
+                     integrator=PROTOCOL["integrator"], max_step=PROTOCOL["step"], log_period=2e-4,
+                     compiled=True)
         k = r.time >= T - 2.0 / f_hz
         err = force_ref - r["force"][k]
         mae = float(np.mean(np.abs(err)))

@@ -1,20 +1,27 @@
 """Run the registered claims and write ``report.md``, ``report.json`` and the figures.
 
-``drake-actuators reproduce [paper|all] --out DIR`` calls :func:`run`. Rows run in registry
-order with a progress bar; Ctrl-C stops cleanly and the rows done so far are still written
-(marked ``interrupted`` in the JSON).
+``drake-actuators reproduce [paper|all] --out DIR [--jobs N]`` calls :func:`run`. With one job
+the rows run in registry order with a progress bar; with more (the default: one per core) each
+paper -- its claims, then its figures and tables -- and the benchmark section run as separate
+tasks in a process pool, longest first, and the rows are put back in registry order. Each paper's
+claims share one workspace (its cached simulations) either way, so the numbers do not depend on
+the number of jobs. Ctrl-C stops cleanly and the rows done so far are still written (marked
+``interrupted`` in the JSON).
 """
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import json
 import math
 import os
+import signal
 import time
 
 import numpy as np
 
-from analysis.reproduce.registry import PAPERS, VERDICTS, claims_for, evaluate, paper_modules
+from analysis.reproduce.registry import (PAPERS, VERDICTS, Row, claims_for, evaluate,
+                                         paper_modules)
 
 __all__ = ["run", "write_markdown"]
 
@@ -47,18 +54,111 @@ def _paper_modules(paper):
     return paper_modules(paper)
 
 
+#: Measured run time order of the report's tasks (longest first), for scheduling the pool.
+_TASK_ORDER = ("benchmark", "arm_safety", "penzlin_2019", "prehydra", "calanca_sel",
+               "leal_junior_2016")
+
+
+def _paper_task(key, out_dir, full, figures):
+    """One paper's claims and figures (or, for ``key == "benchmark"``, the benchmark section) in
+    a worker process: ``(key, [(claim id, outcome, verdict, error)], extra, seconds)``."""
+    t = time.perf_counter()
+    if key == "benchmark":
+        from analysis.benchmark import report_section
+        return key, [], report_section(out_dir), time.perf_counter() - t
+    mod = next(m for m in _paper_modules(key) if m.PAPER == key)
+    ws = mod.Workspace(out_dir=out_dir, full=full)
+    rows = [evaluate(c, ws) for c in claims_for(key) if c.paper == key]
+    extra = mod.write_figures_and_tables(ws, out_dir) if figures else None
+    return (key, [(r.claim.id, r.outcome, r.verdict, r.error) for r in rows], extra,
+            time.perf_counter() - t)
+
+
+def _ignore_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _run_parallel(paper, out_dir, full, figures, progress, jobs, claims):
+    keys = list(dict.fromkeys(c.paper for c in claims))
+    if figures and paper == "all":
+        keys.append("benchmark")
+    keys.sort(key=lambda k: _TASK_ORDER.index(k) if k in _TASK_ORDER else -1)
+    by_id = {c.id: c for c in claims}
+    done, extra, by_paper, interrupted = {}, {}, {}, False
+    pool = cf.ProcessPoolExecutor(max_workers=min(jobs, len(keys)), initializer=_ignore_sigint)
+    try:
+        futures = [pool.submit(_paper_task, k, out_dir, full, figures) for k in keys]
+        try:
+            from tqdm import tqdm
+            bar = tqdm(total=len(futures), desc="papers", unit="task", disable=not progress)
+        except ImportError:  # pragma: no cover
+            bar = None
+        for fut in cf.as_completed(futures):
+            key, rows, ex, seconds = fut.result()
+            for cid, outcome, verdict, error in rows:
+                done[cid] = Row(by_id[cid], outcome, verdict, error)
+            if ex is not None:
+                extra[key] = ex
+            by_paper[key] = seconds
+            if bar is not None:
+                bar.update(1)
+        if bar is not None:
+            bar.close()
+    except KeyboardInterrupt:
+        interrupted = True
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            proc.terminate()
+    finally:
+        pool.shutdown(wait=not interrupted, cancel_futures=True)
+    rows = [done[c.id] for c in claims if c.id in done]
+    # papers in the order of the registry, then the benchmark
+    extra = {k: extra[k] for k in list(dict.fromkeys(c.paper for c in claims)) + ["benchmark"]
+             if k in extra}
+    return rows, extra, by_paper, interrupted
+
+
 def run(paper: str = "all", out_dir: str = "report", full: bool = False, figures: bool = True,
-        progress: bool = True) -> list:
+        progress: bool = True, jobs: int | None = None) -> list:
     """Evaluate the claims of ``paper`` (a key of :data:`PAPERS` or ``"all"``); write the report.
 
-    Returns the list of :class:`~analysis.reproduce.registry.Row`.
+    ``jobs``: worker processes (default ``os.cpu_count()``); 1 runs everything in this process.
+    Papers (and the benchmark section) are the unit of parallel work, so one paper runs
+    serially either way. Returns the list of :class:`~analysis.reproduce.registry.Row`.
     """
+    if jobs is None:
+        jobs = os.cpu_count() or 1
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs = {jobs!r} is not allowed: must be an integer >= 1")
     claims = claims_for(paper)
     os.makedirs(out_dir, exist_ok=True)
     mods = _paper_modules(paper)
+    t0 = time.perf_counter()
+    n_tasks = len(mods) + (1 if figures and paper == "all" else 0)
+    if jobs > 1 and n_tasks > 1:
+        rows, extra, by_paper, interrupted = _run_parallel(paper, out_dir, full, figures,
+                                                           progress, jobs, claims)
+    else:
+        rows, extra, by_paper, interrupted = _run_serial(paper, out_dir, full, figures,
+                                                         progress, claims, mods)
+    elapsed = time.perf_counter() - t0
+    # the keys whose time is complete: all, or after Ctrl-C those whose figures were written
+    # (a paper's figures come after all its claims)
+    complete = list(by_paper) if not interrupted else [k for k in extra if k in by_paper]
+    write_markdown(rows, os.path.join(out_dir, "report.md"), extra, elapsed, interrupted)
+    with open(os.path.join(out_dir, "report.json"), "w") as f:
+        json.dump(_jsonable(dict(rows=[r.to_dict() for r in rows], interrupted=interrupted,
+                                 elapsed_s=elapsed, elapsed_by_paper_s=by_paper,
+                                 elapsed_complete=complete, jobs=jobs,
+                                 figures=figures, full_resolution=full,
+                                 extra={k: v.get("json", {}) for k, v in extra.items()})),
+                  f, indent=1)
+    return rows
+
+
+def _run_serial(paper, out_dir, full, figures, progress, claims, mods):
     workspaces = {m.PAPER: m.Workspace(out_dir=out_dir, full=full) for m in mods}
     rows, interrupted = [], False
-    t0 = time.perf_counter()
     try:
         from tqdm import tqdm
         it = tqdm(claims, desc="claims", unit="row", disable=not progress)
@@ -88,19 +188,7 @@ def run(paper: str = "all", out_dir: str = "report", full: bool = False, figures
                 extra["benchmark"] = _timed("benchmark", report_section, out_dir)
     except KeyboardInterrupt:
         interrupted = True
-    elapsed = time.perf_counter() - t0
-    # the keys whose time is complete: all, or after Ctrl-C those whose figures were written
-    # (a paper's figures come after all its claims)
-    complete = list(by_paper) if not interrupted else [k for k in extra if k in by_paper]
-    write_markdown(rows, os.path.join(out_dir, "report.md"), extra, elapsed, interrupted)
-    with open(os.path.join(out_dir, "report.json"), "w") as f:
-        json.dump(_jsonable(dict(rows=[r.to_dict() for r in rows], interrupted=interrupted,
-                                 elapsed_s=elapsed, elapsed_by_paper_s=by_paper,
-                                 elapsed_complete=complete,
-                                 figures=figures, full_resolution=full,
-                                 extra={k: v.get("json", {}) for k, v in extra.items()})),
-                  f, indent=1)
-    return rows
+    return rows, extra, by_paper, interrupted
 
 
 def write_markdown(rows, path, extra=None, elapsed=None, interrupted=False):

@@ -105,7 +105,7 @@ def test_report_records_per_paper_run_times(tmp_path, monkeypatch):
     monkeypatch.setattr(report, "_paper_modules", lambda paper: fake)
     monkeypatch.setattr(report, "evaluate",
                         lambda c, ws: registry.Row(c, registry.Outcome(c.published), "reproduced"))
-    report.run("leal_junior_2016", str(tmp_path), progress=False)
+    report.run("leal_junior_2016", str(tmp_path), progress=False, jobs=1)
     data = json.loads((tmp_path / "report.json").read_text())
     assert set(data["elapsed_by_paper_s"]) == {"leal_junior_2016", "calanca_sel"}
     assert all(t >= 0 for t in data["elapsed_by_paper_s"].values())
@@ -117,6 +117,35 @@ def test_report_records_per_paper_run_times(tmp_path, monkeypatch):
     def stop(c, ws):  # Ctrl-C during the claims: no paper's time is complete
         raise KeyboardInterrupt
     monkeypatch.setattr(report, "evaluate", stop)
-    report.run("leal_junior_2016", str(tmp_path), progress=False)
+    report.run("leal_junior_2016", str(tmp_path), progress=False, jobs=1)
     times, source = registry.run_times_from_report(str(tmp_path / "report.json"))
     assert times == {} and "interrupted" in source
+
+
+def test_parallel_report_equals_the_serial_one(tmp_path, monkeypatch):
+    """jobs=2 runs each paper in a worker process (the fakes reach it by fork) and puts the
+    rows back in registry order: the same rows, verdicts and values as jobs=1."""
+    from analysis.reproduce import report
+    claims = [c for c in registry.claims_for("all")
+              if c.paper in ("leal_junior_2016", "calanca_sel")][::10]
+    fake = [types.SimpleNamespace(PAPER=p, Workspace=lambda out_dir, full: None,
+                                  write_figures_and_tables=lambda ws, out: {"json": {"n": 1}})
+            for p in ("leal_junior_2016", "calanca_sel")]
+    monkeypatch.setattr(report, "claims_for", lambda paper: claims)
+    monkeypatch.setattr(report, "_paper_modules", lambda paper: fake)
+    monkeypatch.setattr(report, "evaluate", lambda c, ws: registry.Row(
+        c, registry.Outcome(2.0 * c.published if c.paper == "calanca_sel" else c.published),
+        "not reproduced" if c.paper == "calanca_sel" else "reproduced"))
+    out = {}
+    for jobs in (1, 2):
+        rows = report.run("leal_junior_2016", str(tmp_path / str(jobs)), progress=False,
+                          jobs=jobs)
+        data = json.loads((tmp_path / str(jobs) / "report.json").read_text())
+        out[jobs] = ([(r.claim.id, r.verdict, r.outcome.value) for r in rows], data)
+    assert out[1][0] == out[2][0] and [c.id for c in claims] == [r[0] for r in out[2][0]]
+    assert out[2][1]["jobs"] == 2 and set(out[2][1]["extra"]) == {"leal_junior_2016",
+                                                                  "calanca_sel"}
+    assert set(out[2][1]["elapsed_by_paper_s"]) == {"leal_junior_2016", "calanca_sel"}
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ValueError, match="jobs"):
+            report.run("leal_junior_2016", str(tmp_path), progress=False, jobs=bad)
