@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from dataclasses import dataclass
 from typing import Callable
 
@@ -736,7 +737,22 @@ DESIGN_GRIDS = dict(sea_stiffness=(5e3, 1e4, 2e4, 4e4, 8e4),
                     covering_actuators=("cea", "sea"), reactions=(("none", 0.0), ("wta", 0.025)))
 
 
-def _design_section(out_dir):
+#: Contact speeds [m/s] of the report's ISO/TS 15066 permissible-speed check.
+ISO_SPEEDS = (0.05, 0.1, 0.15, 0.25)
+
+#: ``DRAKE_ACTUATORS_FAST=1`` (set by the test command): :func:`report_section` produces every
+#: table, figure and text of the section on fewer points -- the ISO check at two speeds (the
+#: highest kept: a MIF under 130 N is still stated up to 0.25 m/s) and the design exploration on
+#: 2 spring stiffnesses (the paper's among them) and a 2 x 3 covering grid per actuator and
+#: reaction. Without it (the report) :data:`ISO_SPEEDS` and :data:`DESIGN_GRIDS` are used.
+FAST = bool(os.environ.get("DRAKE_ACTUATORS_FAST"))
+FAST_PROTOCOL = dict(iso_speeds=(0.1, 0.25),
+                     design_grids=dict(DESIGN_GRIDS, sea_stiffness=(1e4, 2e4),
+                                       covering_thickness=(0.01, 0.02),
+                                       covering_stiffness=(2.5e3, 15e3, 50e3)))
+
+
+def _design_section(out_dir, grids=None):
     import os
 
     import matplotlib
@@ -744,7 +760,7 @@ def _design_section(out_dir):
     import matplotlib.pyplot as plt
 
     from analysis import design
-    g = DESIGN_GRIDS
+    g = DESIGN_GRIDS if grids is None else grids
     sea = design.arm_sea_tradeoff(g["sea_stiffness"], os.path.join(out_dir, "design_sea.jsonl"))
     lines = ["| K_s1 [kN m/rad] | MIF [N] | MIF, 1 cm covering [N] | tracking RMSE [mrad] |",
              "|---|---|---|---|"]
@@ -798,9 +814,14 @@ def _design_section(out_dir):
     return text, [name]
 
 
-def report_section(out_dir) -> dict:
-    """The benchmark's section of the reproduction report: table, definitions, figures."""
+def report_section(out_dir, fast=None) -> dict:
+    """The benchmark's section of the reproduction report: table, definitions, figures.
+
+    ``fast`` (default: :data:`FAST`, i.e. ``DRAKE_ACTUATORS_FAST=1``) runs the ISO check and the
+    design exploration on :data:`FAST_PROTOCOL`'s reduced grids."""
     import os
+    fast = FAST if fast is None else fast
+    iso_speeds = FAST_PROTOCOL["iso_speeds"] if fast else ISO_SPEEDS
     rows = run_benchmark()
     table = write_table(rows, os.path.join(out_dir, "benchmark.md"),
                         os.path.join(out_dir, "benchmark.json"))
@@ -831,15 +852,18 @@ def report_section(out_dir) -> dict:
     intro = ("Every actuator on the same test, computed by the same code (`analysis.benchmark`). "
              "Native units are kept; linear actuators get joint-equivalent values at the common "
              f"moment arm r = {COMMON_MOMENT_ARM * 1e3:.0f} mm (PREHydrA's average knee arm). "
-             "`n/a`: the metric does not apply or the data to compute it are not stated.")
+             "`n/a`: the metric does not apply or the data to compute it are not stated."
+             + (" (DRAKE_ACTUATORS_FAST=1: the ISO check and the design exploration on reduced "
+                "grids, `analysis.benchmark.FAST_PROTOCOL`.)" if fast else ""))
     arm_defs = "\n".join(f"- `{k}`: {v}" for k, v in ARM_METRIC_DEFINITIONS.items())
     iso_cases = (("constrained", False), ("constrained", True), ("unconstrained", False))
     checks = [iso_speed_check(a, os.path.join(out_dir,
                                               f"benchmark_iso_{a}_{_case_key(h, c)}.jsonl"),
-                              head=h, covered=c)
+                              head=h, covered=c, speeds=iso_speeds)
               for h, c in iso_cases for a in ("cea", "sea", "pa", "hpea")]
     iso_lines = ["| Actuator | Head | Covering | v_iso [m/s] | v_sim [m/s] | gap | MIF / model "
-                 "force at 0.05 ... 0.25 m/s |", "|---|---|---|---|---|---|---|"]
+                 f"force at {iso_speeds[0]:g} ... {iso_speeds[-1]:g} m/s |",
+                 "|---|---|---|---|---|---|---|"]
     for c in checks:
         ratios = ", ".join("n/a" if x is None else f"{x:.2f}" for x in c["model_ratio"])
         iso_lines.append(f"| {c['actuator'].upper()} | {c['head']} | "
@@ -852,8 +876,10 @@ def report_section(out_dir) -> dict:
                 "v_iso = F_max / sqrt(mu k) for the arm's effective mass I_r1 / L_1^2 "
                 "(`analysis.iso15066`; free head: mu with the 4.4 kg head; covering: the two-slope "
                 "energy law of the 1 cm, 15 kN/m foam); v_sim = the contact speed at which the "
-                "simulated MIF reaches 130 N (interpolated over 0.05, 0.1, 0.15, 0.25 m/s; "
-                "`> 0.25`: the MIF is under 130 N at every speed; `n/a`: the lowest speed whose "
+                "simulated MIF reaches 130 N (interpolated over "
+                + ", ".join(f"{v:g}" for v in iso_speeds) + " m/s; "
+                f"`> {iso_speeds[-1]:g}`: the MIF is under 130 N at every speed; `n/a`: the "
+                "lowest speed whose "
                 "run reaches the head -- the SEA lags too far at 0.05 m/s -- already exceeds "
                 "130 N). The gap is the actuator pushing during the "
                 "impact: the simulated MIF is above the two-body model's force by a margin that "
@@ -865,7 +891,8 @@ def report_section(out_dir) -> dict:
                 "the simulation the neck is stiff on the impact's time scale and the MIF at 0.25 "
                 "m/s is within 1 % of the constrained one (the table above).\n\n"
                 + "\n".join(iso_lines))
-    design_text, design_figs = _design_section(out_dir)
+    design_text, design_figs = _design_section(
+        out_dir, FAST_PROTOCOL["design_grids"] if fast else None)
     task_defs = "\n".join(f"- `{k}`: {v}" for k, v in TASK_METRIC_DEFINITIONS.items())
     sections = [table, "Definitions:", defs] + [f"![{n}]({n})" for n in figs] + [
         task_text, task_defs] + [

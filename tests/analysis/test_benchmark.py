@@ -9,6 +9,10 @@ from analysis import closed_form as cf
 from analysis.frequency import bandwidth, frequency_response
 from diagrams import sel
 
+# the report-section test reads the task rows from conftest's session cache, which
+# test_benchmark_task.py fills: keep both modules in one xdist worker
+pytestmark = pytest.mark.xdist_group("benchmark_task")
+
 
 @pytest.fixture(scope="module")
 def rows():
@@ -75,8 +79,11 @@ def test_errors():
         bm.Subject("x", "x", "x", "linear", force_loop=lambda: None, zero_force_band=(2.0, 1.0))
 
 
-def test_report_section_and_figures(tmp_path):
+def test_report_section_and_figures(tmp_path, monkeypatch, shared_task_metrics):
+    # under DRAKE_ACTUATORS_FAST=1 (scripts/test.sh) the ISO check and the design exploration run
+    # on bm.FAST_PROTOCOL's reduced grids: every table, figure and text is still produced
     from analysis.reproduce.report import write_markdown
+    monkeypatch.setattr(bm, "task_metrics", shared_task_metrics)   # the task runs once a session
     sec = bm.report_section(str(tmp_path))
     for name in sec["json"]["figures"] + ["benchmark.md", "benchmark.json", "benchmark_task.md",
                                           "benchmark_task.json"]:
@@ -85,6 +92,7 @@ def test_report_section_and_figures(tmp_path):
     text = (tmp_path / "report.md").read_text()
     assert "## Cross-actuator benchmark" in text and "| Electric SEA" in text
     assert "### Shared torque task" in text and "### Design exploration" in text
+    assert "(paper)" in text                    # the paper's K_s1 is on the design grid
     import json
     task = {r["key"]: r for r in json.loads((tmp_path / "benchmark_task.json").read_text())["rows"]}
     assert task["cpea_engaged"]["task_rmse"] > 0 and task["hsea_s4"]["task_rmse"] is None

@@ -11,6 +11,9 @@ from drake_actuators.mechanical.harmonic_drive import efficiency, solve_output_t
 
 P = cpea.PENZLIN_2019_CPEA
 
+# the task rows come from conftest's session cache, shared with test_benchmark.py's report test
+pytestmark = pytest.mark.xdist_group("benchmark_task")
+
 
 @pytest.fixture(scope="module")
 def subjects():
@@ -18,8 +21,8 @@ def subjects():
 
 
 @pytest.fixture(scope="module")
-def task(subjects):
-    return {k: bm.task_metrics(subjects[k]) for k in ("esea_s4", "calanca_sel", "cpea_engaged",
+def task(subjects, shared_task_metrics):
+    return {k: shared_task_metrics(subjects[k]) for k in ("esea_s4", "calanca_sel", "cpea_engaged",
                                                      "cpea_rigid", "hsea_s4", "prehydra",
                                                      "arm_sea")}
 
