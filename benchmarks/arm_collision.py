@@ -9,10 +9,12 @@ fixed-step velocity Verlet at dt = 1e-5 s in a plain Python loop. The converged 
 the Richardson extrapolation of Verlet at dt and dt/2 (cheap: two Verlet runs);
 ``--ref-accuracy 1e-6`` cross-checks it with the compiled library at a tight accuracy.
 
-Usage: ``python benchmarks/arm_collision.py [--accuracy A] [--ref-accuracy A]``; prints wall and
-CPU times (CPU time is the fair measure on a shared machine), steps, derivative evaluations,
-each MIF's error against the converged value and the NumPy/library CPU ratio (> 1: library
-faster). Exit code 1 if a library MIF is more than 1 % from the reference.
+Usage: ``python benchmarks/arm_collision.py [--accuracy A] [--ref-accuracy A] [--repeat N]``;
+prints wall and CPU times (CPU time is the fair measure on a shared machine) of the whole call
+(build, compile, simulate, logs) and of the simulation alone, steps, derivative evaluations,
+each MIF's error against the converged value and the NumPy/library CPU ratios (> 1: library
+faster), best of ``--repeat`` runs each. Exit code 1 if a library MIF is more than 1 % from the
+reference.
 """
 
 from __future__ import annotations
@@ -100,15 +102,20 @@ def main(argv=None):
     ap.add_argument("--ref-accuracy", type=float, default=None,
                     help="also run the compiled library at this accuracy as a second reference "
                          "(1e-6 takes ~30 s, 1e-7 ~250 s)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each, the fastest counts")
     a = ap.parse_args(argv)
     log = ("contact_force", "angle", "desired")
     runs = {}
+
+    def best(fn):
+        out = [_cpu(fn) for _ in range(max(1, a.repeat))]
+        return min(out, key=lambda o: o[2])
     for label, kw in (("compiled", dict(compiled=True)), ("python leaves", dict(compiled=False)),
                       ("compiled, accuracy 1e-3", dict(compiled=True, accuracy=1e-3))):
         kw.setdefault("accuracy", a.accuracy)
-        r, wall, cpu = _cpu(lambda: simulate_arm_collision("cea", log=log, **kw))
+        r, wall, cpu = best(lambda: simulate_arm_collision("cea", log=log, **kw))
         runs[label] = (r, wall, cpu, kw["accuracy"])
-    mif_np, wall_np, cpu_np = _cpu(lambda: numpy_verlet(a.dt))
+    mif_np, wall_np, cpu_np = best(lambda: numpy_verlet(a.dt))
     mif_np2, _, _ = _cpu(lambda: numpy_verlet(a.dt / 2))
     ref = mif_np2 + (mif_np2 - mif_np) / 3.0      # Richardson: Verlet is second order
     print(f"converged reference MIF (Richardson of Verlet at dt {a.dt:g} and {a.dt / 2:g}): "
@@ -117,17 +124,20 @@ def main(argv=None):
         r, _, cpu = _cpu(lambda: simulate_arm_collision("cea", log=log, accuracy=a.ref_accuracy))
         print(f"  cross-check: compiled RK3 at accuracy {a.ref_accuracy:g}: MIF {r.mif:.3f} N "
               f"({100 * (r.mif / ref - 1):+.3f} %), {r.info['steps']} steps, {cpu:.1f} s CPU")
-    print(f"{'run':34s} {'wall s':>7s} {'CPU s':>7s} {'steps':>7s} {'evals':>7s} "
-          f"{'MIF N':>9s} {'MIF err':>8s} {'NumPy/lib (CPU)':>15s}")
+    # "CPU s" is the whole simulate_arm_collision call (build, compile, simulate, read the
+    # logs); "sim CPU s" is Simulator.AdvanceTo alone (ArmRun.info["cpu_time"])
+    print(f"{'run':34s} {'wall s':>7s} {'CPU s':>7s} {'sim CPU':>7s} {'steps':>7s} "
+          f"{'evals':>7s} {'MIF N':>9s} {'MIF err':>8s} {'NumPy/lib':>9s} {'NumPy/sim':>9s}")
     print(f"{'NumPy velocity Verlet dt %g' % a.dt:34s} {wall_np:7.2f} {cpu_np:7.2f} "
-          f"{int(round(3.0 / a.dt)):7d} {'':>7s} {mif_np:9.3f} {100 * (mif_np / ref - 1):+7.3f}% "
-          f"{1.0:15.2f}")
+          f"{cpu_np:7.2f} {int(round(3.0 / a.dt)):7d} {'':>7s} {mif_np:9.3f} "
+          f"{100 * (mif_np / ref - 1):+7.3f}% {1.0:9.2f} {1.0:9.2f}")
     for label, (r, wall, cpu, acc) in runs.items():
         name = f"library RK3 {label}" if "accuracy" in label else \
             f"library RK3 {acc:g}, {label}"
-        print(f"{name:34s} {wall:7.2f} {cpu:7.2f} {r.info['steps']:7d} "
+        sim = r.info["cpu_time"]
+        print(f"{name:34s} {wall:7.2f} {cpu:7.2f} {sim:7.2f} {r.info['steps']:7d} "
               f"{r.info['derivative_evaluations']:7d} {r.mif:9.3f} "
-              f"{100 * (r.mif / ref - 1):+7.3f}% {cpu_np / cpu:15.2f}")
+              f"{100 * (r.mif / ref - 1):+7.3f}% {cpu_np / cpu:9.2f} {cpu_np / sim:9.2f}")
     ok = all(abs(r.mif / ref - 1) < 0.01 for r, *_ in runs.values())
     return 0 if ok else 1
 

@@ -15,9 +15,13 @@ equation. Two kinds of group:
   outputs -- a derivative evaluation calls no Python; or (``"numba"``/``"python"``) the
   expression trees printed as straight-line code (:func:`codegen`, one assignment per distinct
   sub-expression) behind one Python leaf, jitted by numba (``error_model="numpy"``) if asked.
-* **discrete** (discrete state only, one periodic update at offset 0), one per period: the
-  update and outputs as generated Python behind one leaf (drake 1.51's discrete
-  ``SymbolicVectorSystem`` cannot sit in a diagram with continuous state).
+* **discrete** (discrete state only, one periodic update at offset 0), one per period: with
+  the drake backend and at most :data:`DISCRETE_SVS_MAX_NODES` expanded tree nodes, in C++ --
+  a ``ZeroOrderHold`` holds the state and samples a stateless ``SymbolicVectorSystem`` that
+  computes the update from it and the inputs (:func:`_add_zoh_group`; drake 1.51's discrete
+  ``SymbolicVectorSystem`` cannot sit in a diagram with continuous state); otherwise the update
+  and outputs as generated Python behind one leaf (Drake interprets trees without sharing, so
+  a large update is faster as generated code with its common sub-expressions shared).
 
 Leaves that are not compiled are kept as they are (``Clone()``, or ``recreate()`` for a
 :class:`FloatOnlySystem`); ``compiled.compile_info`` lists the groups and, for every kept
@@ -290,6 +294,15 @@ def _discrete_update(system, ctx):
 #: SymbolicVectorSystem: Drake evaluates an Expression as a tree, so a law that reuses a
 #: sub-expression inside nested conditionals can grow exponentially when leaves are fused.
 MAX_TREE_NODES = 200_000
+
+
+#: A discrete group whose update and outputs expand to at most this many tree nodes runs in C++
+#: (a ZeroOrderHold sampling a stateless SymbolicVectorSystem, :func:`_add_zoh_group`); a larger
+#: one as generated Python behind one leaf. Drake interprets an Expression as a tree, without the
+#: sharing of common sub-expressions that the generated code has: measured on the arm runs
+#: (3 s, 3,000 updates, CPU s, C++ / Python): CEA controller + detector (1,681 nodes, 47 shared
+#: lines) 0.27 / 0.29; PA controller (14,922 nodes, 181 lines) 1.00 / 0.46.
+DISCRETE_SVS_MAX_NODES = 4_000
 
 
 class _TooLarge(Exception):
@@ -800,6 +813,8 @@ def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0):
         u_of.append(list(us[k0:k0 + size]))
         k0 += size
     out_ports = [None] * len(outs)
+    if period > 0:
+        return _add_zoh_group(b, gs, in_sizes, prefix, period, ports_in, out_ports, u_of)
 
     def split(system, js, name):
         dm = b.AddNamedSystem(name, Demultiplexer([len(outs[j]) for j in js]))
@@ -869,6 +884,62 @@ def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0):
     return ports_in, out_ports, state
 
 
+def _stateless_svs(b, name, t, output, inputs):
+    """A SymbolicVectorSystem ``y = f(t, inputs)`` without state of its own (an SVS must have
+    dynamics: one dummy state with zero derivative, whose error estimate is zero, so it never
+    limits a step)."""
+    from pydrake.systems.primitives import SymbolicVectorSystem
+    dummy = Variable(f"{name}_dummy_state")
+    kw = dict(time=t, output=output, state=[dummy], dynamics=[Expression(0.0)])
+    if inputs:
+        kw["input"] = inputs
+    return b.AddNamedSystem(name, SymbolicVectorSystem(**kw))
+
+
+def _add_zoh_group(b, gs, in_sizes, prefix, period, ports_in, out_ports, u_of):
+    """A fused discrete group in C++: its state ``z = x - x0`` held by a ``ZeroOrderHold``
+    (period ``period``, offset 0, default 0, i.e. x = x0), sampling a stateless
+    ``SymbolicVectorSystem`` that computes the update ``z+ = f(x0 + z, u) - x0`` from the held
+    state and all the group's inputs; the group's outputs from stateless SVSs of ``z`` and the
+    inputs each depends on. At a sample instant the hold takes the update evaluated on the
+    pre-update state, as Drake does for a periodic discrete update: the same sequence of states
+    as the original leaves. (drake 1.51's discrete ``SymbolicVectorSystem`` cannot be used: it
+    asserts when the Simulator evaluates the diagram's time derivatives.)"""
+    from pydrake.systems.primitives import Demultiplexer, Multiplexer, ZeroOrderHold
+    t, xs, us = gs["t"], gs["xs"], gs["us"]
+    outs, deps, n = gs["outs"], gs["deps"], gs["n"]
+    zoh = b.AddNamedSystem(f"{prefix}_state", ZeroOrderHold(period, n))
+    z_port = zoh.get_output_port()
+    upd = _stateless_svs(b, f"{prefix}_update", t, list(gs["xdot"]), list(xs) + list(us))
+    cat = b.AddNamedSystem(f"{prefix}_update_inputs", Multiplexer([n] + list(in_sizes)))
+    b.Connect(cat.get_output_port(0), upd.get_input_port(0))
+    b.Connect(z_port, cat.get_input_port(0))
+    for k in range(len(in_sizes)):
+        ports_in[k].append(cat.get_input_port(k + 1))
+    b.Connect(upd.get_output_port(0), zoh.get_input_port())
+    by_inputs = {}
+    for j in range(len(outs)):
+        by_inputs.setdefault(tuple(deps[j][2]), []).append(j)
+    for q, (ins, js) in enumerate(by_inputs.items()):
+        y = [e for j in js for e in outs[j]]
+        sv = _stateless_svs(b, f"{prefix}_outputs{q}", t, y,
+                            list(xs) + [v for i in ins for v in u_of[i]])
+        sizes = [n] + [in_sizes[i] for i in ins]
+        mux = b.AddNamedSystem(f"{prefix}_outputs{q}_inputs", Multiplexer(sizes))
+        b.Connect(mux.get_output_port(0), sv.get_input_port(0))
+        b.Connect(z_port, mux.get_input_port(0))
+        for m, i in enumerate(ins):
+            ports_in[i].append(mux.get_input_port(m + 1))
+        dm = b.AddNamedSystem(f"{prefix}_outputs{q}_split",
+                              Demultiplexer([len(outs[j]) for j in js]))
+        b.Connect(sv.get_output_port(0), dm.get_input_port(0))
+        for k, j in enumerate(js):
+            out_ports[j] = dm.get_output_port(k)
+    state = dict(system=f"{prefix}_state", layout=gs["layout"],
+                 offset=np.asarray(gs["x0"], float), discrete=True)
+    return ports_in, out_ports, state
+
+
 def _plan(g, groups):
     """Each group's inputs (distinct sources outside it, each once) and outputs (read outside it
     or exported); returns ``(group_of, ginfo)``."""
@@ -928,7 +999,9 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
     backend : {None, 'drake', 'numba', 'python'}
         Continuous groups: ``None``/``'drake'`` as C++ ``SymbolicVectorSystem``s (the fastest
         measured here), ``'numba'`` or ``'python'`` as generated code behind one Python leaf.
-        Discrete groups always run as generated Python.
+        Discrete groups: C++ (a ``ZeroOrderHold`` sampling a ``SymbolicVectorSystem``) with
+        the drake backend up to :data:`DISCRETE_SVS_MAX_NODES` tree nodes, else generated
+        Python.
 
     Returns
     -------
@@ -970,17 +1043,25 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
         too_large = None
         for key, gi in ginfo.items():
             discrete = key != "continuous"
-            # drake 1.51: a discrete SymbolicVectorSystem asserts when the Simulator evaluates
-            # the diagram's time derivatives, so a discrete group runs as generated code
-            gi["backend"] = "python" if discrete and backend == "drake" else backend
+            # drake backend, discrete group: a ZeroOrderHold of the state sampling a stateless
+            # SymbolicVectorSystem update (_add_zoh_group)
+            gi["backend"] = backend
             gi["gs"] = _group_symbolic(gi["members"], g, [x["locs"] for x in gi["inputs"]],
                                        gi["outputs"], shift=(gi["backend"] == "drake"),
                                        discrete=discrete)
             try:
-                _tree_size(list(gi["gs"]["xdot"]) + [e for o in gi["gs"]["outs"] for e in o])
+                size = _tree_size(list(gi["gs"]["xdot"])
+                                  + [e for o in gi["gs"]["outs"] for e in o])
             except _TooLarge:
                 too_large = key
                 break
+            if discrete and backend == "drake" and size > DISCRETE_SVS_MAX_NODES:
+                # interpreted without sharing, a large update costs more in C++ than the
+                # generated Python (which shares common sub-expressions) costs with its call;
+                # that leaf holds x itself, not the deviation z = x - x0
+                gi["backend"] = "python"
+                gi["gs"] = _group_symbolic(gi["members"], g, [x["locs"] for x in gi["inputs"]],
+                                           gi["outputs"], shift=False, discrete=True)
         if too_large is None:
             break
         for path, leaf in groups.pop(too_large):      # keep that group's leaves as they are
