@@ -71,14 +71,15 @@ def _hsea_peak_force():
 
 
 def _sim_task(d, reference, t_final, input_name, force, power, power_kind, extra_inputs=None,
-              initial_state=None, max_step=1e-4, accuracy=1e-6, log_period=1e-3):
+              initial_state=None, max_step=1e-4, accuracy=1e-6, log_period=1e-3,
+              compiled=True):
     from analysis.simulate import simulate
     inputs = {input_name: reference}
     inputs.update(extra_inputs or {})
     res = simulate(d, t_final, inputs=inputs, initial_state=initial_state,
                    log=[force] + list(power) + ["loss_power", "stored_energy"],
                    log_period=log_period, max_step=max_step, accuracy=accuracy,
-                   divergence_limit=1e9)
+                   divergence_limit=1e9, compiled=compiled)
     pw = res[power[0]] if len(power) == 1 else res[power[0]] * res[power[1]]
     return dict(time=res.time, force=res[force], power=pw, power_kind=power_kind,
                 loss_power=res["loss_power"], stored_energy=res["stored_energy"])
@@ -164,7 +165,7 @@ def _sel_task(config, reference, t_final):
     res = simulate(d, t_final, inputs={"torque_reference": reference, "surface_angle": 0.0,
                                        "perturbation_torque": 0.0},
                    log=["link_torque", "motor_torque", "motor_angular_velocity"],
-                   log_period=1e-3, max_step=1e-4, divergence_limit=1e9)
+                   log_period=1e-3, max_step=1e-4, divergence_limit=1e9, compiled=True)
     return dict(time=res.time, force=res["link_torque"],
                 power=res["motor_torque"] * res["motor_angular_velocity"],
                 power_kind="motor mechanical tau_m w_m (no electrical model)")
@@ -248,7 +249,11 @@ def _prehydra_task(reference, t_final):
     return _sim_task(d, reference, t_final, "force_reference", "force", ["motor_power"],
                      "motor mechanical (servo drive output)",
                      initial_state=ph.state_vector(d, eq), max_step=1e-3, accuracy=1e-4,
-                     log_period=None)
+                     log_period=None,
+                     # the Python leaves: at the task's 518 N hold (past the series spring's
+                     # stroke) the loop buzzes unstably at 380 Hz and the compiled path's
+                     # round-off moves the energy per cycle by 0.2 % (RMSE by 0.007 %)
+                     compiled=False)
 
 
 def _prehydra_subject():
