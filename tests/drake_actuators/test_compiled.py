@@ -248,10 +248,12 @@ def test_discrete_group_in_cpp_when_small_python_when_large():
     assert ZeroOrderHold in kinds["cea"] and CompiledSubsystem not in kinds["cea"]
     assert CompiledSubsystem in kinds["pa"] and ZeroOrderHold not in kinds["pa"]
     assert DISCRETE_SVS_MAX_NODES == 4000
-    # the PA's discrete group (generated Python) gives the original's states; the actuator is
-    # kept out of the fusion here: its fused pressure law departs from the float fast path by
-    # ~1e-7 rad of joint angle within 6 ms at this fixed step (TODO: find which branch differs;
-    # the error-controlled MIF agrees to 1e-12)
+    # the PA's discrete group (generated Python) gives the original's states. The actuator is
+    # kept out of the fusion here: its fused law equals the float law to 1e-14 (derivatives and
+    # outputs at 3,000 points around the operating point, stick band included), but at this
+    # fixed step the rack's velocity sits at the edge of the seals' Karnopp stick band at
+    # 5.6 ms, where a last-bit difference picks the other branch (a 2e-7 rad difference
+    # follows); the error-controlled MIF agrees to 1e-12
     outs = ["angle", "contact_force"]          # fresh diagrams: the pressure sensor is seeded
     a, _ = _run(build_arm_collision("pa"), 0.05, outs, step=1e-4)
     b, _ = _run(compile_diagram(build_arm_collision("pa"), exclude=("pa_actuator",)), 0.05,
