@@ -249,11 +249,12 @@ def test_discrete_group_in_cpp_when_small_python_when_large():
     assert CompiledSubsystem in kinds["pa"] and ZeroOrderHold not in kinds["pa"]
     assert DISCRETE_SVS_MAX_NODES == 4000
     # the PA's discrete group (generated Python) gives the original's states. The actuator is
-    # kept out of the fusion here: its fused law equals the float law to 1e-14 (derivatives and
-    # outputs at 3,000 points around the operating point, stick band included), but at this
-    # fixed step the rack's velocity sits at the edge of the seals' Karnopp stick band at
-    # 5.6 ms, where a last-bit difference picks the other branch (a 2e-7 rad difference
-    # follows); the error-controlled MIF agrees to 1e-12
+    # kept out of the fusion here: alone, its fused law equals the float law to 1e-14
+    # (derivatives and outputs at 3,000 points around the operating point, stick band
+    # included), but in the fused group the shaft held by the seals at rest (the float law's
+    # net torque is exactly 0 there) creeps from 5.6 ms at -5e-6 rad/s, inside the stick band,
+    # and a 2e-7 rad difference follows over 50 ms. TODO: find the residual torque of the fused
+    # stuck case (the error-controlled MIF agrees to 1e-12).
     outs = ["angle", "contact_force"]          # fresh diagrams: the pressure sensor is seeded
     a, _ = _run(build_arm_collision("pa"), 0.05, outs, step=1e-4)
     b, _ = _run(compile_diagram(build_arm_collision("pa"), exclude=("pa_actuator",)), 0.05,
