@@ -32,45 +32,11 @@ from pydrake.trajectories import Trajectory
 
 from drake_actuators.compiled import (compile_diagram, get_all_discrete_state,
                                       set_all_discrete_state, transfer_state)
-from drake_actuators.simstats import StepStats, StepTracker
+from drake_actuators.simstats import SimulationError, StepStats, StepTracker, drake_aborted
 
 __all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "StateOwner",
            "state_owners", "find_subsystem", "set_initial_state", "vector_input_names",
            "vector_output_names"]
-
-
-class SimulationError(RuntimeError):
-    """A simulation diverged (NaN/inf/exploding state) or the integrator failed.
-
-    Attributes
-    ----------
-    time : float
-        Simulation time [s] at which the failure was detected.
-    system : str or None
-        Path name of the leaf system owning the offending state (``None`` for integrator failures).
-    state_index : int or None
-        Index of the offending state inside that system's state vector.
-    global_index : int or None
-        Index in the simulated diagram's continuous (or discrete) state vector.
-    value : float or None
-        The offending value.
-    stats : StepStats or None
-        Step statistics up to the failure (set by :func:`simulate`).
-    diagnostics : StepProfile or None
-        With ``simulate(..., diagnose=True)``: the profile of the steps up to the failure
-        (without leaf timings).
-    """
-
-    def __init__(self, message, time=None, system=None, state_index=None, global_index=None,
-                 value=None):
-        super().__init__(message)
-        self.time = time
-        self.system = system
-        self.state_index = state_index
-        self.global_index = global_index
-        self.value = value
-        self.stats = None
-        self.diagnostics = None
 
 
 # --------------------------------------------------------------------------- port / state helpers
@@ -491,7 +457,12 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
     """
     if not isinstance(diagram, Diagram):
         raise TypeError(f"simulate() needs a pydrake Diagram, got {type(diagram).__name__}")
-    if not np.isfinite(t_final) or t_final <= t_start:
+    for name, value in (("t_start", t_start), ("t_final", t_final)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
+                or not np.isfinite(value):
+            raise ValueError(f"simulate(): {name} = {value!r} [s] is not allowed: must be a "
+                             "finite number")
+    if t_final <= t_start:
         raise ValueError(f"t_final must be finite and > t_start={t_start}, got {t_final}")
     if defaults not in (None, "zero"):
         raise ValueError(f"defaults must be None or 'zero', got {defaults!r}")
@@ -673,6 +644,9 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
             _annotate_failure(failed, tracker, recorder, simulator, t0, c0, cont_owners,
                               integ, scheme, diagnose_options)
             raise
+    except SystemExit as err:        # a Drake assertion (pydrake raises SystemExit)
+        raise drake_aborted(err, f"simulate({diagram.get_name()!r})",
+                            simulator.get_context().get_time()) from None
     wall, cpu = _time.perf_counter() - t0, _time.process_time() - c0
 
     signals = {}

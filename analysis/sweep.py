@@ -114,8 +114,8 @@ def _run_point(fn: Callable, point: Mapping) -> dict:
     t0 = time.perf_counter()
     try:
         result = fn(point)
-    except Exception as exc:  # noqa: BLE001 - recorded for that point; KeyboardInterrupt passes
-        return _failure(exc, t0)
+    except (Exception, SystemExit) as exc:  # noqa: BLE001 - recorded for that point (SystemExit:
+        return _failure(exc, t0)            # a Drake assertion); KeyboardInterrupt passes
     try:
         result = json.loads(_dumps(result))
     except (TypeError, ValueError) as exc:

@@ -561,7 +561,16 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     from pydrake.systems.analysis import ResetIntegratorFromFlags
     from pydrake.systems.framework import EventStatus
 
-    from drake_actuators.simstats import StepTracker
+    from drake_actuators.simstats import StepTracker, drake_aborted
+    for name, value in (("t_final", t_final), ("accuracy", accuracy)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
+                or not (np.isfinite(value) and value > 0):
+            raise ValueError(f"simulate_arm_collision: {name} = {value!r} is not allowed: must "
+                             "be a finite number > 0")
+    if max_step is not None and (isinstance(max_step, bool) or not (np.isfinite(max_step)
+                                                                    and max_step > 0)):
+        raise ValueError(f"simulate_arm_collision: max_step = {max_step!r} [s] is not allowed: "
+                         "must be None or a finite number > 0")
     d, loggers = _build(actuator, head, covering, reaction, drd, params, seed, set(log), arm,
                         contact_lever)
     if not isinstance(compiled, bool):
@@ -585,9 +594,13 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
         return EventStatus.Succeeded()
 
     sim.set_monitor(monitor)
-    sim.Initialize()
     t0, c0 = _time.perf_counter(), _time.process_time()
-    sim.AdvanceTo(t_final)
+    try:
+        sim.Initialize()
+        sim.AdvanceTo(t_final)
+    except SystemExit as err:        # a Drake assertion (pydrake raises SystemExit)
+        raise drake_aborted(err, f"simulate_arm_collision({actuator!r}, head={head!r})",
+                            sim.get_context().get_time()) from None
     wall, cpu = _time.perf_counter() - t0, _time.process_time() - c0
     ctx = sim.get_context()
     sig, tt = {}, None

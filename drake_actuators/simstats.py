@@ -25,7 +25,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["StepStats", "StepTracker", "SLIVER", "sliver_mask"]
+__all__ = ["StepStats", "StepTracker", "SLIVER", "sliver_mask", "SimulationError",
+           "drake_aborted"]
 
 #: Relative size below which a step is a round-off sliver (100 machine epsilons).
 SLIVER = 100 * np.finfo(float).eps
@@ -198,3 +199,49 @@ class StepTracker:
             unrestricted_updates=int(simulator.get_num_unrestricted_updates()),
             publishes=int(simulator.get_num_publishes()),
             wall_time=float(wall_time), cpu_time=float(cpu_time))
+
+
+# --------------------------------------------------------------------------- failures
+# (here, the lowest layer that runs simulations, so that diagrams' runners and analysis raise
+# the same class; ``analysis.simulate.SimulationError`` is this class)
+
+class SimulationError(RuntimeError):
+    """A simulation diverged (NaN/inf/exploding state) or the integrator failed.
+
+    Attributes
+    ----------
+    time : float
+        Simulation time [s] at which the failure was detected.
+    system : str or None
+        Path name of the leaf system owning the offending state (``None`` for integrator failures).
+    state_index : int or None
+        Index of the offending state inside that system's state vector.
+    global_index : int or None
+        Index in the simulated diagram's continuous (or discrete) state vector.
+    value : float or None
+        The offending value.
+    stats : StepStats or None
+        Step statistics up to the failure (set by :func:`simulate`).
+    diagnostics : StepProfile or None
+        With ``simulate(..., diagnose=True)``: the profile of the steps up to the failure
+        (without leaf timings).
+    """
+
+    def __init__(self, message, time=None, system=None, state_index=None, global_index=None,
+                 value=None):
+        super().__init__(message)
+        self.time = time
+        self.system = system
+        self.state_index = state_index
+        self.global_index = global_index
+        self.value = value
+        self.stats = None
+        self.diagnostics = None
+
+
+def drake_aborted(err: BaseException, where: str, time=None) -> SimulationError:
+    """The project's error for a Drake assertion, which pydrake raises as ``SystemExit`` (not an
+    ``Exception``: it would escape a sweep's worker and the report's row evaluation)."""
+    text = str(err).strip().splitlines()[0] if str(err).strip() else repr(err)
+    at = "" if time is None else f" at t = {float(time):.6g} s"
+    return SimulationError(f"{where}: Drake aborted{at}: {text}", time=time)

@@ -164,7 +164,7 @@ def evaluate(claim: Claim, ws) -> Row:
     """Run one claim; exceptions become a ``not reproduced`` row carrying the error."""
     try:
         out = claim.compute(ws)
-    except Exception as exc:  # a failing computation is reported, not hidden
+    except (Exception, SystemExit) as exc:  # reported, not hidden (SystemExit: a Drake assert)
         return Row(claim, None, "not reproduced", error=f"{type(exc).__name__}: {exc}")
     if claim.within(out.value):
         verdict = "reproduced"
