@@ -740,15 +740,19 @@ DESIGN_GRIDS = dict(sea_stiffness=(5e3, 1e4, 2e4, 4e4, 8e4),
 #: Contact speeds [m/s] of the report's ISO/TS 15066 permissible-speed check.
 ISO_SPEEDS = (0.05, 0.1, 0.15, 0.25)
 
+#: Arm actuators of the report's ISO/TS 15066 permissible-speed check.
+ISO_ACTUATORS = ("cea", "sea", "pa", "hpea")
+
 #: ``DRAKE_ACTUATORS_FAST=1`` (set by the test command): :func:`report_section` produces every
-#: table, figure and text of the section on fewer points -- the ISO check at two speeds (the
-#: highest kept: a MIF under 130 N is still stated up to 0.25 m/s) and the design exploration on
-#: 2 spring stiffnesses (the paper's among them) and a 2 x 3 covering grid per actuator and
-#: reaction. Without it (the report) :data:`ISO_SPEEDS` and :data:`DESIGN_GRIDS` are used.
+#: table, figure and text of the section on fewer points -- the ISO check for the CEA and the PA
+#: at two speeds (the highest kept: a MIF under 130 N is still stated up to 0.25 m/s) and the
+#: design exploration on 2 spring stiffnesses (the paper's among them) and one thickness x 3
+#: stiffnesses of covering per actuator and reaction. Without it (the report)
+#: :data:`ISO_ACTUATORS`, :data:`ISO_SPEEDS` and :data:`DESIGN_GRIDS` are used.
 FAST = bool(os.environ.get("DRAKE_ACTUATORS_FAST"))
-FAST_PROTOCOL = dict(iso_speeds=(0.1, 0.25),
+FAST_PROTOCOL = dict(iso_actuators=("cea", "pa"), iso_speeds=(0.1, 0.25),
                      design_grids=dict(DESIGN_GRIDS, sea_stiffness=(1e4, 2e4),
-                                       covering_thickness=(0.01, 0.02),
+                                       covering_thickness=(0.01,),
                                        covering_stiffness=(2.5e3, 15e3, 50e3)))
 
 
@@ -822,6 +826,7 @@ def report_section(out_dir, fast=None) -> dict:
     import os
     fast = FAST if fast is None else fast
     iso_speeds = FAST_PROTOCOL["iso_speeds"] if fast else ISO_SPEEDS
+    iso_actuators = FAST_PROTOCOL["iso_actuators"] if fast else ISO_ACTUATORS
     rows = run_benchmark()
     table = write_table(rows, os.path.join(out_dir, "benchmark.md"),
                         os.path.join(out_dir, "benchmark.json"))
@@ -860,7 +865,7 @@ def report_section(out_dir, fast=None) -> dict:
     checks = [iso_speed_check(a, os.path.join(out_dir,
                                               f"benchmark_iso_{a}_{_case_key(h, c)}.jsonl"),
                               head=h, covered=c, speeds=iso_speeds)
-              for h, c in iso_cases for a in ("cea", "sea", "pa", "hpea")]
+              for h, c in iso_cases for a in iso_actuators]
     iso_lines = ["| Actuator | Head | Covering | v_iso [m/s] | v_sim [m/s] | gap | MIF / model "
                  f"force at {iso_speeds[0]:g} ... {iso_speeds[-1]:g} m/s |",
                  "|---|---|---|---|---|---|---|"]
