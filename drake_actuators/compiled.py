@@ -314,18 +314,21 @@ def _tree_size(exprs, budget=MAX_TREE_NODES) -> int:
     ``budget`` (then :class:`_TooLarge`)."""
     count = 0
     stack = [e for e in exprs if isinstance(e, Expression)]
+    leaf_kinds = (ExpressionKind.Constant, ExpressionKind.Var, ExpressionKind.NaN)
+    pop, push, extend = stack.pop, stack.append, stack.extend
     while stack:
-        e = stack.pop()
+        e = pop()
         count += 1
         if count > budget:
             raise _TooLarge(count)
-        if e.get_kind() in (ExpressionKind.Constant, ExpressionKind.Var, ExpressionKind.NaN):
+        if e.get_kind() in leaf_kinds:
             continue
         for a in e.Unapply()[1]:
-            if isinstance(a, Expression):
-                stack.append(a)
-            elif not isinstance(a, (float, int)):          # the Formula of an if-then-else
-                stack.extend(_formula_exprs(a))
+            t = type(a)
+            if t is Expression:
+                push(a)
+            elif t is not float and t is not int:           # the Formula of an if-then-else
+                extend(_formula_exprs(a))
     return count
 
 
@@ -1046,8 +1049,11 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
             # drake backend, discrete group: a ZeroOrderHold of the state sampling a stateless
             # SymbolicVectorSystem update (_add_zoh_group)
             gi["backend"] = backend
+            # a discrete group is first built unshifted (the generated-Python leaf holds x);
+            # only a small one, which the drake backend runs in C++, is rebuilt shifted below
             gi["gs"] = _group_symbolic(gi["members"], g, [x["locs"] for x in gi["inputs"]],
-                                       gi["outputs"], shift=(gi["backend"] == "drake"),
+                                       gi["outputs"],
+                                       shift=(backend == "drake" and not discrete),
                                        discrete=discrete)
             try:
                 size = _tree_size(list(gi["gs"]["xdot"])
@@ -1055,13 +1061,15 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
             except _TooLarge:
                 too_large = key
                 break
-            if discrete and backend == "drake" and size > DISCRETE_SVS_MAX_NODES:
-                # interpreted without sharing, a large update costs more in C++ than the
-                # generated Python (which shares common sub-expressions) costs with its call;
-                # that leaf holds x itself, not the deviation z = x - x0
-                gi["backend"] = "python"
-                gi["gs"] = _group_symbolic(gi["members"], g, [x["locs"] for x in gi["inputs"]],
-                                           gi["outputs"], shift=False, discrete=True)
+            if discrete and backend == "drake":
+                if size > DISCRETE_SVS_MAX_NODES:
+                    # interpreted without sharing, a large update costs more in C++ than the
+                    # generated Python (which shares common sub-expressions) costs with its call
+                    gi["backend"] = "python"
+                else:     # the ZeroOrderHold starts at zero: it holds z = x - x0
+                    gi["gs"] = _group_symbolic(gi["members"], g,
+                                               [x["locs"] for x in gi["inputs"]],
+                                               gi["outputs"], shift=True, discrete=True)
         if too_large is None:
             break
         for path, leaf in groups.pop(too_large):      # keep that group's leaves as they are
