@@ -744,13 +744,15 @@ ISO_SPEEDS = (0.05, 0.1, 0.15, 0.25)
 ISO_ACTUATORS = ("cea", "sea", "pa", "hpea")
 
 #: ``DRAKE_ACTUATORS_FAST=1`` (set by the test command): :func:`report_section` produces every
-#: table, figure and text of the section on fewer points -- the ISO check for the CEA and the PA
+#: table, figure and text of the section on fewer points -- the arm metrics without the covering
+#: (constrained and free head; the covering columns n/a), the ISO check for the CEA and the PA
 #: at two speeds (the highest kept: a MIF under 130 N is still stated up to 0.25 m/s) and the
 #: design exploration on 2 spring stiffnesses (the paper's among them) and one thickness x 3
 #: stiffnesses of covering per actuator and reaction. Without it (the report)
 #: :data:`ISO_ACTUATORS`, :data:`ISO_SPEEDS` and :data:`DESIGN_GRIDS` are used.
 FAST = bool(os.environ.get("DRAKE_ACTUATORS_FAST"))
-FAST_PROTOCOL = dict(iso_actuators=("cea", "pa"), iso_speeds=(0.1, 0.25),
+FAST_PROTOCOL = dict(arm_cases=(("constrained", False), ("unconstrained", False)),
+                     iso_actuators=("cea", "pa"), iso_speeds=(0.1, 0.25),
                      design_grids=dict(DESIGN_GRIDS, sea_stiffness=(1e4, 2e4),
                                        covering_thickness=(0.01,),
                                        covering_stiffness=(2.5e3, 15e3, 50e3)))
@@ -850,7 +852,8 @@ def report_section(out_dir, fast=None) -> dict:
         + ", ".join(f"{abs(r['task_energy_balance_residual_j']):.1e} J ({r['label'].split(' (')[0]})"
                     for r in task_rows if r.get("task_energy_balance_residual_j") is not None)
         + ").\n\n" + write_task_table(task_rows))
-    arm_rows = arm_metrics(list(SUBJECTS.values()), os.path.join(out_dir, "benchmark_arm.jsonl"))
+    arm_rows = arm_metrics(list(SUBJECTS.values()), os.path.join(out_dir, "benchmark_arm.jsonl"),
+                           cases=FAST_PROTOCOL["arm_cases"] if fast else ARM_CASES)
     arm_table = write_arm_table(arm_rows)
     defs = "\n".join(f"- `{k}`: {v}" for k, v in METRIC_DEFINITIONS.items())
     from analysis._benchmark_subjects import COMMON_MOMENT_ARM
@@ -858,8 +861,8 @@ def report_section(out_dir, fast=None) -> dict:
              "Native units are kept; linear actuators get joint-equivalent values at the common "
              f"moment arm r = {COMMON_MOMENT_ARM * 1e3:.0f} mm (PREHydrA's average knee arm). "
              "`n/a`: the metric does not apply or the data to compute it are not stated."
-             + (" (DRAKE_ACTUATORS_FAST=1: the ISO check and the design exploration on reduced "
-                "grids, `analysis.benchmark.FAST_PROTOCOL`.)" if fast else ""))
+             + (" (DRAKE_ACTUATORS_FAST=1: the arm metrics, the ISO check and the design "
+                "exploration on reduced grids, `analysis.benchmark.FAST_PROTOCOL`.)" if fast else ""))
     arm_defs = "\n".join(f"- `{k}`: {v}" for k, v in ARM_METRIC_DEFINITIONS.items())
     iso_cases = (("constrained", False), ("constrained", True), ("unconstrained", False))
     checks = [iso_speed_check(a, os.path.join(out_dir,

@@ -15,8 +15,13 @@ pytestmark = pytest.mark.xdist_group("benchmark_task")
 
 
 @pytest.fixture(scope="module")
-def rows():
-    return {r["key"]: r for r in bm.run_benchmark()}
+def benchmark_rows():
+    return bm.run_benchmark()
+
+
+@pytest.fixture(scope="module")
+def rows(benchmark_rows):
+    return {r["key"]: r for r in benchmark_rows}
 
 
 def test_sel_bandwidth_equals_the_closed_form(rows):
@@ -79,11 +84,16 @@ def test_errors():
         bm.Subject("x", "x", "x", "linear", force_loop=lambda: None, zero_force_band=(2.0, 1.0))
 
 
-def test_report_section_and_figures(tmp_path, monkeypatch, shared_task_metrics):
-    # under DRAKE_ACTUATORS_FAST=1 (scripts/test.sh) the ISO check and the design exploration run
-    # on bm.FAST_PROTOCOL's reduced grids: every table, figure and text is still produced
+def test_report_section_and_figures(tmp_path, monkeypatch, shared_task_metrics, benchmark_rows):
+    # under DRAKE_ACTUATORS_FAST=1 (scripts/test.sh) the arm metrics, the ISO check and the design
+    # exploration run on bm.FAST_PROTOCOL's reduced grids: every table, figure and text is produced
+    import copy
+
     from analysis.reproduce.report import write_markdown
-    monkeypatch.setattr(bm, "task_metrics", shared_task_metrics)   # the task runs once a session
+    # the benchmark rows (this module's) and the task rows (conftest) are computed once
+    monkeypatch.setattr(bm, "run_benchmark", lambda keys=None: copy.deepcopy(benchmark_rows)
+                        if keys is None else pytest.fail("report_section asked for a subset"))
+    monkeypatch.setattr(bm, "task_metrics", shared_task_metrics)
     sec = bm.report_section(str(tmp_path))
     for name in sec["json"]["figures"] + ["benchmark.md", "benchmark.json", "benchmark_task.md",
                                           "benchmark_task.json"]:
