@@ -155,6 +155,24 @@ def _mag_db_at(sys, f):
     return 20 * np.log10(np.abs(_eval(sys, f))[0])
 
 
+def _require_stable(sys, what: str, rtol: float = 1e-9) -> None:
+    """Raise ValueError if ``sys`` has a pole in the open right half plane (continuous) or
+    outside the unit circle (discrete)."""
+    poles = np.atleast_1d(np.asarray(sys.poles(), dtype=complex))
+    if not poles.size:
+        return
+    scale = max(1.0, float(np.max(np.abs(poles))))
+    if sys.isdtime(strict=True):
+        bad = poles[np.abs(poles) > 1.0 + rtol]
+    else:
+        bad = poles[poles.real > rtol * scale]
+    if bad.size:
+        p = bad[np.argmax(bad.real if not sys.isdtime(strict=True) else np.abs(bad))]
+        raise ValueError(f"{what}: the system is unstable (pole at {p:.4g}"
+                         f"{' 1/s' if not sys.isdtime(strict=True) else ''}); the frequency "
+                         "response of an unstable system is not its behaviour")
+
+
 def bandwidth(sys, drop_db: float = 3.0, reference: str = "dc", f_min=None, f_max=None,
               n: int = 2000, input=None, output=None) -> float:
     """First frequency [Hz] where |G| falls ``drop_db`` below the reference gain.
@@ -179,11 +197,14 @@ def bandwidth(sys, drop_db: float = 3.0, reference: str = "dc", f_min=None, f_ma
     Raises
     ------
     ValueError
-        If |G| never falls below the threshold in the range.
+        If |G| never falls below the threshold in the range, or the system is unstable (its
+        frequency response is not what it does: a bandwidth would be a silent wrong answer;
+        poles on the stability boundary, e.g. an integrator, are allowed).
     """
     sys = as_lti(sys, input, output)
     if not drop_db > 0:
         raise ValueError(f"drop_db must be > 0, got {drop_db}")
+    _require_stable(sys, "bandwidth()")
     f = _grid(sys, f_min, f_max, n)
     mdb = 20 * np.log10(np.abs(_eval(sys, f)))
     if reference == "dc":
