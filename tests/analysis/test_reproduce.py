@@ -58,6 +58,11 @@ def test_every_issue_claim_is_registered():
         assert c.how, f"{c.id} does not say how it is computed"
 
 
+#: the tests that read the ``report`` fixture share one xdist worker (scripts/test.sh runs
+#: ``--dist loadgroup``): the Leal Junior report is computed once, not once per worker
+LEAL_REPORT = pytest.mark.xdist_group("leal_junior_2016_report")
+
+
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     from analysis.reproduce.report import run
@@ -66,6 +71,7 @@ def report(tmp_path_factory):
     return out, {r.claim.id: r for r in rows}
 
 
+@LEAL_REPORT
 def test_report_files(report):
     out, rows = report
     md = (out / "report.md").read_text()
@@ -78,6 +84,7 @@ def test_report_files(report):
     assert "How the ambiguous Table 1 readings" in md
 
 
+@LEAL_REPORT
 def test_every_difference_carries_a_note(report):
     _, rows = report
     for r in rows.values():
@@ -86,6 +93,7 @@ def test_every_difference_carries_a_note(report):
             assert r.error or r.outcome.explanation, r.claim.id
 
 
+@LEAL_REPORT
 def test_published_numbers_we_reproduce(report):
     """Rows whose published values follow from complete parameters (tolerances as registered)."""
     _, rows = report
@@ -103,6 +111,7 @@ def test_published_numbers_we_reproduce(report):
     assert rows["esea_s4_impedance_hf"].outcome.value == pytest.approx(130.46, abs=0.1)
 
 
+@LEAL_REPORT
 def test_hsea_with_table4_gains_is_unstable_and_says_why(report):
     _, rows = report
     r = rows["hsea_s3_bandwidth"]
