@@ -59,6 +59,7 @@ load="multibody": the pendulum (link, inertia, gravity) is the joint of the SDFo
 
 from __future__ import annotations
 
+import sys
 import dataclasses
 import os
 from dataclasses import dataclass
@@ -239,7 +240,7 @@ def design_cascade_gains(gear: HarmonicDriveParams = PENZLIN_2019_HARMONIC_DRIVE
     return CascadeGains(kp_position=wc / position_ratio, kp_speed=kp, ki_speed=kp * wc / zero_ratio)
 
 
-@TemplateSystem.define("CascadeController_")
+@TemplateSystem.define("CascadeController_", scope=sys.modules[__name__])
 def CascadeController_(T):
     class Impl(LeafSystem_[T]):
         """Sampled P-position / PI-speed cascade of Fig. 6 (see the module docstring).
@@ -313,7 +314,7 @@ def continuous_cascade(gains: CascadeGains, ratio: float) -> LinearSystem:
     return LinearSystem(np.zeros((1, 1)), B, np.array([[gains.ki_speed]]), D)
 
 
-@TemplateSystem.define("JointPower_")
+@TemplateSystem.define("JointPower_", scope=sys.modules[__name__])
 def JointPower_(T):
     class Impl(LeafSystem_[T]):
         """Product of a torque and an angular velocity: ``power = torque * angular_velocity`` [W].
@@ -340,7 +341,7 @@ def JointPower_(T):
 JointPower = JointPower_[None]
 
 
-@TemplateSystem.define("LockedGearTorque_")
+@TemplateSystem.define("LockedGearTorque_", scope=sys.modules[__name__])
 def LockedGearTorque_(T):
     class Impl(LeafSystem_[T]):
         """Joint torque of the harmonic drive with its output locked: eq. (5) at ``w_m = 0``.
@@ -619,7 +620,7 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
     return d
 
 
-@TemplateSystem.define("GearJointTorque_")
+@TemplateSystem.define("GearJointTorque_", scope=sys.modules[__name__])
 def GearJointTorque_(T):
     class Impl(LeafSystem_[T]):
         """Harmonic-drive output torque on a MultibodyPlant joint whose inertia includes the

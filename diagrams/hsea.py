@@ -34,6 +34,7 @@ Everything the paper leaves out or states ambiguously is in :data:`ASSUMPTIONS`.
 
 from __future__ import annotations
 
+import sys
 import dataclasses
 from dataclasses import dataclass
 
@@ -185,7 +186,7 @@ LEAL_JUNIOR_2016_HSEA_SEC4 = LEAL_JUNIOR_2016_HSEA.replace(
     spring=SpringDamperParams(stiffness=3.336e6, damping=18.4), arm=None, load_mode="fixed")
 
 
-@TemplateSystem.define("_HydraulicPower_")
+@TemplateSystem.define("_HydraulicPower_", scope=sys.modules[__name__])
 def _HydraulicPower_(T):
     class Impl(LeafSystem_[T]):
         """p_a Q_a + p_b Q_b [W]: the power the valve delivers into the chambers."""

@@ -30,6 +30,7 @@ Robotics and Automation Letters, on the one-joint model
 
 from __future__ import annotations
 
+import sys
 import os
 from dataclasses import dataclass, field
 from typing import Mapping
@@ -377,7 +378,7 @@ def PointContactAdapter_(T):
     return Impl
 
 
-PointContactAdapter_ = TemplateSystem.define("PointContactAdapter_")(PointContactAdapter_)
+PointContactAdapter_ = TemplateSystem.define("PointContactAdapter_", scope=sys.modules[__name__])(PointContactAdapter_)
 PointContactAdapter = PointContactAdapter_[None]
 PointContactAdapter.__doc__ = """A point of a MultibodyPlant body seen by a 1-D contact model.
 

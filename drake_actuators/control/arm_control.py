@@ -46,6 +46,7 @@ sampled first-contact time is up to one period after the true one).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -182,7 +183,7 @@ def _quintic_expression(t, spec, order=3):
     return out
 
 
-@TemplateSystem.define("QuinticReference_")
+@TemplateSystem.define("QuinticReference_", scope=sys.modules[__name__])
 def QuinticReference_(T):
     class Impl(LeafSystem_[T]):
         """Source of ``desired``: theta_d and its first three time derivatives (rad, rad/s,
@@ -345,7 +346,7 @@ class _SampledJointMixin:
         return where(r == 1.0, 0.0 * tau, where(r == 2.0, 0.0 * tau - tmax, tau))
 
 
-@TemplateSystem.define("CEAController_")
+@TemplateSystem.define("CEAController_", scope=sys.modules[__name__])
 def CEAController_(T):
     class Impl(_SampledJointMixin, LeafSystem_[T]):
         """Computed-torque controller of the CEA, eq. (30), sampled at 1 kHz.
@@ -433,7 +434,7 @@ class SEAControllerParams:
                  nonnegative=("coulomb", "viscous"), finite=("inertia_compensation",))
 
 
-@TemplateSystem.define("SEAController_")
+@TemplateSystem.define("SEAController_", scope=sys.modules[__name__])
 def SEAController_(T):
     class Impl(_SampledJointMixin, LeafSystem_[T]):
         """SEA cascade, eqs. (38)-(42), sampled at 1 kHz.
@@ -508,7 +509,7 @@ SEAController = SEAController_[None]
 
 
 # --------------------------------------------------------------------------- detection
-@TemplateSystem.define("CollisionDetector_")
+@TemplateSystem.define("CollisionDetector_", scope=sys.modules[__name__])
 def CollisionDetector_(T):
     class Impl(LeafSystem_[T]):
         """Contact detection with a detection-and-reaction delay (DRD), sampled.

@@ -82,6 +82,7 @@ sampled loop and damping, not on the paper's plots.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -156,7 +157,7 @@ class GravityTorqueParams:
         check_finite(self, "mgl", "N m")
 
 
-@TemplateSystem.define("GravityTorque_")
+@TemplateSystem.define("GravityTorque_", scope=sys.modules[__name__])
 def GravityTorque_(T):
     class Impl(LeafSystem_[T]):
         """Gravity-compensation torque ``g(q) = m g l sin(q)`` of a link pivoting in a vertical plane.

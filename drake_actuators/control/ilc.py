@@ -42,6 +42,7 @@ No direct feedthrough (every output is discrete state).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from typing import Optional
 
@@ -134,7 +135,7 @@ def static_gain_closed_form(g, r, l1, gamma, iterations):
     return u, r - g * (r + u)
 
 
-@TemplateSystem.define("IterativeLearningController_", T_list=[float])
+@TemplateSystem.define("IterativeLearningController_", T_list=[float], scope=sys.modules[__name__])
 def IterativeLearningController_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ILCParams, converter=None):

@@ -76,6 +76,7 @@ initial_angle``.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -243,7 +244,7 @@ class PneumaticControllerParams:
         return float(self.actuator.motor_torque_limit) if self.hybrid else 0.0
 
 
-@TemplateSystem.define("PneumaticPositionController_")
+@TemplateSystem.define("PneumaticPositionController_", scope=sys.modules[__name__])
 def PneumaticPositionController_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.control.pneumatic_control`."""

@@ -37,6 +37,7 @@ held at ``theta_f`` after ``t_step`` (and at ``theta_0`` before 0); its peak vel
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import control
@@ -163,7 +164,7 @@ def make_force_controller(gains: ForceControllerGains = PREHYDRA_FORCE_GAINS,
     return make_tf_controller(force_controller_tf(gains), form, period, lim, "force_controller")
 
 
-@TemplateSystem.define("GravityFeedforward_")
+@TemplateSystem.define("GravityFeedforward_", scope=sys.modules[__name__])
 def GravityFeedforward_(T):
     class Impl(LeafSystem_[T]):
         """``angle_reference`` [rad] -> ``force`` [N] = m g l sin(theta_ref) / r(theta_ref)."""

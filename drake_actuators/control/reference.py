@@ -35,6 +35,7 @@ Public API
 
 from __future__ import annotations
 
+import sys
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -204,7 +205,7 @@ def harmonic_fourier_table(table):
 
 
 
-@TemplateSystem.define("FourierReferenceSource_")
+@TemplateSystem.define("FourierReferenceSource_", scope=sys.modules[__name__])
 def FourierReferenceSource_(T):
     class Impl(LeafSystem_[T]):
         """Drake source of eq. (12) evaluated exactly at the context time (scalar-generic).

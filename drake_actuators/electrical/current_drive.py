@@ -56,6 +56,7 @@ per-phase constants of the brushless motor lumped into DC equivalents.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -191,7 +192,7 @@ PENZLIN_2019_DRIVE = CurrentDriveParams.designed(
 )
 
 
-@TemplateSystem.define("CurrentControlledDrive_")
+@TemplateSystem.define("CurrentControlledDrive_", scope=sys.modules[__name__])
 def CurrentControlledDrive_(T):
     class Impl(LeafSystem_[T]):
         """PI current-controlled drive on an R-L armature; see the module docstring."""

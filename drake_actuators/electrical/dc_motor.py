@@ -44,6 +44,7 @@ represented by its equivalent DC (per-phase-pair) constants.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 from pydrake.systems.framework import LeafSystem_
@@ -119,7 +120,7 @@ LEAL_JUNIOR_2016_ESEA_MOTOR = DCMotorParams(
 )
 
 
-@TemplateSystem.define("DCMotor_")
+@TemplateSystem.define("DCMotor_", scope=sys.modules[__name__])
 def DCMotor_(T):
     class Impl(LeafSystem_[T]):
         """DC motor, eqs. (1)-(2) of Leal Junior et al. (2016); see the module docstring."""

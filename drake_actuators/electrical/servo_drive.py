@@ -55,6 +55,7 @@ torque), continuous-time velocity loop (the drive runs it at tens of kHz).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -153,7 +154,7 @@ PREHYDRA_SERVO_DRIVE = ServoDriveParams(
     piston_mass=0.3, velocity_bandwidth=100.0)
 
 
-@TemplateSystem.define("ServoDrive_")
+@TemplateSystem.define("ServoDrive_", scope=sys.modules[__name__])
 def ServoDrive_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ServoDriveParams = PREHYDRA_SERVO_DRIVE, converter=None):

@@ -60,6 +60,7 @@ cites (m_head = 4.4 kg, K_head = 150 kN/m, K_neck = 5 kN/m, C_neck = 130 kN s/m 
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 from pydrake.systems.framework import BasicVector_, LeafSystem_
@@ -171,7 +172,7 @@ def _check(head, covering, who):
                         f"got {type(covering).__name__}")
 
 
-@TemplateSystem.define("ConstrainedHead_")
+@TemplateSystem.define("ConstrainedHead_", scope=sys.modules[__name__])
 def ConstrainedHead_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, head: HeadParams = ARM_SAFETY_HEAD,
@@ -216,7 +217,7 @@ def ConstrainedHead_(T):
 ConstrainedHead = ConstrainedHead_[None]
 
 
-@TemplateSystem.define("UnconstrainedHead_")
+@TemplateSystem.define("UnconstrainedHead_", scope=sys.modules[__name__])
 def UnconstrainedHead_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, head: HeadParams = ARM_SAFETY_HEAD,

@@ -89,6 +89,7 @@ Idealisations:
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 from pydrake.systems.framework import BasicVector_, LeafSystem_
@@ -193,7 +194,7 @@ class HydraulicCylinderParams:
                    initial_pressure_b=initial_pressure)
 
 
-@TemplateSystem.define("HydraulicCylinder_")
+@TemplateSystem.define("HydraulicCylinder_", scope=sys.modules[__name__])
 def HydraulicCylinder_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.hydraulic.cylinder`."""

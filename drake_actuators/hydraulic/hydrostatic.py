@@ -86,6 +86,7 @@ feedthrough. For linear analysis use ``coulomb_force = 0`` (the tanh's slope ``F
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -235,7 +236,7 @@ PREHYDRA_HYDROSTATIC = HydrostaticParams(
     fluid_viscosity=4.0e-3, minimum_pressure=2.3e3, fluid_inertia=False)
 
 
-@TemplateSystem.define("HydrostaticTransmission_")
+@TemplateSystem.define("HydrostaticTransmission_", scope=sys.modules[__name__])
 def HydrostaticTransmission_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: HydrostaticParams = PREHYDRA_HYDROSTATIC, converter=None):
@@ -373,7 +374,7 @@ PREHYDRA_SEAL_FRICTION = SealFrictionParams(coulomb_force=10.0, viscous_coeffici
                                             velocity_width=0.01)
 
 
-@TemplateSystem.define("SealFriction_")
+@TemplateSystem.define("SealFriction_", scope=sys.modules[__name__])
 def SealFriction_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: SealFrictionParams = PREHYDRA_SEAL_FRICTION, converter=None):

@@ -60,6 +60,7 @@ it), turbulent orifice law with a constant discharge coefficient (lumped in ``Kq
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -207,7 +208,7 @@ class ServoValveParams:
                    tank_pressure=tank_pressure, regularisation_pressure=regularisation_pressure)
 
 
-@TemplateSystem.define("ServoValve_")
+@TemplateSystem.define("ServoValve_", scope=sys.modules[__name__])
 def ServoValve_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.hydraulic.servo_valve`."""

@@ -35,6 +35,7 @@ Power balance: ``(actuator_torque + contact_torque) theta_1' = d/dt stored_energ
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -93,7 +94,7 @@ class ArmJointParams:
 UR5_JOINT1 = ArmJointParams()
 
 
-@TemplateSystem.define("ArmJoint_")
+@TemplateSystem.define("ArmJoint_", scope=sys.modules[__name__])
 def ArmJoint_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ArmJointParams = UR5_JOINT1, converter=None):
@@ -157,7 +158,7 @@ def ArmJoint_(T):
 ArmJoint = ArmJoint_[None]
 
 
-@TemplateSystem.define("ContactLever_")
+@TemplateSystem.define("ContactLever_", scope=sys.modules[__name__])
 def ContactLever_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, length: float = 0.85, converter=None):
@@ -247,7 +248,7 @@ class GearedMotorParams:
 UR5_JOINT1_MOTOR = GearedMotorParams()
 
 
-@TemplateSystem.define("CEADrive_")
+@TemplateSystem.define("CEADrive_", scope=sys.modules[__name__])
 def CEADrive_(T):
     class Impl(LeafSystem_[T]):
         """Rigid motor + harmonic drive of the CEA (eqs. 2, 3, 5); its inertia J_1 R^2 is lumped
@@ -319,7 +320,7 @@ def CEADrive_(T):
 CEADrive = CEADrive_[None]
 
 
-@TemplateSystem.define("SEADrive_")
+@TemplateSystem.define("SEADrive_", scope=sys.modules[__name__])
 def SEADrive_(T):
     class Impl(LeafSystem_[T]):
         """Motor + transmission + torsional spring of the SEA (eqs. 8, 9, 5).

@@ -87,6 +87,7 @@ only).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from typing import Optional
 
@@ -179,7 +180,7 @@ class EndStopParams:
         return ContactParams(stiffness=self.stiffness, damping=self.damping)
 
 
-@TemplateSystem.define("ClutchedParallelSpring_")
+@TemplateSystem.define("ClutchedParallelSpring_", scope=sys.modules[__name__])
 def ClutchedParallelSpring_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ClutchedSpringParams, converter=None):
@@ -266,7 +267,7 @@ def ClutchedParallelSpring_(T):
 ClutchedParallelSpring = ClutchedParallelSpring_[None]
 
 
-@TemplateSystem.define("EndStops_")
+@TemplateSystem.define("EndStops_", scope=sys.modules[__name__])
 def EndStops_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: EndStopParams, converter=None):

@@ -39,6 +39,7 @@ absolute velocity ``w``), linear in penetration.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 from pydrake.systems.framework import LeafSystem_
@@ -102,7 +103,7 @@ def contact_law(params: ContactParams, raw_penetration, velocity):
                 stored_energy=0.5 * h * pen * pen, loss_power=loss)
 
 
-@TemplateSystem.define("RotaryContact_")
+@TemplateSystem.define("RotaryContact_", scope=sys.modules[__name__])
 def RotaryContact_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ContactParams, converter=None):

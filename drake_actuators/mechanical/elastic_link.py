@@ -79,6 +79,7 @@ viscous internal damping instead of hysteresis, one bending mode, no gravity.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, fields
 from typing import Optional
 
@@ -273,7 +274,7 @@ class SeriesElasticLinkParams:
                             f"{type(self.contact).__name__}")
 
 
-@TemplateSystem.define("SeriesElasticLink_")
+@TemplateSystem.define("SeriesElasticLink_", scope=sys.modules[__name__])
 def SeriesElasticLink_(T):
     class Impl(LeafSystem_[T]):
 

@@ -93,6 +93,7 @@ efficiency map, ``K`` evaluated at the transmitted torque ``tau_out`` before the
 
 from __future__ import annotations
 
+import sys
 import math
 from dataclasses import dataclass
 
@@ -317,7 +318,7 @@ def solve_output_torque(params: HarmonicDriveParams, tau_in_times_ratio, motor_s
     return tau
 
 
-@TemplateSystem.define("GearedDrive_")
+@TemplateSystem.define("GearedDrive_", scope=sys.modules[__name__])
 def GearedDrive_(T):
     class Impl(LeafSystem_[T]):
         """Rotor + harmonic drive + load-side inertia as one rigid body; see the module docstring."""

@@ -50,6 +50,7 @@ The pendulum is :class:`drake_actuators.mechanical.pendulum.Pendulum` with
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from typing import Optional
 
@@ -174,7 +175,7 @@ def gravity_torque(pendulum: PendulumParams, theta):
     return -pendulum.gravity_gain * _sin(theta)
 
 
-@TemplateSystem.define("KneeLinkage_")
+@TemplateSystem.define("KneeLinkage_", scope=sys.modules[__name__])
 def KneeLinkage_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: KneeGeometryParams = PREHYDRA_KNEE, converter=None):

@@ -49,6 +49,7 @@ stiffness K it becomes ``sqrt((K + m g l) / J)``.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from typing import Optional
 
@@ -117,7 +118,7 @@ def _check(params, who):
         raise TypeError(f"{who}: params must be PendulumParams, got {type(params).__name__}")
 
 
-@TemplateSystem.define("PendulumGravity_")
+@TemplateSystem.define("PendulumGravity_", scope=sys.modules[__name__])
 def PendulumGravity_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: PendulumParams = PENZLIN_2019_PENDULUM, converter=None):
@@ -146,7 +147,7 @@ def PendulumGravity_(T):
 PendulumGravity = PendulumGravity_[None]
 
 
-@TemplateSystem.define("Pendulum_")
+@TemplateSystem.define("Pendulum_", scope=sys.modules[__name__])
 def Pendulum_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: PendulumParams = PENZLIN_2019_PENDULUM, converter=None):

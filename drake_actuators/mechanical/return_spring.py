@@ -35,6 +35,7 @@ Sec. III-A; ``damping`` is a viscous stand-in, 0 by default).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -110,7 +111,7 @@ def return_force(params: ReturnElementParams, x):
     return f1 + f2
 
 
-@TemplateSystem.define("ReturnElement_")
+@TemplateSystem.define("ReturnElement_", scope=sys.modules[__name__])
 def ReturnElement_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ReturnElementParams = PREHYDRA_RETURN_ELEMENT,

@@ -42,6 +42,7 @@ are exact (``-f d' = dE/dt + loss`` for the spring, ``-force v = dE/dt + loss`` 
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 from pydrake.systems.framework import LeafSystem_
@@ -103,7 +104,7 @@ PREHYDRA_SERIES_SPRING = SeriesSpringParams(stiffness=58.0e3, stroke=0.008, stop
                                             stop_damping=200.0)
 
 
-@TemplateSystem.define("SeriesSpringWithStops_")
+@TemplateSystem.define("SeriesSpringWithStops_", scope=sys.modules[__name__])
 def SeriesSpringWithStops_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: SeriesSpringParams = PREHYDRA_SERIES_SPRING, converter=None):
@@ -180,7 +181,7 @@ class LinearEndStopParams:
         check_nonnegative(self, "damping", "N s/m")
 
 
-@TemplateSystem.define("LinearEndStops_")
+@TemplateSystem.define("LinearEndStops_", scope=sys.modules[__name__])
 def LinearEndStops_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: LinearEndStopParams, converter=None):

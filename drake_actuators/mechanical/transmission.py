@@ -39,6 +39,7 @@ no stroke limit, constant efficiency (same value both ways).
 
 from __future__ import annotations
 
+import sys
 import math
 from dataclasses import dataclass
 
@@ -166,7 +167,7 @@ def reflected_damping(rotor_damping, gear_damping, screw_damping, carriage_dampi
     return rotor_damping + gear_damping + gear_ratio ** 2 * screw_damping + carriage_damping * r ** 2
 
 
-@TemplateSystem.define("RotaryToLinearTransmission_")
+@TemplateSystem.define("RotaryToLinearTransmission_", scope=sys.modules[__name__])
 def RotaryToLinearTransmission_(T):
     class Impl(LeafSystem_[T]):
         """Gearbox + ball screw, ideal kinematics with efficiency; see the module docstring."""

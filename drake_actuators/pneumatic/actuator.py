@@ -84,6 +84,7 @@ pinion without backlash, both cylinders of a group lumped.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -300,7 +301,7 @@ def _float_pressure_rates(p: PneumaticActuatorParams):
 PRESSURE_STATE_UNIT = 1.0e5
 
 
-@TemplateSystem.define("PneumaticRotaryActuator_")
+@TemplateSystem.define("PneumaticRotaryActuator_", scope=sys.modules[__name__])
 def PneumaticRotaryActuator_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.pneumatic.actuator`."""

@@ -39,6 +39,7 @@ inflow at ``T`` (no heat transfer model), no leakage, massless piston.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 from pydrake.systems.framework import BasicVector_, LeafSystem_
@@ -113,7 +114,7 @@ def pressure_rate(pressure, volume, volume_rate, mass_flow, k, R, T):
     return (k * R * T * mass_flow - k * pressure * volume_rate) / volume
 
 
-@TemplateSystem.define("ChamberGroup_")
+@TemplateSystem.define("ChamberGroup_", scope=sys.modules[__name__])
 def ChamberGroup_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.pneumatic.chamber`."""

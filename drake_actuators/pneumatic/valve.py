@@ -52,6 +52,7 @@ temperature ``T`` at the orifice, a linear area gain up to the saturation ``u_ma
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -199,7 +200,7 @@ def valve_mass_flow(voltage, pressure, params: ProportionalValveParams):
     return area * mu
 
 
-@TemplateSystem.define("ProportionalValve_")
+@TemplateSystem.define("ProportionalValve_", scope=sys.modules[__name__])
 def ProportionalValve_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.pneumatic.valve`."""

@@ -35,6 +35,7 @@ Ports::
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,7 +83,7 @@ def quantize_angle(theta, counts_per_revolution=80_000):
     return float(out) if np.ndim(out) == 0 else out
 
 
-@TemplateSystem.define("QuantizingEncoder_")
+@TemplateSystem.define("QuantizingEncoder_", scope=sys.modules[__name__])
 def QuantizingEncoder_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: EncoderParams = QR12_ENCODER, sample_period=None,

@@ -37,6 +37,7 @@ derivative; AutoDiffXd linearization sees the unit gain ``1 + n``).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -102,7 +103,7 @@ class PressureSensorParams:
 ARM_SAFETY_PRESSURE_SENSOR = PressureSensorParams(size=2, relative_noise=1e-3, sample_period=1e-3)
 
 
-@TemplateSystem.define("PressureSensor_")
+@TemplateSystem.define("PressureSensor_", scope=sys.modules[__name__])
 def PressureSensor_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.sensors.pressure`."""
