@@ -537,7 +537,8 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
                            drd=0.025, params: ArmSafetyParams = ARM_SAFETY, seed=0,
                            t_final=3.0, accuracy=1e-3, max_step=None, integrator="rk3",
                            log=DEFAULT_LOG, arm="leaf", contact_lever="small_angle",
-                           compiled: bool = True) -> ArmRun:
+                           compiled: bool = True, max_wall_time: float = 600.0,
+                           max_steps: int = 5_000_000) -> ArmRun:
     """Build and simulate the collision diagram; logs every integrator step.
 
     ``compiled=True`` (the default) runs the diagram's continuous leaves fused into C++
@@ -552,6 +553,12 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     The run's step statistics are in ``ArmRun.info`` (a Simulator monitor records the step
     sizes; it does not change the integration).
 
+    Budgets, checked every 64 steps: the run stops with
+    :class:`~drake_actuators.simstats.SimulationError` (naming the simulated time reached and
+    the reason) when its continuous state is not finite or exceeds 1e12 in magnitude, after
+    ``max_wall_time`` seconds of wall time, or after ``max_steps`` integrator steps (a 3 s run
+    takes 3,000-20,000).
+
     ``max_step`` defaults to twice the controllers' sample period: the periodic updates
     already end every step at the next sample instant ``k T``. A maximum step of exactly
     ``T`` made a full-period step end at ``t_k + T``, one ulp short of ``(k+1) T`` half the
@@ -561,8 +568,9 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     from pydrake.systems.analysis import ResetIntegratorFromFlags
     from pydrake.systems.framework import EventStatus
 
-    from drake_actuators.simstats import StepTracker, drake_aborted
-    for name, value in (("t_final", t_final), ("accuracy", accuracy)):
+    from drake_actuators.simstats import SimulationError, StepTracker, drake_aborted
+    for name, value in (("t_final", t_final), ("accuracy", accuracy),
+                        ("max_wall_time", max_wall_time)):
         if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
                 or not (np.isfinite(value) and value > 0):
             raise ValueError(f"simulate_arm_collision: {name} = {value!r} is not allowed: must "
@@ -571,6 +579,9 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
                                                                     and max_step > 0)):
         raise ValueError(f"simulate_arm_collision: max_step = {max_step!r} [s] is not allowed: "
                          "must be None or a finite number > 0")
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+        raise ValueError(f"simulate_arm_collision: max_steps = {max_steps!r} is not allowed: "
+                         "must be an integer >= 1")
     d, loggers = _build(actuator, head, covering, reaction, drd, params, seed, set(log), arm,
                         contact_lever)
     if not isinstance(compiled, bool):
@@ -588,19 +599,43 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     if integrator not in ("rk2",):
         integ.set_target_accuracy(accuracy)
     tracker = StepTracker()
+    failure = []
+    deadline = [_time.perf_counter() + max_wall_time]
+    count = [0]
 
     def monitor(context):
         tracker.on_step(context.get_time())
+        count[0] += 1
+        if count[0] % 64 == 0:
+            why = None
+            if _time.perf_counter() > deadline[0]:
+                why = f"wall-time budget max_wall_time = {max_wall_time:g} s exceeded"
+            elif count[0] > max_steps:
+                why = f"step budget max_steps = {max_steps} exceeded"
+            else:
+                x = context.get_continuous_state_vector().CopyToVector()
+                if x.size and not np.abs(x).max() <= 1e12:        # False for NaN
+                    why = "the continuous state is not finite or exceeds 1e12"
+            if why:
+                failure.append(why)
+                return EventStatus.Failed(d, why)
         return EventStatus.Succeeded()
 
     sim.set_monitor(monitor)
     t0, c0 = _time.perf_counter(), _time.process_time()
+    deadline[0] = t0 + max_wall_time
+    where = f"simulate_arm_collision({actuator!r}, head={head!r})"
     try:
         sim.Initialize()
         sim.AdvanceTo(t_final)
     except SystemExit as err:        # a Drake assertion (pydrake raises SystemExit)
-        raise drake_aborted(err, f"simulate_arm_collision({actuator!r}, head={head!r})",
-                            sim.get_context().get_time()) from None
+        raise drake_aborted(err, where, sim.get_context().get_time()) from None
+    except RuntimeError as err:
+        t_fail = sim.get_context().get_time()
+        why = failure[0] if failure else str(err).splitlines()[0]
+        raise SimulationError(f"{where}: stopped at t = {t_fail:.6g} s of {t_final:g} s "
+                              f"({tracker.stats(sim, _time.perf_counter() - t0, 0.0).steps} "
+                              f"steps): {why}", time=t_fail) from None
     wall, cpu = _time.perf_counter() - t0, _time.process_time() - c0
     ctx = sim.get_context()
     sig, tt = {}, None
