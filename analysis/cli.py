@@ -114,19 +114,45 @@ def main(argv=None) -> int:
     from analysis.reproduce.registry import PAPERS
     if args.paper != "all" and args.paper not in PAPERS:
         parser.error(f"unknown paper {args.paper!r}: choose 'all' or one of {sorted(PAPERS)}")
+    if args.jobs is not None and args.jobs < 1:
+        parser.error(f"--jobs {args.jobs} is not allowed: must be >= 1")
+    _check_out(parser, args.out)          # before any work: a bad folder fails in one line
+    import json
+    import signal
+
     import matplotlib
     matplotlib.use("Agg")
     from analysis.reproduce.report import run
-    if args.jobs is not None and args.jobs < 1:
-        parser.error(f"--jobs {args.jobs} is not allowed: must be >= 1")
-    rows = run(args.paper, args.out, full=args.full, figures=not args.no_figures,
-               progress=not args.quiet, jobs=args.jobs)
+
+    def _terminate(signum, frame):       # SIGTERM ends the run like Ctrl-C: rows so far written
+        raise KeyboardInterrupt
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        rows = run(args.paper, args.out, full=args.full, figures=not args.no_figures,
+                   progress=not args.quiet, jobs=args.jobs)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     counts = {}
     for r in rows:
         counts[r.verdict] = counts.get(r.verdict, 0) + 1
-    print(f"wrote {args.out}/report.md and report.json: "
+    with open(os.path.join(args.out, "report.json")) as f:
+        interrupted = json.load(f).get("interrupted", False)
+    print(f"wrote {args.out}/report.md and report.json"
+          + (" (interrupted: only the rows done)" if interrupted else "") + ": "
           + ", ".join(f"{n} {v}" for v, n in counts.items()))
-    return 0
+    return 130 if interrupted else 0
+
+
+def _check_out(parser, out: str) -> None:
+    """The output folder exists or can be created, and is writable."""
+    try:
+        os.makedirs(out, exist_ok=True)
+        probe = os.path.join(out, f".write_test.{os.getpid()}")
+        with open(probe, "w"):
+            pass
+        os.remove(probe)
+    except OSError as err:
+        parser.error(f"--out {out!r} is not a writable folder: {err.strerror or err}")
 
 
 if __name__ == "__main__":

@@ -132,6 +132,12 @@ def run(paper: str = "all", out_dir: str = "report", full: bool = False, figures
         raise ValueError(f"jobs = {jobs!r} is not allowed: must be an integer >= 1")
     claims = claims_for(paper)
     os.makedirs(out_dir, exist_ok=True)
+    # an old report in the folder must not look like the result of this run if it stops early
+    for name in ("report.md", "report.json"):
+        try:
+            os.remove(os.path.join(out_dir, name))
+        except FileNotFoundError:
+            pass
     mods = _paper_modules(paper)
     t0 = time.perf_counter()
     n_tasks = len(mods) + (1 if figures and paper == "all" else 0)
@@ -146,14 +152,22 @@ def run(paper: str = "all", out_dir: str = "report", full: bool = False, figures
     # (a paper's figures come after all its claims)
     complete = list(by_paper) if not interrupted else [k for k in extra if k in by_paper]
     write_markdown(rows, os.path.join(out_dir, "report.md"), extra, elapsed, interrupted)
-    with open(os.path.join(out_dir, "report.json"), "w") as f:
-        json.dump(_jsonable(dict(rows=[r.to_dict() for r in rows], interrupted=interrupted,
-                                 elapsed_s=elapsed, elapsed_by_paper_s=by_paper,
-                                 elapsed_complete=complete, jobs=jobs,
-                                 figures=figures, full_resolution=full,
-                                 extra={k: v.get("json", {}) for k, v in extra.items()})),
-                  f, indent=1)
+    data = _jsonable(dict(rows=[r.to_dict() for r in rows], interrupted=interrupted,
+                          elapsed_s=elapsed, elapsed_by_paper_s=by_paper,
+                          elapsed_complete=complete, jobs=jobs,
+                          figures=figures, full_resolution=full,
+                          extra={k: v.get("json", {}) for k, v in extra.items()}))
+    _write_atomically(os.path.join(out_dir, "report.json"), json.dumps(data, indent=1))
     return rows
+
+
+def _write_atomically(path: str, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename, so
+    a reader never sees a half-written file."""
+    tmp = f"{path}.{os.getpid()}.tmp"
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
 
 
 def _run_serial(paper, out_dir, full, figures, progress, claims, mods):
@@ -228,5 +242,4 @@ def write_markdown(rows, path, extra=None, elapsed=None, interrupted=False):
             lines += [block["intro"], ""]
         for b in block.get("sections", []):
             lines += [b, ""]
-    with open(path, "w") as f:
-        f.write("\n".join(lines) + "\n")
+    _write_atomically(path, "\n".join(lines) + "\n")
