@@ -74,8 +74,14 @@ def _paper_task(key, out_dir, full, figures):
             time.perf_counter() - t)
 
 
-def _ignore_sigint():
+def _worker_signals():
+    """In a report worker: Ctrl-C goes to the parent only; SIGTERM (from the parent stopping
+    the pool) raises KeyboardInterrupt, so a sweep running in the worker stops its own pool."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def _terminate(signum, frame):
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, _terminate)
 
 
 def _run_parallel(paper, out_dir, full, figures, progress, jobs, claims):
@@ -85,7 +91,7 @@ def _run_parallel(paper, out_dir, full, figures, progress, jobs, claims):
     keys.sort(key=lambda k: _TASK_ORDER.index(k) if k in _TASK_ORDER else -1)
     by_id = {c.id: c for c in claims}
     done, extra, by_paper, interrupted = {}, {}, {}, False
-    pool = cf.ProcessPoolExecutor(max_workers=min(jobs, len(keys)), initializer=_ignore_sigint)
+    pool = cf.ProcessPoolExecutor(max_workers=min(jobs, len(keys)), initializer=_worker_signals)
     try:
         futures = [pool.submit(_paper_task, k, out_dir, full, figures) for k in keys]
         try:
@@ -104,11 +110,18 @@ def _run_parallel(paper, out_dir, full, figures, progress, jobs, claims):
                 bar.update(1)
         if bar is not None:
             bar.close()
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, cf.process.BrokenProcessPool):
+        # Ctrl-C / SIGTERM here, or a worker killed (a signal sent to the whole process group,
+        # a crash): the tasks done so far are reported, the run is marked interrupted
         interrupted = True
+        procs = list((getattr(pool, "_processes", None) or {}).values())
         pool.shutdown(wait=False, cancel_futures=True)
-        for proc in list(getattr(pool, "_processes", {}).values()):
+        for proc in procs:                # SIGTERM: a worker stops its own sweep pool first
             proc.terminate()
+        for proc in procs:                # one busy in C++ cannot run its handler: kill it
+            proc.join(timeout=3.0)
+            if proc.is_alive():
+                proc.kill()
     finally:
         pool.shutdown(wait=not interrupted, cancel_futures=True)
     rows = [done[c.id] for c in claims if c.id in done]
