@@ -541,10 +541,12 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
                            max_steps: int = 5_000_000) -> ArmRun:
     """Build and simulate the collision diagram; logs every integrator step.
 
-    ``compiled=True`` (the default) runs the diagram's continuous leaves fused into C++
-    ``SymbolicVectorSystem``s and its 1 kHz controller and detector fused into one generated
-    update (:func:`drake_actuators.compiled.compile_diagram`): the same equations, without a
-    Python call per derivative evaluation. Results equal the Python leaves' up to round-off,
+    ``compiled=True`` (the default) runs the diagram's continuous leaves (the encoder
+    included, through its ``compiled_form``) fused into C++ ``SymbolicVectorSystem``s and its
+    1 kHz controller and detector fused into one update -- in C++ for the CEA (a
+    ``ZeroOrderHold`` sampling a ``SymbolicVectorSystem``), generated Python for the larger
+    SEA/PA/HPEA controllers (:func:`drake_actuators.compiled.compile_diagram`): the same
+    equations, without a Python call per derivative evaluation. Results equal the Python leaves' up to round-off,
     which the stick-slip friction can amplify (the SEA's MIF by ~1 %; docs/DESIGN_NOTES.md).
     ``compiled=False`` runs the Python leaves as built.
 
