@@ -623,7 +623,8 @@ def iso_point(point: dict) -> float:
 
 
 def iso_speed_check(actuator: str, out_path: str, head: str = "constrained",
-                    covered: bool = False, speeds=(0.05, 0.1, 0.15, 0.25), executor=None) -> dict:
+                    covered: bool = False, speeds=(0.05, 0.1, 0.15, 0.25), executor=None,
+                    known: dict | None = None) -> dict:
     """ISO/TS 15066's permissible speed against the speed at which the simulated MIF meets it.
 
     Simulates the arm-collision diagram at each contact speed (through :func:`analysis.sweep.sweep`),
@@ -641,8 +642,14 @@ def iso_speed_check(actuator: str, out_path: str, head: str = "constrained",
     sp = [float(v) for v in speeds]
     if sorted(sp) != sp or len(sp) < 2 or sp[0] <= 0:
         raise ValueError(f"speeds = {speeds!r} must be >= 2 increasing values > 0 [m/s]")
-    grid = [dict(actuator=actuator, head=head, covered=bool(covered), speed=v) for v in sp]
-    mifs = sweep(iso_point, grid, out_path, executor=executor, progress=False)
+    # ``known``: {speed: MIF} of runs already made with exactly these settings (the report's
+    # arm metrics at the protocol's contact speed): not simulated again
+    known = {float(v): m for v, m in (known or {}).items() if m is not None}
+    grid = [dict(actuator=actuator, head=head, covered=bool(covered), speed=v) for v in sp
+            if v not in known]
+    done = dict(zip((g["speed"] for g in grid),
+                    sweep(iso_point, grid, out_path, executor=executor, progress=False)))
+    mifs = [known[v] if v in known else done[v] for v in sp]
     p = ARM_SAFETY
     m_r = arm_effective_mass(actuator)
     cov = (iso.Covering(p.covering.stiffness, p.covering.thickness, p.covering.min_thickness)
@@ -865,9 +872,14 @@ def report_section(out_dir, fast=None) -> dict:
                 "exploration on reduced grids, `analysis.benchmark.FAST_PROTOCOL`.)" if fast else ""))
     arm_defs = "\n".join(f"- `{k}`: {v}" for k, v in ARM_METRIC_DEFINITIONS.items())
     iso_cases = (("constrained", False), ("constrained", True), ("unconstrained", False))
+    # the arm metrics above already ran every case at the protocol's contact speed
+    from diagrams.arm_safety import ARM_SAFETY as _arm
+    arm_key = {s.arm_actuator: k for k, s in SUBJECTS.items() if s.arm_actuator is not None}
     checks = [iso_speed_check(a, os.path.join(out_dir,
                                               f"benchmark_iso_{a}_{_case_key(h, c)}.jsonl"),
-                              head=h, covered=c, speeds=iso_speeds)
+                              head=h, covered=c, speeds=iso_speeds,
+                              known={_arm.contact_speed: arm_rows.get(arm_key.get(a), {}).get(
+                                  f"mif_{_case_key(h, c)}")})
               for h, c in iso_cases for a in iso_actuators]
     iso_lines = ["| Actuator | Head | Covering | v_iso [m/s] | v_sim [m/s] | gap | MIF / model "
                  f"force at {iso_speeds[0]:g} ... {iso_speeds[-1]:g} m/s |",
