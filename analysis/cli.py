@@ -122,11 +122,10 @@ def main(argv=None) -> int:
 
     import matplotlib
     matplotlib.use("Agg")
-    from analysis.reproduce.report import run
+    from analysis.reproduce.report import run, sigterm_as_interrupt
 
-    def _terminate(signum, frame):       # SIGTERM ends the run like Ctrl-C: rows so far written
-        raise KeyboardInterrupt
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    # SIGTERM ends the run like Ctrl-C: the rows so far are written, marked interrupted
+    previous = signal.signal(signal.SIGTERM, sigterm_as_interrupt)
     try:
         rows = run(args.paper, args.out, full=args.full, figures=not args.no_figures,
                    progress=not args.quiet, jobs=args.jobs)

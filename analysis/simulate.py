@@ -32,6 +32,7 @@ from pydrake.trajectories import Trajectory
 
 from drake_actuators.compiled import (compile_diagram, get_all_discrete_state,
                                       set_all_discrete_state, transfer_state)
+from drake_actuators.params import check_number
 from drake_actuators.simstats import SimulationError, StepStats, StepTracker, drake_aborted
 
 __all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "StateOwner",
@@ -457,11 +458,8 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
     """
     if not isinstance(diagram, Diagram):
         raise TypeError(f"simulate() needs a pydrake Diagram, got {type(diagram).__name__}")
-    for name, value in (("t_start", t_start), ("t_final", t_final)):
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
-                or not np.isfinite(value):
-            raise ValueError(f"simulate(): {name} = {value!r} [s] is not allowed: must be a "
-                             "finite number")
+    check_number("simulate()", "t_start", t_start, "s")
+    check_number("simulate()", "t_final", t_final, "s")
     if t_final <= t_start:
         raise ValueError(f"t_final must be finite and > t_start={t_start}, got {t_final}")
     if defaults not in (None, "zero"):

@@ -571,16 +571,11 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     from pydrake.systems.framework import EventStatus
 
     from drake_actuators.simstats import SimulationError, StepTracker, drake_aborted
-    for name, value in (("t_final", t_final), ("accuracy", accuracy),
-                        ("max_wall_time", max_wall_time)):
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
-                or not (np.isfinite(value) and value > 0):
-            raise ValueError(f"simulate_arm_collision: {name} = {value!r} is not allowed: must "
-                             "be a finite number > 0")
-    if max_step is not None and (isinstance(max_step, bool) or not (np.isfinite(max_step)
-                                                                    and max_step > 0)):
-        raise ValueError(f"simulate_arm_collision: max_step = {max_step!r} [s] is not allowed: "
-                         "must be None or a finite number > 0")
+    from drake_actuators.params import check_number
+    for name, value, unit in (("t_final", t_final, "s"), ("accuracy", accuracy, ""),
+                              ("max_wall_time", max_wall_time, "s")) + (
+                                  (("max_step", max_step, "s"),) if max_step is not None else ()):
+        check_number("simulate_arm_collision", name, value, unit, positive=True)
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
         raise ValueError(f"simulate_arm_collision: max_steps = {max_steps!r} is not allowed: "
                          "must be an integer >= 1")

@@ -11,7 +11,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
-__all__ = ["check_positive", "check_nonnegative", "check_finite", "check_range", "validate"]
+__all__ = ["check_positive", "check_nonnegative", "check_finite", "check_range", "validate",
+           "check_number"]
 
 
 def _fmt(obj, field, value, unit):
@@ -64,6 +65,24 @@ def validate(obj, positive=(), nonnegative=(), finite=(), units=None):
         check_nonnegative(obj, f, units.get(f, ""))
     for f in finite:
         check_finite(obj, f, units.get(f, ""))
+
+
+def check_number(where: str, name: str, value, unit: str = "", positive: bool = False):
+    """A function argument that must be a real number (not a bool or a string), finite and,
+    with ``positive``, > 0; returns it as float or raises ValueError naming ``where`` and
+    ``name``, e.g. ``simulate(): t_start = -inf [s] is not allowed: must be a finite number``."""
+    u = f" [{unit}]" if unit else ""
+    need = "a finite number > 0" if positive else "a finite number"
+    ok = not isinstance(value, bool)
+    if ok:
+        try:
+            x = float(value) if not isinstance(value, (str, bytes)) else math.nan
+        except (TypeError, ValueError):
+            x = math.nan
+        ok = math.isfinite(x) and (x > 0 or not positive)
+    if not ok:
+        raise ValueError(f"{where}: {name} = {value!r}{u} is not allowed: must be {need}")
+    return x
 
 
 def replace(params, **changes):

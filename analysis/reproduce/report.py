@@ -74,14 +74,16 @@ def _paper_task(key, out_dir, full, figures):
             time.perf_counter() - t)
 
 
+def sigterm_as_interrupt(signum, frame):
+    """A signal handler: SIGTERM ends a run as Ctrl-C does (the CLI and the report's workers)."""
+    raise KeyboardInterrupt
+
+
 def _worker_signals():
     """In a report worker: Ctrl-C goes to the parent only; SIGTERM (from the parent stopping
     the pool) raises KeyboardInterrupt, so a sweep running in the worker stops its own pool."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-    def _terminate(signum, frame):
-        raise KeyboardInterrupt
-    signal.signal(signal.SIGTERM, _terminate)
+    signal.signal(signal.SIGTERM, sigterm_as_interrupt)
 
 
 def _run_parallel(paper, out_dir, full, figures, progress, jobs, claims):

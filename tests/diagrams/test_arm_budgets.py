@@ -24,3 +24,16 @@ def test_wall_time_budget_stops_the_run():
 def test_bad_budgets_and_times_are_value_errors(kw):
     with pytest.raises(ValueError, match=next(iter(kw))):
         simulate_arm_collision("cea", **kw)
+
+
+def test_check_number_names_where_and_what():
+    import numpy as np
+
+    from drake_actuators.params import check_number
+    assert check_number("f()", "x", np.float64(2.5), positive=True) == 2.5
+    assert check_number("f()", "x", 0, "s") == 0.0
+    for bad in (True, "1", None, float("inf"), float("nan"), [1.0]):
+        with pytest.raises(ValueError, match=r"f\(\): x = .* is not allowed: must be a finite"):
+            check_number("f()", "x", bad)
+    with pytest.raises(ValueError, match=r"must be a finite number > 0"):
+        check_number("f()", "x", 0.0, positive=True)
