@@ -14,8 +14,6 @@ real), a damper ``Z = c s``, a mass ``Z = m s^2`` (``|Z| = m w^2``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import control
 import numpy as np
 import scipy.optimize
@@ -26,14 +24,18 @@ __all__ = ["FrequencyData", "as_lti", "frequency_response", "bandwidth", "phase_
            "apparent_inertia", "default_frequency_range", "minimal_poles"]
 
 
-@dataclass
-class FrequencyData:
-    """Frequency response samples.
+class FrequencyData(control.FrequencyResponseData):
+    """Frequency response samples of a SISO system: a python-control ``FrequencyResponseData``.
+
+    Everything python-control does with an FRD works on it (``control.bode_plot``,
+    ``control.nyquist_plot``, ``control.stability_margins``, :func:`margins`, ``*``/``feedback``
+    with other systems, ``to_pandas``); ``omega`` [rad/s] holds ``2 pi f_hz``. The attributes this
+    project's callers use are kept, computed from the stored response:
 
     Attributes
     ----------
     f_hz : ndarray
-        Frequencies [Hz].
+        Frequencies [Hz] (exactly the ones asked for).
     mag : ndarray
         |G| (in the system's units, e.g. N/N, N/m).
     mag_db : ndarray
@@ -41,17 +43,53 @@ class FrequencyData:
     phase_deg : ndarray
         Phase [deg], unwrapped along increasing frequency.
     complex : ndarray
-        G(j w) (continuous) or G(exp(j w dt)) (discrete).
+        G(j w) (continuous) or G(exp(j w dt)) (discrete), a plain 1-D array.
+
+    ``len()`` and iteration are python-control's (``omega, response = fr``), not the number of
+    frequencies: use ``fr.f_hz.size``.
     """
 
-    f_hz: np.ndarray
-    mag: np.ndarray
-    mag_db: np.ndarray
-    phase_deg: np.ndarray
-    complex: np.ndarray
+    @classmethod
+    def from_samples(cls, f_hz, response, dt=None, name=None) -> "FrequencyData":
+        """An FRD holding ``response`` (complex, 1-D) at ``f_hz`` [Hz] (not re-sorted)."""
+        f = np.atleast_1d(np.asarray(f_hz, dtype=float))
+        g = np.asarray(response, dtype=complex).reshape(f.shape)
+        kw = {} if name is None else {"name": name}
+        fr = cls(g, 2 * np.pi * f, **kw) if dt is None else cls(g, 2 * np.pi * f, dt, **kw)
+        fr._f_hz = f
+        if fr.sysname is None:       # python-control's plots title and label the curve with it
+            fr.sysname = fr.name
+        return fr
 
-    def __len__(self):
-        return self.f_hz.size
+    def _siso(self) -> np.ndarray:
+        if self.frdata.shape[:2] != (1, 1):
+            raise ValueError(f"FrequencyData attribute needs a SISO response, this one has "
+                             f"{self.noutputs} outputs and {self.ninputs} inputs")
+        return np.asarray(self.frdata[0, 0, :])
+
+    @property
+    def f_hz(self) -> np.ndarray:
+        f = getattr(self, "_f_hz", None)
+        if f is None or f.shape != self.omega.shape:
+            f = self.omega / (2 * np.pi)
+        return f
+
+    @property
+    def complex(self) -> np.ndarray:
+        return self._siso() if self.frdata.shape[:2] == (1, 1) else super().complex
+
+    @property
+    def mag(self) -> np.ndarray:
+        return np.abs(self._siso())
+
+    @property
+    def mag_db(self) -> np.ndarray:
+        with np.errstate(divide="ignore"):
+            return 20 * np.log10(self.mag)
+
+    @property
+    def phase_deg(self) -> np.ndarray:
+        return np.degrees(np.unwrap(np.angle(self._siso())))
 
 
 def as_lti(sys, input=None, output=None):
@@ -92,9 +130,12 @@ def _eval(sys, f_hz):
 
 
 def frequency_response(sys, f_hz, input=None, output=None) -> FrequencyData:
-    """Frequency response of ``sys`` at frequencies ``f_hz`` [Hz].
+    """Frequency response of ``sys`` at frequencies ``f_hz`` [Hz], as a python-control FRD.
 
-    The phase is unwrapped along ``f_hz`` (sort it increasing for a meaningful unwrap).
+    Returns a :class:`FrequencyData` (a ``control.FrequencyResponseData``): pass it to
+    ``control.bode_plot``, ``control.nyquist_plot`` or :func:`margins` as it is, or read
+    ``f_hz``, ``mag``, ``mag_db``, ``phase_deg`` and ``complex``. The phase is unwrapped along
+    ``f_hz`` (sort it increasing for a meaningful unwrap).
 
     Parameters
     ----------
@@ -117,11 +158,8 @@ def frequency_response(sys, f_hz, input=None, output=None) -> FrequencyData:
     if np.any(f < 0) or not np.all(np.isfinite(f)):
         raise ValueError("f_hz must be finite and >= 0")
     g = _eval(sys, f)
-    mag = np.abs(g)
-    with np.errstate(divide="ignore"):
-        mag_db = 20 * np.log10(mag)
-    phase = np.degrees(np.unwrap(np.angle(g)))
-    return FrequencyData(f_hz=f, mag=mag, mag_db=mag_db, phase_deg=phase, complex=g)
+    dt = sys.dt if sys.isdtime(strict=True) else None
+    return FrequencyData.from_samples(f, g, dt=dt, name=sys.name)
 
 
 def default_frequency_range(sys, decades: float = 2.0):

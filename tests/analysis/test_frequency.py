@@ -22,7 +22,8 @@ def test_frequency_response_matches_python_control():
     sys = control.ss(control.tf([3, 1, 50], [1, 4, 30, 20]))
     f = np.logspace(-2, 2, 50)
     fr = frequency_response(sys, f)
-    assert isinstance(fr, FrequencyData) and len(fr) == 50
+    assert isinstance(fr, FrequencyData) and fr.f_hz.size == 50
+    np.testing.assert_array_equal(fr.f_hz, f)
     mag, phase, _ = control.frequency_response(sys, 2 * np.pi * f)
     np.testing.assert_allclose(fr.mag, mag, rtol=1e-12)
     np.testing.assert_allclose(fr.mag_db, 20 * np.log10(mag), rtol=1e-12)
@@ -32,6 +33,38 @@ def test_frequency_response_matches_python_control():
     lag3 = control.tf([1], [1, 3, 3, 1])
     ph = frequency_response(lag3, np.logspace(-3, 3, 400)).phase_deg
     assert ph[-1] == pytest.approx(-270, abs=0.1) and np.all(np.diff(ph) < 1e-9)
+
+
+def test_frequency_data_is_a_python_control_frd():
+    """python-control's margins, Bode and Nyquist plots take our FrequencyData as they are."""
+    import matplotlib
+    matplotlib.use("Agg")
+    L = control.tf([50 * 400], [1, 8, 400, 0])     # 50 x 400/(s^2 + 8 s + 400) x 1/s
+    f = np.logspace(-2, 3, 4000)
+    fr = frequency_response(L, f)
+    assert isinstance(fr, control.FrequencyResponseData)
+    np.testing.assert_allclose(fr.omega, 2 * np.pi * f, rtol=1e-15)
+    np.testing.assert_allclose(fr.frdata[0, 0], L(2j * np.pi * f), rtol=1e-12)
+    # margins from the samples agree with the rational L's (grid interpolation: ~1e-8)
+    exact, sampled = margins(L), margins(fr)
+    for k in ("gain_margin_db", "phase_margin_deg", "gain_crossover_hz", "phase_crossover_hz"):
+        assert sampled[k] == pytest.approx(exact[k], rel=1e-6), k
+    # closed form: the phase is -180 deg where w^2 = 400, |L| there = 50 * 400 / (8 * 400) = 6.25
+    assert exact["phase_crossover_hz"] == pytest.approx(20 / (2 * np.pi), rel=1e-9)
+    assert exact["gain_margin_db"] == pytest.approx(-20 * np.log10(6.25), rel=1e-9)
+    gm, pm, *_ = control.stability_margins(fr)
+    assert 20 * np.log10(gm) == pytest.approx(exact["gain_margin_db"], rel=1e-6)
+    # python-control's Bode plot draws our samples: |L| on the magnitude axis
+    cp = control.bode_plot(fr, Hz=True, dB=False)
+    x, y = cp.lines[0, 0][0].get_data()
+    np.testing.assert_allclose(x, f, rtol=1e-12)
+    np.testing.assert_allclose(y, fr.mag, rtol=1e-12)
+    # ... and Nyquist: the curve passes through L(j w) (the first samples, before any offset)
+    cn = control.nyquist_plot(frequency_response(control.tf([1], [1, 2, 1]), f),
+                              warn_encirclements=False)
+    xn, yn = cn.lines[0][0][0].get_data()
+    g0 = control.tf([1], [1, 2, 1])(2j * np.pi * f[0])
+    assert xn[0] == pytest.approx(g0.real, rel=1e-9) and yn[0] == pytest.approx(g0.imag, abs=1e-9)
 
 
 def test_discrete_frequency_response():
