@@ -45,7 +45,7 @@ from drake_actuators.control.pneumatic_control import (ASSUMED_VELOCITY_CUTOFF_H
                                                        PneumaticControllerParams,
                                                        PneumaticPositionController,
                                                        pneumatic_gains)
-from drake_actuators.params import check_positive
+from drake_actuators.params import check_positive, Params
 from drake_actuators.pneumatic.actuator import PneumaticActuatorParams, PneumaticRotaryActuator
 from drake_actuators.pneumatic.valve import ARM_SAFETY_VALVE, ASSUMED_AIR_TEMPERATURE
 from drake_actuators.sensors.pressure import ARM_SAFETY_PRESSURE_SENSOR, PressureSensorParams
@@ -115,7 +115,7 @@ ASSUMPTIONS = {
 
 
 @dataclass(frozen=True)
-class PneumaticArmParams:
+class PneumaticArmParams(Params):
     """Everything the PA/HPEA plug-in needs besides the :class:`ArmContext`.
 
     Attributes

@@ -81,7 +81,7 @@ from drake_actuators.mechanical.harmonic_drive import (GearedDrive, HarmonicDriv
                                                        solve_output_torque)
 from drake_actuators.mechanical.pendulum import (PENZLIN_2019_PENDULUM, PendulumGravity,
                                                  PendulumParams)
-from drake_actuators.params import check_positive
+from drake_actuators.params import check_positive, Params
 from drake_actuators.scalar import clamp, where
 
 __all__ = ["CPEAParams", "CascadeGains", "CascadeController", "CascadeController_",
@@ -136,7 +136,7 @@ ASSUMPTIONS = {
 
 
 @dataclass(frozen=True)
-class CascadeGains:
+class CascadeGains(Params):
     """Gains of the cascade of Fig. 6 (load angle in rad, motor speed in rad/s, current in A).
 
     Attributes
@@ -162,7 +162,7 @@ class CascadeGains:
 
 
 @dataclass(frozen=True)
-class CPEAParams:
+class CPEAParams(Params):
     """Everything :func:`build_cpea` needs.
 
     Attributes
@@ -192,8 +192,6 @@ class CPEAParams:
     def __post_init__(self):
         check_positive(self, "sample_period", "s")
 
-    def replace(self, **changes) -> "CPEAParams":
-        return dataclasses.replace(self, **changes)
 
     @property
     def load_inertia(self) -> float:

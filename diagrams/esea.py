@@ -43,18 +43,19 @@ Interpretations of Table 1 (all in :data:`ASSUMPTIONS`, the one place for them):
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
+from drake_actuators.params import Params
 from drake_actuators.control.pid import PidGains
 from drake_actuators.electrical.dc_motor import DCMotor, DCMotorParams, LEAL_JUNIOR_2016_ESEA_MOTOR
 from drake_actuators.mechanical.mass import MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
 from drake_actuators.mechanical.transmission import RotaryToLinearParams, RotaryToLinearTransmission
 from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_controller,
+                                 resolve_load_mode,
                                  add_spring_and_load, export_energy, export_load_force,
                                  export_load_inputs)
 
@@ -63,7 +64,7 @@ __all__ = ["ESEAParams", "build_esea", "add_motor_ball_screw", "LEAL_JUNIOR_2016
 
 
 @dataclass(frozen=True)
-class ESEAParams:
+class ESEAParams(Params):
     """Everything :func:`build_esea` needs.
 
     Attributes
@@ -75,8 +76,10 @@ class ESEAParams:
     spring : SpringDamperParams
         Series elastic element K, C.
     arm : MassParams or None
-        Movable arm M with the load interface K_L, C_L (eq. (6)); needed for ``load_mode
-        "interface"``.
+        Movable arm M with the load interface K_L, C_L (eq. (6)); needed when the diagram is
+        built with the load mode ``"interface"`` (checked by :func:`build_esea` on the load mode
+        it builds, ``params.load_mode`` or its ``load_mode`` override, so
+        ``build_esea(P.replace(arm=None), load_mode="external")`` is allowed).
     gains : PidGains
         Force PID (V per N).
     load_mode : str
@@ -98,14 +101,10 @@ class ESEAParams:
         if self.load_mode not in LOAD_MODES:
             raise ValueError(f"ESEAParams.load_mode = {self.load_mode!r} is not allowed: "
                              f"must be one of {LOAD_MODES}")
-        if self.load_mode == "interface" and self.arm is None:
-            raise ValueError("ESEAParams.arm = None is not allowed with load_mode 'interface'")
         if not (np.isfinite(self.supply_voltage) and self.supply_voltage > 0):
             raise ValueError(f"ESEAParams.supply_voltage = {self.supply_voltage!r} [V] is not "
                              "allowed: must be > 0")
 
-    def replace(self, **changes) -> "ESEAParams":
-        return dataclasses.replace(self, **changes)
 
 
 #: The values the paper leaves out or states ambiguously, and what we use (one place).
@@ -187,7 +186,7 @@ def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "co
     delay_steps : int
         Extra computation delay in samples (sampled form only).
     """
-    mode = params.load_mode if load_mode is None else load_mode
+    mode = resolve_load_mode(params, load_mode)
     if controller not in CONTROLLER_FORMS:
         raise ValueError(f"controller = {controller!r} is not allowed: must be one of "
                          f"{CONTROLLER_FORMS}")

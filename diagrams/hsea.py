@@ -35,13 +35,13 @@ Everything the paper leaves out or states ambiguously is in :data:`ASSUMPTIONS`.
 from __future__ import annotations
 
 import sys
-import dataclasses
 from dataclasses import dataclass
 
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 from pydrake.systems.primitives import Adder
 
+from drake_actuators.params import Params
 from drake_actuators.control.pid import PidGains
 from drake_actuators.hydraulic.cylinder import (LEAL_JUNIOR_2016_HSEA_AREA,
                                                 LEAL_JUNIOR_2016_HSEA_BULK_MODULUS,
@@ -54,6 +54,7 @@ from drake_actuators.hydraulic.servo_valve import (ATMOSPHERIC_PRESSURE,
 from drake_actuators.mechanical.mass import Mass, MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
 from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_controller,
+                                 resolve_load_mode,
                                  add_spring_and_load, export_energy, export_load_force,
                                  export_load_inputs)
 
@@ -131,7 +132,7 @@ def hsea_cylinder_params(leakage: float | None = None) -> HydraulicCylinderParam
 
 
 @dataclass(frozen=True)
-class HSEAParams:
+class HSEAParams(Params):
     """Everything :func:`build_hsea` needs.
 
     Attributes
@@ -143,7 +144,9 @@ class HSEAParams:
     spring : SpringDamperParams
         The series element (K_1, C_1 of Table 3 in Sec. 3).
     arm : MassParams or None
-        Movable arm M on the load interface K_L, C_L (eq. (20)).
+        Movable arm M on the load interface K_L, C_L (eq. (20)); needed when the diagram is built
+        with the load mode ``"interface"`` (checked by :func:`build_hsea` after its
+        ``load_mode`` override is applied).
     gains : PidGains
         Force PID (V per N).
     load_mode : str
@@ -162,11 +165,7 @@ class HSEAParams:
         if self.load_mode not in LOAD_MODES:
             raise ValueError(f"HSEAParams.load_mode = {self.load_mode!r} is not allowed: "
                              f"must be one of {LOAD_MODES}")
-        if self.load_mode == "interface" and self.arm is None:
-            raise ValueError("HSEAParams.arm = None is not allowed with load_mode 'interface'")
 
-    def replace(self, **changes) -> "HSEAParams":
-        return dataclasses.replace(self, **changes)
 
 
 #: Section 3.3 set-up: Table 3 with :data:`ASSUMPTIONS`, Table 4 gains.
@@ -239,7 +238,7 @@ def build_hsea(params: HSEAParams = LEAL_JUNIOR_2016_HSEA, controller: str = "co
 
     In the sampled form the controller output is saturated at the valve's +-10 V command range.
     """
-    mode = params.load_mode if load_mode is None else load_mode
+    mode = resolve_load_mode(params, load_mode)
     if controller not in CONTROLLER_FORMS:
         raise ValueError(f"controller = {controller!r} is not allowed: must be one of "
                          f"{CONTROLLER_FORMS}")

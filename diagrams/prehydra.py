@@ -52,6 +52,7 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, Integrator, PassThrough
 
+from drake_actuators.params import Params
 from drake_actuators.control.prehydra import (PREHYDRA_FORCE_GAINS, PREHYDRA_MOTION_GAINS,
                                               ForceControllerGains, MotionControllerGains,
                                               make_force_controller, make_motion_controller)
@@ -139,7 +140,7 @@ ASSUMPTIONS = {
 
 
 @dataclass(frozen=True)
-class PREHydrAParams:
+class PREHydrAParams(Params):
     """Everything :func:`build_prehydra` needs (defaults: :data:`PREHYDRA`)."""
 
     drive: ServoDriveParams = PREHYDRA_SERVO_DRIVE
@@ -157,8 +158,6 @@ class PREHydrAParams:
     sample_period: float = 1e-3
     gravity: bool = True
 
-    def replace(self, **changes) -> "PREHydrAParams":
-        return dataclasses.replace(self, **changes)
 
 
 #: The set-up of Sec. V with the values of :data:`ASSUMPTIONS`.

@@ -36,10 +36,30 @@ from drake_actuators.mechanical.mass import Mass, MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamper, SpringDamperParams
 
 __all__ = ["LOAD_MODES", "CONTROLLER_FORMS", "add_spring_and_load", "export_load_inputs",
-           "export_load_force", "add_force_controller"]
+           "export_load_force", "add_force_controller", "resolve_load_mode"]
 
 LOAD_MODES = ("interface", "fixed", "imposed", "external")
 CONTROLLER_FORMS = ("continuous", "sampled", "open_loop")
+
+
+def resolve_load_mode(params, load_mode: str | None = None) -> str:
+    """The load mode a SEA builder builds: ``load_mode`` if given, else ``params.load_mode``,
+    validated together with the parameters it needs (after the override is merged, so
+    ``P.replace(arm=None)`` with ``load_mode="external"`` is allowed).
+
+    Raises ValueError for an unknown mode (listing :data:`LOAD_MODES`) and for ``"interface"``
+    without ``params.arm``.
+    """
+    mode = params.load_mode if load_mode is None else load_mode
+    if mode not in LOAD_MODES:
+        raise ValueError(f"load_mode = {mode!r} is not allowed: must be one of {LOAD_MODES}")
+    if mode == "interface" and params.arm is None:
+        src = "params.load_mode" if load_mode is None else "load_mode"
+        raise ValueError(f"{type(params).__name__}.arm = None is not allowed with load mode "
+                         f"'interface' ({src}): the movable arm on its load interface needs "
+                         "MassParams (arm=...); without an arm use load_mode 'fixed', "
+                         "'imposed' or 'external'")
+    return mode
 
 
 def add_spring_and_load(builder: DiagramBuilder, spring: SpringDamperParams,

@@ -39,13 +39,13 @@ Everything the paper leaves out is in :data:`ASSUMPTIONS`.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer, PassThrough
 
+from drake_actuators.params import Params
 from drake_actuators.control.force_control import (CALANCA_CONTROL_PERIOD,
                                                    CALANCA_IMPEDANCE_INNER_GAINS,
                                                    CALANCA_IMPEDANCE_STIFFNESS, PDForceGains,
@@ -98,7 +98,7 @@ ASSUMPTIONS = {
 
 
 @dataclass(frozen=True)
-class SELParams:
+class SELParams(Params):
     """Parameters of :func:`build_sel`.
 
     Attributes
@@ -150,8 +150,6 @@ class SELParams:
             raise ValueError(f"SELParams.delay_steps = {self.delay_steps!r} is not allowed: must "
                              "be an integer >= 0")
 
-    def replace(self, **changes) -> "SELParams":
-        return dataclasses.replace(self, **changes)
 
     @property
     def stiffness(self) -> float:

@@ -4,6 +4,12 @@ Every parameter dataclass calls these from ``__post_init__`` so that a non-physi
 ``ValueError`` naming the field, the value and the allowed range, e.g.::
 
     ValueError: DCMotorParams.armature_resistance = -1.0 [Ohm] is not allowed: must be > 0
+
+One way to vary a parameter: every parameter class derives from :class:`Params` and has
+``p.replace(field=value, ...)`` (:func:`replace`): a new instance, validated by its
+``__post_init__`` like any other; an unknown field name raises :class:`UnknownParameterError`
+naming the allowed fields; ``outer__inner=value`` replaces a field of a nested parameter set
+(``ESEA.replace(spring__stiffness=1e5)``).
 """
 
 from __future__ import annotations
@@ -12,7 +18,7 @@ import dataclasses
 import math
 
 __all__ = ["check_positive", "check_nonnegative", "check_finite", "check_range", "validate",
-           "check_number"]
+           "check_number", "replace", "Params", "UnknownParameterError"]
 
 
 def _fmt(obj, field, value, unit):
@@ -85,6 +91,72 @@ def check_number(where: str, name: str, value, unit: str = "", positive: bool = 
     return x
 
 
+class UnknownParameterError(TypeError, ValueError):
+    """A field name that the parameter class does not have (a TypeError, as Python raises for an
+    unknown keyword argument, and a ValueError, as for every other bad parameter here)."""
+
+
+def _init_fields(params):
+    return [f.name for f in dataclasses.fields(params) if f.init]
+
+
 def replace(params, **changes):
-    """``dataclasses.replace`` that re-runs validation (it does: frozen dataclasses re-init)."""
-    return dataclasses.replace(params, **changes)
+    """A copy of the parameter dataclass ``params`` with ``changes`` applied, validated.
+
+    The copy is made through the class's ``__init__``, so ``__post_init__`` checks the new
+    values exactly as for a new instance (a bad value raises ``ValueError`` naming the field).
+    ``outer__inner=value`` replaces ``inner`` of the nested parameter set held in ``outer``
+    (any depth), e.g. ``replace(esea, spring__stiffness=1e5, motor__armature_resistance=2.0)``.
+
+    Raises
+    ------
+    UnknownParameterError
+        A name that is not a field (the message lists the fields), or ``outer__inner`` where
+        ``outer`` does not hold a parameter dataclass.
+    TypeError
+        ``params`` is not a dataclass instance.
+    """
+    if not dataclasses.is_dataclass(params) or isinstance(params, type):
+        raise TypeError(f"replace() needs a parameter dataclass instance, got "
+                        f"{type(params).__name__}")
+    cls = type(params).__name__
+    allowed = _init_fields(params)
+    direct, nested = {}, {}
+    for key, value in changes.items():
+        head, sep, rest = key.partition("__")
+        if head not in allowed or (sep and not rest):
+            raise UnknownParameterError(f"{cls} has no parameter {key!r}; its parameters are "
+                                        f"{allowed}")
+        if sep:
+            nested.setdefault(head, {})[rest] = value
+        else:
+            direct[head] = value
+    for head, sub in nested.items():
+        if head in direct:
+            raise ValueError(f"{cls}.replace: {head!r} is given both whole and as "
+                             f"{[f'{head}__{k}' for k in sub]}")
+        inner = getattr(params, head)
+        if not dataclasses.is_dataclass(inner) or isinstance(inner, type):
+            raise UnknownParameterError(
+                f"{cls}.{head} is {type(inner).__name__}, not a parameter set: "
+                f"{[f'{head}__{k}' for k in sub]} cannot be replaced inside it")
+        try:
+            direct[head] = replace(inner, **sub)
+        except UnknownParameterError as err:
+            raise UnknownParameterError(f"{cls}.{head}: {err}") from None
+    return dataclasses.replace(params, **direct)
+
+
+class Params:
+    """Base of the frozen parameter dataclasses (``FooParams``, ``FooGains``).
+
+    ``p.replace(**changes)`` is :func:`replace`: a validated copy; unknown names raise
+    :class:`UnknownParameterError` listing the fields; ``outer__inner=`` reaches into a nested
+    parameter set.
+    """
+
+    __slots__ = ()
+
+    def replace(self, **changes):
+        """A validated copy with ``changes`` applied (see :func:`drake_actuators.params.replace`)."""
+        return replace(self, **changes)

@@ -55,6 +55,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.mechanical.friction import stick_slip_friction
 from drake_actuators.scalar import clamp, where
+from drake_actuators.params import Params
 
 __all__ = ["TRAJECTORY_SEC61", "TrajectorySpec", "quintic_reference", "QuinticReference",
            "natural_frequency", "cea_gains", "sea_gains", "CEAGains", "SEAGains",
@@ -222,7 +223,7 @@ def natural_frequency(bandwidth_hz: float, zeta: float) -> float:
 
 
 @dataclass(frozen=True)
-class CEAGains:
+class CEAGains(Params):
     """Gains of eq. (30): ``kp`` = K_p1 [1/s^2], ``kd`` = K_d1 [1/s], ``wn`` [rad/s]."""
     kp: float
     kd: float
@@ -236,7 +237,7 @@ def cea_gains(bandwidth_hz: float = 3.0, zeta: float = 0.7) -> CEAGains:
 
 
 @dataclass(frozen=True)
-class SEAGains:
+class SEAGains(Params):
     """Gains of eqs. (38)-(39) (units: K_dp N m/rad, K_dd N m s/rad, K_tau_p -, K_tau_d s)."""
     k_dp: float
     k_dd: float
@@ -272,7 +273,7 @@ def lowpass_alpha(cutoff_hz: float, period: float) -> float:
 
 # --------------------------------------------------------------------------- controllers
 @dataclass(frozen=True)
-class CEAControllerParams:
+class CEAControllerParams(Params):
     """Parameters of :class:`CEAController` (plant-side values are the *estimates*).
 
     Attributes: ``inertia`` I^_r1 [kg m^2]; ``gear_ratio`` R_g1; ``torque_limit`` tau_max1 [N m];
@@ -399,7 +400,7 @@ CEAController = CEAController_[None]
 
 
 @dataclass(frozen=True)
-class SEAControllerParams:
+class SEAControllerParams(Params):
     """Parameters of :class:`SEAController` (estimates).
 
     Attributes: ``inertia`` I^_r1 [kg m^2]; ``motor_inertia`` J^_1 [kg m^2]; ``gear_ratio`` R_g1;

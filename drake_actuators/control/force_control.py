@@ -93,7 +93,7 @@ from pydrake.systems.primitives import (Adder, ConstantVectorSource, DiscreteTim
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.control.pid import _check_common
-from drake_actuators.params import check_finite, check_nonnegative
+from drake_actuators.params import check_finite, check_nonnegative, Params
 
 __all__ = ["PDForceGains", "CALANCA_SEL_GAINS", "CALANCA_SEL_GAINS_D_MS",
            "CALANCA_IMPEDANCE_INNER_GAINS", "CALANCA_IMPEDANCE_STIFFNESS", "CALANCA_CONTROL_PERIOD",
@@ -102,7 +102,7 @@ __all__ = ["PDForceGains", "CALANCA_SEL_GAINS", "CALANCA_SEL_GAINS_D_MS",
 
 
 @dataclass(frozen=True)
-class PDForceGains:
+class PDForceGains(Params):
     """Gains of the PD force law (10) ``tau_m = -p (tau_s - tau_ref) - d dtau_s/dt``.
 
     Attributes
@@ -141,7 +141,7 @@ CALANCA_CONTROL_PERIOD = 1.0 / 3000.0
 
 
 @dataclass(frozen=True)
-class GravityTorqueParams:
+class GravityTorqueParams(Params):
     """Parameters of :class:`GravityTorque`.
 
     Attributes
@@ -198,7 +198,7 @@ GravityTorque = GravityTorque_[None]
 
 
 @dataclass(frozen=True)
-class ImpedanceParams:
+class ImpedanceParams(Params):
     """Parameters of the impedance law (11) (used by :func:`make_impedance_controller`).
 
     Attributes

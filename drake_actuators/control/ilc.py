@@ -50,14 +50,14 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_finite, check_positive
+from drake_actuators.params import check_finite, check_positive, Params
 
 __all__ = ["ILCParams", "IterativeLearningController", "IterativeLearningController_",
            "ilc_update", "static_gain_closed_form"]
 
 
 @dataclass(frozen=True)
-class ILCParams:
+class ILCParams(Params):
     """Parameters of :class:`IterativeLearningController`.
 
     Attributes

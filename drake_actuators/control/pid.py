@@ -56,7 +56,7 @@ from pydrake.systems.primitives import (Adder, DiscreteTimeDelay, Gain, Saturati
 from pydrake.systems.controllers import PidController
 
 from drake_actuators.control.linear import to_linear_system
-from drake_actuators.params import check_nonnegative, check_positive
+from drake_actuators.params import check_nonnegative, check_positive, Params
 
 __all__ = ["PidGains", "DEFAULT_DERIVATIVE_FILTER_FREQUENCY", "pid_transfer_function",
            "pid_discrete_transfer_function", "add_pid", "add_error_pid", "make_pid_diagram",
@@ -67,7 +67,7 @@ DEFAULT_DERIVATIVE_FILTER_FREQUENCY = 1.0e3
 
 
 @dataclass(frozen=True)
-class PidGains:
+class PidGains(Params):
     """Gains of a parallel PID controller acting on the error ``e = r - y``.
 
     Attributes

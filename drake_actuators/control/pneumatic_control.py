@@ -83,7 +83,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_nonnegative, check_positive, check_range, check_finite
+from drake_actuators.params import (check_nonnegative, check_positive, check_range, check_finite, Params)
 from drake_actuators.pneumatic.actuator import PneumaticActuatorParams
 from drake_actuators.pneumatic.valve import flow_function
 from drake_actuators.scalar import clamp, maximum, where
@@ -111,7 +111,7 @@ def natural_frequency(bandwidth_hz: float, damping_ratio: float) -> float:
 
 
 @dataclass(frozen=True)
-class PneumaticControlGains:
+class PneumaticControlGains(Params):
     """Gains of eqs. (54), (57) and (64).
 
     Attributes
@@ -180,7 +180,7 @@ def pneumatic_gains(inertia: float, bandwidth_hz: float = 3.0, damping_ratio: fl
 
 
 @dataclass(frozen=True)
-class PneumaticControllerParams:
+class PneumaticControllerParams(Params):
     """Parameters of :class:`PneumaticPositionController`.
 
     Attributes

@@ -51,7 +51,7 @@ from drake_actuators.mechanical.knee import (PREHYDRA_FINAL_ANGLE, PREHYDRA_INIT
                                              PREHYDRA_KNEE, PREHYDRA_PENDULUM, KneeGeometryParams,
                                              moment_arm)
 from drake_actuators.mechanical.pendulum import PendulumParams, _sin
-from drake_actuators.params import check_positive
+from drake_actuators.params import check_positive, Params
 
 __all__ = ["ForceControllerGains", "MotionControllerGains", "PREHYDRA_FORCE_GAINS",
            "PREHYDRA_MOTION_GAINS", "force_controller_tf", "motion_controller_tf",
@@ -63,7 +63,7 @@ CONTROLLER_FORMS = ("continuous", "sampled")
 
 
 @dataclass(frozen=True)
-class ForceControllerGains:
+class ForceControllerGains(Params):
     """C_F of Sec. IV-B. Attributes: ``gain`` k_F [m/(N s)], ``integrator_pole`` p_iF,
     ``integrator_zero`` z_iF, ``derivative_zero`` z_dF, ``derivative_pole`` p_dF [rad/s], all > 0."""
 
@@ -80,7 +80,7 @@ class ForceControllerGains:
 
 
 @dataclass(frozen=True)
-class MotionControllerGains:
+class MotionControllerGains(Params):
     """C_theta of Sec. IV-C. Attributes: ``gain`` k_theta [N/rad], ``derivative_zero`` z_d,
     ``derivative_pole`` p_d, ``filter_pole`` p_f [rad/s], ``filter_gain`` P_f [rad/s] (default
     None: ``P_f = p_f``, unit DC gain), all > 0."""

@@ -63,7 +63,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_nonnegative, check_positive
+from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, where
 
 __all__ = ["CurrentDriveParams", "CurrentControlledDrive", "CurrentControlledDrive_",
@@ -82,7 +82,7 @@ a 10-50 V drive and 48 V is the usual supply near its upper end."""
 
 
 @dataclass(frozen=True)
-class CurrentDriveParams:
+class CurrentDriveParams(Params):
     """Parameters of :class:`CurrentControlledDrive`.
 
     Attributes

@@ -50,13 +50,13 @@ from dataclasses import dataclass
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_nonnegative, check_positive
+from drake_actuators.params import check_nonnegative, check_positive, Params
 
 __all__ = ["DCMotorParams", "DCMotor", "DCMotor_", "LEAL_JUNIOR_2016_ESEA_MOTOR"]
 
 
 @dataclass(frozen=True)
-class DCMotorParams:
+class DCMotorParams(Params):
     """Parameters of :class:`DCMotor`.
 
     Attributes

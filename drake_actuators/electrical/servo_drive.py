@@ -62,7 +62,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_nonnegative, check_positive
+from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, where
 
 _MODULE_DOC = __doc__
@@ -71,7 +71,7 @@ __all__ = ["ServoDriveParams", "ServoDrive", "ServoDrive_", "PREHYDRA_SERVO_DRIV
 
 
 @dataclass(frozen=True)
-class ServoDriveParams:
+class ServoDriveParams(Params):
     """Parameters of :class:`ServoDrive`.
 
     Attributes

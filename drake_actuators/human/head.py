@@ -66,7 +66,7 @@ from dataclasses import dataclass
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_nonnegative, check_positive
+from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import maximum, minimum
 
 __all__ = ["HeadParams", "CoveringParams", "covering_contact", "ConstrainedHead",
@@ -75,7 +75,7 @@ __all__ = ["HeadParams", "CoveringParams", "covering_contact", "ConstrainedHead"
 
 
 @dataclass(frozen=True)
-class HeadParams:
+class HeadParams(Params):
     """Head (and neck) parameters.
 
     Attributes
@@ -108,7 +108,7 @@ class HeadParams:
 
 
 @dataclass(frozen=True)
-class CoveringParams:
+class CoveringParams(Params):
     """Compliant (foam) covering on the robot surface (eqs. 24-26).
 
     Attributes

@@ -97,7 +97,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.hydraulic.servo_valve import (ATMOSPHERIC_PRESSURE,
                                                    LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE)
-from drake_actuators.params import check_finite, check_nonnegative, check_positive
+from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, maximum
 
 __all__ = ["HydraulicCylinderParams", "HydraulicCylinder", "HydraulicCylinder_",
@@ -108,7 +108,7 @@ __all__ = ["HydraulicCylinderParams", "HydraulicCylinder", "HydraulicCylinder_",
 
 
 @dataclass(frozen=True)
-class HydraulicCylinderParams:
+class HydraulicCylinderParams(Params):
     """Parameters of :class:`HydraulicCylinder`.
 
     Attributes

@@ -96,7 +96,7 @@ from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.hydraulic.servo_valve import ATMOSPHERIC_PRESSURE
-from drake_actuators.params import check_finite, check_nonnegative, check_positive
+from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, maximum, where
 
 _MODULE_DOC = __doc__
@@ -130,7 +130,7 @@ CLIPPARD_H9C_6D_STROKE = 6.0 * 0.0254
 
 
 @dataclass(frozen=True)
-class HydrostaticParams:
+class HydrostaticParams(Params):
     """Parameters of :class:`HydrostaticTransmission`.
 
     Attributes
@@ -344,7 +344,7 @@ HydrostaticTransmission = HydrostaticTransmission_[None]
 
 
 @dataclass(frozen=True)
-class SealFrictionParams:
+class SealFrictionParams(Params):
     """Parameters of :class:`SealFriction`.
 
     Attributes

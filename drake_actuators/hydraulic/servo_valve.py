@@ -68,7 +68,7 @@ from pydrake.autodiffutils import AutoDiffXd
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_positive, check_range
+from drake_actuators.params import check_positive, check_range, Params
 from drake_actuators.scalar import clamp, sqrt_signed, where
 
 __all__ = ["ServoValveParams", "ServoValve", "ServoValve_",
@@ -95,7 +95,7 @@ def _edge_flows(xv, p_a, p_b, Kq, Ps, Pt, w):
 
 
 @dataclass(frozen=True)
-class ServoValveParams:
+class ServoValveParams(Params):
     """Parameters of :class:`ServoValve`.
 
     Attributes

@@ -42,14 +42,14 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_finite, check_nonnegative, check_positive
+from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 from drake_actuators.scalar import cos, sin, where
 
 __all__ = ["ArmJointParams", "ArmJoint", "ArmJoint_", "UR5_JOINT1"]
 
 
 @dataclass(frozen=True)
-class ArmJointParams:
+class ArmJointParams(Params):
     """Parameters of :class:`ArmJoint`.
 
     Attributes
@@ -204,7 +204,7 @@ __all__ += ["GearedMotorParams", "UR5_JOINT1_MOTOR", "CEADrive", "CEADrive_", "S
 
 
 @dataclass(frozen=True)
-class GearedMotorParams:
+class GearedMotorParams(Params):
     """Motor + transmission of joint 1 (CEA and SEA, Sec. 6.1 item 2).
 
     Attributes

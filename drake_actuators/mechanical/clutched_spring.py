@@ -95,7 +95,7 @@ from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.mechanical.contact import ContactParams, contact_law
-from drake_actuators.params import check_finite, check_nonnegative, check_positive
+from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 from drake_actuators.scalar import where
 
 _MODULE_DOC = __doc__
@@ -105,7 +105,7 @@ __all__ = ["ClutchedSpringParams", "ClutchedParallelSpring", "ClutchedParallelSp
 
 
 @dataclass(frozen=True)
-class ClutchedSpringParams:
+class ClutchedSpringParams(Params):
     """Parameters of :class:`ClutchedParallelSpring`.
 
     Attributes
@@ -147,7 +147,7 @@ PENZLIN_2019_PE = ClutchedSpringParams(stiffness=30.0, fixed_equilibrium=0.35,
 
 
 @dataclass(frozen=True)
-class EndStopParams:
+class EndStopParams(Params):
     """Parameters of :class:`EndStops`.
 
     Attributes

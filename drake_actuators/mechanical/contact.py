@@ -45,7 +45,7 @@ from dataclasses import dataclass
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_nonnegative, check_positive
+from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import maximum, where
 
 _MODULE_DOC = __doc__
@@ -54,7 +54,7 @@ __all__ = ["ContactParams", "RotaryContact", "RotaryContact_", "contact_law"]
 
 
 @dataclass(frozen=True)
-class ContactParams:
+class ContactParams(Params):
     """Parameters of :class:`RotaryContact` (and of the tip contact of ``SeriesElasticLink``).
 
     Attributes

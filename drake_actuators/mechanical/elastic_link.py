@@ -88,7 +88,7 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.mechanical.contact import ContactParams
-from drake_actuators.params import check_positive, check_range
+from drake_actuators.params import check_positive, check_range, Params
 from drake_actuators.scalar import maximum, where
 
 __all__ = ["HollowTubeLinkParams", "CALANCA_SEL_TUBE", "CalancaTableI", "CALANCA_SEL_TABLE_I",
@@ -99,7 +99,7 @@ _MODULE_DOC = __doc__
 
 
 @dataclass(frozen=True)
-class HollowTubeLinkParams:
+class HollowTubeLinkParams(Params):
     """A hollow circular tube used as a cantilever link (Section II, eqs. (5)-(6); Section IV).
 
     Attributes
@@ -248,7 +248,7 @@ DEFAULT_LINK_DAMPING = 0.01
 
 
 @dataclass(frozen=True)
-class SeriesElasticLinkParams:
+class SeriesElasticLinkParams(Params):
     """Parameters of :class:`SeriesElasticLink`.
 
     Attributes

@@ -104,7 +104,7 @@ from pydrake.symbolic import exp as sym_exp
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_finite, check_nonnegative, check_positive
+from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, is_symbolic, where
 
 __all__ = ["HarmonicDriveParams", "PENZLIN_2019_HARMONIC_DRIVE", "EFFICIENCY_FLOOR",
@@ -128,7 +128,7 @@ def _exp(x):
 
 
 @dataclass(frozen=True)
-class HarmonicDriveParams:
+class HarmonicDriveParams(Params):
     """Parameters of the harmonic-drive efficiency model and :class:`GearedDrive`.
 
     Attributes

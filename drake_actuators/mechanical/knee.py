@@ -60,7 +60,7 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.mechanical.pendulum import PendulumParams
-from drake_actuators.params import check_finite, check_positive
+from drake_actuators.params import check_finite, check_positive, Params
 from drake_actuators.scalar import sin as _sin, cos as _cos
 
 _MODULE_DOC = __doc__
@@ -86,7 +86,7 @@ PREHYDRA_PENDULUM = PendulumParams(mass=4.0, length=0.4, g=9.81, inertia=0.48)
 
 
 @dataclass(frozen=True)
-class KneeGeometryParams:
+class KneeGeometryParams(Params):
     """Parameters of the knee actuator configuration (Fig. 2 / Fig. 7).
 
     Attributes

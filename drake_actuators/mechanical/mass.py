@@ -36,13 +36,13 @@ from dataclasses import dataclass
 
 
 from drake_actuators.mechanical._two_ended import TRANSLATIONAL, define_inertia
-from drake_actuators.params import check_finite, check_nonnegative, check_positive
+from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 
 __all__ = ["MassParams", "Mass", "Mass_", "LEAL_JUNIOR_2016_ESEA_LOAD"]
 
 
 @dataclass(frozen=True)
-class MassParams:
+class MassParams(Params):
     """Parameters of :class:`Mass`.
 
     Attributes

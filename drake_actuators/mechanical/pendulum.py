@@ -56,7 +56,7 @@ from typing import Optional
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_positive
+from drake_actuators.params import check_positive, Params
 from drake_actuators.scalar import sin as _sin, cos as _cos
 
 _MODULE_DOC = __doc__
@@ -66,7 +66,7 @@ __all__ = ["PendulumParams", "PENZLIN_2019_PENDULUM", "PendulumGravity", "Pendul
 
 
 @dataclass(frozen=True)
-class PendulumParams:
+class PendulumParams(Params):
     """Parameters of :class:`PendulumGravity` and :class:`Pendulum`.
 
     Attributes

@@ -42,7 +42,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_nonnegative, check_positive
+from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import maximum, where
 
 _MODULE_DOC = __doc__
@@ -55,7 +55,7 @@ KNEE_SWING_RETURN_FORCE_REQUIREMENT = 337.0
 
 
 @dataclass(frozen=True)
-class ReturnElementParams:
+class ReturnElementParams(Params):
     """Parameters of :class:`ReturnElement`.
 
     Attributes

@@ -61,14 +61,14 @@ import sys
 from dataclasses import dataclass
 
 from drake_actuators.mechanical._two_ended import ROTATIONAL, define_inertia, define_spring_damper
-from drake_actuators.params import check_finite, check_nonnegative, check_positive
+from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 
 __all__ = ["TorsionalSpringDamperParams", "TorsionalSpringDamper", "TorsionalSpringDamper_",
            "RotaryInertiaParams", "RotaryInertia", "RotaryInertia_"]
 
 
 @dataclass(frozen=True)
-class TorsionalSpringDamperParams:
+class TorsionalSpringDamperParams(Params):
     """Parameters of :class:`TorsionalSpringDamper`.
 
     Attributes
@@ -92,7 +92,7 @@ class TorsionalSpringDamperParams:
 
 
 @dataclass(frozen=True)
-class RotaryInertiaParams:
+class RotaryInertiaParams(Params):
     """Parameters of :class:`RotaryInertia`.
 
     Attributes

@@ -49,7 +49,7 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.mechanical.contact import ContactParams, contact_law
-from drake_actuators.params import check_finite, check_nonnegative, check_positive
+from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 
 _MODULE_DOC = __doc__
 
@@ -58,7 +58,7 @@ __all__ = ["SeriesSpringParams", "SeriesSpringWithStops", "SeriesSpringWithStops
 
 
 @dataclass(frozen=True)
-class SeriesSpringParams:
+class SeriesSpringParams(Params):
     """Parameters of :class:`SeriesSpringWithStops`.
 
     Attributes
@@ -153,7 +153,7 @@ SeriesSpringWithStops = SeriesSpringWithStops_[None]
 
 
 @dataclass(frozen=True)
-class LinearEndStopParams:
+class LinearEndStopParams(Params):
     """Parameters of :class:`LinearEndStops`.
 
     Attributes

@@ -37,13 +37,13 @@ import sys
 from dataclasses import dataclass
 
 from drake_actuators.mechanical._two_ended import TRANSLATIONAL, define_spring_damper
-from drake_actuators.params import check_finite, check_nonnegative, check_positive
+from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 
 __all__ = ["SpringDamperParams", "SpringDamper", "SpringDamper_"]
 
 
 @dataclass(frozen=True)
-class SpringDamperParams:
+class SpringDamperParams(Params):
     """Parameters of :class:`SpringDamper`.
 
     Attributes

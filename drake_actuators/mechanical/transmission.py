@@ -47,7 +47,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_positive, check_range
+from drake_actuators.params import check_positive, check_range, Params
 from drake_actuators.scalar import where
 
 __all__ = ["RotaryToLinearParams", "RotaryToLinearTransmission", "RotaryToLinearTransmission_",
@@ -55,7 +55,7 @@ __all__ = ["RotaryToLinearParams", "RotaryToLinearTransmission", "RotaryToLinear
 
 
 @dataclass(frozen=True)
-class RotaryToLinearParams:
+class RotaryToLinearParams(Params):
     """Parameters of :class:`RotaryToLinearTransmission`.
 
     Attributes

@@ -92,7 +92,7 @@ from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.mechanical.friction import stick_slip_friction
-from drake_actuators.params import check_nonnegative, check_positive
+from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.pneumatic.chamber import chamber_volume, pressure_rate
 from drake_actuators.pneumatic.valve import (AIR_GAS_CONSTANT, ProportionalValveParams,
                                              critical_pressure_ratio, valve_mass_flow)
@@ -103,7 +103,7 @@ __all__ = ["PneumaticActuatorParams", "PneumaticRotaryActuator", "PneumaticRotar
 
 
 @dataclass(frozen=True)
-class PneumaticActuatorParams:
+class PneumaticActuatorParams(Params):
     """Parameters of :class:`PneumaticRotaryActuator` (eqs. 10-21).
 
     Attributes

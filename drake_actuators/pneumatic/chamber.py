@@ -45,7 +45,7 @@ from dataclasses import dataclass
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_positive, check_range
+from drake_actuators.params import check_positive, check_range, Params
 from drake_actuators.pneumatic.valve import (AIR_GAS_CONSTANT, AIR_HEAT_CAPACITY_RATIO,
                                              ASSUMED_AIR_TEMPERATURE, ATMOSPHERIC_PRESSURE)
 from drake_actuators.scalar import maximum, where
@@ -55,7 +55,7 @@ __all__ = ["ChamberGroupParams", "chamber_volume", "pressure_rate", "ChamberGrou
 
 
 @dataclass(frozen=True)
-class ChamberGroupParams:
+class ChamberGroupParams(Params):
     """Parameters of :class:`ChamberGroup`, eqs. (13)-(15).
 
     Attributes

@@ -59,7 +59,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_positive, check_range
+from drake_actuators.params import check_positive, check_range, Params
 from drake_actuators.scalar import clamp, sqrt_signed, where
 
 __all__ = ["ATMOSPHERIC_PRESSURE", "AIR_GAS_CONSTANT", "AIR_HEAT_CAPACITY_RATIO",
@@ -97,7 +97,7 @@ def ideal_gas_coefficients(k: float = AIR_HEAT_CAPACITY_RATIO, R: float = AIR_GA
 
 
 @dataclass(frozen=True)
-class ProportionalValveParams:
+class ProportionalValveParams(Params):
     """Parameters of the proportional valve, eqs. (16)-(20).
 
     Attributes

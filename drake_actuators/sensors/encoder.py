@@ -43,14 +43,14 @@ from pydrake.symbolic import Expression, floor, if_then_else
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_positive
+from drake_actuators.params import check_positive, Params
 
 __all__ = ["EncoderParams", "QR12_ENCODER", "quantize_angle", "QuantizingEncoder",
            "QuantizingEncoder_"]
 
 
 @dataclass(frozen=True)
-class EncoderParams:
+class EncoderParams(Params):
     """Encoder parameters.
 
     Attributes

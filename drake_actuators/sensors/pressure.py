@@ -44,7 +44,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_actuators.params import check_nonnegative, check_positive
+from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import value_of
 
 __all__ = ["PressureSensorParams", "ARM_SAFETY_PRESSURE_SENSOR", "uniform_hash", "PressureSensor",
@@ -68,7 +68,7 @@ def uniform_hash(seed: int, sample: int, channel: int) -> float:
 
 
 @dataclass(frozen=True)
-class PressureSensorParams:
+class PressureSensorParams(Params):
     """Parameters of :class:`PressureSensor`.
 
     Attributes

@@ -94,8 +94,13 @@ def test_params_validation():
     with pytest.raises(ValueError, match=r"ESEAParams.load_mode = 'free'.*'interface', 'fixed', "
                                          r"'imposed'"):
         P.replace(load_mode="free")
-    with pytest.raises(ValueError, match=r"ESEAParams.arm = None.*interface"):
-        P.replace(arm=None)
+    # no arm is a valid parameter set; the builder checks it against the mode it builds
+    assert P.replace(arm=None).arm is None
+    with pytest.raises(ValueError, match=r"ESEAParams.arm = None.*load mode 'interface' "
+                                         r"\(params.load_mode\)"):
+        build_esea(P.replace(arm=None))
+    with pytest.raises(ValueError, match=r"ESEAParams.arm = None.*'interface' \(load_mode\)"):
+        build_esea(P.replace(arm=None, load_mode="fixed"), load_mode="interface")
     for bad in (0.0, -48.0, np.nan, np.inf):
         with pytest.raises(ValueError, match=r"ESEAParams.supply_voltage.*> 0"):
             P.replace(supply_voltage=bad)
@@ -377,3 +382,17 @@ def test_imposed_motion_impedance_tends_to_spring_at_high_frequency():
     np.testing.assert_allclose(m_ref, 417.16, rtol=1e-4)
     spring = K_SPRING + C_SPRING * s100
     assert abs(Zo(s100) - spring) / abs(spring) < 3 * abs(spring) / (m_ref * abs(s100) ** 2)
+
+
+def test_builder_validates_the_merged_load_mode():
+    """issue 17: ``build_esea(P.replace(arm=None), load_mode="external")`` was refused because the
+    parameters were validated on their own (unmerged) load mode."""
+    d = build_esea(P.replace(arm=None), load_mode="external")
+    assert [d.get_input_port(i).get_name() for i in range(d.num_input_ports())] == \
+        ["force_reference", "load_position", "load_velocity"]
+    assert d.GetOutputPort("load_force").size() == 1
+    # the same diagram as from parameters that carry the mode themselves
+    d2 = build_esea(P.replace(arm=None, load_mode="external"))
+    assert d2.num_continuous_states() == d.num_continuous_states() == 5
+    with pytest.raises(ValueError, match=r"load_mode = 'free' is not allowed"):
+        build_esea(P.replace(arm=None), load_mode="free")

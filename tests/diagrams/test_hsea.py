@@ -114,8 +114,9 @@ def test_params_validation_and_table3_values():
     with pytest.raises(ValueError, match=r"HSEAParams.load_mode = 'free'.*'interface', 'fixed', "
                                          r"'imposed'"):
         P.replace(load_mode="free")
-    with pytest.raises(ValueError, match=r"HSEAParams.arm = None.*interface"):
-        P.replace(arm=None)
+    assert P.replace(arm=None).arm is None          # checked by the builder, on its mode
+    with pytest.raises(ValueError, match=r"HSEAParams.arm = None.*load mode 'interface'"):
+        build_hsea(P.replace(arm=None))
     assert isinstance(LEAL_JUNIOR_2016_HSEA_SEC4, HSEAParams)
     assert LEAL_JUNIOR_2016_HSEA_SEC4.spring.stiffness == 3.336e6
     # Table 3 in the model: A, beta, Vt split in two equal chambers, the assumed flow gain
