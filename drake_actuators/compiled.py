@@ -16,7 +16,7 @@ equation. Two kinds of group:
   expression trees printed as straight-line code (:func:`codegen`, one assignment per distinct
   sub-expression) behind one Python leaf, jitted by numba (``error_model="numpy"``) if asked.
 * **discrete** (discrete state only, one periodic update at offset 0), one per period: with
-  the drake backend and at most :data:`DISCRETE_SVS_MAX_NODES` expanded tree nodes, in C++ --
+  the drake backend and at most :data:`DISCRETE_SVS_MAX_CHARS` printed characters, in C++ --
   a ``ZeroOrderHold`` holds the state and samples a stateless ``SymbolicVectorSystem`` that
   computes the update from it and the inputs (:func:`_add_zoh_group`; drake 1.51's discrete
   ``SymbolicVectorSystem`` cannot sit in a diagram with continuous state); otherwise the update
@@ -57,8 +57,8 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.symbolic import Expression, ExpressionKind, FormulaKind, Variable
-from pydrake.systems.framework import (BasicVector, Diagram, DiagramBuilder, LeafSystem,
-                                       PortDataType)
+from pydrake.systems.framework import (BasicVector, Diagram, DiagramBuilder, DiagramBuilder_,
+                                       LeafSystem, PortDataType)
 
 __all__ = ["compile_diagram", "CompiledSubsystem", "FloatOnlySystem", "codegen", "transfer_state",
            "CompileError", "get_all_discrete_state", "set_all_discrete_state"]
@@ -172,7 +172,12 @@ def _flatten(diagram) -> _Graph:
                 walk(sub, path + "/")
             else:
                 g.leaves.append((path, sub))
-        for (dst, i), (src, j) in d.connection_map().items():
+        # connection_map() is ordered by the systems' addresses: sort it by the subsystems'
+        # order, so that the fused groups (their outputs' order, the generated code) are the
+        # same in every process
+        order = {id(sub): k for k, sub in enumerate(d.GetSystems())}
+        for (dst, i), (src, j) in sorted(d.connection_map().items(),
+                                         key=lambda c: (order[id(c[0][0])], int(c[0][1]))):
             s = _resolve_out(src, j)
             for leaf_in in _resolve_in(dst, i):
                 g.edges[leaf_in] = s
@@ -207,10 +212,11 @@ def _operating_inputs(leaf, root_ctx) -> dict:
 MAX_LEAF_STATES = 64
 
 
-def _classify(leaf, exclude, operating_inputs):
+def _classify(leaf, exclude, operating_inputs, symbolic=None):
     """``(group key, '')`` for a compilable leaf -- ``"continuous"`` (continuous state or none)
     or ``("discrete", period)`` (discrete state only, one periodic update at offset 0) -- or
-    ``(None, reason)``."""
+    ``(None, reason)``. ``symbolic`` (a dict), if given, receives ``id(leaf)`` -> the checked
+    Expression form, which :func:`_group_symbolic` then wires instead of converting again."""
     name = leaf.get_name()
     if name in exclude or type(leaf).__name__ in exclude:
         return None, "excluded"
@@ -253,6 +259,8 @@ def _classify(leaf, exclude, operating_inputs):
     why = _symbolic_differs(leaf, sym, operating_inputs)
     if why:
         return None, why
+    if symbolic is not None:
+        symbolic[id(leaf)] = sym
     return key, ""
 
 
@@ -296,17 +304,41 @@ def _discrete_update(system, ctx):
 MAX_TREE_NODES = 200_000
 
 
-#: A discrete group whose update and outputs expand to at most this many tree nodes runs in C++
-#: (a ZeroOrderHold sampling a stateless SymbolicVectorSystem, :func:`_add_zoh_group`); a larger
-#: one as generated Python behind one leaf. Drake interprets an Expression as a tree, without the
-#: sharing of common sub-expressions that the generated code has: measured on the arm runs
-#: (3 s, 3,000 updates, CPU s, C++ / Python): CEA controller + detector (1,681 nodes, 47 shared
-#: lines) 0.27 / 0.29; PA controller (14,922 nodes, 181 lines) 1.00 / 0.46.
-DISCRETE_SVS_MAX_NODES = 4_000
+#: A discrete group whose update and outputs print to at most this many characters
+#: (``Expression.to_string()``, summed) runs in C++ (a ZeroOrderHold sampling a stateless
+#: SymbolicVectorSystem, :func:`_add_zoh_group`); a larger one as generated Python behind one
+#: leaf. Drake interprets an Expression as a tree, without the sharing of common
+#: sub-expressions that the generated code has: measured on the arm runs (3 s, 3,000 updates,
+#: CPU s, C++ / Python): CEA controller + detector (1,676 tree nodes, 12,056 characters, 47
+#: shared lines) 0.27 / 0.29; PA controller (14,917 nodes, 131,361 characters, 181 lines)
+#: 1.00 / 0.46. (The SEA's is 8,752 nodes / 58,386 characters, the HPEA's 15,002 / 132,059.)
+#: The printed length is the measure because C++ computes it about 15x faster than a Python
+#: walk of the tree counts nodes (1 ms against 15 ms for the CEA's update); it was 4,000 tree
+#: nodes, which split the four arm controllers the same way.
+DISCRETE_SVS_MAX_CHARS = 30_000
 
 
 class _TooLarge(Exception):
     pass
+
+
+def _printed_length(exprs) -> int:
+    """Characters of ``exprs`` printed (Expressions; floats count 0)."""
+    return sum(len(e.to_string()) for e in exprs if isinstance(e, Expression))
+
+
+def _fits(exprs, budget) -> bool:
+    """Whether the expanded trees of ``exprs`` have at most ``budget`` nodes. Every node
+    prints at least one character of its own (a digit, a name, an operator or a bracket), so a
+    printed length within the budget decides it in C++; only a longer one is counted."""
+    exprs = list(exprs)
+    if _printed_length(exprs) <= budget:
+        return True
+    try:
+        _tree_size(exprs, budget)
+    except _TooLarge:
+        return False
+    return True
 
 
 def _tree_size(exprs, budget=MAX_TREE_NODES) -> int:
@@ -396,7 +428,11 @@ def _symbolic_differs(leaf, sym, operating_inputs, n_points=4, seed=0):
         except Exception as err:
             return f"symbolic form fails where the float law does not ({err})"
         for a, b in zip(want, got):
-            if not np.allclose(a, b, rtol=1e-12, atol=1e-12 * (1 + np.max(np.abs(a), initial=0))):
+            atol = 1e-12 * (1 + np.max(np.abs(a), initial=0))
+            # np.allclose's test, written out (it costs 60 us a call, a tenth of the check);
+            # np.allclose itself decides what the plain test rejects (inf == inf)
+            if not (np.all(np.abs(a - b) <= atol + 1e-12 * np.abs(b))
+                    or np.allclose(a, b, rtol=1e-12, atol=atol)):
                 return f"symbolic form differs from the float law (e.g. {a} vs {b})"
         compared += 1
     if compared == 0:
@@ -422,9 +458,7 @@ def _symbolic_differs(leaf, sym, operating_inputs, n_points=4, seed=0):
             exprs += list(_discrete_update(sym, sctx))
     except Exception as err:
         return f"symbolic form needs numeric values ({str(err).splitlines()[0]})"
-    try:
-        _tree_size(exprs, MAX_TREE_NODES // 10)
-    except _TooLarge:
+    if not _fits(exprs, MAX_TREE_NODES // 10):
         return f"symbolic form larger than {MAX_TREE_NODES // 10} tree nodes"
     return ""
 
@@ -710,17 +744,20 @@ class _CompiledContinuousSubsystem(CompiledSubsystem):
                 self._read_u(context), derivatives.get_mutable_vector().get_mutable_value())
 
 
-def _group_symbolic(members, g, group_inputs, group_outputs, shift=False, discrete=False):
-    """Wire clones of ``members`` into a float sub-diagram, convert it to Expression and return
-    a dict: ``xdot`` and ``outs`` (Expressions), ``names`` (variable id -> source text),
+def _group_symbolic(members, g, group_inputs, group_outputs, shift=False, discrete=False,
+                    symbolic=None):
+    """Wire the Expression forms of ``members`` into a symbolic sub-diagram and return a dict: ``xdot`` and ``outs`` (Expressions), ``names`` (variable id -> source text),
     ``n``, ``x0``, ``layout`` (member path, start, size), ``deps`` per output (time, state,
     input indices), and the variables ``t``, ``xs``, ``us``."""
-    b = DiagramBuilder()
+    # the members' Expression forms (checked by _classify, else converted here) wired as in
+    # the diagram: no float clones and no second conversion of the sub-diagram
+    symbolic = {} if symbolic is None else symbolic
+    b = DiagramBuilder_[Expression]()
     clones = {}
     for path, leaf in members:
-        c = b.AddSystem(_law_leaf(leaf).Clone())
+        c = symbolic.pop(id(leaf), None) or _law_leaf(leaf).ToSymbolic()
         c.set_name(path.replace("/", "__"))
-        clones[id(leaf)] = c
+        clones[id(leaf)] = b.AddSystem(c)
     member_ids = set(clones)
     for (dst, i), (src, j) in g.edges.items():
         if id(dst) in member_ids and id(src) in member_ids:
@@ -736,18 +773,19 @@ def _group_symbolic(members, g, group_inputs, group_outputs, shift=False, discre
                 b.ConnectInput(idx, port)
     for k, (leaf, j) in enumerate(group_outputs):
         b.ExportOutput(clones[id(leaf)].get_output_port(j), f"y{k}")
-    sub = b.Build()
-    fctx = sub.CreateDefaultContext()
-    x0 = _get_discrete(fctx) if discrete else fctx.get_continuous_state_vector().CopyToVector()
-    layout = []
+    sym = b.Build()
+    # the default state, from the float laws (in the order of the members, as the diagram
+    # orders its subsystems' states)
+    layout, parts = [], []
     k = 0
     for path, leaf in members:
-        lc = sub.GetSubsystemContext(clones[id(leaf)], fctx)
-        n = _get_discrete(lc).size if discrete else lc.num_continuous_states()
-        if n:
-            layout.append((path, k, n))
-            k += n
-    sym = sub.ToSymbolic()
+        lc = _law_leaf(leaf).CreateDefaultContext()
+        xl = _get_discrete(lc) if discrete else lc.get_continuous_state_vector().CopyToVector()
+        if xl.size:
+            layout.append((path, k, xl.size))
+            parts.append(xl)
+            k += xl.size
+    x0 = np.concatenate(parts) if parts else np.zeros(0)
     ctx = sym.CreateDefaultContext()
     n = x0.size
     names = {}
@@ -795,6 +833,21 @@ def _group_symbolic(members, g, group_inputs, group_outputs, shift=False, discre
                      [k for k, s in enumerate(in_ids) if ids & s]))
     return dict(xdot=xdot, outs=outs, names=names, n=n, x0=x0, layout=layout, deps=deps,
                 t=t, xs=xs, us=us_all)
+
+
+def _shifted(gs):
+    """A discrete group's symbolic form (:func:`_group_symbolic` with ``shift=False``) in the
+    deviation ``z = x - x0`` from its default state: the update ``z+ = f(x0 + z) - x0`` and the
+    outputs at ``x0 + z`` (what ``shift=True`` builds, by substitution instead of a second
+    conversion of the group)."""
+    sub = {v: Expression(v) + float(a) for v, a in zip(gs["xs"], gs["x0"]) if a != 0}
+    if not sub:
+        return gs
+
+    def at(e):
+        return e.Substitute(sub) if isinstance(e, Expression) else e
+    xdot = [at(e) - float(a) if a != 0 else at(e) for e, a in zip(gs["xdot"], gs["x0"])]
+    return dict(gs, xdot=xdot, outs=[[at(e) for e in o] for o in gs["outs"]])
 
 
 def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0):
@@ -864,13 +917,7 @@ def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0):
     for q, (ins, js) in enumerate(by_inputs.items()):
         y2 = [e for j in js for e in outs[j]]
         inputs = (list(xs) if n else []) + [v for i in ins for v in u_of[i]]
-        # a SymbolicVectorSystem must have dynamics: one dummy state with zero derivative
-        # (its error estimate is zero, so it never limits a step)
-        dummy = Variable(f"{prefix}_dummy_state{q}")
-        kw = dict(time=t, output=y2, state=[dummy], dynamics=[Expression(0.0)])
-        if inputs:
-            kw["input"] = inputs
-        ff = b.AddNamedSystem(f"{prefix}_outputs{q}", SymbolicVectorSystem(**kw))
+        ff = _stateless_svs(b, f"{prefix}_outputs{q}", t, y2, inputs)
         if inputs:
             sizes = ([n] if n else []) + [in_sizes[i] for i in ins]
             cat = b.AddNamedSystem(f"{prefix}_outputs{q}_inputs", Multiplexer(sizes))
@@ -889,8 +936,9 @@ def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0):
 
 def _stateless_svs(b, name, t, output, inputs):
     """A SymbolicVectorSystem ``y = f(t, inputs)`` without state of its own (an SVS must have
-    dynamics: one dummy state with zero derivative, whose error estimate is zero, so it never
-    limits a step)."""
+    dynamics: the Diagram calls every subsystem's derivative evaluation and drake's SVS demands
+    dynamics there; so one dummy state with zero derivative, whose error estimate is zero, so
+    it never limits a step, and whose evaluation reads no input)."""
     from pydrake.systems.primitives import SymbolicVectorSystem
     dummy = Variable(f"{name}_dummy_state")
     kw = dict(time=t, output=output, state=[dummy], dynamics=[Expression(0.0)])
@@ -1003,7 +1051,7 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
         Continuous groups: ``None``/``'drake'`` as C++ ``SymbolicVectorSystem``s (the fastest
         measured here), ``'numba'`` or ``'python'`` as generated code behind one Python leaf.
         Discrete groups: C++ (a ``ZeroOrderHold`` sampling a ``SymbolicVectorSystem``) with
-        the drake backend up to :data:`DISCRETE_SVS_MAX_NODES` tree nodes, else generated
+        the drake backend up to :data:`DISCRETE_SVS_MAX_CHARS` printed characters, else generated
         Python.
 
     Returns
@@ -1034,9 +1082,9 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
     exclude = set(exclude)
     g = _flatten(diagram)
     root_ctx = diagram.CreateDefaultContext()
-    groups, kept = {}, []
+    groups, kept, symbolic = {}, [], {}
     for path, leaf in g.leaves:
-        key, why = _classify(leaf, exclude, _operating_inputs(leaf, root_ctx))
+        key, why = _classify(leaf, exclude, _operating_inputs(leaf, root_ctx), symbolic)
         if key is None:
             kept.append((path, leaf, why))
         else:
@@ -1050,26 +1098,22 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
             # SymbolicVectorSystem update (_add_zoh_group)
             gi["backend"] = backend
             # a discrete group is first built unshifted (the generated-Python leaf holds x);
-            # only a small one, which the drake backend runs in C++, is rebuilt shifted below
+            # only a small one, which the drake backend runs in C++, is shifted below
             gi["gs"] = _group_symbolic(gi["members"], g, [x["locs"] for x in gi["inputs"]],
                                        gi["outputs"],
                                        shift=(backend == "drake" and not discrete),
-                                       discrete=discrete)
-            try:
-                size = _tree_size(list(gi["gs"]["xdot"])
-                                  + [e for o in gi["gs"]["outs"] for e in o])
-            except _TooLarge:
+                                       discrete=discrete, symbolic=symbolic)
+            exprs = list(gi["gs"]["xdot"]) + [e for o in gi["gs"]["outs"] for e in o]
+            if not _fits(exprs, MAX_TREE_NODES):
                 too_large = key
                 break
             if discrete and backend == "drake":
-                if size > DISCRETE_SVS_MAX_NODES:
+                if _printed_length(exprs) > DISCRETE_SVS_MAX_CHARS:
                     # interpreted without sharing, a large update costs more in C++ than the
                     # generated Python (which shares common sub-expressions) costs with its call
                     gi["backend"] = "python"
                 else:     # the ZeroOrderHold starts at zero: it holds z = x - x0
-                    gi["gs"] = _group_symbolic(gi["members"], g,
-                                               [x["locs"] for x in gi["inputs"]],
-                                               gi["outputs"], shift=True, discrete=True)
+                    gi["gs"] = _shifted(gi["gs"])
         if too_large is None:
             break
         for path, leaf in groups.pop(too_large):      # keep that group's leaves as they are

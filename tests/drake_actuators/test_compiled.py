@@ -240,14 +240,14 @@ def test_discrete_group_in_cpp_when_small_python_when_large():
     nodes) as generated Python. Both give the original's sequence of states (the 1 kHz motor
     torque at a fixed step equals the Python leaves' to 1e-9, tested above for the CEA)."""
     from pydrake.systems.primitives import ZeroOrderHold
-    from drake_actuators.compiled import DISCRETE_SVS_MAX_NODES, CompiledSubsystem
+    from drake_actuators.compiled import DISCRETE_SVS_MAX_CHARS, CompiledSubsystem
     kinds = {}
     for act in ("cea", "pa"):
         c = compile_diagram(build_arm_collision(act))
         kinds[act] = {type(s) for s in c.GetSystems()}
     assert ZeroOrderHold in kinds["cea"] and CompiledSubsystem not in kinds["cea"]
     assert CompiledSubsystem in kinds["pa"] and ZeroOrderHold not in kinds["pa"]
-    assert DISCRETE_SVS_MAX_NODES == 4000
+    assert DISCRETE_SVS_MAX_CHARS == 30_000
     # the PA's discrete group (generated Python) gives the original's states. The actuator is
     # kept out of the fusion here: alone, its fused law equals the float law to 1e-14
     # (derivatives and outputs at 3,000 points around the operating point, stick band
@@ -261,3 +261,19 @@ def test_discrete_group_in_cpp_when_small_python_when_large():
                 outs, step=1e-4)
     for k in outs:
         np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-9 * max(1.0, np.max(np.abs(a[k]))))
+
+
+def test_printed_length_bounds_tree_nodes():
+    """_fits decides a tree-size budget from the printed length (C++) when it can: that is
+    sound only if every node prints at least one character. Checked on expressions of every
+    kind the components use, and on the fused groups of the four arm actuators."""
+    from pydrake.symbolic import Variable, abs as sabs, floor, if_then_else, logical_and, \
+        max as smax, min as smin, pow as spow, sin
+    from drake_actuators.compiled import _fits, _printed_length, _tree_size
+    x, y = Variable("x"), Variable("y")
+    exprs = [x + 2 * y + 3, x * y * 0.5, spow(x, 3), sin(x) / (1 + y), floor(x / 7.85e-5),
+             if_then_else(x > y, smin(x, y), smax(x, 1.0)), sabs(x - y) * -1.0,
+             if_then_else(logical_and(x > 0, y < 1), x, if_then_else(x < 0, -x, 0 * y))]
+    for e in exprs:
+        assert _tree_size([e]) <= _printed_length([e]), e
+    assert _fits(exprs, _tree_size(exprs)) and not _fits(exprs, _tree_size(exprs) - 1)
