@@ -167,7 +167,8 @@ def add_motor_ball_screw(builder: DiagramBuilder, motor: DCMotorParams,
 
 def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "continuous",
                load_mode: str | None = None, sample_period: float | None = None,
-               delay_steps: int = 0) -> Diagram:
+               delay_steps: int = 0, anti_windup: str | None = None,
+               tracking_time: float | None = None) -> Diagram:
     """Build the force-controlled ESEA of Fig. 14.
 
     Parameters
@@ -185,6 +186,11 @@ def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "co
         [s], default ``ASSUMPTIONS["sample_period_s"]``.
     delay_steps : int
         Extra computation delay in samples (sampled form only).
+    anti_windup : {None, "clamping", "back_calculation"}
+        Anti-windup of the sampled PID saturated at +-supply_voltage (48 V). ``None`` (default):
+        none, as in the paper; see :func:`drake_actuators.control.pid.add_pid`.
+    tracking_time : float, optional
+        T_t [s] of ``"back_calculation"`` (default sqrt(T_i T_d) of the gains).
     """
     mode = resolve_load_mode(params, load_mode)
     if controller not in CONTROLLER_FORMS:
@@ -201,7 +207,8 @@ def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "co
     period = sample_period if sample_period is not None else ASSUMPTIONS["sample_period_s"]["value"]
     volt = add_force_controller(b, params.gains, controller, spring.GetOutputPort("force_b"),
                                 motor.GetInputPort("voltage"), params.supply_voltage, period,
-                                delay_steps)
+                                delay_steps, anti_windup=anti_windup,
+                                tracking_time=tracking_time)
     export_load_inputs(b, load)
 
     b.ExportOutput(spring.GetOutputPort("force_b"), "force")

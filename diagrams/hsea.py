@@ -233,10 +233,12 @@ def add_valve_cylinder(builder: DiagramBuilder, valve: ServoValveParams,
 
 def build_hsea(params: HSEAParams = LEAL_JUNIOR_2016_HSEA, controller: str = "continuous",
                load_mode: str | None = None, sample_period: float | None = None,
-               delay_steps: int = 0) -> Diagram:
+               delay_steps: int = 0, anti_windup: str | None = None,
+               tracking_time: float | None = None) -> Diagram:
     """Build the force-controlled HSEA of Fig. 20 (arguments as :func:`diagrams.esea.build_esea`).
 
-    In the sampled form the controller output is saturated at the valve's +-10 V command range.
+    In the sampled form the controller output is saturated at the valve's +-10 V command range;
+    ``anti_windup`` / ``tracking_time`` add anti-windup to it (default none, as in the paper).
     """
     mode = resolve_load_mode(params, load_mode)
     if controller not in CONTROLLER_FORMS:
@@ -254,7 +256,8 @@ def build_hsea(params: HSEAParams = LEAL_JUNIOR_2016_HSEA, controller: str = "co
     period = sample_period if sample_period is not None else ASSUMPTIONS["sample_period_s"]["value"]
     volt = add_force_controller(b, params.gains, controller, spring.GetOutputPort("force_b"),
                                 h["valve"].GetInputPort("voltage"),
-                                ASSUMPTIONS["valve_command_range_v"]["value"], period, delay_steps)
+                                ASSUMPTIONS["valve_command_range_v"]["value"], period, delay_steps,
+                                anti_windup=anti_windup, tracking_time=tracking_time)
     export_load_inputs(b, load)
 
     c, v = h["cylinder"], h["valve"]

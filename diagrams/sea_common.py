@@ -140,7 +140,8 @@ def export_load_force(builder: DiagramBuilder, load: dict):
 def add_force_controller(builder: DiagramBuilder, gains: PidGains, controller: str,
                          measurement, actuator_input, command_limit: float,
                          sample_period: float, delay_steps: int = 0,
-                         command_name: str = "voltage"):
+                         command_name: str = "voltage", anti_windup: str | None = None,
+                         tracking_time: float | None = None):
     """Close the force loop of a SEA: PID on (force_reference - measurement) -> actuator command.
 
     Parameters
@@ -156,6 +157,12 @@ def add_force_controller(builder: DiagramBuilder, gains: PidGains, controller: s
         The sensed force [N].
     actuator_input : InputPort
         The actuator's command input (motor voltage, valve voltage).
+    anti_windup : {None, "clamping", "back_calculation"}
+        Anti-windup of the saturated sampled PID (:func:`drake_actuators.control.pid.add_pid`);
+        ``None`` (default, the papers' controllers) has none. Only with ``controller="sampled"``
+        (the continuous form has no saturation).
+    tracking_time : float, optional
+        T_t [s] of ``"back_calculation"``.
 
     The command is also available as the output of the PassThrough named ``command_name``, which
     the caller exports. Exports the input ``force_reference`` (closed loop) or ``command_name``.
@@ -164,6 +171,10 @@ def add_force_controller(builder: DiagramBuilder, gains: PidGains, controller: s
     if controller not in CONTROLLER_FORMS:
         raise ValueError(f"controller = {controller!r} is not allowed: must be one of "
                          f"{CONTROLLER_FORMS}")
+    if (anti_windup is not None or tracking_time is not None) and controller != "sampled":
+        raise ValueError(f"anti_windup = {anti_windup!r} needs controller = 'sampled' (got "
+                         f"{controller!r}): only the sampled controller saturates its command "
+                         f"at +-{command_limit:g}")
     cmd = builder.AddNamedSystem(command_name, PassThrough(1))
     builder.Connect(cmd.get_output_port(), actuator_input)
     if controller == "open_loop":
@@ -173,7 +184,9 @@ def add_force_controller(builder: DiagramBuilder, gains: PidGains, controller: s
     pid = builder.AddNamedSystem("force_controller", make_pid_diagram(
         gains, form=controller, period=sample_period if sampled else None,
         delay_steps=delay_steps,
-        output_limits=(-command_limit, command_limit) if sampled else None))
+        output_limits=(-command_limit, command_limit) if sampled else None,
+        **({} if anti_windup is None else dict(anti_windup=anti_windup,
+                                               tracking_time=tracking_time))))
     builder.ExportInput(pid.GetInputPort("reference"), "force_reference")
     builder.Connect(measurement, pid.GetInputPort("measurement"))
     builder.Connect(pid.GetOutputPort("control"), cmd.get_input_port())

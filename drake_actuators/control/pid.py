@@ -40,27 +40,53 @@ Tustin puts the filter pole near ``z = -1`` (ringing) and ZOH turns the derivati
 ``kd w_d`` per sample. Any ``control.c2d`` method name (``'tustin'``, ``'zoh'``, ``'backward_diff'``,
 ...) instead discretizes the whole filtered ``C(s)``.
 
+Anti-windup (``add_pid(..., output_limits=(lo, hi), anti_windup=...)``, default ``None``: no
+anti-windup, the structure above). With a saturated output the integral keeps integrating the
+error while the output sits on its limit ("windup") and must be unwound before the output leaves
+it. ``anti_windup`` replaces the controller by one :class:`SaturatedPid` leaf (the same ``C(s)``
+or split ``C_d(z)``, states ``[x_i, x_d]``: integral and derivative filter) whose output is
+``u_sat = clamp(u, lo, hi)``, ``u = kp e + x_i + D e``:
+
+* ``'clamping'`` (conditional integration): the integral stops (``x_i' = 0``, or
+  ``x_i[k+1] = x_i[k]``) while ``u`` is beyond a limit and ``ki e`` drives it further out;
+* ``'back_calculation'`` (Astrom and Hagglund, *Advanced PID Control*, 2006, Sec. 3.5): the
+  integral is fed back the saturation excess, ``x_i' = ki e + (u_sat - u) / T_t`` (sampled:
+  ``x_i[k+1] = x_i[k] + T (ki e_k + (u_sat,k - u_k) / T_t)``), with the tracking time constant
+  ``T_t`` [s] (default ``sqrt(T_i T_d)`` for a PID, ``T_i = kp/ki``, ``T_d = kd/kp``, and
+  ``T_i`` for a PI).
+
+Inside the limits both are exactly the PID above (tested to round-off); the linearization at an
+unsaturated point is ``C(s)``. The sampled form needs ``method='split'`` (the only one with a
+separate integral state).
+
 Drake's own :class:`pydrake.systems.controllers.PidController` is used when the plant provides
 the derivative of the measured quantity (:func:`make_drake_pid`).
 """
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
 import control
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import BasicVector_, DiagramBuilder, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
 from pydrake.systems.primitives import (Adder, DiscreteTimeDelay, Gain, Saturation,
                                         ZeroOrderHold)
 from pydrake.systems.controllers import PidController
 
 from drake_actuators.control.linear import to_linear_system
+from drake_actuators.scalar import clamp, where
 from drake_actuators.params import check_nonnegative, check_positive, Params
 
 __all__ = ["PidGains", "DEFAULT_DERIVATIVE_FILTER_FREQUENCY", "pid_transfer_function",
            "pid_discrete_transfer_function", "add_pid", "add_error_pid", "make_pid_diagram",
-           "make_drake_pid"]
+           "make_drake_pid", "ANTI_WINDUP", "SaturatedPid", "SaturatedPid_",
+           "default_tracking_time"]
+
+#: Anti-windup schemes of :func:`add_pid` (``None``: none).
+ANTI_WINDUP = ("clamping", "back_calculation")
 
 DEFAULT_DERIVATIVE_FILTER_FREQUENCY = 1.0e3
 """Default derivative filter corner f_d [Hz] (assumed: the paper gives the ideal form only)."""
@@ -103,6 +129,129 @@ class PidGains(Params):
         """w_d = 2 pi f_d [rad/s] (``None`` for the ideal derivative)."""
         f = self.derivative_filter_frequency
         return None if f is None else 2.0 * np.pi * f
+
+
+
+def default_tracking_time(gains: PidGains) -> float:
+    """T_t [s] of back-calculation: ``sqrt(T_i T_d)`` (``T_i = kp/ki``, ``T_d = kd/kp``) for a
+    PID, ``T_i`` for a PI (Astrom and Hagglund 2006, Sec. 3.5)."""
+    if not (gains.kp > 0 and gains.ki > 0):
+        raise ValueError(f"back-calculation needs a tracking_time [s] for gains with kp = "
+                         f"{gains.kp!r}, ki = {gains.ki!r} (the default sqrt(T_i T_d) needs "
+                         "kp > 0 and ki > 0)")
+    ti = gains.kp / gains.ki
+    return float(np.sqrt(ti * gains.kd / gains.kp)) if gains.kd > 0 else float(ti)
+
+
+@TemplateSystem.define("SaturatedPid_", scope=sys.modules[__name__])
+def SaturatedPid_(T):
+    class Impl(LeafSystem_[T]):
+        """PID with a saturated output and anti-windup (see the module docstring).
+
+        Ports::
+
+                     +--------------+
+            error -->| SaturatedPid |--> control   u_sat = clamp(kp e + x_i + D e, lo, hi)
+                     |              |--> integral  x_i
+                     +--------------+
+
+        State ``[x_i, x_d]``: continuous (``period=None``: ``x_d' = w_d (e - x_d)``,
+        ``D e = kd w_d (e - x_d)``) or discrete at ``period`` (the split ``C_d(z)``:
+        ``x_d[k+1] = c x_d[k] + e_k``, ``D e = (kd'/a) (e_k + (c - 1) x_d[k])``, ``c = b/a``).
+        """
+
+        def _construct(self, gains: PidGains, limits, anti_windup: str, tracking_time=None,
+                       period=None, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.gains, self.limits, self.anti_windup = gains, tuple(limits), anti_windup
+            self.tracking_time, self.period = tracking_time, period
+            self._e = self.DeclareVectorInputPort("error", 1)
+            if period is None:
+                self._xc = self.DeclareContinuousState(2)
+                state = {self.xc_ticket()}
+            else:
+                self._xd = self.DeclareDiscreteState(BasicVector_[T](np.zeros(2)))
+                self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+                state = {self.xd_ticket()}
+            self.DeclareVectorOutputPort("control", 1, self._calc_control,
+                                         prerequisites_of_calc=state | {self._e.ticket()})
+            self.DeclareVectorOutputPort("integral", 1, self._calc_integral,
+                                         prerequisites_of_calc=state)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.gains, other.limits, other.anti_windup,
+                            other.tracking_time, other.period, converter=converter)
+
+        def _x(self, context):
+            if self.period is None:
+                x = context.get_continuous_state_vector()
+            else:
+                x = context.get_discrete_state(self._xd)
+            return x.GetAtIndex(0), x.GetAtIndex(1)
+
+        def _law(self, context):
+            """(e, u unsaturated, u_sat, x_i, x_d, derivative-filter rate or next x_d)."""
+            g = self.gains
+            e = self._e.Eval(context)[0]
+            xi, xd = self._x(context)
+            if self.period is None:
+                wd = g.derivative_filter_pole
+                if wd is None:                              # kd = 0: no derivative term
+                    d, xd_next = 0 * e, -xd
+                else:
+                    d = g.kd * wd * (e - xd)
+                    xd_next = wd * (e - xd)                 # x_d'
+            else:
+                a, b, kdd = _split_derivative(g, self.period)
+                c = b / a
+                d = (kdd / a) * (e + (c - 1.0) * xd)
+                xd_next = c * xd + e                        # x_d[k+1]
+            u = g.kp * e + xi + d
+            lo, hi = self.limits
+            return e, u, clamp(u, lo + 0 * u, hi + 0 * u), xi, xd_next
+
+        def _integral_rate(self, e, u, u_sat):
+            """x_i' (continuous) or (x_i[k+1] - x_i[k]) / T (sampled)."""
+            drive = self.gains.ki * e
+            if self.anti_windup == "clamping":
+                lo, hi = self.limits
+                zero = 0 * drive
+                return where(u > hi, where(drive > 0, zero, drive),
+                             where(u < lo, where(drive < 0, zero, drive), drive))
+            return drive + (u_sat - u) / self.tracking_time
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            if self.period is not None:         # sampled: no continuous state
+                return
+            e, u, u_sat, _, xd_rate = self._law(context)
+            v = derivatives.get_mutable_vector()
+            v.SetAtIndex(0, self._integral_rate(e, u, u_sat))
+            v.SetAtIndex(1, xd_rate)
+
+        def _update(self, context, discrete_state):
+            e, u, u_sat, xi, xd_next = self._law(context)
+            out = discrete_state.get_mutable_vector(self._xd)
+            out.SetAtIndex(0, xi + self.period * self._integral_rate(e, u, u_sat))
+            out.SetAtIndex(1, xd_next)
+
+        def _calc_control(self, context, out):
+            out.SetAtIndex(0, self._law(context)[2])
+
+        def _calc_integral(self, context, out):
+            out.SetAtIndex(0, self._x(context)[0])
+
+    return Impl
+
+
+SaturatedPid = SaturatedPid_[None]
+
+
+def _split_derivative(gains: PidGains, T: float):
+    """(a, b, kd') of the split derivative ``kd' (z - 1) / (a z - b)`` (module docstring)."""
+    wd = gains.derivative_filter_pole
+    if wd is None:
+        return 1.0, 0.0, gains.kd / T
+    return 1.0 + wd * T, 1.0, gains.kd * wd
 
 
 def pid_transfer_function(gains: PidGains) -> control.TransferFunction:
@@ -191,7 +340,8 @@ def _check_common(form, period, delay_steps, output_limits):
 
 
 def add_pid(builder, gains: PidGains, form: str = "continuous", period: float | None = None,
-            delay_steps: int = 0, output_limits=None, name: str = "pid", method: str = "split"):
+            delay_steps: int = 0, output_limits=None, name: str = "pid", method: str = "split",
+            anti_windup: str | None = None, tracking_time: float | None = None):
     """Add a PID acting on an error signal to ``builder``; return ``(input_port, output_port)``.
 
     Parameters
@@ -214,6 +364,13 @@ def add_pid(builder, gains: PidGains, form: str = "continuous", period: float | 
     method : str
         Discretization of the sampled form (default ``'split'``; see
         :func:`pid_discrete_transfer_function`).
+    anti_windup : {None, 'clamping', 'back_calculation'}
+        ``None`` (default): no anti-windup (the structure of the module docstring, unchanged).
+        Otherwise the controller is one :class:`SaturatedPid` (named ``name + "_aw"``) whose
+        output is already saturated at ``output_limits`` (required); see the module docstring.
+    tracking_time : float, optional
+        T_t [s] > 0 of ``'back_calculation'`` (default :func:`default_tracking_time`); the
+        sampled form needs ``period / T_t < 2`` (a stable tracking recursion).
 
     Returns
     -------
@@ -222,6 +379,11 @@ def add_pid(builder, gains: PidGains, form: str = "continuous", period: float | 
         exported by the caller.
     """
     limits = _check_common(form, period, delay_steps, output_limits)
+    if anti_windup is not None:
+        return _add_saturated_pid(builder, gains, form, period, delay_steps, limits, name, method,
+                                  anti_windup, tracking_time)
+    if tracking_time is not None:
+        raise ValueError("tracking_time is only used with anti_windup='back_calculation'")
     if form == "continuous":
         if gains.derivative_filter_frequency is None and gains.kd != 0:
             raise ValueError("form='continuous' with derivative_filter_frequency=None: the ideal PID "
@@ -247,9 +409,52 @@ def add_pid(builder, gains: PidGains, form: str = "continuous", period: float | 
     return ctrl.get_input_port(), out
 
 
+def _add_saturated_pid(builder, gains, form, period, delay_steps, limits, name, method,
+                       anti_windup, tracking_time):
+    if anti_windup not in ANTI_WINDUP:
+        raise ValueError(f"anti_windup = {anti_windup!r} is not allowed: must be None or one of "
+                         f"{ANTI_WINDUP}")
+    if limits is None:
+        raise ValueError(f"anti_windup = {anti_windup!r} needs output_limits = (lo, hi): without "
+                         "a saturation there is no windup to prevent")
+    if anti_windup == "back_calculation":
+        tt = default_tracking_time(gains) if tracking_time is None else tracking_time
+        if isinstance(tt, bool) or not (np.isfinite(tt) and tt > 0):
+            raise ValueError(f"tracking_time = {tracking_time!r} [s] is not allowed: must be "
+                             "finite and > 0")
+        tt = float(tt)
+        if form == "sampled" and not period / tt < 2.0:
+            raise ValueError(f"tracking_time = {tt:g} s with period = {period:g} s: the sampled "
+                             "back-calculation recursion x_i[k+1] - x_i* = (1 - T/T_t) (x_i[k] - "
+                             "x_i*) needs T/T_t < 2")
+    else:
+        if tracking_time is not None:
+            raise ValueError("tracking_time is only used with anti_windup='back_calculation'")
+        tt = None
+    if form == "continuous":
+        if gains.derivative_filter_frequency is None and gains.kd != 0:
+            raise ValueError("form='continuous' with derivative_filter_frequency=None: the ideal "
+                             "derivative has no continuous realisation; give a derivative filter "
+                             "frequency")
+        ctrl = builder.AddNamedSystem(f"{name}_aw", SaturatedPid(gains, limits, anti_windup, tt))
+        return ctrl.get_input_port(0), ctrl.GetOutputPort("control")
+    if method != "split":
+        raise ValueError(f"anti_windup needs method='split' in the sampled form (a separate "
+                         f"integral state), got method={method!r}")
+    T = float(period)
+    ctrl = builder.AddNamedSystem(f"{name}_aw", SaturatedPid(gains, limits, anti_windup, tt, T))
+    if delay_steps == 0:
+        hold = builder.AddNamedSystem(f"{name}_hold", ZeroOrderHold(T, 1))
+    else:
+        hold = builder.AddNamedSystem(f"{name}_delay", DiscreteTimeDelay(T, int(delay_steps), 1))
+    builder.Connect(ctrl.GetOutputPort("control"), hold.get_input_port())
+    return ctrl.get_input_port(0), hold.get_output_port()
+
+
 def make_pid_diagram(gains: PidGains, form: str = "continuous", period: float | None = None,
                      delay_steps: int = 0, output_limits=None, method: str = "split",
-                     name: str = "pid"):
+                     name: str = "pid", anti_windup: str | None = None,
+                     tracking_time: float | None = None):
     """A PID with its error junction as a Diagram: ``u = PID(reference - measurement)``.
 
     Ports::
@@ -265,7 +470,8 @@ def make_pid_diagram(gains: PidGains, form: str = "continuous", period: float | 
     """
     b = DiagramBuilder()
     e_in, u_out = add_pid(b, gains, form=form, period=period, delay_steps=delay_steps,
-                          output_limits=output_limits, name=name, method=method)
+                          output_limits=output_limits, name=name, method=method,
+                          anti_windup=anti_windup, tracking_time=tracking_time)
     neg = b.AddNamedSystem(f"{name}_negate", Gain(-1.0, 1))
     add = b.AddNamedSystem(f"{name}_error", Adder(2, 1))
     b.Connect(neg.get_output_port(), add.get_input_port(1))
