@@ -11,6 +11,12 @@ memory, SIGKILL) or a Ctrl-C loses at most the points that were running. Running
 again with the same ``out_path`` skips every point whose key is already in the file and runs only
 the rest, so the file ends with each point exactly once. :func:`load_results` reads the file back.
 
+Faults: ``timeout=`` limits each point's wall time (a point past it is recorded as a
+``TimeoutError`` and the sweep goes on); with the default pool a point that kills its worker
+process (a segfault, ``os._exit``) is recorded as ``WorkerDied`` under its own key and a new
+worker takes over; ``<out_path>.lock`` keeps a second sweep off the same file
+(:class:`SweepLockedError` names the holder's pid; a lock left by a dead process is taken over).
+
 Drake Diagrams, Systems, Contexts and Simulators cannot be pickled: ``fn`` must be a top-level
 (importable) function that takes plain parameters and builds its diagram inside the worker, e.g.::
 
@@ -28,11 +34,17 @@ Drake Diagrams, Systems, Contexts and Simulators cannot be pickled: ``fn`` must 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import errno
 import itertools
 import json
+import math
+import multiprocessing
+import multiprocessing.connection
 import os
 import pickle
 import signal
+import socket
+import threading
 import time
 import traceback
 import warnings
@@ -40,7 +52,8 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any, Callable
 
-__all__ = ["sweep", "grid_product", "load_results", "point_key", "SweepError", "SERIAL"]
+__all__ = ["sweep", "grid_product", "load_results", "point_key", "SweepError", "SweepLockedError",
+           "SERIAL"]
 
 SERIAL = "serial"
 """Value of ``executor`` that runs the points one after the other in the calling process."""
@@ -51,6 +64,10 @@ class SweepError(RuntimeError):
 
     The points finished before the failure are in the results file; re-running the sweep resumes.
     """
+
+
+class SweepLockedError(SweepError):
+    """Another live process is writing the same results file (its lock file is held)."""
 
 
 # ----------------------------------------------------------------------------------------------
@@ -126,9 +143,67 @@ def _run_point(fn: Callable, point: Mapping) -> dict:
     return {"result": result, "error": None, "seconds": time.perf_counter() - t0}
 
 
-def _ignore_sigint():
-    """Initializer of the default pool: Ctrl-C is handled by the parent, which stops the workers."""
+def _error(type_name: str, message: str, seconds: float) -> dict:
+    """A failure recorded by the sweep itself (no traceback in fn: a timeout, a dead worker)."""
+    return {"result": None,
+            "error": {"type": type_name, "message": message,
+                      "traceback": f"{type_name}: {message}\n"},
+            "seconds": seconds}
+
+
+class _PointTimeout(BaseException):
+    """Raised by SIGALRM in a serial sweep when a point exceeds its timeout (a BaseException,
+    so ``except Exception`` in fn does not swallow it)."""
+
+
+def _run_point_serial(fn: Callable, point: Mapping, timeout: float | None) -> dict:
+    """:func:`_run_point` in this process; with a timeout, an interval timer (SIGALRM) stops
+    the point. Python code is interrupted at its next bytecode; a call stuck in native code is
+    interrupted only when it returns to Python."""
+    if timeout is None:
+        return _run_point(fn, point)
+
+    def on_alarm(signum, frame):
+        raise _PointTimeout
+
+    t0 = time.perf_counter()
+    old = signal.signal(signal.SIGALRM, on_alarm)
+    try:
+        try:
+            signal.setitimer(signal.ITIMER_REAL, timeout)
+            out = _run_point(fn, point)
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+    except _PointTimeout:
+        seconds = time.perf_counter() - t0
+        out = _error("TimeoutError", f"the point ran longer than timeout = {timeout:g} s "
+                     f"(stopped after {seconds:.3g} s)", seconds)
+    finally:
+        signal.signal(signal.SIGALRM, old)
+    return out
+
+
+def _worker_main(conn, fn):
+    """A worker process of the default pool: runs one point at a time, sent by the parent as
+    ``(key, point)``; replies ``("done", key, out)``. The parent alone handles Ctrl-C; SIGTERM
+    (the parent stopping this worker) ends it at once, whatever the parent's handler was."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    conn.send(("ready", os.getpid()))
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):  # the parent is gone
+            return
+        if msg is None:
+            return
+        k, point = msg
+        try:
+            out = _run_point(fn, point)
+        except KeyboardInterrupt:  # raised by fn itself: stop the sweep, as in the parent
+            conn.send(("interrupt", k, None))
+            return
+        conn.send(("done", k, out))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -229,6 +304,105 @@ class _ResultsLog:
         self.close()
 
 
+_LOCKED_HERE: set[str] = set()  # results files this process holds the lock of
+_LOCKED_HERE_GUARD = threading.Lock()
+
+
+def _describe_holder(text: str) -> str:
+    pid, _, host = text.strip().partition(" ")
+    if not pid.isdigit():
+        return "another process (it has not written its pid yet)"
+    return f"process {pid}" + (f" on {host}" if host and host != socket.gethostname() else "")
+
+
+class _WriterLock:
+    """``<results file>.lock``: one writer per results file.
+
+    The lock is a POSIX record lock (``fcntl.lockf``) on the lock file, which the OS releases
+    when its process ends however it ends (SIGKILL, a crash), so a lock file left by a dead
+    process is simply taken over; the holder's pid and host are written in the file for the
+    error message. Record locks are per process and not inherited by forked workers; within
+    one process a set of the locked paths does the same job. The lock file is removed when the
+    sweep ends.
+    """
+
+    def __init__(self, results: Path):
+        self.path = results.with_name(results.name + ".lock")
+        self.results = results
+        self.fd = None
+        self._key = os.path.realpath(results)
+        with _LOCKED_HERE_GUARD:
+            if self._key in _LOCKED_HERE:
+                raise SweepLockedError(
+                    f"{results} is already being written by another sweep in this process "
+                    f"(pid {os.getpid()}, lock file {self.path}): run one sweep per results file "
+                    "at a time")
+            _LOCKED_HERE.add(self._key)
+        try:
+            self._acquire()
+        except BaseException:
+            with _LOCKED_HERE_GUARD:
+                _LOCKED_HERE.discard(self._key)
+            raise
+
+    def _acquire(self):
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not POSIX: no lock
+            warnings.warn(f"sweep: no file locking on this platform; {self.results} is not "
+                          "protected against a second writer", RuntimeWarning, stacklevel=4)
+            return
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        for _ in range(20):
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as exc:
+                holder = os.pread(fd, 200, 0).decode("ascii", "replace")
+                os.close(fd)
+                if isinstance(exc, BlockingIOError) or exc.errno in (errno.EACCES,
+                                                                     errno.EAGAIN):
+                    raise SweepLockedError(
+                        f"{self.results} is being written by another sweep: "
+                        f"{_describe_holder(holder)} holds the lock file {self.path}. Run one "
+                        "sweep per results file at a time: wait for that one to finish (or stop "
+                        "it) and re-run, which resumes; a lock left by a process that has died is "
+                        "taken over automatically") from None
+                warnings.warn(f"sweep: cannot lock {self.path} ({exc}); {self.results} is not "
+                              "protected against a second writer", RuntimeWarning, stacklevel=4)
+                return
+            try:  # the file we locked may have been removed by a holder that just finished
+                same = os.path.samestat(os.stat(self.path), os.fstat(fd))
+            except FileNotFoundError:
+                same = False
+            if not same:
+                os.close(fd)
+                continue
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()} {socket.gethostname()}\n".encode("ascii", "replace"),
+                      0)
+            self.fd = fd
+            return
+        raise SweepError(f"could not lock {self.path}: it was replaced 20 times in a row")
+
+    def release(self):
+        if self.fd is not None:
+            try:  # remove while still locked, so a process waiting on this file retries
+                os.unlink(self.path)
+            except FileNotFoundError:
+                pass
+            os.close(self.fd)  # releases the record lock
+            self.fd = None
+        with _LOCKED_HERE_GUARD:
+            _LOCKED_HERE.discard(self._key)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.release()
+
+
 # ----------------------------------------------------------------------------------------------
 # the sweep
 # ----------------------------------------------------------------------------------------------
@@ -257,26 +431,30 @@ def _n_workers(executor, max_workers):
     return getattr(executor, "_max_workers", None)  # ProcessPool/ThreadPoolExecutor
 
 
-def _stop_pool(pool: cf.ProcessPoolExecutor):
-    """Cancel what is queued and terminate the workers of a pool we own (points still running are
-    lost and re-run on resume)."""
-    procs = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for p in procs:
+def _check_timeout(timeout, executor):
+    if timeout is None:
+        return None
+    ok = not isinstance(timeout, (bool, str, bytes))
+    if ok:
         try:
-            p.terminate()
-        except Exception:  # noqa: BLE001 - already gone
-            pass
-    for p in procs:
-        try:
-            p.join(timeout=5)
-        except Exception:  # noqa: BLE001
-            pass
+            t = float(timeout)
+        except (TypeError, ValueError):
+            ok = False
+        else:
+            ok = math.isfinite(t) and t > 0
+    if not ok:
+        raise ValueError(f"sweep(): timeout = {timeout!r} [s] is not allowed: must be None (no "
+                         "limit) or a finite number of seconds > 0")
+    if executor == SERIAL and threading.current_thread() is not threading.main_thread():
+        raise ValueError(f"sweep(): timeout with executor={SERIAL!r} needs the main thread (it "
+                         "uses SIGALRM); use a process pool (executor=None) in other threads")
+    return t
 
 
 def sweep(fn: Callable[[dict], Any], grid: Iterable[Mapping], out_path, executor=None,
           progress: bool = True, max_workers: int | None = None,
-          key: Callable[[Mapping], str] | None = None, *, retry_errors: bool = False) -> list:
+          key: Callable[[Mapping], str] | None = None, *, retry_errors: bool = False,
+          timeout: float | None = None) -> list:
     """Run ``fn`` on every point of ``grid`` in parallel, appending each result to ``out_path`` as
     it finishes; a re-run skips what is done.
 
@@ -288,9 +466,9 @@ def sweep(fn: Callable[[dict], Any], grid: Iterable[Mapping], out_path, executor
         and lists, NaN and inf are written as ``NaN``/``Infinity`` which Python's json reads back).
         For a process executor (the default) ``fn`` must be picklable: a function defined at the
         top level of a module (or of the ``__main__`` script/notebook with the default "fork"
-        pool on Linux), not a lambda or a closure. **Drake objects (Diagrams, Systems, Contexts,
-        Simulators) are not picklable: fn must build its diagram inside the worker** from plain
-        parameters; pass names/numbers in the grid, not systems.
+        start method on Linux), not a lambda or a closure. **Drake objects (Diagrams, Systems,
+        Contexts, Simulators) are not picklable: fn must build its diagram inside the worker**
+        from plain parameters; pass names/numbers in the grid, not systems.
     grid : iterable of dict
         The points; each must be JSON-serialisable (numbers, strings, booleans, None, lists/dicts
         of them; numpy values are converted), else a TypeError names the point. Use
@@ -302,12 +480,15 @@ def sweep(fn: Callable[[dict], Any], grid: Iterable[Mapping], out_path, executor
         wall time of fn) and flushed and fsync-ed at once, so a crash loses at most the running
         points. Points whose key is already in the file are not run again; records of other keys
         (e.g. another sweep's) are left alone. Use one file per ``fn``: the key identifies the
-        parameters, not the function, so results of a changed ``fn`` would be reused.
+        parameters, not the function, so results of a changed ``fn`` would be reused. While the
+        sweep runs it holds ``<out_path>.lock`` (see Notes).
     executor : None, "serial", or concurrent.futures.Executor
-        None: a ``ProcessPoolExecutor`` with ``max_workers`` (default ``os.cpu_count()``, never more
-        than the points to run) processes, with the platform's default start method; it is shut
-        down at the end. ``"serial"``: run in the calling process, in grid order (for debugging,
-        for unpicklable fns, and for a clean traceback from a debugger). Any other executor
+        None: the sweep's own pool of ``max_workers`` (default ``os.cpu_count()``, never more
+        than the points to run) worker processes, started with the platform's default start
+        method, each running one point at a time, so that a point that kills its process or runs
+        past ``timeout`` is known and recorded (see Notes); the workers are stopped at the end.
+        ``"serial"``: run in the calling process, in grid order (for debugging, for unpicklable
+        fns, and for a clean traceback from a debugger). Any other executor
         (``ThreadPoolExecutor``, a ``ProcessPoolExecutor`` with your own ``mp_context``, a
         ``dask.distributed`` ``Client.get_executor()`` -- a ``Client`` itself is accepted too) is
         used as given and is *not* shut down.
@@ -321,13 +502,31 @@ def sweep(fn: Callable[[dict], Any], grid: Iterable[Mapping], out_path, executor
         ``key(point) -> str``, a stable id of a point (the same across runs and processes).
         Default :func:`point_key`: the canonical JSON of the sorted parameters.
     retry_errors : bool, keyword-only
-        Re-run points whose recorded run raised. By default they are not re-run on resume.
+        Re-run points whose recorded run raised, timed out or killed its worker. By default they
+        are not re-run on resume.
+    timeout : float or None, keyword-only
+        Wall-clock limit of one point [s], a finite number > 0; default None: no limit (a
+        simulation in ``fn`` has its own budgets, see :func:`analysis.simulate.simulate`). A
+        point that runs longer is recorded as an error of type ``"TimeoutError"`` and the sweep
+        goes on. How it is stopped depends on the executor: the default pool kills the worker
+        process (SIGTERM, SIGKILL 2 s later) and starts a new one, so anything works, even a
+        point hung in native code; ``"serial"`` interrupts fn with SIGALRM (main thread only;
+        native code is interrupted when it returns to Python); with an executor passed in the
+        point is abandoned, not stopped -- it keeps its thread or worker until it returns and its
+        late result is dropped -- and the time counts from when the executor reports the point
+        running, which for a ``ProcessPoolExecutor`` can include a little queueing.
 
     Returns
     -------
     list
         The results in grid order (one per grid position, duplicates included), as read back from
         JSON; None for a point whose fn raised.
+
+    Raises
+    ------
+    SweepLockedError
+        Another live process (or another sweep in this process) is writing ``out_path``; the
+        message names its pid and the lock file. Nothing was run or written.
 
     Notes
     -----
@@ -338,18 +537,29 @@ def sweep(fn: Callable[[dict], Any], grid: Iterable[Mapping], out_path, executor
       traceback as a string) with ``"result": null``, a RuntimeWarning at the end counts the failed
       points, and the point is **not re-run on resume unless** ``retry_errors=True`` (the new record
       is appended and supersedes the old line in :func:`load_results`).
+    - A point that runs past ``timeout`` is recorded the same way with type ``"TimeoutError"``.
+    - With the default pool, a point whose worker process dies (a crash in native code, a
+      segfault, ``os._exit``, the out-of-memory killer) is recorded under its own key with type
+      ``"WorkerDied"`` and a message giving the exit code or signal; a new worker takes over and
+      the sweep goes on. A worker that dies before it could take a point (e.g. fn cannot be
+      unpickled under the "spawn" start method) stops the sweep with :class:`SweepError`.
     - Ctrl-C (KeyboardInterrupt): the points not yet started are cancelled, the finished ones are
       written, the workers of the default pool are terminated (the points they were running are
       lost and run again on resume), and KeyboardInterrupt is re-raised. With an executor passed
       in, points already running there finish in the background and their results are dropped.
-    - A failure of the executor itself (a worker process killed or crashing in native code, fn not
+    - A failure of an executor passed in (a ``ProcessPoolExecutor`` whose worker died, fn not
       picklable by the executor, ...) stops the sweep with :class:`SweepError` after writing what
-      finished; re-run to resume, and use ``executor="serial"`` to find a point that kills its
-      worker. A ProcessPoolExecutor is checked up front: an fn that cannot be pickled raises
-      TypeError before anything runs.
+      finished, naming the points that were in flight (such an executor does not say which one
+      killed it); re-run to resume, with the default pool to find the point. A
+      ProcessPoolExecutor, and the default pool, are checked up front: an fn that cannot be
+      pickled raises TypeError before anything runs.
 
-    One sweep at a time per ``out_path``: two processes appending to the same file are not
-    coordinated.
+    One writer per ``out_path``: the sweep holds a lock on ``<out_path>.lock`` (a POSIX record
+    lock, released by the OS when its process ends, with the holder's pid and host written
+    inside) from before it reads the file until it returns. A second sweep on the same file, from
+    another process or this one, raises :class:`SweepLockedError` naming the holder's pid; a lock
+    file left by a process that died (SIGKILL, a crash) is taken over. The lock file is removed
+    at the end.
     """
     points = list(grid)
     keyfn = point_key if key is None else key
@@ -378,16 +588,19 @@ def sweep(fn: Callable[[dict], Any], grid: Iterable[Mapping], out_path, executor
     if max_workers is not None and (isinstance(max_workers, bool)
                                     or not isinstance(max_workers, int) or max_workers < 1):
         raise ValueError(f"max_workers = {max_workers!r} must be an integer >= 1")
+    timeout = _check_timeout(timeout, executor)
 
     path = Path(out_path)
-    with _ResultsLog(path) as log:
+    with _WriterLock(path), _ResultsLog(path) as log:
         todo = [k for k in unique if k not in log.records
                 or (retry_errors and log.records[k].get("error") is not None)]
         if todo:
             if executor == SERIAL:
-                _run_serial(fn, unique, todo, log, progress)
+                _run_serial(fn, unique, todo, log, progress, timeout)
+            elif executor is None:
+                _run_own_pool(fn, unique, todo, log, progress, max_workers, timeout)
             else:
-                _run_parallel(fn, unique, todo, log, progress, executor, max_workers)
+                _run_parallel(fn, unique, todo, log, progress, executor, max_workers, timeout)
         records = log.records
 
     failed = [k for k in unique if records[k].get("error") is not None]
@@ -407,8 +620,12 @@ def _record(k, params, out):
 
 def _progress_bar(log, unique, todo, progress):
     from tqdm import tqdm
-    return tqdm(total=len(unique), initial=len(unique) - len(todo), desc=f"sweep {log.path.name}",
-                unit="point", disable=not progress, dynamic_ncols=True)
+
+    class Bar(tqdm):
+        monitor_interval = 0  # no monitor thread: the default pool forks new workers meanwhile
+
+    return Bar(total=len(unique), initial=len(unique) - len(todo), desc=f"sweep {log.path.name}",
+               unit="point", disable=not progress, dynamic_ncols=True)
 
 
 class _Counter:
@@ -422,36 +639,184 @@ class _Counter:
         self.bar.update(1)
 
 
-def _run_serial(fn, unique, todo, log, progress):
+def _run_serial(fn, unique, todo, log, progress, timeout):
     bar = _progress_bar(log, unique, todo, progress)
     count = _Counter(bar)
     try:
         for k in todo:
             point, params = unique[k]
-            rec = _record(k, params, _run_point(fn, point))
+            rec = _record(k, params, _run_point_serial(fn, point, timeout))
             log.append(rec)
             count.done(rec)
     finally:
         bar.close()
 
 
-def _run_parallel(fn, unique, todo, log, progress, executor, max_workers):
-    own = executor is None
-    if own:
-        workers = min(max_workers or os.cpu_count() or 1, len(todo))
-        executor = cf.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
-    if isinstance(executor, cf.ProcessPoolExecutor):
+def _check_picklable(fn):
+    try:
+        pickle.dumps(fn)
+    except Exception as exc:  # noqa: BLE001 - PicklingError, AttributeError, TypeError
+        raise TypeError(f"fn {fn!r} cannot be pickled for a process pool ({exc}); define it "
+                        f"at the top level of a module, or use executor={SERIAL!r}") from None
+
+
+_STOP_GRACE = 2.0  # s from SIGTERM to SIGKILL when a worker of the default pool is stopped
+
+
+def _exit_text(code) -> str:
+    if code is None:
+        return "it did not exit"
+    if code < 0:
         try:
-            pickle.dumps(fn)
-        except Exception as exc:  # noqa: BLE001 - PicklingError, AttributeError, TypeError
-            if own:
-                executor.shutdown()
-            raise TypeError(f"fn {fn!r} cannot be pickled for a process pool ({exc}); define it "
-                            f"at the top level of a module, or use executor={SERIAL!r}") from None
+            return f"killed by signal {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit code {code}"
+
+
+class _Worker:
+    """One process of the default pool and the point it runs (``key``, ``started``)."""
+
+    def __init__(self, ctx, fn):
+        self.conn, child = ctx.Pipe(duplex=True)
+        self.proc = ctx.Process(target=_worker_main, args=(child, fn), name="sweep-worker")
+        self.proc.start()
+        child.close()
+        self.ready = False
+        self.key = None
+        self.started = None  # time.monotonic() and time.perf_counter() at the send
+        self.t0 = None
+
+    def send(self, k, point):
+        self.conn.send((k, point))
+        self.key, self.started, self.t0 = k, time.monotonic(), time.perf_counter()
+
+    def receive(self):
+        """``("done", key, out)``, ``("interrupt", key, None)``, ``("dead", None, exit code)``
+        or None (still running)."""
+        while True:
+            try:
+                if not self.conn.poll():
+                    break
+                msg = self.conn.recv()
+            except (EOFError, OSError):
+                return "dead", None, self.exit_code()
+            if msg[0] == "ready":
+                self.ready = True
+                continue
+            return msg
+        if not self.proc.is_alive():
+            return "dead", None, self.exit_code()
+        return None
+
+    def exit_code(self):
+        self.proc.join(timeout=_STOP_GRACE)
+        return self.proc.exitcode
+
+    def stop(self):
+        """SIGTERM, then SIGKILL if it is still there after the grace time."""
+        if self.proc.is_alive():
+            self.proc.terminate()
+            self.proc.join(timeout=_STOP_GRACE)
+            if self.proc.is_alive():
+                self.proc.kill()
+                self.proc.join(timeout=_STOP_GRACE)
+        self.conn.close()
+
+
+def _run_own_pool(fn, unique, todo, log, progress, max_workers, timeout):
+    """The default executor: worker processes that run one point each at a time, so that a
+    point that kills its worker, or runs past ``timeout``, is recorded under its own key."""
+    _check_picklable(fn)
+    ctx = multiprocessing.get_context()
+    n = min(max_workers or os.cpu_count() or 1, len(todo))
+    queue = iter(todo)
+    workers: list[_Worker] = []
+    bar = None
+
+    def assign(w):
+        k = next(queue, None)
+        if k is not None:
+            w.send(k, unique[k][0])
+
+    def finish(w, out):
+        rec = _record(w.key, unique[w.key][1], out)
+        w.key = w.started = w.t0 = None
+        log.append(rec)
+        count.done(rec)
+
+    try:
+        for _ in range(n):  # before tqdm draws anything
+            workers.append(_Worker(ctx, fn))
+            assign(workers[-1])
+        bar = _progress_bar(log, unique, todo, progress)
+        count = _Counter(bar)
+        while True:
+            busy = [w for w in workers if w.key is not None]
+            if not busy:
+                break
+            wait_s = None
+            if timeout is not None:
+                wait_s = max(0.0, min(w.started for w in busy) + timeout - time.monotonic())
+            multiprocessing.connection.wait([w.conn for w in busy] + [w.proc.sentinel
+                                                                      for w in busy], wait_s)
+            for i, w in enumerate(workers):
+                if w.key is None:
+                    continue
+                msg = w.receive()
+                if msg is not None and msg[0] == "done":
+                    finish(w, msg[2])
+                    assign(w)
+                elif msg is not None and msg[0] == "interrupt":
+                    raise KeyboardInterrupt
+                elif msg is not None:  # died
+                    w.stop()
+                    if not w.ready:
+                        raise SweepError(
+                            f"a worker process of the sweep died before it could take a point "
+                            f"({_exit_text(msg[2])}): can fn be unpickled in a new process? "
+                            f"{len(log.records)} points are saved in {log.path}; re-run to resume "
+                            f"(executor={SERIAL!r} runs fn in this process)")
+                    pid = w.proc.pid
+                    finish(w, _error(
+                        "WorkerDied", f"the worker process (pid {pid}) running this point died "
+                        f"without returning a result: {_exit_text(msg[2])} (a crash in native "
+                        "code, os._exit, the out-of-memory killer, ...); run the point with "
+                        f"executor={SERIAL!r} to debug it", time.perf_counter() - w.t0))
+                    workers[i] = _Worker(ctx, fn)
+                    assign(workers[i])
+                elif timeout is not None and time.monotonic() - w.started >= timeout:
+                    seconds = time.perf_counter() - w.t0
+                    w.stop()
+                    finish(w, _error(
+                        "TimeoutError", f"the point ran longer than timeout = {timeout:g} s "
+                        f"(stopped after {seconds:.3g} s; its worker process, pid {w.proc.pid}, "
+                        "was killed)", seconds))
+                    workers[i] = _Worker(ctx, fn)
+                    assign(workers[i])
+        for w in workers:  # normal end: ask them to exit
+            try:
+                w.conn.send(None)
+            except OSError:
+                pass
+        for w in workers:
+            w.proc.join(timeout=_STOP_GRACE)
+    finally:
+        for w in workers:  # Ctrl-C or an error: the points running are lost (re-run on resume)
+            w.stop()
+        if bar is not None:
+            bar.close()
+
+
+def _run_parallel(fn, unique, todo, log, progress, executor, max_workers, timeout):
+    """An executor passed in by the caller (not shut down here)."""
+    if isinstance(executor, cf.ProcessPoolExecutor):
+        _check_picklable(fn)
     n = _n_workers(executor, max_workers)
     window = 2 * n if n else len(todo)
 
     pending: dict[cf.Future, str] = {}
+    started: dict[cf.Future, tuple[float, float]] = {}  # first seen running: monotonic, perf
     queue = iter(todo)
     bar = count = None
 
@@ -462,18 +827,44 @@ def _run_parallel(fn, unique, todo, log, progress, executor, max_workers):
                 return
             pending[executor.submit(_run_point, fn, unique[k][0])] = k
 
-    def write(fut, k):
-        rec = _record(k, unique[k][1], fut.result())
+    def write(k, out):
+        rec = _record(k, unique[k][1], out)
         log.append(rec)
         count.done(rec)
 
+    def wait():
+        if timeout is None:
+            return cf.wait(list(pending), return_when=cf.FIRST_COMPLETED)[0]
+        now = time.monotonic()
+        for fut in pending:
+            if fut not in started and (fut.running() or fut.done()):
+                started[fut] = (now, time.perf_counter())
+        ends = [started[f][0] + timeout for f in pending if f in started]
+        wait_s = min(ends) - now if ends else math.inf
+        if len(ends) < len(pending):
+            wait_s = min(wait_s, 0.05)  # poll for points that start running
+        done = cf.wait(list(pending), timeout=max(0.0, wait_s),
+                       return_when=cf.FIRST_COMPLETED)[0]
+        now = time.monotonic()
+        for fut in list(pending):
+            if fut not in done and fut in started and now - started[fut][0] >= timeout:
+                k = pending.pop(fut)
+                fut.cancel()
+                seconds = time.perf_counter() - started.pop(fut)[1]
+                write(k, _error("TimeoutError", f"the point ran longer than timeout = "
+                                f"{timeout:g} s (abandoned after {seconds:.3g} s: the executor "
+                                "passed in cannot stop it, its late result is dropped)", seconds))
+        return done
+
     try:
-        fill()  # before tqdm starts its monitor thread: the default pool forks here
+        fill()  # before tqdm draws anything
         bar = _progress_bar(log, unique, todo, progress)
         count = _Counter(bar)
         while pending:
-            done, _ = cf.wait(list(pending), return_when=cf.FIRST_COMPLETED)
+            done = wait()
             for fut in done:
+                if fut not in pending:
+                    continue
                 k = pending[fut]
                 if fut.cancelled():
                     raise SweepError(f"point {k} was cancelled by the executor (was it shut "
@@ -482,12 +873,17 @@ def _run_parallel(fn, unique, todo, log, progress, executor, max_workers):
                 if isinstance(exc, KeyboardInterrupt):
                     raise KeyboardInterrupt from exc
                 if exc is not None:
+                    flight = list(pending.values())
+                    names = ", ".join(flight[:5]) + (", ..." if len(flight) > 5 else "")
                     raise SweepError(
-                        f"the executor failed on point {k}: {type(exc).__name__}: {exc}. "
-                        f"{len(log.records)} points are saved in {log.path}; re-run to resume "
-                        f"(executor={SERIAL!r} finds a point that kills its worker)") from exc
+                        f"the executor failed: {type(exc).__name__}: {exc}, with "
+                        f"{len(flight)} point(s) in flight ({names}); it does not say which "
+                        f"point caused it. {len(log.records)} points are saved in {log.path}; "
+                        "re-run to resume (the default pool, executor=None, records a point "
+                        "that kills its worker as that point's error)") from exc
                 del pending[fut]
-                write(fut, k)
+                started.pop(fut, None)
+                write(k, fut.result())
             fill()
     except BaseException:
         for fut in pending:
@@ -496,14 +892,10 @@ def _run_parallel(fn, unique, todo, log, progress, executor, max_workers):
             for fut, k in list(pending.items()):
                 if fut.done() and not fut.cancelled() and fut.exception() is None:
                     try:
-                        write(fut, k)
+                        write(k, fut.result())
                     except Exception:  # noqa: BLE001 - do not mask the original exception
                         pass
-        if own:
-            _stop_pool(executor)
         raise
     finally:
         if bar is not None:
             bar.close()
-        if own:
-            executor.shutdown(wait=True)

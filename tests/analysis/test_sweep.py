@@ -13,7 +13,7 @@ import sys
 import threading
 import time
 import warnings
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -287,10 +287,12 @@ def test_numpy_values_custom_key_and_foreign_records(tmp_path, markers):
     assert set(load_results(keyed)) == {"i=0", "i=1", "i=2"}
 
 
-def test_a_dying_worker_stops_the_sweep_with_sweep_error(tmp_path):
+def test_a_dying_worker_of_a_process_pool_passed_in_stops_the_sweep_with_sweep_error(tmp_path):
+    # (the default pool records such a point as its own error: tests/analysis/test_sweep_faults.py)
     grid = [{"i": i} for i in range(6)] + [{"i": 99, "exit": True}]
     out = tmp_path / "die.jsonl"
-    with pytest.raises(SweepError, match="re-run to resume"):
-        sweep(fns.exit_if_asked, grid, out, max_workers=1, progress=False)
+    with ProcessPoolExecutor(max_workers=1) as pool:
+        with pytest.raises(SweepError, match="re-run to resume"):
+            sweep(fns.exit_if_asked, grid, out, executor=pool, progress=False)
     saved = load_results(out)
     assert set(saved) == {point_key(p) for p in grid[:6]}  # everything before the crash is kept
