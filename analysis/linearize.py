@@ -36,7 +36,7 @@ from pydrake.systems.primitives import FirstOrderTaylorApproximation, Linearize
 from .simulate import (_constant_vector, _get_all_discrete, set_initial_state, state_owners,
                        vector_input_names, vector_output_names)
 
-__all__ = ["linearize", "find_equilibrium", "operating_context"]
+__all__ = ["linearize", "find_equilibrium", "operating_context", "port_help"]
 
 
 def _as_list(names) -> list[str]:
@@ -55,6 +55,18 @@ def _labels(diagram, names, getter):
     return labels
 
 
+def port_help(diagram, names, kind: str) -> str:
+    """Which builder option exports the missing ports ``names`` of ``diagram`` (kind
+    ``"input"``/``"output"``), from the ``build_info`` the builders of :mod:`diagrams` record
+    (:mod:`diagrams.ports`); ``""`` when the diagram carries none or no option has them."""
+    info = getattr(diagram, "build_info", None)
+    hint = getattr(info, "hint", None)
+    if not callable(hint):
+        return ""
+    text = "".join(hint(n, kind) for n in names)
+    return f"{text} This diagram is {info.describe()}." if text else ""
+
+
 def operating_context(diagram, at: Mapping | None = None):
     """A context of ``diagram`` at the operating point ``at`` (see :func:`linearize`).
 
@@ -71,7 +83,7 @@ def operating_context(diagram, at: Mapping | None = None):
     unknown = [n for n in u if n not in names]
     if unknown:
         raise ValueError(f"unknown input port(s) {unknown} in at['inputs']; the diagram's exported "
-                         f"vector inputs are {names}")
+                         f"vector inputs are {names}.{port_help(diagram, unknown, 'input')}")
     ctx = diagram.CreateDefaultContext()
     ctx.SetTime(float(at.get("time", 0.0)))
     set_initial_state(diagram, ctx, at.get("state"))
@@ -148,11 +160,11 @@ def linearize(diagram, input, output, at: Mapping | None = None, equilibrium: st
     bad_in = [n for n in ins if n not in vin]
     if bad_in:
         raise ValueError(f"unknown input port(s) {bad_in}; the diagram's exported vector inputs "
-                         f"are {vin}")
+                         f"are {vin}.{port_help(diagram, bad_in, 'input')}")
     bad_out = [n for n in outs if n not in vout]
     if bad_out:
         raise ValueError(f"unknown output port(s) {bad_out}; the diagram's exported vector "
-                         f"outputs are {vout}")
+                         f"outputs are {vout}.{port_help(diagram, bad_out, 'output')}")
     ctx = operating_context(diagram, at)
     nc = ctx.num_continuous_states()
     nd = ctx.num_total_states() - nc - ctx.num_abstract_states()

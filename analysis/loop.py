@@ -39,7 +39,7 @@ from pydrake.systems.framework import (Diagram, DiagramBuilder, InputPortIndex, 
                                        OutputPortIndex)
 from pydrake.systems.primitives import Adder, Gain, PassThrough
 
-from .linearize import linearize, operating_context
+from .linearize import linearize, operating_context, port_help
 from .simulate import _get_all_discrete, _walk
 
 __all__ = ["loop_transfer", "break_loop", "INJECTION", "RETURN"]
@@ -87,7 +87,8 @@ def _resolve(diagram, at):
     sysname, dot, port = at.rpartition(".")
     if not dot:
         raise ValueError(f"at = {at!r} is neither an exported output of {diagram.get_name()!r} "
-                         f"({exported}) nor a signal 'subsystem.port' (subsystem path with '/')")
+                         f"({exported}) nor a signal 'subsystem.port' (subsystem path with "
+                         f"'/').{port_help(diagram, [at], 'output')}")
     from .simulate import find_subsystem
     sys_ = find_subsystem(diagram, sysname)
     names = _output_ports(sys_)

@@ -81,6 +81,7 @@ from drake_actuators.mechanical.harmonic_drive import (GearedDrive, HarmonicDriv
                                                        solve_output_torque)
 from drake_actuators.mechanical.pendulum import (PENZLIN_2019_PENDULUM, PendulumGravity,
                                                  PendulumParams)
+from diagrams.ports import CPEA_PORTS, annotate
 from drake_actuators.params import check_positive, Params
 from drake_actuators.scalar import clamp, where
 
@@ -615,7 +616,8 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
         b.ExportOutput(ilc.GetOutputPort("last_cycle_rmse"), "ilc_last_rmse")
     d = b.Build()
     d.set_name(f"cpea_{config}_{controller}_{load}")
-    return d
+    return annotate(d, "build_cpea", {"config": config, "controller": controller, "load": load,
+                                      "external_torque": bool(external_torque)}, CPEA_PORTS)
 
 
 @TemplateSystem.define("GearJointTorque_", scope=sys.modules[__name__])

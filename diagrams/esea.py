@@ -54,6 +54,7 @@ from drake_actuators.electrical.dc_motor import DCMotor, DCMotorParams, LEAL_JUN
 from drake_actuators.mechanical.mass import MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
 from drake_actuators.mechanical.transmission import RotaryToLinearParams, RotaryToLinearTransmission
+from diagrams.ports import SEA_JOINT_DRIVE, SEA_PORTS, annotate
 from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_controller,
                                  resolve_load_mode,
                                  add_spring_and_load, export_energy, export_load_force,
@@ -229,4 +230,5 @@ def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "co
     export_load_force(b, load)
     d = b.Build()
     d.set_name("esea")
-    return d
+    return annotate(d, "build_esea", {"controller": controller, "load_mode": mode}, SEA_PORTS,
+                    SEA_JOINT_DRIVE.format(builder="build_esea", name="esea"))

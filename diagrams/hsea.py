@@ -53,6 +53,7 @@ from drake_actuators.hydraulic.servo_valve import (ATMOSPHERIC_PRESSURE,
                                                    ServoValve, ServoValveParams)
 from drake_actuators.mechanical.mass import Mass, MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
+from diagrams.ports import SEA_JOINT_DRIVE, SEA_PORTS, annotate
 from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_controller,
                                  resolve_load_mode,
                                  add_spring_and_load, export_energy, export_load_force,
@@ -287,4 +288,5 @@ def build_hsea(params: HSEAParams = LEAL_JUNIOR_2016_HSEA, controller: str = "co
     export_load_force(b, load)
     d = b.Build()
     d.set_name("hsea")
-    return d
+    return annotate(d, "build_hsea", {"controller": controller, "load_mode": mode}, SEA_PORTS,
+                    SEA_JOINT_DRIVE.format(builder="build_hsea", name="hsea"))

@@ -104,13 +104,20 @@ class JointActuation:
     uses_generalized_force_port: bool = False
 
 
-def _port(system, name, kind):
+def _port(system, name, kind, role=None):
     n = system.num_output_ports() if kind == "output" else system.num_input_ports()
     get = system.get_output_port if kind == "output" else system.get_input_port
     names = [get(i).get_name() for i in range(n)]
     if name not in names:
-        raise ValueError(f"actuator {system.get_name()!r} has no {kind} port {name!r}; its "
-                         f"{kind} ports are {names}")
+        from diagrams.ports import missing_port_message
+        msg = missing_port_message(system, name, kind, what=f"actuator {system.get_name()!r}")
+        if role:
+            msg = f"JointDrive.{role} = {name!r}: {msg}"
+        info = getattr(system, "build_info", None)
+        recipe = getattr(info, "joint_drive", None)
+        if recipe:
+            msg += f" To drive a joint with it: {recipe}."
+        raise ValueError(msg)
     return get(names.index(name))
 
 
@@ -199,9 +206,9 @@ def add_joint_actuators(builder: DiagramBuilder, plant: MultibodyPlant,
             raise ValueError(f"gear_ratio of joint {name!r} = {r!r} is not allowed: must be "
                              "finite and non-zero")
         sys = d.actuator
-        tau = _port(sys, d.torque_output, "output")
-        q_in = _port(sys, d.angle_input, "input")
-        v_in = _port(sys, d.velocity_input, "input")
+        tau = _port(sys, d.torque_output, "output", "torque_output")
+        q_in = _port(sys, d.angle_input, "input", "angle_input")
+        v_in = _port(sys, d.velocity_input, "input", "velocity_input")
         for p, what in ((tau, "output"), (q_in, "input"), (v_in, "input")):
             if p.size() != 1:
                 raise ValueError(f"actuator {sys.get_name()!r} {what} port {p.get_name()!r} has "

@@ -52,6 +52,7 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, Integrator, PassThrough
 
+from diagrams.ports import PREHYDRA_PORTS, annotate
 from drake_actuators.params import Params
 from drake_actuators.control.prehydra import (PREHYDRA_FORCE_GAINS, PREHYDRA_MOTION_GAINS,
                                               ForceControllerGains, MotionControllerGains,
@@ -335,7 +336,8 @@ def build_prehydra(params: PREHydrAParams = PREHYDRA, controller: str = "force",
         integ.set_default_integral_value([q0])
     d = b.Build()
     d.set_name("prehydra")
-    return d
+    return annotate(d, "build_prehydra", {"controller": controller, "form": form, "load": load},
+                    PREHYDRA_PORTS)
 
 
 def equilibrium_state(params: PREHydrAParams = PREHYDRA, angle: float = -16 * np.pi / 180,

@@ -45,6 +45,7 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer, PassThrough
 
+from diagrams.ports import SEL_JOINT_DRIVE, SEL_PORTS, annotate
 from drake_actuators.params import Params
 from drake_actuators.control.force_control import (CALANCA_CONTROL_PERIOD,
                                                    CALANCA_IMPEDANCE_INNER_GAINS,
@@ -279,7 +280,12 @@ def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: 
     export_sum(b, losses, "loss_power")
     d = b.Build()
     d.set_name(f"{params.config}_{controller}")
-    return d
+    return annotate(d, "build_sel", _sel_options(params, controller, form, "internal"), SEL_PORTS,
+                    SEL_JOINT_DRIVE)
+
+
+def _sel_options(params, controller, form, link):
+    return {"controller": controller, "form": form, "link": link, "params.config": params.config}
 
 
 def _add_motor(b: DiagramBuilder, params: SELParams):
@@ -366,4 +372,5 @@ def _build_sea_multibody(params: SELParams, controller: str, form: str,
                "loss_power")
     d = b.Build()
     d.set_name(f"sea_{controller}_actuator")
-    return d
+    return annotate(d, "build_sel", _sel_options(params, controller, form, "multibody"),
+                    SEL_PORTS, SEL_JOINT_DRIVE)
