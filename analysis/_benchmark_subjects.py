@@ -16,7 +16,14 @@ Common test per subject (see :mod:`analysis.benchmark`):
   open loop through the harmonic drive (no joint torque sensor); force loop and task with the
   output locked (:func:`diagrams.cpea.build_cpea_locked`), impedance of the actuator alone with a
   zero current command, and its own cascade's position bandwidth with the pendulum;
-* the four arm-safety actuators (collision and tracking metrics only).
+* the four arm-safety actuators of "Actuators for Improving Robotic Arm Safety While Maintaining
+  Performance: A Comparison Study" (CEA, SEA, PA, HPEA on joint 1): position-controlled joints
+  with a 1 kHz sampled model-based controller, which Drake cannot linearize with the continuous
+  plant. Their frequency metrics are *simulated* (:mod:`analysis.excitation`, stepped sines,
+  :data:`ARM_EXCITATION`) on :func:`build_arm_joint_test` (the collision diagram's joint,
+  actuator, controller and encoder without the head, with the reference and an external joint
+  torque exported): position tracking (reference -> joint angle) and the impedance a person
+  pushing the arm feels while the controller holds its position; plus the collision metrics.
 
 Linear actuators get joint-equivalent values at the common moment arm
 :data:`COMMON_MOMENT_ARM` (the 110 mm average arm of the PREHydrA knee design, "Design, Control and
@@ -114,6 +121,10 @@ def _esea_subjects():
             task=functools.partial(_leal_task, key), task_amplitude=TASK["fraction"] * force,
             task_linear=True,
             task_basis="half the stated peak force",
+            why_not=({} if key != "hsea_s4" else {"torque_loop": (
+                "unstable", "unstable with the Table 4 gains (the paper's own tuning method has "
+                "no admissible solution on the Sec. 4 set-up): it takes its place once the "
+                "fidelity issue (issue 14) gives it a stable loop")}),
             notes=f"spring {SETUPS[key][1].spring.stiffness:.4g} N/m"))
 
 
@@ -342,8 +353,12 @@ def _cpea_subjects():
                           ("free", "CPEA, clutch free"), ("rigid", "CPEA, spring removed")):
         register_subject(Subject(
             key=f"cpea_{config}", label=label, source=src, domain="rotary",
-            force_loop=_cpea_force_loop, impedance=functools.partial(_cpea_impedance, config),
-            loop_gain=_cpea_loop_gain, zero_force_band=(5.0, 20.0),
+            force_loop=None, current_loop=_cpea_force_loop, current_loop_gain=_cpea_loop_gain,
+            why_not={"torque_loop": (
+                "no loop", "no torque loop: no joint torque sensor; its torque mode is the "
+                "drive's current loop, open loop through the harmonic drive (the current-loop "
+                "column)")},
+            impedance=functools.partial(_cpea_impedance, config), zero_force_band=(5.0, 20.0),
             position_loop=functools.partial(_cpea_position_loop, config),
             peak_force=peak, task=_cpea_task, task_amplitude=TASK["fraction"] * peak,
             task_basis="half of I_max C_tau r_g (8 A, the drive's limit)",
@@ -358,18 +373,143 @@ def _cpea_subjects():
                    f"= {P.gear.gearbox_inertia + rho / f0:.3g} kg m^2 while accelerating it")))
 
 
+#: The arm joints' simulated frequency test (:func:`arm_excitation`), stated once.
+#: ``tracking``: the reference ``desired`` = theta_0 + A sin(w t) with its exact derivatives (as
+#: the 1 kHz controller receives a trajectory), A = 20 mrad (17 mm at the 0.85 m end effector:
+#: small against the task's 0.8 rad stroke, 250 encoder counts), from rest at theta_0 = 1.257
+#: rad; joint angle / reference angle. ``impedance``: the controller holds theta_0 while an
+#: external torque of 40 N m amplitude acts on the joint (47 N at the end effector, a firm push
+#: by a hand); |tau_ext / theta| [N m/rad], the apparent inertia a fit of |Z| = m w^2 over
+#: ``inertia_band`` where |Z| rises as w^2 there. The controllers' closed loop settles with
+#: 1/(zeta w_bw) = 76 ms (3 Hz, zeta 0.7): ``settle_time`` 0.4 s is discarded (e^-5), then
+#: ``periods`` whole periods are fitted. The frequencies run one after another in one
+#: simulation, as a stepped-sine analyser dwells on each (``runs="one"``: the compiled diagram
+#: is built once, 2-3x cheaper than a run per frequency; each segment settles from the previous
+#: one's motion, which a joint in stick-slip remembers: the CEA's |Z(10 Hz)| is 8.4e4 N m/rad
+#: this way (gamma^2 0.19) and 4.5e4 (gamma^2 0.97) from rest -- a low gamma^2 says the number
+#: is not a property of the joint alone). Integration as in the collision runs (RK3, the arm
+#: protocol's accuracy, max step 2 ms, compiled).
+ARM_EXCITATION = dict(tracking_amplitude=0.02, tracking_f_hz=(1.0, 2.0, 4.0, 8.0),
+                      impedance_amplitude=40.0, impedance_f_hz=(1.0, 10.0, 20.0),
+                      inertia_band=(10.0, 20.0), periods=2, settle_periods=0, settle_time=0.4,
+                      runs="one")
+
+
+def build_arm_joint_test(actuator, params=None):
+    """Joint 1 of the arm-safety study with ``actuator`` and its 1 kHz controller, for frequency
+    tests: the wiring of :func:`diagrams.arm_safety.build_arm_collision` (leaf joint, encoder,
+    the actuator's plug-in ports) without the head, the collision detector and the quintic
+    reference (reaction fixed at 0, "none").
+
+    Exported inputs: ``desired`` (4) [theta_d, dtheta_d, ddtheta_d, dddtheta_d] (rad, rad/s,
+    rad/s^2, rad/s^3), ``external_torque`` [N m] on the joint, +theta (also the actuator's
+    ``load_torque`` where it has one, as the head's contact torque is in the collision diagram).
+    Outputs: ``angle``, ``angular_velocity``, ``measured_angle``, ``actuator_torque`` and the
+    actuator's own outputs.
+    """
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, PassThrough
+
+    from diagrams.arm_actuator import ArmContext
+    from diagrams.arm_safety import ARM_SAFETY, make_actuator
+    from drake_actuators.mechanical.arm_joint import ArmJoint, ArmJointParams
+    from drake_actuators.sensors.encoder import QuantizingEncoder
+    p = ARM_SAFETY if params is None else params
+    act = make_actuator(actuator, p)
+    b = DiagramBuilder()
+    ports = act.add_to(b, ArmContext(
+        link_inertia=p.arm_inertia, initial_angle=p.initial_angle, sample_period=p.sample_period,
+        bandwidth_hz=p.bandwidth_hz, damping_ratio=p.zeta, seed=0,
+        friction_estimate_factor=p.friction_factor))
+    joint = b.AddNamedSystem("joint", ArmJoint(ArmJointParams(
+        link_inertia=p.link_inertia, payload_mass=p.payload_mass, length=p.length,
+        actuator_inertia=ports.inertia, initial_angle=p.initial_angle)))
+    b.Connect(ports.torque, joint.GetInputPort("actuator_torque"))
+    ext = b.AddNamedSystem("external_torque", PassThrough(1))
+    b.ExportInput(ext.get_input_port(), "external_torque")
+    b.Connect(ext.get_output_port(), joint.GetInputPort("contact_torque"))
+    if ports.load_torque is not None:
+        b.Connect(ext.get_output_port(), ports.load_torque)
+    des = b.AddNamedSystem("desired", PassThrough(4))
+    b.ExportInput(des.get_input_port(), "desired")
+    b.Connect(des.get_output_port(), ports.desired)
+    none = b.AddNamedSystem("no_reaction", ConstantVectorSource([0.0]))
+    b.Connect(none.get_output_port(), ports.reaction)
+    enc = b.AddNamedSystem("encoder", QuantizingEncoder(p.encoder))
+    b.Connect(joint.GetOutputPort("angle"), enc.GetInputPort("angle"))
+    b.Connect(enc.GetOutputPort("measured_angle"), ports.measured_angle)
+    if ports.angle is not None:
+        b.Connect(joint.GetOutputPort("angle"), ports.angle)
+    if ports.angular_velocity is not None:
+        demux = b.AddNamedSystem("joint_state", Demultiplexer(2, 1))
+        b.Connect(joint.GetOutputPort("state"), demux.get_input_port())
+        b.Connect(demux.get_output_port(1), ports.angular_velocity)
+    outs = {"angle": joint.GetOutputPort("angle"),
+            "angular_velocity": joint.GetOutputPort("angular_velocity"),
+            "measured_angle": enc.GetOutputPort("measured_angle"),
+            "actuator_torque": ports.torque}
+    for k, port in ports.outputs.items():
+        outs.setdefault(k, port)
+    for k, port in outs.items():
+        b.ExportOutput(port, k)
+    d = b.Build()
+    d.set_name(f"arm_joint_test_{getattr(act, 'name', 'actuator')}")
+    return d
+
+
+def arm_excitation(actuator: str, kind: str, f_hz=None, protocol=None):
+    """The simulated frequency response of an arm joint (:data:`ARM_EXCITATION`).
+
+    ``kind`` ``"tracking"``: ``angle / desired`` (reference with its derivatives);
+    ``"impedance"``: ``angle / external_torque`` with the reference held (invert it for |Z|).
+    Returns an :class:`analysis.excitation.ExcitationResponse`.
+    """
+    from analysis.benchmark import arm_run_options
+    from analysis.excitation import simulated_frequency_response
+    from diagrams.arm_safety import ARM_SAFETY
+    if kind not in ("tracking", "impedance"):
+        raise ValueError(f"kind = {kind!r} is not allowed: must be 'tracking' or 'impedance'")
+    x = dict(ARM_EXCITATION, **(protocol or {}))
+    q0 = ARM_SAFETY.initial_angle
+    at = {"inputs": {"desired": [q0, 0.0, 0.0, 0.0], "external_torque": 0.0}}
+    opts = arm_run_options()
+    scheme = {"rk3": "runge_kutta3", "rk2": "runge_kutta2", "rk45": "runge_kutta5",
+              "radau": "radau3"}.get(opts["integrator"], opts["integrator"])
+    # the collision runner's integration: its scheme and accuracy, max step 2 T
+    common = dict(periods=x["periods"], settle_periods=x["settle_periods"],
+                  settle_time=x["settle_time"], integrator=scheme, accuracy=opts["accuracy"],
+                  max_step=2 * ARM_SAFETY.sample_period, compiled=True, runs=x["runs"])
+    d = build_arm_joint_test(actuator)
+    if kind == "tracking":
+        return simulated_frequency_response(
+            d, "desired", "angle", x["tracking_f_hz"] if f_hz is None else f_hz,
+            x["tracking_amplitude"], at, derivatives=True, **common)
+    return simulated_frequency_response(
+        d, "external_torque", "angle", x["impedance_f_hz"] if f_hz is None else f_hz,
+        x["impedance_amplitude"], at, **common)
+
+
 def _arm_subjects():
     src = ('"Actuators for Improving Robotic Arm Safety While Maintaining Performance: A '
            'Comparison Study"')
+    no_torque = ("no loop", "no torque loop: a position-controlled joint (1 kHz model-based "
+                 "controller, no torque reference, no joint torque sensor)")
+    no_zero_force = ("no loop", "no zero-torque mode: the controller always holds a position "
+                     "(the holding-position impedance columns)")
     for name, label in (("cea", "CEA, UR5 joint 1 (arm safety)"), ("sea", "SEA, 20 kN m/rad "
                         "(arm safety)"), ("pa", "Pneumatic (arm safety)"),
                         ("hpea", "Hybrid pneumatic-electric (arm safety)")):
         register_subject(Subject(
             key=f"arm_{name}", label=label, source=src, domain="rotary", force_loop=None,
             arm_actuator=name,
+            why_not={"torque_loop": no_torque, "current_loop": ("no loop", "no current loop "
+                     "of its own in the model (the controller commands motor torque or valve "
+                     "voltage)"), "zero_force": no_zero_force},
             task_skip=("position-controlled arm joint (model-based controller, no torque mode): "
                        "its tracking metric is the arm-safety quintic (tracking_rmse_mrad)"),
-            notes="1 kHz sampled model-based controller: collision and tracking metrics only"))
+            notes=("1 kHz sampled model-based controller: frequency metrics simulated (stepped "
+                   "sines, analysis.excitation) at the amplitudes of "
+                   "analysis._benchmark_subjects.ARM_EXCITATION")))
 
 
 _esea_subjects()

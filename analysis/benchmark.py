@@ -4,9 +4,14 @@ Each actuator of the library enters as a :class:`Subject`: a label, where it com
 callables that return its linearized models on a *stated common test*:
 
 ``force_loop()``
-    the closed force (torque) loop from the reference to the measured force with the output
-    **locked** (Robinson's force-bandwidth test; for the rotary links, pressed on a stiff
-    surface), a python-control system;
+    the closed force (torque) loop from the reference to the force measured by the actuator's
+    own sensor and closed by its own controller, with the output **locked** (Robinson's
+    force-bandwidth test; for the rotary links, pressed on a stiff surface), a python-control
+    system; ``None`` for a subject without such a loop (``why_not`` says why);
+``current_loop()``
+    a drive's closed current loop with the output locked, for a subject whose torque mode is
+    open loop through its gear (no joint torque sensor: the CPEA); its own column, never the
+    torque loop's;
 ``impedance()``
     ``Z = F / X`` (``tau / theta`` for rotary outputs): the force the environment applies to
     move the output by X, with the controller on and a **zero force reference** (the
@@ -34,7 +39,15 @@ cycle (with the energy balance checked where the model reports its losses and st
 and the linear model's RMSE on the same reference beside it.
 
 Subjects that have an arm-collision plug-in (``diagrams.arm_actuator.ArmActuator``) also get the
-safety and tracking metrics of the arm-safety study (:func:`arm_metrics`).
+safety and tracking metrics of the arm-safety study (:func:`arm_metrics`) and, since their 1 kHz
+controllers cannot be linearized with the continuous plant, *simulated* frequency metrics
+(:func:`arm_frequency_metrics`: stepped sines, :mod:`analysis.excitation`): position tracking
+and the impedance felt at the joint while the controller holds its position.
+
+Each frequency column measures one kind of loop (:data:`COLUMN_KINDS`); a subject without a loop
+of that kind gets a word in the cell instead of a number (``none``: it has no such loop;
+``unstable``: it has one, unstable; a bound such as ``< 1`` where the measured points bracket no
+crossing) and the reason in the notes (:attr:`Subject.why_not`).
 """
 
 from __future__ import annotations
@@ -42,7 +55,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import control
@@ -56,25 +69,69 @@ __all__ = ["Subject", "SUBJECTS", "register_subject", "linear_metrics", "run_ben
            "arm_metrics", "arm_point", "ARM_CASES", "ARM_METRIC_DEFINITIONS", "iso_speed_check",
            "iso_point", "arm_effective_mass", "arm_run_options", "TASK", "TASK_METRIC_DEFINITIONS", "task_profile", "task_metrics", "run_task",
            "write_task_table", "write_arm_table", "benchmark_figures", "report_section",
-           "write_table", "METRIC_DEFINITIONS", "builtin_subjects"]
+           "write_table", "METRIC_DEFINITIONS", "builtin_subjects", "COLUMN_KINDS",
+           "arm_frequency_point", "arm_frequency_metrics", "merge_arm_frequency",
+           "write_arm_frequency_table"]
 
 METRIC_DEFINITIONS = {
-    "bandwidth_hz": "first frequency where |F/F_ref| is 3 dB below its DC gain (output locked)",
-    "phase_at_bandwidth_deg": "phase of F/F_ref at the bandwidth (negative: lag)",
-    "phase_margin_deg": "phase margin of the loop gain L(s) (n/a when no loop gain is given)",
-    "resonance_hz": "highest-frequency peak of |F/F_ref| with >= 1 dB prominence in 0.1 Hz-10 kHz",
-    "z_1hz": "|Z| at 1 Hz [N/m or N m/rad], zero force reference, controller on",
-    "z_10hz": "|Z| at 10 Hz [N/m or N m/rad]",
+    "bandwidth_hz": ("torque/force loop: joint torque (force) measured by the actuator's own "
+                     "sensor and closed by its own controller, output locked (the rotary links "
+                     "pressed on a stiff surface); first frequency where |F/F_ref| is 3 dB below "
+                     "its DC gain (linearized)"),
+    "phase_at_bandwidth_deg": "phase of that F/F_ref at its bandwidth (negative: lag)",
+    "phase_margin_deg": "phase margin of that torque/force loop's loop gain L(s)",
+    "resonance_hz": ("highest-frequency peak of that |F/F_ref| with >= 1 dB prominence in "
+                     "0.1 Hz-10 kHz"),
+    "current_loop_bandwidth_hz": ("drive current loop, output locked: -3 dB frequency of "
+                                  "tau/tau_cmd = r_g C_tau i/i_cmd for a subject whose torque "
+                                  "mode is open loop through its gear (no joint torque sensor: "
+                                  "the CPEA); not a torque loop"),
+    "current_loop_phase_margin_deg": "phase margin of that current loop",
+    "z_1hz": ("|Z| at 1 Hz [N/m or N m/rad], zero force (torque) reference, the torque/force "
+              "controller on"),
+    "z_10hz": "|Z| at 10 Hz [N/m or N m/rad], zero force reference",
     "apparent_inertia": ("fit of |Z| = m w^2 over the subject's zero-force band [kg or kg m^2], "
                          "only where |Z| rises as w^2 there (log-slope within 2 +- 0.15)"),
     "z_1hz_joint": "r^2 |Z(1 Hz)| with the stated moment arm r [N m/rad]",
     "z_10hz_joint": "r^2 |Z(10 Hz)| [N m/rad]",
     "apparent_inertia_joint": "r^2 m [kg m^2]",
-    "position_bandwidth_hz": ("-3 dB frequency of the closed position loop (subjects whose own "
-                              "controller is a position controller)"),
+    "position_bandwidth_hz": (
+        "position loop, reference angle -> joint angle: -3 dB frequency. The CPEA: its own "
+        "cascade linearized (re its DC gain); the arm joints: simulated stepped sines of the "
+        "reference with its derivatives at the stated amplitude (ARM_EXCITATION), re 0 dB "
+        "(exact tracking), interpolated in (log f, dB) between the measured points up to the "
+        "first one whose coherence is below 0.9 (the joint no longer follows the reference as a "
+        "sinusoid); `< f`, `f1-f2`, `> f`: the crossing lies below, between or above the "
+        "measured points"),
+    "z_1hz_position_control": (
+        "arm joints: |tau_ext / theta| at 1 Hz [N m/rad] with the position controller holding "
+        "its reference, an external joint torque of the stated amplitude (simulated stepped "
+        "sines): what a person pushing the arm feels"),
+    "z_10hz_position_control": "the same at 10 Hz [N m/rad]",
+    "apparent_inertia_position_control": (
+        "fit of that |Z| = m w^2 over the stated inertia band [kg m^2], only where |Z| rises as "
+        "w^2 there (log-slope within 2 +- 0.15)"),
     "power_density_w_per_kg": "peak force x peak speed / mass (stated data)",
     "dynamic_range": "peak force / force resolution (stated data)",
 }
+
+#: The kind of loop each frequency column measures (a subject's ``why_not`` is keyed by these).
+COLUMN_KINDS = {
+    "bandwidth_hz": "torque_loop", "phase_at_bandwidth_deg": "torque_loop",
+    "phase_margin_deg": "torque_loop", "resonance_hz": "torque_loop",
+    "current_loop_bandwidth_hz": "current_loop", "current_loop_phase_margin_deg": "current_loop",
+    "z_1hz": "zero_force", "z_10hz": "zero_force", "apparent_inertia": "zero_force",
+    "z_1hz_joint": "zero_force", "z_10hz_joint": "zero_force",
+    "apparent_inertia_joint": "zero_force", "position_bandwidth_hz": "position_loop",
+    "z_1hz_position_control": "position_impedance",
+    "z_10hz_position_control": "position_impedance",
+    "apparent_inertia_position_control": "position_impedance",
+}
+
+#: What each kind of loop is, for the notes.
+KIND_NAMES = {"torque_loop": "torque/force loop", "current_loop": "drive current loop",
+              "zero_force": "zero-force impedance", "position_loop": "position loop",
+              "position_impedance": "holding-position impedance"}
 
 
 @dataclass(frozen=True)
@@ -89,6 +146,13 @@ class Subject:
     domain : {"linear", "rotary"}
         Native output: force [N] / position [m], or torque [N m] / angle [rad].
     force_loop, impedance, loop_gain : callables returning python-control LTI systems (or None)
+    current_loop, current_loop_gain : callables or None
+        A drive's closed current loop (output locked) and its loop gain, for a subject whose
+        torque mode is open loop (``current_loop_bandwidth_hz``, never ``bandwidth_hz``).
+    why_not : dict
+        ``{kind: (word, reason)}`` for the kinds of :data:`COLUMN_KINDS` the subject has no
+        (usable) loop of: the word goes in the table's cells (``"no loop"`` is shown as
+        ``none``), the reason in its notes.
     zero_force_band : (float, float)
         [Hz] band of the apparent-inertia fit (where |Z| is inertia-dominated).
     moment_arm : float or None
@@ -142,8 +206,15 @@ class Subject:
     task_linear: bool = False
     task_skip: str = ""
     notes: str = ""
+    current_loop: Callable | None = None
+    current_loop_gain: Callable | None = None
+    why_not: dict = field(default_factory=dict)
 
     def __post_init__(self):
+        bad = [k for k in self.why_not if k not in KIND_NAMES]
+        if bad:
+            raise ValueError(f"Subject {self.key!r}: why_not keys {bad} must be among "
+                             f"{sorted(KIND_NAMES)}")
         if self.domain not in ("linear", "rotary"):
             raise ValueError(f"Subject {self.key!r}: domain = {self.domain!r} must be 'linear' or "
                              "'rotary'")
@@ -179,60 +250,92 @@ def _mag(sys, f):
     return float(frequency_response(sys, np.array([f])).mag[0])
 
 
+def _missing(out, kind, word, reason):
+    """Mark ``kind`` (a key of :data:`KIND_NAMES`) as missing in a row, first reason kept."""
+    out["missing"].setdefault(kind, [word, reason])
+
+
 def linear_metrics(subject: Subject) -> dict:
-    """The linear metrics of one subject (``None`` where a metric does not apply)."""
+    """The linear metrics of one subject (``None`` where a metric does not apply; the row's
+    ``missing`` says, per kind of loop, the cell's word and why)."""
     out = {k: None for k in METRIC_DEFINITIONS}
-    out.update(key=subject.key, label=subject.label, domain=subject.domain, notes=[])
-    if subject.force_loop is None:
-        out["stable"] = None
-        out["notes"].append("no continuous force/torque loop to linearize (sampled controller or "
-                            "torque source): no frequency metrics")
-        return _stated_metrics(subject, out)
+    out.update(key=subject.key, label=subject.label, domain=subject.domain, notes=[],
+               missing={})
+    for kind, (word, reason) in subject.why_not.items():
+        _missing(out, kind, word, reason)
     if subject.notes:
         out["notes"].append(subject.notes)
-    T = subject.force_loop()
-    stable, worst = _stable(T)
-    out["stable"] = stable
-    out["max_real_pole"] = worst
-    if stable:
-        with np.errstate(all="ignore"):
-            dc = np.asarray(control.dcgain(T), dtype=float)
-        if not np.all(np.isfinite(dc)):
-            # an uncontrollable/unobservable neutral mode (e.g. the unused integrator of a PD law
-            # built on Drake's PidController) makes the DC gain 0/0: drop it
-            T = control.minreal(control.tf(T), verbose=False)
-        try:
-            bw = bandwidth(T, f_min=0.01, f_max=2e4, n=4000)
-        except ValueError as err:
-            bw = None
-            out["notes"].append(f"no bandwidth: {err}")
-        out["bandwidth_hz"] = bw
-        if bw is not None and math.isfinite(bw):
-            out["phase_at_bandwidth_deg"] = float(phase_at(T, bw, f_start=1e-3))
-        peaks = resonances(T, 0.1, 1e4, min_prominence_db=1.0)
-        out["resonance_hz"] = float(peaks[-1][0]) if peaks else None
+    stable = None
+    if subject.force_loop is not None:
+        T = subject.force_loop()
+        stable, worst = _stable(T)
+        out["max_real_pole"] = worst
+        if stable:
+            with np.errstate(all="ignore"):
+                dc = np.asarray(control.dcgain(T), dtype=float)
+            if not np.all(np.isfinite(dc)):
+                # an uncontrollable/unobservable neutral mode (e.g. the unused integrator of a
+                # PD law built on Drake's PidController) makes the DC gain 0/0: drop it
+                T = control.minreal(control.tf(T), verbose=False)
+            try:
+                bw = bandwidth(T, f_min=0.01, f_max=2e4, n=4000)
+            except ValueError as err:
+                bw = None
+                out["notes"].append(f"no bandwidth: {err}")
+            out["bandwidth_hz"] = bw
+            if bw is not None and math.isfinite(bw):
+                out["phase_at_bandwidth_deg"] = float(phase_at(T, bw, f_start=1e-3))
+            peaks = resonances(T, 0.1, 1e4, min_prominence_db=1.0)
+            out["resonance_hz"] = float(peaks[-1][0]) if peaks else None
+        else:
+            why = (f"force loop unstable (largest pole real part {worst:.3g} 1/s): no frequency "
+                   "metrics")
+            out["notes"].append(why)
+            _missing(out, "torque_loop", "unstable", why)
+            _missing(out, "zero_force", "unstable", why)
+        if subject.loop_gain is not None:
+            m = margins(subject.loop_gain())
+            out["phase_margin_deg"] = m.get("phase_margin_deg")
+            out["stability_margin"] = m.get("stability_margin")
+            pm = out["phase_margin_deg"]
+            if stable and pm is not None and pm < 0:
+                out["notes"].append(
+                    f"the closed loop is stable but the loop gain has several crossovers; "
+                    f"python-control's phase margin is the smallest, {pm:.0f} deg at "
+                    f"{m.get('gain_crossover_hz', float('nan')):.0f} Hz (stability margin "
+                    f"{m.get('stability_margin', float('nan')):.3f}: a conditionally stable, "
+                    "lightly damped mode there)")
     else:
-        out["notes"].append(f"force loop unstable (largest pole real part {worst:.3g} 1/s): no "
-                            "frequency metrics")
-    if subject.loop_gain is not None:
-        m = margins(subject.loop_gain())
-        out["phase_margin_deg"] = m.get("phase_margin_deg")
-        out["stability_margin"] = m.get("stability_margin")
-        pm = out["phase_margin_deg"]
-        if stable and pm is not None and pm < 0:
-            out["notes"].append(
-                f"the closed loop is stable but the loop gain has several crossovers; "
-                f"python-control's phase margin is the smallest, {pm:.0f} deg at "
-                f"{m.get('gain_crossover_hz', float('nan')):.0f} Hz (stability margin "
-                f"{m.get('stability_margin', float('nan')):.3f}: a conditionally stable, "
-                "lightly damped mode there)")
+        _missing(out, "torque_loop", "no loop", "")
+    out["stable"] = stable
+    if subject.current_loop is not None:
+        C = subject.current_loop()
+        ok, worst = _stable(C)
+        if ok:
+            out["current_loop_bandwidth_hz"] = bandwidth(C, f_min=0.01, f_max=2e4, n=4000)
+            if subject.current_loop_gain is not None:
+                out["current_loop_phase_margin_deg"] = margins(
+                    subject.current_loop_gain()).get("phase_margin_deg")
+        else:
+            _missing(out, "current_loop", "unstable", f"current loop unstable (largest pole "
+                     f"real part {worst:.3g} 1/s)")
+    else:
+        _missing(out, "current_loop", "no loop", "")
     if subject.position_loop is not None:
         try:
             out["position_bandwidth_hz"] = bandwidth(subject.position_loop(), f_min=0.01,
                                                      f_max=2e4, n=4000)
         except ValueError as err:
             out["notes"].append(f"no position bandwidth: {err}")
-    if subject.impedance is not None and stable:
+    elif subject.arm_actuator is None:
+        _missing(out, "position_loop", "no loop", "")
+    if subject.arm_actuator is None:
+        _missing(out, "position_impedance", "no loop", "")
+    else:
+        for kind in ("position_loop", "position_impedance"):
+            _missing(out, kind, "not run", "simulated by analysis.benchmark."
+                     "arm_frequency_metrics (merge_arm_frequency)")
+    if subject.impedance is not None and stable is not False:
         Z = subject.impedance()
         out["z_1hz"], out["z_10hz"] = _mag(Z, 1.0), _mag(Z, 10.0)
         lo, hi = subject.zero_force_band
@@ -252,6 +355,8 @@ def linear_metrics(subject: Subject) -> dict:
         elif subject.domain == "rotary":
             out["z_1hz_joint"], out["z_10hz_joint"] = out["z_1hz"], out["z_10hz"]
             out["apparent_inertia_joint"] = out["apparent_inertia"]
+    elif subject.impedance is None:
+        _missing(out, "zero_force", "no loop", "")
     return _stated_metrics(subject, out)
 
 
@@ -478,6 +583,147 @@ def arm_metrics(subjects, out_path: str, executor=None, cases=ARM_CASES,
     return out
 
 
+def arm_frequency_point(point: dict) -> dict:
+    """One simulated frequency test of an arm joint (top level: picklable for
+    :func:`analysis.sweep.sweep`): ``{"actuator", "kind": "tracking" | "impedance",
+    "protocol": {overrides of ARM_EXCITATION}}`` -> ``ExcitationResponse.to_dict()``."""
+    from analysis._benchmark_subjects import arm_excitation
+    return arm_excitation(point["actuator"], point["kind"],
+                          protocol=point.get("protocol") or None).to_dict()
+
+
+#: A simulated point whose fit explains less of the output's variance than this (gamma^2) is not
+#: a sinusoidal response to the excitation: a position loop does not track the reference there.
+MIN_COHERENCE = 0.9
+
+
+def _tracking_bandwidth(e):
+    """(bandwidth [Hz] or None, missing mark or None) of a simulated tracking response ``e``:
+    the -3 dB crossing re 0 dB (:func:`analysis.excitation.sampled_bandwidth`) among the points
+    up to the first one with coherence below :data:`MIN_COHERENCE` (the joint no longer follows
+    the reference as a sinusoid there); a bound ``< f``, a bracket ``f1-f2`` or ``> f`` when the
+    measured points bracket no crossing."""
+    from analysis.excitation import ExcitationResponse, sampled_bandwidth
+    f, coh, db = e.f_hz, e.coherence, e.mag_db
+    bad = np.nonzero(coh < MIN_COHERENCE)[0]
+    n = int(bad[0]) if bad.size else f.size
+    amp = f"amplitude {1e3 * e.amplitude:g} mrad"
+    if n == 0:
+        return None, [f"< {f[0]:g}", f"at {f[0]:g} Hz the joint's motion is not a sinusoid at "
+                      f"the reference's frequency (coherence {coh[0]:.2f}; {amp})"]
+    sub = ExcitationResponse(f_hz=f[:n], response=e.response[:n], amplitude=e.amplitude,
+                             input=e.input, output=e.output)
+    try:
+        bw = sampled_bandwidth(sub, reference=1.0)
+    except ValueError:
+        return None, [f"< {f[0]:g}", f"|theta/theta_d| is already {db[0]:.1f} dB at {f[0]:g} Hz "
+                      f"({amp})"]
+    if bw is not None:
+        return bw, None
+    if n < f.size:
+        return None, [f"{f[n - 1]:g}-{f[n]:g}", (
+            f"within 3 dB of 0 dB up to {f[n - 1]:g} Hz; at {f[n]:g} Hz the joint no longer "
+            f"follows the reference as a sinusoid (coherence {coh[n]:.2f}, |theta/theta_d| "
+            f"{db[n]:.1f} dB, phase {e.phase_deg[n]:.0f} deg; {amp})")]
+    return None, [f"> {f[-1]:g}", f"within 3 dB of 0 dB up to {f[-1]:g} Hz ({amp})"]
+
+
+def arm_frequency_metrics(subjects, out_path: str, executor=None, protocol=None,
+                          progress: bool = False) -> dict:
+    """Simulated frequency metrics of the subjects with an arm plug-in.
+
+    Position tracking (``desired`` with its derivatives -> ``angle``) and the holding-position
+    impedance (``external_torque`` -> ``angle``, inverted) of
+    :func:`analysis._benchmark_subjects.build_arm_joint_test`, by stepped sines
+    (:func:`analysis._benchmark_subjects.arm_excitation`, protocol
+    :data:`analysis._benchmark_subjects.ARM_EXCITATION` updated by ``protocol``); the runs go
+    through :func:`analysis.sweep.sweep` (parallel, resumable, ``out_path``). Returns
+    ``{subject key: {metric: value, "tracking": dict, "impedance": dict, "missing": {...}}}``
+    (the two dicts: ``ExcitationResponse.to_dict()``).
+    """
+    from analysis._benchmark_subjects import ARM_EXCITATION
+    from analysis.excitation import ExcitationResponse
+    from analysis.sweep import sweep
+    x = dict(ARM_EXCITATION, **(protocol or {}))
+    subs = [s for s in subjects if s.arm_actuator is not None]
+    grid = [dict(actuator=s.arm_actuator, kind=k, protocol=dict(protocol or {}))
+            for s in subs for k in ("tracking", "impedance")]
+    res = sweep(arm_frequency_point, grid, out_path, executor=executor, progress=progress)
+    out = {}
+    for s in subs:
+        row = dict(missing={}, notes=[])
+        for g, r in zip(grid, res):
+            if g["actuator"] != s.arm_actuator or r is None:
+                continue
+            row[g["kind"]] = r
+            e = ExcitationResponse.from_dict(r)
+            if g["kind"] == "tracking":
+                row["tracking_amplitude"] = e.amplitude
+                bw, mark = _tracking_bandwidth(e)
+                row["position_bandwidth_hz"] = bw
+                if mark:
+                    row["missing"]["position_loop"] = mark
+                low = [f"{f:g} Hz ({c:.2f})" for f, c in zip(e.f_hz, e.coherence)
+                       if c < MIN_COHERENCE]
+                if low:
+                    row["notes"].append(
+                        f"position tracking: coherence below {MIN_COHERENCE:g} at "
+                        + ", ".join(low) + ": the joint's motion there is not a sinusoid at the "
+                        "reference's frequency (friction, saturation or a limit cycle): the "
+                        "table gives its fundamental")
+            else:
+                row["impedance_amplitude"] = e.amplitude
+                low = [f"{f:g} Hz ({c:.2f})" for f, c in zip(e.f_hz, e.coherence)
+                       if c < MIN_COHERENCE]
+                if low:
+                    row["notes"].append(
+                        f"holding-position impedance: coherence below {MIN_COHERENCE:g} at "
+                        + ", ".join(low)
+                        + ": the joint's motion there is not a sinusoid at the push's frequency "
+                        "(stick-slip friction at this amplitude): |Z| is its fundamental's")
+                z = 1.0 / e.mag
+                zf = dict(zip(np.round(e.f_hz, 9), z))
+                row["z_1hz_position_control"] = zf.get(1.0)
+                row["z_10hz_position_control"] = zf.get(10.0)
+                lo, hi = x["inertia_band"]
+                band = (e.f_hz >= lo - 1e-9) & (e.f_hz <= hi + 1e-9)
+                if band.sum() >= 2:
+                    fb, zb = e.f_hz[band], z[band]
+                    slope = math.log10(zb[-1] / zb[0]) / math.log10(fb[-1] / fb[0])
+                    row["impedance_slope_in_band"] = slope
+                    if abs(slope - 2.0) <= INERTIA_SLOPE_TOLERANCE:
+                        w2 = (2 * np.pi * fb) ** 2
+                        row["apparent_inertia_position_control"] = float(
+                            np.sum(zb * w2) / np.sum(w2 * w2))
+                    else:
+                        row["notes"].append(
+                            f"holding-position |Z| is not inertia-dominated in {lo:g}-{hi:g} Hz "
+                            f"(log-slope {slope:.2f}, an inertia is 2): no apparent inertia")
+        out[s.key] = row
+    return out
+
+
+def merge_arm_frequency(rows, arm_frequency) -> list:
+    """Rows of :func:`run_benchmark` with :func:`arm_frequency_metrics`' values filled in (the
+    arm subjects' position-loop and holding-position columns, their marks and notes)."""
+    for r in rows:
+        a = arm_frequency.get(r["key"])
+        if not a:
+            continue
+        for k in ("position_bandwidth_hz", "z_1hz_position_control", "z_10hz_position_control",
+                  "apparent_inertia_position_control", "tracking_amplitude",
+                  "impedance_amplitude"):
+            if k in a:
+                r[k] = a[k]
+        missing = r.setdefault("missing", {})
+        for kind in ("position_loop", "position_impedance"):
+            if missing.get(kind, [None])[0] == "not run":
+                del missing[kind]
+        missing.update(a.get("missing", {}))
+        r.setdefault("notes", []).extend(a.get("notes", []))
+    return rows
+
+
 def builtin_subjects() -> dict:
     """The library's actuators with their common-test models (imported lazily)."""
     from analysis import _benchmark_subjects  # noqa: F401  (importing registers them)
@@ -498,13 +744,22 @@ def run_benchmark(keys=None) -> list:
     return [linear_metrics(s) for s in _selected(keys)]
 
 
-_COLUMNS = [("label", "Actuator", "{}"), ("bandwidth_hz", "Bandwidth [Hz]", "{:.3g}"),
-            ("phase_at_bandwidth_deg", "Phase at bw [deg]", "{:.0f}"),
-            ("phase_margin_deg", "PM [deg]", "{:.0f}"), ("resonance_hz", "Resonance [Hz]", "{:.3g}"),
-            ("z_1hz", "|Z| 1 Hz (native)", "{:.3g}"), ("z_10hz", "|Z| 10 Hz (native)", "{:.3g}"),
-            ("z_10hz_joint", "|Z| 10 Hz [N m/rad]", "{:.3g}"),
-            ("apparent_inertia_joint", "Apparent inertia [kg m^2]", "{:.3g}"),
-            ("position_bandwidth_hz", "Position bw [Hz]", "{:.3g}"),
+_COLUMNS = [("label", "Actuator", "{}"),
+            ("bandwidth_hz", "Torque/force loop bw [Hz]", "{:.3g}"),
+            ("phase_at_bandwidth_deg", "Torque/force loop phase at bw [deg]", "{:.0f}"),
+            ("phase_margin_deg", "Torque/force loop PM [deg]", "{:.0f}"),
+            ("resonance_hz", "Torque/force loop resonance [Hz]", "{:.3g}"),
+            ("current_loop_bandwidth_hz", "Drive current loop bw, open-loop torque [Hz]",
+             "{:.3g}"),
+            ("z_1hz", "|Z| 1 Hz, zero torque ref (native)", "{:.3g}"),
+            ("z_10hz", "|Z| 10 Hz, zero torque ref (native)", "{:.3g}"),
+            ("z_10hz_joint", "|Z| 10 Hz, zero torque ref [N m/rad]", "{:.3g}"),
+            ("apparent_inertia_joint", "Apparent inertia, zero torque ref [kg m^2]", "{:.3g}"),
+            ("position_bandwidth_hz", "Position loop bw [Hz]", "{:.3g}"),
+            ("z_1hz_position_control", "|Z| 1 Hz, holding position [N m/rad]", "{:.3g}"),
+            ("z_10hz_position_control", "|Z| 10 Hz, holding position [N m/rad]", "{:.3g}"),
+            ("apparent_inertia_position_control", "Apparent inertia, holding position "
+             "[kg m^2]", "{:.3g}"),
             ("power_density_w_per_kg", "Power density [W/kg]", "{:.3g}"),
             ("dynamic_range", "Dynamic range", "{:.3g}")]
 
@@ -515,22 +770,74 @@ def _cell(v, fmt):
     return fmt.format(v)
 
 
+def _row_cell(r, key, fmt):
+    """A table cell: the value, or the word of the row's ``missing`` mark for the column's kind
+    (``none``, ``unstable``, a bound), or ``n/a``."""
+    v = r.get(key)
+    if v is not None and not (isinstance(v, float) and not math.isfinite(v)):
+        return fmt.format(v)
+    mark = r.get("missing", {}).get(COLUMN_KINDS.get(key))
+    if mark:
+        return "none" if mark[0] == "no loop" else mark[0]
+    return "n/a"
+
+
+def _mark_notes(r):
+    return [f"{KIND_NAMES[k]}: {why}" for k, (word, why) in r.get("missing", {}).items()
+            if why and word != "not run"]
+
+
 def write_table(rows, md_path=None, json_path=None) -> str:
-    """The benchmark table as Markdown (returned, and written to ``md_path``) and JSON."""
+    """The benchmark table as Markdown (returned, and written to ``md_path``) and JSON.
+
+    Cells: the value; ``none`` where the subject has no loop of the column's kind,
+    ``unstable`` where it is unstable, a bound (``< 1``) where the measured points bracket no
+    crossing, ``not run`` where a simulated metric was not computed; ``n/a`` where stated
+    data are missing. The reasons follow the table."""
     lines = ["| " + " | ".join(c[1] for c in _COLUMNS) + " |",
              "|" + "---|" * len(_COLUMNS)]
     for r in rows:
-        lines.append("| " + " | ".join(_cell(r.get(k), f) for k, _, f in _COLUMNS) + " |")
-    notes = [f"- {r['label']}: {n}" for r in rows for n in r.get("notes", [])]
+        lines.append("| " + " | ".join(_row_cell(r, k, f) for k, _, f in _COLUMNS) + " |")
+    notes = [f"- {r['label']}: {n}" for r in rows for n in r.get("notes", []) + _mark_notes(r)]
     text = "\n".join(lines + ([""] + notes if notes else []))
     if md_path:
         with open(md_path, "w") as f:
             f.write(text + "\n")
     if json_path:
         with open(json_path, "w") as f:
-            json.dump(dict(definitions=METRIC_DEFINITIONS, rows=rows), f, indent=1,
-                      default=float)
+            json.dump(dict(definitions=METRIC_DEFINITIONS, column_kinds=COLUMN_KINDS, rows=rows),
+                      f, indent=1, default=float)
     return text
+
+
+def write_arm_frequency_table(arm_frequency: dict, subjects=None) -> str:
+    """The arm joints' measured points (Markdown): |theta/theta_d| [dB] and phase [deg] of the
+    tracking test and |Z| [N m/rad] of the holding-position test at each frequency, with the
+    coherence (gamma^2) of each fit."""
+    subjects = SUBJECTS if subjects is None else subjects
+    if not arm_frequency:
+        return ""
+    first = next(iter(arm_frequency.values()))
+    ft = first.get("tracking", {}).get("f_hz", [])
+    fi = first.get("impedance", {}).get("f_hz", [])
+    head = (["Actuator"] + [f"tracking {f:g} Hz: dB, deg (gamma^2)" for f in ft]
+            + [f"|Z| {f:g} Hz [N m/rad] (gamma^2)" for f in fi])
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for key, a in arm_frequency.items():
+        t, z = a.get("tracking"), a.get("impedance")
+        cells = [subjects[key].label if key in subjects else key]
+        if t:
+            cells += [f"{m:+.1f}, {p:.0f} ({c:.2f})" for m, p, c in
+                      zip(t["mag_db"], t["phase_deg"], t["coherence"])]
+        else:
+            cells += ["not run"] * len(ft)
+        if z:
+            cells += [f"{10 ** (-m / 20):.3g} ({c:.2f})" for m, c in
+                      zip(z["mag_db"], z["coherence"])]
+        else:
+            cells += ["not run"] * len(fi)
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def _fr_db(sys, f):
@@ -539,31 +846,176 @@ def _fr_db(sys, f):
     return 20 * np.log10(np.maximum(d.mag, 1e-300)), d.phase_deg
 
 
-def benchmark_figures(rows, out_dir, subjects=None) -> list:
-    """Bars (bandwidth, joint-equivalent |Z(10 Hz)|) and Bode/impedance overlays; PNG names."""
+def _short(label):
+    return label.split(" (")[0]
+
+
+def _log_axis(ax, axis="x"):
+    from matplotlib.ticker import LogLocator, NullFormatter
+    a = ax.xaxis if axis == "x" else ax.yaxis
+    a.set_major_locator(LogLocator(base=10.0))
+    a.set_minor_formatter(NullFormatter())
+
+
+def _barh(ax, items, xlabel, title):
+    """Horizontal bars on a log axis for ``items`` = [(label, value, color, hatch[, bound])]:
+    measured values as bars; a ``bound`` ``(lo, hi)`` (either may be None) where the measured
+    points bracket the value, drawn as an interval with an arrow on an open end; subjects with
+    neither are left out (named in the notes, not drawn)."""
+    rows_ = []
+    for it in items:
+        lab, v, c, h = it[:4]
+        bound = it[4] if len(it) > 4 else None
+        if (v is not None and v > 0) or bound:
+            rows_.append((lab, v, c, h, bound))
+    vals = []
+    for y, (lab, v, c, h, bound) in enumerate(rows_):
+        if v is not None and v > 0:
+            ax.barh(y, v, color=c, hatch=h, edgecolor="k", linewidth=0.4)
+            ax.text(v * 1.08, y, f"{v:.3g}", va="center", fontsize=7)
+            vals.append(v)
+        else:
+            lo, hi = bound
+            vals += [x for x in (lo, hi) if x]
+            if lo and hi:
+                ax.plot([lo, hi], [y, y], "-", color=c, lw=6, solid_capstyle="butt")
+                ax.text(hi * 1.08, y, f"{lo:g}-{hi:g}", va="center", fontsize=7)
+            elif hi:
+                ax.plot([hi], [y], "<", color=c, ms=9)
+                ax.text(hi * 1.15, y, f"< {hi:g}", va="center", fontsize=7)
+            else:
+                ax.plot([lo], [y], ">", color=c, ms=9)
+                ax.text(lo * 1.15, y, f"> {lo:g}", va="center", fontsize=7)
+    ax.set_yticks(range(len(rows_)), [r[0] for r in rows_], fontsize=7)
+    ax.set_ylim(len(rows_) - 0.5, -0.5)
+    ax.set_xscale("log")
+    if vals:
+        lo = 10 ** math.floor(math.log10(min(vals) / 2.0))
+        hi = 10 ** math.ceil(math.log10(max(vals) * 4.0))
+        ax.set_xlim(lo, hi)
+    _log_axis(ax)
+    ax.set_xlabel(xlabel, fontsize=8)
+    ax.set_title(title, fontsize=8)
+    ax.grid(True, which="both", axis="x", lw=0.3, alpha=0.5)
+
+
+def _bound_of(mark):
+    """(lo, hi) of a ``< f`` / ``f1-f2`` / ``> f`` mark word, or None."""
+    if not mark:
+        return None
+    w = mark[0]
+    try:
+        if w.startswith("<"):
+            return (None, float(w[1:]))
+        if w.startswith(">"):
+            return (float(w[1:]), None)
+        if "-" in w:
+            a, b = w.split("-")
+            return (float(a), float(b))
+    except ValueError:
+        return None
+    return None
+
+
+def benchmark_figures(rows, out_dir, subjects=None, arm_frequency=None) -> list:
+    """The benchmark's figures, subjects grouped by what they are (force/torque actuators; arm
+    joints), log axes with units, only measured values drawn; returns the PNG names.
+
+    ``benchmark_bars.png``: force/torque actuators (torque-loop bandwidth, zero-torque |Z(10
+    Hz)| at the joint, the CPEA's own current and position loops) and arm joints (simulated:
+    position-loop bandwidth, holding-position |Z| at 1 and 10 Hz, the tracking magnitude at
+    each measured frequency); ``benchmark_force_bode.png``: the closed torque/force loops;
+    ``benchmark_impedance.png``: zero-torque-reference impedance of the force/torque actuators
+    beside the arm joints' holding-position impedance (``arm_frequency``: the output of
+    :func:`arm_frequency_metrics`; without it the arm panels say "not run")."""
     import os
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     subjects = SUBJECTS if subjects is None else subjects
+    arm_frequency = arm_frequency or {}
     names = []
-    labels = [r["label"] for r in rows]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for ax, key, ylab in ((axes[0], "bandwidth_hz", "force/torque bandwidth [Hz]"),
-                          (axes[1], "z_10hz_joint", "|Z(10 Hz)| joint-equivalent [N m/rad]")):
-        vals = [np.nan if r.get(key) is None else r[key] for r in rows]
-        ax.bar(range(len(rows)), vals, color=[f"C{i}" for i in range(len(rows))])
-        ax.set_yscale("log")
-        finite = [v for v in vals if np.isfinite(v) and v > 0]
-        if finite:
-            ax.set_ylim(min(finite) / 5.0, max(finite) * 2.0)
-        ax.set_xticks(range(len(rows)), [lab.split(" (")[0] for lab in labels], rotation=30,
-                      ha="right", fontsize=8)
-        ax.set_ylabel(ylab)
-        for i, v in enumerate(vals):
-            if not np.isfinite(v):
-                ax.text(i, ax.get_ylim()[0], "n/a", ha="center", va="bottom", fontsize=8)
-    fig.suptitle("Cross-actuator benchmark (common test, see the table)")
+    color = {r["key"]: f"C{i % 10}" for i, r in enumerate(rows)}
+    force = [r for r in rows if subjects[r["key"]].arm_actuator is None]
+    arm = [r for r in rows if subjects[r["key"]].arm_actuator is not None]
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8))
+    _barh(axes[0, 0], [(_short(r["label"]), r.get("bandwidth_hz"), color[r["key"]], None)
+                       for r in force], "bandwidth [Hz]",
+          "Force/torque actuators: closed torque/force loop\n(own sensor, own controller, "
+          "output locked)")
+    _barh(axes[0, 1], [(_short(r["label"]), r.get("z_10hz_joint"), color[r["key"]], None)
+                       for r in force], "|Z(10 Hz)| joint-equivalent [N m/rad]",
+          "Force/torque actuators: impedance at 10 Hz,\nzero torque reference")
+    other = ([(_short(r["label"]) + ": current loop", r.get("current_loop_bandwidth_hz"),
+               color[r["key"]], "//") for r in force if r.get("current_loop_bandwidth_hz")]
+             + [(_short(r["label"]) + ": position cascade", r.get("position_bandwidth_hz"),
+                 color[r["key"]], None) for r in force if r.get("position_bandwidth_hz")])
+    _barh(axes[0, 2], other, "bandwidth [Hz]",
+          "Force/torque actuators: other loops (not torque)\nhatched: current loop, output "
+          "locked; plain: position")
+    amp = next((r.get("tracking_amplitude") for r in arm if r.get("tracking_amplitude")), None)
+    zamp = next((r.get("impedance_amplitude") for r in arm if r.get("impedance_amplitude")),
+                None)
+    a_txt = f"A = {1e3 * amp:g} mrad" if amp else "not run"
+    z_txt = f"{zamp:g} N m" if zamp else "not run"
+    items = [(_short(r["label"]), r.get("position_bandwidth_hz"), color[r["key"]], None,
+              _bound_of(r.get("missing", {}).get("position_loop"))) for r in arm]
+    _barh(axes[1, 0], items, "bandwidth [Hz] (interval: between two measured points)",
+          f"Arm joints (simulated): position loop, reference\nwith derivatives, {a_txt}, "
+          "re 0 dB")
+    ax = axes[1, 1]
+    width = 0.38
+    keys = ("z_1hz_position_control", "z_10hz_position_control")
+    shown = [r for r in arm if any(r.get(k) for k in keys)]
+    vals_all = [r[k] for r in shown for k in keys if r.get(k)]
+    for j, (k, f_lab, h) in enumerate(((keys[0], "1 Hz", None), (keys[1], "10 Hz", "//"))):
+        y = np.arange(len(shown)) + (j - 0.5) * width
+        for yy, r in zip(y, shown):
+            if r.get(k):
+                ax.barh(yy, r[k], height=width, color=color[r["key"]], hatch=h,
+                        edgecolor="k", linewidth=0.4)
+    ax.set_yticks(np.arange(len(shown)), [_short(r["label"]) for r in shown], fontsize=7)
+    ax.set_ylim(len(shown) - 0.5, -0.5)
+    if vals_all:
+        ax.set_xscale("log")
+        ax.set_xlim(10 ** math.floor(math.log10(min(vals_all) / 2.0)),
+                    10 ** math.ceil(math.log10(max(vals_all) * 2.0)))
+        _log_axis(ax)
+    else:
+        ax.text(0.5, 0.5, "not run", transform=ax.transAxes, ha="center")
+    ax.set_xlabel("|Z| at the joint [N m/rad]", fontsize=8)
+    ax.set_title(f"Arm joints (simulated): impedance holding position,\nexternal torque "
+                 f"{z_txt}; plain 1 Hz, hatched 10 Hz", fontsize=8)
+    ax.grid(True, which="both", axis="x", lw=0.3, alpha=0.5)
+    ax = axes[1, 2]
+    floor = -30.0
+    for r in arm:
+        t = arm_frequency.get(r["key"], {}).get("tracking")
+        if t:
+            db = np.asarray(t["mag_db"])
+            coh = np.asarray(t["coherence"])
+            ax.semilogx(t["f_hz"], np.maximum(db, floor), "-", color=color[r["key"]],
+                        label=_short(r["label"]))
+            for fk, v, c in zip(t["f_hz"], db, coh):
+                ax.plot([fk], [max(v, floor)], "v" if v < floor else "o", color=color[r["key"]],
+                        mfc=color[r["key"]] if c >= MIN_COHERENCE else "none", ms=6)
+    ax.axhline(-3.0, color="k", lw=0.5, ls=":")
+    ax.set_ylim(floor - 2.0, 3.0)
+    ft = sorted({fk for r in arm for fk in arm_frequency.get(r["key"], {}).get(
+        "tracking", {}).get("f_hz", [])})
+    if ft:
+        from matplotlib.ticker import NullFormatter
+        ax.set_xticks(ft, [f"{fk:g}" for fk in ft])
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlim(ft[0] / 1.3, ft[-1] * 1.3)
+    ax.set_xlabel("frequency [Hz]", fontsize=8)
+    ax.set_ylabel("|theta / theta_d| [dB]", fontsize=8)
+    ax.set_title(f"Arm joints (simulated): position tracking, {a_txt}\n(open marker: coherence "
+                 f"< {MIN_COHERENCE:g}; v: below {floor:g} dB)", fontsize=8)
+    if ax.lines:
+        ax.legend(fontsize=7)
+    ax.grid(True, which="both", lw=0.3, alpha=0.5)
+    fig.suptitle("Cross-actuator benchmark: each panel one kind of loop (see the table)")
     fig.tight_layout()
     names.append("benchmark_bars.png")
     fig.savefig(os.path.join(out_dir, names[-1]), dpi=110)
@@ -571,39 +1023,60 @@ def benchmark_figures(rows, out_dir, subjects=None) -> list:
 
     f = np.logspace(-1, 3.5, 400)
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    fig2, b1 = plt.subplots(figsize=(7, 4))
-    for i, r in enumerate(rows):
+    fig2, (b1, b2) = plt.subplots(1, 2, figsize=(12, 4.5))
+    for r in force:
         s = subjects[r["key"]]
-        if not r.get("stable"):
-            continue
-        T = s.force_loop()
-        with np.errstate(all="ignore"):
-            dc = np.asarray(control.dcgain(T), dtype=float)
-        if not np.all(np.isfinite(dc)):
-            T = control.minreal(control.tf(T), verbose=False)
-            dc = np.asarray(control.dcgain(T), dtype=float)
-        db, ph = _fr_db(T, f)
-        a1.semilogx(f, db - 20 * np.log10(abs(float(dc))), color=f"C{i}", label=r["label"])
-        a2.semilogx(f, ph, color=f"C{i}")
-        if s.impedance is not None:
+        i_col = color[r["key"]]
+        if r.get("stable"):
+            T = s.force_loop()
+            with np.errstate(all="ignore"):
+                dc = np.asarray(control.dcgain(T), dtype=float)
+            if not np.all(np.isfinite(dc)):
+                T = control.minreal(control.tf(T), verbose=False)
+                dc = np.asarray(control.dcgain(T), dtype=float)
+            db, ph = _fr_db(T, f)
+            a1.semilogx(f, db - 20 * np.log10(abs(float(dc))), color=i_col, label=r["label"])
+            a2.semilogx(f, ph, color=i_col)
+        if s.impedance is not None and r.get("stable") is not False:
             r2 = (s.moment_arm ** 2 if (s.domain == "linear" and s.moment_arm) else
                   (1.0 if s.domain == "rotary" else None))
             if r2 is not None:
                 zdb, _ = _fr_db(s.impedance(), f)
-                b1.semilogx(f, zdb + 20 * np.log10(r2), color=f"C{i}", label=r["label"])
+                b1.semilogx(f, zdb + 20 * np.log10(r2), color=i_col, label=r["label"])
     a1.set_ylabel("|F/F_ref| / DC [dB]")
     a1.axhline(-3, color="k", lw=0.5, ls=":")
     a1.legend(fontsize=7)
     a2.set_ylabel("phase [deg]")
     a2.set_xlabel("frequency [Hz]")
-    fig.suptitle("Force/torque loops, output locked (normalised to DC)")
+    fig.suptitle("Closed torque/force loops, own sensor, output locked (normalised to DC)")
     fig.tight_layout()
     names.append("benchmark_force_bode.png")
     fig.savefig(os.path.join(out_dir, names[-1]), dpi=110)
-    b1.set_xlabel("frequency [Hz]")
+    fz = []
+    for r in arm:
+        z = arm_frequency.get(r["key"], {}).get("impedance")
+        if z:
+            zdb = -np.asarray(z["mag_db"])
+            b2.semilogx(z["f_hz"], zdb, ":", color=color[r["key"]], lw=0.8, label=r["label"])
+            for fk, v, c in zip(z["f_hz"], zdb, z["coherence"]):
+                b2.plot([fk], [v], "o", color=color[r["key"]], ms=6,
+                        mfc=color[r["key"]] if c >= MIN_COHERENCE else "none")
+            fz = sorted(set(fz) | set(z["f_hz"]))
+    if fz:
+        from matplotlib.ticker import NullFormatter
+        b2.set_xticks(fz, [f"{fk:g}" for fk in fz])
+        b2.xaxis.set_minor_formatter(NullFormatter())
+    for ax in (b1, b2):
+        ax.set_xlabel("frequency [Hz]")
+        ax.grid(True, which="both", lw=0.3, alpha=0.5)
     b1.set_ylabel("|Z| joint-equivalent [dB re 1 N m/rad]")
-    b1.set_title("Output impedance, zero force reference")
-    b1.legend(fontsize=7)
+    b1.set_title("Force/torque actuators: zero torque reference (linearized)", fontsize=9)
+    b1.legend(fontsize=6)
+    b2.set_ylabel("|Z| at the joint [dB re 1 N m/rad]")
+    b2.set_title(f"Arm joints: holding position, external torque {z_txt} (simulated;\n"
+                 f"measured points, open: coherence < {MIN_COHERENCE:g})", fontsize=9)
+    if b2.lines:
+        b2.legend(fontsize=7)
     fig2.tight_layout()
     names.append("benchmark_impedance.png")
     fig2.savefig(os.path.join(out_dir, names[-1]), dpi=110)
@@ -762,7 +1235,8 @@ FAST_PROTOCOL = dict(arm_cases=(("constrained", False), ("unconstrained", False)
                      iso_actuators=("cea", "pa"), iso_speeds=(0.1, 0.25),
                      design_grids=dict(DESIGN_GRIDS, sea_stiffness=(1e4, 2e4),
                                        covering_thickness=(0.01,),
-                                       covering_stiffness=(2.5e3, 15e3, 50e3)))
+                                       covering_stiffness=(2.5e3, 15e3, 50e3)),
+                     arm_excitation=dict(tracking_f_hz=(2.0, 8.0), impedance_f_hz=(10.0, 20.0)))
 
 
 def _design_section(out_dir, grids=None):
@@ -837,9 +1311,32 @@ def report_section(out_dir, fast=None) -> dict:
     iso_speeds = FAST_PROTOCOL["iso_speeds"] if fast else ISO_SPEEDS
     iso_actuators = FAST_PROTOCOL["iso_actuators"] if fast else ISO_ACTUATORS
     rows = run_benchmark()
+    arm_freq = arm_frequency_metrics(
+        list(SUBJECTS.values()), os.path.join(out_dir, "benchmark_arm_frequency.jsonl"),
+        protocol=FAST_PROTOCOL["arm_excitation"] if fast else None)
+    merge_arm_frequency(rows, arm_freq)
     table = write_table(rows, os.path.join(out_dir, "benchmark.md"),
                         os.path.join(out_dir, "benchmark.json"))
-    figs = benchmark_figures(rows, out_dir)
+    figs = benchmark_figures(rows, out_dir, arm_frequency=arm_freq)
+    from analysis._benchmark_subjects import ARM_EXCITATION
+    xa = dict(ARM_EXCITATION, **(FAST_PROTOCOL["arm_excitation"] if fast else {}))
+    arm_freq_text = (
+        "### Arm joints: simulated frequency response (stepped sines)\n\n"
+        "The arm joints' 1 kHz sampled controllers cannot be linearized with the continuous "
+        "plant: `analysis.excitation.simulated_frequency_response` simulates the joint, its "
+        "actuator, controller and encoder (`analysis._benchmark_subjects.build_arm_joint_test`, "
+        "no head) once per frequency from rest at theta_0 = 1.257 rad, discards "
+        f"{xa['settle_time']:g} s, and fits {xa['periods']} whole periods of the joint angle by "
+        "least squares at the excitation frequency; gamma^2 is the fraction of the angle's "
+        "variation that the fitted sinusoid explains (1: linear; less: friction, saturation or "
+        "a limit cycle, whose fundamental the table then gives). **Tracking**: the reference "
+        f"theta_0 + A sin(w t) with its exact derivatives, A = {1e3 * xa['tracking_amplitude']:g} "
+        "mrad; |theta/theta_d| and its phase. **Holding position**: the reference held, an "
+        f"external torque of {xa['impedance_amplitude']:g} N m amplitude on the joint "
+        f"({xa['impedance_amplitude'] / 0.85:.0f} N at the end effector); |Z| = "
+        "|tau_ext/theta|. Small amplitudes, so that friction and saturation show as what they "
+        "are: a different amplitude gives a different response.\n\n"
+        + write_arm_frequency_table(arm_freq))
     task_rows = run_task()
     with open(os.path.join(out_dir, "benchmark_task.json"), "w") as f:
         json.dump(dict(task=TASK, definitions=TASK_METRIC_DEFINITIONS, rows=task_rows), f,
@@ -867,7 +1364,16 @@ def report_section(out_dir, fast=None) -> dict:
     intro = ("Every actuator on the same test, computed by the same code (`analysis.benchmark`). "
              "Native units are kept; linear actuators get joint-equivalent values at the common "
              f"moment arm r = {COMMON_MOMENT_ARM * 1e3:.0f} mm (PREHydrA's average knee arm). "
-             "`n/a`: the metric does not apply or the data to compute it are not stated."
+             "Each frequency column measures one kind of loop, named in its header and defined "
+             "below; a subject without a loop of that kind says so in the cell: `none` (no such "
+             "loop), `unstable` (a loop, unstable), `< f` / `> f` (a crossing below / above the "
+             "measured frequencies), with the reason under the table; `n/a`: the metric does "
+             "not apply (e.g. |Z| not inertia-dominated in the band, see the notes) or the data "
+             "to compute it are not stated. "
+             "The CPEA has no joint torque sensor: its torque mode is the drive's current loop, "
+             "open loop through the gear, in its own column beside (not among) the torque "
+             "loops. The arm joints' columns are simulated (stepped sines), the others "
+             "linearized."
              + (" (DRAKE_ACTUATORS_FAST=1: the arm metrics, the ISO check and the design "
                 "exploration on reduced grids, `analysis.benchmark.FAST_PROTOCOL`.)" if fast else ""))
     arm_defs = "\n".join(f"- `{k}`: {v}" for k, v in ARM_METRIC_DEFINITIONS.items())
@@ -915,10 +1421,10 @@ def report_section(out_dir, fast=None) -> dict:
         out_dir, FAST_PROTOCOL["design_grids"] if fast else None)
     task_defs = "\n".join(f"- `{k}`: {v}" for k, v in TASK_METRIC_DEFINITIONS.items())
     sections = [table, "Definitions:", defs] + [f"![{n}]({n})" for n in figs] + [
-        task_text, task_defs] + [
+        arm_freq_text, task_text, task_defs] + [
         "### Collision and tracking on the arm-safety task (joint 1 at 0.25 m/s into a head; "
         "`*`: under the 130 N limit)", arm_table, arm_defs, iso_text, design_text] + [
         f"![{n}]({n})" for n in design_figs]
     return dict(title="Cross-actuator benchmark", intro=intro, sections=sections,
                 json=dict(rows=rows, task=task_rows, arm=arm_rows, iso_speed=checks,
-                          figures=figs + design_figs))
+                          arm_frequency=arm_freq, figures=figs + design_figs))

@@ -9,8 +9,9 @@ it: :func:`simulated_frequency_response` drives one exported input with
     u(t) = u0 + A sin(2 pi f t)          (one run per frequency f, from the operating point)
 
 (or, with ``runs="one"``, every frequency in turn in one run, as a stepped-sine analyser
-dwells on each), simulates the diagram with :func:`analysis.simulate.simulate` (the compiled C++
-path by default), discards ``settle_time + settle_periods / f`` seconds of transient, and fits the next
+dwells on each), simulates the diagram with :func:`analysis.simulate.simulate` (the compiled
+C++ path by default), discards ``settle_time + settle_periods / f`` seconds of transient, and
+fits the next
 ``periods`` whole periods of the output by least squares with
 
     y(t) ~ c + p cos(2 pi f t) + q sin(2 pi f t)

@@ -75,7 +75,28 @@ def test_unstable_loops_get_no_frequency_metrics_and_say_why(rows):
     assert "force loop unstable" in text and "n/a" in text
 
 
+def test_tracking_bandwidth_words():
+    # the -3 dB crossing among the points that still track as a sinusoid, else a bound
+    from analysis.excitation import ExcitationResponse
+    f = np.array([1.0, 2.0, 4.0, 8.0])
+
+    def resp(db, coh):
+        return ExcitationResponse(f_hz=f, response=10 ** (np.asarray(db) / 20) + 0j,
+                                  amplitude=0.02, input="desired", output="angle",
+                                  coherence=np.asarray(coh, dtype=float))
+    bw, mark = bm._tracking_bandwidth(resp([0, -1, -5, -9], [1, 1, 1, 1]))
+    x = (-3 + 1) / (-5 + 1)
+    assert bw == pytest.approx(2 * 2 ** x, rel=1e-12) and mark is None
+    assert bm._tracking_bandwidth(resp([-3.5, 0, 0, 0], [1] * 4))[1][0] == "< 1"
+    assert bm._tracking_bandwidth(resp([0, 0, -1, -9], [1, 1, 0.5, 0.1]))[1][0] == "2-4"
+    assert bm._tracking_bandwidth(resp([0, 0, -1, -1], [1] * 4))[1][0] == "> 8"
+    assert bm._tracking_bandwidth(resp([0, 0, 0, 0], [0.2, 1, 1, 1]))[1][0] == "< 1"
+    assert bm._bound_of(["2-4", ""]) == (2.0, 4.0) and bm._bound_of(["< 1", ""]) == (None, 1.0)
+
+
 def test_errors():
+    with pytest.raises(ValueError, match="why_not"):
+        bm.Subject("x", "x", "x", "rotary", force_loop=None, why_not={"torque": ("no", "")})
     with pytest.raises(ValueError, match="unknown benchmark subject"):
         bm.run_benchmark(["warp_drive"])
     with pytest.raises(ValueError, match="domain"):
@@ -111,6 +132,32 @@ def test_report_section_and_figures(tmp_path, monkeypatch, shared_task_metrics, 
     pa = [c for c in sec["json"]["iso_speed"] if c["actuator"] == "pa" and c["covered"]][0]
     # the covered PA stays under 130 N up to 0.25 m/s: said as a bound, not as n/a
     assert pa["v_sim"] is None and max(pa["mif"]) < 130.0 and "stays under" in pa["note"]
+    # the arm joints are measured (simulated stepped sines), every one of the four
+    af = sec["json"]["arm_frequency"]
+    assert sorted(af) == ["arm_cea", "arm_hpea", "arm_pa", "arm_sea"]
+    assert "### Arm joints: simulated frequency response" in text
+    rows = {r["key"]: r for r in sec["json"]["rows"]}
+    for key in af:
+        r = rows[key]
+        assert r["z_10hz_position_control"] > 0
+        assert r["position_bandwidth_hz"] is not None or r["missing"]["position_loop"][0][
+            :1] in "<>0123456789"
+        assert "not run" not in [m[0] for m in r["missing"].values()]
+    # the pneumatic joints push back like the computed-torque law they are tuned to: at 10 Hz
+    # |Z| = |Kp + j w Kd - I w^2| with Kp = I w_n^2, Kd = 2 zeta w_n I (3 Hz, zeta 0.7, I the
+    # link and payload, no actuator inertia, eq. 7); the 1 kHz sampling and the velocity filter
+    # move it by a few per cent (measured +7 % PA, -2 % HPEA)
+    from diagrams.arm_safety import ARM_SAFETY as p
+    wn, w = 2 * np.pi * p.bandwidth_hz, 2 * np.pi * 10.0
+    ideal = abs(p.arm_inertia * (wn ** 2 + 2j * p.zeta * wn * w - w ** 2))
+    for key in ("arm_pa", "arm_hpea"):
+        assert rows[key]["z_10hz_position_control"] == pytest.approx(ideal, rel=0.15)
+        assert af[key]["impedance"]["coherence"][0] > 0.9
+    # each column says which loop it measures; the CPEA's current loop is not a torque loop
+    md = (tmp_path / "benchmark.md").read_text()
+    assert "Torque/force loop bw [Hz]" in md and "Drive current loop bw" in md
+    cpea = md.split("| CPEA, clutch free |")[1].split("\n")[0].split("|")
+    assert cpea[0].strip() == "none" and cpea[4].strip() == "2e+03"
 
 
 def test_arm_metrics_against_a_direct_run_and_the_iso_hand_value(tmp_path):

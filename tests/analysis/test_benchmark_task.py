@@ -107,9 +107,14 @@ def test_cpea_linear_metrics_against_closed_forms(subjects):
     rows = {k: bm.linear_metrics(subjects[k]) for k in ("cpea_engaged", "cpea_free")}
     dp = P.drive
     for r in rows.values():
-        # PI zero on the electrical pole: i/i_ref = 1 / (1 + s L / kp), loop gain kp / (L s)
-        assert r["bandwidth_hz"] == pytest.approx(dp.closed_loop_bandwidth_hz, rel=5e-3)
-        assert r["phase_margin_deg"] == pytest.approx(90.0, abs=0.1)
+        # PI zero on the electrical pole: i/i_ref = 1 / (1 + s L / kp), loop gain kp / (L s);
+        # the drive's current loop is its own column, not a torque loop (no joint torque sensor)
+        assert r["current_loop_bandwidth_hz"] == pytest.approx(dp.closed_loop_bandwidth_hz,
+                                                               rel=5e-3)
+        assert r["current_loop_phase_margin_deg"] == pytest.approx(90.0, abs=0.1)
+        assert r["bandwidth_hz"] is None and r["phase_margin_deg"] is None
+        assert r["missing"]["torque_loop"][0] == "no loop"
+        assert "no joint torque sensor" in r["missing"]["torque_loop"][1]
     # zero current command: the actuator alone is J w^2 (+ K engaged) with J = J_g + r^2 f0
     # (J_m + C_tau k_e / k_i): the rotor (forward branch of the efficiency at rest, see the
     # subject's note) plus the current loop's integral action on the back-EMF k_e w_m, which
