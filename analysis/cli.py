@@ -1,5 +1,5 @@
 """Command line: ``drake-actuators reproduce [paper|all] --out DIR [--full] [--no-figures]
-[--jobs N]``, ``drake-actuators list`` and
+[--jobs N] [--resume]``, ``drake-actuators list`` and
 ``drake-actuators index [--write] [--times REPORT_JSON]``.
 
 Start-up is part of speed (DESIGN.md): ``--help`` and ``list`` import neither pydrake,
@@ -29,6 +29,10 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--jobs", type=int, default=None,
                      help="worker processes, one paper each (default: one per core; 1: all in "
                           "this process)")
+    rep.add_argument("--resume", action="store_true",
+                     help="reuse the papers finished by an earlier (e.g. interrupted) run into "
+                          "the same --out with the same code and options, run only the rest "
+                          "(default: run everything)")
     sub.add_parser("list", help="list the papers, their claims and last measured run times")
     idx = sub.add_parser("index", help="check (or --write) the static claim index that 'list' "
                                        "reads, against the registry")
@@ -128,16 +132,19 @@ def main(argv=None) -> int:
     previous = signal.signal(signal.SIGTERM, sigterm_as_interrupt)
     try:
         rows = run(args.paper, args.out, full=args.full, figures=not args.no_figures,
-                   progress=not args.quiet, jobs=args.jobs)
+                   progress=not args.quiet, jobs=args.jobs, resume=args.resume)
     finally:
         signal.signal(signal.SIGTERM, previous)
     counts = {}
     for r in rows:
         counts[r.verdict] = counts.get(r.verdict, 0) + 1
     with open(os.path.join(args.out, "report.json")) as f:
-        interrupted = json.load(f).get("interrupted", False)
+        data = json.load(f)
+    interrupted, resumed = data.get("interrupted", False), data.get("resumed") or []
     print(f"wrote {args.out}/report.md and report.json"
-          + (" (interrupted: only the rows done)" if interrupted else "") + ": "
+          + (" (interrupted: only the rows done; rerun with --resume to continue)"
+             if interrupted else "")
+          + (f" (resumed: {', '.join(resumed)} from the cache)" if resumed else "") + ": "
           + ", ".join(f"{n} {v}" for v, n in counts.items()))
     return 130 if interrupted else 0
 

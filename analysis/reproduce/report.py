@@ -7,16 +7,32 @@ tasks in a process pool, longest first, and the rows are put back in registry or
 claims share one workspace (its cached simulations) either way, so the numbers do not depend on
 the number of jobs. Ctrl-C stops cleanly and the rows done so far are still written (marked
 ``interrupted`` in the JSON).
+
+Row cache: every finished task (a paper's rows with its figures and tables, or the benchmark
+section) is written at once to ``DIR/.report-cache/<task>.pkl`` (atomically: a temporary file
+and a rename) under a key made of the code version (a hash of every file of the
+``drake_actuators``, ``diagrams`` and ``analysis`` packages, and the versions of Python, drake,
+numpy, scipy and python-control), the options (``full``, ``figures``) and the task's claim ids.
+``run(resume=True)`` (``reproduce --resume``) reuses a task whose cached key matches and whose
+figure files are still in ``DIR``, and runs the rest, so a rerun after an interruption continues
+where it stopped with the same rows; its ``report.json`` lists the reused tasks in ``resumed``.
+Without ``--resume`` (the default) everything is computed again and the cache of the tasks run
+is replaced.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import hashlib
 import json
 import math
 import os
+import pickle
+import re
 import signal
+import sys
 import time
+import warnings
 
 import numpy as np
 
@@ -59,6 +75,133 @@ _TASK_ORDER = ("benchmark", "arm_safety", "penzlin_2019", "prehydra", "calanca_s
                "leal_junior_2016")
 
 
+CACHE_DIR = ".report-cache"
+_CACHE_FORMAT = 1
+_code_version_memo = []
+
+
+def code_version() -> str:
+    """A hash of the code that computes the report: every file of the ``drake_actuators``,
+    ``diagrams`` and ``analysis`` packages (``__pycache__`` excluded) and the versions of
+    Python, drake, numpy, scipy and python-control."""
+    if _code_version_memo:
+        return _code_version_memo[0]
+    from importlib import metadata
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    h = hashlib.sha256()
+    for pkg in ("drake_actuators", "diagrams", "analysis"):
+        for base, dirs, files in os.walk(os.path.join(root, pkg)):
+            dirs[:] = sorted(d for d in dirs if d != "__pycache__")
+            for name in sorted(files):
+                path = os.path.join(base, name)
+                h.update(os.path.relpath(path, root).encode() + b"\0")
+                with open(path, "rb") as f:
+                    h.update(f.read())
+                h.update(b"\0")
+    for dist in ("drake", "numpy", "scipy", "control"):
+        try:
+            v = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            v = "-"
+        h.update(f"{dist}={v}\0".encode())
+    h.update(sys.version.encode())
+    _code_version_memo.append(h.hexdigest())
+    return _code_version_memo[0]
+
+
+_LINK = re.compile(r"\]\(([^)\s]+)\)")
+
+
+def _files_of(result) -> set:
+    """The files a task's result refers to: its outcomes' figures and the targets of the
+    markdown links in its figures and tables."""
+    _, rows, extra, _ = result
+    names = {f for _, outcome, _, _ in rows if outcome is not None for f in outcome.figures}
+    if extra:
+        text = [extra.get("intro") or ""] + list(extra.get("sections") or [])
+        names |= {m for t in text if isinstance(t, str) for m in _LINK.findall(t)
+                  if "://" not in m and not m.startswith("#")}
+    return names
+
+
+class _RowCache:
+    """The finished tasks of a report folder (see the module docstring)."""
+
+    def __init__(self, out_dir, full, figures, resume, claims):
+        self.out_dir, self.resume = out_dir, resume
+        self.dir = os.path.join(out_dir, CACHE_DIR)
+        self.options = dict(format=_CACHE_FORMAT, code=code_version(), full=bool(full),
+                            figures=bool(figures))
+        self.claim_ids = {}
+        for c in claims:
+            self.claim_ids.setdefault(c.paper, []).append(c.id)
+        self.reused = []
+
+    def _path(self, task):
+        return os.path.join(self.dir, f"{task}.pkl")
+
+    def key(self, task) -> str:
+        text = json.dumps(dict(self.options, task=task, claims=self.claim_ids.get(task, [])),
+                          sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def load(self, task):
+        """The cached result of ``task`` if resuming and it is valid for this run, else None."""
+        if not self.resume:
+            return None
+        try:
+            with open(self._path(task), "rb") as f:
+                entry = pickle.load(f)
+            if entry.get("key") != self.key(task):
+                return None
+            result = entry["result"]
+            if result[0] != task or sorted(r[0] for r in result[1]) != \
+                    sorted(self.claim_ids.get(task, [])):
+                return None
+        except FileNotFoundError:
+            return None
+        except Exception as exc:  # noqa: BLE001 - a damaged entry is recomputed, not fatal
+            warnings.warn(f"report cache {self._path(task)} is unreadable ({type(exc).__name__}: "
+                          f"{exc}); {task} is run again", RuntimeWarning, stacklevel=2)
+            return None
+        if not all(os.path.exists(os.path.join(self.out_dir, f)) for f in _files_of(result)):
+            return None  # a figure was deleted: run the task again to draw it
+        self.reused.append(task)
+        return result
+
+    def save(self, result):
+        """Write a finished task's result (atomically); a failure only warns."""
+        task = result[0]
+        try:
+            os.makedirs(self.dir, exist_ok=True)
+            data = pickle.dumps(dict(key=self.key(task), result=result), protocol=4)
+            tmp = f"{self._path(task)}.{os.getpid()}.tmp"
+            with open(tmp, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, self._path(task))
+        except Exception as exc:  # noqa: BLE001 - the report itself is still written
+            warnings.warn(f"report cache: could not save {task} ({type(exc).__name__}: {exc})",
+                          RuntimeWarning, stacklevel=2)
+
+    def clear(self, tasks):
+        """A run without resume: the old entries of the tasks it runs go first."""
+        for task in tasks:
+            try:
+                os.remove(self._path(task))
+            except FileNotFoundError:
+                pass
+
+
+def _task_keys(paper, figures, claims, mods):
+    keys = [m.PAPER for m in mods]
+    keys += [k for k in dict.fromkeys(c.paper for c in claims) if k not in keys]
+    if figures and paper == "all":
+        keys.append("benchmark")
+    return keys
+
+
 def _paper_task(key, out_dir, full, figures):
     """One paper's claims and figures (or, for ``key == "benchmark"``, the benchmark section) in
     a worker process: ``(key, [(claim id, outcome, verdict, error)], extra, seconds)``."""
@@ -86,28 +229,41 @@ def _worker_signals():
     signal.signal(signal.SIGTERM, sigterm_as_interrupt)
 
 
-def _run_parallel(paper, out_dir, full, figures, progress, jobs, claims):
+def _run_parallel(paper, out_dir, full, figures, progress, jobs, claims, cache):
     keys = list(dict.fromkeys(c.paper for c in claims))
     if figures and paper == "all":
         keys.append("benchmark")
     keys.sort(key=lambda k: _TASK_ORDER.index(k) if k in _TASK_ORDER else -1)
     by_id = {c.id: c for c in claims}
     done, extra, by_paper, interrupted = {}, {}, {}, False
-    pool = cf.ProcessPoolExecutor(max_workers=min(jobs, len(keys)), initializer=_worker_signals)
+
+    def take(result):
+        key, rows, ex, seconds = result
+        for cid, outcome, verdict, error in rows:
+            done[cid] = Row(by_id[cid], outcome, verdict, error)
+        if ex is not None:
+            extra[key] = ex
+        by_paper[key] = seconds
+
+    cached = {k: cache.load(k) for k in keys}
+    for k in keys:
+        if cached[k] is not None:
+            take(cached[k])
+    keys = [k for k in keys if cached[k] is None]
+    pool = cf.ProcessPoolExecutor(max_workers=max(1, min(jobs, len(keys))),
+                                  initializer=_worker_signals)
     try:
         futures = [pool.submit(_paper_task, k, out_dir, full, figures) for k in keys]
         try:
             from tqdm import tqdm
-            bar = tqdm(total=len(futures), desc="papers", unit="task", disable=not progress)
+            bar = tqdm(total=len(cached), initial=len(cached) - len(futures), desc="papers",
+                       unit="task", disable=not progress)
         except ImportError:  # pragma: no cover
             bar = None
         for fut in cf.as_completed(futures):
-            key, rows, ex, seconds = fut.result()
-            for cid, outcome, verdict, error in rows:
-                done[cid] = Row(by_id[cid], outcome, verdict, error)
-            if ex is not None:
-                extra[key] = ex
-            by_paper[key] = seconds
+            result = fut.result()
+            cache.save(result)
+            take(result)
             if bar is not None:
                 bar.update(1)
         if bar is not None:
@@ -134,17 +290,22 @@ def _run_parallel(paper, out_dir, full, figures, progress, jobs, claims):
 
 
 def run(paper: str = "all", out_dir: str = "report", full: bool = False, figures: bool = True,
-        progress: bool = True, jobs: int | None = None) -> list:
+        progress: bool = True, jobs: int | None = None, resume: bool = False) -> list:
     """Evaluate the claims of ``paper`` (a key of :data:`PAPERS` or ``"all"``); write the report.
 
     ``jobs``: worker processes (default ``os.cpu_count()``); 1 runs everything in this process.
     Papers (and the benchmark section) are the unit of parallel work, so one paper runs
-    serially either way. Returns the list of :class:`~analysis.reproduce.registry.Row`.
+    serially either way. ``resume``: reuse the tasks finished by an earlier run into the same
+    ``out_dir`` with the same code and options (the row cache, see the module docstring) and
+    run only the rest; by default everything runs. Returns the list of
+    :class:`~analysis.reproduce.registry.Row`.
     """
     if jobs is None:
         jobs = os.cpu_count() or 1
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f"jobs = {jobs!r} is not allowed: must be an integer >= 1")
+    if not isinstance(resume, bool):
+        raise ValueError(f"resume = {resume!r} is not allowed: must be True or False")
     claims = claims_for(paper)
     os.makedirs(out_dir, exist_ok=True)
     # an old report in the folder must not look like the result of this run if it stops early
@@ -155,20 +316,24 @@ def run(paper: str = "all", out_dir: str = "report", full: bool = False, figures
             pass
     mods = _paper_modules(paper)
     t0 = time.perf_counter()
+    cache = _RowCache(out_dir, full, figures, resume, claims)
+    if not resume:
+        cache.clear(_task_keys(paper, figures, claims, mods))
     n_tasks = len(mods) + (1 if figures and paper == "all" else 0)
     if jobs > 1 and n_tasks > 1:
         rows, extra, by_paper, interrupted = _run_parallel(paper, out_dir, full, figures,
-                                                           progress, jobs, claims)
+                                                           progress, jobs, claims, cache)
     else:
         rows, extra, by_paper, interrupted = _run_serial(paper, out_dir, full, figures,
-                                                         progress, claims, mods)
+                                                         progress, claims, mods, cache)
     elapsed = time.perf_counter() - t0
     # the keys whose time is complete: all, or after Ctrl-C those whose figures were written
     # (a paper's figures come after all its claims)
     complete = list(by_paper) if not interrupted else [k for k in extra if k in by_paper]
-    write_markdown(rows, os.path.join(out_dir, "report.md"), extra, elapsed, interrupted)
+    write_markdown(rows, os.path.join(out_dir, "report.md"), extra, elapsed, interrupted,
+                   resumed=cache.reused)
     data = _jsonable(dict(rows=[r.to_dict() for r in rows], interrupted=interrupted,
-                          elapsed_s=elapsed, elapsed_by_paper_s=by_paper,
+                          resumed=cache.reused, elapsed_s=elapsed, elapsed_by_paper_s=by_paper,
                           elapsed_complete=complete, jobs=jobs,
                           figures=figures, full_resolution=full,
                           extra={k: v.get("json", {}) for k, v in extra.items()}))
@@ -185,14 +350,16 @@ def _write_atomically(path: str, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _run_serial(paper, out_dir, full, figures, progress, claims, mods):
-    workspaces = {m.PAPER: m.Workspace(out_dir=out_dir, full=full) for m in mods}
-    rows, interrupted = [], False
+def _run_serial(paper, out_dir, full, figures, progress, claims, mods, cache):
+    """One task after the other in this process: each paper's claims, then its figures and
+    tables (then the benchmark section for ``all``); a finished task goes to the cache."""
+    by_id = {c.id: c for c in claims}
+    done, interrupted = {}, False
     try:
         from tqdm import tqdm
-        it = tqdm(claims, desc="claims", unit="row", disable=not progress)
+        bar = tqdm(total=len(claims), desc="claims", unit="row", disable=not progress)
     except ImportError:  # pragma: no cover
-        it = claims
+        bar = None
     extra = {}
     # Wall time per paper (its claims plus its figures and tables; "benchmark" for the benchmark
     # section), kept in report.json as ``elapsed_by_paper_s`` for the static claim index.
@@ -205,27 +372,65 @@ def _run_serial(paper, out_dir, full, figures, progress, claims, mods):
         finally:
             by_paper[key] = by_paper.get(key, 0.0) + time.perf_counter() - t
 
+    def take(result):
+        key, rows, ex, seconds = result
+        for cid, outcome, verdict, error in rows:
+            done[cid] = Row(by_id[cid], outcome, verdict, error)
+        if ex is not None:
+            extra[key] = ex
+        by_paper[key] = seconds
+        if bar is not None:
+            bar.update(len(rows))
+
     try:
-        for c in it:
-            rows.append(_timed(c.paper, evaluate, c, workspaces[c.paper]))
-        if figures:
-            for m in mods:
-                extra[m.PAPER] = _timed(m.PAPER, m.write_figures_and_tables,
-                                        workspaces[m.PAPER], out_dir)
-            if paper == "all":
+        for m in mods:
+            key = m.PAPER
+            hit = cache.load(key)
+            if hit is not None:
+                take(hit)
+                continue
+            ws = m.Workspace(out_dir=out_dir, full=full)
+            rows = []
+            for c in claims:
+                if c.paper == key:
+                    r = _timed(key, evaluate, c, ws)
+                    done[c.id] = r
+                    rows.append((c.id, r.outcome, r.verdict, r.error))
+                    if bar is not None:
+                        bar.update(1)
+            ex = None
+            if figures:
+                ex = extra[key] = _timed(key, m.write_figures_and_tables, ws, out_dir)
+            cache.save((key, rows, ex, by_paper.get(key, 0.0)))
+        if figures and paper == "all":
+            hit = cache.load("benchmark")
+            if hit is not None:
+                take(hit)
+            else:
                 from analysis.benchmark import report_section
                 extra["benchmark"] = _timed("benchmark", report_section, out_dir)
+                cache.save(("benchmark", [], extra["benchmark"], by_paper["benchmark"]))
     except KeyboardInterrupt:
         interrupted = True
+    finally:
+        if bar is not None:
+            bar.close()
+    rows = [done[c.id] for c in claims if c.id in done]
+    # papers in the order of the registry, then the benchmark
+    extra = {k: extra[k] for k in list(dict.fromkeys(c.paper for c in claims)) + ["benchmark"]
+             if k in extra}
     return rows, extra, by_paper, interrupted
 
 
-def write_markdown(rows, path, extra=None, elapsed=None, interrupted=False):
+def write_markdown(rows, path, extra=None, elapsed=None, interrupted=False, resumed=()):
     extra = extra or {}
     counts = {v: sum(r.verdict == v for r in rows) for v in VERDICTS}
     lines = ["# drake-actuators reproduction report", ""]
     if interrupted:
         lines += ["**Interrupted**: only the rows below were run.", ""]
+    if resumed:
+        lines += [f"Resumed: {', '.join(resumed)} taken from the cache of an earlier run in this "
+                  "folder (same code and options).", ""]
     lines += ["Verdicts: " + ", ".join(f"{counts[v]} {v}" for v in VERDICTS)
               + (f" (run time {elapsed:.0f} s)" if elapsed is not None else ""), ""]
     for key in dict.fromkeys(r.claim.paper for r in rows):
