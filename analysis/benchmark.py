@@ -886,13 +886,16 @@ def _barh(ax, items, xlabel, title):
             else:
                 ax.plot([lo], [y], ">", color=c, ms=9)
                 ax.text(lo * 1.15, y, f"> {lo:g}", va="center", fontsize=7)
+    if not rows_:
+        ax.text(0.5, 0.5, "not run", transform=ax.transAxes, ha="center")
+        ax.set_title(title, fontsize=8)
+        return
     ax.set_yticks(range(len(rows_)), [r[0] for r in rows_], fontsize=7)
     ax.set_ylim(len(rows_) - 0.5, -0.5)
     ax.set_xscale("log")
-    if vals:
-        lo = 10 ** math.floor(math.log10(min(vals) / 2.0))
-        hi = 10 ** math.ceil(math.log10(max(vals) * 4.0))
-        ax.set_xlim(lo, hi)
+    lo = 10 ** math.floor(math.log10(min(vals) / 2.0))
+    hi = 10 ** math.ceil(math.log10(max(vals) * 4.0))
+    ax.set_xlim(lo, hi)
     _log_axis(ax)
     ax.set_xlabel(xlabel, fontsize=8)
     ax.set_title(title, fontsize=8)
@@ -974,8 +977,9 @@ def benchmark_figures(rows, out_dir, subjects=None, arm_frequency=None) -> list:
             if r.get(k):
                 ax.barh(yy, r[k], height=width, color=color[r["key"]], hatch=h,
                         edgecolor="k", linewidth=0.4)
-    ax.set_yticks(np.arange(len(shown)), [_short(r["label"]) for r in shown], fontsize=7)
-    ax.set_ylim(len(shown) - 0.5, -0.5)
+    if shown:
+        ax.set_yticks(np.arange(len(shown)), [_short(r["label"]) for r in shown], fontsize=7)
+        ax.set_ylim(len(shown) - 0.5, -0.5)
     if vals_all:
         ax.set_xscale("log")
         ax.set_xlim(10 ** math.floor(math.log10(min(vals_all) / 2.0)),
@@ -1012,8 +1016,10 @@ def benchmark_figures(rows, out_dir, subjects=None, arm_frequency=None) -> list:
     ax.set_ylabel("|theta / theta_d| [dB]", fontsize=8)
     ax.set_title(f"Arm joints (simulated): position tracking, {a_txt}\n(open marker: coherence "
                  f"< {MIN_COHERENCE:g}; v: below {floor:g} dB)", fontsize=8)
-    if ax.lines:
+    if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7)
+    else:
+        ax.text(0.5, 0.5, "not run", transform=ax.transAxes, ha="center")
     ax.grid(True, which="both", lw=0.3, alpha=0.5)
     fig.suptitle("Cross-actuator benchmark: each panel one kind of loop (see the table)")
     fig.tight_layout()
@@ -1075,8 +1081,10 @@ def benchmark_figures(rows, out_dir, subjects=None, arm_frequency=None) -> list:
     b2.set_ylabel("|Z| at the joint [dB re 1 N m/rad]")
     b2.set_title(f"Arm joints: holding position, external torque {z_txt} (simulated;\n"
                  f"measured points, open: coherence < {MIN_COHERENCE:g})", fontsize=9)
-    if b2.lines:
+    if b2.get_legend_handles_labels()[0]:
         b2.legend(fontsize=7)
+    else:
+        b2.text(0.5, 0.5, "not run", transform=b2.transAxes, ha="center")
     fig2.tight_layout()
     names.append("benchmark_impedance.png")
     fig2.savefig(os.path.join(out_dir, names[-1]), dpi=110)
