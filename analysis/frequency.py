@@ -408,6 +408,12 @@ def output_impedance(sys_velocity_to_force, motion: str = "position", force_sign
     LTI system
         ``TransferFunction`` for ``motion='position'``, ``G`` scaled by ``force_sign`` otherwise.
     """
+    if isinstance(force_sign, (bool, np.bool_)) or not isinstance(force_sign, (int, float,
+                                                                              np.number)) \
+            or force_sign not in (1, -1):
+        raise ValueError(f"output_impedance(): force_sign = {force_sign!r} is not allowed: must "
+                         "be +1 (the output is the force resisting the imposed motion) or -1 (it "
+                         "is the force on the load)")
     G = as_lti(sys_velocity_to_force, input, output)
     if motion == "position":
         s = control.tf("s") if not G.isdtime(strict=True) else None
@@ -477,6 +483,9 @@ def minimal_poles(sys, rtol: float = 1e-6, atol: float = 1e-6) -> np.ndarray:
     the neutral mean-pressure mode of a zero-lapped valve, an eigenvalue at 0 that the force never
     sees, which would otherwise make a stable loop look marginal.
     """
+    from drake_actuators.params import check_number
+    for name, tol in (("rtol", rtol), ("atol", atol)):
+        check_number("minimal_poles()", name, tol, positive=True)
     ss = control.ss(as_lti(sys))
     poles = list(np.linalg.eigvals(np.asarray(ss.A))) if ss.nstates else []
     try:
