@@ -275,6 +275,8 @@ def loop_transfer(diagram, at, to=None, operating_point: Mapping | None = None,
     >>> round(margins(L)["phase_margin_deg"])
     65
     """
+    from drake_actuators.params import check_number
+    check_number("loop_transfer()", "tol", tol, positive=True)
     copy, info = break_loop(diagram, at, to)
     ctx = operating_context(diagram, operating_point)
     producer, k = info["producer"], info["port_index"]
