@@ -177,7 +177,16 @@ def linearize(diagram, input, output, at: Mapping | None = None, equilibrium: st
     if ctx.num_abstract_states():
         raise ValueError("diagram has abstract state; it cannot be linearized")
 
+    constant = _constant_pairs(diagram, ctx, ins, outs)
+
     def one(i_name, o_name):
+        if o_name is not None and (i_name, o_name) in constant:
+            # the output depends on neither the state nor this input: C = 0, D = 0. Drake
+            # 1.51 reads past the empty AutoDiffXd gradient of such an output and crashes
+            lin = one(i_name, None)
+            p_o = diagram.GetOutputPort(o_name).size()
+            m_i = diagram.GetInputPort(i_name).size() if i_name else 0
+            return _Linearization(lin, np.zeros((p_o, nc + nd)), np.zeros((p_o, m_i)))
         ip = diagram.GetInputPort(i_name).get_index() if i_name else InputPortSelection.kNoInput
         op = diagram.GetOutputPort(o_name).get_index() if o_name else OutputPortSelection.kNoOutput
         if equilibrium == "taylor":
@@ -251,6 +260,76 @@ def linearize(diagram, input, output, at: Mapping | None = None, equilibrium: st
         sys.y0 = yop - C @ x0 - D @ u0 if outs else np.zeros(0)
         sys.operating_point["outputs"] = yop
     return sys
+
+
+class _Linearization:
+    """A Drake linearization without outputs with the C, D of a constant output attached."""
+
+    def __init__(self, lin, C, D):
+        self._lin, self._C, self._D = lin, C, D
+
+    def A(self):
+        return self._lin.A()
+
+    def B(self):
+        return self._lin.B()
+
+    def C(self):
+        return self._C
+
+    def D(self):
+        return self._D
+
+    def time_period(self):
+        return self._lin.time_period()
+
+
+def _constant_pairs(diagram, ctx, ins, outs) -> set:
+    """The (input name or None, output name) pairs whose output depends on neither the state nor
+    that input: its AutoDiffXd value, evaluated as Drake's Linearize does (the state and that one
+    input seeded together), carries no derivatives at all (e.g. a locked load's position)."""
+    if not outs:
+        return set()
+    from pydrake.autodiffutils import AutoDiffXd, InitializeAutoDiff
+    try:
+        ad = diagram.ToAutoDiffXd()
+    except RuntimeError:            # Drake's Linearize will say why (as before)
+        return set()
+    actx = ad.CreateDefaultContext()
+    actx.SetTimeStateAndParametersFrom(ctx)
+    ad.FixInputPortsFrom(diagram, ctx, actx)
+    nc = ctx.num_continuous_states()
+    x0 = np.concatenate([ctx.get_continuous_state_vector().CopyToVector(), _get_all_discrete(ctx)])
+
+    def seed(i_name):
+        """Seed [x; u_i] as Drake does; returns the input port to reset (or None)."""
+        u0 = np.zeros(0) if i_name is None else \
+            np.asarray(diagram.GetInputPort(i_name).Eval(ctx), dtype=float).ravel()
+        xa = InitializeAutoDiff(np.concatenate([x0, u0])).ravel() if x0.size + u0.size else []
+        if nc:
+            actx.SetContinuousState(xa[:nc])
+        k = nc
+        for g in range(ctx.num_discrete_state_groups()):
+            size = ctx.get_discrete_state(g).size()
+            actx.SetDiscreteState(g, xa[k:k + size])
+            k += size
+        if i_name is None:
+            return None
+        port = ad.GetInputPort(i_name)
+        port.FixValue(actx, xa[x0.size:])
+        return port, u0
+
+    def empty(o):
+        return all(v.derivatives().size == 0 for v in ad.GetOutputPort(o).Eval(actx))
+
+    seed(None)
+    stateless = [o for o in outs if empty(o)]
+    pairs = {(None, o) for o in stateless}
+    for i in ins if stateless else ():
+        port, u0 = seed(i)
+        pairs |= {(i, o) for o in stateless if empty(o)}
+        port.FixValue(actx, [AutoDiffXd(float(v)) for v in u0])
+    return pairs
 
 
 def find_equilibrium(diagram, inputs: Mapping | None = None, guess=None, tol: float = 1e-10,

@@ -37,7 +37,7 @@ import control
 import numpy as np
 from pydrake.systems.framework import (Diagram, DiagramBuilder, InputPortIndex, OutputPort,
                                        OutputPortIndex)
-from pydrake.systems.primitives import Adder, Gain, PassThrough
+from pydrake.systems.primitives import PassThrough
 
 from .linearize import linearize, operating_context, port_help
 from .simulate import _get_all_discrete, _walk
@@ -170,17 +170,7 @@ def _copy(diagram, chain, producer, k, to, top):
             b.ExportOutput(new[id(s)].get_output_port(int(j)), name)
     if level_has_producer:
         b.ExportInput(inj.get_input_port(), INJECTION)
-        # RETURN = producer + 0 x injection: the same value, but its AutoDiffXd derivatives are
-        # never empty (Drake 1.51's Linearize reads past an empty gradient and crashes when an
-        # output depends on neither the state nor the linearized input: a signal on no loop)
-        zero = b.AddSystem(Gain(0.0, size))
-        zero.set_name("_loop_zero")
-        ret = b.AddSystem(Adder(2, size))
-        ret.set_name("_loop_return")
-        b.Connect(inj.get_output_port(), zero.get_input_port())
-        b.Connect(new[id(producer)].get_output_port(k), ret.get_input_port(0))
-        b.Connect(zero.get_output_port(), ret.get_input_port(1))
-        b.ExportOutput(ret.get_output_port(), RETURN)
+        b.ExportOutput(new[id(producer)].get_output_port(k), RETURN)
     else:
         b.ExportInput(new[id(child)].GetInputPort(INJECTION), INJECTION)
         b.ExportOutput(new[id(child)].GetOutputPort(RETURN), RETURN)

@@ -227,3 +227,24 @@ def test_mixed_continuous_discrete_is_refused_with_advice():
     d = b.Build()
     with pytest.raises(ValueError, match=r"mixes 1 continuous and 1 discrete.*sampled_controller.*continuous form"):
         linearize(d, "force_reference", "force")
+
+
+def test_output_independent_of_state_and_input_gives_zeros_not_a_crash():
+    """Drake 1.51's Linearize reads past the empty AutoDiffXd gradient of an output that depends
+    on neither the state nor the linearized input and crashed the process (seen on the locked
+    ESEA's arm_position, a ConstantVectorSource); linearize() gives C = 0, D = 0 for it."""
+    from diagrams.esea import LEAL_JUNIOR_2016_ESEA_SEC4, build_esea
+    d = build_esea(LEAL_JUNIOR_2016_ESEA_SEC4)                 # load_mode "fixed"
+    G = linearize(d, "force_reference", ["arm_position", "force"])
+    ref = linearize(d, "force_reference", "force")
+    np.testing.assert_array_equal(G.C[0], 0.0)
+    assert G.D[0, 0] == 0.0
+    np.testing.assert_array_equal(G.A, ref.A)                  # the other rows untouched
+    np.testing.assert_array_equal(G.C[1], ref.C[0])
+    T = linearize(d, "force_reference", "arm_position", equilibrium="taylor")
+    assert T.C.shape == (1, 5) and not np.any(T.C) and T.y0[0] == 0.0
+    # an output that depends on one input only: zero from the other, the pass-through from it
+    d2 = build_esea(LEAL_JUNIOR_2016_ESEA_SEC4, load_mode="imposed")
+    M = linearize(d2, ["force_reference", "load_velocity"], ["arm_velocity"])
+    np.testing.assert_array_equal(M.D, [[0.0, 1.0]])
+    np.testing.assert_array_equal(M.C, 0.0)
