@@ -116,12 +116,37 @@ def loop_metrics(T) -> dict:
     elif out.get("least_damped_zeta", 1.0) < 0.3:
         out["resonance_hz"] = out["least_damped_hz"]
     try:
-        r = control.step_response(T, T=np.linspace(0, 0.5, 50001))
-        si = step_metrics(r.time, np.squeeze(r.outputs))
-        out.update(linear_overshoot=si["Overshoot"], linear_settling=si["SettlingTime"])
+        t, y = _linear_step(T, poles)
+        # the final value is the loop's DC gain, not the last sample (0.1 % short after 7
+        # time constants)
+        si = step_metrics(t, y, final_value=float(np.real(control.dcgain(T))))
+        out.update(linear_overshoot=si["Overshoot"], linear_settling=si["SettlingTime"],
+                   linear_step_window_s=float(t[-1]))
     except Exception:
         pass
     return out
+
+
+#: Time constants of the slowest pole the linear step is simulated for (7: within 0.1 % of
+#: the final value, well inside the 2 % settling band), and the longest window [s].
+STEP_WINDOW_TIME_CONSTANTS, STEP_WINDOW_MAX = 7.0, 1e5
+
+
+def _linear_step(T, poles):
+    """The unit step of the stable loop ``T`` over a window sized from its dynamics: at least
+    0.5 s (the loops' fast part, sampled at 10 us), and 7 time constants of its slowest pole. A
+    fixed 0.5 s window called a response tens of seconds long settled (0 % overshoot, 0.49 s)."""
+    sigma = -poles.real[poles.real < 0]
+    slow = float(np.min(sigma)) if sigma.size else np.inf
+    t_end = min(max(0.5, STEP_WINDOW_TIME_CONSTANTS / slow), STEP_WINDOW_MAX)
+    fine = control.step_response(T, T=np.linspace(0, 0.5, 50001))
+    t, y = fine.time, np.squeeze(fine.outputs)
+    if t_end > 0.5:
+        coarse = control.step_response(T, T=np.linspace(0, t_end, 100001))
+        keep = coarse.time > 0.5
+        t = np.concatenate([t, coarse.time[keep]])
+        y = np.concatenate([y, np.squeeze(coarse.outputs)[keep]])
+    return t, y
 
 
 def _first_admissible(result):
