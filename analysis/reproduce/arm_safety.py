@@ -55,14 +55,19 @@ class Workspace:
     def __init__(self, out_dir=None, full=False):
         self.out_dir, self.full = out_dir, full
 
-    @functools.lru_cache(maxsize=None)
     def run(self, actuator, head="constrained", covering=False, t_final=None,
             params: arm.ArmSafetyParams = arm.ARM_SAFETY):
+        # one cache key per simulation, however the arguments are spelled (ws.run("cea") and
+        # ws.run("cea", "constrained", False, None, ARM_SAFETY) are the same run)
+        return self._run(actuator, head, bool(covering), float(t_final or PROTOCOL["t_final"]),
+                         params)
+
+    @functools.lru_cache(maxsize=None)
+    def _run(self, actuator, head, covering, t_final, params):
         cov = params.covering if covering else None
         return arm.simulate_arm_collision(
-            actuator, head=head, covering=cov, params=params,
-            t_final=t_final or PROTOCOL["t_final"], integrator=PROTOCOL["integrator"],
-            accuracy=PROTOCOL["accuracy"])
+            actuator, head=head, covering=cov, params=params, t_final=t_final,
+            integrator=PROTOCOL["integrator"], accuracy=PROTOCOL["accuracy"])
 
 
     @functools.lru_cache(maxsize=None)
@@ -144,6 +149,8 @@ def _rmse(actuator, published):
                      f"1/R_g1 + K_tau_p1 = {static:.4f} amplifies a motor-side torque error by "
                      f"1/{static * m.gear_ratio:.3f} at the joint (the motor sticks at low "
                      f"commands); see the J_1 sensitivity.")
+        by_reading, note = _readings_note(ws, f"rmse_{actuator}")
+        explained = explained or by_reading
         return Outcome(rmse, explained=explained, details=details, explanation=(
             f"the 25 % low friction estimate of Sec. 6.2 with the printed motor-side C_v1 = "
             f"{m.viscous} N m s/rad leaves {dtau:.1f} N m of uncompensated joint friction at the "
@@ -151,8 +158,23 @@ def _rmse(actuator, published):
             f"I_r1 K_p1 = {I * cea_gains().kp:.0f} N m/rad that is a quasi-static error of "
             f"{e_qs:.1f} mrad. With exact friction estimates the RMSE is "
             f"{exact.rmse * 1e3:.2f} mrad" + ("" if explained else
-                                              " (still not the published value)") + "." + extra))
+                                              " (still not the published value)") + "." + extra
+            + note))
     return compute
+
+
+def _readings_note(ws, target_id):
+    """``(explained, text)``: the joint readings' values of one target (see
+    :func:`joint_readings`); explained when a reading other than the documented set reproduces
+    it within its tolerance."""
+    jr = joint_readings(ws)
+    rows = jr["rows"]
+    hits = [r for r in rows[1:] if r.within[target_id]]
+    text = (" Joint readings of J_1 and the friction's side (own section): "
+            + "; ".join(f"{r.name}: {r.outputs[target_id]:.2f}" for r in rows) + "."
+            + (f" The reading '{hits[0].name}' reproduces it." if hits else
+               " No reading reproduces it."))
+    return bool(hits), text
 
 
 def _max_err(r):
@@ -205,7 +227,8 @@ def _mif_cea_j(ws):
         f"{base.arm_inertia + base.motor.reflected_inertia:.2f} kg m^2) the MIF is {r.mif:.0f} N, "
         f"with J_1 = {10 * J0:g} kg m^2 (I_r1 = {base.arm_inertia + 10 * base.motor.reflected_inertia:.2f}"
         f" kg m^2) it is {hi.mif:.0f} N" + (", a range that contains the published 474 N."
-                                           if explained else ".")))
+                                           if explained else ".") + " "
+        + _j474_text(joint_readings(ws)["j_474"])))
 
 
 _reg("mif_constrained_cea", "Fig. 11, Sec. 6.3.2", "MIF constrained, no covering, CEA", 474.0,
@@ -261,11 +284,33 @@ for _a in ("cea", "sea"):
 def _order(which):
     def compute(ws):
         m = {a: ws.run(a, "constrained", False).mif for a in ("cea", "sea", "pa", "hpea")}
-        if which == "cea_largest":
-            v = m["cea"] / max(x for a, x in m.items() if a != "cea")
-        else:
+        if which != "cea_largest":
             v = m["pa"] / min(x for a, x in m.items() if a != "pa")
-        return Outcome(float(v), details=m)
+            return Outcome(float(v), details=m)
+        v = m["cea"] / max(x for a, x in m.items() if a != "cea")
+        # the CEA-SEA order within a few N: is it a numerical setting's? The plant's stick band
+        # (a numerical regularisation of eq. 5) x0.5 and x2, as in the sensitivity table
+        base = arm.ARM_SAFETY
+        band = {}
+        for f in PROTOCOL["sensitivity_factors"]:
+            p = base.replace(motor=dataclasses.replace(
+                base.motor, stick_velocity=base.motor.stick_velocity * f))
+            band[f] = {a: ws.run(a, "constrained", False, None, p).mif for a in ("cea", "sea")}
+        ratios = [b["cea"] / max([b["sea"]] + [x for a, x in m.items() if a in ("pa", "hpea")])
+                  for b in band.values()]
+        lo, hi = min(ratios + [v]), max(ratios + [v])
+        flips = lo < 1.0 <= hi
+        readings, note = _readings_note(ws, "fig11_cea_largest")
+        details = dict(m, stick_band={str(f): b for f, b in band.items()}, ratio_range=[lo, hi])
+        expl = (f"the SEA's MIF is {m['sea']:.1f} N against the CEA's {m['cea']:.1f} N; with "
+                "the plant's numerical stick band x" + " and x".join(
+                    f"{f:g}" for f in band) + " the SEA gives " + " and ".join(
+                    f"{b['sea']:.1f} N" for b in band.values()) + " (CEA " + " and ".join(
+                    f"{b['cea']:.1f} N" for b in band.values()) + f"), so the ratio is "
+                f"{lo:.4f}-{hi:.4f}" + (": the order of the CEA and SEA flips with a numerical "
+                                        "setting and is not determined by the model at this "
+                                        "resolution." if flips else ".") + note)
+        return Outcome(float(v), explained=flips or readings, details=details, explanation=expl)
     return compute
 
 
@@ -280,7 +325,12 @@ _reg("fig11_pa_smallest", "Fig. 11, Sec. 6.3.2", "constrained, no covering: MIF_
 def _max_error_row(a):
     def compute(ws):
         r = ws.run(a, "none", False, PROTOCOL["rmse_window"])     # the RMSE rows' run
-        return Outcome(1e3 * _max_err(r))
+        if a not in ("cea", "sea"):
+            return Outcome(1e3 * _max_err(r))
+        explained, note = _readings_note(ws, f"max_error_{a}")
+        return Outcome(1e3 * _max_err(r), explained=explained, explanation=(
+            "the largest error comes with the uncompensated motor-side friction of the RMSE "
+            "row." + note))
     return compute
 
 
@@ -412,6 +462,170 @@ def sensitivity(ws, actuators=("cea", "sea"), factors=None):
     return rows
 
 
+# --------------------------------------------------------------------------- joint readings
+def _k_tau_p_zero_inertia(p=None) -> float:
+    """The smallest J_1 for which eq. (48) gives K_tau_p1 >= 0: K_s1 / (R_g1^2 w_in^2)."""
+    from drake_actuators.control.arm_control import sea_gains
+    p = p or arm.ARM_SAFETY
+    m = p.motor
+    g = sea_gains(p.arm_inertia, m.motor_inertia, m.gear_ratio, m.spring_stiffness,
+                  p.bandwidth_hz, p.zeta, p.zeta)
+    return m.spring_stiffness / (m.gear_ratio ** 2 * g.wn_in ** 2)
+
+
+def _reading_params(friction_side: str, motor_inertia: float):
+    """ARM_SAFETY with the joint-1 friction of Sec. 6.1 item 2 read on the ``"motor"`` side (eq. 5
+    as printed: tau_C1, C_v1 act on theta_M1) or the ``"joint"`` side (the same numbers acting
+    on theta_1, i.e. tau_C1 / R_g1 and C_v1 / R_g1^2 on the motor), and the given J_1."""
+    base = arm.ARM_SAFETY
+    m = base.motor.replace(motor_inertia=motor_inertia)
+    if friction_side == "joint":
+        m = m.replace(coulomb=m.coulomb / m.gear_ratio, viscous=m.viscous / m.gear_ratio ** 2)
+    elif friction_side != "motor":
+        raise ValueError(f"friction_side = {friction_side!r} is not allowed: must be 'motor' or "
+                         "'joint'")
+    return base.replace(motor=m)
+
+
+#: The published numbers the motor values (J_1, the friction's side) act on (Sec. 6.3).
+READING_TARGETS = (("rmse_cea", 1.7, "approx"), ("max_error_cea", 3.5, "less"),
+                   ("rmse_sea", 2.5, "approx"), ("max_error_sea", 5.0, "less"),
+                   ("mif_constrained_cea", 474.0, "approx"), ("fig11_cea_largest", 1.0, "greater"))
+
+
+def _reading_outputs(ws, p):
+    """The model's value of every READING_TARGETS entry with the parameters ``p``."""
+    out = {}
+    for a in ("cea", "sea"):
+        r = ws.run(a, "none", False, PROTOCOL["rmse_window"], p)
+        out[f"rmse_{a}"] = r.rmse * 1e3
+        out[f"max_error_{a}"] = _max_err(r) * 1e3
+    mifs = {a: ws.run(a, "constrained", False, None, p).mif for a in ("cea", "sea")}
+    for a in _ACTS[2:]:                   # the PA/HPEA do not use the motor values
+        mifs[a] = ws.run(a).mif
+    out["mif_constrained_cea"] = mifs["cea"]
+    out["fig11_cea_largest"] = mifs["cea"] / max(v for k, v in mifs.items() if k != "cea")
+    out["mif_constrained_sea"] = mifs["sea"]
+    if "pa" in mifs:
+        out["fig11_pa_smallest"] = mifs["pa"] / min(v for k, v in mifs.items() if k != "pa")
+    return out
+
+
+@functools.lru_cache(maxsize=None)
+def _readings_cached(ws):
+    from analysis.calibrate import Target, compare_readings, value_needed
+    targets = [Target(i, v, tolerance=0.10, check=c) for i, v, c in READING_TARGETS
+               + ((("fig11_pa_smallest", 1.0, "less"),) if _PNEUMATIC else ())]
+    j0, j_k = arm.ARM_SAFETY.motor.motor_inertia, _k_tau_p_zero_inertia()
+    readings = {
+        f"motor side, J_1 = {j0:.2g} (documented set)": ("motor", j0),
+        f"motor side, J_1 = {j_k:.2g} (K_tau_p1 = 0)": ("motor", j_k),
+        f"joint side, J_1 = {j0:.2g}": ("joint", j0),
+        f"joint side, J_1 = {j_k:.2g} (K_tau_p1 = 0)": ("joint", j_k),
+    }
+    extra = {}
+
+    def evaluate(v):
+        o = _reading_outputs(ws, _reading_params(v["side"], v["J"]))
+        extra[(v["side"], v["J"])] = o
+        return o
+    rows = compare_readings(evaluate, targets,
+                            {k: dict(side=s, J=j) for k, (s, j) in readings.items()})
+    # the J_1 at which the CEA's MIF is the published 474 N, for either friction side (CEA
+    # runs only), and whether the CEA then still follows the Sec. 6.1 trajectory within tau_max1
+    mif_t = next(t for t in targets if t.id == "mif_constrained_cea")
+    need = {}
+    for side in ("motor", "joint"):
+        def cea_mif(v, side=side):
+            return {mif_t.id: ws.run("cea", "constrained", False, None,
+                                     _reading_params(side, v["J"])).mif}
+        j, seen = value_needed(cea_mif, mif_t, "J", (j0, 3 * j_k), rtol=0.02)
+        info = dict(motor_inertia=j, evaluated={float(k): float(x) for k, x in seen.items()})
+        if j is not None:
+            r = ws.run("cea", "none", False, PROTOCOL["rmse_window"], _reading_params(side, j))
+            tm = np.abs(r["motor_torque"][r.time <= PROTOCOL["rmse_window"]])
+            info.update(rmse_mrad=r.rmse * 1e3, max_error_mrad=_max_err(r) * 1e3,
+                        saturated_fraction=float(np.mean(
+                            tm >= arm.ARM_SAFETY.motor.torque_limit * (1 - 1e-9))))
+        need[side] = info
+    return dict(targets=targets, rows=rows, outputs=extra, j_k=j_k, j_474=need)
+
+
+def joint_readings(ws) -> dict:
+    """The motor values of Sec. 6.1 item 2 read jointly: each combination of the friction's side
+    (eq. 5 as printed: on the motor; or on the joint) and J_1 (the documented 1e-4 kg m^2, or the
+    smallest J_1 for which eq. (48) gives K_tau_p1 >= 0) against the tracking and CEA-MIF
+    numbers (:data:`READING_TARGETS`), plus the J_1 the 474 N needs with the friction at the
+    joint. The main verdicts stay on the documented set (``diagrams.arm_safety.ASSUMPTIONS``)."""
+    return _readings_cached(ws)
+
+
+def _friction_mismatch(side: str) -> float:
+    """Joint-side friction left uncompensated [N m] by the 25 % low estimate at the peak
+    trajectory speed 1.8/L_1, with the friction read on ``side``."""
+    p = _reading_params(side, arm.ARM_SAFETY.motor.motor_inertia)
+    m, v = p.motor, 1.8 / p.length
+    return (1 - p.friction_factor) * (m.coulomb + m.viscous * m.gear_ratio * v) * m.gear_ratio
+
+
+def _j474_text(need) -> str:
+    """What J_1 the CEA's published 474 N needs on each friction side, and what it costs."""
+    parts = []
+    for side, info in need.items():
+        j = info["motor_inertia"]
+        if j is None:
+            ev = info["evaluated"]
+            parts.append(f"with the friction on the {side} side no J_1 between {min(ev):.2g} "
+                         f"and {max(ev):.2g} kg m^2 gives it (MIF {min(ev.values()):.0f}-"
+                         f"{max(ev.values()):.0f} N)")
+        else:
+            parts.append(f"with the friction on the {side} side it needs J_1 = {j:.3g} kg m^2, "
+                         f"at which the CEA tracks at {info['rmse_mrad']:.2f} mrad RMSE "
+                         f"(largest error {info['max_error_mrad']:.2f} mrad) with its motor "
+                         f"torque at tau_max1 for {100 * info['saturated_fraction']:.1f} % of "
+                         "the first 2 s")
+    return "The CEA's 474 N: " + "; ".join(parts) + "."
+
+
+def _readings_section(ws):
+    d = joint_readings(ws)
+    ts = d["targets"]
+    sign = {"less": "<", "greater": ">", "approx": ""}
+    head = ("| reading | " + " | ".join(f"{t.id} ({sign[t.check]}{t.published:g})" for t in ts)
+            + " | SEA MIF [N] | reproduced |")
+    tab = [head, "|" + "---|" * (len(ts) + 3)]
+    for r in d["rows"]:
+        o = d["outputs"][(r.values["side"], r.values["J"])]
+        cells = [f"{r.outputs[t.id]:.{2 if r.outputs[t.id] < 100 else 0}f}"
+                 + (" ok" if r.within[t.id] else "") for t in ts]
+        tab.append(f"| {r.name} | " + " | ".join(cells)
+                   + f" | {o['mif_constrained_sea']:.0f} | {r.n_within}/{len(ts)} |")
+    best = max(d["rows"], key=lambda r: (r.n_within, -r.rms))
+    first = d["rows"][0]
+    dm, dj = _friction_mismatch("motor"), _friction_mismatch("joint")
+    m = arm.ARM_SAFETY.motor
+    txt = (f"The friction values of Sec. 6.1 item 2 (tau_C1 = {m.coulomb} N m, C_v1 = "
+           f"{m.viscous} N m s/rad) act on the motor in eq. (5) as printed. Read so, the 25 % low "
+           f"estimate of Sec. 6.2 leaves up to {dm:.1f} N m of joint friction uncompensated at "
+           "the peak speed 1.8/L_1, which contradicts Sec. 6.3.1: the PA's 'about 7 N m' "
+           "difference between estimated and actual friction is called much larger than the "
+           "CEA's and SEA's. Read at the joint (the same numbers acting on theta_1) the "
+           f"difference is {dj:.3f} N m. J_1 is not given; {d['j_k']:.2g} kg m^2 is the "
+           "smallest value for which the paper's own tuning (eq. 48) gives a non-negative "
+           "K_tau_p1. "
+           f"The documented set reproduces {first.n_within} of {len(ts)} of these numbers; "
+           f"the reading '{best.name}' reproduces {best.n_within} (log-ratio RMS "
+           f"{best.rms:.3f} against {first.rms:.3f}). "
+           + _j474_text(d["j_474"]) + " "
+           + (f"The reading '{best.name}' reproduces all of them." if best.n_within == len(ts)
+              else "No reading of these two values reproduces all of them: "
+              + "; ".join(f"'{r.name}' misses " + ", ".join(t.id for t in ts if not r.within[t.id])
+                          for r in d["rows"]) + ".")
+           + " The main verdicts stay on the documented set.")
+    return "### Joint readings of the motor values (J_1, the friction's side)\n\n" + txt + \
+        "\n\n" + "\n".join(tab)
+
+
 # --------------------------------------------------------------------------- figures
 def write_figures_and_tables(ws, out_dir):
     import matplotlib
@@ -507,5 +721,11 @@ def write_figures_and_tables(ws, out_dir):
              + " resolution).")
     sections = ["### Assumed values\n\n" + assumed,
                 "### Sensitivity of the constrained, uncovered MIF to each assumed value\n\n"
-                + "\n".join(tab)]
-    return dict(intro=intro, sections=sections, json=dict(figures=figs, sensitivity=rows))
+                + "\n".join(tab), _readings_section(ws)]
+    jr = joint_readings(ws)
+    readings_json = [dict(name=r.name, side=r.values["side"], motor_inertia=r.values["J"],
+                          outputs=jr["outputs"][(r.values["side"], r.values["J"])],
+                          within=r.within, n_within=r.n_within) for r in jr["rows"]]
+    return dict(intro=intro, sections=sections,
+                json=dict(figures=figs, sensitivity=rows, joint_readings=readings_json,
+                          motor_inertia_for_474N=jr["j_474"]))

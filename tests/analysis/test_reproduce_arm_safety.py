@@ -28,3 +28,30 @@ def test_fig16_point_zero_stiffness_wta_5ms_never_touches():
     # and a 5 ms DRD the withdrawing CEA never compresses it to its limit (Sec. 6.3.2)
     assert m.mif_point(dict(actuator="cea", stiffness=0.0, reaction="wta", drd=0.005)) == 0.0
     assert m.mif_point(dict(actuator="cea", stiffness=0.0, reaction="none", drd=0.0)) > 130.0
+
+
+def test_joint_readings_parameters_in_closed_form():
+    """The readings of the motor values: the J_1 at which eq. (48) gives K_tau_p1 = 0, and the
+    friction moved to the joint side (tau_C1 / R_g1, C_v1 / R_g1^2 on the motor)."""
+    import pytest
+    from diagrams import arm_safety as arm
+    from drake_actuators.control.arm_control import natural_frequency, sea_gains
+    p = arm.ARM_SAFETY
+    mo = p.motor
+    j_k = m._k_tau_p_zero_inertia()
+    w_in = 5 * natural_frequency(p.bandwidth_hz, p.zeta)
+    assert j_k == pytest.approx(mo.spring_stiffness / (mo.gear_ratio ** 2 * w_in ** 2), rel=1e-12)
+    assert sea_gains(p.arm_inertia, j_k, mo.gear_ratio, mo.spring_stiffness).k_tau_p == \
+        pytest.approx(0.0, abs=1e-12)
+    q = m._reading_params("joint", 2e-4)
+    R = mo.gear_ratio
+    assert q.motor.motor_inertia == 2e-4
+    assert q.motor.coulomb * R == pytest.approx(mo.coulomb)
+    assert q.motor.viscous * R ** 2 == pytest.approx(mo.viscous)
+    assert m._reading_params("motor", mo.motor_inertia) == p          # the documented set
+    # joint friction left by the 25 % low estimate at 1.8/L_1 rad/s
+    v = 1.8 / p.length
+    assert m._friction_mismatch("motor") == pytest.approx(0.25 * (mo.coulomb + mo.viscous * R * v) * R)
+    assert m._friction_mismatch("joint") == pytest.approx(0.25 * (mo.coulomb + mo.viscous * v))
+    with pytest.raises(ValueError, match="friction_side"):
+        m._reading_params("gear", 1e-4)
