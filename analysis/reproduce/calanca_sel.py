@@ -140,8 +140,10 @@ def _stiffness(ws):
         f"eq. (6) k = 3 E I / L with I = pi (R^4 - r^4)/4, R = 10 mm, r = 9.5 mm, E = 3 GPa, L = 0.35 m "
         f"gives {k:.1f} N m/rad ({k / T1['k_eq']:.2f} x the identified 102); reading D, d as radii "
         f"gives {radii:.0f}. Matching 102 would need E = {e_needed / 1e9:.1f} GPa (PVC: about 3) or "
-        f"L = {1000 * l_needed:.0f} mm: the stated tube and eq. (6) do not give the stated stiffness "
-        "(the identified value includes the clamp and the strain-gauge section, which eq. (6) does not)"),
+        f"L = {1000 * l_needed:.0f} mm: the stated tube and eq. (6) do not give the stated stiffness. "
+        "Compliance outside the tube (the clamp, the strain-gauge section, the mounting) would act "
+        "in series and lower the identified stiffness below eq. (6)'s, so it cannot raise "
+        f"{k:.1f} to 102; a stiffer or shorter bending section than stated (E or L above) can"),
         details=dict(radii_reading=radii, E_needed=e_needed, L_needed=l_needed))
 
 

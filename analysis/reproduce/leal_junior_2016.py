@@ -66,6 +66,7 @@ STATED = dict(
     hsea_speed=0.5,               # m/s, maximum speed (3.1.1, 4.2.4)
     hsea_mass=1.5,                # kg, estimated weight (3.1.2)
     min_force=3.0,                # N, minimum resolvable force (4.2.5)
+    hsea_max_force=4.9e3,         # N, "The output force of the HSEA is 4.9kN" (4.2.4)
 )
 
 #: Tuning specification of Sections 2.3 and 3.3: 10 % overshoot, 0.02 s settling, 60 deg.
@@ -526,11 +527,15 @@ def _pd_esea(ws):
     pd_model = power_density(STATED["esea_max_force"], v_model, STATED["esea_mass"])
     pd_stated = power_density(STATED["esea_max_force"], STATED["esea_continuous_speed"],
                               STATED["esea_mass"])
-    return Outcome(value=pd_model, explained=True, explanation=(
-        f"our motor model at 48 V against 450 N runs the nut at {100 * v_model:.1f} cm/s "
-        f"({w:.0f} rad/s, {i:.2f} A): {pd_model:.1f} W/kg; the paper uses the stated 13.4 cm/s "
-        f"continuous speed (a thermal rating outside the model), which gives {pd_stated:.1f} W/kg"),
-        details=dict(speed_model=v_model, pd_stated_speed=pd_stated))
+    # like with like: the paper's power density is its stated force x its stated continuous
+    # speed (a thermal rating, which the model does not have) / mass; the model's own speed at
+    # that force is the peak, shown beside it
+    return Outcome(value=pd_stated, explanation=(
+        f"450 N x the stated 13.4 cm/s continuous speed / 3.7 kg = {pd_stated:.1f} W/kg (the "
+        "paper's definition; the continuous speed is a thermal rating outside our model). Our "
+        f"motor model at 48 V against 450 N runs the nut at {100 * v_model:.1f} cm/s ({w:.0f} "
+        f"rad/s, {i:.2f} A), the peak rather than the continuous speed: {pd_model:.1f} W/kg"),
+        details=dict(speed_model=v_model, pd_model_speed=pd_model, pd_stated_speed=pd_stated))
 
 
 def _dr(kind):
@@ -540,9 +545,17 @@ def _dr(kind):
         fmin = min_resolvable_force(k, res)
         fmax = _hsea_max_force() if kind == "hsea" else STATED["esea_max_force"]
         dr = dynamic_range(fmax, fmin)
+        note = ""
+        if kind == "hsea":
+            # the paper's own numbers: 4.9 kN output force (Sec. 4.2.4) over 3 N (Sec. 4.2.5)
+            own = STATED["hsea_max_force"] / STATED["min_force"]
+            note = (f"; the paper's own stated {STATED['hsea_max_force'] / 1e3:g} kN and "
+                    f"{STATED['min_force']:g} N give {own:.0f}, not its 1500 (which would need "
+                    f"{1500 * STATED['min_force'] / 1e3:g} kN or "
+                    f"{STATED['hsea_max_force'] / 1500:.2f} N)")
         return Outcome(value=dr, explanation=(
             f"max force {fmax:.0f} N ({'(P_s - P_t) A from the model' if kind == 'hsea' else 'stated'}) "
-            f"over 3 N (deflection resolution {res * 1e6:.2f} um x {k:.4g} N/m) = {dr:.0f}"),
+            f"over 3 N (deflection resolution {res * 1e6:.2f} um x {k:.4g} N/m) = {dr:.0f}" + note),
             details=dict(max_force=fmax, resolution_m=res))
     return compute
 
@@ -550,7 +563,8 @@ def _dr(kind):
 _reg("hsea_power_density", "Sec. 4.2.4", "HSEA power density", 1600.0, "W/kg", _pd_hsea,
      tolerance=0.10, how="(P_s - P_t) A x 0.5 m/s / 1.5 kg")
 _reg("esea_power_density", "Sec. 4.2.4", "ESEA power density", 16.0, "W/kg", _pd_esea,
-     tolerance=0.10, how="450 N x (48 V motor-model speed at 450 N) / 3.7 kg")
+     tolerance=0.10, how="450 N x the stated 13.4 cm/s continuous speed / 3.7 kg (the paper's "
+     "definition); the 48 V motor-model speed at 450 N beside it")
 _reg("hsea_dynamic_range", "Sec. 4.2.5", "HSEA dynamic range", 1500.0, "-", _dr("hsea"),
      tolerance=0.10, how="max force / (spring stiffness x deflection resolution)")
 _reg("esea_dynamic_range", "Sec. 4.2.5", "ESEA dynamic range", 150.0, "-", _dr("esea"),

@@ -157,3 +157,19 @@ def test_calanca_rows(calanca):
     assert rows["appendix_prop3_delay1"].outcome.value == pytest.approx(2 / 3, rel=0.02)
     for name in json.loads((out / "report.json").read_text())["extra"]["calanca_sel"]["figures"]:
         assert (out / name).stat().st_size > 10_000
+
+
+def test_power_density_and_dynamic_range_like_with_like():
+    """ESEA power density by the paper's own definition (stated force x stated continuous speed
+    / mass), the model's peak-speed figure beside it; the HSEA dynamic range notes that the
+    paper's stated 4.9 kN and 3 N give 1633, not its 1500."""
+    from analysis.reproduce import leal_junior_2016 as lj
+    from analysis.reproduce.registry import claims_for, evaluate
+    rows = {c.id: c for c in claims_for("leal_junior_2016")}
+    pd = evaluate(rows["esea_power_density"], None)
+    assert pd.outcome.value == pytest.approx(450 * 0.134 / 3.7, rel=1e-12)
+    assert pd.verdict == "reproduced"
+    assert pd.outcome.details["pd_model_speed"] > pd.outcome.value     # the peak, not continuous
+    dr = evaluate(rows["hsea_dynamic_range"], None)
+    assert "give 1633, not its 1500" in dr.outcome.explanation
+    assert lj.STATED["hsea_max_force"] == 4.9e3
