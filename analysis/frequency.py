@@ -361,8 +361,10 @@ def margins(loop_sys, input=None, output=None) -> dict:
 
     Parameters
     ----------
-    loop_sys : LTI system
-        Loop transfer function L (e.g. controller * plant).
+    loop_sys : LTI system or FrequencyResponseData
+        Loop transfer function L (e.g. controller * plant, or
+        :func:`analysis.loop.loop_transfer` of a diagram), or its samples
+        (:func:`frequency_response`; python-control interpolates between them).
     input, output : int or str, optional
         Channel of a MIMO system (index or label); not needed for SISO.
     """

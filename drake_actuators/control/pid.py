@@ -131,7 +131,6 @@ class PidGains(Params):
         return None if f is None else 2.0 * np.pi * f
 
 
-
 def default_tracking_time(gains: PidGains) -> float:
     """T_t [s] of back-calculation: ``sqrt(T_i T_d)`` (``T_i = kp/ki``, ``T_d = kd/kp``) for a
     PID, ``T_i`` for a PI (Astrom and Hagglund 2006, Sec. 3.5)."""
@@ -190,7 +189,7 @@ def SaturatedPid_(T):
             return x.GetAtIndex(0), x.GetAtIndex(1)
 
         def _law(self, context):
-            """(e, u unsaturated, u_sat, x_i, x_d, derivative-filter rate or next x_d)."""
+            """(e, u unsaturated, u_sat, x_i, x_d' (continuous) or x_d[k+1] (sampled))."""
             g = self.gains
             e = self._e.Eval(context)[0]
             xi, xd = self._x(context)
