@@ -10,15 +10,18 @@ leaves are wired into a sub-diagram, converted with ``ToSymbolic()`` and evaluat
 symbolic state, input and time variables, so there is no second hand-written copy of any
 equation. Two kinds of group:
 
-* **continuous** (continuous state or none): by default (``backend="drake"``) C++
-  ``SymbolicVectorSystem``s, a ``Multiplexer`` for the inputs and ``Demultiplexer``s for the
+* **continuous** (continuous state or none): by default (``backend="drake"``) one C++
+  ``SymbolicVectorSystem`` carrying the dynamics and every output (or, where that one output
+  port would close an algebraic loop through a kept leaf, one stateless SVS per set of inputs
+  the outputs depend on), a ``Multiplexer`` for the inputs and ``Demultiplexer``s for the
   outputs -- a derivative evaluation calls no Python; or (``"numba"``/``"python"``) the
   expression trees printed as straight-line code (:func:`codegen`, one assignment per distinct
   sub-expression) behind one Python leaf, jitted by numba (``error_model="numpy"``) if asked.
 * **discrete** (discrete state only, one periodic update at offset 0), one per period: with
   the drake backend and at most :data:`DISCRETE_SVS_MAX_CHARS` printed characters, in C++ --
   a ``ZeroOrderHold`` holds the state and samples a stateless ``SymbolicVectorSystem`` that
-  computes the update from it and the inputs (:func:`_add_zoh_group`; drake 1.51's discrete
+  computes the update from it and the inputs, outputs that pick a held state come from a
+  stateless ``AffineSystem`` (:func:`_add_zoh_group`; drake 1.51's discrete
   ``SymbolicVectorSystem`` cannot sit in a diagram with continuous state); otherwise the update
   and outputs as generated Python behind one leaf (Drake interprets trees without sharing, so
   a large update is faster as generated code with its common sub-expressions shared).
@@ -41,6 +44,11 @@ Semantics and limits
   deviation from the default state (``x = x0 + z``): results equal the original up to
   round-off, not to the bit (Drake also reorders the floating-point operations of an
   Expression). :func:`transfer_state` maps a state of the original diagram onto the compiled one.
+* A stateless ``SymbolicVectorSystem`` needs one dummy state (drake's SVS demands dynamics
+  when the Diagram evaluates every subsystem's derivatives), and that evaluation copies its
+  whole variable Environment: about 1 us per derivative evaluation of the diagram, read or
+  not. The layout keeps them few: the CEA arm run went from four to one (16 systems to 9),
+  0.178 -> 0.135 s CPU for its 10,740 evaluations, trajectories identical to the bit.
 * numba-generated modules are cached under ``$DRAKE_ACTUATORS_CACHE`` (default
   ``~/.cache/drake_actuators``) by the source's hash.
 """
@@ -850,13 +858,19 @@ def _shifted(gs):
     return dict(gs, xdot=xdot, outs=[[at(e) for e in o] for o in gs["outs"]])
 
 
-def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0):
+def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0, merge_outputs=False):
     """The fused group as C++ systems: a ``SymbolicVectorSystem`` for the dynamics (state x,
     all inputs u, the outputs that depend on no input), one stateless ``SymbolicVectorSystem``
     per set of inputs the other outputs depend on (input [x; those inputs] -- one SVS for all of
     them would make every such output depend on every input, and so close loops that the
     original diagram does not have), ``Multiplexer``s gathering inputs and ``Demultiplexer``s
     splitting outputs. No Python runs in a derivative evaluation.
+
+    ``merge_outputs``: every output from the dynamics SVS (its one output port then depends on
+    every input; :func:`compile_diagram` falls back when that closes an algebraic loop). A
+    stateless SVS costs about 1 us at every derivative evaluation of the diagram even when
+    nothing reads it (the Diagram evaluates every subsystem's derivatives and the SVS its
+    dummy state's, copying its whole Environment), so the CEA's two took a tenth of its run.
 
     Returns ``(ports_in, out_ports, state)``: for each group input the list of ports its
     source must feed, for each group output its port, and the state record (or None)."""
@@ -878,7 +892,7 @@ def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0):
         for k, j in enumerate(js):
             out_ports[j] = dm.get_output_port(k)
 
-    free = [j for j, d in enumerate(deps) if not d[2]]
+    free = [j for j, d in enumerate(deps) if merge_outputs or not d[2]]
     dyn = None
     state_system = None
     n = gs["n"]
@@ -934,6 +948,44 @@ def _add_drake_group(b, gs, in_sizes, prefix="compiled", period=0.0):
     return ports_in, out_ports, state
 
 
+def _selection(exprs, xs):
+    """``(D, y0)`` with ``exprs == D xs + y0`` when every expression is a constant, a variable
+    of ``xs`` or ``c * x`` / ``x + a`` / ``c * x + a`` of one (so that ``D z + y0`` performs the
+    same float operations as the expression); else None."""
+    idx = {v.get_id(): i for i, v in enumerate(xs)}
+    D, y0 = np.zeros((len(exprs), len(xs))), np.zeros(len(exprs))
+    for r, e in enumerate(exprs):
+        if not isinstance(e, Expression):
+            y0[r] = float(e)
+            continue
+        terms = [e]
+        if e.get_kind() == ExpressionKind.Add:
+            terms = list(e.Unapply()[1])
+            if len(terms) != 2:
+                return None
+        for term in terms:
+            k = term.get_kind()
+            if k == ExpressionKind.Constant:
+                y0[r] += term.Evaluate()
+            elif k == ExpressionKind.Var and term.GetVariables().size() == 1:
+                (v,) = list(term.GetVariables())
+                if v.get_id() not in idx or D[r].any():
+                    return None
+                D[r, idx[v.get_id()]] = 1.0
+            elif k == ExpressionKind.Mul:
+                a = list(term.Unapply()[1])
+                if (len(a) != 2 or a[0].get_kind() != ExpressionKind.Constant
+                        or a[1].get_kind() != ExpressionKind.Var or D[r].any()):
+                    return None
+                (v,) = list(a[1].GetVariables())
+                if v.get_id() not in idx:
+                    return None
+                D[r, idx[v.get_id()]] = a[0].Evaluate()
+            else:
+                return None
+    return D, y0
+
+
 def _stateless_svs(b, name, t, output, inputs):
     """A SymbolicVectorSystem ``y = f(t, inputs)`` without state of its own (an SVS must have
     dynamics: the Diagram calls every subsystem's derivative evaluation and drake's SVS demands
@@ -956,7 +1008,7 @@ def _add_zoh_group(b, gs, in_sizes, prefix, period, ports_in, out_ports, u_of):
     pre-update state, as Drake does for a periodic discrete update: the same sequence of states
     as the original leaves. (drake 1.51's discrete ``SymbolicVectorSystem`` cannot be used: it
     asserts when the Simulator evaluates the diagram's time derivatives.)"""
-    from pydrake.systems.primitives import Demultiplexer, Multiplexer, ZeroOrderHold
+    from pydrake.systems.primitives import AffineSystem, Demultiplexer, Multiplexer, ZeroOrderHold
     t, xs, us = gs["t"], gs["xs"], gs["us"]
     outs, deps, n = gs["outs"], gs["deps"], gs["n"]
     zoh = b.AddNamedSystem(f"{prefix}_state", ZeroOrderHold(period, n))
@@ -968,9 +1020,26 @@ def _add_zoh_group(b, gs, in_sizes, prefix, period, ports_in, out_ports, u_of):
     for k in range(len(in_sizes)):
         ports_in[k].append(cat.get_input_port(k + 1))
     b.Connect(upd.get_output_port(0), zoh.get_input_port())
+    # outputs that pick one held state (times a coefficient, plus a constant) or are constant:
+    # one stateless AffineSystem y = D z + y0 (the same float operations as the SVS; Drake
+    # evaluates no derivative of a system without state, unlike a stateless SVS's dummy)
+    picks = [j for j in range(len(outs)) if not deps[j][0] and not deps[j][2]
+             and _selection(outs[j], xs) is not None]
+    if picks:
+        D = np.vstack([_selection(outs[j], xs)[0] for j in picks])
+        y0 = np.concatenate([_selection(outs[j], xs)[1] for j in picks])
+        sel = b.AddNamedSystem(f"{prefix}_held_outputs", AffineSystem(
+            np.zeros((0, 0)), np.zeros((0, n)), np.zeros(0), np.zeros((D.shape[0], 0)), D, y0))
+        b.Connect(z_port, sel.get_input_port())
+        dm = b.AddNamedSystem(f"{prefix}_held_outputs_split",
+                              Demultiplexer([len(outs[j]) for j in picks]))
+        b.Connect(sel.get_output_port(), dm.get_input_port(0))
+        for k, j in enumerate(picks):
+            out_ports[j] = dm.get_output_port(k)
     by_inputs = {}
     for j in range(len(outs)):
-        by_inputs.setdefault(tuple(deps[j][2]), []).append(j)
+        if j not in picks:
+            by_inputs.setdefault(tuple(deps[j][2]), []).append(j)
     for q, (ins, js) in enumerate(by_inputs.items()):
         y = [e for j in js for e in outs[j]]
         sv = _stateless_svs(b, f"{prefix}_outputs{q}", t, y,
@@ -1120,91 +1189,103 @@ def compile_diagram(diagram, *, exclude=(), backend: str | None = None) -> Diagr
             kept.append((path, leaf, f"its fused group's expressions exceed {MAX_TREE_NODES} "
                                      "tree nodes"))
 
-    b = DiagramBuilder()
-    info = {"members": [p for mem in groups.values() for p, _ in mem],
-            "groups": {("continuous" if k == "continuous" else f"discrete {k[1]:g} s"):
-                       [p for p, _ in mem] for k, mem in groups.items()},
-            "kept": {p: why for p, _, why in kept}, "backend": backend, "source": "",
-            "states": []}
-    n_discrete = 0
-    for key, gi in ginfo.items():
-        discrete = key != "continuous"
-        group_backend, gs = gi["backend"], gi["gs"]
-        in_sizes = [x["size"] for x in gi["inputs"]]
-        if group_backend == "drake":
-            prefix = "compiled" if not discrete else f"compiled_discrete{n_discrete}"
-            n_discrete += discrete
-            gi["in_ports"], gi["out_ports"], state = _add_drake_group(
-                b, gs, in_sizes, prefix=prefix, period=key[1] if discrete else 0.0)
-            if state:
-                info["states"].append(state)
-        else:
-            fns = {"xdot": gs["xdot"]}
-            fns.update({f"y{j}": o for j, o in enumerate(gs["outs"])})
-            source = codegen(fns, gs["names"], safe=(group_backend == "python"))
-            name = "compiled" if not discrete else f"compiled_discrete{n_discrete}"
-            n_discrete += discrete
-            cls = _CompiledContinuousSubsystem if gs["n"] and not discrete else CompiledSubsystem
-            comp = cls(
-                period=key[1] if discrete else None,
-                n_state=gs["n"], x0=gs["x0"], input_sizes=in_sizes,
-                output_sizes=[len(o) for o in gs["outs"]], fns=_load(source, list(fns), group_backend),
-                output_deps=gs["deps"], source=source,
-                input_names=[str(x["key"]) for x in gi["inputs"]],
-                output_names=[f"{src[0].get_name()}.{src[0].get_output_port(src[1]).get_name()}"
-                              for src in gi["outputs"]],
-                state_layout=gs["layout"], members=[p for p, _ in gi["members"]])
-            comp.set_name(name)
-            b.AddSystem(comp)
-            info["source"] += source
-            if gs["n"]:
-                info["states"].append(dict(system=name, layout=gs["layout"],
-                                           offset=np.zeros(gs["n"]), discrete=discrete))
-            gi["in_ports"] = [[comp.get_input_port(k)] for k in range(len(in_sizes))]
-            gi["out_ports"] = [comp.get_output_port(j) for j in range(len(gi["outputs"]))]
-    copies = {}
-    for path, leaf, _ in kept:
-        c = b.AddSystem(_copy_leaf(leaf))
-        c.set_name(path.replace("/", "__"))
-        copies[id(leaf)] = c
+    def assemble(merge):
+        # merge: every output of the continuous group from its dynamics SVS (see
+        # _add_drake_group); Build() refuses it if that closes an algebraic loop
+        b = DiagramBuilder()
+        info = {"members": [p for mem in groups.values() for p, _ in mem],
+                "groups": {("continuous" if k == "continuous" else f"discrete {k[1]:g} s"):
+                           [p for p, _ in mem] for k, mem in groups.items()},
+                "kept": {p: why for p, _, why in kept}, "backend": backend, "source": "",
+                "states": []}
+        n_discrete = 0
+        for key, gi in ginfo.items():
+            discrete = key != "continuous"
+            group_backend, gs = gi["backend"], gi["gs"]
+            in_sizes = [x["size"] for x in gi["inputs"]]
+            if group_backend == "drake":
+                prefix = "compiled" if not discrete else f"compiled_discrete{n_discrete}"
+                n_discrete += discrete
+                gi["in_ports"], gi["out_ports"], state = _add_drake_group(
+                    b, gs, in_sizes, prefix=prefix, period=key[1] if discrete else 0.0,
+                    merge_outputs=merge)
+                if state:
+                    info["states"].append(state)
+            else:
+                fns = {"xdot": gs["xdot"]}
+                fns.update({f"y{j}": o for j, o in enumerate(gs["outs"])})
+                source = codegen(fns, gs["names"], safe=(group_backend == "python"))
+                name = "compiled" if not discrete else f"compiled_discrete{n_discrete}"
+                n_discrete += discrete
+                cls = _CompiledContinuousSubsystem if gs["n"] and not discrete else CompiledSubsystem
+                comp = cls(
+                    period=key[1] if discrete else None,
+                    n_state=gs["n"], x0=gs["x0"], input_sizes=in_sizes,
+                    output_sizes=[len(o) for o in gs["outs"]], fns=_load(source, list(fns), group_backend),
+                    output_deps=gs["deps"], source=source,
+                    input_names=[str(x["key"]) for x in gi["inputs"]],
+                    output_names=[f"{src[0].get_name()}.{src[0].get_output_port(src[1]).get_name()}"
+                                  for src in gi["outputs"]],
+                    state_layout=gs["layout"], members=[p for p, _ in gi["members"]])
+                comp.set_name(name)
+                b.AddSystem(comp)
+                info["source"] += source
+                if gs["n"]:
+                    info["states"].append(dict(system=name, layout=gs["layout"],
+                                               offset=np.zeros(gs["n"]), discrete=discrete))
+                gi["in_ports"] = [[comp.get_input_port(k)] for k in range(len(in_sizes))]
+                gi["out_ports"] = [comp.get_output_port(j) for j in range(len(gi["outputs"]))]
+        copies = {}
+        for path, leaf, _ in kept:
+            c = b.AddSystem(_copy_leaf(leaf))
+            c.set_name(path.replace("/", "__"))
+            copies[id(leaf)] = c
 
-    def out_port(src):
-        leaf, j = src
-        if id(leaf) in group_of:
-            gi = ginfo[group_of[id(leaf)]]
-            return gi["out_ports"][gi["out_key"][(id(leaf), j)]]
-        return copies[id(leaf)].get_output_port(j)
-
-    for (dst, i), src in g.edges.items():             # kept leaves' inputs
-        if id(dst) in copies:
-            b.Connect(out_port(src), copies[id(dst)].get_input_port(i))
-    for gi in ginfo.values():                         # groups' inputs from outside them
-        for k, x in enumerate(gi["inputs"]):
-            if x["key"][0] == "leaf":
-                for port in gi["in_ports"][k]:
-                    b.Connect(out_port(x["src"]), port)
-    for name, locs in g.inputs:                       # exported inputs
-        targets = []
-        for leaf, i in locs:
+        def out_port(src):
+            leaf, j = src
             if id(leaf) in group_of:
                 gi = ginfo[group_of[id(leaf)]]
-                ports = gi["in_ports"][gi["in_key"][("export", name)]]
-            else:
-                ports = [copies[id(leaf)].get_input_port(i)]
-            for port in ports:
-                if all(p is not port for p in targets):
-                    targets.append(port)
-        idx = None
-        for port in targets:
+                return gi["out_ports"][gi["out_key"][(id(leaf), j)]]
+            return copies[id(leaf)].get_output_port(j)
+
+        for (dst, i), src in g.edges.items():             # kept leaves' inputs
+            if id(dst) in copies:
+                b.Connect(out_port(src), copies[id(dst)].get_input_port(i))
+        for gi in ginfo.values():                         # groups' inputs from outside them
+            for k, x in enumerate(gi["inputs"]):
+                if x["key"][0] == "leaf":
+                    for port in gi["in_ports"][k]:
+                        b.Connect(out_port(x["src"]), port)
+        for name, locs in g.inputs:                       # exported inputs
+            targets = []
+            for leaf, i in locs:
+                if id(leaf) in group_of:
+                    gi = ginfo[group_of[id(leaf)]]
+                    ports = gi["in_ports"][gi["in_key"][("export", name)]]
+                else:
+                    ports = [copies[id(leaf)].get_input_port(i)]
+                for port in ports:
+                    if all(p is not port for p in targets):
+                        targets.append(port)
+            idx = None
+            for port in targets:
+                if idx is None:
+                    idx = b.ExportInput(port, name)
+                else:
+                    b.ConnectInput(idx, port)
             if idx is None:
-                idx = b.ExportInput(port, name)
-            else:
-                b.ConnectInput(idx, port)
-        if idx is None:
-            raise CompileError(f"exported input {name!r} feeds no leaf")
-    for name, src in g.outputs:
-        b.ExportOutput(out_port(src), name)
-    d = b.Build()
+                raise CompileError(f"exported input {name!r} feeds no leaf")
+        for name, src in g.outputs:
+            b.ExportOutput(out_port(src), name)
+        d = b.Build()
+        return b, d, info
+
+    try:
+        b, d, info = assemble(True)
+    except RuntimeError as err:
+        if "algebraic loop" not in str(err).lower():
+            raise
+        b, d, info = assemble(False)
     d.set_name(diagram.get_name())
     d.compile_info = info
     return d

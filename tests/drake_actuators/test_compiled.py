@@ -277,3 +277,43 @@ def test_printed_length_bounds_tree_nodes():
     for e in exprs:
         assert _tree_size([e]) <= _printed_length([e]), e
     assert _fits(exprs, _tree_size(exprs)) and not _fits(exprs, _tree_size(exprs) - 1)
+
+
+def test_outputs_merged_into_the_dynamics_unless_that_closes_a_loop():
+    """compile_diagram puts every output of the continuous group on its dynamics SVS (no
+    stateless SVS, each of which costs a derivative evaluation of its dummy state); when a kept
+    leaf feeds back an output that has no feedthrough in the original, the merged port would
+    close an algebraic loop, and the layout falls back to one SVS per input set. The fallback
+    gives the original's trajectory."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import Adder, Gain, Integrator, SymbolicVectorSystem
+
+    b = DiagramBuilder()
+    x = b.AddNamedSystem("x", Integrator(1))
+    add = b.AddNamedSystem("sum", Adder(2, 1))           # x + u: feedthrough from u
+    k = b.AddNamedSystem("k", Gain(-2.0, 1))               # kept (excluded): u = -2 x
+    b.Connect(x.get_output_port(), add.get_input_port(0))
+    b.Connect(k.get_output_port(), add.get_input_port(1))
+    b.Connect(k.get_output_port(), x.get_input_port())
+    b.Connect(x.get_output_port(), k.get_input_port())
+    b.ExportOutput(add.get_output_port(), "y")
+    b.ExportOutput(x.get_output_port(), "x")
+    d = b.Build()
+    c = compile_diagram(d, exclude=("k",))
+    assert sum(isinstance(s, SymbolicVectorSystem) for s in c.GetSystems()) == 2  # fell back
+    out = []
+    for dd in (d, c):
+        sim = Simulator(dd)
+        ctx = sim.get_mutable_context()
+        dd.GetSubsystemByName("x" if dd is d else "compiled_dynamics").GetMyMutableContextFromRoot(
+            ctx).SetContinuousState([1.0])          # the SVS holds x - x0 with x0 = 0
+        sim.AdvanceTo(0.5)
+        out.append([dd.GetOutputPort(n).Eval(ctx)[0] for n in ("x", "y")])
+    # x' = -2 x (RK3 at the default accuracy), y = x + u = -x
+    assert out[0] == pytest.approx([np.exp(-1.0), -np.exp(-1.0)], rel=1e-4)
+    assert out[1] == pytest.approx(out[0], rel=1e-12)
+    # the arm's CEA has no such feedback: its outputs merge (dynamics + the discrete update)
+    from diagrams.arm_safety import build_arm_collision
+    c = compile_diagram(build_arm_collision("cea"))
+    assert sum(isinstance(s, SymbolicVectorSystem) for s in c.GetSystems()) == 2
