@@ -84,13 +84,35 @@ def operating_context(diagram, at: Mapping | None = None):
     if unknown:
         raise ValueError(f"unknown input port(s) {unknown} in at['inputs']; the diagram's exported "
                          f"vector inputs are {names}.{port_help(diagram, unknown, 'input')}")
+    from drake_actuators.params import check_number
+    t = check_number("operating point", "at['time']", at.get("time", 0.0), "s")
     ctx = diagram.CreateDefaultContext()
-    ctx.SetTime(float(at.get("time", 0.0)))
+    ctx.SetTime(t)
     set_initial_state(diagram, ctx, at.get("state"))
+    _require_finite_state(diagram, ctx)
     for n in names:
         port = diagram.GetInputPort(n)
         port.FixValue(ctx, _constant_vector(u.get(n, 0.0), port.size(), n))
     return ctx
+
+
+def _require_finite_state(diagram, ctx):
+    """A NaN or inf in the operating point's state raises ValueError naming the entry (its
+    index in the state vector ``[x_continuous, x_discrete]`` and the leaf system owning it)."""
+    nc = ctx.num_continuous_states()
+    parts = (("continuous", ctx.get_continuous_state_vector().CopyToVector(), 0),
+             ("discrete", _get_all_discrete(ctx), nc))
+    for kind, x, offset in parts:
+        bad = np.flatnonzero(~np.isfinite(x))
+        if bad.size:
+            k = int(bad[0])
+            owner = next((o for o in state_owners(diagram, kind)
+                          if o.start <= k < o.start + o.size), None)
+            where = f" (system {owner.path!r}, local index {owner.locate(k)})" if owner else ""
+            raise ValueError(
+                f"operating point: state entry {offset + k}{where} = {x[k]!r} is not allowed: "
+                f"must be finite ({bad.size} non-finite {kind} state entries, first shown; "
+                "at['state'] or the default state)")
 
 
 def _residual(diagram, ctx):
@@ -153,6 +175,8 @@ def linearize(diagram, input, output, at: Mapping | None = None, equilibrium: st
     """
     if not isinstance(diagram, Diagram):
         raise TypeError(f"linearize() needs a pydrake Diagram, got {type(diagram).__name__}")
+    from drake_actuators.params import check_number
+    tol = check_number("linearize()", "tol", tol, positive=True)
     if equilibrium not in ("require", "taylor"):
         raise ValueError(f"equilibrium must be 'require' or 'taylor', got {equilibrium!r}")
     ins, outs = _as_list(input), _as_list(output)
@@ -360,6 +384,11 @@ def find_equilibrium(diagram, inputs: Mapping | None = None, guess=None, tol: fl
     RuntimeError
         If the solver does not converge or the residual stays above ``residual_tol``.
     """
+    from drake_actuators.params import check_number
+    tol = check_number("find_equilibrium()", "tol", tol, positive=True)
+    if residual_tol is not None:
+        residual_tol = check_number("find_equilibrium()", "residual_tol", residual_tol,
+                                    positive=True)
     ctx = operating_context(diagram, {"inputs": inputs or {}, "time": time})
     n = ctx.num_continuous_states()
     if n == 0:
@@ -368,6 +397,10 @@ def find_equilibrium(diagram, inputs: Mapping | None = None, guess=None, tol: fl
         else np.asarray(guess, dtype=float).ravel()
     if x0.size != n:
         raise ValueError(f"guess has {x0.size} entries, the diagram has {n} continuous states")
+    bad = np.flatnonzero(~np.isfinite(x0))
+    if bad.size:
+        raise ValueError(f"find_equilibrium(): guess[{int(bad[0])}] = {x0[bad[0]]!r} is not "
+                         f"allowed: must be finite ({bad.size} non-finite entries)")
 
     def f(x):
         ctx.SetContinuousState(x)

@@ -49,3 +49,47 @@ def test_loop_transfer_tolerance_finite_and_positive(bad):
     from analysis.loop import loop_transfer
     with pytest.raises(ValueError, match=r"loop_transfer\(\): tol = .* is not allowed"):
         loop_transfer(None, at="voltage", tol=bad)  # refused before the diagram is looked at
+
+
+# --- linearization points -----------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def esea():
+    from diagrams.esea import build_esea
+    return build_esea()
+
+
+def test_a_nan_in_the_taylor_point_names_the_entry(esea):
+    from analysis.linearize import find_equilibrium, linearize
+    x = np.zeros(esea.CreateDefaultContext().num_continuous_states())
+    x[3] = np.nan
+    for equilibrium in ("taylor", "require"):
+        with pytest.raises(ValueError, match=r"operating point: state entry 3 \(system 'arm', "
+                                             r"local index 0\) = .*nan.* must be finite"):
+            linearize(esea, "force_reference", "force", at={"state": x}, equilibrium=equilibrium)
+    x[5] = np.inf
+    with pytest.raises(ValueError, match=r"state entry 3 .*2 non-finite"):
+        linearize(esea, "force_reference", "force", at={"state": x}, equilibrium="taylor")
+    with pytest.raises(ValueError, match=r"at\['time'\] = nan \[s\] is not allowed"):
+        linearize(esea, "force_reference", "force", at={"time": np.nan}, equilibrium="taylor")
+    with pytest.raises(ValueError, match=r"input 'force_reference'.*finite"):
+        linearize(esea, "force_reference", "force", at={"inputs": {"force_reference": np.nan}},
+                  equilibrium="taylor")
+    with pytest.raises(ValueError, match=r"find_equilibrium\(\): guess\[3\] = .*nan"):
+        find_equilibrium(esea, guess=np.where(np.isfinite(x), x, np.nan))
+    # a finite point still linearizes: the ESEA's open-loop force response has 7 states
+    sys = linearize(esea, "force_reference", "force", at={"state": np.zeros(x.size)},
+                    equilibrium="taylor")
+    assert sys.A.shape == (x.size, x.size) and np.all(np.isfinite(sys.A))
+
+
+@pytest.mark.parametrize("bad", [0, -1e-6, np.nan, np.inf, True, "1e-6"])
+def test_linearize_and_find_equilibrium_tolerances_finite_and_positive(esea, bad):
+    from analysis.linearize import find_equilibrium, linearize
+    with pytest.raises(ValueError, match=r"linearize\(\): tol = .* is not allowed: must be a "
+                                         r"finite number > 0"):
+        linearize(esea, "force_reference", "force", tol=bad)
+    with pytest.raises(ValueError, match=r"find_equilibrium\(\): tol = .* is not allowed"):
+        find_equilibrium(esea, tol=bad)
+    with pytest.raises(ValueError, match=r"find_equilibrium\(\): residual_tol = .* is not allowed"):
+        find_equilibrium(esea, residual_tol=bad)
