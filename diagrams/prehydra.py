@@ -53,7 +53,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, Integrator, PassThrough
 
 from diagrams.ports import PREHYDRA_PORTS, annotate
-from drake_actuators.params import Params
+from drake_actuators.params import Params, check_positive
 from drake_actuators.control.prehydra import (PREHYDRA_FORCE_GAINS, PREHYDRA_MOTION_GAINS,
                                               ForceControllerGains, MotionControllerGains,
                                               make_force_controller, make_motion_controller)
@@ -158,6 +158,11 @@ class PREHydrAParams(Params):
     motion_gains: MotionControllerGains = PREHYDRA_MOTION_GAINS
     sample_period: float = 1e-3
     gravity: bool = True
+
+    def __post_init__(self):
+        # the nested sets and the kinds of every field are checked by Params (check_field_types)
+        check_positive(self, "output_piston_mass", "kg")
+        check_positive(self, "sample_period", "s")
 
 
 

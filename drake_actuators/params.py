@@ -15,10 +15,15 @@ naming the allowed fields; ``outer__inner=value`` replaces a field of a nested p
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+import numbers
+import types
+import typing
 
 __all__ = ["check_positive", "check_nonnegative", "check_finite", "check_range", "validate",
-           "check_number", "replace", "Params", "UnknownParameterError"]
+           "check_number", "check_field_types", "replace", "Params", "UnknownParameterError",
+           "ParameterTypeError"]
 
 
 def _fmt(obj, field, value, unit):
@@ -26,8 +31,15 @@ def _fmt(obj, field, value, unit):
     return f"{type(obj).__name__}.{field} = {value!r}{u} is not allowed"
 
 
+def _is_bool(value) -> bool:
+    return isinstance(value, bool) or type(value).__name__ == "bool_"  # numpy.bool_
+
+
 def check_finite(obj, field, unit=""):
     value = getattr(obj, field)
+    if _is_bool(value) or isinstance(value, (str, bytes)):
+        raise ValueError(f"{_fmt(obj, field, value, unit)}: must be a finite real number, not "
+                         f"a {type(value).__name__}")
     try:
         ok = math.isfinite(value)
     except TypeError:
@@ -51,14 +63,19 @@ def check_nonnegative(obj, field, unit=""):
     return value
 
 
-def check_range(obj, field, lo=-math.inf, hi=math.inf, unit="", lo_open=False, hi_open=False):
+def check_range(obj, field, lo=-math.inf, hi=math.inf, unit="", lo_open=False, hi_open=False,
+                lo_field=None, hi_field=None):
+    """``lo <= value <= hi`` (open ends with ``lo_open``/``hi_open``); ``lo_field``/``hi_field``
+    name the fields a bound comes from, so the message names both parameters."""
     value = check_finite(obj, field, unit)
     lo_ok = value > lo if lo_open else value >= lo
     hi_ok = value < hi if hi_open else value <= hi
     if not (lo_ok and hi_ok):
         lb = "(" if lo_open else "["
         rb = ")" if hi_open else "]"
-        raise ValueError(f"{_fmt(obj, field, value, unit)}: must be in {lb}{lo}, {hi}{rb}")
+        src = [f"{name} = {bound!r}" for name, bound in ((lo_field, lo), (hi_field, hi)) if name]
+        why = f" (the bound {' and '.join(src)})" if src else ""
+        raise ValueError(f"{_fmt(obj, field, value, unit)}: must be in {lb}{lo}, {hi}{rb}{why}")
     return value
 
 
@@ -147,15 +164,136 @@ def replace(params, **changes):
     return dataclasses.replace(params, **direct)
 
 
+# --- field kinds from the annotations -------------------------------------------------------
+
+class ParameterTypeError(TypeError, ValueError):
+    """A parameter field holding the wrong kind of value (a string for a number, 1 for a flag,
+    a number for a nested parameter set): a TypeError, and a ValueError like every other bad
+    parameter here, so ``except ValueError`` catches all bad parameters."""
+
+
+_KIND_CACHE: dict = {}
+
+
+def _field_kinds(cls) -> list:
+    """``[(field, kind, optional, target)]`` of a parameter dataclass from its annotations:
+    kind ``"float"``, ``"int"``, ``"bool"``, ``"str"``, ``"params"`` (target: the class),
+    ``"tuple"``; fields of any other annotation are left to the class's own checks."""
+    if cls in _KIND_CACHE:
+        return _KIND_CACHE[cls]
+    try:
+        hints = typing.get_type_hints(cls)
+    except Exception:  # noqa: BLE001 - an annotation that cannot be resolved: no generic check
+        hints = {}
+    kinds = []
+    for f in dataclasses.fields(cls):
+        if not f.init or f.name not in hints:
+            continue
+        hint, optional = hints[f.name], False
+        if typing.get_origin(hint) in (typing.Union, types.UnionType):
+            args = [a for a in typing.get_args(hint) if a is not type(None)]
+            optional = len(args) < len(typing.get_args(hint))
+            if len(args) != 1:
+                continue
+            hint = args[0]
+        origin = typing.get_origin(hint) or hint
+        if hint is float:
+            kinds.append((f.name, "float", optional, None))
+        elif hint is bool:
+            kinds.append((f.name, "bool", optional, None))
+        elif hint is int:
+            kinds.append((f.name, "int", optional, None))
+        elif hint is str:
+            kinds.append((f.name, "str", optional, None))
+        elif origin in (tuple, list):
+            kinds.append((f.name, "tuple", optional, None))
+        elif isinstance(hint, type) and issubclass(hint, Params):
+            kinds.append((f.name, "params", optional, hint))
+    _KIND_CACHE[cls] = kinds
+    return kinds
+
+
+def check_field_types(obj, before: bool = False) -> None:
+    """Check every field of a parameter dataclass against its annotation (:class:`Params` runs
+    this around each subclass's ``__post_init__``):
+
+    - ``float``: a real number (not a bool, a string or None), finite;
+    - ``int``: an integer (not a bool); ``bool``: True or False (not 0/1, not a string);
+    - ``str``: a string; a parameter class: an instance of it; ``tuple``: a tuple or list;
+    - ``X | None`` / ``Optional[X]``: None or the above.
+
+    ``before=True`` (ahead of the class's own checks) tests only what those checks need to
+    run: that ``float`` fields hold real numbers, nested sets their class and ``tuple`` fields
+    a tuple or list. A wrong kind raises :class:`ParameterTypeError` (a TypeError and a
+    ValueError; a plain ValueError for a non-finite or non-numeric float) naming the class, the
+    field, the value and what is allowed.
+    """
+    for name, kind, optional, target in _field_kinds(type(obj)):
+        if before and kind not in ("float", "params", "tuple"):
+            continue
+        value = getattr(obj, name)
+        if value is None and optional:
+            continue
+        head = f"{type(obj).__name__}.{name} = {value!r} is not allowed"
+        tail = " or None" if optional else ""
+        if kind == "float":
+            if _is_bool(value) or not isinstance(value, numbers.Real):
+                raise ValueError(f"{head}: must be a finite real number{tail}")
+            if not before and not math.isfinite(value):
+                raise ValueError(f"{head}: must be finite{tail}")
+        elif kind == "int":
+            if _is_bool(value) or not isinstance(value, numbers.Integral):
+                raise ParameterTypeError(f"{head}: must be an integer{tail}")
+        elif kind == "bool":
+            if not _is_bool(value):
+                raise ParameterTypeError(f"{head}: must be True or False{tail}")
+        elif kind == "str":
+            if not isinstance(value, str):
+                raise ParameterTypeError(f"{head}: must be a string{tail}")
+        elif kind == "tuple":
+            if not isinstance(value, (tuple, list)):
+                raise ParameterTypeError(f"{head}: must be a tuple{tail}")
+        elif kind == "params":
+            if not isinstance(value, target):
+                raise ParameterTypeError(f"{head}: must be a {target.__name__}{tail}")
+
+
 class Params:
     """Base of the frozen parameter dataclasses (``FooParams``, ``FooGains``).
 
     ``p.replace(**changes)`` is :func:`replace`: a validated copy; unknown names raise
     :class:`UnknownParameterError` listing the fields; ``outer__inner=`` reaches into a nested
     parameter set.
+
+    Every subclass's ``__post_init__`` (one is added if it has none) is wrapped in
+    :func:`check_field_types`: before it, ``float`` fields must hold real numbers, nested
+    parameter sets their class and ``tuple`` fields a tuple or list, so the class's own checks
+    run on such values and give their range messages; after it, every field must hold the kind its annotation says (a finite real number
+    for ``float``, True/False for ``bool``, an integer for ``int``, ...), also the fields the
+    class does not check itself.
     """
 
     __slots__ = ()
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        own = cls.__dict__.get("__post_init__")
+        if own is not None and getattr(own, "_checks_field_types", False):
+            return  # already wrapped (a class re-created by dataclass(slots=True))
+        if own is None:
+            if getattr(cls, "__post_init__", None) is not None:
+                return  # inherited from a Params subclass: that wrapper checks type(self)
+
+            def __post_init__(self):
+                check_field_types(self)
+        else:
+            @functools.wraps(own)
+            def __post_init__(self, *args):
+                check_field_types(self, before=True)
+                own(self, *args)
+                check_field_types(self)
+        __post_init__._checks_field_types = True
+        cls.__post_init__ = __post_init__
 
     def replace(self, **changes):
         """A validated copy with ``changes`` applied (see :func:`drake_actuators.params.replace`)."""

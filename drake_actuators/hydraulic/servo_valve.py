@@ -127,7 +127,8 @@ class ServoValveParams(Params):
         check_positive(self, "command_gain", "1/V")
         check_positive(self, "flow_coefficient", "m^3/(s sqrt(Pa))")
         check_positive(self, "supply_pressure", "Pa")
-        check_range(self, "tank_pressure", 0.0, self.supply_pressure, unit="Pa", hi_open=True)
+        check_range(self, "tank_pressure", 0.0, self.supply_pressure, unit="Pa", hi_open=True,
+                    hi_field="supply_pressure")
         check_positive(self, "regularisation_pressure", "Pa")
 
     # ---------------------------------------------------------------- linear analysis helpers

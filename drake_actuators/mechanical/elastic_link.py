@@ -124,7 +124,8 @@ class HollowTubeLinkParams(Params):
 
     def __post_init__(self):
         check_positive(self, "outer_diameter", "m")
-        check_range(self, "inner_diameter", 0.0, self.outer_diameter, "m", hi_open=True)
+        check_range(self, "inner_diameter", 0.0, self.outer_diameter, "m", hi_open=True,
+                    hi_field="outer_diameter")
         check_positive(self, "length", "m")
         check_positive(self, "youngs_modulus", "Pa")
         if self.density is not None:

@@ -142,7 +142,7 @@ class ProportionalValveParams(Params):
         check_range(self, "discharge_coefficient", 0.0, 1.0, lo_open=True)
         check_positive(self, "atmospheric_pressure", "Pa")
         check_range(self, "supply_pressure", self.atmospheric_pressure, np.inf, unit="Pa",
-                    lo_open=True)
+                    lo_open=True, lo_field="atmospheric_pressure")
         check_positive(self, "temperature", "K")
         check_range(self, "heat_capacity_ratio", 1.0, np.inf, lo_open=True)
         check_positive(self, "max_voltage", "V")
