@@ -183,27 +183,31 @@ def _run_point_serial(fn: Callable, point: Mapping, timeout: float | None) -> di
     return out
 
 
-def _worker_main(conn, fn):
+def _worker_main(conn, fn, inherited=()):
     """A worker process of the default pool: runs one point at a time, sent by the parent as
     ``(key, point)``; replies ``("done", key, out)``. The parent alone handles Ctrl-C; SIGTERM
-    (the parent stopping this worker) ends it at once, whatever the parent's handler was."""
+    (the parent stopping this worker) ends it at once, whatever the parent's handler was.
+    ``inherited``: the parent's ends of the workers' pipes, copied here by fork; closed, so that
+    this worker (and the others) see end-of-file when the parent dies, and exit."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    conn.send(("ready", os.getpid()))
-    while True:
-        try:
+    for c in inherited:
+        c.close()
+    try:
+        conn.send(("ready", os.getpid()))
+        while True:
             msg = conn.recv()
-        except (EOFError, OSError):  # the parent is gone
-            return
-        if msg is None:
-            return
-        k, point = msg
-        try:
-            out = _run_point(fn, point)
-        except KeyboardInterrupt:  # raised by fn itself: stop the sweep, as in the parent
-            conn.send(("interrupt", k, None))
-            return
-        conn.send(("done", k, out))
+            if msg is None:
+                return
+            k, point = msg
+            try:
+                out = _run_point(fn, point)
+            except KeyboardInterrupt:  # raised by fn itself: stop the sweep, as in the parent
+                conn.send(("interrupt", k, None))
+                return
+            conn.send(("done", k, out))
+    except (EOFError, OSError):  # the parent is gone (killed): nothing to report to, exit
+        return
 
 
 # ----------------------------------------------------------------------------------------------
@@ -677,9 +681,14 @@ def _exit_text(code) -> str:
 class _Worker:
     """One process of the default pool and the point it runs (``key``, ``started``)."""
 
-    def __init__(self, ctx, fn):
+    def __init__(self, ctx, fn, others=()):
         self.conn, child = ctx.Pipe(duplex=True)
-        self.proc = ctx.Process(target=_worker_main, args=(child, fn), name="sweep-worker")
+        # a forked worker gets copies of the parent's pipe ends (its own and the other
+        # workers'): it closes them, or no worker would see end-of-file when the parent dies
+        inherited = [self.conn, *(w.conn for w in others if not w.conn.closed)] \
+            if ctx.get_start_method() == "fork" else []
+        self.proc = ctx.Process(target=_worker_main, args=(child, fn, inherited),
+                                name="sweep-worker")
         self.proc.start()
         child.close()
         self.ready = False
@@ -747,7 +756,7 @@ def _run_own_pool(fn, unique, todo, log, progress, max_workers, timeout):
 
     try:
         for _ in range(n):  # before tqdm draws anything
-            workers.append(_Worker(ctx, fn))
+            workers.append(_Worker(ctx, fn, workers))
             assign(workers[-1])
         bar = _progress_bar(log, unique, todo, progress)
         count = _Counter(bar)
@@ -783,7 +792,7 @@ def _run_own_pool(fn, unique, todo, log, progress, max_workers, timeout):
                         f"without returning a result: {_exit_text(msg[2])} (a crash in native "
                         "code, os._exit, the out-of-memory killer, ...); run the point with "
                         f"executor={SERIAL!r} to debug it", time.perf_counter() - w.t0))
-                    workers[i] = _Worker(ctx, fn)
+                    workers[i] = _Worker(ctx, fn, workers)
                     assign(workers[i])
                 elif timeout is not None and time.monotonic() - w.started >= timeout:
                     seconds = time.perf_counter() - w.t0
@@ -792,7 +801,7 @@ def _run_own_pool(fn, unique, todo, log, progress, max_workers, timeout):
                         "TimeoutError", f"the point ran longer than timeout = {timeout:g} s "
                         f"(stopped after {seconds:.3g} s; its worker process, pid {w.proc.pid}, "
                         "was killed)", seconds))
-                    workers[i] = _Worker(ctx, fn)
+                    workers[i] = _Worker(ctx, fn, workers)
                     assign(workers[i])
         for w in workers:  # normal end: ask them to exit
             try:

@@ -6,6 +6,7 @@ The grid functions are in tests/analysis/_sweep_fault_fns.py (picklable, no pydr
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -199,3 +200,52 @@ def test_a_lock_left_by_a_dead_process_is_taken_over(tmp_path):
     assert len(load_results(out)) == 32
     assert not Path(f"{out}.lock").exists()
     assert all(json.loads(s)["error"] is None for s in out.read_text().splitlines())
+
+
+def _children(pid):
+    """Pids whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for name in os.listdir("/proc"):
+        if name.isdigit():
+            try:
+                with open(f"/proc/{name}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid and fields[0] != "Z":
+                out.append(int(name))
+    return out
+
+
+def _alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads /proc")
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGKILL"])
+def test_a_killed_sweep_leaves_no_worker_running_and_a_rerun_completes(tmp_path, sig):
+    """Only the sweep's own process is signalled (not its group): its workers notice that the
+    parent is gone and exit; the rerun takes over the lock and computes only what is missing."""
+    out = tmp_path / "killed.jsonl"
+    proc = _start_holder(out, n=30, sleep=0.1)
+    workers = _children(proc.pid)
+    assert workers, "no worker processes found"
+    proc.send_signal(getattr(signal, sig))
+    proc.wait()
+    proc.stderr.close()
+    deadline = time.monotonic() + 5
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert not any(_alive(w) for w in workers), "a worker outlived its sweep"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the kill may have cut the last line
+        done = set(load_results(out))
+        results = sweep(fns.behave, [{"i": i, "sleep": 0.1} for i in range(30)], out,
+                        max_workers=2, progress=False)
+    assert 1 <= len(done) < 30
+    assert results == [i * i for i in range(30)]
+    assert len(load_results(out)) == 30 and not Path(f"{out}.lock").exists()
