@@ -508,6 +508,10 @@ ARM_METRIC_DEFINITIONS = {
     "iso_force_<case>": ("the ISO/TS 15066 two-body model's peak force at 0.25 m/s for the arm's "
                          "effective mass I_r1/L_1^2 (analysis.iso15066)"),
     "iso_ratio_<case>": "simulated MIF / ISO model force (> 1: the controller pushes on)",
+    "z_1hz_position_control, apparent_inertia_position_control": (
+        "the holding-position impedance of the benchmark table (simulated, analysis.excitation): "
+        "what a person pushing the arm feels with the controller on"),
+    "joint_inertia": "I_r1 = m_R L_1^2 [kg m^2], the joint's inertia with the actuator's (eq. 7)",
 }
 
 
@@ -751,13 +755,13 @@ _COLUMNS = [("label", "Actuator", "{}"),
             ("resonance_hz", "Torque/force loop resonance [Hz]", "{:.3g}"),
             ("current_loop_bandwidth_hz", "Drive current loop bw, open-loop torque [Hz]",
              "{:.3g}"),
-            ("z_1hz", "|Z| 1 Hz, zero torque ref (native)", "{:.3g}"),
-            ("z_10hz", "|Z| 10 Hz, zero torque ref (native)", "{:.3g}"),
-            ("z_10hz_joint", "|Z| 10 Hz, zero torque ref [N m/rad]", "{:.3g}"),
+            ("z_1hz", "\\|Z\\| 1 Hz, zero torque ref (native)", "{:.3g}"),
+            ("z_10hz", "\\|Z\\| 10 Hz, zero torque ref (native)", "{:.3g}"),
+            ("z_10hz_joint", "\\|Z\\| 10 Hz, zero torque ref [N m/rad]", "{:.3g}"),
             ("apparent_inertia_joint", "Apparent inertia, zero torque ref [kg m^2]", "{:.3g}"),
             ("position_bandwidth_hz", "Position loop bw [Hz]", "{:.3g}"),
-            ("z_1hz_position_control", "|Z| 1 Hz, holding position [N m/rad]", "{:.3g}"),
-            ("z_10hz_position_control", "|Z| 10 Hz, holding position [N m/rad]", "{:.3g}"),
+            ("z_1hz_position_control", "\\|Z\\| 1 Hz, holding position [N m/rad]", "{:.3g}"),
+            ("z_10hz_position_control", "\\|Z\\| 10 Hz, holding position [N m/rad]", "{:.3g}"),
             ("apparent_inertia_position_control", "Apparent inertia, holding position "
              "[kg m^2]", "{:.3g}"),
             ("power_density_w_per_kg", "Power density [W/kg]", "{:.3g}"),
@@ -821,7 +825,7 @@ def write_arm_frequency_table(arm_frequency: dict, subjects=None) -> str:
     ft = first.get("tracking", {}).get("f_hz", [])
     fi = first.get("impedance", {}).get("f_hz", [])
     head = (["Actuator"] + [f"tracking {f:g} Hz: dB, deg (gamma^2)" for f in ft]
-            + [f"|Z| {f:g} Hz [N m/rad] (gamma^2)" for f in fi])
+            + [f"\\|Z\\| {f:g} Hz [N m/rad] (gamma^2)" for f in fi])
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for key, a in arm_frequency.items():
         t, z = a.get("tracking"), a.get("impedance")
@@ -1168,7 +1172,11 @@ _ARM_COLUMNS = [("mif_constrained", "MIF constrained [N]"),
                 ("mif_unconstrained_covered", "MIF free head, covering [N]"),
                 ("tracking_rmse_mrad", "Tracking RMSE [mrad]"),
                 ("iso_force_constrained", "ISO model F, constrained [N]"),
-                ("iso_ratio_constrained", "MIF / ISO model")]
+                ("iso_ratio_constrained", "MIF / ISO model"),
+                ("z_1hz_position_control", "\\|Z\\| 1 Hz, holding position [N m/rad]"),
+                ("apparent_inertia_position_control", "Apparent inertia, holding position "
+                 "[kg m^2]"),
+                ("joint_inertia", "I_r1 [kg m^2]")]
 
 
 def write_arm_table(arm_rows: dict, subjects=None) -> str:
@@ -1366,6 +1374,15 @@ def report_section(out_dir, fast=None) -> dict:
         + ").\n\n" + write_task_table(task_rows))
     arm_rows = arm_metrics(list(SUBJECTS.values()), os.path.join(out_dir, "benchmark_arm.jsonl"),
                            cases=FAST_PROTOCOL["arm_cases"] if fast else ARM_CASES)
+    # what a person pushing the arm feels, beside the collision metrics (the arm frequency
+    # test's holding-position impedance; I_r1 = m_R L_1^2 for comparison)
+    from diagrams.arm_safety import ARM_SAFETY as _p
+    for key, r in arm_rows.items():
+        a = arm_freq.get(key, {})
+        r["z_1hz_position_control"] = a.get("z_1hz_position_control")
+        r["apparent_inertia_position_control"] = a.get("apparent_inertia_position_control")
+        if r.get("effective_mass_kg") is not None:
+            r["joint_inertia"] = r["effective_mass_kg"] * _p.length ** 2
     arm_table = write_arm_table(arm_rows)
     defs = "\n".join(f"- `{k}`: {v}" for k, v in METRIC_DEFINITIONS.items())
     from analysis._benchmark_subjects import COMMON_MOMENT_ARM
@@ -1374,9 +1391,10 @@ def report_section(out_dir, fast=None) -> dict:
              f"moment arm r = {COMMON_MOMENT_ARM * 1e3:.0f} mm (PREHydrA's average knee arm). "
              "Each frequency column measures one kind of loop, named in its header and defined "
              "below; a subject without a loop of that kind says so in the cell: `none` (no such "
-             "loop), `unstable` (a loop, unstable), `< f` / `> f` (a crossing below / above the "
-             "measured frequencies), with the reason under the table; `n/a`: the metric does "
-             "not apply (e.g. |Z| not inertia-dominated in the band, see the notes) or the data "
+             "loop), `unstable` (a loop, unstable), `< f`, `f1-f2`, `> f` (a crossing below, "
+             "between or above the measured frequencies), with the reason under the table; "
+             "`n/a`: the metric does not apply (e.g. |Z| not inertia-dominated in the band, see "
+             "the notes) or the data "
              "to compute it are not stated. "
              "The CPEA has no joint torque sensor: its torque mode is the drive's current loop, "
              "open loop through the gear, in its own column beside (not among) the torque "

@@ -156,6 +156,12 @@ def test_report_section_and_figures(tmp_path, monkeypatch, shared_task_metrics, 
     # each column says which loop it measures; the CPEA's current loop is not a torque loop
     md = (tmp_path / "benchmark.md").read_text()
     assert "Torque/force loop bw [Hz]" in md and "Drive current loop bw" in md
+    # a |Z| in a header is escaped, so the Markdown table keeps its columns
+    assert all(len(line.replace("\\|", "").split("|")) == len(bm._COLUMNS) + 2
+               for line in md.splitlines() if line.startswith("| "))
+    # what a person pushing the arm feels, beside the collision metrics
+    arm_md = text.split("### Collision and tracking")[1].split("###")[0]
+    assert "Apparent inertia, holding position [kg m^2]" in arm_md and "I_r1" in arm_md
     cpea = md.split("| CPEA, clutch free |")[1].split("\n")[0].split("|")
     assert cpea[0].strip() == "none" and cpea[4].strip() == "2e+03"
 
