@@ -689,6 +689,10 @@ def arm_frequency_metrics(subjects, out_path: str, executor=None, protocol=None,
                 zf = dict(zip(np.round(e.f_hz, 9), z))
                 row["z_1hz_position_control"] = zf.get(1.0)
                 row["z_10hz_position_control"] = zf.get(10.0)
+                cf = dict(zip(np.round(e.f_hz, 9), e.coherence))
+                row["coherence"] = {k: float(cf[f]) for k, f in (
+                    ("z_1hz_position_control", 1.0), ("z_10hz_position_control", 10.0))
+                    if f in cf}
                 lo, hi = x["inertia_band"]
                 band = (e.f_hz >= lo - 1e-9) & (e.f_hz <= hi + 1e-9)
                 if band.sum() >= 2:
@@ -716,7 +720,7 @@ def merge_arm_frequency(rows, arm_frequency) -> list:
             continue
         for k in ("position_bandwidth_hz", "z_1hz_position_control", "z_10hz_position_control",
                   "apparent_inertia_position_control", "tracking_amplitude",
-                  "impedance_amplitude"):
+                  "impedance_amplitude", "coherence"):
             if k in a:
                 r[k] = a[k]
         missing = r.setdefault("missing", {})
@@ -779,7 +783,10 @@ def _row_cell(r, key, fmt):
     (``none``, ``unstable``, a bound), or ``n/a``."""
     v = r.get(key)
     if v is not None and not (isinstance(v, float) and not math.isfinite(v)):
-        return fmt.format(v)
+        c = r.get("coherence", {}).get(key)
+        # a simulated point whose output is not a sinusoid says so in its cell
+        return fmt.format(v) + ("" if c is None or c >= MIN_COHERENCE else
+                                f" (gamma^2 {c:.2f})")
     mark = r.get("missing", {}).get(COLUMN_KINDS.get(key))
     if mark:
         return "none" if mark[0] == "no loop" else mark[0]
@@ -794,7 +801,8 @@ def _mark_notes(r):
 def write_table(rows, md_path=None, json_path=None) -> str:
     """The benchmark table as Markdown (returned, and written to ``md_path``) and JSON.
 
-    Cells: the value; ``none`` where the subject has no loop of the column's kind,
+    Cells: the value (a simulated one with its coherence gamma^2 when that is below
+    :data:`MIN_COHERENCE`); ``none`` where the subject has no loop of the column's kind,
     ``unstable`` where it is unstable, a bound (``< 1``) where the measured points bracket no
     crossing, ``not run`` where a simulated metric was not computed; ``n/a`` where stated
     data are missing. The reasons follow the table."""
