@@ -88,16 +88,7 @@ def code_version() -> str:
         return _code_version_memo[0]
     from importlib import metadata
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    h = hashlib.sha256()
-    for pkg in ("drake_actuators", "diagrams", "analysis"):
-        for base, dirs, files in os.walk(os.path.join(root, pkg)):
-            dirs[:] = sorted(d for d in dirs if d != "__pycache__")
-            for name in sorted(files):
-                path = os.path.join(base, name)
-                h.update(os.path.relpath(path, root).encode() + b"\0")
-                with open(path, "rb") as f:
-                    h.update(f.read())
-                h.update(b"\0")
+    h = hashlib.sha256(_tree_hash(root, ("drake_actuators", "diagrams", "analysis")).encode())
     for dist in ("drake", "numpy", "scipy", "control"):
         try:
             v = metadata.version(dist)
@@ -107,6 +98,22 @@ def code_version() -> str:
     h.update(sys.version.encode())
     _code_version_memo.append(h.hexdigest())
     return _code_version_memo[0]
+
+
+def _tree_hash(root, packages) -> str:
+    """sha256 of the relative paths and contents of every file under ``root/<package>``
+    (``__pycache__`` excluded), in sorted order."""
+    h = hashlib.sha256()
+    for pkg in packages:
+        for base, dirs, files in os.walk(os.path.join(root, pkg)):
+            dirs[:] = sorted(d for d in dirs if d != "__pycache__")
+            for name in sorted(files):
+                path = os.path.join(base, name)
+                h.update(os.path.relpath(path, root).encode() + b"\0")
+                with open(path, "rb") as f:
+                    h.update(f.read())
+                h.update(b"\0")
+    return h.hexdigest()
 
 
 _LINK = re.compile(r"\]\(([^)\s]+)\)")

@@ -165,9 +165,20 @@ def test_cli_resume_flag_and_the_hint_after_an_interruption(tmp_path, fake_paper
 def test_code_version_changes_with_the_code(tmp_path, monkeypatch):
     """The key's code version is a hash of the packages' files: editing one changes it."""
     v = report.code_version()
-    assert len(v) == 64 and report.code_version() == v
-    monkeypatch.setattr(report, "_code_version_memo", [])
-    assert report.code_version() == v  # recomputed: the same files give the same hash
+    assert len(v) == 64 and report.code_version() == v  # computed once per process
+    pkg = tmp_path / "tree" / "pkg"
+    (pkg / "sub" / "__pycache__").mkdir(parents=True)
+    (pkg / "a.py").write_text("x = 1\n")
+    (pkg / "sub" / "model.urdf").write_text("<robot/>")
+    h = report._tree_hash(str(tmp_path / "tree"), ["pkg"])
+    (pkg / "sub" / "__pycache__" / "a.cpython-311.pyc").write_bytes(b"\0")
+    assert report._tree_hash(str(tmp_path / "tree"), ["pkg"]) == h  # caches do not count
+    (pkg / "a.py").write_text("x = 2\n")
+    assert report._tree_hash(str(tmp_path / "tree"), ["pkg"]) != h  # an edit does
+    (pkg / "a.py").write_text("x = 1\n")
+    assert report._tree_hash(str(tmp_path / "tree"), ["pkg"]) == h
+    (pkg / "sub" / "model.urdf").rename(pkg / "sub" / "other.urdf")
+    assert report._tree_hash(str(tmp_path / "tree"), ["pkg"]) != h  # so does a rename
     cache = report._RowCache(str(tmp_path), False, True, True, [])
     other = report._RowCache(str(tmp_path), True, True, True, [])
     assert cache.key("prehydra") != other.key("prehydra") != other.key("calanca_sel")
