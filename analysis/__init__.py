@@ -29,6 +29,9 @@ _EXPORTS = {
     **dict.fromkeys(("sweep", "grid_product", "load_results"), "sweep"),
     **dict.fromkeys(("step_metrics", "rmse", "max_abs"), "time_response"),
     **dict.fromkeys(("bode_plot", "step_plot", "impedance_plot"), "plots"),
+    **dict.fromkeys(("loop_transfer",), "loop"),
+    **dict.fromkeys(("simulated_frequency_response",), "excitation"),
+    **dict.fromkeys(("compare_readings", "value_needed"), "calibrate"),
 }
 
 _PLOTS = ("bode_plot", "step_plot", "impedance_plot")
@@ -39,7 +42,8 @@ __all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "prof
            "antiresonances", "margins", "output_impedance", "impedance_db", "apparent_inertia",
            "step_metrics", "rmse", "max_abs", "power_density", "min_resolvable_force",
            "dynamic_range", "energy", "peak_power", "rms", "energy_per_cycle", "sweep",
-           "grid_product", "load_results", *_PLOTS]
+           "grid_product", "load_results", "loop_transfer", "simulated_frequency_response",
+           "compare_readings", "value_needed", *_PLOTS]
 
 #: Submodules whose name is also a function exported here: the function wins.
 _SHADOWED = frozenset(n for n, m in _EXPORTS.items() if n == m)
