@@ -240,6 +240,7 @@ def _run_parallel(paper, out_dir, full, figures, progress, jobs, claims, cache):
     keys = list(dict.fromkeys(c.paper for c in claims))
     if figures and paper == "all":
         keys.append("benchmark")
+    cached = {k: cache.load(k) for k in keys}  # registry order, as the serial run
     keys.sort(key=lambda k: _TASK_ORDER.index(k) if k in _TASK_ORDER else -1)
     by_id = {c.id: c for c in claims}
     done, extra, by_paper, interrupted = {}, {}, {}, False
@@ -252,7 +253,6 @@ def _run_parallel(paper, out_dir, full, figures, progress, jobs, claims, cache):
             extra[key] = ex
         by_paper[key] = seconds
 
-    cached = {k: cache.load(k) for k in keys}
     for k in keys:
         if cached[k] is not None:
             take(cached[k])

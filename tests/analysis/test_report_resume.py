@@ -118,6 +118,11 @@ def test_parallel_resume_options_in_the_key_and_missing_figures(tmp_path, fake_p
     assert (f.calls("leal") - before[0], f.calls("calanca") - before[1]) == \
         (0, f.n["calanca_sel"])
     assert data["resumed"] == ["leal_junior_2016"] and table_resumed == table_first
+    # everything cached: no task runs, no worker is needed
+    before = f.calls("leal"), f.calls("calanca")
+    report.run("leal_junior_2016", str(out), progress=False, jobs=2, resume=True)
+    assert (f.calls("leal"), f.calls("calanca")) == before
+    assert table(out)[0]["resumed"] == list(PAPERS) and table(out)[1] == table_first
     # the options are part of the key: --no-figures (or --full) does not reuse a figures run
     before = f.calls("leal")
     report.run("leal_junior_2016", str(out), progress=False, jobs=1, figures=False, resume=True)
