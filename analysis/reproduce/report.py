@@ -389,6 +389,10 @@ def _run_serial(paper, out_dir, full, figures, progress, claims, mods, cache):
         if bar is not None:
             bar.update(len(rows))
 
+    by_key = {m.PAPER: m for m in mods}
+    missing = [k for k in dict.fromkeys(c.paper for c in claims) if k not in by_key]
+    if missing:
+        raise KeyError(f"claims of {missing} but no paper module for them")
     try:
         for m in mods:
             key = m.PAPER

@@ -190,3 +190,60 @@ def test_code_version_changes_with_the_code(tmp_path, monkeypatch):
     monkeypatch.setattr(report, "_code_version_memo", ["another code version"])
     assert report._RowCache(str(tmp_path), False, True, True, []).key("prehydra") != \
         cache.key("prehydra")
+
+
+def test_sigterm_then_resume_through_the_cli(tmp_path):
+    """The CLI in a subprocess: SIGTERM while the second paper runs (exit 130); the rerun with
+    --resume does not evaluate the first paper again and ends with every row."""
+    import signal
+    import subprocess
+    import sys
+    import textwrap
+    import time
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    out, log = tmp_path / "report", tmp_path / "evaluated"
+    script = tmp_path / "run.py"
+    script.write_text(textwrap.dedent(f"""
+        import sys, time, types
+        sys.path.insert(0, {str(root)!r})
+        from analysis.reproduce import registry, report
+        claims = [c for c in registry.claims_for("all") if c.paper in {PAPERS!r}][::12]
+        report.claims_for = lambda paper: claims
+        fake = [types.SimpleNamespace(PAPER=p, Workspace=lambda out_dir, full: None,
+                                      write_figures_and_tables=lambda ws, out: {{}})
+                for p in {PAPERS!r}]
+        report._paper_modules = lambda paper: fake
+        def slow(c, ws):
+            with open({str(log)!r}, "a") as f:
+                f.write(c.paper + "\\n")
+            if c.paper == "calanca_sel" and "--resume" not in sys.argv:
+                time.sleep(60)
+            return registry.Row(c, registry.Outcome(c.published), "reproduced")
+        report.evaluate = slow
+        from analysis.cli import main
+        sys.exit(main(["reproduce", "leal_junior_2016", "--out", {str(out)!r}, "--quiet",
+                       "--no-figures", "--jobs", "1", *sys.argv[1:]]))
+    """))
+    p = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, env=dict(os.environ, MPLBACKEND="Agg"))
+    t0 = time.time()
+    while not (log.exists() and "calanca_sel" in log.read_text()) and time.time() - t0 < 60:
+        assert p.poll() is None, p.communicate()
+        time.sleep(0.05)
+    p.send_signal(signal.SIGTERM)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == 130, stderr
+    assert "rerun with --resume to continue" in stdout
+    first = log.read_text().split()
+    n_leal = first.count("leal_junior_2016")
+    assert n_leal > 0 and (out / report.CACHE_DIR / "leal_junior_2016.pkl").exists()
+    p = subprocess.run([sys.executable, str(script), "--resume"], capture_output=True, text=True,
+                       env=dict(os.environ, MPLBACKEND="Agg"), timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert "resumed: leal_junior_2016 from the cache" in p.stdout
+    second = log.read_text().split()[len(first):]
+    assert "leal_junior_2016" not in second and second.count("calanca_sel") > 0
+    data = json.loads((out / "report.json").read_text())
+    assert data["interrupted"] is False and data["resumed"] == ["leal_junior_2016"]
+    assert len(data["rows"]) == n_leal + second.count("calanca_sel")
