@@ -162,7 +162,7 @@ def test_every_field_refuses_non_finite_bool_str_and_none_values(cls):
 
 
 @pytest.mark.parametrize("cls", CLASSES, ids=lambda c: c.__name__)
-@settings(max_examples=15, deadline=None, derandomize=True,
+@settings(max_examples=15, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(data=st.data())
 def test_random_values_in_every_field_are_refused_naming_it_or_of_its_kind(cls, data):
@@ -208,7 +208,7 @@ def _builder_value(nominal):
 
 
 @pytest.mark.parametrize("builder", sorted(BUILDERS))
-@settings(max_examples=10, deadline=None, derandomize=True,
+@settings(max_examples=10, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_builders_refuse_a_bad_field_naming_it_or_simulate_1ms_finite(builder, data):
