@@ -60,7 +60,8 @@ from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_control
                                  export_load_inputs)
 
 __all__ = ["HSEAParams", "build_hsea", "add_valve_cylinder", "LEAL_JUNIOR_2016_HSEA",
-           "LEAL_JUNIOR_2016_HSEA_SEC4", "LEAL_JUNIOR_2016_HSEA_GAINS", "ASSUMPTIONS",
+           "LEAL_JUNIOR_2016_HSEA_SEC4", "LEAL_JUNIOR_2016_HSEA_GAINS",
+           "LEAL_JUNIOR_2016_HSEA_TUNED_GAINS", "LEAL_JUNIOR_2016_HSEA_TUNED", "ASSUMPTIONS",
            "hsea_valve_params", "hsea_cylinder_params"]
 
 # Table 3 (raw values, one source: the component modules).
@@ -77,7 +78,22 @@ ASSUMPTIONS = {
     "valve_flow_gain_m3_per_s_per_v": dict(value=AREA * 0.5 / 10.0, reason=(
         "eq. (17)'s overall gain K_vp K_p K_C K_v: K_vp (pilot flow gain) is not in Table 3. The "
         "valve is sized so that a full +-10 V command moves the 4.91e-4 m^2 piston at the 0.5 m/s "
-        "maximum speed of Sec. 3.1.1: 2.455e-5 m^3/s/V (K_vp = 1.17e-10 in the table's units).")),
+        "maximum speed of Sec. 3.1.1: 2.455e-5 m^3/s/V (K_vp = 1.17e-10 in the table's units). "
+        "Inferred from the paper's own Sec. 3.3 claims with the Table 4 gains (analysis.calibrate "
+        "on the linearized loop, report table 'valve flow gain'): the Table 4 loop is stable only "
+        "for K_Q < 7.15e-11 m^3/s/V, where its bandwidth is at most 10.5 Hz; no K_Q gives the "
+        "100 Hz, the 45 deg, the 1100 Hz (the 1.41 kHz piston mode does not depend on K_Q), the "
+        "11 % or the 0.02 s alone, and the joint fit (K_Q = 6.7e-11) leaves log residuals "
+        "bandwidth -2.31, lag -0.44, resonance +0.25, settling +1.51 (bandwidth and resonance "
+        "pull K_Q up, lag and settling down). The paper's tuning method on this plant gives gains "
+        "proportional to 1/K_Q: Table 4's kp is its output for K_Q = 1.02e-10, ki for 4.35e-10, "
+        "kd for 6.37e-11 m^3/s/V -- no single value. Such a valve (~1e-10 m^3/s/V, 4.2e-6 x this "
+        "one) would pass 1.0e-9 m^3/s at 10 V: 2.1 um/s of piston speed against the stated 0.5 "
+        "m/s, and through the 2e-12 m^3/(s Pa) leakage at most 510 Pa, 0.25 N, against the "
+        "stated 4.9 kN. So the rated-flow valve is kept (saturation and stroke stay physical) "
+        "and the loop runs the gains of the paper's own method on this plant "
+        "(LEAL_JUNIOR_2016_HSEA_TUNED_GAINS; they scale as 1/K_Q, so the closed loop does not "
+        "depend on this value).")),
     "valve_command_range_v": dict(value=10.0, reason="standard +-10 V servo-valve input"),
     "supply_pressure_pa": dict(value=LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE, reason=(
         "'100 bar of working pressure' (Sec. 3.1.2), gauge, over a 1 bar tank")),
@@ -108,6 +124,15 @@ ASSUMPTIONS = {
 LEAL_JUNIOR_2016_HSEA_GAINS = PidGains(kp=54.9946, ki=4412.1219, kd=0.0575,
                                        derivative_filter_frequency=ASSUMPTIONS[
                                            "derivative_filter_frequency_hz"]["value"])
+
+#: The paper's own method (Sec. 2.3: pole placement at 10 % / 0.02 s with a 60 deg phase margin,
+#: lowest admissible crossover, 49.8 Hz) applied to the Table 3 plant of :data:`LEAL_JUNIOR_2016_HSEA`
+#: with the valve of :data:`ASSUMPTIONS` (V/N). Table 4's gains are unstable on this plant (see
+#: ``ASSUMPTIONS['valve_flow_gain_m3_per_s_per_v']``); these are what the reproduction report's
+#: Sec. 3 set-up computes and runs (tests check they are its output).
+LEAL_JUNIOR_2016_HSEA_TUNED_GAINS = PidGains(kp=2.28879e-4, ki=7.80885e-2, kd=1.49222e-7,
+                                             derivative_filter_frequency=ASSUMPTIONS[
+                                                 "derivative_filter_frequency_hz"]["value"])
 
 
 def hsea_valve_params(flow_gain: float | None = None) -> ServoValveParams:
@@ -180,6 +205,9 @@ LEAL_JUNIOR_2016_HSEA = HSEAParams(
                    ground_damping=8.08),
     gains=LEAL_JUNIOR_2016_HSEA_GAINS,
 )
+
+#: Section 3.3 set-up with :data:`LEAL_JUNIOR_2016_HSEA_TUNED_GAINS` (a stable loop).
+LEAL_JUNIOR_2016_HSEA_TUNED = LEAL_JUNIOR_2016_HSEA.replace(gains=LEAL_JUNIOR_2016_HSEA_TUNED_GAINS)
 
 #: Section 4 comparison: spring 3.336e3 kN/m, load left out (output locked / imposed motion).
 LEAL_JUNIOR_2016_HSEA_SEC4 = LEAL_JUNIOR_2016_HSEA.replace(

@@ -4,7 +4,11 @@ Comparison" (2016, DOI 10.5772/63573), and how we compute each.
 Set-ups (keys of :data:`SETUPS`):
 
 ``esea_s2`` / ``hsea_s3``
-    Sections 2.3 and 3.3: Tables 1 and 3 with the load interface, the Table 2 and 4 gains.
+    Sections 2.3 and 3.3: Tables 1 and 3 with the load interface. The ESEA runs the Table 2
+    gains. The HSEA runs the gains of the paper's own tuning method (Sec. 2.3, same
+    specification) on the Table 3 plant: with the Table 4 gains its loop is unstable for every
+    valve flow gain that gives more than ~10 Hz (:func:`hsea_flow_gain_inference`, which infers
+    the flow gain from the Sec. 3.3 claims with the Table 4 gains and shows that none fits).
 ``esea_s4`` / ``hsea_s4``
     Section 4: spring 3.336e3 kN/m in both, load stiffness and damping left out (output locked,
     Fig. 23; the impedance variant imposes the load motion, Fig. 24). Section 4 gives no gains:
@@ -53,7 +57,7 @@ PAPER = "leal_junior_2016"
 #: key -> (diagram kind, parameters with the published gains, retune with the paper's method?)
 SETUPS = {
     "esea_s2": ("esea", esea_mod.LEAL_JUNIOR_2016_ESEA, False),
-    "hsea_s3": ("hsea", hsea_mod.LEAL_JUNIOR_2016_HSEA, False),
+    "hsea_s3": ("hsea", hsea_mod.LEAL_JUNIOR_2016_HSEA, True),
     "esea_s4": ("esea", esea_mod.LEAL_JUNIOR_2016_ESEA_SEC4, True),
     "hsea_s4": ("hsea", hsea_mod.LEAL_JUNIOR_2016_HSEA_SEC4, True),
 }
@@ -75,9 +79,55 @@ TUNING_SPEC = dict(overshoot=10.0, settling_time=0.02, phase_margin_deg=60.0)
 #: Valve flow-gain factors tried for the HSEA (K_vp is missing from Table 3).
 KQ_FACTORS = (1.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 
+#: Settling times [s] tried, in order, when the specification's 0.02 s has no admissible
+#: solution on a set-up's plant (the overshoot and the phase margin are kept).
+SETTLING_FALLBACK = tuple(np.round(0.02 * 1.1 ** np.arange(1, 25), 5))
+
 
 def _build(kind, params, **kw):
     return (esea_mod.build_esea if kind == "esea" else hsea_mod.build_hsea)(params, **kw)
+
+
+def drop_pressure_sum_mode(sys):
+    """The HSEA linearization without its neutral mean-pressure mode, in balanced coordinates.
+
+    At the centred point of a zero-lapped valve the sum p_a + p_b of the chamber pressures is
+    neither driven (the valve's Q_a + Q_b, the piston's displacement flows and the leakage
+    cancel) nor seen (the force is A (p_a - p_b)): an exact eigenvalue at 0 that says nothing
+    about the loop, but makes DC gains 0/0 and the tuning's stability check read a marginal pole.
+    The state is changed to (p_a - p_b)/sqrt 2, (p_a + p_b)/sqrt 2, the decoupling checked and
+    the sum dropped; the rest is balanced by a diagonal similarity
+    (``scipy.linalg.matrix_balance``): pressures in Pa next to positions in m make the matrix
+    span 14 decades, which ruins matrix exponentials (step responses). The input-output map is
+    unchanged. A system without the two cylinder states is returned as it is.
+    """
+    import scipy.linalg
+    labels = list(getattr(sys, "state_labels", []) or [])
+    if "cylinder[0]" not in labels or "cylinder[1]" not in labels:
+        return sys
+    ia, ib = labels.index("cylinder[0]"), labels.index("cylinder[1]")
+    n = sys.nstates
+    others = [i for i in range(n) if i not in (ia, ib)]
+    T = np.zeros((n, n))
+    for row, i in enumerate(others):
+        T[row, i] = 1.0
+    T[n - 2, ia], T[n - 2, ib] = 1 / np.sqrt(2), -1 / np.sqrt(2)
+    T[n - 1, ia], T[n - 1, ib] = 1 / np.sqrt(2), 1 / np.sqrt(2)
+    A, B, C = T @ np.asarray(sys.A) @ T.T, T @ np.asarray(sys.B), np.asarray(sys.C) @ T.T
+    scale = np.max(np.abs(A))
+    if not (np.max(np.abs(A[:, -1])) <= 1e-12 * scale and np.max(np.abs(A[-1, :])) <= 1e-12 * scale
+            and np.max(np.abs(B[-1])) == 0 and np.max(np.abs(C[:, -1])) == 0):
+        return sys      # not at the centred point: the sum mode is coupled, keep everything
+    A, B, C = A[:-1, :-1], B[:-1], C[:, :-1]
+    Ab, (s, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    return control.ss(Ab, B / s[:, None], C * s[None, :], np.asarray(sys.D))
+
+
+def _lin(kind, params, input, output, **kw):
+    """linearize() of the built diagram; the HSEA's without its neutral mode."""
+    at = kw.pop("at", None)
+    G = linearize(_build(kind, params, **kw), input, output, **({"at": at} if at else {}))
+    return drop_pressure_sum_mode(G) if kind == "hsea" else G
 
 
 def _fmt(x, digits=3):
@@ -90,8 +140,12 @@ def _stable_poles(T):
     return minimal_poles(T)
 
 
-def loop_metrics(T) -> dict:
-    """Stability, bandwidth, phase lag at the bandwidth, resonance and linear step metrics."""
+def loop_metrics(T, step: str = "simulate") -> dict:
+    """Stability, bandwidth, phase lag at the bandwidth, resonance and linear step metrics.
+
+    ``step="modal"`` computes the linear step from the eigendecomposition (exact for distinct
+    poles, fast: used by the many evaluations of :func:`hsea_flow_gain_inference`); the default
+    simulates it with python-control."""
     nan = float("nan")
     poles = _stable_poles(T)
     stable = bool(poles.size == 0 or np.all(poles.real < 0))
@@ -117,7 +171,7 @@ def loop_metrics(T) -> dict:
     elif out.get("least_damped_zeta", 1.0) < 0.3:
         out["resonance_hz"] = out["least_damped_hz"]
     try:
-        t, y = _linear_step(T, poles)
+        t, y = _linear_step(T, poles, modal=(step == "modal"))
         # the final value is the loop's DC gain, not the last sample (0.1 % short after 7
         # time constants)
         si = step_metrics(t, y, final_value=float(np.real(control.dcgain(T))))
@@ -133,13 +187,34 @@ def loop_metrics(T) -> dict:
 STEP_WINDOW_TIME_CONSTANTS, STEP_WINDOW_MAX = 7.0, 1e5
 
 
-def _linear_step(T, poles):
+def _modal_step(T, t):
+    """Unit step of the stable SISO ``T`` at the times ``t``: with A = V diag(l) V^-1,
+    y(t) = D + C V diag((exp(l t) - 1) / l) V^-1 B (a pole at l = 0 contributes t)."""
+    ss = control.ss(T)
+    A, B, C, D = (np.asarray(x, dtype=float) for x in (ss.A, ss.B, ss.C, ss.D))
+    lam, V = np.linalg.eig(A)
+    b = np.linalg.solve(V, B[:, 0])
+    c = C[0] @ V
+    t = np.asarray(t, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        phi = np.where(np.abs(lam)[:, None] > 0, np.expm1(np.outer(lam, t)) / lam[:, None],
+                       t[None, :])
+    return np.real((c * b) @ phi) + D[0, 0]
+
+
+def _linear_step(T, poles, modal=False):
     """The unit step of the stable loop ``T`` over a window sized from its dynamics: at least
     0.5 s (the loops' fast part, sampled at 10 us), and 7 time constants of its slowest pole. A
     fixed 0.5 s window called a response tens of seconds long settled (0 % overshoot, 0.49 s)."""
     sigma = -poles.real[poles.real < 0]
     slow = float(np.min(sigma)) if sigma.size else np.inf
     t_end = min(max(0.5, STEP_WINDOW_TIME_CONSTANTS / slow), STEP_WINDOW_MAX)
+    if modal:
+        t = np.linspace(0, 0.5, 50001)
+        if t_end > 0.5:
+            c = np.linspace(0, t_end, 100001)
+            t = np.concatenate([t, c[c > 0.5]])
+        return t, _modal_step(T, t)
     fine = control.step_response(T, T=np.linspace(0, 0.5, 50001))
     t, y = fine.time, np.squeeze(fine.outputs)
     if t_end > 0.5:
@@ -166,15 +241,27 @@ class Workspace:
     @functools.lru_cache(maxsize=None)
     def plant(self, key):
         kind, p, _ = SETUPS[key]
-        return linearize(_build(kind, p, controller="open_loop"), "voltage", "force")
+        return _lin(kind, p, "voltage", "force", controller="open_loop")
 
     @functools.lru_cache(maxsize=None)
-    def tuning(self, key):
+    def tuning(self, key, settling_time=TUNING_SPEC["settling_time"]):
         """Our pole-placement/phase-margin tuning on this set-up's plant (result or message)."""
+        spec = dict(TUNING_SPEC, settling_time=settling_time)
         try:
-            return tune_pid_pole_placement_phase_margin(self.plant(key), **TUNING_SPEC), ""
+            return tune_pid_pole_placement_phase_margin(self.plant(key), **spec), ""
         except ValueError as e:
             return None, str(e)
+
+    @functools.lru_cache(maxsize=None)
+    def admissible_tuning(self, key):
+        """(candidate, settling time used): the specification's, else the first of
+        :data:`SETTLING_FALLBACK` with an admissible solution; (None, None) without one."""
+        for ts in (TUNING_SPEC["settling_time"],) + SETTLING_FALLBACK:
+            r, _ = self.tuning(key, ts)
+            c = _first_admissible(r) if r is not None else None
+            if c is not None:
+                return c, ts
+        return None, None
 
     @functools.lru_cache(maxsize=None)
     def setup(self, key):
@@ -183,19 +270,21 @@ class Workspace:
         table = "Table 2" if kind == "esea" else "Table 4"
         if not retune:
             return kind, p, table
-        r, err = self.tuning(key)
-        c = _first_admissible(r) if r is not None else None
+        c, ts = self.admissible_tuning(key)
         if c is None:
             return kind, p, f"{table} (the paper's method has no admissible solution here)"
         g = PidGains(c.kp, c.ki, c.kd, p.gains.derivative_filter_frequency)
+        relaxed = ("" if ts == TUNING_SPEC["settling_time"] else
+                   f"; the specified {TUNING_SPEC['settling_time']:g} s settling has no admissible "
+                   f"solution on this plant, the first that has is {ts:g} s")
         return kind, p.replace(gains=g), (f"retuned by the paper's method (kp {c.kp:.4g}, ki "
                                           f"{c.ki:.4g}, kd {c.kd:.4g}, crossover "
-                                          f"{c.crossover_frequency / (2 * np.pi):.1f} Hz)")
+                                          f"{c.crossover_frequency / (2 * np.pi):.1f} Hz{relaxed})")
 
     @functools.lru_cache(maxsize=None)
     def closed_loop(self, key):
         kind, p, _ = self.setup(key)
-        return linearize(_build(kind, p), "force_reference", "force")
+        return _lin(kind, p, "force_reference", "force")
 
     @functools.lru_cache(maxsize=None)
     def metrics(self, key):
@@ -222,12 +311,12 @@ class Workspace:
     @functools.lru_cache(maxsize=None)
     def impedance(self, key):
         kind, p, _ = self.setup(key)
-        G = linearize(_build(kind, p, load_mode="imposed"), "load_velocity", "force",
-                      at={"inputs": {"force_reference": 0.0, "load_velocity": 0.0}})
+        G = _lin(kind, p, "load_velocity", "force", load_mode="imposed",
+                 at={"inputs": {"force_reference": 0.0, "load_velocity": 0.0}})
         return output_impedance(G, motion="position", force_sign=-1.0)
 
     def variant_metrics(self, kind, params):
-        return loop_metrics(linearize(_build(kind, params), "force_reference", "force"))
+        return loop_metrics(_lin(kind, params, "force_reference", "force"))
 
     @functools.lru_cache(maxsize=None)
     def hsea_kq_scan(self, key):
@@ -307,19 +396,147 @@ def esea_alternatives(ws):
 
 @_memo
 def hsea_alternatives(ws):
-    """The missing/ambiguous Table 3 values and how each moves the Section 3 results."""
-    base = hsea_mod.LEAL_JUNIOR_2016_HSEA
-    rows = [("as interpreted (K_Q = 2.455e-5 m^3/s/V, C_l = 2e-12, K_L = 3.3e9)", base),
+    """The missing/ambiguous Table 3 values and how each moves the Section 3 results (each
+    with the Sec. 3 set-up's gains, i.e. the paper's method on the documented plant)."""
+    base = ws.setup("hsea_s3")[1]
+    rows = [("as interpreted (K_Q = 2.455e-5 m^3/s/V, C_l = 2e-12, K_L = 3.3e9), retuned", base),
             ("leakage C_l = 2e-9 m^3/(s Pa) (per kPa)", base.replace(
                 cylinder=hsea_mod.hsea_cylinder_params(2e-9))),
             ("load stiffness K_L = 3.3e6 N/m (Sec. 4.2.2 text)", base.replace(
                 arm=MassParams(mass=1.5, ground_stiffness=3.3e6, ground_damping=8.08))),
             ("derivative filter at 1 kHz", base.replace(
                 gains=dataclasses.replace(base.gains, derivative_filter_frequency=1e3))),
-            ("PI only (Kd = 0)", base.replace(gains=dataclasses.replace(base.gains, kd=0.0)))]
-    out = [(name, ws.variant_metrics("hsea", p)) for name, p in rows]
-    out += [(f"valve flow gain K_Q x {f:g}", m) for f, m in ws.hsea_kq_scan("hsea_s3") if f != 1.0]
-    return out
+            ("PI only (Kd = 0)", base.replace(gains=dataclasses.replace(base.gains, kd=0.0))),
+            ("Table 4 gains (not retuned)", hsea_mod.LEAL_JUNIOR_2016_HSEA)]
+    return [(name, ws.variant_metrics("hsea", p)) for name, p in rows]
+
+
+def _hsea_targets():
+    """Sec. 3.3's claims as calibration targets (tolerances of the rows); ``peak_hz`` is the
+    largest peak of |F/F_ref| (the resonance one sees on a Bode plot)."""
+    from analysis.calibrate import Target
+    return (Target("bandwidth_hz", 100.0, 0.25), Target("phase_lag_deg", 45.0, 0.25),
+            Target("peak_hz", 1100.0, 0.10), Target("linear_overshoot", 11.0, 0.25),
+            Target("linear_settling", 0.02, 0.25))
+
+
+def _peak_hz(m):
+    pk = m.get("peaks") or []
+    return float(max(pk, key=lambda p: p[1])[0]) if pk else float("nan")
+
+
+@_memo
+def hsea_flow_gain_inference(ws):
+    """The valve flow gain K_Q that the Sec. 3.3 claims need with the Table 4 gains.
+
+    The plant F/u of the centred valve is exactly proportional to K_Q (dQ/dp = 0 at null), so
+    the Table 4 loop at any K_Q is ``feedback(C G_doc K_Q / K_Q,doc)``: no re-linearization.
+    Returns a dict: ``kq_doc``, ``kq_stable_max`` (the largest K_Q with a stable loop, by
+    bisection), ``grid`` [(K_Q, metrics)], ``needed`` (target -> (value or None, range of the
+    model over the stable K_Q)), ``fit`` (analysis.calibrate.FitResult over the stable range),
+    ``kq_for_gain`` (the K_Q at which the paper's method on our plant returns each published
+    gain) and ``text``.
+    """
+    import scipy.linalg
+    from analysis.calibrate import fit, value_needed
+    G = ws.plant("hsea_s3")
+    kq0 = hsea_mod.ASSUMPTIONS["valve_flow_gain_m3_per_s_per_v"]["value"]
+    C = pid_transfer_function(hsea_mod.LEAL_JUNIOR_2016_HSEA_GAINS)
+    cache = {}
+
+    def loop(kq):
+        T = control.ss(control.feedback(C * G * (kq / kq0), 1))
+        Ab, (sc, _) = scipy.linalg.matrix_balance(np.asarray(T.A), permute=False, separate=True)
+        return control.ss(Ab, np.asarray(T.B) / sc[:, None], np.asarray(T.C) * sc[None, :],
+                          np.asarray(T.D))
+
+    def metrics(kq):
+        key = float(f"{kq:.6e}")
+        if key not in cache:
+            m = loop_metrics(loop(key), step="modal")
+            m["peak_hz"] = _peak_hz(m) if m["stable"] else float("nan")
+            cache[key] = m
+        return cache[key]
+
+    lo, hi = 1e-14, kq0
+    assert metrics(lo)["stable"] and not metrics(hi)["stable"]
+    for _ in range(30):   # bisection in log K_Q on stability, to 0.1 %
+        if hi / lo < 1.001:
+            break
+        mid = float(np.sqrt(lo * hi))
+        lo, hi = (mid, hi) if bool(np.all(minimal_poles(loop(mid)).real < 0)) else (lo, mid)
+    kq_max = lo
+    bounds = (1e-13, 0.99 * kq_max)
+    grid = [(float(k), metrics(k)) for k in np.geomspace(bounds[0], bounds[1], 7)]
+    targets = _hsea_targets()
+
+    def evaluate(v):
+        m = metrics(v["kq"])
+        return {t.id: m[t.id] for t in targets}
+
+    needed = {}
+    for t in targets:
+        try:
+            val, _ = value_needed(evaluate, t, "kq", bounds, rtol=0.02, max_evals=10)
+        except ValueError:
+            val = None
+        vals = [m[t.id] for _, m in grid if np.isfinite(m[t.id])]
+        needed[t.id] = (val, (min(vals), max(vals)) if vals else (np.nan, np.nan))
+    fit_targets = [t for t in targets if all(m[t.id] > 0 and np.isfinite(m[t.id]) for _, m in grid)]
+    fr = fit(evaluate, fit_targets, {"kq": bounds}, {"kq": float(np.sqrt(bounds[0] * bounds[1]))},
+             max_nfev=8)
+    # the paper's method on our plant returns gains proportional to 1 / K_Q
+    r, _ = ws.tuning("hsea_s3")
+    c = _first_admissible(r) if r is not None else None
+    table = hsea_mod.LEAL_JUNIOR_2016_HSEA_GAINS
+    kq_for_gain = ({g: kq0 * getattr(c, g) / getattr(table, g) for g in ("kp", "ki", "kd")}
+                   if c is not None else {})
+    names = dict(bandwidth_hz="bandwidth 100 Hz", phase_lag_deg="lag 45 deg",
+                 peak_hz="resonance 1100 Hz", linear_overshoot="overshoot 11 %",
+                 linear_settling="settling 0.02 s")
+    units = dict(bandwidth_hz="Hz", phase_lag_deg="deg", peak_hz="Hz", linear_overshoot="%",
+                 linear_settling="s")
+    parts = []
+    for t in targets:
+        val, (a, b) = needed[t.id]
+        parts.append(f"{names[t.id]}: " + (f"K_Q = {val:.3g}" if val is not None else "no K_Q")
+                     + f" (the loop gives {a:.3g}-{b:.3g} {units[t.id]})")
+    pulls = "; ".join(f"{', '.join(fr.pulls['kq']['up']) or 'none'} pull K_Q up, "
+                      f"{', '.join(fr.pulls['kq']['down']) or 'none'} pull it down" for _ in [0])
+    text = (f"With the Table 4 gains the loop is stable only for K_Q < {kq_max:.3g} m^3/s/V "
+            f"({kq_max / kq0:.2g} x the valve rated at 0.5 m/s for 10 V); over 1e-13 to that "
+            "limit the value each Sec. 3.3 claim needs alone (analysis.calibrate.value_needed): "
+            + "; ".join(parts) + f". Joint fit of K_Q (analysis.calibrate.fit, "
+            f"{', '.join(t.id for t in fit_targets)}): K_Q = {fr.values['kq']:.3g}"
+            f"{' (on its bound)' if fr.at_bound else ''}, log residuals "
+            + ", ".join(f"{k} {v:+.2f}" for k, v in fr.residuals.items())
+            + f", {sum(fr.within.values())} of {len(fit_targets)} within tolerance; {pulls}. "
+            "The 1.4 kHz piston mode sqrt((K_1 + 4 beta A^2/V_t)/m) does not depend on K_Q; its "
+            "closed-loop peak grows with K_Q until the loop goes unstable there, long before the "
+            "crossover reaches 100 Hz. "
+            + (f"The paper's method on our plant returns gains proportional to 1/K_Q: Table 4's "
+               f"kp would be its output for K_Q = {kq_for_gain['kp']:.3g}, ki for "
+               f"{kq_for_gain['ki']:.3g}, kd for {kq_for_gain['kd']:.3g} m^3/s/V; no single K_Q "
+               f"makes Table 4 the method's result (its ki/kp = "
+               f"{table.ki / table.kp:.3g} 1/s and kd/kp = {table.kd / table.kp:.3g} s against "
+               f"the method's {c.ki / c.kp:.3g} and {c.kd / c.kp:.3g}, which no K_Q changes)"
+               if kq_for_gain else ""))
+    return dict(kq_doc=kq0, kq_stable_max=kq_max, grid=grid, needed=needed, fit=fr,
+                kq_for_gain=kq_for_gain, text=text)
+
+
+def _kq_table(inf):
+    lines = ["#### The valve flow gain the Sec. 3.3 claims need with the Table 4 gains "
+             "(`hsea_flow_gain_inference`)", "",
+             inf["text"], "",
+             "| K_Q [m^3/s/V] | x rated | Bandwidth [Hz] | Lag at bandwidth [deg] | Largest peak "
+             "[Hz] | Overshoot (linear) [%] | Settling (linear) [s] |",
+             "|---|---|---|---|---|---|---|"]
+    for kq, m in inf["grid"]:
+        lines.append(f"| {kq:.3g} | {kq / inf['kq_doc']:.2g} | {_fmt(m['bandwidth_hz'])} | "
+                     f"{_fmt(m['phase_lag_deg'])} | {_fmt(m['peak_hz'])} | "
+                     f"{_fmt(m['linear_overshoot'])} | {_fmt(m['linear_settling'], 2)} |")
+    return "\n".join(lines)
 
 
 # --------------------------------------------------------------------------- row computations
@@ -351,6 +568,8 @@ def _freq_row(key, field):
 
 def _freq_explanation(ws, key, field, m, value):
     kind, p, source = ws.setup(key)
+    if kind == "hsea":
+        return _hsea_freq_explanation(ws, key, field, m, value)
     wc = _crossover_hz(ws, key)
     paper_bw = {"esea_s2": 40.0, "esea_s4": 40.0, "hsea_s3": 100.0, "hsea_s4": 30.0}[key]
     if field == "bandwidth_hz":
@@ -371,6 +590,97 @@ def _freq_explanation(ws, key, field, m, value):
             f"{_fmt(m.get('least_damped_zeta'), 2)})"), False
 
 
+#: The Sec. 4 HSEA time response (12 %, 0.07 s, Sec. 4.2.2) is word for word the reference
+#: work's HSEA (Leal Junior et al. 2015) that Sec. 2.3 quotes; the method with that
+#: specification on the Sec. 4 plant is shown beside our Sec. 4 set-up.
+REFERENCE_WORK_SPEC = dict(overshoot=12.0, settling_time=0.07,
+                           phase_margin_deg=TUNING_SPEC["phase_margin_deg"])
+
+
+@_memo
+def hsea_s4_reference_spec(ws):
+    """The paper's method on the Sec. 4 HSEA plant with the reference work's 12 % / 0.07 s:
+    (candidate, loop metrics) or (None, message)."""
+    try:
+        r = tune_pid_pole_placement_phase_margin(ws.plant("hsea_s4"), **REFERENCE_WORK_SPEC)
+    except ValueError as e:
+        return None, str(e)
+    c = _first_admissible(r)
+    if c is None:
+        return None, "no admissible solution"
+    p = SETUPS["hsea_s4"][1]
+    g = PidGains(c.kp, c.ki, c.kd, p.gains.derivative_filter_frequency)
+    return c, loop_metrics(drop_pressure_sum_mode(
+        control.feedback(pid_transfer_function(g) * ws.plant("hsea_s4"), 1)))
+
+
+def _hsea_common(ws, key):
+    """The sentence every HSEA row shares: why the gains are not Table 4's."""
+    inf = hsea_flow_gain_inference(ws)
+    return (f"Table 4's gains are stable on the Table 3 plant only for a valve flow gain K_Q < "
+            f"{inf['kq_stable_max']:.3g} m^3/s/V, where the bandwidth is at most "
+            f"{max(m['bandwidth_hz'] for _, m in inf['grid']):.3g} Hz and no Sec. 3.3 claim is met "
+            "(valve flow gain table); the gains of the paper's method on our plant scale as 1/K_Q, "
+            "so this loop does not depend on the unstated K_Q")
+
+
+def _hsea_freq_explanation(ws, key, field, m, value):
+    kind, p, source = ws.setup(key)
+    wc = _crossover_hz(ws, key)
+    paper_bw = {"hsea_s3": 100.0, "hsea_s4": 30.0}[key]
+    peaks = m.get("peaks", [])
+    big = max(peaks, key=lambda q: q[1]) if peaks else None
+    s3 = key == "hsea_s3"
+    head = f"gains: {source}. "
+    tail = (". " + _hsea_common(ws, key)) if s3 else ""
+    if not s3 and field != "resonance_hz":
+        c, ref = hsea_s4_reference_spec(ws)
+        if c is not None:
+            tail = (". Sec. 4 gives no gains and its HSEA time response (12 %, 0.07 s) is the "
+                    "reference work's HSEA that Sec. 2.3 quotes; the method with that "
+                    f"specification on this plant (crossover {c.crossover_frequency / (2 * np.pi):.3g}"
+                    f" Hz) gives bandwidth {_fmt(ref['bandwidth_hz'])} Hz, lag "
+                    f"{_fmt(ref['phase_lag_deg'])} deg, overshoot {_fmt(ref['linear_overshoot'])} % "
+                    f"and settling {_fmt(ref['linear_settling'])} s (linear)")
+    if field == "bandwidth_hz":
+        return (head + f"Our -3 dB frequency of |F/F_ref| is {_fmt(value)} Hz ({value / paper_bw:.2f} "
+                f"x the paper's {paper_bw:g} Hz); the open-loop gain crossover the method places is "
+                f"{_fmt(wc)} Hz" + tail), True
+    if field == "phase_lag_deg":
+        lag_paper_f = float(-phase_at(ws.closed_loop(key), paper_bw, f_start=1e-3))
+        lag_wc = float(-phase_at(ws.closed_loop(key), wc, f_start=1e-3))
+        return (head + f"Lag {_fmt(value)} deg at our {_fmt(m['bandwidth_hz'])} Hz bandwidth, "
+                f"{_fmt(lag_wc)} deg at the {_fmt(wc)} Hz crossover, {_fmt(lag_paper_f)} deg at the "
+                f"paper's {paper_bw:g} Hz" + tail), True
+    # resonance
+    pa = hsea_mod.ASSUMPTIONS
+    kh = 4 * hsea_mod.BULK_MODULUS * hsea_mod.AREA ** 2 / hsea_mod.FLUID_VOLUME
+    k1 = p.spring.stiffness
+    mp = pa["piston_side_mass_kg"]["value"]
+    f_piston = np.sqrt((k1 + kh) / mp) / (2 * np.pi)
+    f_spring = np.sqrt(k1 / mp) / (2 * np.pi)
+    text = (head + "|F/F_ref| peaks (>= 1 dB): "
+            + (", ".join(f"{f:.4g} Hz ({d:+.1f} dB)" for f, d in peaks) or "none")
+            + f" (least-damped closed-loop pair {_fmt(m.get('least_damped_hz'))} Hz, zeta "
+            f"{_fmt(m.get('least_damped_zeta'), 2)}); the row takes the highest-frequency one, "
+            f"{_fmt(value)} Hz")
+    if s3:
+        f_arm = np.sqrt((pa["load_stiffness_n_per_m"]["value"] + k1) / pa["arm_mass_kg"]["value"]) / (2 * np.pi)
+        m_needed = (k1 + kh) / (2 * np.pi * 1100.0) ** 2
+        text += (f": the arm M on K_L + K_1, sqrt((K_L + K_1)/M) = {f_arm:.4g} Hz, 45 dB down. The "
+                 f"largest peak, {big[0]:.4g} Hz ({big[1]:+.1f} dB), is the piston mode sqrt((K_1 + "
+                 f"4 beta A^2/V_t)/m) = {f_piston:.4g} Hz (oil column 4 beta A^2/V_t = {kh:.3g} N/m); "
+                 f"the paper's 1100 Hz is sqrt(K_1/m) = {f_spring:.4g} Hz, the spring without the oil "
+                 f"column, or the piston mode with m = {m_needed:.2g} kg instead of Table 3's 1.5 kg "
+                 "(more than the whole 1.5 kg actuator). Neither peak depends on K_Q or the gains")
+        return text, True
+    text += (f": the piston mode sqrt((K + 4 beta A^2/V_t)/m) = {f_piston:.4g} Hz with the Sec. 4 "
+             f"spring K = {k1:.4g} N/m (output locked). The method's first admissible "
+             "specification leaves this mode barely damped: the loop is at the edge of stability "
+             "there (the specified 0.02 s is not admissible because it is unstable there)")
+    return text, True
+
+
 def _step_row(key, field):
     def compute(ws):
         kind, p, source = ws.setup(key)
@@ -383,6 +693,8 @@ def _step_row(key, field):
                                details=dict(m, **det))
             return Outcome(value=float("nan"), explanation=msg, details=_details(m))
         value = info[field]
+        if kind == "hsea":
+            return _hsea_step_outcome(ws, key, field, info, m, source)
         return Outcome(value=value, explanation=(
             f"gains: {source}. Sampled nonlinear step: overshoot {info['Overshoot']:.3g} %, settling "
             f"{info['SettlingTime']:.3g} s; the continuous linear loop gives "
@@ -390,6 +702,43 @@ def _step_row(key, field):
             "saturation do not account for the difference. " + _alternatives_step_note(ws, kind)),
             details=dict(info, **_details(m)))
     return compute
+
+
+def _hsea_step_outcome(ws, key, field, info, m, source):
+    """HSEA step rows: the placed pair's 10 % against the loop's, and why the gains differ."""
+    from analysis.time_response import step_metrics as _sm
+    c, ts = ws.admissible_tuning(key)
+    text = (f"gains: {source}. Sampled nonlinear step: overshoot {info['Overshoot']:.3g} %, "
+            f"settling {info['SettlingTime']:.3g} s; the continuous linear loop gives "
+            f"{_fmt(m['linear_overshoot'])} % and {_fmt(m['linear_settling'])} s")
+    if c is not None:
+        # the placed pair alone: a second-order step with the specified overshoot
+        a, b = _placed_pair(ts)
+        wn = abs(complex(a, b))
+        zeta = -a / wn
+        pair = control.tf([wn ** 2], [1, 2 * zeta * wn, wn ** 2])
+        t = np.linspace(0, 10 * ts, 20001)
+        si = _sm(t, np.squeeze(control.step_response(pair, T=t).outputs), final_value=1.0)
+        text += (f". The placed pair alone ({a:.0f} +- {b:.0f}j 1/s, zeta {zeta:.2f}) gives "
+                 f"{si['Overshoot']:.3g} % and {si['SettlingTime']:.3g} s; the PID's zeros and the "
+                 "other closed-loop poles add the rest")
+    if key == "hsea_s3":
+        text += ". " + _hsea_common(ws, key)
+    else:
+        cr, ref = hsea_s4_reference_spec(ws)
+        text += (". Sec. 4 gives no gains; its HSEA time response (12 %, 0.07 s) is word for word "
+                 "the reference work's HSEA (Leal Junior et al. 2015) that Sec. 2.3 quotes, not a "
+                 "result of Table 3's plant")
+        if cr is not None:
+            text += (f"; the method with that 12 % / 0.07 s on this plant gives "
+                     f"{_fmt(ref['linear_overshoot'])} % and {_fmt(ref['linear_settling'])} s (linear)")
+    return Outcome(value=info[field], explanation=text, explained=True,
+                   details=dict(info, **_details(m)))
+
+
+def _placed_pair(settling_time):
+    from drake_actuators.control.tuning import dominant_poles
+    return dominant_poles(TUNING_SPEC["overshoot"], settling_time)
 
 
 def _alternatives_step_note(ws, kind):
@@ -462,11 +811,25 @@ def _z_hf(key):
             return bad
         Z = ws.impedance(key)
         zdb = float(20 * np.log10(abs(Z(2j * np.pi * 3e4))))
-        k = ws.setup(key)[1].spring.stiffness
-        return Outcome(value=zdb, explanation=(
-            f"|Z| at 30 kHz is {zdb:.2f} dB re 1 N/m; the spring alone is {20 * np.log10(k):.2f} dB "
-            "(the paper prints -130 dB, the compliance X/F; we report F/X)"),
-            details=dict(spring_db=20 * np.log10(k)))
+        sp = ws.setup(key)[1].spring
+        k = sp.stiffness
+        text = (f"|Z| at 30 kHz is {zdb:.2f} dB re 1 N/m; the spring alone is {20 * np.log10(k):.2f} dB "
+                "(the paper prints -130 dB, the compliance X/F; we report F/X)")
+        corner = k / sp.damping / (2 * np.pi)
+        explained = False
+        if corner < 3e5:
+            # the spring's own damper: |K + j C w| rises above K past the corner K / C
+            kc = 20 * np.log10(abs(complex(k, sp.damping * 2 * np.pi * 3e4)))
+            f = np.logspace(np.log10(2e3), np.log10(2e4), 200)
+            z = 20 * np.log10(np.abs(Z(2j * np.pi * f)))
+            i = int(np.argmin(np.abs(np.gradient(z, np.log(f)))))
+            text += (f"; at 30 kHz the series element's damper C = {sp.damping:g} N s/m is no longer "
+                     f"small: |K + j C w| = {kc:.2f} dB, its corner K/C is at {corner / 1e3:.3g} kHz. "
+                     f"The plateau between the piston mode and that corner (flattest point of |Z| "
+                     f"in 2-20 kHz, {f[i] / 1e3:.3g} kHz) is {z[i]:.2f} dB")
+            explained = True
+        return Outcome(value=zdb, explanation=text, explained=explained,
+                       details=dict(spring_db=20 * np.log10(k)))
     return compute
 
 
@@ -586,6 +949,24 @@ def _tune_row(key, gain):
             return Outcome(value=float("nan"), explanation=text)
         c = min(cands, key=lambda c: c.crossover_frequency)
         table = SETUPS[key][1].gains
+        if kind == "hsea":
+            inf = hsea_flow_gain_inference(ws)
+            kq = inf["kq_for_gain"]
+            return Outcome(value=getattr(c, gain), explanation=(
+                f"lowest-crossover solution of eqs. (9)-(10) with kp, kd > 0: crossover "
+                f"{c.crossover_frequency / (2 * np.pi):.1f} Hz, kp = {c.kp:.4g}, ki = {c.ki:.4g}, "
+                f"kd = {c.kd:.4g} ({c.reason or 'valid'}) with the valve rated at 0.5 m/s for 10 V "
+                f"(K_Q = {inf['kq_doc']:.4g} m^3/s/V); published kp {table.kp:g}, ki {table.ki:g}, "
+                f"kd {table.kd:g}. The method's gains scale as 1/K_Q: the published {gain} is its "
+                f"output for K_Q = {kq[gain]:.3g} m^3/s/V ({kq[gain] / inf['kq_doc']:.2g} x rated), "
+                f"kp for {kq['kp']:.3g}, ki for {kq['ki']:.3g}, kd for {kq['kd']:.3g}: no single "
+                "K_Q makes Table 4 the method's result on the Table 3 plant (the ratios ki/kp and "
+                f"kd/kp, {table.ki / table.kp:.3g} 1/s and {table.kd / table.kp:.3g} s in Table 4, "
+                f"are {c.ki / c.kp:.3g} and {c.kd / c.kp:.3g} for every K_Q)"),
+                explained=True,
+                details=dict(kp=c.kp, ki=c.ki, kd=c.kd,
+                             crossover_hz=c.crossover_frequency / (2 * np.pi),
+                             ki_lower_bound=r.ki_lower_bound, kq_for_published=kq[gain]))
         return Outcome(value=getattr(c, gain), explanation=(
             f"lowest-crossover solution of eqs. (9)-(10) with kp, kd > 0: crossover "
             f"{c.crossover_frequency / (2 * np.pi):.1f} Hz, kp = {c.kp:.4g}, ki = {c.ki:.4g}, kd = "
@@ -657,10 +1038,15 @@ def write_figures_and_tables(ws, out_dir):
                                    mag_db=-3.0, phase_deg=-90.0)],
                    mag_label="|F/F_ref|"), "fig15_esea_bode.png")
     if ws.metrics("hsea_s3")["stable"]:
-        save(bode_plot([("HSEA, Sec. 3 set-up (ours)", fr("hsea_s3"))],
-                       title="Fig. 21: HSEA closed-loop F/F_ref",
+        save(bode_plot([("HSEA, Sec. 3 set-up (ours, gains by the paper's method)",
+                         fr("hsea_s3"))],
+                       title="Fig. 21: HSEA closed-loop F/F_ref (Table 4's gains are unstable "
+                             "on this plant)",
                        published=[dict(label="paper: bandwidth 100 Hz at 45 deg", f_hz=100.0,
-                                       mag_db=-3.0, phase_deg=-45.0)],
+                                       mag_db=-3.0, phase_deg=-45.0),
+                                  dict(label="paper: resonance 1100 Hz", f_hz=1100.0,
+                                       mag_db=float(20 * np.log10(abs(ws.closed_loop("hsea_s3")(
+                                           2j * np.pi * 1100.0)))), color="tab:gray")],
                        mag_label="|F/F_ref|"), "fig21_hsea_bode.png")
     else:  # an unstable closed loop has no meaningful frequency response: show the plant
         save(bode_plot([("HSEA plant, valve voltage -> force (ours)",
@@ -729,8 +1115,9 @@ def write_figures_and_tables(ws, out_dir):
         _assumption_table(),
         _alt_table("How the ambiguous Table 1 readings move the ESEA (Sec. 2) results",
                    esea_alternatives(ws)),
-        _alt_table("How the missing/ambiguous Table 3 values move the HSEA (Sec. 3) results",
-                   hsea_alternatives(ws)),
+        _alt_table("How the missing/ambiguous Table 3 values move the HSEA (Sec. 3) results "
+                   "(the Sec. 3 set-up's retuned gains unless stated)", hsea_alternatives(ws)),
+        _kq_table(hsea_flow_gain_inference(ws)),
         "#### Figures\n\n" + "\n".join(f"![{n}]({n})" for n in figs),
     ]
     intro = ("Our models are the papers' equations as Drake systems; the interpretations of "

@@ -15,8 +15,9 @@ from pydrake.systems.primitives import Integrator
 from analysis.linearize import linearize
 from analysis.simulate import simulate, vector_input_names, vector_output_names
 from diagrams.hsea import (ASSUMPTIONS, LEAL_JUNIOR_2016_HSEA, LEAL_JUNIOR_2016_HSEA_GAINS,
-                           LEAL_JUNIOR_2016_HSEA_SEC4, HSEAParams, build_hsea,
-                           hsea_cylinder_params)
+                           LEAL_JUNIOR_2016_HSEA_SEC4, LEAL_JUNIOR_2016_HSEA_TUNED,
+                           LEAL_JUNIOR_2016_HSEA_TUNED_GAINS, HSEAParams, build_hsea,
+                           hsea_cylinder_params, hsea_valve_params)
 from drake_actuators.control.pid import PidGains
 from drake_actuators.scalar import sqrt_signed
 
@@ -269,6 +270,47 @@ def test_table4_gains_are_unstable_on_this_model():
         worst = poles[np.argmax(poles.real)]
         assert worst.real > 1e4, (mode, worst)
     assert P.gains == LEAL_JUNIOR_2016_HSEA_GAINS
+
+
+def test_plant_is_proportional_to_the_valve_flow_gain():
+    """At the centred spool dQ/dp = 0, so the valve's flow gain K_Q only scales the plant F/u:
+    the Table 4 loop at any K_Q is feedback(C G K_Q / K_Q,doc), and the gains of the paper's
+    tuning method scale as 1/K_Q (the report's flow-gain inference relies on both)."""
+    G0 = _drop_pressure_sum_mode(linearize(build_hsea(controller="open_loop"), "voltage", "force"))
+    p = P.replace(valve=hsea_valve_params(KQ * 1e-5))
+    G1 = _drop_pressure_sum_mode(linearize(build_hsea(p, controller="open_loop"), "voltage",
+                                           "force"))
+    s = 2j * np.pi * np.logspace(-1, 4, 11)
+    np.testing.assert_allclose(G1(s), 1e-5 * G0(s), rtol=1e-9)
+    np.testing.assert_allclose(np.sort_complex(G1.poles()), np.sort_complex(G0.poles()),
+                               rtol=1e-9)
+
+
+def test_tuned_gains_are_the_papers_method_on_this_plant_and_stable():
+    """The paper's pole placement (10 %, 0.02 s) + 60 deg phase margin on the Table 3 plant has
+    its lowest admissible crossover at 49.8 Hz; those gains (kept in the module) give a stable
+    loop: DC gain 1, -3 dB at 69.8 Hz, the 1.41 kHz piston mode as a +18.6 dB peak."""
+    from analysis.frequency import bandwidth, margins
+    from analysis.reproduce.leal_junior_2016 import Workspace
+    from drake_actuators.control.pid import pid_transfer_function
+    c, ts = Workspace().admissible_tuning("hsea_s3")
+    g = LEAL_JUNIOR_2016_HSEA_TUNED_GAINS
+    assert ts == 0.02
+    for name in ("kp", "ki", "kd"):
+        assert getattr(c, name) == pytest.approx(getattr(g, name), rel=1e-5), name
+    assert c.crossover_frequency / (2 * np.pi) == pytest.approx(49.77, rel=1e-3)
+    assert LEAL_JUNIOR_2016_HSEA_TUNED.gains == g
+    lin = _drop_pressure_sum_mode(linearize(build_hsea(LEAL_JUNIOR_2016_HSEA_TUNED),
+                                            "force_reference", "force"))
+    assert lin.poles().real.max() < -5.0
+    np.testing.assert_allclose(control.dcgain(lin), 1.0, rtol=1e-9)
+    assert bandwidth(lin, f_min=0.01, f_max=2e4) == pytest.approx(69.8, rel=0.01)
+    f_peak = np.sqrt((K1 + 4 * BETA * AREA ** 2 / VT) / P.piston.mass) / (2 * np.pi)
+    assert f_peak == pytest.approx(1427, rel=1e-3)
+    assert 20 * np.log10(abs(lin(2j * np.pi * 1414.3))) == pytest.approx(18.6, abs=0.5)
+    G = _drop_pressure_sum_mode(linearize(build_hsea(controller="open_loop"), "voltage", "force"))
+    m = margins(control.series(pid_transfer_function(g), G))
+    assert m["phase_margin_deg"] == pytest.approx(60.0, abs=0.5)
 
 
 def test_small_pi_gain_is_stable_and_tracks_1N_step():
