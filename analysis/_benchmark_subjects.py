@@ -314,7 +314,7 @@ def _cpea_impedance(config):
 
 
 def _cpea_position_loop(config):
-    from diagrams.cpea import loop_transfer_functions
+    from analysis.cpea import loop_transfer_functions
     return loop_transfer_functions(config)["position_closed"]
 
 

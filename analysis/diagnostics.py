@@ -51,11 +51,12 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.framework import Diagram, PortDataType
+from pydrake.systems.framework import Diagram
 
 from drake_actuators.simstats import StepStats, sliver_mask
 
-from .simulate import StateOwner, _get_all_discrete, _owner_of, _set_all_discrete
+from drake_actuators.introspection import (StateOwner, _get_all_discrete, _owner_of,
+                                           _set_all_discrete)
 
 __all__ = ["profile_steps", "StepProfile", "CollapseWindow", "DominantState", "LeafTiming",
            "collapse_windows", "time_weighted_median"]

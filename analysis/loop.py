@@ -40,7 +40,7 @@ from pydrake.systems.framework import (Diagram, DiagramBuilder, InputPortIndex, 
 from pydrake.systems.primitives import PassThrough
 
 from .linearize import linearize, operating_context, port_help
-from .simulate import _get_all_discrete, _walk
+from drake_actuators.introspection import _get_all_discrete, _walk
 
 __all__ = ["loop_transfer", "break_loop", "INJECTION", "RETURN"]
 
@@ -89,7 +89,7 @@ def _resolve(diagram, at):
         raise ValueError(f"at = {at!r} is neither an exported output of {diagram.get_name()!r} "
                          f"({exported}) nor a signal 'subsystem.port' (subsystem path with "
                          f"'/').{port_help(diagram, [at], 'output')}")
-    from .simulate import find_subsystem
+    from drake_actuators.introspection import find_subsystem
     sys_ = find_subsystem(diagram, sysname)
     names = _output_ports(sys_)
     if port not in names:

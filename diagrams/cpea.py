@@ -82,6 +82,7 @@ from drake_actuators.mechanical.harmonic_drive import (GearedDrive, HarmonicDriv
 from drake_actuators.mechanical.pendulum import (PENZLIN_2019_PENDULUM, PendulumGravity,
                                                  PendulumParams)
 from diagrams.ports import CPEA_PORTS, annotate
+from drake_actuators.introspection import state_owners
 from drake_actuators.params import check_positive, Params
 from drake_actuators.scalar import clamp, where
 
@@ -89,7 +90,7 @@ __all__ = ["CPEAParams", "CascadeGains", "CascadeController", "CascadeController
            "JointPower", "JointPower_", "LockedGearTorque", "LockedGearTorque_",
            "build_cpea_locked", "GearJointTorque", "GearJointTorque_", "design_cascade_gains",
            "build_cpea",
-           "speed_loop_plant", "loop_transfer_functions", "holding_current", "continuous_cascade",
+           "speed_loop_plant", "holding_current", "rest_point", "continuous_cascade",
            "PENZLIN_2019_CPEA", "ASSUMPTIONS",
            "CONFIGS", "CONTROLLERS", "LOADS", "CPEA_PENDULUM_SDF"]
 
@@ -714,45 +715,6 @@ def _add_multibody_load(b, params: CPEAParams):
     return w, plant, w.GetOutputPort("angle"), w.GetOutputPort("angular_velocity")
 
 
-def loop_transfer_functions(config: str = "rigid", params: CPEAParams = PENZLIN_2019_CPEA,
-                            angle: float = None):
-    """Linearized open loops of the cascade (python-control), at rest at ``angle``.
-
-    Returns a dict with ``plant_speed`` (current_command -> motor speed, the drive's current
-    loop closed), ``speed_loop`` (the PI speed controller times it: the speed open loop),
-    ``speed_closed`` (motor-speed reference -> motor speed), ``position_loop`` (open position
-    loop with the speed loop closed: kp_pos r_g x speed_closed x (1/(r_g s))) and
-    ``position_closed`` (angle_reference -> angle of the continuous diagram), ``margins_speed``
-    and ``margins_position`` (gain margin [-], phase margin [deg], crossovers [Hz]).
-
-    The operating point is the equilibrium at ``angle`` [rad] (default: the spring's
-    equilibrium 0.35 rad for ``engaged``, the same for the others so they compare at one
-    point) with the holding current.
-    """
-    import control
-    from analysis.frequency import margins
-    from analysis.linearize import linearize
-    phi0 = params.spring.fixed_equilibrium if angle is None else angle
-    g = params.gains
-    r = params.gear.ratio
-    d_ol = build_cpea(config, "open_loop", params=params, end_stops=False,
-                      open_loop_form="continuous")
-    at = _rest_point(d_ol, params, config, phi0)
-    P = linearize(d_ol, "current_command", ["motor_angular_velocity", "angle"], at=at,
-                  equilibrium="taylor")
-    Pw = control.ss(P.A, P.B, P.C[0:1, :], P.D[0:1, :])
-    Pq = control.ss(P.A, P.B, P.C[1:2, :], P.D[1:2, :])
-    Cw = control.tf([g.kp_speed, g.ki_speed], [1.0, 0.0])
-    Lw = control.minreal(Cw * control.tf(Pw), verbose=False)
-    # position open loop with the speed loop closed: i = Cw (w_ref - w_m), w_m = Pw i,
-    # angle = Pq i  ->  angle / w_ref = Cw Pq / (1 + Cw Pw), and w_ref = r kp_pos (phi_cmd - phi)
-    Gq = control.minreal(Cw * control.tf(Pq) / (1 + Cw * control.tf(Pw)), verbose=False)
-    Lq = control.minreal(r * g.kp_position * Gq, verbose=False)
-    return dict(plant_speed=Pw, speed_loop=Lw, position_loop=Lq,
-                speed_closed=control.feedback(Lw, 1), position_closed=control.feedback(Lq, 1),
-                margins_speed=margins(Lw), margins_position=margins(Lq), operating_point=at)
-
-
 def holding_current(params: CPEAParams, config: str, phi0: float) -> float:
     """Current [A] that holds the load at rest at ``phi0`` (gravity minus spring, through the
     gear in the forward branch at the efficiency f(0, tau))."""
@@ -767,12 +729,11 @@ def holding_current(params: CPEAParams, config: str, phi0: float) -> float:
     return T / (params.gear.ratio * params.drive.torque_constant)
 
 
-def _rest_point(diagram, params, config, phi0):
+def rest_point(diagram, params, config, phi0):
     """Operating point ``at`` for :func:`analysis.linearize.linearize` of the open-loop diagram:
     at rest at ``phi0`` with the holding current (an equilibrium)."""
     i0 = holding_current(params, config, phi0)
     v0 = params.drive.resistance * i0
-    from analysis.simulate import state_owners
     out = {}
     for o in state_owners(diagram, "continuous"):
         name = o.path.split("/")[-1]

@@ -53,6 +53,8 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, Integrator, PassThrough
 
 from diagrams.ports import PREHYDRA_PORTS, annotate
+from drake_actuators.introspection import (find_subsystem, get_all_discrete_state,
+                                           set_initial_state)
 from drake_actuators.params import Params, check_positive
 from drake_actuators.control.prehydra import (PREHYDRA_FORCE_GAINS, PREHYDRA_MOTION_GAINS,
                                               ForceControllerGains, MotionControllerGains,
@@ -409,7 +411,6 @@ def rest_angle(params: PREHydrAParams = PREHYDRA) -> float:
 def state_vector(diagram: Diagram, states: dict) -> np.ndarray:
     """The full state vector of ``diagram`` with the subsystem states of ``states`` set (others
     default; keys that are not subsystems are ignored)."""
-    from analysis.simulate import find_subsystem, set_initial_state
     ctx = diagram.CreateDefaultContext()
     sub = {}
     for k, v in states.items():
@@ -420,5 +421,4 @@ def state_vector(diagram: Diagram, states: dict) -> np.ndarray:
         sub[k] = v
     set_initial_state(diagram, ctx, sub)
     xc = ctx.get_continuous_state_vector().CopyToVector()
-    from analysis.simulate import _get_all_discrete
-    return np.concatenate([xc, _get_all_discrete(ctx)])
+    return np.concatenate([xc, get_all_discrete_state(ctx)])

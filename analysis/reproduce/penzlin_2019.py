@@ -186,7 +186,7 @@ class Workspace:
 
     @functools.lru_cache(maxsize=None)
     def loops(self):
-        from diagrams.cpea import loop_transfer_functions
+        from analysis.cpea import loop_transfer_functions
         return {c: loop_transfer_functions(c) for c in ("rigid", "engaged")}
 
 

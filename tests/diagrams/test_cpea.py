@@ -7,8 +7,9 @@ import pytest
 
 from analysis.linearize import linearize
 from analysis.simulate import simulate, vector_input_names, vector_output_names
+from analysis.cpea import loop_transfer_functions
 from diagrams.cpea import (ASSUMPTIONS, PENZLIN_2019_CPEA, build_cpea, design_cascade_gains,
-                           holding_current, loop_transfer_functions, speed_loop_plant)
+                           holding_current, speed_loop_plant)
 from drake_actuators.mechanical.harmonic_drive import efficiency
 
 P = PENZLIN_2019_CPEA
