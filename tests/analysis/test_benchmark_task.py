@@ -127,7 +127,8 @@ def test_cpea_linear_metrics_against_closed_forms(subjects):
     assert rows["cpea_engaged"]["z_10hz"] == pytest.approx(J * w ** 2 - P.spring.stiffness,
                                                           rel=1e-3)
     assert rows["cpea_free"]["apparent_inertia"] == pytest.approx(J, rel=1e-3)
-    pos = cpea.loop_transfer_functions("engaged")["position_closed"]
+    from analysis.cpea import loop_transfer_functions
+    pos = loop_transfer_functions("engaged")["position_closed"]
     assert rows["cpea_engaged"]["position_bandwidth_hz"] == pytest.approx(
         bandwidth(pos, f_min=0.01, f_max=2e4, n=4000), rel=1e-9)
 
