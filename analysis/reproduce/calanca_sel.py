@@ -15,7 +15,7 @@ import functools
 
 import numpy as np
 
-from analysis.reproduce.registry import Claim, Outcome, register
+from analysis.reproduce.registry import REGISTRY, Claim, Outcome, register
 from analysis.simulate import simulate
 from analysis.stability import (max_stable_gain, proposition3_bound,
                                 stability_grid)
@@ -311,14 +311,23 @@ def write_figures_and_tables(ws, out_dir):
         fig.savefig(path, dpi=110, bbox_inches="tight")
         figs[name] = path
 
+    published = {c.id: c.published for c in REGISTRY if c.paper == PAPER}
+    step, ts = PROTOCOL["exp1_step"], PROTOCOL["exp1_t_step"]
     fig = Figure(figsize=(9, 3.6))
     for i, c in enumerate(("sel", "sea")):
         ax = fig.add_subplot(1, 2, i + 1)
         r = ws.exp1(c)["result"]
         ax.plot(r.time, r["link_torque"], label="tau_s (ours)")
         ax.plot(r.time, r["environment_torque"], "--", label="tau_e (ours)")
-        ax.step([0, PROTOCOL["exp1_t_step"], r.time[-1]], [0, PROTOCOL["exp1_step"], PROTOCOL["exp1_step"]],
-                where="post", color="k", lw=0.8, label="tau_ref")
+        ax.step([0, ts, r.time[-1]], [0, step, step], where="post", color="k", lw=0.8,
+                label="tau_ref")
+        # the paper's numbers: the settled level of its static error, and its 10-90 % rise
+        # (drawn from the step instant, where it starts at the earliest)
+        e_pub, t_rise = published[f"exp1_{c}_static_error"], published[f"exp1_{c}_rise_time"]
+        ax.axhline(step * (1 - e_pub / 100), color="r", ls=":", lw=1,
+                   label=f"paper: static error {e_pub:g} %")
+        ax.axvspan(ts, ts + t_rise, color="r", alpha=0.1,
+                   label=f"paper: 10-90 % rise {1000 * t_rise:g} ms")
         ax.set(title=f"Fig. 5: {c.upper()} torque step", xlabel="Time [s]", ylabel="Torque [N m]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize="small")
@@ -330,6 +339,13 @@ def write_figures_and_tables(ws, out_dir):
         r = ws.exp2(c)["result"]
         ax.plot(r.time, r["environment_torque"], label="tau_e (ours)")
         ax.plot(r.time, r["link_torque"], "--", label="tau_s (ours)")
+        # Prop. 1: |tau_s - tau_e| below (SEL) / above (SEA) the paper's bound x the peak
+        bound = published["exp2_sel_tau_match" if c == "sel" else "exp2_sea_tau_mismatch"]
+        peak = float(np.max(np.abs(r["environment_torque"])))
+        ax.fill_between(r.time, r["environment_torque"] - bound * peak,
+                        r["environment_torque"] + bound * peak, color="r", alpha=0.12,
+                        label=f"tau_e +- {bound:g} x peak (paper: tau_s "
+                              + ("inside)" if c == "sel" else "leaves it)"))
         ax.set(title=f"Fig. 6: {c.upper()} impacts", xlabel="Time [s]", ylabel="Torque [N m]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize="small")
