@@ -22,6 +22,8 @@ is replaced.
 
 from __future__ import annotations
 
+from collections import Counter
+
 import concurrent.futures as cf
 import hashlib
 import json
@@ -456,11 +458,22 @@ def write_markdown(rows, path, extra=None, elapsed=None, interrupted=False, resu
             lines.append(f"| {c.id} | {c.where} | {c.quantity} | {c.published_text()} | {ours} | "
                          f"{c.unit} | {_fmt(r.ratio)} | {c.tolerance_text()} | {r.verdict} |")
         lines += ["", "### Explanations and methods", ""]
-        for r in (r for r in rows if r.claim.paper == key):
+        # one explanation per cause: a text shared by several rows is written once, under
+        # "Shared explanations", and each of its rows refers to it by number
+        paper_rows = [r for r in rows if r.claim.paper == key]
+        texts = [r.error or (r.outcome.explanation if r.outcome else "") for r in paper_rows]
+        shared = [t for t, n in Counter(t for t in texts if t).items() if n > 1]
+        number = {t: k + 1 for k, t in enumerate(dict.fromkeys(t for t in texts if t in shared))}
+        for r, text in zip(paper_rows, texts):
             c = r.claim
-            text = r.error or (r.outcome.explanation if r.outcome else "")
-            lines.append(f"- **{c.id}** ({r.verdict}; computed as: {c.how or '-'})"
-                         + (f": {text}" if text else ""))
+            ref = (f": see shared explanation E{number[text]}" if text in number
+                   else f": {text}" if text else "")
+            lines.append(f"- **{c.id}** ({r.verdict}; computed as: {c.how or '-'})" + ref)
+        if number:
+            lines += ["", "Shared explanations:", ""]
+            for text, k in number.items():
+                ids = ", ".join(r.claim.id for r, t in zip(paper_rows, texts) if t == text)
+                lines.append(f"- **E{k}** ({ids}): {text}")
         lines.append("")
         if key in extra:
             for block in extra[key].get("sections", []):

@@ -247,3 +247,24 @@ def test_sigterm_then_resume_through_the_cli(tmp_path):
     data = json.loads((out / "report.json").read_text())
     assert data["interrupted"] is False and data["resumed"] == ["leal_junior_2016"]
     assert len(data["rows"]) == n_leal + second.count("calanca_sel")
+
+
+def test_markdown_writes_a_shared_explanation_once(tmp_path):
+    """Rows with the same explanation refer to one numbered entry instead of repeating it."""
+    from analysis.reproduce.registry import Claim, Outcome, Row
+    from analysis.reproduce.report import write_markdown
+
+    def row(i, text):
+        c = Claim(id=f"x{i}", paper="calanca_sel", where="-", quantity="q", published=1.0,
+                  unit="-", compute=lambda ws: None, how="h")
+        return Row(claim=c, outcome=Outcome(2.0, explanation=text, explained=True),
+                   verdict="differs - explained")
+    shared = "the same cause, quantified: 2 against 1"
+    rows = [row(1, shared), row(2, "its own cause"), row(3, shared)]
+    path = tmp_path / "r.md"
+    write_markdown(rows, str(path))
+    md = path.read_text()
+    assert md.count(shared) == 1
+    assert "- **x1** (differs - explained; computed as: h): see shared explanation E1" in md
+    assert "- **E1** (x1, x3): " + shared in md
+    assert "- **x2** (differs - explained; computed as: h): its own cause" in md
