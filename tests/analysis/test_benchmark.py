@@ -69,9 +69,22 @@ def test_stated_data_metrics_and_joint_equivalents(rows):
 
 
 def test_unstable_loops_get_no_frequency_metrics_and_say_why(rows):
+    # the Sec. 4 HSEA runs the gains of the paper's own method (Leal Junior 2016 report):
+    # stable, 90.7 Hz, 60 deg phase margin
     r = rows["hsea_s4"]
-    assert r["stable"] is False and r["bandwidth_hz"] is None and r["z_10hz"] is None
-    text = bm.write_table(list(rows.values()))
+    assert r["stable"] is True and r["bandwidth_hz"] == pytest.approx(90.72, rel=0.01)
+    assert r["phase_margin_deg"] == pytest.approx(60.0, abs=0.5)
+    # the same plant with the paper's Table 4 gains is unstable: no frequency metrics
+    import dataclasses
+    from analysis.reproduce.leal_junior_2016 import _lin
+    from diagrams import hsea
+    s = dataclasses.replace(bm.SUBJECTS["hsea_s4"], key="hsea_table4", why_not={},
+                            force_loop=lambda: _lin("hsea", hsea.LEAL_JUNIOR_2016_HSEA_SEC4,
+                                                    "force_reference", "force"),
+                            impedance=None, loop_gain=None)
+    u = bm.linear_metrics(s)
+    assert u["stable"] is False and u["bandwidth_hz"] is None and u["max_real_pole"] > 0
+    text = bm.write_table(list(rows.values()) + [u])
     assert "force loop unstable" in text and "n/a" in text
 
 
@@ -126,7 +139,7 @@ def test_report_section_and_figures(tmp_path, monkeypatch, shared_task_metrics, 
     assert "(paper)" in text                    # the paper's K_s1 is on the design grid
     import json
     task = {r["key"]: r for r in json.loads((tmp_path / "benchmark_task.json").read_text())["rows"]}
-    assert task["cpea_engaged"]["task_rmse"] > 0 and task["hsea_s4"]["task_rmse"] is None
+    assert task["cpea_engaged"]["task_rmse"] > 0 and task["hsea_s4"]["task_rmse"] > 0
     iso = {(c["actuator"], c["head"], c["covered"]) for c in sec["json"]["iso_speed"]}
     assert ("pa", "constrained", True) in iso and ("cea", "unconstrained", False) in iso
     pa = [c for c in sec["json"]["iso_speed"] if c["actuator"] == "pa" and c["covered"]][0]

@@ -96,7 +96,12 @@ def test_prehydra_task_runs_its_nonlinear_model(task):
 
 
 def test_subjects_without_a_task_say_why(task):
-    assert task["hsea_s4"]["task_rmse"] is None and "unstable" in task["hsea_s4"]["notes"][0]
+    # the Sec. 4 HSEA (gains of the paper's method) tracks half its peak force: 5.0 N RMS of
+    # 2455 N, 0.2 % (its linearized loop: 0.16 %), the energy balance closing
+    h = task["hsea_s4"]
+    assert h["task_rmse_pct"] == pytest.approx(0.205, rel=0.1)
+    assert 0 < h["task_rmse_linear_pct"] < h["task_rmse_pct"] < 1.0
+    assert abs(h["task_energy_balance_residual_j"]) < 1e-3 * h["task_energy_per_cycle_j"]
     assert task["arm_sea"]["task_rmse"] is None and "position-controlled" in \
         task["arm_sea"]["notes"][0]
     text = bm.write_task_table(list(task.values()))

@@ -112,12 +112,45 @@ def test_published_numbers_we_reproduce(report):
 
 
 @LEAL_REPORT
-def test_hsea_with_table4_gains_is_unstable_and_says_why(report):
+def test_hsea_runs_the_papers_method_and_every_row_has_a_number(report):
+    """Table 4's gains are unstable on the Table 3 plant for every useful valve flow gain; the
+    Sec. 3 and Sec. 4 set-ups run the paper's own tuning method and every HSEA row has a value."""
     _, rows = report
-    r = rows["hsea_s3_bandwidth"]
-    assert not r.outcome.details["stable"] and r.outcome.details["max_real_pole"] > 0
-    assert r.verdict == "differs - explained"
-    assert "K_vp" in r.outcome.explanation
+    hsea = {k: r for k, r in rows.items() if "hsea" in k}
+    assert len(hsea) == 18
+    for k, r in hsea.items():
+        assert r.outcome.value is not None and np.isfinite(r.outcome.value), k
+        assert r.verdict in ("reproduced", "differs - explained"), (k, r.verdict)
+    assert "retuned by the paper's method" in rows["hsea_s3_bandwidth"].outcome.explanation
+    assert rows["hsea_s3_bandwidth"].outcome.value == pytest.approx(69.76, rel=0.01)
+    assert rows["hsea_s3_settling"].verdict == "reproduced"
+    assert rows["hsea_s3_settling"].outcome.value == pytest.approx(0.0209, rel=0.05)
+    assert rows["hsea_s3_overshoot"].outcome.value == pytest.approx(13.8, rel=0.03)
+    # Sec. 4: the 0.02 s specification is not admissible on that plant; 0.022 s is
+    assert "first that has is 0.022 s" in rows["hsea_s4_bandwidth"].outcome.explanation
+    assert rows["hsea_s4_resonance"].outcome.value == pytest.approx(906.4, rel=0.01)
+    assert rows["hsea_s4_impedance_peaks"].outcome.value == 2.0
+    assert rows["impedance_hsea_lower"].outcome.value < 0
+    # the tuned kp scales as 1/K_Q: Table 4's kp is its output for K_Q ~ 1.0e-10 m^3/s/V
+    assert rows["hsea_tuning_kp"].outcome.value == pytest.approx(2.289e-4, rel=1e-3)
+    assert rows["hsea_tuning_kp"].outcome.details["kq_for_published"] == pytest.approx(
+        1.02e-10, rel=0.01)
+
+
+def test_hsea_flow_gain_inference():
+    """With the Table 4 gains no valve flow gain meets any Sec. 3.3 claim: the loop is stable
+    only below 7.15e-11 m^3/s/V, where the bandwidth is at most 10.5 Hz."""
+    from analysis.reproduce.leal_junior_2016 import Workspace, hsea_flow_gain_inference
+    inf = hsea_flow_gain_inference(Workspace())
+    assert inf["kq_stable_max"] == pytest.approx(7.15e-11, rel=0.01)
+    assert max(m["bandwidth_hz"] for _, m in inf["grid"]) == pytest.approx(10.5, rel=0.02)
+    assert all(v is None for v, _ in inf["needed"].values())
+    assert not any(inf["fit"].within.values())
+    assert "bandwidth_hz" in inf["fit"].pulls["kq"]["up"]
+    assert "phase_lag_deg" in inf["fit"].pulls["kq"]["down"]
+    kq = inf["kq_for_gain"]
+    assert kq["kp"] == pytest.approx(1.02e-10, rel=0.01)
+    assert kq["ki"] / kq["kp"] == pytest.approx(4.26, rel=0.01)
 
 
 def test_cli(tmp_path, capsys):
