@@ -18,7 +18,7 @@ import os
 
 import numpy as np
 
-from analysis.reproduce.registry import Claim, Outcome, register
+from analysis.reproduce.registry import REGISTRY, Claim, Outcome, register
 from diagrams import arm_safety as arm
 from drake_actuators.control.arm_control import cea_gains
 
@@ -105,6 +105,15 @@ def mif_point(point):
                                    accuracy=PROTOCOL["accuracy"],
                                    log=("contact_force", "angle", "desired"))
     return r.mif
+
+
+#: (figure, actuator) -> the claim of the MIF the paper states for that panel (Figs. 11-14).
+_FIG_MIF_CLAIM = {(11, "cea"): "mif_constrained_cea", (11, "pa"): "mif_constrained_pa",
+                  (13, "sea"): "mif_sea_limit_cycle", (14, "pa"): "mif_covering_unconstrained_pa",
+                  (14, "hpea"): "mif_covering_unconstrained_hpea"}
+
+#: (reaction, DRD) of a Fig. 15 curve -> the key of its optimum claim (fig15_<act>_<key>_opt).
+_OPT_KEY = {("none", 0.0): "nr", ("tao", 0.025): "tao", ("wta", 0.025): "wta"}
 
 
 def _curve(ws, a, reaction, drd):
@@ -633,6 +642,7 @@ def write_figures_and_tables(ws, out_dir):
     import matplotlib.pyplot as plt
     os.makedirs(out_dir, exist_ok=True)
     figs = []
+    published = {c.id: c.published for c in REGISTRY if c.paper == PAPER}
     # Figs. 7-8 (and 9-10): motion control
     for a, fig_no in (("cea", 7), ("sea", 8)) + ((("pa", 9), ("hpea", 10)) if _PNEUMATIC else ()):
         r = ws.run(a, "none", False, 2.0)
@@ -644,6 +654,12 @@ def write_figures_and_tables(ws, out_dir):
         ax[1].plot(t, r["actuator_torque"], label="actuator torque on the joint")
         ax[1].set_ylabel("torque [N m]")
         ax[2].plot(t, 1e3 * (r["desired"][0] - r["angle"]), label=f"RMSE {r.rmse * 1e3:.1f} mrad")
+        e_max = published.get(f"max_error_{a}")
+        if e_max is not None:       # the paper's largest error (a bound, or 'up to' for the PA)
+            for sgn in (1, -1):
+                ax[2].axhline(sgn * e_max, color="r", ls=":", lw=0.8,
+                              label=f"paper: |error| < {e_max:g} mrad, RMSE "
+                                    f"{published[f'rmse_{a}']:g} mrad" if sgn > 0 else None)
         ax[2].set_ylabel("position error [mrad]")
         if "friction_torque" in r.signals and "friction_estimate" in r.signals:
             R = arm.ARM_SAFETY.motor.gear_ratio if a in ("cea", "sea") else 1.0
@@ -669,6 +685,10 @@ def write_figures_and_tables(ws, out_dir):
             r = ws.run(a, head, cov)
             m = r.time >= 2.0
             ax.plot(r.time[m], r["contact_force"][m], label=f"{a.upper()} MIF {r.mif:.0f} N")
+            pid = _FIG_MIF_CLAIM.get((fig_no, a))
+            if pid in published:
+                ax.axhline(published[pid], color="k", ls="--", lw=0.8,
+                           label=f"paper MIF {published[pid]:g} N")
             ax.axhline(arm.ISO_HEAD_LIMIT, color="r", ls=":", label="130 N limit")
             ax.set_xlabel("time [s]")
             ax.legend(fontsize=7)
@@ -682,6 +702,7 @@ def write_figures_and_tables(ws, out_dir):
         figs.append(name)
     d = ws.fig15_16()
     acts = sorted({a for (a, _, _, _) in d}, key=["cea", "sea", "pa", "hpea"].index)
+    published = {c.id: c.published for c in REGISTRY if c.paper == PAPER}
     for fig_no, curves in ((15, [("none", 0.0, "NR"), ("tao", 0.025, "TAO"),
                                  ("wta", 0.025, "WTA")]),
                            (16, [("wta", x, f"WTA, DRD {1e3 * x:g} ms")
@@ -690,7 +711,13 @@ def write_figures_and_tables(ws, out_dir):
         for ax, a in zip(np.atleast_1d(axs), acts):
             for reaction, drd, label in curves:
                 k, m = _curve(ws, a, reaction, drd)
-                ax.plot(k / 1e3, m, "o-", ms=3, label=label)
+                line, = ax.plot(k / 1e3, m, "o-", ms=3, label=label)
+                # the paper's MIF at the optimal stiffness, where it states one (Sec. 6.3.2);
+                # the stiffness of its optimum is not stated: a level across the axis
+                pub = published.get(f"fig15_{a}_{_OPT_KEY.get((reaction, drd), '')}_opt")
+                if fig_no == 15 and pub is not None:
+                    ax.axhline(pub, color=line.get_color(), ls="--", lw=0.8,
+                               label=f"paper {label} optimum {pub:g} N")
             ax.axhline(arm.ISO_HEAD_LIMIT, color="r", ls=":", label="130 N limit")
             ax.set_title(a.upper())
             ax.set_xlabel("covering stiffness [kN/m]")
@@ -722,6 +749,11 @@ def write_figures_and_tables(ws, out_dir):
     sections = ["### Assumed values\n\n" + assumed,
                 "### Sensitivity of the constrained, uncovered MIF to each assumed value\n\n"
                 + "\n".join(tab), _readings_section(ws)]
+    if _PNEUMATIC:
+        from analysis.reproduce.registry import assumptions_section
+        from diagrams import arm_pneumatic
+        sections.insert(1, assumptions_section(arm_pneumatic,
+                                               title="Assumed values of the PA and HPEA"))
     jr = joint_readings(ws)
     readings_json = [dict(name=r.name, side=r.values["side"], motor_inertia=r.values["J"],
                           outputs=jr["outputs"][(r.values["side"], r.values["J"])],

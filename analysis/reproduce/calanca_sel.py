@@ -15,7 +15,8 @@ import functools
 
 import numpy as np
 
-from analysis.reproduce.registry import REGISTRY, Claim, Outcome, register
+from analysis.reproduce.registry import (REGISTRY, Claim, Outcome, assumptions_section,
+                                         register)
 from analysis.simulate import simulate
 from analysis.stability import (max_stable_gain, proposition3_bound,
                                 stability_grid)
@@ -386,5 +387,6 @@ def write_figures_and_tables(ws, out_dir):
     return dict(intro=("Experiment protocols (the paper gives them qualitatively) are in "
                        "`analysis.reproduce.calanca_sel.PROTOCOL`; model assumptions in "
                        "`diagrams.sel.ASSUMPTIONS`."),
-                sections=["#### Figures\n\n" + "\n".join(f"![{n}]({n})" for n in figs)],
+                sections=["#### Figures\n\n" + "\n".join(f"![{n}]({n})" for n in figs),
+                          assumptions_section(sel_mod)],
                 json=dict(figures=list(figs)))

@@ -21,7 +21,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from analysis.reproduce.registry import Claim, Outcome, register
+from analysis.reproduce.registry import Claim, Outcome, assumptions_section, register
 from analysis.simulate import simulate
 from analysis.time_response import step_metrics
 from drake_actuators.control.reference import (PENZLIN_2019_HIP_FOURIER, fit_parallel_spring,
@@ -522,4 +522,6 @@ def write_figures_and_tables(ws, out_dir):
         f"{d['fit_pendulum'].r_squared:.3f} (paper: 30 N m/rad, 20 deg, R^2 = 0.606 on human "
         "gait data). " + _spring_cause(ws) + ".",
     ]
+    from diagrams import cpea as cpea_mod
+    sections.append(assumptions_section(cpea_mod))
     return dict(intro=intro, sections=sections, json=dict(figures=figs))

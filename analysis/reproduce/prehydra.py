@@ -27,7 +27,7 @@ import numpy as np
 
 from analysis import frequency as fr
 from analysis.linearize import linearize
-from analysis.reproduce.registry import Claim, Outcome, register
+from analysis.reproduce.registry import Claim, Outcome, assumptions_section, register
 from analysis.simulate import simulate
 from diagrams import prehydra as ph
 from drake_actuators.control.prehydra import (force_controller_tf, motion_controller_tf,
@@ -591,5 +591,6 @@ def write_figures_and_tables(ws, out_dir):
                           "equilibrium angle [deg] |\n|---|---|\n" + "\n".join(
                               f"| {F:g} | {np.degrees(q):.1f} |"
                               for F, q in constant_force_angles().items()),
-                          "#### Figures\n\n" + "\n".join(f"![{n}]({n})" for n in figs)],
+                          "#### Figures\n\n" + "\n".join(f"![{n}]({n})" for n in figs),
+                          assumptions_section(ph)],
                 json=dict(figures=figs))

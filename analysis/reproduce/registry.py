@@ -239,3 +239,25 @@ def render_claims_index(index: dict, run_times: dict, source: str) -> str:
         lines += ["        ],", "    },"]
     lines.append("}")
     return "\n".join(lines) + "\n"
+
+
+def assumptions_section(*modules, title: str = "Assumed values") -> str:
+    """A report section reprinting the ``ASSUMPTIONS`` of the diagram ``modules`` (each a dict
+    name -> {value, [unit], [table], reason}): the values a paper leaves out or states
+    ambiguously, what the model uses and why (the README's promise that every paper's section
+    reprints them)."""
+    lines = [f"### {title}", ""]
+    for mod in modules:
+        lines.append(f"From `{mod.__name__}.ASSUMPTIONS`:")
+        lines.append("")
+        for name, a in mod.ASSUMPTIONS.items():
+            v = a.get("value") if isinstance(a, dict) else a
+            unit = a.get("unit", "") if isinstance(a, dict) else ""
+            table = a.get("table") if isinstance(a, dict) else None
+            reason = a.get("reason", "") if isinstance(a, dict) else ""
+            val = f"{v:.4g}" if isinstance(v, float) else str(v)
+            lines.append(f"- `{name}` = {val}{' ' + unit if unit else ''}"
+                         + (f" (paper's table: {table})" if table else "")
+                         + (f": {reason}" if reason else ""))
+        lines.append("")
+    return "\n".join(lines).rstrip()
