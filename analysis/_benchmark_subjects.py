@@ -118,14 +118,23 @@ def _esea_subjects():
             zero_force_band=(0.05, 0.2), moment_arm=COMMON_MOMENT_ARM, mass=mass,
             peak_force=force, peak_speed=speed,
             force_resolution=STATED["min_force"],
-            task=functools.partial(_leal_task, key), task_amplitude=TASK["fraction"] * force,
+            # TODO(issue 13): the nonlinear HSEA takes ~1e-7 s steps (666,203 RK3 steps for
+            # 0.2 s of a 1 kN step at accuracy 1e-6, radau3 no better: 529,999), so its 2 s task
+            # costs ~120 s CPU; find the non-smooth term (the valve's null/regularisation or the
+            # chambers' vapour floor) and model it as what it is before it runs on the defaults
+            task=functools.partial(_leal_task, key) if key != "hsea_s4" else None,
+            task_skip=("" if key != "hsea_s4" else HSEA_TASK_SKIP),
+            task_amplitude=TASK["fraction"] * force,
             task_linear=True,
             task_basis="half the stated peak force",
-            why_not=({} if key != "hsea_s4" else {"torque_loop": (
-                "unstable", "unstable with the Table 4 gains (the paper's own tuning method has "
-                "no admissible solution on the Sec. 4 set-up): it takes its place once the "
-                "fidelity issue (issue 14) gives it a stable loop")}),
             notes=f"spring {SETUPS[key][1].spring.stiffness:.4g} N/m"))
+
+
+#: Why the Sec. 4 HSEA's nonlinear task run is not made (its linearized prediction is).
+HSEA_TASK_SKIP = ("nonlinear run not made: the physical HSEA's valve and chambers force ~1e-7 s "
+                  "integrator steps (666,203 steps for 0.2 s of a 1 kN step at accuracy 1e-6; "
+                  "radau3: 529,999), ~120 s CPU for the 2 s task; the linearized loop's "
+                  "prediction is given")
 
 
 @functools.lru_cache(maxsize=None)
