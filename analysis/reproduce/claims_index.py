@@ -5,14 +5,14 @@ tests/analysis/test_cli.py checks that it equals the registry. ``run_time_s`` is
 wall time of the paper's claims plus its figures and tables (see RUN_TIMES_SOURCE).
 """
 
-RUN_TIMES_SOURCE = 'report.json of 2026-12-17: drake-actuators reproduce (default resolution, with figures), total 227 s, on a 2-core machine; scripts/reproduce.sh on a fresh clone of commit 5b297ca, idle 2-core machine, --jobs 2 (papers in parallel, so the per-paper times overlap): 227 s in all, 270 s with the set-up'
+RUN_TIMES_SOURCE = 'report.json of 2026-12-17: drake-actuators reproduce (default resolution, with figures), total 280 s, on a 2-core machine; fresh clone at bea1632, idle 2-core machine, --jobs 2, 280 s'
 
 #: Other measured parts of ``reproduce all`` (seconds).
-OTHER_RUN_TIMES_S = {'benchmark': 146.9}
+OTHER_RUN_TIMES_S = {'benchmark': 167.0}
 
 INDEX = {
     'leal_junior_2016': {
-        'run_time_s': 12.4,
+        'run_time_s': 59.4,
         'claims': [
             {'id': 'esea_s2_bandwidth', 'where': 'Sec. 2.3, Fig. 15', 'quantity': 'ESEA closed-loop force bandwidth', 'published': '40', 'unit': 'Hz'},
             {'id': 'esea_s2_phase', 'where': 'Sec. 2.3, Fig. 15', 'quantity': 'ESEA phase lag at the bandwidth', 'published': '> 90', 'unit': 'deg'},
@@ -52,7 +52,7 @@ INDEX = {
         ],
     },
     'calanca_sel': {
-        'run_time_s': 29.4,
+        'run_time_s': 22.9,
         'claims': [
             {'id': 'sel_stiffness_range', 'where': 'Sec. IV, eq. (6)', 'quantity': "SEL equivalent stiffness 'in the range of 100'", 'published': '100', 'unit': 'N m/rad'},
             {'id': 'sel_stiffness_identified', 'where': 'Table I', 'quantity': 'SEL identified stiffness k_eq', 'published': '102', 'unit': 'N m/rad'},
@@ -72,15 +72,15 @@ INDEX = {
         ],
     },
     'prehydra': {
-        'run_time_s': 37.7,
+        'run_time_s': 38.5,
         'claims': [
             {'id': 'prehydra_weight_on_actuator', 'where': 'Sec. VI-A', 'quantity': 'pendulum weight on the actuator at -43.8 deg', 'published': '-57.2', 'unit': 'N'},
             {'id': 'prehydra_rotational_stiffness', 'where': 'Sec. III-B', 'quantity': 'rotational series stiffness at 110 mm', 'published': '700', 'unit': 'N m/rad'},
             {'id': 'prehydra_fig3_return_force', 'where': 'Fig. 3, Sec. III-A', 'quantity': 'return force at the 142 mm knee stroke vs the 337 N swing requirement', 'published': '> 337', 'unit': 'N'},
             {'id': 'prehydra_fig8_antiresonance', 'where': 'Fig. 8, Sec. IV-A', 'quantity': 'force-plant anti-resonance', 'published': '0.8', 'unit': 'Hz'},
             {'id': 'prehydra_fig8_antiresonance_spread', 'where': 'Fig. 8', 'quantity': "relative spread of the anti-resonance over 60-185 mm ('not much' influenced)", 'published': '< 0.1', 'unit': '-'},
-            {'id': 'prehydra_fig8_resonance_60mm', 'where': 'Fig. 8', 'quantity': 'force-plant resonance at r = 60 mm', 'published': '3', 'unit': 'Hz'},
-            {'id': 'prehydra_fig8_resonance_185mm', 'where': 'Fig. 8', 'quantity': 'force-plant resonance at r = 185 mm', 'published': '10', 'unit': 'Hz'},
+            {'id': 'prehydra_fig8_resonance_60mm', 'where': 'Fig. 8, Sec. V', 'quantity': "force-plant resonance at r = 60 mm (inside 'between 3 and 10 Hz': not below 3 Hz)", 'published': '> 3', 'unit': 'Hz'},
+            {'id': 'prehydra_fig8_resonance_185mm', 'where': 'Fig. 8, Sec. V', 'quantity': "force-plant resonance at r = 185 mm (inside 'between 3 and 10 Hz': not above 10 Hz)", 'published': '< 10', 'unit': 'Hz'},
             {'id': 'prehydra_fig10_fixed_load_band', 'where': 'Fig. 10', 'quantity': 'fixed-load plant differs up to about', 'published': '10', 'unit': 'Hz'},
             {'id': 'prehydra_force_crossover', 'where': 'Sec. IV-B', 'quantity': 'force-loop bandwidth (crossover) at -16 deg', 'published': '30', 'unit': 'Hz'},
             {'id': 'prehydra_force_phase_margin', 'where': 'Sec. IV-B', 'quantity': 'force-loop phase margin at -16 deg', 'published': '50', 'unit': 'deg'},
@@ -105,7 +105,7 @@ INDEX = {
         ],
     },
     'penzlin_2019': {
-        'run_time_s': 68.6,
+        'run_time_s': 90.1,
         'claims': [
             {'id': 'fig12_settling_time', 'where': 'Fig. 12 / Sec. 5', 'quantity': '20 deg step without spring: time to reach the set point', 'published': '0.6', 'unit': 's'},
             {'id': 'fig12_current_limit', 'where': 'Fig. 12 / Sec. 5', 'quantity': '20 deg step: peak motor current (limited)', 'published': '8', 'unit': 'A'},
@@ -134,7 +134,7 @@ INDEX = {
         ],
     },
     'arm_safety': {
-        'run_time_s': 147.3,
+        'run_time_s': 130.3,
         'claims': [
             {'id': 'rmse_cea', 'where': 'Fig. 7, Sec. 6.3.1', 'quantity': 'tracking RMSE, CEA, first 2 s', 'published': '1.7', 'unit': 'mrad'},
             {'id': 'rmse_sea', 'where': 'Fig. 8, Sec. 6.3.1', 'quantity': 'tracking RMSE, SEA, first 2 s', 'published': '2.5', 'unit': 'mrad'},
