@@ -139,7 +139,11 @@ def test_report_section_and_figures(tmp_path, monkeypatch, shared_task_metrics, 
     assert "(paper)" in text                    # the paper's K_s1 is on the design grid
     import json
     task = {r["key"]: r for r in json.loads((tmp_path / "benchmark_task.json").read_text())["rows"]}
-    assert task["cpea_engaged"]["task_rmse"] > 0 and task["hsea_s4"]["task_rmse"] > 0
+    assert task["cpea_engaged"]["task_rmse"] > 0
+    # the HSEA's nonlinear task run is not made (its cost, said in the note); its linearized
+    # prediction is
+    assert task["hsea_s4"]["task_rmse"] is None and task["hsea_s4"]["task_rmse_linear_pct"] > 0
+    assert "nonlinear run not made" in task["hsea_s4"]["notes"][0]
     iso = {(c["actuator"], c["head"], c["covered"]) for c in sec["json"]["iso_speed"]}
     assert ("pa", "constrained", True) in iso and ("cea", "unconstrained", False) in iso
     pa = [c for c in sec["json"]["iso_speed"] if c["actuator"] == "pa" and c["covered"]][0]
