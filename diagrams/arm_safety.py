@@ -318,6 +318,19 @@ def _add_arm_plant(b, p, actuator_inertia):
     return plant
 
 
+def _check_arm_args(where, params, drd, seed):
+    """The arm builders' ``params`` (an ArmSafetyParams), ``drd`` (a number >= 0 [s]) and
+    ``seed`` (an integer >= 0), before any work; errors name the argument."""
+    from drake_actuators.params import check_instance, check_number
+    check_instance(where, "params", params, ArmSafetyParams)
+    if isinstance(drd, bool) or check_number(where, "drd", drd, "s") < 0:
+        raise ValueError(f"{where}: drd = {drd!r} [s] is not allowed: must be a number >= 0 "
+                         "(the detection and reaction delay)")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"{where}: seed = {seed!r} is not allowed: must be an integer >= 0 "
+                         "(the pressure sensors' noise seed)")
+
+
 def _build(actuator, head, covering, reaction, drd, params, seed, log, arm="leaf",
            contact_lever="small_angle"):
     if arm not in ARMS:
@@ -495,6 +508,7 @@ def build_arm_collision(actuator="cea", head: str = "constrained",
         Leaf arm only: the contact torque ``-L_1 F`` of eq. (23) or the exact ``-L_1 sin(theta) F``
         (what the multibody arm computes; 0.35 % larger lever arm error at contact otherwise).
     """
+    _check_arm_args("build_arm_collision", params, drd, seed)
     return _build(actuator, head, covering, reaction, drd, params, seed, None, arm,
                   contact_lever)[0]
 
@@ -579,6 +593,7 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
         raise ValueError(f"simulate_arm_collision: max_steps = {max_steps!r} is not allowed: "
                          "must be an integer >= 1")
+    _check_arm_args("simulate_arm_collision", params, drd, seed)
     d, loggers = _build(actuator, head, covering, reaction, drd, params, seed, set(log), arm,
                         contact_lever)
     if not isinstance(compiled, bool):

@@ -388,6 +388,8 @@ def build_cpea_locked(params: "CPEAParams | None" = None) -> Diagram:
     ``motor_voltage`` [V], ``electrical_power`` [W] (``v i``), ``copper_loss_power`` [W],
     ``stored_energy`` [J] (``L i^2 / 2``).
     """
+    from drake_actuators.params import check_instance
+    check_instance("build_cpea_locked", "params", params, CPEAParams, allow_none=True)
     params = PENZLIN_2019_CPEA if params is None else params
     b = DiagramBuilder()
     drive = b.AddNamedSystem("drive", CurrentControlledDrive(params.drive))
@@ -497,6 +499,10 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
         e.g. for the output impedance ``tau / phi``. Not available with ``load="multibody"``
         (apply it to the plant's joint there).
     """
+    from drake_actuators.params import check_flag, check_instance
+    check_instance("build_cpea", "params", params, CPEAParams)
+    check_flag("build_cpea", "end_stops", end_stops)
+    check_flag("build_cpea", "external_torque", external_torque)
     if config not in CONFIGS:
         raise ValueError(f"config = {config!r} is not allowed: must be one of {CONFIGS}")
     if controller not in CONTROLLERS:

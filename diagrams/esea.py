@@ -56,7 +56,7 @@ from drake_actuators.mechanical.spring_damper import SpringDamperParams
 from drake_actuators.mechanical.transmission import RotaryToLinearParams, RotaryToLinearTransmission
 from diagrams.ports import SEA_JOINT_DRIVE, SEA_PORTS, annotate
 from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_controller,
-                                 resolve_load_mode,
+                                 check_sea_builder_args, resolve_load_mode,
                                  add_spring_and_load, export_energy, export_load_force,
                                  export_load_inputs)
 
@@ -193,6 +193,8 @@ def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "co
     tracking_time : float, optional
         T_t [s] of ``"back_calculation"`` (default sqrt(T_i T_d) of the gains).
     """
+    check_sea_builder_args("build_esea", params, ESEAParams, controller, sample_period, delay_steps,
+                           anti_windup, tracking_time)
     mode = resolve_load_mode(params, load_mode)
     if controller not in CONTROLLER_FORMS:
         raise ValueError(f"controller = {controller!r} is not allowed: must be one of "

@@ -55,7 +55,7 @@ from drake_actuators.mechanical.mass import Mass, MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
 from diagrams.ports import SEA_JOINT_DRIVE, SEA_PORTS, annotate
 from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_controller,
-                                 resolve_load_mode,
+                                 check_sea_builder_args, resolve_load_mode,
                                  add_spring_and_load, export_energy, export_load_force,
                                  export_load_inputs)
 
@@ -269,6 +269,8 @@ def build_hsea(params: HSEAParams = LEAL_JUNIOR_2016_HSEA, controller: str = "co
     In the sampled form the controller output is saturated at the valve's +-10 V command range;
     ``anti_windup`` / ``tracking_time`` add anti-windup to it (default none, as in the paper).
     """
+    check_sea_builder_args("build_hsea", params, HSEAParams, controller, sample_period, delay_steps,
+                           anti_windup, tracking_time)
     mode = resolve_load_mode(params, load_mode)
     if controller not in CONTROLLER_FORMS:
         raise ValueError(f"controller = {controller!r} is not allowed: must be one of "

@@ -301,6 +301,15 @@ def build_sea_on_multibody(params=None, controller: str = "force", form: str = "
     joint's q and v from the plant), ``actuator_stored_energy``, ``actuator_loss_power`` (motor
     and spring). Subsystems: ``sea`` (the actuator) and ``plant``.
     """
+    from drake_actuators.params import check_flag, check_instance
+    from diagrams.sel import SELParams
+    check_instance("build_sea_on_multibody", "params", params, SELParams, allow_none=True)
+    check_flag("build_sea_on_multibody", "feedforward", feedforward)
+    for name, value in (("model", model), ("joint_name", joint_name)):
+        if not isinstance(value, (str, os.PathLike)) or not str(value):
+            raise TypeError(f"build_sea_on_multibody: {name} = {value!r} is not allowed: must be "
+                            "a non-empty string" + (" (a URDF/SDFormat file path)"
+                                                    if name == "model" else ""))
     from diagrams.sel import CALANCA_SEA, build_sel
     params = CALANCA_SEA if params is None else params
     b = DiagramBuilder()

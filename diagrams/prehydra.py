@@ -207,6 +207,13 @@ def build_prehydra(params: PREHydrAParams = PREHYDRA, controller: str = "force",
     initial_angle : float or None
         Default pendulum angle [rad] (pendulum / imposed loads; default the rest angle -43.8 deg).
     """
+    from drake_actuators.params import check_instance, check_number
+    check_instance("build_prehydra", "params", params, PREHydrAParams)
+    check_number("build_prehydra", "fixed_angle", fixed_angle, "rad")
+    if initial_angle is not None:
+        check_number("build_prehydra", "initial_angle", initial_angle, "rad")
+    if moment_arm is not None:
+        check_number("build_prehydra", "moment_arm", moment_arm, "m", positive=True)
     if controller not in CONTROLLERS:
         raise ValueError(f"controller = {controller!r} is not allowed: must be one of {CONTROLLERS}")
     if load not in LOADS:

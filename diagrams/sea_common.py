@@ -137,6 +137,34 @@ def export_load_force(builder: DiagramBuilder, load: dict):
         builder.ExportOutput(load["spring"].GetOutputPort("force_b"), "load_force")
 
 
+def check_sea_builder_args(where: str, params, params_class, controller: str,
+                           sample_period, delay_steps, anti_windup, tracking_time) -> None:
+    """The ESEA/HSEA builders' arguments, before any work: ``params`` of ``params_class``;
+    ``sample_period`` and ``delay_steps`` only where the controller samples (they would be
+    ignored otherwise), a number > 0 and an integer >= 0; ``tracking_time`` only with
+    ``anti_windup="back_calculation"``, a number > 0. Errors name the argument."""
+    from drake_actuators.params import check_instance, check_number
+    check_instance(where, "params", params, params_class)
+    if sample_period is not None:
+        if controller != "sampled":
+            raise ValueError(f"{where}: sample_period = {sample_period!r} is not allowed with "
+                             f"controller = {controller!r}: only controller = 'sampled' samples "
+                             "(the argument would be ignored)")
+        check_number(where, "sample_period", sample_period, "s", positive=True)
+    if isinstance(delay_steps, bool) or not isinstance(delay_steps, int) or delay_steps < 0:
+        raise ValueError(f"{where}: delay_steps = {delay_steps!r} is not allowed: must be an "
+                         "integer >= 0")
+    if delay_steps and controller != "sampled":
+        raise ValueError(f"{where}: delay_steps = {delay_steps!r} is not allowed with "
+                         f"controller = {controller!r}: only controller = 'sampled' delays")
+    if tracking_time is not None:
+        if anti_windup != "back_calculation":
+            raise ValueError(f"{where}: tracking_time = {tracking_time!r} is only used by "
+                             f"anti_windup = 'back_calculation' (got anti_windup = "
+                             f"{anti_windup!r}): the argument would be ignored")
+        check_number(where, "tracking_time", tracking_time, "s", positive=True)
+
+
 def add_force_controller(builder: DiagramBuilder, gains: PidGains, controller: str,
                          measurement, actuator_input, command_limit: float,
                          sample_period: float, delay_steps: int = 0,

@@ -202,6 +202,9 @@ def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: 
         on the link goes out as ``link_torque_on_load``, for a MultibodyPlant joint
         (``diagrams.multibody.connect_actuator_to_joint``).
     """
+    from drake_actuators.params import check_flag, check_instance
+    check_instance("build_sel", "params", params, SELParams)
+    check_flag("build_sel", "feedforward", feedforward)
     if controller not in CONTROLLERS:
         raise ValueError(f"controller = {controller!r} is not allowed: must be one of {CONTROLLERS}")
     if form not in ("continuous", "sampled"):

@@ -22,7 +22,8 @@ import types
 import typing
 
 __all__ = ["check_positive", "check_nonnegative", "check_finite", "check_range", "validate",
-           "check_number", "check_field_types", "replace", "Params", "UnknownParameterError",
+           "check_number", "check_flag", "check_instance", "check_field_types", "replace", "Params",
+           "UnknownParameterError",
            "ParameterTypeError"]
 
 
@@ -106,6 +107,24 @@ def check_number(where: str, name: str, value, unit: str = "", positive: bool = 
     if not ok:
         raise ValueError(f"{where}: {name} = {value!r}{u} is not allowed: must be {need}")
     return x
+
+
+def check_flag(where: str, name: str, value) -> bool:
+    """A function argument that must be True or False (not 1, 'no' or None: a string would read
+    as true); returns it or raises TypeError naming ``where`` and ``name``."""
+    if not isinstance(value, bool):
+        raise TypeError(f"{where}: {name} = {value!r} is not allowed: must be True or False")
+    return value
+
+
+def check_instance(where: str, name: str, value, cls, allow_none: bool = False):
+    """A function argument that must be an instance of ``cls`` (a parameter set, typically);
+    returns it or raises TypeError naming ``where``, ``name`` and the class."""
+    if (value is None and allow_none) or isinstance(value, cls):
+        return value
+    need = f"a {cls.__name__}" + (" or None" if allow_none else "")
+    raise TypeError(f"{where}: {name} = {value!r} is not allowed: must be {need} (use "
+                    f"{cls.__name__}(...) or .replace(...) on one of the module's sets)")
 
 
 class UnknownParameterError(TypeError, ValueError):

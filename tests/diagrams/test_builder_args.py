@@ -1,0 +1,88 @@
+"""Every builder refuses, before any work and naming the argument, what it would misread or
+ignore: a parameter set of the wrong kind, a string or number where a flag is expected, a
+non-finite or string number, an argument the chosen mode ignores (issue 16)."""
+
+import math
+
+import pytest
+
+from diagrams.arm_safety import ARM_SAFETY, build_arm_collision, simulate_arm_collision
+from diagrams.cpea import build_cpea, build_cpea_locked
+from diagrams.esea import build_esea
+from diagrams.hsea import build_hsea
+from diagrams.multibody import build_sea_on_multibody
+from diagrams.prehydra import build_prehydra
+from diagrams.sel import build_sel
+
+
+@pytest.mark.parametrize("build, kw", [
+    (build_esea, {}), (build_hsea, {}), (build_sel, {}), (build_prehydra, {}),
+    (build_cpea, {}), (build_arm_collision, {})])
+@pytest.mark.parametrize("bad", ["bogus", 1.0, None])
+def test_params_of_the_wrong_kind(build, kw, bad):
+    with pytest.raises(TypeError, match=r"params = .* is not allowed: must be a \w+Params"):
+        build(params=bad, **kw)
+
+
+@pytest.mark.parametrize("bad", ["bogus", 1.0, True])
+def test_optional_params_of_the_wrong_kind(bad):
+    for build in (build_cpea_locked, build_sea_on_multibody):
+        with pytest.raises(TypeError, match="params = .* must be a .*Params or None"):
+            build(params=bad)
+
+
+@pytest.mark.parametrize("build, name", [
+    (build_sel, "feedforward"), (build_cpea, "end_stops"), (build_cpea, "external_torque"),
+    (build_sea_on_multibody, "feedforward")])
+@pytest.mark.parametrize("bad", ["no", 1, None, 0.5])
+def test_flags_must_be_booleans(build, name, bad):
+    with pytest.raises(TypeError, match=f"{name} = .* must be True or False"):
+        build(**{name: bad})
+
+
+@pytest.mark.parametrize("build", [build_esea, build_hsea])
+def test_sea_builders_refuse_what_the_mode_ignores(build):
+    where = build.__name__
+    with pytest.raises(ValueError, match=f"{where}: sample_period = 0.001 is not allowed with "
+                                         "controller = 'continuous'"):
+        build(sample_period=1e-3)
+    for bad in ("bogus", math.nan, True, -1e-3):
+        with pytest.raises(ValueError, match="sample_period"):
+            build(controller="sampled", sample_period=bad)
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ValueError, match="delay_steps"):
+            build(controller="sampled", delay_steps=bad)
+    with pytest.raises(ValueError, match="delay_steps = 2 is not allowed with controller"):
+        build(delay_steps=2)
+    with pytest.raises(ValueError, match="tracking_time = 0.01 is only used by anti_windup = "
+                                         "'back_calculation'"):
+        build(controller="sampled", tracking_time=0.01)
+    with pytest.raises(ValueError, match="tracking_time"):
+        build(controller="sampled", anti_windup="back_calculation", tracking_time=math.nan)
+    # what is meant still builds
+    assert build(controller="sampled", sample_period=2e-4, delay_steps=1).num_input_ports() >= 1
+
+
+@pytest.mark.parametrize("name, bad", [("fixed_angle", math.nan), ("fixed_angle", "1"),
+                                       ("fixed_angle", True), ("initial_angle", math.inf),
+                                       ("moment_arm", 0.0), ("moment_arm", "0.06")])
+def test_prehydra_numbers(name, bad):
+    with pytest.raises(ValueError, match=f"build_prehydra: {name} = "):
+        build_prehydra(**{name: bad})
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(drd=True), "drd = True"), (dict(drd="1"), "drd = '1'"), (dict(drd=-0.01), "drd = -0.01"),
+    (dict(drd=math.nan), "drd = nan"), (dict(seed=math.nan), "seed = nan"),
+    (dict(seed="1"), "seed = '1'"), (dict(seed=-1), "seed = -1")])
+def test_arm_builders_numbers(kw, match):
+    for fn in (build_arm_collision, simulate_arm_collision):
+        with pytest.raises(ValueError, match=f"{fn.__name__}: {match}"):
+            fn(**kw)
+    assert build_arm_collision(drd=0.0, seed=3, params=ARM_SAFETY).num_output_ports() > 0
+
+
+def test_multibody_model_and_joint_names():
+    for name, bad in (("model", 3), ("model", None), ("joint_name", 3), ("joint_name", "")):
+        with pytest.raises(TypeError, match=f"build_sea_on_multibody: {name} = "):
+            build_sea_on_multibody(**{name: bad})
