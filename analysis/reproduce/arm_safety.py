@@ -134,7 +134,7 @@ def _rmse(actuator, published):
         rmse = r.rmse * 1e3
         details = dict(rmse_mrad=rmse, max_error_mrad=_max_err(r) * 1e3)
         if actuator not in ("cea", "sea"):
-            return Outcome(rmse, details=details)
+            return _pneumatic_tracking(ws, actuator, r, rmse, details)
         exact = ws.run(actuator, "none", False, PROTOCOL["rmse_window"],
                        arm.ARM_SAFETY.replace(friction_factor=1.0))
         m = arm.ARM_SAFETY.motor
@@ -170,6 +170,52 @@ def _rmse(actuator, published):
                                               " (still not the published value)") + "." + extra
             + note))
     return compute
+
+
+def _pneumatic_tracking(ws, actuator, r, rmse, details):
+    """The PA/HPEA tracking rows: the cause the paper names (seal friction mismatch, not enough
+    torque), checked against the model with numbers; the cause of the difference is not found."""
+    from diagrams import arm_pneumatic as pn
+    p = (pn.HPEA_PARAMS if actuator == "hpea" else pn.PA_PARAMS).actuator
+    v = p.valve
+    cap = (v.supply_pressure - v.atmospheric_pressure) * p.piston_area * p.pinion_radius
+    f = _pneumatic_friction_run(actuator)
+    m = r.time <= PROTOCOL["rmse_window"]
+    need = float(np.max(np.abs(r["actuator_torque"][m])))
+    details.update(friction_mismatch_peak_Nm=f["mismatch"], friction_peak_Nm=f["peak"],
+                   torque_capacity_Nm=cap, torque_peak_Nm=need)
+    common = (f"Here the estimated and actual seal friction differ by up to {f['mismatch']:.1f} "
+              f"N m (friction up to {f['peak']:.1f} N m), as the paper's 'about 7 N m', and the "
+              f"actuator needs at most {need:.0f} N m of the {cap:.0f} N m that (P_s - P_atm) A_g "
+              "r_p gives")
+    pub = next(c.published for c in REGISTRY if c.id == f"rmse_{actuator}")
+    if actuator == "pa":
+        text = ("cause not found. The paper blames the seals' friction and too little torque. "
+                + common + ": it never runs out of torque, so of the two named causes one is as "
+                "large here as in the paper and the other absent; what makes the paper's PA "
+                f"track {pub / rmse:.0f}x worse is not in this model")
+    else:
+        text = (f"cause not found. The paper's HPEA has the PA's seal friction and adds the "
+                f"motor's {p.motor_torque_limit:g} N m. " + common + f" plus the motor's: our "
+                f"HPEA tracks better than the paper's ({rmse:.2f} against {pub:g} mrad) by a margin "
+                "the named causes do not explain")
+    return Outcome(rmse, details=details, explanation=text + (
+        "; the unstated values (dead volume, velocity filter, stick band) are in the PA and "
+        "HPEA assumptions"))
+
+
+@functools.lru_cache(maxsize=None)
+def _pneumatic_friction_run(actuator):
+    """Peak |actual - estimated| seal friction torque and peak |friction| [N m] over the
+    tracking window (the RMSE rows' run, logging the controller's estimate too)."""
+    r = arm.simulate_arm_collision(actuator, head="none", covering=None,
+                                   t_final=PROTOCOL["rmse_window"],
+                                   integrator=PROTOCOL["integrator"],
+                                   accuracy=PROTOCOL["accuracy"],
+                                   log=("friction_torque", "estimated_friction_torque"))
+    d = r.signals["friction_torque"] - r.signals["estimated_friction_torque"]
+    return dict(mismatch=float(np.max(np.abs(d))),
+                peak=float(np.max(np.abs(r.signals["friction_torque"]))))
 
 
 def _readings_note(ws, target_id):
@@ -334,6 +380,9 @@ _reg("fig11_pa_smallest", "Fig. 11, Sec. 6.3.2", "constrained, no covering: MIF_
 def _max_error_row(a):
     def compute(ws):
         r = ws.run(a, "none", False, PROTOCOL["rmse_window"])     # the RMSE rows' run
+        if a == "pa":      # the paper's 'errors as large as 40 mrad' (Sec. 6.3.1)
+            o = _pneumatic_tracking(ws, a, r, r.rmse * 1e3, {})
+            return Outcome(1e3 * _max_err(r), explanation=o.explanation, details=o.details)
         if a not in ("cea", "sea"):
             return Outcome(1e3 * _max_err(r))
         explained, note = _readings_note(ws, f"max_error_{a}")
