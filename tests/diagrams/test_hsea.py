@@ -52,29 +52,13 @@ SMALL_PI = PidGains(kp=1e-4, ki=0.05, kd=0.0, derivative_filter_frequency=1e4)
 
 
 def _drop_pressure_sum_mode(sys):
-    """Remove the p_a + p_b mode from a linearization at the centred point.
-
-    At ``xv = 0`` and ``p_a = p_b = (Ps + Pt)/2`` the sum of the chamber pressures is neither
-    driven (the valve's Q_a + Q_b and the piston's displacement flows cancel) nor seen (the force is
-    A (p_a - p_b)), so it is an exact, decoupled pole at s = 0 that says nothing about stability.
-    The coordinates are changed to (others, (p_a - p_b)/sqrt2, (p_a + p_b)/sqrt2); the decoupling
-    is asserted, then the last coordinate dropped.
-    """
-    labels = list(sys.state_labels)
-    ia, ib = labels.index("cylinder[0]"), labels.index("cylinder[1]")
-    n = sys.nstates
-    others = [i for i in range(n) if i not in (ia, ib)]
-    T = np.zeros((n, n))
-    for row, i in enumerate(others):
-        T[row, i] = 1.0
-    T[n - 2, ia], T[n - 2, ib] = 1 / np.sqrt(2), -1 / np.sqrt(2)
-    T[n - 1, ia], T[n - 1, ib] = 1 / np.sqrt(2), 1 / np.sqrt(2)
-    A, B, C = T @ sys.A @ T.T, T @ sys.B, sys.C @ T.T
-    scale = np.max(np.abs(A))
-    assert np.max(np.abs(A[:, -1])) < 1e-12 * scale       # the sum mode drives nothing
-    assert np.max(np.abs(A[-1, :])) < 1e-12 * scale       # and nothing drives it
-    assert np.max(np.abs(B[-1])) == 0 and np.max(np.abs(C[:, -1])) == 0
-    return control.ss(A[:-1, :-1], B[:-1], C[:, :-1], sys.D)
+    """The report's reduction (analysis.reproduce.leal_junior_2016.drop_pressure_sum_mode), with
+    the test's demand that it applies: at the centred point the p_a + p_b mode is decoupled
+    (neither driven nor seen), so exactly that one state is removed."""
+    from analysis.reproduce.leal_junior_2016 import drop_pressure_sum_mode
+    red = drop_pressure_sum_mode(sys)
+    assert red.nstates == sys.nstates - 1, "the p_a + p_b mode is coupled: not removed"
+    return red
 
 
 # ------------------------------------------------------------------------------- building
