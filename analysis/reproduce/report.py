@@ -238,6 +238,16 @@ def _worker_signals():
     signal.signal(signal.SIGTERM, sigterm_as_interrupt)
 
 
+def _take(result, by_id, done, extra, by_paper):
+    """Record one finished task ``(key, rows, extra section, seconds)`` (serial and parallel)."""
+    key, rows, ex, seconds = result
+    for cid, outcome, verdict, error in rows:
+        done[cid] = Row(by_id[cid], outcome, verdict, error)
+    if ex is not None:
+        extra[key] = ex
+    by_paper[key] = seconds
+
+
 def _run_parallel(paper, out_dir, full, figures, progress, jobs, claims, cache):
     keys = list(dict.fromkeys(c.paper for c in claims))
     if figures and paper == "all":
@@ -248,12 +258,7 @@ def _run_parallel(paper, out_dir, full, figures, progress, jobs, claims, cache):
     done, extra, by_paper, interrupted = {}, {}, {}, False
 
     def take(result):
-        key, rows, ex, seconds = result
-        for cid, outcome, verdict, error in rows:
-            done[cid] = Row(by_id[cid], outcome, verdict, error)
-        if ex is not None:
-            extra[key] = ex
-        by_paper[key] = seconds
+        _take(result, by_id, done, extra, by_paper)
 
     for k in keys:
         if cached[k] is not None:
@@ -382,14 +387,9 @@ def _run_serial(paper, out_dir, full, figures, progress, claims, mods, cache):
             by_paper[key] = by_paper.get(key, 0.0) + time.perf_counter() - t
 
     def take(result):
-        key, rows, ex, seconds = result
-        for cid, outcome, verdict, error in rows:
-            done[cid] = Row(by_id[cid], outcome, verdict, error)
-        if ex is not None:
-            extra[key] = ex
-        by_paper[key] = seconds
+        _take(result, by_id, done, extra, by_paper)
         if bar is not None:
-            bar.update(len(rows))
+            bar.update(len(result[1]))
 
     by_key = {m.PAPER: m for m in mods}
     missing = [k for k in dict.fromkeys(c.paper for c in claims) if k not in by_key]
