@@ -2,8 +2,10 @@
 
 The library runs are ``diagrams.arm_safety.simulate_arm_collision("cea")`` (error-controlled RK3
 at the arm-safety protocol's accuracy 1e-4, the 1 kHz controller as a discrete system), compiled
-(the default: continuous leaves fused into C++ SymbolicVectorSystems) and with the Python leaves
-as built, and compiled at accuracy 1e-3. The NumPy reference integrates the same equations
+(the default: continuous leaves fused into C++ SymbolicVectorSystems), compiled "cold" (as the
+first diagram of a process: the compiled path checks each distinct component's symbolic form
+against its float law once per process, and the cold run forgets those checks before each
+call), with the Python leaves as built, and compiled at accuracy 1e-3. The NumPy reference integrates the same equations
 (eqs. 1, 3-5, 22-23, 30-31 with the Sec. 6.2 encoder and friction estimates) with the paper's
 fixed-step velocity Verlet at dt = 1e-5 s in a plain Python loop. The converged reference MIF is
 the Richardson extrapolation of Verlet at dt and dt/2 (cheap: two Verlet runs);
@@ -13,7 +15,8 @@ Usage: ``python benchmarks/arm_collision.py [--accuracy A] [--ref-accuracy A] [-
 prints wall and CPU times (CPU time is the fair measure on a shared machine) of the whole call
 (build, compile, simulate, logs) and of the simulation alone, steps, derivative evaluations,
 each MIF's error against the converged value and the NumPy/library CPU ratios (> 1: library
-faster), best of ``--repeat`` runs each. Exit code 1 if a library MIF is more than 1 % from the
+faster), best of ``--repeat`` runs each, taken round robin (every configuration once per round,
+so a slow phase of a shared machine falls on all alike). Exit code 1 if a library MIF is more than 1 % from the
 reference.
 """
 
@@ -29,6 +32,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from diagrams.arm_safety import ARM_SAFETY, head_position_for, simulate_arm_collision  # noqa
+from drake_actuators.compiled import _CHECKED  # noqa
 from drake_actuators.control.arm_control import cea_gains, lowpass_alpha, quintic_reference  # noqa
 
 
@@ -107,15 +111,37 @@ def main(argv=None):
     log = ("contact_force", "angle", "desired")
     runs = {}
 
-    def best(fn):
-        out = [_cpu(fn) for _ in range(max(1, a.repeat))]
-        return min(out, key=lambda o: o[2])
-    for label, kw in (("compiled", dict(compiled=True)), ("python leaves", dict(compiled=False)),
+    def cold(**kw):
+        # as the first diagram of a process: the compiled path's per-component check of the
+        # symbolic form against the float law is remembered per process (kernel components
+        # are pure functions of their constructor arguments); forget it before the call
+        _CHECKED.clear()
+        return simulate_arm_collision("cea", log=log, **kw)
+
+    configs = {}
+    for label, kw in (("compiled", dict(compiled=True)),
+                      ("compiled, cold", dict(compiled=True, cold=True)),
+                      ("python leaves", dict(compiled=False)),
                       ("compiled, accuracy 1e-3", dict(compiled=True, accuracy=1e-3))):
         kw.setdefault("accuracy", a.accuracy)
-        r, wall, cpu = best(lambda: simulate_arm_collision("cea", log=log, **kw))
+        fn = cold if kw.pop("cold", False) else (
+            lambda **k: simulate_arm_collision("cea", log=log, **k))
+        configs[label] = (fn, kw)
+    # round robin, the fastest of each counts: a slow phase of a shared machine then falls on
+    # every run alike instead of on whichever ran during it
+    best = {}
+    for _ in range(max(1, a.repeat)):
+        for label, (fn, kw) in configs.items():
+            out = _cpu(lambda: fn(**kw))
+            if label not in best or out[2] < best[label][2]:
+                best[label] = out
+        out = _cpu(lambda: numpy_verlet(a.dt))
+        if "numpy" not in best or out[2] < best["numpy"][2]:
+            best["numpy"] = out
+    for label, (fn, kw) in configs.items():
+        r, wall, cpu = best[label]
         runs[label] = (r, wall, cpu, kw["accuracy"])
-    mif_np, wall_np, cpu_np = best(lambda: numpy_verlet(a.dt))
+    mif_np, wall_np, cpu_np = best["numpy"]
     mif_np2, _, _ = _cpu(lambda: numpy_verlet(a.dt / 2))
     ref = mif_np2 + (mif_np2 - mif_np) / 3.0      # Richardson: Verlet is second order
     print(f"converged reference MIF (Richardson of Verlet at dt {a.dt:g} and {a.dt / 2:g}): "

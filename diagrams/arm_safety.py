@@ -543,6 +543,9 @@ class ArmRun:
         return tracking_rmse(self.time, self.signals["desired"][0], self.signals["angle"])
 
 
+#: The collision runner checks its budgets every this many controller periods (16 ms).
+CHUNK_PERIODS = 16
+
 DEFAULT_LOG = ("angle", "desired", "contact_force", "actuator_torque", "motor_torque",
                "friction_torque", "friction_estimate")
 
@@ -566,10 +569,12 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
 
     The default error-controlled RK3 (``accuracy`` relative) is what
     ``benchmarks/arm_collision.py`` compares with the paper's fixed-step velocity Verlet.
-    The run's step statistics are in ``ArmRun.info`` (a Simulator monitor records the step
-    sizes; it does not change the integration).
+    The run's step statistics are in ``ArmRun.info`` (the step sizes from the per-step log;
+    without a logged signal they are ``nan``).
 
-    Budgets, checked every 64 steps: the run stops with
+    Budgets, checked every :data:`CHUNK_PERIODS` controller periods (the run advances in
+    chunks that end on sample instants, where every step ends anyway, so the chunking does not
+    change the integration): the run stops with
     :class:`~drake_actuators.simstats.SimulationError` (naming the simulated time reached and
     the reason) when its continuous state is not finite or exceeds 1e12 in magnitude, after
     ``max_wall_time`` seconds of wall time, or after ``max_steps`` integrator steps (a 3 s run
@@ -582,7 +587,6 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     4,032 steps).
     """
     from pydrake.systems.analysis import ResetIntegratorFromFlags
-    from pydrake.systems.framework import EventStatus
 
     from drake_actuators.simstats import SimulationError, StepTracker, drake_aborted
     from drake_actuators.params import check_number
@@ -611,43 +615,48 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
     if integrator not in ("rk2",):
         integ.set_target_accuracy(accuracy)
     tracker = StepTracker()
-    failure = []
-    deadline = [_time.perf_counter() + max_wall_time]
-    count = [0]
-
-    def monitor(context):
-        tracker.on_step(context.get_time())
-        count[0] += 1
-        if count[0] % 64 == 0:
-            why = None
-            if _time.perf_counter() > deadline[0]:
+    t0, c0 = _time.perf_counter(), _time.process_time()
+    deadline = t0 + max_wall_time
+    where = f"simulate_arm_collision({actuator!r}, head={head!r})"
+    # No per-step Python monitor (it cost ~8 % of a compiled CEA run): the run advances in
+    # chunks of CHUNK_PERIODS controller periods and checks its budgets and state between them.
+    # The chunk ends fall on sample instants k T, where every step already ends for the
+    # periodic update, so the step sequence and the trajectory are those of one AdvanceTo to
+    # t_final (bit for bit). The step sizes come from the per-step log (one sample per step).
+    T = params.sample_period
+    n_chunk = CHUNK_PERIODS
+    why = None
+    try:
+        sim.Initialize()
+        k = 0
+        while sim.get_context().get_time() < t_final:
+            k += n_chunk
+            w0 = _time.perf_counter()
+            sim.AdvanceTo(min(k * T, t_final))
+            now = _time.perf_counter()
+            if now > deadline:
                 why = f"wall-time budget max_wall_time = {max_wall_time:g} s exceeded"
-            elif count[0] > max_steps:
+            elif integ.get_num_steps_taken() > max_steps:
                 why = f"step budget max_steps = {max_steps} exceeded"
             else:
-                x = context.get_continuous_state_vector().CopyToVector()
+                x = sim.get_context().get_continuous_state_vector().CopyToVector()
                 if x.size and not np.abs(x).max() <= 1e12:        # False for NaN
                     why = "the continuous state is not finite or exceeds 1e12"
             if why:
-                failure.append(why)
-                return EventStatus.Failed(d, why)
-        return EventStatus.Succeeded()
-
-    sim.set_monitor(monitor)
-    t0, c0 = _time.perf_counter(), _time.process_time()
-    deadline[0] = t0 + max_wall_time
-    where = f"simulate_arm_collision({actuator!r}, head={head!r})"
-    try:
-        sim.Initialize()
-        sim.AdvanceTo(t_final)
+                raise RuntimeError(why)
+            # keep the wall-time check responsive when the step collapses: a chunk that took
+            # more than 0.2 s of wall time halves the next one (down to one period)
+            if now - w0 > 0.2 and n_chunk > 1:
+                n_chunk = max(1, n_chunk // 2)
+                k = int(round(sim.get_context().get_time() / T))
     except SystemExit as err:        # a Drake assertion (pydrake raises SystemExit)
         raise drake_aborted(err, where, sim.get_context().get_time()) from None
     except RuntimeError as err:
         t_fail = sim.get_context().get_time()
-        why = failure[0] if failure else str(err).splitlines()[0]
+        why = why or str(err).splitlines()[0]
         raise SimulationError(f"{where}: stopped at t = {t_fail:.6g} s of {t_final:g} s "
-                              f"({tracker.stats(sim, _time.perf_counter() - t0, 0.0).steps} "
-                              f"steps): {why}", time=t_fail) from None
+                              f"({integ.get_num_steps_taken()} steps): {why}",
+                              time=t_fail) from None
     wall, cpu = _time.perf_counter() - t0, _time.process_time() - c0
     ctx = sim.get_context()
     sig, tt = {}, None
@@ -658,6 +667,8 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
         keep = np.concatenate([np.diff(t) > 0, [True]])
         tt, data = t[keep], data[:, keep]
         sig[k] = data[0] if n == 1 else data
+    for t in (tt if tt is not None else ()):    # no log: the step sizes are not known
+        tracker.on_step(float(t))
     return ArmRun(time=tt, signals=sig, wall_time=wall, params=params,
                   info=tracker.stats(sim, wall, cpu).to_dict())
 

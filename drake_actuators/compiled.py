@@ -68,6 +68,8 @@ from pydrake.symbolic import Expression, ExpressionKind, FormulaKind, Variable
 from pydrake.systems.framework import (BasicVector, Diagram, DiagramBuilder, DiagramBuilder_,
                                        LeafSystem, PortDataType)
 
+from drake_actuators.kernel import component_key
+
 __all__ = ["compile_diagram", "CompiledSubsystem", "FloatOnlySystem", "codegen", "transfer_state",
            "CompileError", "get_all_discrete_state", "set_all_discrete_state"]
 
@@ -264,12 +266,34 @@ def _classify(leaf, exclude, operating_inputs, symbolic=None):
         sym = _law_leaf(leaf).ToSymbolic()
     except Exception:
         return None, "no symbolic scalar conversion"
-    why = _symbolic_differs(leaf, sym, operating_inputs)
+    why = _checked_law(leaf, sym, operating_inputs)
     if why:
         return None, why
     if symbolic is not None:
         symbolic[id(leaf)] = sym
     return key, ""
+
+
+#: Outcomes of the per-leaf check by (:func:`drake_actuators.kernel.component_key`, operating
+#: inputs): a kernel component is a pure function of its class and constructor arguments, so
+#: its symbolic form is checked against its float law once per process (a sweep or the report
+#: builds the same motor, joint and controller hundreds of times). Leaves without a key are
+#: checked every time.
+_CHECKED: dict = {}
+
+
+def _checked_law(leaf, sym, operating_inputs):
+    """:func:`_symbolic_differs`, remembered per component key and operating point."""
+    key = component_key(leaf)
+    if key is not None:
+        key = (key, tuple(sorted((i, tuple(np.asarray(u, float).ravel()))
+                                 for i, u in operating_inputs.items())))
+        if key in _CHECKED:
+            return _CHECKED[key]
+    why = _symbolic_differs(leaf, sym, operating_inputs)
+    if key is not None:
+        _CHECKED[key] = why
+    return why
 
 
 def _law_leaf(leaf):

@@ -51,8 +51,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.mechanical.friction import stick_slip_friction
 from drake_actuators.scalar import clamp, where
 from drake_actuators.params import Params
@@ -184,7 +184,7 @@ def _quintic_expression(t, spec, order=3):
     return out
 
 
-@TemplateSystem.define("QuinticReference_", scope=sys.modules[__name__])
+@component("QuinticReference_", scope=sys.modules[__name__])
 def QuinticReference_(T):
     class Impl(LeafSystem_[T]):
         """Source of ``desired``: theta_d and its first three time derivatives (rad, rad/s,
@@ -196,9 +196,6 @@ def QuinticReference_(T):
             self._float = T is float
             self.DeclareVectorOutputPort("desired", 4, self._calc,
                                          prerequisites_of_calc={self.time_ticket()})
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.spec, converter=converter)
 
         def _calc(self, context, out):
             t = context.get_time()
@@ -347,7 +344,7 @@ class _SampledJointMixin:
         return where(r == 1.0, 0.0 * tau, where(r == 2.0, 0.0 * tau - tmax, tau))
 
 
-@TemplateSystem.define("CEAController_", scope=sys.modules[__name__])
+@component("CEAController_", scope=sys.modules[__name__])
 def CEAController_(T):
     class Impl(_SampledJointMixin, LeafSystem_[T]):
         """Computed-torque controller of the CEA, eq. (30), sampled at 1 kHz.
@@ -376,9 +373,6 @@ def CEAController_(T):
             for name, i in (("velocity_estimate", 2), ("friction_estimate", 3)):
                 self.DeclareVectorOutputPort(name, 1, self._make_out(i),
                                              prerequisites_of_calc={self.xd_ticket()})
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, other.initial_angle, converter=converter)
 
         def _update(self, context, dstate):
             p, g = self.params, self.gains
@@ -435,7 +429,7 @@ class SEAControllerParams(Params):
                  nonnegative=("coulomb", "viscous"), finite=("inertia_compensation",))
 
 
-@TemplateSystem.define("SEAController_", scope=sys.modules[__name__])
+@component("SEAController_", scope=sys.modules[__name__])
 def SEAController_(T):
     class Impl(_SampledJointMixin, LeafSystem_[T]):
         """SEA cascade, eqs. (38)-(42), sampled at 1 kHz.
@@ -474,9 +468,6 @@ def SEAController_(T):
                 self.DeclareVectorOutputPort(name, 1, self._make_out(i),
                                              prerequisites_of_calc={self.xd_ticket()})
 
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, other.initial_angle, converter=converter)
-
         def _update(self, context, dstate):
             p, g, al = self.params, self.gains, self._alpha
             T, R, K, J, I = (p.sample_period, p.gear_ratio, p.spring_stiffness, p.motor_inertia,
@@ -510,7 +501,7 @@ SEAController = SEAController_[None]
 
 
 # --------------------------------------------------------------------------- detection
-@TemplateSystem.define("CollisionDetector_", scope=sys.modules[__name__])
+@component("CollisionDetector_", scope=sys.modules[__name__])
 def CollisionDetector_(T):
     class Impl(LeafSystem_[T]):
         """Contact detection with a detection-and-reaction delay (DRD), sampled.
@@ -545,10 +536,6 @@ def CollisionDetector_(T):
                                          prerequisites_of_calc={self.xd_ticket(),
                                                                 self.time_ticket()})
             self.DeclareStateOutputPort("contact_time", self._xd)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.drd, other.code, other.sample_period, other.threshold,
-                            converter=converter)
 
         def _update(self, context, dstate):
             tc = context.get_discrete_state_vector().GetAtIndex(0)

@@ -81,8 +81,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import (check_nonnegative, check_positive, check_range, check_finite, Params)
 from drake_actuators.pneumatic.actuator import PneumaticActuatorParams
 from drake_actuators.pneumatic.valve import flow_function
@@ -244,16 +244,13 @@ class PneumaticControllerParams(Params):
         return float(self.actuator.motor_torque_limit) if self.hybrid else 0.0
 
 
-@TemplateSystem.define("PneumaticPositionController_", scope=sys.modules[__name__])
+@component("PneumaticPositionController_", scope=sys.modules[__name__], params=PneumaticControllerParams)
 def PneumaticPositionController_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.control.pneumatic_control`."""
 
         def _construct(self, params: PneumaticControllerParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, PneumaticControllerParams):
-                raise TypeError(f"PneumaticPositionController: params must be "
-                                f"PneumaticControllerParams, got {type(params).__name__}")
             self.params = params
             a = params.actuator
             mid = 0.5 * (a.valve.atmospheric_pressure + a.valve.supply_pressure)
@@ -273,9 +270,6 @@ def PneumaticPositionController_(T):
                               ("estimated_angular_velocity", (1,))):
                 self.DeclareVectorOutputPort(name, len(idx), self._make_calc(idx),
                                              prerequisites_of_calc=tk)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _make_calc(self, idx):
             def calc(context, out):

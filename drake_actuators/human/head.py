@@ -64,8 +64,8 @@ import sys
 from dataclasses import dataclass
 
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import maximum, minimum
 
@@ -172,7 +172,7 @@ def _check(head, covering, who):
                         f"got {type(covering).__name__}")
 
 
-@TemplateSystem.define("ConstrainedHead_", scope=sys.modules[__name__])
+@component("ConstrainedHead_", scope=sys.modules[__name__])
 def ConstrainedHead_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, head: HeadParams = ARM_SAFETY_HEAD,
@@ -185,9 +185,6 @@ def ConstrainedHead_(T):
             self.DeclareVectorOutputPort("covering_compression", 1, self._calc("compression"))
             self.DeclareVectorOutputPort("stored_energy", 1, self._calc("stored_energy"))
             self.DeclareVectorOutputPort("overlap", 1, self._calc("overlap"))
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.head, other.covering, converter=converter)
 
         def contact(self, context):
             return covering_contact(self._x.Eval(context)[0], self.head.position,
@@ -217,7 +214,7 @@ def ConstrainedHead_(T):
 ConstrainedHead = ConstrainedHead_[None]
 
 
-@TemplateSystem.define("UnconstrainedHead_", scope=sys.modules[__name__])
+@component("UnconstrainedHead_", scope=sys.modules[__name__])
 def UnconstrainedHead_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, head: HeadParams = ARM_SAFETY_HEAD,
@@ -237,9 +234,6 @@ def UnconstrainedHead_(T):
             self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy)
             self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss,
                                          prerequisites_of_calc={self.all_state_ticket()})
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.head, other.covering, converter=converter)
 
         def _state(self, context):
             x = context.get_continuous_state_vector()

@@ -40,8 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 from drake_actuators.scalar import cos, sin, where
 
@@ -94,14 +94,11 @@ class ArmJointParams(Params):
 UR5_JOINT1 = ArmJointParams()
 
 
-@TemplateSystem.define("ArmJoint_", scope=sys.modules[__name__])
+@component("ArmJoint_", scope=sys.modules[__name__], params=ArmJointParams)
 def ArmJoint_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ArmJointParams = UR5_JOINT1, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, ArmJointParams):
-                raise TypeError(f"ArmJoint: params must be ArmJointParams, "
-                                f"got {type(params).__name__}")
             self.params = params
             self._inv_inertia = 1.0 / params.total_inertia
             self._ta = self.DeclareVectorInputPort("actuator_torque", 1)
@@ -120,9 +117,6 @@ def ArmJoint_(T):
             # [angle, angular_velocity] without a Python callback (C++ state port), for
             # diagrams that split it with a Demultiplexer on their continuous path
             self.DeclareStateOutputPort("state", xc)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             x = context.get_continuous_state_vector()
@@ -158,7 +152,7 @@ def ArmJoint_(T):
 ArmJoint = ArmJoint_[None]
 
 
-@TemplateSystem.define("ContactLever_", scope=sys.modules[__name__])
+@component("ContactLever_", scope=sys.modules[__name__])
 def ContactLever_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, length: float = 0.85, converter=None):
@@ -170,9 +164,6 @@ def ContactLever_(T):
             self._f = self.DeclareVectorInputPort("force", 1)
             self._q = self.DeclareVectorInputPort("angle", 1)
             self.DeclareVectorOutputPort("torque", 1, self._calc)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.length, converter=converter)
 
         def _calc(self, context, out):
             out.SetAtIndex(0, -self.length * sin(self._q.Eval(context)[0])
@@ -248,7 +239,7 @@ class GearedMotorParams(Params):
 UR5_JOINT1_MOTOR = GearedMotorParams()
 
 
-@TemplateSystem.define("CEADrive_", scope=sys.modules[__name__])
+@component("CEADrive_", scope=sys.modules[__name__], params=GearedMotorParams)
 def CEADrive_(T):
     class Impl(LeafSystem_[T]):
         """Rigid motor + harmonic drive of the CEA (eqs. 2, 3, 5); its inertia J_1 R^2 is lumped
@@ -278,8 +269,6 @@ def CEADrive_(T):
 
         def _construct(self, params: GearedMotorParams = UR5_JOINT1_MOTOR, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, GearedMotorParams):
-                raise TypeError("CEADrive: params must be GearedMotorParams")
             self.params = params
             self._tm = self.DeclareVectorInputPort("motor_torque", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
@@ -287,9 +276,6 @@ def CEADrive_(T):
             self.DeclareVectorOutputPort("torque", 1, self._calc_tau)
             self.DeclareVectorOutputPort("friction_torque", 1, self._calc_f)
             self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _friction(self, context, tm):
             p = self.params
@@ -320,7 +306,7 @@ def CEADrive_(T):
 CEADrive = CEADrive_[None]
 
 
-@TemplateSystem.define("SEADrive_", scope=sys.modules[__name__])
+@component("SEADrive_", scope=sys.modules[__name__], params=GearedMotorParams)
 def SEADrive_(T):
     class Impl(LeafSystem_[T]):
         """Motor + transmission + torsional spring of the SEA (eqs. 8, 9, 5).
@@ -347,8 +333,6 @@ def SEADrive_(T):
         def _construct(self, params: GearedMotorParams = UR5_JOINT1_MOTOR,
                        initial_angle: float = 1.257, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, GearedMotorParams):
-                raise TypeError("SEADrive: params must be GearedMotorParams")
             self.params, self.initial_angle = params, initial_angle
             self._tm = self.DeclareVectorInputPort("motor_torque", 1)
             self._q = self.DeclareVectorInputPort("angle", 1)
@@ -361,9 +345,6 @@ def SEADrive_(T):
                                          prerequisites_of_calc=st)
             self.DeclareVectorOutputPort("friction_torque", 1, self._calc_f)
             self.DeclareVectorOutputPort("stored_energy", 1, self._calc_e)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, other.initial_angle, converter=converter)
 
         def _spring(self, context):
             p = self.params

@@ -89,8 +89,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.mechanical.friction import stick_slip_friction
 from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.pneumatic.chamber import chamber_volume, pressure_rate
@@ -301,16 +301,13 @@ def _float_pressure_rates(p: PneumaticActuatorParams):
 PRESSURE_STATE_UNIT = 1.0e5
 
 
-@TemplateSystem.define("PneumaticRotaryActuator_", scope=sys.modules[__name__])
+@component("PneumaticRotaryActuator_", scope=sys.modules[__name__], params=PneumaticActuatorParams)
 def PneumaticRotaryActuator_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.pneumatic.actuator`."""
 
         def _construct(self, params: PneumaticActuatorParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, PneumaticActuatorParams):
-                raise TypeError(f"PneumaticRotaryActuator: params must be "
-                                f"PneumaticActuatorParams, got {type(params).__name__}")
             self.params = params
             u = PRESSURE_STATE_UNIT
             self.DeclareContinuousState(BasicVector_[T]([v / u for v in params.default_pressures]))
@@ -340,9 +337,6 @@ def PneumaticRotaryActuator_(T):
                                          prerequisites_of_calc=drive)
 
             self._fast = _float_pressure_rates(params) if T is float else None
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         # ------------------------------------------------------------------ helpers
         def _pressures(self, context):

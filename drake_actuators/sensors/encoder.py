@@ -41,8 +41,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.symbolic import Expression, floor, if_then_else
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_positive, Params
 
 __all__ = ["EncoderParams", "QR12_ENCODER", "quantize_angle", "QuantizingEncoder",
@@ -83,16 +83,13 @@ def quantize_angle(theta, counts_per_revolution=80_000):
     return float(out) if np.ndim(out) == 0 else out
 
 
-@TemplateSystem.define("QuantizingEncoder_", scope=sys.modules[__name__])
+@component("QuantizingEncoder_", scope=sys.modules[__name__], params=EncoderParams)
 def QuantizingEncoder_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: EncoderParams = QR12_ENCODER, sample_period=None,
                        initial_angle: float = 0.0, exact_symbolic: bool = False,
                        converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, EncoderParams):
-                raise TypeError(f"QuantizingEncoder: params must be EncoderParams, "
-                                f"got {type(params).__name__}")
             if sample_period is not None and not sample_period > 0:
                 raise ValueError(f"QuantizingEncoder: sample_period = {sample_period!r} [s] is "
                                  "not allowed: must be > 0 or None")
@@ -111,10 +108,6 @@ def QuantizingEncoder_(T):
                 self._xd = self.DeclareDiscreteState(BasicVector_[T]([q0]))
                 self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._update)
                 self.DeclareStateOutputPort("measured_angle", self._xd)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, other.sample_period, other.initial_angle,
-                            other.exact_symbolic, converter=converter)
 
         def compiled_form(self):
             """A float copy whose ``Expression`` form quantizes too (for compile_diagram)."""

@@ -42,8 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import value_of
 
@@ -103,7 +103,7 @@ class PressureSensorParams(Params):
 ARM_SAFETY_PRESSURE_SENSOR = PressureSensorParams(size=2, relative_noise=1e-3, sample_period=1e-3)
 
 
-@TemplateSystem.define("PressureSensor_", scope=sys.modules[__name__])
+@component("PressureSensor_", scope=sys.modules[__name__], params=PressureSensorParams)
 def PressureSensor_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.sensors.pressure`."""
@@ -111,9 +111,6 @@ def PressureSensor_(T):
         def _construct(self, params: PressureSensorParams = ARM_SAFETY_PRESSURE_SENSOR,
                        converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, PressureSensorParams):
-                raise TypeError(f"PressureSensor: params must be PressureSensorParams, got "
-                                f"{type(params).__name__}")
             self.params = params
             n = params.size
             self._seed_index = self.DeclareNumericParameter(BasicVector_[T]([float(params.seed)]))
@@ -125,9 +122,6 @@ def PressureSensor_(T):
             self.DeclareVectorOutputPort("relative_noise", n, self._calc_n,
                                          prerequisites_of_calc={self.xd_ticket()})
             self.DeclarePeriodicDiscreteUpdateEvent(params.sample_period, 0.0, self._update)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def set_seed(self, context, seed: int):
             """Set the seed parameter of ``context`` (the noise sequence restarts from it)."""

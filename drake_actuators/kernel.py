@@ -1,0 +1,113 @@
+"""The component kernel: the Drake bookkeeping every scalar-generic component repeats, in one place.
+
+A component of this library is a ``LeafSystem_[T]`` templated on the scalar type (float,
+``AutoDiffXd``, symbolic ``Expression``) with pydrake's
+:class:`~pydrake.systems.scalar_conversion.TemplateSystem`. Written by hand, each one repeats the
+same lines: a ``_construct_copy`` that replays the constructor for scalar conversion and
+``Clone``, the check that its parameters are of the right class, and nothing that tells a tool
+*which* component with *which* parameters a leaf is. :func:`component` owns that::
+
+    @component("ArmJoint_", scope=sys.modules[__name__], params=ArmJointParams)
+    def ArmJoint_(T):
+        class Impl(LeafSystem_[T]):
+            def _construct(self, params=UR5_JOINT1, converter=None):
+                LeafSystem_[T].__init__(self, converter)
+                self.params = params
+                ...                     # ports, state, the law
+        return Impl
+
+The decorated template is an ordinary ``TemplateSystem`` (``ArmJoint_[float]``,
+``ArmJoint_[None]``, ``ToAutoDiffXd``, ``ToSymbolic`` as before). The kernel adds to ``Impl``:
+
+* the construction record: the arguments ``_construct`` was called with (``converter``
+  excluded), kept on the instance, so
+* ``_construct_copy`` -- the copy constructor the scalar conversion calls -- is generated: it
+  calls ``_construct`` again with the recorded arguments (a component defining its own keeps it);
+* with ``params=SomeParams``: the parameters argument (the first positional one, or the keyword
+  ``params``) must be an instance of that class, else a ``TypeError`` naming the component, the
+  class wanted and the class given -- before any port is declared;
+* :meth:`component_key` -- ``(class, args, kwargs)``, hashable when every argument is (the
+  frozen ``Params`` dataclasses are), ``None`` otherwise. Two leaves with the same key are the
+  same law: their class and every constructor argument agree. The compiled path
+  (:mod:`drake_actuators.compiled`) uses it to check each distinct component's symbolic form
+  against its float law once per process rather than once per diagram (the check was 60 % of
+  compiling the arm-collision diagram).
+
+A component's law is thus a pure function of ``component_key()`` and its context: the property
+both the scalar conversion and the compiled path rely on. A component must not read mutable
+global state in its law, or change its own attributes after construction.
+"""
+
+from __future__ import annotations
+
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+__all__ = ["component", "component_key"]
+
+
+def component_key(system):
+    """The hashable identity of a kernel component (``None`` for any other system, or when an
+    argument is unhashable): equal keys mean the same class and constructor arguments."""
+    fn = getattr(system, "component_key", None)
+    return fn() if callable(fn) else None
+
+
+def component(name: str, *, scope, params: type | None = None, T_list=None):
+    """Decorate a template function ``f(T) -> Impl`` into a ``TemplateSystem`` named ``name``
+    (in module ``scope``) with the kernel's bookkeeping (see the module docstring).
+
+    ``Impl`` derives from ``LeafSystem_[T]`` and defines ``_construct(self, ..., converter=None)``
+    (it may omit ``_construct_copy``). ``params``: the class the parameters argument must be
+    an instance of. ``T_list``: as for ``TemplateSystem.define`` (default: float, AutoDiffXd,
+    Expression).
+    """
+    short = name.rstrip("_")
+
+    def decorate(template):
+        def instantiate(T):
+            Impl = template(T)
+            construct = Impl.__dict__.get("_construct")
+            if construct is None:
+                raise TypeError(f"component {short}: its class must define _construct")
+
+            def _construct(self, *args, converter=None, **kwargs):
+                if params is not None:
+                    given = args[0] if args else kwargs.get("params", _DEFAULT)
+                    if given is not _DEFAULT and not isinstance(given, params):
+                        raise TypeError(f"{short}: params must be {params.__name__}, got "
+                                        f"{type(given).__name__}")
+                self._construction = (args, kwargs)
+                construct(self, *args, converter=converter, **kwargs)
+
+            def _construct_copy(self, other, converter=None):
+                args, kwargs = other._construction
+                _construct(self, *args, converter=converter, **kwargs)
+
+            def component_key(self):
+                args, kwargs = self._construction
+                # the instantiation's module and name ("ArmJoint_[float]"): a key never
+                # equates a float leaf with its AutoDiffXd or Expression conversion
+                cls = type(self)
+                key = (cls.__module__, cls.__qualname__, args, tuple(sorted(kwargs.items())))
+                try:
+                    hash(key)
+                except TypeError:
+                    return None
+                return key
+
+            _construct.__doc__ = construct.__doc__
+            Impl._construct = _construct
+            if "_construct_copy" not in Impl.__dict__:
+                Impl._construct_copy = _construct_copy
+            Impl.component_key = component_key
+            return Impl
+
+        instantiate.__name__ = getattr(template, "__name__", name)
+        instantiate.__doc__ = template.__doc__
+        kw = {} if T_list is None else {"T_list": T_list}
+        return TemplateSystem.define(name, scope=scope, **kw)(instantiate)
+
+    return decorate
+
+
+_DEFAULT = object()
