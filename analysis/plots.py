@@ -3,7 +3,8 @@
 Every function returns a ``matplotlib.figure.Figure`` built without pyplot (no global state, works
 on the Agg backend and in notebooks). Frequency axes are in Hz on a log scale, every axis is
 labelled with its quantity and unit, and every overlay (our curves and the paper's published
-values, drawn as markers) is in a legend.
+values, drawn as markers) is in a legend. :func:`sweep_plot` draws a metric of a parameter sweep
+(:func:`analysis.sweep.sweep`) against one or two of its parameters (needs pandas).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from typing import Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-__all__ = ["bode_plot", "step_plot", "impedance_plot"]
+__all__ = ["bode_plot", "step_plot", "impedance_plot", "sweep_plot"]
 
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
 
@@ -171,3 +172,120 @@ def impedance_plot(curves, title: str | None = None, published: Sequence[dict] |
     """
     return bode_plot(curves, title=title, published=published, mag_label="Impedance |Z|",
                      mag_unit=f"dB re 1 {unit}", phase=phase, figsize=figsize)
+
+
+def _ordered_values(column):
+    """The distinct values of a column: sorted if they are all numbers, else in order of first
+    appearance."""
+    values = list(dict.fromkeys(column.tolist()))
+    if all(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+           for v in values):
+        values.sort()
+    return values
+
+
+def sweep_plot(data, metric: str, x: str, by: str | None = None, *, kind: str = "lines",
+               xlabel: str | None = None, ylabel: str | None = None, logx: bool = False,
+               logy: bool = False, title: str | None = None, ax=None,
+               figsize=(6.5, 4.0)) -> Figure:
+    """A metric of a parameter sweep against one swept parameter, or two.
+
+    Parameters
+    ----------
+    data : analysis.sweep.SweepResult or pandas.DataFrame
+        What :func:`analysis.sweep.sweep` returned, or its
+        :meth:`~analysis.sweep.SweepResult.to_dataframe` (possibly filtered to fix other
+        parameters). Needs pandas.
+    metric : str
+        The column to draw (a scalar metric; failed points are NaN and leave a gap).
+    x : str
+        The parameter on the horizontal axis.
+    by : str, optional
+        A second parameter. ``kind="lines"``: one line per value of ``by`` (in the legend).
+        ``kind="heatmap"``: a grid of cells, ``x`` across and ``by`` up, coloured by the metric
+        (the cells are equally wide whatever the spacing of the values; the ticks name them).
+    kind : {"lines", "heatmap"}
+    xlabel, ylabel : str, optional
+        Axis labels with their units, e.g. ``"covering stiffness k [N/m]"``; default: the column
+        names. For a heat map ``ylabel`` labels the ``by`` axis and the colour bar shows
+        ``metric``.
+    logx, logy : bool
+        Logarithmic axes (lines only).
+    title : str, optional
+    ax : matplotlib.axes.Axes, optional
+        Draw into this axes (of your figure) instead of a new figure.
+    figsize : (float, float)
+        Size of a new figure [in].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure: for lines, each ``Line2D`` holds the ``x`` values (numbers sorted ascending,
+        other values in grid order) and the metric at each; for a heat map the ``QuadMesh`` holds
+        the metric as an array of ``len(by values)`` rows by ``len(x values)`` columns.
+
+    Raises
+    ------
+    ValueError
+        A column is missing, ``kind`` is unknown, a heat map without ``by``, or several points
+        share the same ``x`` (and ``by``) value -- another parameter varies too: the message names
+        it; select one value of it first (``frame[frame["p"] == v]``) or pass it as ``by``.
+    """
+    frame = data if hasattr(data, "columns") else data.to_dataframe()
+    if kind not in ("lines", "heatmap"):
+        raise ValueError(f"sweep_plot: kind = {kind!r}: use 'lines' or 'heatmap'")
+    if kind == "heatmap" and by is None:
+        raise ValueError("sweep_plot: a heat map needs a second parameter, by=...")
+    axes_cols = [x] if by is None else [x, by]
+    missing = [c for c in (metric, *axes_cols) if c not in frame.columns]
+    if missing:
+        raise ValueError(f"sweep_plot: no column {missing} (columns: {list(frame.columns)})")
+    if frame.duplicated(subset=axes_cols).any():
+        params = frame.attrs.get("parameters", [])
+        others = [p for p in params if p not in axes_cols
+                  and frame[p].astype(str).nunique() > 1]
+        why = (f"the parameter(s) {others} vary too" if others
+               else "another column varies too")
+        raise ValueError(f"sweep_plot: several points have the same {' and '.join(axes_cols)}: "
+                         f"{why}; select one value first (frame[frame[name] == value]) or pass "
+                         "it as by=")
+    if ax is None:
+        fig = Figure(figsize=figsize, layout="constrained")
+        ax = fig.add_subplot()
+    else:
+        fig = ax.figure
+    xs = _ordered_values(frame[x])
+    if kind == "lines":
+        groups = [(None, frame)] if by is None else \
+            [(v, frame[frame[by] == v]) for v in _ordered_values(frame[by])]
+        for value, sub in groups:
+            at = dict(zip(sub[x].tolist(), sub[metric].tolist()))
+            px = [v for v in xs if v in at]
+            ax.plot(px, np.array([at[v] for v in px], dtype=float), marker="o",
+                    label=None if by is None else f"{value}")
+        if by is not None:
+            ax.legend(title=by, loc="best", fontsize="small")
+        if logx:
+            ax.set_xscale("log")
+        if logy:
+            ax.set_yscale("log")
+        ax.set_ylabel(ylabel or metric)
+        ax.grid(True, alpha=0.3)
+    else:
+        ys = _ordered_values(frame[by])
+        grid = np.full((len(ys), len(xs)), np.nan)
+        col = {v: i for i, v in enumerate(xs)}
+        row = {v: i for i, v in enumerate(ys)}
+        for vx, vy, m in zip(frame[x].tolist(), frame[by].tolist(), frame[metric].tolist()):
+            grid[row[vy], col[vx]] = np.nan if m is None else float(m)
+        mesh = ax.pcolormesh(np.ma.masked_invalid(grid), shading="flat")
+        ax.set_xticks(np.arange(len(xs)) + 0.5, [f"{v:g}" if isinstance(v, float) else str(v)
+                                                  for v in xs])
+        ax.set_yticks(np.arange(len(ys)) + 0.5, [f"{v:g}" if isinstance(v, float) else str(v)
+                                                  for v in ys])
+        ax.set_ylabel(ylabel or by)
+        fig.colorbar(mesh, ax=ax, label=metric)
+    ax.set_xlabel(xlabel or x)
+    if title:
+        ax.set_title(title)
+    return fig

@@ -29,6 +29,14 @@ Drake Diagrams, Systems, Contexts and Simulators cannot be pickled: ``fn`` must 
     # (``build_my_arm`` stands for any diagram builder; the diagram is built in the worker)
     results = sweep(peak_force, grid_product(actuator=["CEA", "SEA"], k=np.linspace(5e3, 5e4, 10)),
                     "out/mif_vs_k.jsonl")              # grid order: CEA k0..k9, then SEA k0..k9
+
+The returned :class:`SweepResult` is the list of results in grid order that also knows each
+point's parameters: ``results.to_dataframe()`` gives a pandas DataFrame with one row per point and
+one column per parameter and per scalar metric (``actuator``, ``k``, ``mif``), and
+:func:`analysis.plots.sweep_plot` draws a metric against one or two parameters::
+
+    frame = results.to_dataframe()                     # needs pandas: pip install drake-actuators[pandas]
+    fig = sweep_plot(results, "mif", x="k", by="actuator")   # one line per actuator
 """
 
 from __future__ import annotations
@@ -52,8 +60,8 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any, Callable
 
-__all__ = ["sweep", "grid_product", "load_results", "point_key", "SweepError", "SweepLockedError",
-           "SERIAL"]
+__all__ = ["sweep", "grid_product", "load_results", "point_key", "SweepResult", "SweepError",
+           "SweepLockedError", "SERIAL"]
 
 SERIAL = "serial"
 """Value of ``executor`` that runs the points one after the other in the calling process."""
@@ -408,6 +416,135 @@ class _WriterLock:
 
 
 # ----------------------------------------------------------------------------------------------
+# the result
+# ----------------------------------------------------------------------------------------------
+
+_SCALARS = (bool, int, float, str, type(None))
+
+
+def _flat_metrics(result) -> dict | None:
+    """``{column path: value}`` of one result: a dict's entries (nested dicts flattened to
+    ``"outer.inner"``), a non-dict result as ``"result"``. None for a failed point (no result)."""
+    if result is None:
+        return None
+    if not isinstance(result, dict):
+        return {"result": result}
+    flat = {}
+
+    def walk(d, prefix):
+        for name, value in d.items():
+            path = f"{prefix}{name}"
+            if isinstance(value, dict):
+                walk(value, path + ".")
+            else:
+                flat[path] = value
+
+    walk(result, "")
+    return flat
+
+
+class SweepResult(list):
+    """What :func:`sweep` returns: the list of results in grid order, one per grid position
+    (duplicates included, None where ``fn`` failed), that also knows each position's point.
+
+    It is a ``list`` (compares equal to a plain list of the same results, indexes, iterates and
+    JSON-serialises as one); the attributes below describe the positions as :func:`sweep`
+    returned them, so :meth:`to_dataframe` refuses a list whose length was changed since.
+
+    Attributes
+    ----------
+    points : list of dict
+        The parameters of each grid position, in the point's own order, as written to the results
+        file (read back from JSON: numpy values are Python numbers, tuples are lists).
+    errors : list of (dict or None)
+        None, or ``{"type", "message", "traceback"}`` for a point whose run failed.
+    seconds : list of float
+        Wall time of ``fn`` at each position [s] (of the run recorded in the file, which may be
+        an earlier sweep's).
+    """
+
+    def __init__(self, results=(), points=(), errors=None, seconds=None):
+        super().__init__(results)
+        self.points = [dict(p) for p in points]
+        self.errors = list(errors) if errors is not None else [None] * len(self.points)
+        self.seconds = list(seconds) if seconds is not None else [math.nan] * len(self.points)
+        if not len(self.points) == len(self.errors) == len(self.seconds) == len(self):
+            raise ValueError(f"SweepResult: {len(self)} results, {len(self.points)} points, "
+                             f"{len(self.errors)} errors and {len(self.seconds)} times: one of "
+                             "each per grid position")
+
+    @property
+    def parameters(self) -> list[str]:
+        """The parameter names of the points, in order of first appearance."""
+        return list(dict.fromkeys(name for p in self.points for name in p))
+
+    def to_dataframe(self, *, meta: bool = False):
+        """The sweep as a pandas DataFrame: one row per grid position, one column per parameter
+        and per scalar metric.
+
+        Requires pandas (``pip install "drake-actuators[pandas]"``); it is imported here, not by
+        :mod:`analysis.sweep`.
+
+        Parameters
+        ----------
+        meta : bool, keyword-only
+            Add the columns ``"error"`` (missing, or ``"<type>: <message>"`` of a failed point) and
+            ``"seconds"`` (wall time of ``fn`` [s]).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Index: the grid position (named ``"point"``). Columns: the parameters (every name of
+            the points, in order of first appearance; a fixed parameter gives a constant column),
+            then the metrics: each entry of a dict result whose values are scalars (numbers,
+            strings, booleans, None), nested dicts flattened to ``"outer.inner"``, or
+            ``"result"`` for results that are scalars themselves. A metric whose name is also a
+            parameter's is called ``"result.<name>"``. Non-scalar values (lists, arrays) are left
+            out: they are in the list itself and in :func:`load_results`. A failed point, and a
+            metric that is None or missing, is NaN (pandas' missing value). ``frame.attrs["parameters"]`` and
+            ``frame.attrs["metrics"]`` list the two kinds of column.
+
+        Raises
+        ------
+        ImportError
+            If pandas is not installed.
+        ValueError
+            If the list's length was changed since :func:`sweep` returned it, or (with ``meta``)
+            a parameter is called ``"error"`` or ``"seconds"``.
+        """
+        try:
+            import pandas as pd
+        except ImportError as exc:
+            raise ImportError("SweepResult.to_dataframe() needs pandas, which drake-actuators "
+                              "does not install by default: pip install "
+                              "\"drake-actuators[pandas]\" (or pip install pandas)") from exc
+        if len(self) != len(self.points):
+            raise ValueError(f"SweepResult: {len(self)} results for {len(self.points)} points: "
+                             "the list was changed after sweep() returned it")
+        params = self.parameters
+        flat = [_flat_metrics(r) for r in self]
+        paths = list(dict.fromkeys(k for f in flat if f is not None for k in f))
+        scalar = [k for k in paths
+                  if all(f is None or isinstance(f.get(k), _SCALARS) for f in flat)]
+        names = {k: (f"result.{k}" if k in params else k) for k in scalar}
+        columns = {p: [pt.get(p) for pt in self.points] for p in params}
+        for k in scalar:
+            columns[names[k]] = [math.nan if f is None or f.get(k) is None else f[k] for f in flat]
+        if meta:
+            taken = [c for c in ("error", "seconds") if c in params]
+            if taken:
+                raise ValueError(f"to_dataframe(meta=True): the parameters {taken} would be "
+                                 "overwritten by the meta columns 'error' and 'seconds'")
+            columns["error"] = [None if e is None else f"{e.get('type')}: {e.get('message')}"
+                                for e in self.errors]
+            columns["seconds"] = list(self.seconds)
+        frame = pd.DataFrame(columns, index=pd.RangeIndex(len(self), name="point"))
+        frame.attrs["parameters"] = params
+        frame.attrs["metrics"] = [names[k] for k in scalar]
+        return frame
+
+
+# ----------------------------------------------------------------------------------------------
 # the sweep
 # ----------------------------------------------------------------------------------------------
 
@@ -458,7 +595,7 @@ def _check_timeout(timeout, executor):
 def sweep(fn: Callable[[dict], Any], grid: Iterable[Mapping], out_path, executor=None,
           progress: bool = True, max_workers: int | None = None,
           key: Callable[[Mapping], str] | None = None, *, retry_errors: bool = False,
-          timeout: float | None = None) -> list:
+          timeout: float | None = None) -> SweepResult:
     """Run ``fn`` on every point of ``grid`` in parallel, appending each result to ``out_path`` as
     it finishes; a re-run skips what is done.
 
@@ -522,9 +659,11 @@ def sweep(fn: Callable[[dict], Any], grid: Iterable[Mapping], out_path, executor
 
     Returns
     -------
-    list
+    SweepResult
         The results in grid order (one per grid position, duplicates included), as read back from
-        JSON; None for a point whose fn raised.
+        JSON; None for a point whose fn raised. A ``list`` that also holds each position's
+        parameters, error and time: :meth:`SweepResult.to_dataframe` makes a pandas DataFrame of
+        it (parameters and scalar metrics as columns), :func:`analysis.plots.sweep_plot` a figure.
 
     Raises
     ------
@@ -568,6 +707,7 @@ def sweep(fn: Callable[[dict], Any], grid: Iterable[Mapping], out_path, executor
     points = list(grid)
     keyfn = point_key if key is None else key
     keys: list[str] = []
+    positions: list[dict] = []  # the canonical params of each grid position
     unique: dict[str, tuple[Mapping, dict]] = {}  # key -> (point, canonical params), grid order
     for i, point in enumerate(points):
         canonical = _canonical_point(i, point)
@@ -576,8 +716,10 @@ def sweep(fn: Callable[[dict], Any], grid: Iterable[Mapping], out_path, executor
             raise TypeError(f"key(point) must return a str, got {type(k).__name__} {k!r} for grid "
                             f"point {i} {point!r}")
         keys.append(k)
+        params = json.loads(canonical)  # keys sorted: back in the point's own order
+        positions.append({name: params[name] for name in point})
         if k not in unique:
-            unique[k] = (point, json.loads(canonical))
+            unique[k] = (point, params)
 
     if isinstance(executor, str):
         if executor != SERIAL:
@@ -614,7 +756,10 @@ def sweep(fn: Callable[[dict], Any], grid: Iterable[Mapping], out_path, executor
                       f"{err.get('type')}: {err.get('message')}); their result is None, the error "
                       f"and traceback are recorded in {path}, and they are not re-run unless "
                       "retry_errors=True", RuntimeWarning, stacklevel=2)
-    return [records[k].get("result") for k in keys]
+    return SweepResult([records[k].get("result") for k in keys],
+                       points=positions,
+                       errors=[records[k].get("error") for k in keys],
+                       seconds=[records[k].get("seconds", math.nan) for k in keys])
 
 
 def _record(k, params, out):
