@@ -95,10 +95,24 @@ class Workspace:
                 for g, r in zip(grid, res)}
 
 
-def mif_point(point):
+def _fig15_reading(ws, actuator, reaction, drd, side, motor_inertia):
+    """``(stiffness, MIF)`` arrays of one Fig. 15/16 curve on the report's grid with the motor
+    values read as in :func:`joint_readings` (the friction's side, J_1)."""
+    key = (actuator, reaction, drd, side, float(motor_inertia))
+    cache = ws.__dict__.setdefault("_fig15_readings", {})
+    if key not in cache:
+        ks = PROTOCOL["sweep_stiffness_full" if ws.full else "sweep_stiffness"]
+        p = _reading_params(side, motor_inertia)
+        cache[key] = (np.array(ks, float), np.array([mif_point(dict(
+            actuator=actuator, stiffness=k, reaction=reaction, drd=drd), p) for k in ks]))
+    return cache[key]
+
+
+def mif_point(point, params: arm.ArmSafetyParams = arm.ARM_SAFETY):
     """One Fig. 15/16 point (top level, so a process pool can run it): MIF [N]."""
-    cov = dataclasses.replace(arm.ARM_SAFETY.covering, stiffness=float(point["stiffness"]))
+    cov = dataclasses.replace(params.covering, stiffness=float(point["stiffness"]))
     r = arm.simulate_arm_collision(point["actuator"], head="constrained", covering=cov,
+                                   params=params,
                                    reaction=point["reaction"], drd=float(point["drd"] or 0.025),
                                    t_final=PROTOCOL["t_final"],
                                    integrator=PROTOCOL["integrator"],
@@ -249,6 +263,52 @@ for _a, _pub, _fig in (("cea", 1.7, "Fig. 7"), ("sea", 2.5, "Fig. 8"), ("pa", 15
 
 
 # --------------------------------------------------------------------------- impacts
+def _published(claim_id):
+    return next(c.published for c in REGISTRY if c.id == claim_id)
+
+
+def _at_peak(r, name):
+    """``name``'s logged value at the contact-force peak of run ``r``."""
+    return float(np.ravel(r[name])[int(np.argmax(r["contact_force"]))])
+
+
+def _contact_speed(r):
+    """End-effector speed [m/s] at the first logged contact (L_1 times the joint rate)."""
+    t, q, f = r.time, np.ravel(r["angle"]), np.ravel(r["contact_force"])
+    i = int(np.argmax(f > 0))
+    return float(arm.ARM_SAFETY.length * np.gradient(q, t)[i])
+
+
+def _covering_constrained(a):
+    """Fig. 13's PA/HPEA: the paper states both sides of 130 N (Sec. 6.3.2 against Sec. 7)."""
+    def compute(ws):
+        r = ws.run(a, "constrained", True)
+        return Outcome(r.mif, explained=r.mif < 130.0, details=dict(mif_N=r.mif), explanation=(
+            "the paper contradicts itself: Sec. 6.3.2 says that in Fig. 13 'the MIFs for all "
+            "actuators still exceed the 130 N limit', while its conclusions (Sec. 7) say that "
+            "'the addition of the 1 cm-thick compliant covering reduced the MIF values for the "
+            "PA and HPEA below the safety limit, for both impacts' (constrained and "
+            f"unconstrained). Ours, {r.mif:.0f} N, is below 130 N as Sec. 7 says"
+            + (", and its Fig. 15 optimum for the HPEA without reaction is 121 N, also below "
+               "130 N." if a == "hpea" else ".")))
+    return compute
+
+
+def _hpea_motor_note(ws):
+    """The HPEA against the PA with the covering: what its electric motor adds here."""
+    pa, hp = ws.run("pa", "unconstrained", True), ws.run("hpea", "unconstrained", True)
+    from diagrams import arm_pneumatic as pn
+    tm, tmax = _at_peak(hp, "motor_torque"), pn.HPEA_PARAMS.actuator.motor_torque_limit
+    static = tmax / arm.ARM_SAFETY.length
+    return (f"cause not found. The paper's HPEA is less safe than its PA 'due to the torque "
+            f"added by its electric motor' (Fig. 14: 129 against 106 N, +23 N). Here the PA "
+            f"gives {pa.mif:.1f} N (reproduced) and the HPEA {hp.mif:.1f} N: its motor is at "
+            f"{tm:.1f} N m at the peak (tau_M,HPEA,max = {tmax:g} N m) and adds "
+            f"{hp.mif - pa.mif:+.1f} N; the full {tmax:g} N m at L_1 is {static:.1f} N quasi-"
+            "statically, less than the paper's +23 N, so the motor torque alone does not give "
+            "the paper's HPEA")
+
+
 def _mif(actuator, head, covering, t_final=None):
     def compute(ws):
         r = ws.run(actuator, head, covering, t_final)
@@ -264,6 +324,7 @@ for _a in _ACTS:
          how="MIF = peak contact force of eq. (22), constrained head, no covering, no reaction")
     _reg(f"mif_covering_constrained_{_a}_above_limit", "Fig. 13",
          f"MIF constrained, 1 cm 15 kN/m covering, {_a.upper()} (above 130 N)", 130.0, "N",
+         _covering_constrained(_a) if _a in ("pa", "hpea") else
          _mif(_a, "constrained", True,
               PROTOCOL["t_final_limit_cycle"] if _a == "sea" else None), check="greater",
          how="eqs. (24)-(26) covering, constrained head")
@@ -294,12 +355,33 @@ if _PNEUMATIC:
          "N", _mif("pa", "constrained", False), tolerance=0.10)
     _reg("mif_covering_unconstrained_pa", "Fig. 14", "MIF unconstrained, covering, PA", 106.0,
          "N", _mif("pa", "unconstrained", True), tolerance=0.10)
+    def _mif_uncon_hpea(ws):
+        r = ws.run("hpea", "unconstrained", True)
+        return Outcome(r.mif, details=dict(mif_N=r.mif), explanation=_hpea_motor_note(ws) + ".")
     _reg("mif_covering_unconstrained_hpea", "Fig. 14", "MIF unconstrained, covering, HPEA",
-         129.0, "N", _mif("hpea", "unconstrained", True), tolerance=0.10)
+         129.0, "N", _mif_uncon_hpea, tolerance=0.10)
+
+def _limit_cycle(ws):
+    T = PROTOCOL["t_final_limit_cycle"]
+    r = ws.run("sea", "constrained", True, T)
+    late = float(np.max(r["contact_force"][r.time > T - 2.0]))
+    need, parts = joint_readings(ws)["j_474"], []
+    for side, info in need.items():
+        if info["motor_inertia"] is not None:
+            rr = ws.run("sea", "constrained", True, T,
+                        _reading_params(side, info["motor_inertia"]))
+            parts.append(f"{rr.mif:.0f} N (friction on the {side} side, J_1 = "
+                         f"{info['motor_inertia']:.3g})")
+    return Outcome(r.mif, details=dict(mif_N=r.mif, peak_last_2s_N=late), explanation=(
+        f"cause not found. The oscillation is sustained here too (peak {late:.0f} N in the "
+        f"last 2 s of {T:g} s against {r.mif:.0f} N overall), at a lower force. The SEA's "
+        "unstated J_1 moves it away from 316 N: at the J_1 the paper's 474 N needs the limit "
+        "cycle's MIF is " + " and ".join(parts) + "."))
+
 
 _reg("mif_sea_limit_cycle", "Sec. 6.3.2 (Fig. 13b, not shown)",
      "SEA + covering, constrained: MIF of the limit cycle", 316.0, "N",
-     _mif("sea", "constrained", True, PROTOCOL["t_final_limit_cycle"]), tolerance=0.10,
+     _limit_cycle, tolerance=0.10,
      how="constrained head, 1 cm covering, 6 s so that the growing oscillation saturates")
 
 
@@ -341,7 +423,15 @@ def _order(which):
         m = {a: ws.run(a, "constrained", False).mif for a in ("cea", "sea", "pa", "hpea")}
         if which != "cea_largest":
             v = m["pa"] / min(x for a, x in m.items() if a != "pa")
-            return Outcome(float(v), details=m)
+            speed = {a: _contact_speed(ws.run(a, "constrained", False)) for a in ("pa", "hpea")}
+            return Outcome(float(v), details=dict(m, contact_speed=speed), explanation=(
+                f"cause not found. The PA's {m['pa']:.1f} N is within the tolerance of the "
+                f"paper's {_published('mif_constrained_pa'):g} N, but the HPEA gives {m['hpea']:.1f} N, "
+                f"{100 * (1 - m['hpea'] / m['pa']):.1f} % less. Without a covering the MIF "
+                "follows the speed at which the EE meets the head (F ~ v sqrt(K_h m_eff)): "
+                f"the HPEA arrives at {speed['hpea']:.3f} m/s, the PA at {speed['pa']:.3f} m/s "
+                f"({100 * (speed['hpea'] / speed['pa'] - 1):+.1f} %), which outweighs the "
+                "HPEA motor's torque; the paper does not give its impact speeds."))
         v = m["cea"] / max(x for a, x in m.items() if a != "cea")
         # the CEA-SEA order within a few N: is it a numerical setting's? The plant's stick band
         # (a numerical regularisation of eq. 5) x0.5 and x2, as in the sensitivity table
@@ -411,15 +501,100 @@ def _not_swept(a):
         "sweep" + ("" if _PNEUMATIC else " (diagrams.arm_pneumatic is not installed)")))
 
 
-def _opt(a, reaction, drd):
+def _opt(a, reaction, drd, claim=None):
     def compute(ws):
         if a not in _swept(ws):
             return _not_swept(a)
         k, m = _curve(ws, a, reaction, drd)
         i = int(np.argmin(m))
-        return Outcome(float(m[i]), details=dict(optimal_stiffness=float(k[i]),
-                                                 stiffness=k.tolist(), mif=m.tolist()))
+        details = dict(optimal_stiffness=float(k[i]), stiffness=k.tolist(), mif=m.tolist())
+        if claim is not None and _within_claim(claim, float(m[i])):
+            return Outcome(float(m[i]), details=details)
+        if claim is not None and a == "hpea" and reaction == "none":
+            return Outcome(float(m[i]), details=details,
+                           explanation=_hpea_motor_note(ws) + f"; the HPEA's optimum here is "
+                           f"at {k[i] / 1e3:g} kN/m, the Fig. 13-14 covering.")
+        if claim is not None and reaction == "wta" and drd == 0.005:
+            return Outcome(float(m[i]), details=details,
+                           explanation=_wta5_note(a, float(k[i]), float(m[i])))
+        if claim is None or a not in ("cea", "sea"):
+            return Outcome(float(m[i]), details=details)
+        explained, text, at = _opt_at_j474(ws, a, reaction, drd, claim, float(m[i]))
+        details["at_j474"] = at
+        return Outcome(float(m[i]), details=details, explained=explained, explanation=text)
     return compute
+
+
+#: The Fig. 15 optimum claims of the actuators whose motor values (J_1, friction) the joint
+#: readings vary: claim id -> (actuator, reaction, DRD).
+_FIG15_MOTOR_OPTIMA = {"fig15_cea_nr_opt": ("cea", "none", 0.0),
+                       "fig15_cea_tao_opt": ("cea", "tao", 0.025),
+                       "fig15_cea_wta_opt": ("cea", "wta", 0.025),
+                       "fig15_sea_tao_below_limit": ("sea", "tao", 0.025)}
+
+
+def _within_claim(claim_id, value):
+    from analysis.calibrate import Target, within
+    c = next(c for c in REGISTRY if c.id == claim_id)
+    return within(value, Target(c.id, c.published, tolerance=c.tolerance, check=c.check))
+
+
+def _wta5_note(a, k, mif):
+    """What stops the arm after a 5 ms WTA detection, at the curve's optimal stiffness."""
+    cov = dataclasses.replace(arm.ARM_SAFETY.covering, stiffness=k)
+    r = arm.simulate_arm_collision(a, head="constrained", covering=cov, reaction="wta",
+                                   drd=0.005, t_final=PROTOCOL["t_final"],
+                                   integrator=PROTOCOL["integrator"],
+                                   accuracy=PROTOCOL["accuracy"],
+                                   log=("contact_force", "angle", "desired", "actuator_torque"))
+    t, f, tau = r.time, np.ravel(r["contact_force"]), np.ravel(r["actuator_torque"])
+    i0, ip = int(np.argmax(f > 0)), int(np.argmax(f))
+    after = t > t[i0] + 0.005
+    i_neg = int(np.argmax(after & (tau < 0)))
+    c = arm.ARM_SAFETY.covering
+    return (f"cause not found. At the optimum ({k / 1e3:g} kN/m) the EE meets the covering at "
+            f"{_contact_speed(r):.3f} m/s; the {a.upper()}'s torque turns negative "
+            f"{1e3 * (t[i_neg] - t[i0]):.1f} ms after first contact (the 5 ms delay, then the "
+            f"reaction) and reaches {tau[after].min():.0f} N m, but the force peaks "
+            f"{1e3 * (t[ip] - t[i0]):.0f} ms after contact at {mif:.0f} N, a compression of "
+            f"{1e3 * mif / k:.1f} mm of the {1e3 * (c.thickness - c.min_thickness):.1f} mm "
+            f"available: 'near zero' (< {PROTOCOL['near_zero_force']:g} N) needs the arm "
+            f"stopped within {1e3 * PROTOCOL['near_zero_force'] / k:.1f} mm at this stiffness")
+
+
+def _opt_at_j474(ws, a, reaction, drd, claim_id, value):
+    """``(explained, text, values)`` for a CEA/SEA Fig. 15 optimum: the optimum again at the
+    J_1 the CEA's published 474 N needs with the friction on either side (the
+    :func:`joint_readings`' inference). Only where the documented set misses the claim."""
+    from analysis.calibrate import Target, within
+    c = next(c for c in REGISTRY if c.id == claim_id)
+    t = Target(c.id, c.published, tolerance=c.tolerance, check=c.check)
+    need = joint_readings(ws)["j_474"]
+    at, parts, hits = {}, [], []
+    for side, info in need.items():
+        j = info["motor_inertia"]
+        if j is None:
+            continue
+        k, m = _fig15_reading(ws, a, reaction, drd, side, j)
+        i = int(np.argmin(m))
+        at[side] = dict(motor_inertia=j, mif=float(m[i]), optimal_stiffness=float(k[i]))
+        ok = within(float(m[i]), t)
+        hits += [side] if ok else []
+        parts.append(f"friction on the {side} side, J_1 = {j:.3g} kg m^2: {m[i]:.0f} N at "
+                     f"{k[i] / 1e3:g} kN/m" + (" (within the tolerance)" if ok else ""))
+    sign = {"less": "below ", "greater": "above ", "approx": ""}[c.check]
+    text = (f"the paper omits J_1, which sets the {a.upper()}'s reflected inertia J_1 R_g1^2 "
+            "(eq. 4) and so the energy the covering must absorb; at the J_1 that the paper's "
+            "own 474 N (Fig. 11, CEA) needs -- inferred from that claim, not fitted to this one "
+            "-- this optimum on the same grid is: " + "; ".join(parts)
+            + f" (paper: {sign}{c.published:g} N; documented J_1 = "
+            f"{arm.ARM_SAFETY.motor.motor_inertia:g}: {value:.0f} N). ")
+    if hits:
+        text += ("The unstated J_1 accounts for the difference. See the joint readings "
+                 "section for which claims each reading reproduces.")
+    else:
+        text += ("Cause not found: J_1 read from the 474 N does not reproduce it.")
+    return bool(hits), text, at
 
 
 def _interior(a):
@@ -454,11 +629,11 @@ def _zero_stiffness(a, drd):
 _HOW15 = ("sweep of the covering stiffness (PROTOCOL sweep_stiffness, 1 cm, d_min 2.5 mm), "
           "constrained head, 3 s; minimum over the grid")
 _reg("fig15_cea_nr_opt", "Fig. 15a, Sec. 6.3.2", "CEA, NR: MIF at the optimal stiffness", 202.0,
-     "N", _opt("cea", "none", 0.0), how=_HOW15)
+     "N", _opt("cea", "none", 0.0, "fig15_cea_nr_opt"), how=_HOW15)
 _reg("fig15_cea_tao_opt", "Fig. 15a, Sec. 6.3.2", "CEA, TAO (DRD 25 ms): MIF at the optimum",
-     162.0, "N", _opt("cea", "tao", 0.025), how=_HOW15)
+     162.0, "N", _opt("cea", "tao", 0.025, "fig15_cea_tao_opt"), how=_HOW15)
 _reg("fig15_cea_wta_opt", "Fig. 15a, Sec. 6.3.2", "CEA, WTA (DRD 25 ms): MIF at the optimum",
-     82.0, "N", _opt("cea", "wta", 0.025), how=_HOW15)
+     82.0, "N", _opt("cea", "wta", 0.025, "fig15_cea_wta_opt"), how=_HOW15)
 for _a in ("cea", "sea"):
     _reg(f"fig15_{_a}_optimum_interior", "Fig. 15", f"{_a.upper()}, NR: optimal stiffness "
          "inside the swept range (1 = yes)", 1.0, "-", _interior(_a), tolerance=0.0,
@@ -470,9 +645,10 @@ for _a in ("cea", "sea"):
 _reg("fig15_sea_nr_above_limit", "Fig. 15b", "SEA, NR: MIF at the optimum (above 130 N)", 130.0,
      "N", _opt("sea", "none", 0.0), check="greater", how=_HOW15)
 _reg("fig15_sea_tao_below_limit", "Fig. 15b", "SEA, TAO: MIF at the optimum (below 130 N)",
-     130.0, "N", _opt("sea", "tao", 0.025), check="less", how=_HOW15)
+     130.0, "N", _opt("sea", "tao", 0.025, "fig15_sea_tao_below_limit"), check="less",
+     how=_HOW15)
 _reg("fig15_hpea_nr_opt", "Fig. 15d, Sec. 6.3.2", "HPEA, NR: MIF at the optimal stiffness",
-     121.0, "N", _opt("hpea", "none", 0.0), how=_HOW15)
+     121.0, "N", _opt("hpea", "none", 0.0, "fig15_hpea_nr_opt"), how=_HOW15)
 _reg("fig15_hpea_tao_opt", "Fig. 15d, Sec. 6.3.2", "HPEA, TAO (DRD 25 ms): MIF at the optimum",
      105.0, "N", _opt("hpea", "tao", 0.025), how=_HOW15)
 _reg("fig15_hpea_wta_opt", "Fig. 15d, Sec. 6.3.2", "HPEA, WTA (DRD 25 ms): MIF at the optimum",
@@ -490,7 +666,8 @@ for _a in ("pa", "hpea"):
 for _a in ("sea", "pa", "hpea"):
     _reg(f"fig16_{_a}_wta5_near_zero", "Fig. 16, Sec. 6.3.2", f"{_a.upper()}, WTA, DRD 5 ms: MIF "
          "at the optimal stiffness (near zero)", PROTOCOL["near_zero_force"], "N",
-         _opt(_a, "wta", 0.005), check="less", how=_HOW15 + "; near zero = below a tenth of 130 N")
+         _opt(_a, "wta", 0.005, f"fig16_{_a}_wta5_near_zero"), check="less",
+         how=_HOW15 + "; near zero = below a tenth of 130 N")
 _reg("fig16_cea_wta5_zero_stiffness", "Fig. 16a, Sec. 6.3.2", "CEA, WTA, DRD 5 ms, zero "
      "stiffness: MIF (reduced to zero)", PROTOCOL["zero_force"], "N",
      _zero_stiffness("cea", 0.005), check="less", how=_HOW15)
@@ -680,8 +857,30 @@ def _readings_section(ws):
               + "; ".join(f"'{r.name}' misses " + ", ".join(t.id for t in ts if not r.within[t.id])
                           for r in d["rows"]) + ".")
            + " The main verdicts stay on the documented set.")
+    # the Fig. 15 optima of the actuators that use the motor values, at the J_1 the 474 N needs
+    need = d["j_474"]
+    lines = []
+    for cid, (a, reaction, drd) in _FIG15_MOTOR_OPTIMA.items():
+        cells = []
+        for side, info in need.items():
+            if info["motor_inertia"] is None:
+                continue
+            k, m = _fig15_reading(ws, a, reaction, drd, side, info["motor_inertia"])
+            ok = _within_claim(cid, float(m.min()))
+            cells.append(f"{m.min():.0f} N{' ok' if ok else ''}")
+        base = min(_curve(ws, a, reaction, drd)[1])
+        lines.append(f"| {cid} ({_published(cid):g}) | {base:.0f} N"
+                     f"{' ok' if _within_claim(cid, float(base)) else ''} | "
+                     + " | ".join(cells) + " |")
+    sides = [s for s, i in need.items() if i["motor_inertia"] is not None]
+    fig15 = ("\n\nThe Fig. 15 optima of the CEA and SEA (the actuators that use these motor "
+             "values; report grid) at the J_1 the 474 N needs -- one value inferred from one "
+             "claim, checked against four others:\n\n"
+             "| claim (paper) | documented set | " + " | ".join(
+                 f"{s} side, J_1 = {need[s]['motor_inertia']:.3g}" for s in sides) + " |\n"
+             + "|---|---|" + "---|" * len(sides) + "\n" + "\n".join(lines))
     return "### Joint readings of the motor values (J_1, the friction's side)\n\n" + txt + \
-        "\n\n" + "\n".join(tab)
+        "\n\n" + "\n".join(tab) + fig15
 
 
 # --------------------------------------------------------------------------- figures
