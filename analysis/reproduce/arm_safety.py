@@ -884,6 +884,24 @@ def _readings_section(ws):
 
 
 # --------------------------------------------------------------------------- figures
+def _animation_section(ws, out_dir, figs):
+    """The CEA's constrained collision with the covering drawn by Meshcat on the arm's
+    MultibodyPlant, as a static HTML page in the report folder (:mod:`analysis.animation`)."""
+    from analysis.animation import collision_animation
+    name = "arm_safety_collision_cea_covering.html"
+    head = "### See the collision\n\n"
+    try:
+        r = ws.run("cea", "constrained", True)
+        collision_animation(r, os.path.join(out_dir, name), covering=arm.ARM_SAFETY.covering)
+    except Exception as err:           # no free port for Meshcat's server, say: not a row
+        return head + f"The animation could not be drawn ({type(err).__name__}: {err})."
+    figs.append(name)
+    return (head + f"[{name}]({name}): the CEA meeting the constrained head through the 1 cm, "
+            f"15 kN/m covering (MIF {r.mif:.0f} N), drawn by Drake's Meshcat on the arm's "
+            "MultibodyPlant from the simulated joint angle, four times slower than real time "
+            "(open the file in a browser; it needs no server).")
+
+
 def write_figures_and_tables(ws, out_dir):
     import matplotlib
     matplotlib.use("Agg")
@@ -995,6 +1013,7 @@ def write_figures_and_tables(ws, out_dir):
              + " at the stiffnesses of PROTOCOL (" + ("full" if ws.full else "reduced")
              + " resolution).")
     sections = ["### Assumed values\n\n" + assumed,
+                _animation_section(ws, out_dir, figs),
                 "### Sensitivity of the constrained, uncovered MIF to each assumed value\n\n"
                 + "\n".join(tab), _readings_section(ws)]
     if _PNEUMATIC:
