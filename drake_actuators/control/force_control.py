@@ -90,9 +90,9 @@ from pydrake.systems.controllers import PidController
 from pydrake.systems.framework import DiagramBuilder, LeafSystem_
 from pydrake.systems.primitives import (Adder, ConstantVectorSource, DiscreteTimeDelay, Gain,
                                         Multiplexer, Saturation, ZeroOrderHold)
-from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.control.pid import _check_common
+from drake_actuators.kernel import component
 from drake_actuators.params import check_finite, check_nonnegative, Params
 
 __all__ = ["PDForceGains", "CALANCA_SEL_GAINS", "CALANCA_SEL_GAINS_D_MS",
@@ -157,7 +157,7 @@ class GravityTorqueParams(Params):
         check_finite(self, "mgl", "N m")
 
 
-@TemplateSystem.define("GravityTorque_", scope=sys.modules[__name__])
+@component("GravityTorque_", scope=sys.modules[__name__], params=GravityTorqueParams)
 def GravityTorque_(T):
     class Impl(LeafSystem_[T]):
         """Gravity-compensation torque ``g(q) = m g l sin(q)`` of a link pivoting in a vertical plane.
@@ -176,15 +176,9 @@ def GravityTorque_(T):
 
         def _construct(self, params: GravityTorqueParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, GravityTorqueParams):
-                raise TypeError(f"GravityTorque: params must be GravityTorqueParams, "
-                                f"got {type(params).__name__}")
             self.params = params
             self._q = self.DeclareVectorInputPort("angle", 1)
             self.DeclareVectorOutputPort("torque", 1, self._calc_torque)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _calc_torque(self, context, out):
             q = self._q.Eval(context)[0]

@@ -48,8 +48,8 @@ from typing import Optional
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_finite, check_positive, Params
 
 __all__ = ["ILCParams", "IterativeLearningController", "IterativeLearningController_",
@@ -135,14 +135,12 @@ def static_gain_closed_form(g, r, l1, gamma, iterations):
     return u, r - g * (r + u)
 
 
-@TemplateSystem.define("IterativeLearningController_", T_list=[float], scope=sys.modules[__name__])
+@component("IterativeLearningController_", scope=sys.modules[__name__], params=ILCParams,
+           T_list=[float])
 def IterativeLearningController_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ILCParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, ILCParams):
-                raise TypeError("IterativeLearningController: params must be ILCParams, got "
-                                f"{type(params).__name__}")
             self.params = params
             n = params.samples_per_cycle
             self._n = n
@@ -157,9 +155,6 @@ def IterativeLearningController_(T):
                                          prerequisites_of_calc=st)
             self.DeclareVectorOutputPort("last_cycle_rmse", 1, self._out(2 * n + 3),
                                          prerequisites_of_calc=st)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _out(self, i):
             def calc(context, out):

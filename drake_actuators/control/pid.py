@@ -71,12 +71,12 @@ from dataclasses import dataclass
 import numpy as np
 import control
 from pydrake.systems.framework import BasicVector_, DiagramBuilder, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 from pydrake.systems.primitives import (Adder, DiscreteTimeDelay, Gain, Saturation,
                                         ZeroOrderHold)
 from pydrake.systems.controllers import PidController
 
 from drake_actuators.control.linear import to_linear_system
+from drake_actuators.kernel import component
 from drake_actuators.scalar import clamp, where
 from drake_actuators.params import check_nonnegative, check_positive, Params
 
@@ -142,7 +142,7 @@ def default_tracking_time(gains: PidGains) -> float:
     return float(np.sqrt(ti * gains.kd / gains.kp)) if gains.kd > 0 else float(ti)
 
 
-@TemplateSystem.define("SaturatedPid_", scope=sys.modules[__name__])
+@component("SaturatedPid_", scope=sys.modules[__name__])
 def SaturatedPid_(T):
     class Impl(LeafSystem_[T]):
         """PID with a saturated output and anti-windup (see the module docstring).
@@ -176,10 +176,6 @@ def SaturatedPid_(T):
                                          prerequisites_of_calc=state | {self._e.ticket()})
             self.DeclareVectorOutputPort("integral", 1, self._calc_integral,
                                          prerequisites_of_calc=state)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.gains, other.limits, other.anti_windup,
-                            other.tracking_time, other.period, converter=converter)
 
         def _x(self, context):
             if self.period is None:

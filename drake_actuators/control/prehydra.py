@@ -44,9 +44,9 @@ import control
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder, LeafSystem_
 from pydrake.systems.primitives import Adder, Gain, Saturation, ZeroOrderHold
-from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.control.linear import to_linear_system
+from drake_actuators.kernel import component
 from drake_actuators.mechanical.knee import (PREHYDRA_FINAL_ANGLE, PREHYDRA_INITIAL_ANGLE,
                                              PREHYDRA_KNEE, PREHYDRA_PENDULUM, KneeGeometryParams,
                                              moment_arm)
@@ -164,7 +164,7 @@ def make_force_controller(gains: ForceControllerGains = PREHYDRA_FORCE_GAINS,
     return make_tf_controller(force_controller_tf(gains), form, period, lim, "force_controller")
 
 
-@TemplateSystem.define("GravityFeedforward_", scope=sys.modules[__name__])
+@component("GravityFeedforward_", scope=sys.modules[__name__])
 def GravityFeedforward_(T):
     class Impl(LeafSystem_[T]):
         """``angle_reference`` [rad] -> ``force`` [N] = m g l sin(theta_ref) / r(theta_ref)."""
@@ -175,9 +175,6 @@ def GravityFeedforward_(T):
             self.pendulum, self.knee = pendulum, knee
             self._q = self.DeclareVectorInputPort("angle_reference", 1)
             self.DeclareVectorOutputPort("force", 1, self._calc)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.pendulum, other.knee, converter=converter)
 
         def _calc(self, context, out):
             q = self._q.Eval(context)[0]

@@ -42,7 +42,7 @@ from typing import NamedTuple
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
+from drake_actuators.kernel import component
 from drake_actuators.scalar import cos as _cos
 
 __all__ = ["FourierReference", "PENZLIN_2019_HIP_FOURIER", "PENZLIN_2019_LOAD_INERTIA",
@@ -205,7 +205,7 @@ def harmonic_fourier_table(table):
 
 
 
-@TemplateSystem.define("FourierReferenceSource_", scope=sys.modules[__name__])
+@component("FourierReferenceSource_", scope=sys.modules[__name__])
 def FourierReferenceSource_(T):
     class Impl(LeafSystem_[T]):
         """Drake source of eq. (12) evaluated exactly at the context time (scalar-generic).
@@ -241,10 +241,6 @@ def FourierReferenceSource_(T):
             for order, name in enumerate(names):
                 self.DeclareVectorOutputPort(name, 1, self._make_calc(order),
                                              prerequisites_of_calc=time_only)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.table, other.output_units, other.with_derivatives,
-                            converter=converter)
 
         def _make_calc(self, order):
             def calc(context, output):

@@ -61,8 +61,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, where
 
@@ -192,16 +192,13 @@ PENZLIN_2019_DRIVE = CurrentDriveParams.designed(
 )
 
 
-@TemplateSystem.define("CurrentControlledDrive_", scope=sys.modules[__name__])
+@component("CurrentControlledDrive_", scope=sys.modules[__name__], params=CurrentDriveParams)
 def CurrentControlledDrive_(T):
     class Impl(LeafSystem_[T]):
         """PI current-controlled drive on an R-L armature; see the module docstring."""
 
         def _construct(self, params: CurrentDriveParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, CurrentDriveParams):
-                raise TypeError("CurrentControlledDrive: params must be CurrentDriveParams, got "
-                                f"{type(params).__name__}")
             self.params = params
             self.DeclareContinuousState(2)  # [current, PI integral]
             self._cmd = self.DeclareVectorInputPort("current_command", 1)
@@ -219,9 +216,6 @@ def CurrentControlledDrive_(T):
                                          prerequisites_of_calc=state)
             self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy,
                                          prerequisites_of_calc=state)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _x(self, context):
             x = context.get_continuous_state_vector()

@@ -48,8 +48,8 @@ import sys
 from dataclasses import dataclass
 
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_nonnegative, check_positive, Params
 
 __all__ = ["DCMotorParams", "DCMotor", "DCMotor_", "LEAL_JUNIOR_2016_ESEA_MOTOR"]
@@ -120,15 +120,13 @@ LEAL_JUNIOR_2016_ESEA_MOTOR = DCMotorParams(
 )
 
 
-@TemplateSystem.define("DCMotor_", scope=sys.modules[__name__])
+@component("DCMotor_", scope=sys.modules[__name__], params=DCMotorParams)
 def DCMotor_(T):
     class Impl(LeafSystem_[T]):
         """DC motor, eqs. (1)-(2) of Leal Junior et al. (2016); see the module docstring."""
 
         def _construct(self, params: DCMotorParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, DCMotorParams):
-                raise TypeError(f"DCMotor: params must be DCMotorParams, got {type(params).__name__}")
             self.params = params
             self.DeclareContinuousState(3)  # [angle, angular_velocity, current]
             self._voltage = self.DeclareVectorInputPort("voltage", 1)
@@ -146,9 +144,6 @@ def DCMotor_(T):
                                          prerequisites_of_calc=state)
             self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss,
                                          prerequisites_of_calc=state)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _x(self, context):
             x = context.get_continuous_state_vector()

@@ -60,8 +60,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, where
 
@@ -154,14 +154,11 @@ PREHYDRA_SERVO_DRIVE = ServoDriveParams(
     piston_mass=0.3, velocity_bandwidth=100.0)
 
 
-@TemplateSystem.define("ServoDrive_", scope=sys.modules[__name__])
+@component("ServoDrive_", scope=sys.modules[__name__], params=ServoDriveParams)
 def ServoDrive_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ServoDriveParams = PREHYDRA_SERVO_DRIVE, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, ServoDriveParams):
-                raise TypeError(f"ServoDrive: params must be ServoDriveParams, got "
-                                f"{type(params).__name__}")
             self.params = params
             self._M = params.reflected_mass
             self._wc = params.loop_frequency
@@ -187,9 +184,6 @@ def ServoDrive_(T):
             self.DeclareVectorOutputPort(
                 "stored_energy", 1, self._out(lambda c: 0.5 * self._M * self._x(c)[1] ** 2),
                 prerequisites_of_calc=st)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _x(self, context):
             s = context.get_continuous_state_vector()

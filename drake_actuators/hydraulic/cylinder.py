@@ -93,10 +93,10 @@ import sys
 from dataclasses import dataclass
 
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.hydraulic.servo_valve import (ATMOSPHERIC_PRESSURE,
                                                    LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE)
+from drake_actuators.kernel import component
 from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, maximum
 
@@ -194,16 +194,13 @@ class HydraulicCylinderParams(Params):
                    initial_pressure_b=initial_pressure)
 
 
-@TemplateSystem.define("HydraulicCylinder_", scope=sys.modules[__name__])
+@component("HydraulicCylinder_", scope=sys.modules[__name__], params=HydraulicCylinderParams)
 def HydraulicCylinder_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.hydraulic.cylinder`."""
 
         def _construct(self, params: HydraulicCylinderParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, HydraulicCylinderParams):
-                raise TypeError(f"HydraulicCylinder: params must be HydraulicCylinderParams, got "
-                                f"{type(params).__name__}")
             self.params = params
             self.DeclareContinuousState(
                 BasicVector_[T]([params.initial_pressure_a, params.initial_pressure_b]))
@@ -223,9 +220,6 @@ def HydraulicCylinder_(T):
             self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy)
             self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss,
                                          prerequisites_of_calc=state_only)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _state(self, context):
             s = context.get_continuous_state_vector()

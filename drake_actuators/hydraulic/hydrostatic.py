@@ -93,9 +93,9 @@ import numpy as np
 from pydrake.symbolic import Expression
 from pydrake.symbolic import tanh as _sym_tanh
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_actuators.hydraulic.servo_valve import ATMOSPHERIC_PRESSURE
+from drake_actuators.kernel import component
 from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, maximum, where
 
@@ -236,14 +236,11 @@ PREHYDRA_HYDROSTATIC = HydrostaticParams(
     fluid_viscosity=4.0e-3, minimum_pressure=2.3e3, fluid_inertia=False)
 
 
-@TemplateSystem.define("HydrostaticTransmission_", scope=sys.modules[__name__])
+@component("HydrostaticTransmission_", scope=sys.modules[__name__], params=HydrostaticParams)
 def HydrostaticTransmission_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: HydrostaticParams = PREHYDRA_HYDROSTATIC, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, HydrostaticParams):
-                raise TypeError(f"HydrostaticTransmission: params must be HydrostaticParams, got "
-                                f"{type(params).__name__}")
             self.params = params
             self._I = params.inertance
             self._R = params.resistance
@@ -274,9 +271,6 @@ def HydrostaticTransmission_(T):
             self.DeclareVectorOutputPort(
                 "loss_power", 1, self._out(lambda c: self._R * self._x(c)[2] ** 2),
                 prerequisites_of_calc=st)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _x(self, context):
             """(z_a, z_b [Pa], Q [m^3/s], t_cav [s]) from the state (pressures held in MPa)."""
@@ -374,21 +368,15 @@ PREHYDRA_SEAL_FRICTION = SealFrictionParams(coulomb_force=10.0, viscous_coeffici
                                             velocity_width=0.01)
 
 
-@TemplateSystem.define("SealFriction_", scope=sys.modules[__name__])
+@component("SealFriction_", scope=sys.modules[__name__], params=SealFrictionParams)
 def SealFriction_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: SealFrictionParams = PREHYDRA_SEAL_FRICTION, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, SealFrictionParams):
-                raise TypeError(f"SealFriction: params must be SealFrictionParams, got "
-                                f"{type(params).__name__}")
             self.params = params
             self._v = self.DeclareVectorInputPort("velocity", 1)
             self.DeclareVectorOutputPort("force", 1, self._calc_force)
             self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def friction(self, context):
             P = self.params

@@ -66,8 +66,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_positive, check_range, Params
 from drake_actuators.scalar import clamp, sqrt_signed, where
 
@@ -209,16 +209,13 @@ class ServoValveParams(Params):
                    tank_pressure=tank_pressure, regularisation_pressure=regularisation_pressure)
 
 
-@TemplateSystem.define("ServoValve_", scope=sys.modules[__name__])
+@component("ServoValve_", scope=sys.modules[__name__], params=ServoValveParams)
 def ServoValve_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.hydraulic.servo_valve`."""
 
         def _construct(self, params: ServoValveParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, ServoValveParams):
-                raise TypeError(f"ServoValve: params must be ServoValveParams, got "
-                                f"{type(params).__name__}")
             self.params = params
             self.DeclareContinuousState(1)
             self._u = self.DeclareVectorInputPort("voltage", 1)
@@ -230,9 +227,6 @@ def ServoValve_(T):
                                          prerequisites_of_calc={self.all_state_ticket()})
             self.DeclareVectorOutputPort("supply_volume_flow", 1, self._calc_qs)
             self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _xv(self, context):
             return context.get_continuous_state_vector().GetAtIndex(0)

@@ -14,7 +14,8 @@ once and are instantiated per domain:
 
       M v' = effort - kg (s - s0) - cg v,   s' = v
 
-Each factory returns a ``TemplateSystem`` (scalar-generic: float, AutoDiffXd, Expression).
+Each factory returns a ``TemplateSystem`` (scalar-generic: float, AutoDiffXd, Expression) made
+with :func:`drake_actuators.kernel.component`.
 This module is private: the public classes live in ``spring_damper.py`` and ``rotary.py``.
 """
 
@@ -24,7 +25,8 @@ from dataclasses import dataclass
 from typing import Optional
 
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
+
+from drake_actuators.kernel import component
 
 __all__ = ["Domain", "TRANSLATIONAL", "ROTATIONAL", "define_spring_damper", "define_inertia"]
 
@@ -52,18 +54,14 @@ def define_spring_damper(name: str, params_type: type, domain: Domain, scope, do
     ``scope`` is the module the template belongs to (``sys.modules[__name__]`` of the caller);
     ``doc`` the class docstring of the instantiations (default: that module's docstring).
     """
-    short = name.rstrip("_")
     d = domain
 
-    @TemplateSystem.define(name, scope=scope)
+    @component(name, scope=scope, params=params_type)
     def template(T):
         class Impl(LeafSystem_[T]):
 
             def _construct(self, params, converter=None):
                 LeafSystem_[T].__init__(self, converter)
-                if not isinstance(params, params_type):
-                    raise TypeError(f"{short}: params must be {params_type.__name__}, "
-                                    f"got {type(params).__name__}")
                 self.params = params
                 self._xa = self.DeclareVectorInputPort(f"{d.position}_a", 1)
                 self._va = self.DeclareVectorInputPort(f"{d.velocity}_a", 1)
@@ -74,9 +72,6 @@ def define_spring_damper(name: str, params_type: type, domain: Domain, scope, do
                 self.DeclareVectorOutputPort("deflection", 1, self._calc_deflection)
                 self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy)
                 self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss)
-
-            def _construct_copy(self, other, converter=None):
-                Impl._construct(self, other.params, converter=converter)
 
             def _rel(self, context):
                 dx = self._xb.Eval(context)[0] - self._xa.Eval(context)[0] - self.params.free_offset
@@ -122,18 +117,14 @@ def define_inertia(name: str, params_type: type, domain: Domain, scope, *, inert
     then ``ground_output`` (``kg (s - s0) + cg v``, only if a name is given), ``stored_energy``
     (``M v^2/2 + kg (s - s0)^2/2``), ``loss_power`` (``cg v^2``); all depend on state only.
     """
-    short = name.rstrip("_")
     d = domain
 
-    @TemplateSystem.define(name, scope=scope)
+    @component(name, scope=scope, params=params_type)
     def template(T):
         class Impl(LeafSystem_[T]):
 
             def _construct(self, params, converter=None):
                 LeafSystem_[T].__init__(self, converter)
-                if not isinstance(params, params_type):
-                    raise TypeError(f"{short}: params must be {params_type.__name__}, "
-                                    f"got {type(params).__name__}")
                 self.params = params
                 self._M = getattr(params, inertia_field)
                 self._cg = getattr(params, damping_field)
@@ -151,9 +142,6 @@ def define_inertia(name: str, params_type: type, domain: Domain, scope, *, inert
                                              prerequisites_of_calc=state)
                 self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss,
                                              prerequisites_of_calc=state)
-
-            def _construct_copy(self, other, converter=None):
-                Impl._construct(self, other.params, converter=converter)
 
             def _x(self, context):
                 s = context.get_continuous_state_vector()

@@ -92,8 +92,8 @@ from dataclasses import dataclass
 from typing import Optional
 
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.mechanical.contact import ContactParams, contact_law
 from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 from drake_actuators.scalar import where
@@ -180,14 +180,11 @@ class EndStopParams(Params):
         return ContactParams(stiffness=self.stiffness, damping=self.damping)
 
 
-@TemplateSystem.define("ClutchedParallelSpring_", scope=sys.modules[__name__])
+@component("ClutchedParallelSpring_", scope=sys.modules[__name__], params=ClutchedSpringParams)
 def ClutchedParallelSpring_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ClutchedSpringParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, ClutchedSpringParams):
-                raise TypeError(f"ClutchedParallelSpring: params must be ClutchedSpringParams, "
-                                f"got {type(params).__name__}")
             self.params = params
             self._q = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
@@ -207,9 +204,6 @@ def ClutchedParallelSpring_(T):
                                          prerequisites_of_calc=angle)
             self.DeclareVectorOutputPort("released_energy", 1, self._state_calc(2),
                                          prerequisites_of_calc=state)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _state(self, context):
             x = context.get_discrete_state(self._xd)
@@ -267,23 +261,17 @@ def ClutchedParallelSpring_(T):
 ClutchedParallelSpring = ClutchedParallelSpring_[None]
 
 
-@TemplateSystem.define("EndStops_", scope=sys.modules[__name__])
+@component("EndStops_", scope=sys.modules[__name__], params=EndStopParams)
 def EndStops_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: EndStopParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, EndStopParams):
-                raise TypeError(f"EndStops: params must be EndStopParams, "
-                                f"got {type(params).__name__}")
             self.params = params
             self._contact = params.contact
             self._q = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             for name in ["torque", "in_contact", "stored_energy", "loss_power"]:
                 self.DeclareVectorOutputPort(name, 1, self._make_calc(name))
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def law(self, context):
             """Combined law of both stops: dict with torque, in_contact, stored_energy,

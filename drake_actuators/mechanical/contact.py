@@ -43,8 +43,8 @@ import sys
 from dataclasses import dataclass
 
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import maximum, where
 
@@ -103,14 +103,11 @@ def contact_law(params: ContactParams, raw_penetration, velocity):
                 stored_energy=0.5 * h * pen * pen, loss_power=loss)
 
 
-@TemplateSystem.define("RotaryContact_", scope=sys.modules[__name__])
+@component("RotaryContact_", scope=sys.modules[__name__], params=ContactParams)
 def RotaryContact_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ContactParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, ContactParams):
-                raise TypeError(f"RotaryContact: params must be ContactParams, "
-                                f"got {type(params).__name__}")
             self.params = params
             self._q = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
@@ -120,9 +117,6 @@ def RotaryContact_(T):
                                       ("stored_energy", "stored_energy"),
                                       ("loss_power", "loss_power")]:
                 self.DeclareVectorOutputPort(name, 1, self._make_calc(sign_or_key))
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def law(self, context):
             """:func:`contact_law` at the current inputs."""

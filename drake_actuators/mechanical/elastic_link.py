@@ -85,8 +85,8 @@ from typing import Optional
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.mechanical.contact import ContactParams
 from drake_actuators.params import check_positive, check_range, Params
 from drake_actuators.scalar import maximum, where
@@ -275,15 +275,12 @@ class SeriesElasticLinkParams(Params):
                             f"{type(self.contact).__name__}")
 
 
-@TemplateSystem.define("SeriesElasticLink_", scope=sys.modules[__name__])
+@component("SeriesElasticLink_", scope=sys.modules[__name__], params=SeriesElasticLinkParams)
 def SeriesElasticLink_(T):
     class Impl(LeafSystem_[T]):
 
         def _construct(self, params: SeriesElasticLinkParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, SeriesElasticLinkParams):
-                raise TypeError("SeriesElasticLink: params must be SeriesElasticLinkParams, "
-                                f"got {type(params).__name__}")
             self.params = params
             self.DeclareContinuousState(1)  # [tip angle q]
             self._th = self.DeclareVectorInputPort("angle", 1)
@@ -296,9 +293,6 @@ def SeriesElasticLink_(T):
                                          prerequisites_of_calc={self.all_state_ticket()})
             for name in ["tip_angular_velocity", "in_contact", "stored_energy", "loss_power"]:
                 self.DeclareVectorOutputPort(name, 1, self._make_calc(name))
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _q(self, context):
             return context.get_continuous_state_vector().GetAtIndex(0)

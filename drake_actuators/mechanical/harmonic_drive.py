@@ -102,8 +102,8 @@ from pydrake.symbolic import Expression
 from pydrake.symbolic import abs as sym_abs
 from pydrake.symbolic import exp as sym_exp
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, is_symbolic, where
 
@@ -318,7 +318,7 @@ def solve_output_torque(params: HarmonicDriveParams, tau_in_times_ratio, motor_s
     return tau
 
 
-@TemplateSystem.define("GearedDrive_", scope=sys.modules[__name__])
+@component("GearedDrive_", scope=sys.modules[__name__], params=HarmonicDriveParams)
 def GearedDrive_(T):
     class Impl(LeafSystem_[T]):
         """Rotor + harmonic drive + load-side inertia as one rigid body; see the module docstring."""
@@ -326,9 +326,6 @@ def GearedDrive_(T):
         def _construct(self, params: HarmonicDriveParams, load_inertia: float = 0.0,
                        converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, HarmonicDriveParams):
-                raise TypeError("GearedDrive: params must be HarmonicDriveParams, "
-                                f"got {type(params).__name__}")
             try:
                 ok = math.isfinite(load_inertia) and load_inertia >= 0
             except TypeError:
@@ -366,9 +363,6 @@ def GearedDrive_(T):
                                          prerequisites_of_calc=allin)
             self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy,
                                          prerequisites_of_calc=state)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, other.load_inertia, converter=converter)
 
         @property
         def total_inertia(self) -> float:

@@ -57,8 +57,8 @@ from typing import Optional
 import numpy as np
 import scipy.optimize
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.mechanical.pendulum import PendulumParams
 from drake_actuators.params import check_finite, check_positive, Params
 from drake_actuators.scalar import sin as _sin, cos as _cos
@@ -175,14 +175,11 @@ def gravity_torque(pendulum: PendulumParams, theta):
     return -pendulum.gravity_gain * _sin(theta)
 
 
-@TemplateSystem.define("KneeLinkage_", scope=sys.modules[__name__])
+@component("KneeLinkage_", scope=sys.modules[__name__], params=KneeGeometryParams)
 def KneeLinkage_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: KneeGeometryParams = PREHYDRA_KNEE, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, KneeGeometryParams):
-                raise TypeError(f"KneeLinkage: params must be KneeGeometryParams, got "
-                                f"{type(params).__name__}")
             self.params = params
             self._q = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
@@ -199,9 +196,6 @@ def KneeLinkage_(T):
                 prerequisites_of_calc={self._q.ticket(), self._f.ticket()})
             self.DeclareVectorOutputPort("moment_arm", 1, self._out(self._r),
                                          prerequisites_of_calc=q_only)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _qv(self, context):
             return self._q.Eval(context)[0]

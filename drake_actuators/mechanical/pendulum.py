@@ -54,8 +54,8 @@ from dataclasses import dataclass
 from typing import Optional
 
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_positive, Params
 from drake_actuators.scalar import sin as _sin, cos as _cos
 
@@ -109,28 +109,15 @@ class PendulumParams(Params):
 PENZLIN_2019_PENDULUM = PendulumParams(mass=5.0, length=0.4, g=9.81)
 
 
-
-
-
-
-def _check(params, who):
-    if not isinstance(params, PendulumParams):
-        raise TypeError(f"{who}: params must be PendulumParams, got {type(params).__name__}")
-
-
-@TemplateSystem.define("PendulumGravity_", scope=sys.modules[__name__])
+@component("PendulumGravity_", scope=sys.modules[__name__], params=PendulumParams)
 def PendulumGravity_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: PendulumParams = PENZLIN_2019_PENDULUM, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            _check(params, "PendulumGravity")
             self.params = params
             self._q = self.DeclareVectorInputPort("angle", 1)
             self.DeclareVectorOutputPort("torque", 1, self._calc_torque)
             self.DeclareVectorOutputPort("potential_energy", 1, self._calc_energy)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _calc_torque(self, context, out):
             q = self._q.Eval(context)[0]
@@ -147,12 +134,11 @@ def PendulumGravity_(T):
 PendulumGravity = PendulumGravity_[None]
 
 
-@TemplateSystem.define("Pendulum_", scope=sys.modules[__name__])
+@component("Pendulum_", scope=sys.modules[__name__], params=PendulumParams)
 def Pendulum_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: PendulumParams = PENZLIN_2019_PENDULUM, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            _check(params, "Pendulum")
             self.params = params
             self._J = params.effective_inertia
             self._mgl = params.gravity_gain
@@ -164,9 +150,6 @@ def Pendulum_(T):
                                          prerequisites_of_calc=state)
             self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy,
                                          prerequisites_of_calc=state)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _x(self, context):
             s = context.get_continuous_state_vector()

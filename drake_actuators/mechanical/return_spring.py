@@ -40,8 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import maximum, where
 
@@ -111,15 +111,12 @@ def return_force(params: ReturnElementParams, x):
     return f1 + f2
 
 
-@TemplateSystem.define("ReturnElement_", scope=sys.modules[__name__])
+@component("ReturnElement_", scope=sys.modules[__name__], params=ReturnElementParams)
 def ReturnElement_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ReturnElementParams = PREHYDRA_RETURN_ELEMENT,
                        converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, ReturnElementParams):
-                raise TypeError(f"ReturnElement: params must be ReturnElementParams, got "
-                                f"{type(params).__name__}")
             self.params = params
             self._x = self.DeclareVectorInputPort("position", 1)
             self._v = self.DeclareVectorInputPort("velocity", 1)
@@ -127,9 +124,6 @@ def ReturnElement_(T):
                 self.DeclareVectorOutputPort(name, 1, self._make(name))
             self.DeclareVectorOutputPort("stored_energy", 1, self._make("stored_energy"),
                                          prerequisites_of_calc={self._x.ticket()})
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def law(self, context):
             P = self.params

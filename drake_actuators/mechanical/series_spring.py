@@ -46,8 +46,8 @@ import sys
 from dataclasses import dataclass
 
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.mechanical.contact import ContactParams, contact_law
 from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 
@@ -104,14 +104,11 @@ PREHYDRA_SERIES_SPRING = SeriesSpringParams(stiffness=58.0e3, stroke=0.008, stop
                                             stop_damping=200.0)
 
 
-@TemplateSystem.define("SeriesSpringWithStops_", scope=sys.modules[__name__])
+@component("SeriesSpringWithStops_", scope=sys.modules[__name__], params=SeriesSpringParams)
 def SeriesSpringWithStops_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: SeriesSpringParams = PREHYDRA_SERIES_SPRING, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, SeriesSpringParams):
-                raise TypeError(f"SeriesSpringWithStops: params must be SeriesSpringParams, got "
-                                f"{type(params).__name__}")
             self.params = params
             self._stop = ContactParams(stiffness=params.stop_stiffness, damping=params.stop_damping)
             self._xa = self.DeclareVectorInputPort("position_a", 1)
@@ -123,9 +120,6 @@ def SeriesSpringWithStops_(T):
             self.DeclareVectorOutputPort(
                 "stored_energy", 1, self._make("stored_energy"),
                 prerequisites_of_calc={self._xa.ticket(), self._xb.ticket()})
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def law(self, context):
             P = self.params
@@ -181,14 +175,11 @@ class LinearEndStopParams(Params):
         check_nonnegative(self, "damping", "N s/m")
 
 
-@TemplateSystem.define("LinearEndStops_", scope=sys.modules[__name__])
+@component("LinearEndStops_", scope=sys.modules[__name__], params=LinearEndStopParams)
 def LinearEndStops_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: LinearEndStopParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, LinearEndStopParams):
-                raise TypeError(f"LinearEndStops: params must be LinearEndStopParams, got "
-                                f"{type(params).__name__}")
             self.params = params
             self._c = ContactParams(stiffness=params.stiffness, damping=params.damping)
             self._x = self.DeclareVectorInputPort("position", 1)
@@ -197,9 +188,6 @@ def LinearEndStops_(T):
                 self.DeclareVectorOutputPort(name, 1, self._make(name))
             self.DeclareVectorOutputPort("stored_energy", 1, self._make("stored_energy"),
                                          prerequisites_of_calc={self._x.ticket()})
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def law(self, context):
             x = self._x.Eval(context)[0]

@@ -45,8 +45,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_positive, check_range, Params
 from drake_actuators.scalar import where
 
@@ -167,16 +167,13 @@ def reflected_damping(rotor_damping, gear_damping, screw_damping, carriage_dampi
     return rotor_damping + gear_damping + gear_ratio ** 2 * screw_damping + carriage_damping * r ** 2
 
 
-@TemplateSystem.define("RotaryToLinearTransmission_", scope=sys.modules[__name__])
+@component("RotaryToLinearTransmission_", scope=sys.modules[__name__], params=RotaryToLinearParams)
 def RotaryToLinearTransmission_(T):
     class Impl(LeafSystem_[T]):
         """Gearbox + ball screw, ideal kinematics with efficiency; see the module docstring."""
 
         def _construct(self, params: RotaryToLinearParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, RotaryToLinearParams):
-                raise TypeError("RotaryToLinearTransmission: params must be RotaryToLinearParams, "
-                                f"got {type(params).__name__}")
             self.params = params
             self._angle = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
@@ -192,9 +189,6 @@ def RotaryToLinearTransmission_(T):
                                          prerequisites_of_calc=torque_deps)
             self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss,
                                          prerequisites_of_calc={self._w.ticket(), self._force.ticket()})
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         @property
         def ratio(self) -> float:

@@ -43,8 +43,8 @@ import sys
 from dataclasses import dataclass
 
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_positive, check_range, Params
 from drake_actuators.pneumatic.valve import (AIR_GAS_CONSTANT, AIR_HEAT_CAPACITY_RATIO,
                                              ASSUMED_AIR_TEMPERATURE, ATMOSPHERIC_PRESSURE)
@@ -114,16 +114,13 @@ def pressure_rate(pressure, volume, volume_rate, mass_flow, k, R, T):
     return (k * R * T * mass_flow - k * pressure * volume_rate) / volume
 
 
-@TemplateSystem.define("ChamberGroup_", scope=sys.modules[__name__])
+@component("ChamberGroup_", scope=sys.modules[__name__], params=ChamberGroupParams)
 def ChamberGroup_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.pneumatic.chamber`."""
 
         def _construct(self, params: ChamberGroupParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, ChamberGroupParams):
-                raise TypeError(f"ChamberGroup: params must be ChamberGroupParams, got "
-                                f"{type(params).__name__}")
             self.params = params
             self.DeclareContinuousState(BasicVector_[T]([params.initial_pressure]))
             self._m = self.DeclareVectorInputPort("mass_flow", 1)
@@ -134,9 +131,6 @@ def ChamberGroup_(T):
             self.DeclareVectorOutputPort("volume", 1, self._calc_vol,
                                          prerequisites_of_calc={self._x.ticket()})
             self.DeclareVectorOutputPort("force", 1, self._calc_f, prerequisites_of_calc=st)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _volume(self, context):
             p = self.params

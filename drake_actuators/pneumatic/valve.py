@@ -57,8 +57,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_actuators.kernel import component
 from drake_actuators.params import check_positive, check_range, Params
 from drake_actuators.scalar import clamp, sqrt_signed, where
 
@@ -200,25 +200,19 @@ def valve_mass_flow(voltage, pressure, params: ProportionalValveParams):
     return area * mu
 
 
-@TemplateSystem.define("ProportionalValve_", scope=sys.modules[__name__])
+@component("ProportionalValve_", scope=sys.modules[__name__], params=ProportionalValveParams)
 def ProportionalValve_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.pneumatic.valve`."""
 
         def _construct(self, params: ProportionalValveParams, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, ProportionalValveParams):
-                raise TypeError(f"ProportionalValve: params must be ProportionalValveParams, got "
-                                f"{type(params).__name__}")
             self.params = params
             self._u = self.DeclareVectorInputPort("voltage", 1)
             self._p = self.DeclareVectorInputPort("pressure", 1)
             self.DeclareVectorOutputPort("mass_flow", 1, self._calc_flow)
             self.DeclareVectorOutputPort("orifice_area", 1, self._calc_area,
                                          prerequisites_of_calc={self._u.ticket()})
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
 
         def _calc_flow(self, context, out):
             out.SetAtIndex(0, valve_mass_flow(self._u.Eval(context)[0], self._p.Eval(context)[0],
