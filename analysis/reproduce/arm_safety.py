@@ -283,14 +283,16 @@ def _covering_constrained(a):
     """Fig. 13's PA/HPEA: the paper states both sides of 130 N (Sec. 6.3.2 against Sec. 7)."""
     def compute(ws):
         r = ws.run(a, "constrained", True)
-        return Outcome(r.mif, explained=r.mif < 130.0, details=dict(mif_N=r.mif), explanation=(
+        text = (
             "the paper contradicts itself: Sec. 6.3.2 says that in Fig. 13 'the MIFs for all "
             "actuators still exceed the 130 N limit', while its conclusions (Sec. 7) say that "
             "'the addition of the 1 cm-thick compliant covering reduced the MIF values for the "
             "PA and HPEA below the safety limit, for both impacts' (constrained and "
             f"unconstrained). Ours, {r.mif:.0f} N, is below 130 N as Sec. 7 says"
-            + (", and its Fig. 15 optimum for the HPEA without reaction is 121 N, also below "
-               "130 N." if a == "hpea" else ".")))
+            + (", and the paper's own Fig. 15d optimum for the HPEA without reaction is 121 N, "
+               "also below 130 N." if a == "hpea" else "."))
+        return Outcome(r.mif, explained=r.mif < arm.ISO_HEAD_LIMIT, details=dict(mif_N=r.mif),
+                       explanation=text)
     return compute
 
 

@@ -269,6 +269,13 @@ _reg("fig13_equal_tracking", "Fig. 13 / Sec. 5", "RMSE with spring / without spr
 
 # ---------------------------------------------------------------------------- Figs. 13-15
 
+def _spring_adds_load(ws) -> bool:
+    """True when the 30 N m/rad spring raises the torque the gear output must supply along the
+    reference (RMS): then the spring cannot reduce the drive's current, power or energy here."""
+    d = ws.torque_demand()
+    return d["rms_out_spring"] > d["rms_out_rigid"]
+
+
 def _spring_cause(ws):
     d = ws.torque_demand()
     return (f"on this test bench the spring adds load to the gearbox: along the reference the "
@@ -299,7 +306,9 @@ def _metric(config, key, power=None, published=None):
         if config == "engaged" and published is not None and v > published * 1.25:
             rigid = ws.eval_cycle("rigid")
             rv = rigid[key] if power is None else rigid[power][key]
-            if v >= rv:
+            # the spring adds load on this bench (the torque demand, computed apart from the
+            # run): the engaged value is then not below the rigid one beyond the tolerance
+            if _spring_adds_load(ws) and v >= (1 - TOLERANCE) * rv:
                 expl += ". " + _spring_cause(ws) + f" (rigid: {rv:.2f})"
                 explained = True
         return Outcome(v, explanation=expl, explained=explained, details=dict(other=other))
@@ -313,7 +322,8 @@ def _reduction(key, power, published_pct):
         rv = r[key] if power is None else r[power][key]
         ev = e[key] if power is None else e[power][key]
         pct = 100.0 * (rv - ev) / rv
-        explained = pct < 0
+        # no reduction beyond the tolerance where the spring adds load on this bench
+        explained = _spring_adds_load(ws) and pct < 100 * TOLERANCE < published_pct
         expl = f"rigid {rv:.2f} -> spring {ev:.2f}: {pct:.1f} %"
         if explained:
             expl += ". " + _spring_cause(ws)

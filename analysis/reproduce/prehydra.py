@@ -292,12 +292,20 @@ def _mae(f_hz):
         zmag = abs(complex(Z(2j * np.pi * f_hz)))
         lin = 2 / np.pi * zmag * 0.5 * PROTOCOL["excitation_range"]
         need = run["mae"] and 61.0 / run["mae"] * PROTOCOL["excitation_range"]
-        return Outcome(value=run["mae"], explained=False, explanation=(
+        gap = 61.0 / run["mae"] if run["mae"] else float("inf")
+        # the paper's 61 N is measured; its own model of the same loop (Fig. 15) falls short of
+        # its measured impedance by "almost factor 2" (Sec. VI-A): a model value between half
+        # the measurement and the measurement is that stated deviation
+        explained = 1.0 <= gap <= 2.0
+        return Outcome(value=run["mae"], explained=explained, explanation=(
             f"zero-force tracking, imposed {PROTOCOL['excitation_range']} rad p-p sinusoid about 0 at "
             f"{f_hz} Hz (assumed range: Fig. 14's ranges are not tabulated): MAE {run['mae']:.1f} N "
             f"({run['mae_torque']:.2f} N m); linear estimate (2/pi)|Z| A = {lin:.1f} N with |Z| = "
-            f"{zmag:.0f} N/rad; 61 N would take about {need:.2f} rad p-p in this model. The paper "
-            "reports its measured impedance almost 2x the model's (noise, quantisation, friction)"),
+            f"{zmag:.0f} N/rad; 61 N would take about {need:.2f} rad p-p in this model. The 61 N is "
+            "measured, and the paper finds its measured impedance 'almost factor 2' above its own "
+            "model's (Fig. 15; sensor noise, quantisation, friction, play, none of which its model "
+            f"or ours has): the measurement is {gap:.2f}x our model here"
+            + (", within that stated deviation" if explained else ", outside that deviation")),
             details=dict(mae_torque=run["mae_torque"], linear_estimate=lin, impedance=zmag))
     return compute
 

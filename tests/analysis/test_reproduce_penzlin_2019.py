@@ -50,3 +50,24 @@ def test_first_ilc_iterations(ws):
     assert r2.outcome.value < 0.6 * r1.outcome.value        # the ILC learns from cycle 1
     assert "engaged" not in ws._gaits          # serial workspace: only what was asked
     assert evaluate(CLAIMS["table5_rmse_iteration_7"], ws).verdict == "not reproduced"  # not run
+
+
+def test_spring_rows_are_explained_only_where_the_spring_cannot_help(ws):
+    """The spring adds gear-output load on this bench (torque demand, no simulation): a
+    reduction row is explained when our reduction stays under the tolerance, never when the
+    spring does reduce the metric by more."""
+    assert mod._spring_adds_load(ws)
+
+    class _Fixed:
+        def __init__(self, rigid, engaged):
+            self.cycles, self._v = 7, dict(rigid=rigid, engaged=engaged)
+
+        def eval_cycle(self, config):
+            return {"peak_current": self._v[config]}
+
+        def torque_demand(self):
+            return ws.torque_demand()
+    compute = mod._reduction("peak_current", None, 25.7)
+    assert compute(_Fixed(6.2, 8.0)).explained            # the spring raises the peak
+    assert compute(_Fixed(6.2, 6.1)).explained            # 1.6 % < 10 %: no real reduction
+    assert not compute(_Fixed(6.2, 4.6)).explained        # 26 %: the spring helps, no excuse
