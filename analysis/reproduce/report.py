@@ -72,9 +72,13 @@ def _paper_modules(paper):
     return paper_modules(paper)
 
 
-#: Measured run time order of the report's tasks (longest first), for scheduling the pool.
-_TASK_ORDER = ("benchmark", "arm_safety", "penzlin_2019", "prehydra", "calanca_sel",
-               "leal_junior_2016")
+#: Measured run time order of the report's tasks (longest first), for scheduling the pool:
+#: benchmark ~170-190 s, arm_safety ~130-155, penzlin_2019 ~90, leal_junior_2016 ~57-59,
+#: prehydra ~39, calanca_sel ~22 (the idle-machine reports at bea1632 and after). On two workers
+#: Leal Junior last started at ~245 s and ended the run at ~300 s; started before the two short
+#: papers it ends by ~250 s and the run by ~285 s.
+_TASK_ORDER = ("benchmark", "arm_safety", "penzlin_2019", "leal_junior_2016", "prehydra",
+               "calanca_sel")
 
 
 CACHE_DIR = ".report-cache"
