@@ -30,6 +30,7 @@ saturation) with a 1 N step. Definitions:
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import functools
 
@@ -288,7 +289,13 @@ class Workspace:
 
     @functools.lru_cache(maxsize=None)
     def metrics(self, key):
-        return loop_metrics(self.closed_loop(key))
+        kind, p, _ = self.setup(key)
+        hit = self._loop_metrics_cache().get(self._variant_key(kind, p))
+        if hit is not None:
+            return hit
+        m = loop_metrics(self.closed_loop(key))
+        self._remember(kind, p, m)
+        return m
 
     @functools.lru_cache(maxsize=None)
     def step(self, key, t_final=0.15):
@@ -316,7 +323,32 @@ class Workspace:
         return output_impedance(G, motion="position", force_sign=-1.0)
 
     def variant_metrics(self, kind, params):
-        return loop_metrics(_lin(kind, params, "force_reference", "force"))
+        """:func:`loop_metrics` of the closed loop of ``params`` (a fresh copy). A variant whose
+        parameters equal a set-up's (the alternatives tables' "as interpreted" rows are the
+        Sec. 2 and Sec. 3 set-ups) is the same linearization and the same metrics: computed
+        once per workspace."""
+        k = self._variant_key(kind, params)
+        m = self._loop_metrics_cache().get(k)
+        if m is None:
+            m = loop_metrics(_lin(kind, params, "force_reference", "force"))
+            self._remember(kind, params, m)
+        return copy.deepcopy(m)
+
+    def _loop_metrics_cache(self):
+        return self.__dict__.setdefault("_loop_metrics", {})
+
+    @staticmethod
+    def _variant_key(kind, params):
+        try:
+            hash(params)
+        except TypeError:
+            return None
+        return kind, params
+
+    def _remember(self, kind, params, m):
+        k = self._variant_key(kind, params)
+        if k is not None:
+            self._loop_metrics_cache()[k] = m
 
     @functools.lru_cache(maxsize=None)
     def hsea_kq_scan(self, key):
