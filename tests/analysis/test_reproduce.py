@@ -64,11 +64,30 @@ LEAL_REPORT = pytest.mark.xdist_group("leal_junior_2016_report")
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
+def report_and_workspace(tmp_path_factory):
+    """The Leal Junior report (one paper: run in this process) and the workspace it computed
+    its rows in, so that tests of the workspace's cached computations (the flow-gain
+    inference) read the report's instead of computing them again."""
+    from analysis.reproduce import leal_junior_2016 as lj
     from analysis.reproduce.report import run
+    made = []
+
+    class Recorded(lj.Workspace):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            made.append(self)
+
     out = tmp_path_factory.mktemp("report")
-    rows = run("leal_junior_2016", str(out), progress=False)
-    return out, {r.claim.id: r for r in rows}
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(lj, "Workspace", Recorded)
+        rows = run("leal_junior_2016", str(out), progress=False)
+    assert len(made) == 1
+    return out, {r.claim.id: r for r in rows}, made[0]
+
+
+@pytest.fixture(scope="module")
+def report(report_and_workspace):
+    return report_and_workspace[:2]
 
 
 @LEAL_REPORT
@@ -137,11 +156,13 @@ def test_hsea_runs_the_papers_method_and_every_row_has_a_number(report):
         1.02e-10, rel=0.01)
 
 
-def test_hsea_flow_gain_inference():
+@LEAL_REPORT
+def test_hsea_flow_gain_inference(report_and_workspace):
     """With the Table 4 gains no valve flow gain meets any Sec. 3.3 claim: the loop is stable
-    only below 7.15e-11 m^3/s/V, where the bandwidth is at most 10.5 Hz."""
-    from analysis.reproduce.leal_junior_2016 import Workspace, hsea_flow_gain_inference
-    inf = hsea_flow_gain_inference(Workspace())
+    only below 7.15e-11 m^3/s/V, where the bandwidth is at most 10.5 Hz (the inference the
+    report's HSEA rows and valve flow gain table were written from)."""
+    from analysis.reproduce.leal_junior_2016 import hsea_flow_gain_inference
+    inf = hsea_flow_gain_inference(report_and_workspace[2])
     assert inf["kq_stable_max"] == pytest.approx(7.15e-11, rel=0.01)
     assert max(m["bandwidth_hz"] for _, m in inf["grid"]) == pytest.approx(10.5, rel=0.02)
     assert all(v is None for v, _ in inf["needed"].values())
