@@ -154,7 +154,7 @@ class Subject:
         (usable) loop of: the word goes in the table's cells (``"no loop"`` is shown as
         ``none``), the reason in its notes.
     zero_force_band : (float, float)
-        [Hz] band of the apparent-inertia fit (where |Z| is inertia-dominated).
+        [Hz] band of the apparent-inertia fit (where ``|Z|`` is inertia-dominated).
     moment_arm : float or None
         r [m/rad] of a linear actuator's joint (joint-equivalent values).
     mass, peak_force, peak_speed, force_resolution : float or None
@@ -823,8 +823,8 @@ def write_table(rows, md_path=None, json_path=None) -> str:
 
 
 def write_arm_frequency_table(arm_frequency: dict, subjects=None) -> str:
-    """The arm joints' measured points (Markdown): |theta/theta_d| [dB] and phase [deg] of the
-    tracking test and |Z| [N m/rad] of the holding-position test at each frequency, with the
+    """The arm joints' measured points (Markdown): ``|theta/theta_d|`` [dB] and phase [deg] of the
+    tracking test and ``|Z|`` [N m/rad] of the holding-position test at each frequency, with the
     coherence (gamma^2) of each fit."""
     subjects = SUBJECTS if subjects is None else subjects
     if not arm_frequency:
@@ -936,13 +936,13 @@ def benchmark_figures(rows, out_dir, subjects=None, arm_frequency=None) -> list:
     """The benchmark's figures, subjects grouped by what they are (force/torque actuators; arm
     joints), log axes with units, only measured values drawn; returns the PNG names.
 
-    ``benchmark_bars.png``: force/torque actuators (torque-loop bandwidth, zero-torque |Z(10
-    Hz)| at the joint, the CPEA's own current and position loops) and arm joints (simulated:
-    position-loop bandwidth, holding-position |Z| at 1 and 10 Hz, the tracking magnitude at
-    each measured frequency); ``benchmark_force_bode.png``: the closed torque/force loops;
-    ``benchmark_impedance.png``: zero-torque-reference impedance of the force/torque actuators
-    beside the arm joints' holding-position impedance (``arm_frequency``: the output of
-    :func:`arm_frequency_metrics`; without it the arm panels say "not run")."""
+    ``benchmark_bars.png``: force/torque actuators (torque-loop bandwidth, zero-torque
+    ``|Z(10 Hz)|`` at the joint, the CPEA's own current and position loops) and arm joints
+    (simulated: position-loop bandwidth, holding-position ``|Z|`` at 1 and 10 Hz, the tracking
+    magnitude at each measured frequency); ``benchmark_force_bode.png``: the closed
+    torque/force loops; ``benchmark_impedance.png``: zero-torque-reference impedance of the
+    force/torque actuators beside the arm joints' holding-position impedance (``arm_frequency``:
+    the output of :func:`arm_frequency_metrics`; without it the arm panels say "not run")."""
     import os
     import matplotlib
     matplotlib.use("Agg")

@@ -135,7 +135,8 @@ def stiffness_tradeoff(design: str, stiffnesses, out_path: str, executor=None,
 
 
 def plot_tradeoff(results, design: str, ax=None):
-    """Bandwidth and |Z(10 Hz)| against stiffness, the chosen design marked. Returns the figure."""
+    """Bandwidth and ``|Z(10 Hz)|`` against stiffness, the chosen design marked. Returns the
+    figure."""
     import matplotlib.pyplot as plt
     rows = [r for r in results if r is not None]
     k = np.array([r["stiffness"] for r in rows])

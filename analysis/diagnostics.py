@@ -292,7 +292,7 @@ class StepProfile:
     run_error_ratio : float
         Median estimated error norm / accuracy over those steps.
     reproduction_error : float
-        Largest |x_RK3 re-taken - x recorded| over the analysed steps (~round-off for
+        Largest ``|x_RK3 re-taken - x recorded|`` over the analysed steps (~round-off for
         ``runge_kutta3``; for other schemes the two methods' difference).
     leaf_timings : list of LeafTiming
         Sorted by cost, most expensive first.

@@ -37,9 +37,9 @@ class FrequencyData(control.FrequencyResponseData):
     f_hz : ndarray
         Frequencies [Hz] (exactly the ones asked for).
     mag : ndarray
-        |G| (in the system's units, e.g. N/N, N/m).
+        ``|G|`` (in the system's units, e.g. N/N, N/m).
     mag_db : ndarray
-        20 log10 |G| [dB re 1 unit].
+        20 log10 ``|G|`` [dB re 1 unit].
     phase_deg : ndarray
         Phase [deg], unwrapped along increasing frequency.
     complex : ndarray
@@ -213,7 +213,7 @@ def _require_stable(sys, what: str, rtol: float = 1e-9) -> None:
 
 def bandwidth(sys, drop_db: float = 3.0, reference: str = "dc", f_min=None, f_max=None,
               n: int = 2000, input=None, output=None) -> float:
-    """First frequency [Hz] where |G| falls ``drop_db`` below the reference gain.
+    """First frequency [Hz] where ``|G|`` falls ``drop_db`` below the reference gain.
 
     Parameters
     ----------
@@ -223,8 +223,8 @@ def bandwidth(sys, drop_db: float = 3.0, reference: str = "dc", f_min=None, f_ma
         ``10 log10 2 = 3.0103`` dB.
     reference : {'dc', 'peak'}
         ``'dc'``: the DC gain (raises if it is zero or infinite, e.g. with an integrator).
-        ``'peak'``: the largest |G| in the range; the bandwidth is then the first frequency
-        above the peak where |G| is ``drop_db`` below it.
+        ``'peak'``: the largest ``|G|`` in the range; the bandwidth is then the first frequency
+        above the peak where ``|G|`` is ``drop_db`` below it.
     f_min, f_max : float, optional
         Search range [Hz]; default from the poles and zeros (+- 2 decades).
     n : int
@@ -235,7 +235,7 @@ def bandwidth(sys, drop_db: float = 3.0, reference: str = "dc", f_min=None, f_ma
     Raises
     ------
     ValueError
-        If |G| never falls below the threshold in the range, or the system is unstable (its
+        If ``|G|`` never falls below the threshold in the range, or the system is unstable (its
         frequency response is not what it does: a bandwidth would be a silent wrong answer;
         poles on the stability boundary, e.g. an integrator, are allowed).
     """
@@ -320,9 +320,9 @@ def _extrema(sys, f_min, f_max, n, min_prominence_db, sign):
 
 def resonances(sys, f_min, f_max, n: int = 4000, min_prominence_db: float = 1.0,
                input=None, output=None):
-    """Peaks of |G| between ``f_min`` and ``f_max`` [Hz]: list of ``(f_hz, mag_db)``.
+    """Peaks of ``|G|`` between ``f_min`` and ``f_max`` [Hz]: list of ``(f_hz, mag_db)``.
 
-    Local maxima of 20 log10 |G| on an ``n``-point log grid with a prominence of at least
+    Local maxima of 20 log10 ``|G|`` on an ``n``-point log grid with a prominence of at least
     ``min_prominence_db``, each refined with a bounded scalar minimisation between its grid
     neighbours. A peak at a range end is not reported.
 
@@ -343,10 +343,10 @@ def resonances(sys, f_min, f_max, n: int = 4000, min_prominence_db: float = 1.0,
 
 def antiresonances(sys, f_min, f_max, n: int = 4000, min_prominence_db: float = 1.0,
                    input=None, output=None):
-    """Dips (anti-resonances) of |G|: list of ``(f_hz, mag_db)``.
+    """Dips (anti-resonances) of ``|G|``: list of ``(f_hz, mag_db)``.
 
     Parameters ``sys``, ``f_min``, ``f_max`` [Hz], ``n``, ``min_prominence_db`` [dB], ``input``
-    and ``output`` are as in :func:`resonances` (minima of 20 log10 |G| instead of maxima).
+    and ``output`` are as in :func:`resonances` (minima of 20 log10 ``|G|`` instead of maxima).
     """
     return _extrema(as_lti(sys, input, output), f_min, f_max, n, min_prominence_db, -1)
 
@@ -356,8 +356,8 @@ def margins(loop_sys, input=None, output=None) -> dict:
 
     Wraps ``control.stability_margins``. Returns a dict: ``gain_margin_db`` [dB] (inf if the
     phase never crosses -180 deg), ``phase_margin_deg`` [deg], ``gain_crossover_hz`` [Hz] (where
-    |L| = 1, the phase margin's frequency), ``phase_crossover_hz`` [Hz] (where the phase is
-    -180 deg, the gain margin's frequency) and ``stability_margin`` (min |1 + L|).
+    ``|L| = 1``, the phase margin's frequency), ``phase_crossover_hz`` [Hz] (where the phase is
+    -180 deg, the gain margin's frequency) and ``stability_margin`` (min ``|1 + L|``).
 
     Parameters
     ----------
@@ -387,7 +387,7 @@ def output_impedance(sys_velocity_to_force, motion: str = "position", force_sign
     - ``motion='position'``: ``Z(s) = F(s)/X(s) = s G(s)`` [N/m] (``V = s X``),
     - ``motion='velocity'``: ``Z(s) = F(s)/V(s) = G(s)`` [N s/m] (mechanical impedance).
 
-    so a spring of stiffness k gives ``Z = +k`` (flat |Z| at high frequency for a SEA whose
+    so a spring of stiffness k gives ``Z = +k`` (flat ``|Z|`` at high frequency for a SEA whose
     motor can no longer follow), a mass gives ``|Z| = m w^2``. ``G`` must be the linearization
     whose output is that resisting force -- e.g. a spring's sensed tension
     ``k (x_load - x_motor)``. If the diagram's force output is instead the force acting on the load

@@ -311,7 +311,7 @@ def simulate(diagram, t_final: float, inputs: Mapping | None = None,
     ValueError
         Unknown or missing port names, wrong sizes, bad arguments.
     SimulationError
-        Divergence (NaN/inf/|x| > divergence_limit) or integrator failure.
+        Divergence (NaN/inf/``|x| > divergence_limit``) or integrator failure.
     """
     if not isinstance(diagram, Diagram):
         raise TypeError(f"simulate() needs a pydrake Diagram, got {type(diagram).__name__}")

@@ -196,7 +196,7 @@ def forward_euler_roots(P, T, h, J_m, d_m, form: str = "derived"):
 
 
 def jury_stable(a1, a0):
-    """Jury test of the monic quadratic ``z^2 + a1 z + a0``: both roots strictly inside |z| = 1
+    """Jury test of the monic quadratic ``z^2 + a1 z + a0``: both roots strictly inside ``|z| = 1``
     iff ``|a0| < 1``, ``1 + a1 + a0 > 0`` and ``1 - a1 + a0 > 0``."""
     a1 = np.asarray(a1, float)
     a0 = np.asarray(a0, float)
@@ -345,11 +345,12 @@ def stability_grid(P_values, T_values, h_values, J_m, d_m, k=None, delay_steps=1
     dict
         ``'P'``, ``'T'``, ``'h'``, ``'h_e'`` (broadcast grids; ``h_e`` the series stiffness);
         ``'exact'`` (:func:`is_stable_sampled` with ``delay_steps``); ``'continuous'`` (poles of the
-        continuous loop in the open left half plane); ``'forward_euler'`` (corrected (17), |z| < 1,
-        with ``h_e``); ``'forward_euler_paper'`` (printed (17)); ``'electromagnetic'`` ((18) with
-        ``h_e``); ``'whitney'`` ((14) with ``h_e``); with ``k``: ``'series_compliance'`` ((19)) and
-        ``'proposition3'`` (``0 < P < d_m/(k T)``, eq. (20)); and ``'agreement'``: a dict mapping
-        each predicted key to the fraction of grid points where it equals ``'exact'``.
+        continuous loop in the open left half plane); ``'forward_euler'`` (corrected (17),
+        ``|z| < 1``, with ``h_e``); ``'forward_euler_paper'`` (printed (17)); ``'electromagnetic'``
+        ((18) with ``h_e``); ``'whitney'`` ((14) with ``h_e``); with ``k``: ``'series_compliance'``
+        ((19)) and ``'proposition3'`` (``0 < P < d_m/(k T)``, eq. (20)); and ``'agreement'``: a
+        dict mapping each predicted key to the fraction of grid points where it equals
+        ``'exact'``.
     """
     P = np.asarray(P_values, float).ravel()
     Tv = np.asarray(T_values, float).ravel()

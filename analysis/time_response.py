@@ -30,7 +30,7 @@ def step_metrics(t, y, final_value=None, settling_threshold: float = 0.02,
     python-control's: ``RiseTime`` [s] (from ``rise_limits[0]`` to ``rise_limits[1]`` of the
     final value), ``SettlingTime`` [s] (last entry into the band ``+- settling_threshold`` of
     the final value), ``SettlingMin``/``SettlingMax`` (extrema after the rise), ``Overshoot``
-    and ``Undershoot`` [% of the final value], ``Peak`` (max |y|), ``PeakTime`` [s] and
+    and ``Undershoot`` [% of the final value], ``Peak`` (max ``|y|``), ``PeakTime`` [s] and
     ``SteadyStateValue``.
 
     Parameters
@@ -89,7 +89,7 @@ def rmse(a, b) -> float:
 
 
 def max_abs(a) -> float:
-    """max |a| (NaN-propagating)."""
+    """max ``|a|`` (NaN-propagating)."""
     a = np.asarray(a, dtype=float)
     if a.size == 0:
         raise ValueError("max_abs: empty input")

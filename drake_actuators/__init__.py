@@ -1,4 +1,4 @@
-"""drake-actuators: compliant-actuator components as scalar-generic Drake ``LeafSystem``s.
+"""drake-actuators: compliant-actuator components as scalar-generic Drake ``LeafSystem`` classes.
 
 Importing the package installs one start-up fix for pydrake (below); the components live in
 the sub-packages by physical domain (``electrical``, ``mechanical``, ``hydraulic``,

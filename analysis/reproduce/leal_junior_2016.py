@@ -20,8 +20,8 @@ Frequency-domain rows use the continuous diagrams linearized at the centred equi
 simulate the *sampled* nonlinear diagram (10 kHz ZOH, discretized PID, voltage or valve-command
 saturation) with a 1 N step. Definitions:
 
-* bandwidth: the -3 dB frequency of |F/F_ref| re its DC gain; phase: the lag there;
-* resonance: the highest-frequency peak of |F/F_ref| with >= 1 dB prominence between 1 Hz and
+* bandwidth: the -3 dB frequency of ``|F/F_ref|`` re its DC gain; phase: the lag there;
+* resonance: the highest-frequency peak of ``|F/F_ref|`` with >= 1 dB prominence between 1 Hz and
   10 kHz, or, without one, the natural frequency of the least-damped closed-loop pole pair if its
   damping ratio is below 0.3 (``nan``: no resonance);
 * overshoot and 2 % settling time: python-control's ``step_info`` definitions;

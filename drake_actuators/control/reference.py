@@ -78,6 +78,8 @@ class FourierReference:
     phases : tuple of float
         dphi_i [rad], finite; added inside the cosine (``cos(2 pi f_i t + dphi_i)``).
 
+    Notes
+    -----
     All three have the same length. Use :meth:`from_degrees` for a table printed in degrees.
     """
 

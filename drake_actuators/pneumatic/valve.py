@@ -119,7 +119,7 @@ class ProportionalValveParams(Params):
     heat_capacity_ratio : float
         k [-], > 1 (default 1.4).
     max_voltage : float
-        u_max [V], > 0: the command at which the orifice is fully open; |u| is clamped to it.
+        u_max [V], > 0: the command at which the orifice is fully open; ``|u|`` is clamped to it.
     regularisation : float
         w [-], > 0: width of the signed square root at equal pressures (module docstring).
     """
