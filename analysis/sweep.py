@@ -35,7 +35,7 @@ point's parameters: ``results.to_dataframe()`` gives a pandas DataFrame with one
 one column per parameter and per scalar metric (``actuator``, ``k``, ``mif``), and
 :func:`analysis.plots.sweep_plot` draws a metric against one or two parameters::
 
-    frame = results.to_dataframe()                     # needs pandas: pip install drake-actuators[pandas]
+    frame = results.to_dataframe()      # pandas: pip install "drake-actuators[pandas]"
     fig = sweep_plot(results, "mif", x="k", by="actuator")   # one line per actuator
 """
 
@@ -501,8 +501,9 @@ class SweepResult(list):
             ``"result"`` for results that are scalars themselves. A metric whose name is also a
             parameter's is called ``"result.<name>"``. Non-scalar values (lists, arrays) are left
             out: they are in the list itself and in :func:`load_results`. A failed point, and a
-            metric that is None or missing, is NaN (pandas' missing value). ``frame.attrs["parameters"]`` and
-            ``frame.attrs["metrics"]`` list the two kinds of column.
+            metric that is None or missing, is NaN (pandas' missing value).
+            ``frame.attrs["parameters"]`` and ``frame.attrs["metrics"]`` list the two kinds of
+            column.
 
         Raises
         ------

@@ -40,7 +40,8 @@ def run(fn, grid, tmp_path, name="s.jsonl", **kw):
 def test_frame_has_one_row_per_point_and_the_sweeps_values(tmp_path):
     grid = grid_product(a=[1.0, 2.0, 3.0], b=[0.5, -2.0], actuator="CEA")
     res = run(metrics, grid, tmp_path)
-    assert isinstance(res, SweepResult) and res == [json.loads(json.dumps(metrics(p))) for p in grid]
+    assert isinstance(res, SweepResult)
+    assert res == [json.loads(json.dumps(metrics(p))) for p in grid]
     frame = res.to_dataframe()
     assert list(frame.columns) == ["a", "b", "actuator", "prod", "sum", "sign", "stats.max",
                                    "stats.min", "ok"]  # "vec" (a list) is left out
