@@ -36,13 +36,32 @@ The decorated template is an ordinary ``TemplateSystem`` (``ArmJoint_[float]``,
 A component's law is thus a pure function of ``component_key()`` and its context: the property
 both the scalar conversion and the compiled path rely on. A component must not read mutable
 global state in its law, or change its own attributes after construction.
+
+Three helpers replace the small methods components wrote again and again under other names
+(``_out``, ``_make``, ``_make_calc``, ``_state_calc``, ``_x``):
+
+* :func:`scalar_output` -- ``scalar_output(fn)`` is the calc callback of a size-1
+  ``DeclareVectorOutputPort`` that writes ``fn(context)``::
+
+      self.DeclareVectorOutputPort("moment_arm", 1, scalar_output(self._r))
+
+* :func:`keyed_output` -- ``keyed_output(law, key)`` writes ``law(context)[key]``, for a
+  component whose law returns all its outputs at once (a dict, or a tuple indexed by number)::
+
+      for name in ["force", "stored_energy", "loss_power"]:
+          self.DeclareVectorOutputPort(name, 1, keyed_output(self.law, name))
+
+* :func:`continuous_state` -- ``continuous_state(context)``: the continuous state as a tuple
+  ``(x_0, x_1, ...)`` of scalars of the system's type, for the law to unpack.
+
+They only move where the same operations are written: a component's values do not change.
 """
 
 from __future__ import annotations
 
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-__all__ = ["component", "component_key"]
+__all__ = ["component", "component_key", "continuous_state", "keyed_output", "scalar_output"]
 
 
 def component_key(system):
@@ -50,6 +69,28 @@ def component_key(system):
     argument is unhashable): equal keys mean the same class and constructor arguments."""
     fn = getattr(system, "component_key", None)
     return fn() if callable(fn) else None
+
+
+def scalar_output(fn):
+    """The calc callback of a size-1 output port that writes ``fn(context)`` (a scalar of the
+    system's type) into the port's value."""
+    def calc(context, out):
+        out.SetAtIndex(0, fn(context))
+    return calc
+
+
+def keyed_output(law, key):
+    """The calc callback of a size-1 output port that writes ``law(context)[key]``: one entry of
+    the dict (or tuple) ``law`` returns."""
+    def calc(context, out):
+        out.SetAtIndex(0, law(context)[key])
+    return calc
+
+
+def continuous_state(context):
+    """The continuous state of ``context`` as a tuple of its scalars ``(x_0, x_1, ...)``."""
+    x = context.get_continuous_state_vector()
+    return tuple(map(x.GetAtIndex, range(x.size())))
 
 
 def component(name: str, *, scope, params: type | None = None, T_list=None):

@@ -76,7 +76,7 @@ from pydrake.systems.primitives import (Adder, DiscreteTimeDelay, Gain, Saturati
 from pydrake.systems.controllers import PidController
 
 from drake_actuators.control.linear import to_linear_system
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, keyed_output
 from drake_actuators.scalar import clamp, where
 from drake_actuators.params import check_nonnegative, check_positive, Params
 
@@ -172,9 +172,9 @@ def SaturatedPid_(T):
                 self._xd = self.DeclareDiscreteState(BasicVector_[T](np.zeros(2)))
                 self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
                 state = {self.xd_ticket()}
-            self.DeclareVectorOutputPort("control", 1, self._calc_control,
+            self.DeclareVectorOutputPort("control", 1, keyed_output(self._law, 2),
                                          prerequisites_of_calc=state | {self._e.ticket()})
-            self.DeclareVectorOutputPort("integral", 1, self._calc_integral,
+            self.DeclareVectorOutputPort("integral", 1, keyed_output(self._x, 0),
                                          prerequisites_of_calc=state)
 
         def _x(self, context):
@@ -228,12 +228,6 @@ def SaturatedPid_(T):
             out = discrete_state.get_mutable_vector(self._xd)
             out.SetAtIndex(0, xi + self.period * self._integral_rate(e, u, u_sat))
             out.SetAtIndex(1, xd_next)
-
-        def _calc_control(self, context, out):
-            out.SetAtIndex(0, self._law(context)[2])
-
-        def _calc_integral(self, context, out):
-            out.SetAtIndex(0, self._x(context)[0])
 
     return Impl
 

@@ -62,7 +62,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, continuous_state, keyed_output
 from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, where
 
@@ -205,10 +205,11 @@ def CurrentControlledDrive_(T):
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             state = {self.all_state_ticket()}
             with_cmd = {self.all_state_ticket(), self._cmd.ticket()}
-            self.DeclareVectorOutputPort("current", 1, self._calc_i, prerequisites_of_calc=state)
+            self.DeclareVectorOutputPort("current", 1, keyed_output(self._x, 0),
+                                         prerequisites_of_calc=state)
             self.DeclareVectorOutputPort("torque", 1, self._calc_torque,
                                          prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("voltage", 1, self._calc_voltage,
+            self.DeclareVectorOutputPort("voltage", 1, keyed_output(self._control, 0),
                                          prerequisites_of_calc=with_cmd)
             self.DeclareVectorOutputPort("electrical_power", 1, self._calc_power,
                                          prerequisites_of_calc=with_cmd)
@@ -218,8 +219,7 @@ def CurrentControlledDrive_(T):
                                          prerequisites_of_calc=state)
 
         def _x(self, context):
-            x = context.get_continuous_state_vector()
-            return x.GetAtIndex(0), x.GetAtIndex(1)
+            return continuous_state(context)
 
         def _control(self, context):
             """``(v, v_pi, e)``: saturated voltage, unsaturated PI output, current error."""
@@ -248,14 +248,8 @@ def CurrentControlledDrive_(T):
             out.SetAtIndex(0, (v - p.resistance * i - w / p.speed_constant) / p.inductance)
             out.SetAtIndex(1, dz)
 
-        def _calc_i(self, context, out):
-            out.SetAtIndex(0, self._x(context)[0])
-
         def _calc_torque(self, context, out):
             out.SetAtIndex(0, self.params.torque_constant * self._x(context)[0])
-
-        def _calc_voltage(self, context, out):
-            out.SetAtIndex(0, self._control(context)[0])
 
         def _calc_power(self, context, out):
             out.SetAtIndex(0, self._control(context)[0] * self._x(context)[0])

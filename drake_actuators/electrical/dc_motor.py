@@ -49,7 +49,7 @@ from dataclasses import dataclass
 
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, continuous_state, keyed_output
 from drake_actuators.params import check_nonnegative, check_positive, Params
 
 __all__ = ["DCMotorParams", "DCMotor", "DCMotor_", "LEAL_JUNIOR_2016_ESEA_MOTOR"]
@@ -132,11 +132,14 @@ def DCMotor_(T):
             self._voltage = self.DeclareVectorInputPort("voltage", 1)
             self._load = self.DeclareVectorInputPort("load_torque", 1)
             state = {self.all_state_ticket()}
-            self.DeclareVectorOutputPort("angle", 1, self._calc_angle, prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("angular_velocity", 1, self._calc_w,
+            self.DeclareVectorOutputPort("angle", 1, keyed_output(self._x, 0),
                                          prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("current", 1, self._calc_i, prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("torque", 1, self._calc_torque, prerequisites_of_calc=state)
+            self.DeclareVectorOutputPort("angular_velocity", 1, keyed_output(self._x, 1),
+                                         prerequisites_of_calc=state)
+            self.DeclareVectorOutputPort("current", 1, keyed_output(self._x, 2),
+                                         prerequisites_of_calc=state)
+            self.DeclareVectorOutputPort("torque", 1, self._calc_torque,
+                                         prerequisites_of_calc=state)
             self.DeclareVectorOutputPort(
                 "electrical_power", 1, self._calc_power,
                 prerequisites_of_calc={self.all_state_ticket(), self._voltage.ticket()})
@@ -146,8 +149,7 @@ def DCMotor_(T):
                                          prerequisites_of_calc=state)
 
         def _x(self, context):
-            x = context.get_continuous_state_vector()
-            return x.GetAtIndex(0), x.GetAtIndex(1), x.GetAtIndex(2)
+            return continuous_state(context)
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             p = self.params
@@ -159,15 +161,6 @@ def DCMotor_(T):
             out.SetAtIndex(1, (p.torque_constant * i + tl - p.viscous_friction * w) / p.rotor_inertia)
             out.SetAtIndex(2, (v - p.armature_resistance * i - p.back_emf_constant * w)
                            / p.armature_inductance)
-
-        def _calc_angle(self, context, out):
-            out.SetAtIndex(0, self._x(context)[0])
-
-        def _calc_w(self, context, out):
-            out.SetAtIndex(0, self._x(context)[1])
-
-        def _calc_i(self, context, out):
-            out.SetAtIndex(0, self._x(context)[2])
 
         def _calc_torque(self, context, out):
             out.SetAtIndex(0, self.params.torque_constant * self._x(context)[2])

@@ -61,7 +61,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, continuous_state, scalar_output
 from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, where
 
@@ -167,27 +167,26 @@ def ServoDrive_(T):
             self._u = self.DeclareVectorInputPort("velocity_command", 1)
             self._f = self.DeclareVectorInputPort("force", 1)
             st = {self.all_state_ticket()}
-            self.DeclareVectorOutputPort("position", 1, self._out(lambda c: self._x(c)[0]),
+            self.DeclareVectorOutputPort("position", 1, scalar_output(lambda c: self._x(c)[0]),
                                          prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("velocity", 1, self._out(lambda c: self._x(c)[1]),
+            self.DeclareVectorOutputPort("velocity", 1, scalar_output(lambda c: self._x(c)[1]),
                                          prerequisites_of_calc=st)
             self.DeclareVectorOutputPort("motor_angle", 1,
-                                         self._out(lambda c: self._x(c)[0] / self._r),
+                                         scalar_output(lambda c: self._x(c)[0] / self._r),
                                          prerequisites_of_calc=st)
             self.DeclareVectorOutputPort("motor_angular_velocity", 1,
-                                         self._out(lambda c: self._x(c)[1] / self._r),
+                                         scalar_output(lambda c: self._x(c)[1] / self._r),
                                          prerequisites_of_calc=st)
             self.DeclareVectorOutputPort("motor_torque", 1,
-                                         self._out(lambda c: self.law(c)["force"] * self._r))
-            self.DeclareVectorOutputPort("motor_power", 1,
-                                         self._out(lambda c: self.law(c)["force"] * self._x(c)[1]))
+                                         scalar_output(lambda c: self.law(c)["force"] * self._r))
             self.DeclareVectorOutputPort(
-                "stored_energy", 1, self._out(lambda c: 0.5 * self._M * self._x(c)[1] ** 2),
+                "motor_power", 1, scalar_output(lambda c: self.law(c)["force"] * self._x(c)[1]))
+            self.DeclareVectorOutputPort(
+                "stored_energy", 1, scalar_output(lambda c: 0.5 * self._M * self._x(c)[1] ** 2),
                 prerequisites_of_calc=st)
 
         def _x(self, context):
-            s = context.get_continuous_state_vector()
-            return s.GetAtIndex(0), s.GetAtIndex(1), s.GetAtIndex(2)
+            return continuous_state(context)
 
         def law(self, context):
             """dict: ``error`` e, ``force_pi`` F_pi, ``force`` F_m [N], ``integrate`` dz/dt."""
@@ -210,11 +209,6 @@ def ServoDrive_(T):
             d.SetAtIndex(0, v)
             d.SetAtIndex(1, (law["force"] + self._f.Eval(context)[0]) / self._M)
             d.SetAtIndex(2, law["integrate"])
-
-        def _out(self, fn):
-            def calc(context, out):
-                out.SetAtIndex(0, fn(context))
-            return calc
 
     Impl.__doc__ = _MODULE_DOC
     return Impl

@@ -65,7 +65,7 @@ from dataclasses import dataclass
 
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, continuous_state, keyed_output
 from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import maximum, minimum
 
@@ -203,10 +203,7 @@ def ConstrainedHead_(T):
                         else:
                             out.SetAtIndex(0, kh * maximum(d, 0.0 * d))
                     return calc
-
-            def calc(context, out):
-                out.SetAtIndex(0, self.contact(context)[key])
-            return calc
+            return keyed_output(self.contact, key)
 
     return Impl
 
@@ -224,20 +221,20 @@ def UnconstrainedHead_(T):
             self.head, self.covering = head, covering
             self._x = self.DeclareVectorInputPort("position", 1)
             self.DeclareContinuousState(BasicVector_[T]([head.position, 0.0]), 1, 1, 0)
-            self.DeclareVectorOutputPort("force", 1, self._calc("force"))
-            self.DeclareVectorOutputPort("head_position", 1, self._calc_x,
+            self.DeclareVectorOutputPort("force", 1, keyed_output(self.contact, "force"))
+            self.DeclareVectorOutputPort("head_position", 1, keyed_output(self._state, 0),
                                          prerequisites_of_calc={self.all_state_ticket()})
-            self.DeclareVectorOutputPort("head_velocity", 1, self._calc_v,
+            self.DeclareVectorOutputPort("head_velocity", 1, keyed_output(self._state, 1),
                                          prerequisites_of_calc={self.all_state_ticket()})
-            self.DeclareVectorOutputPort("covering_compression", 1, self._calc("compression"))
-            self.DeclareVectorOutputPort("overlap", 1, self._calc("overlap"))
+            self.DeclareVectorOutputPort("covering_compression", 1,
+                                         keyed_output(self.contact, "compression"))
+            self.DeclareVectorOutputPort("overlap", 1, keyed_output(self.contact, "overlap"))
             self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy)
             self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss,
                                          prerequisites_of_calc={self.all_state_ticket()})
 
         def _state(self, context):
-            x = context.get_continuous_state_vector()
-            return x.GetAtIndex(0), x.GetAtIndex(1)
+            return continuous_state(context)
 
         def contact(self, context):
             xh, _ = self._state(context)
@@ -252,17 +249,6 @@ def UnconstrainedHead_(T):
             d = derivatives.get_mutable_vector()
             d.SetAtIndex(0, vh)
             d.SetAtIndex(1, a)
-
-        def _calc(self, key):
-            def calc(context, out):
-                out.SetAtIndex(0, self.contact(context)[key])
-            return calc
-
-        def _calc_x(self, context, out):
-            out.SetAtIndex(0, self._state(context)[0])
-
-        def _calc_v(self, context, out):
-            out.SetAtIndex(0, self._state(context)[1])
 
         def _calc_energy(self, context, out):
             h = self.head

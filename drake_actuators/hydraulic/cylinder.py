@@ -96,7 +96,7 @@ from pydrake.systems.framework import BasicVector_, LeafSystem_
 
 from drake_actuators.hydraulic.servo_valve import (ATMOSPHERIC_PRESSURE,
                                                    LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE)
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, continuous_state, keyed_output
 from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, maximum
 
@@ -209,9 +209,9 @@ def HydraulicCylinder_(T):
             self._x = self.DeclareVectorInputPort("position", 1)
             self._v = self.DeclareVectorInputPort("velocity", 1)
             state_only = {self.all_state_ticket()}
-            self.DeclareVectorOutputPort("pressure_a", 1, self._calc_pa,
+            self.DeclareVectorOutputPort("pressure_a", 1, keyed_output(self._p, 0),
                                          prerequisites_of_calc=state_only)
-            self.DeclareVectorOutputPort("pressure_b", 1, self._calc_pb,
+            self.DeclareVectorOutputPort("pressure_b", 1, keyed_output(self._p, 1),
                                          prerequisites_of_calc=state_only)
             self.DeclareVectorOutputPort("force", 1, self._calc_force,
                                          prerequisites_of_calc=state_only)
@@ -222,8 +222,7 @@ def HydraulicCylinder_(T):
                                          prerequisites_of_calc=state_only)
 
         def _state(self, context):
-            s = context.get_continuous_state_vector()
-            return s.GetAtIndex(0), s.GetAtIndex(1)
+            return continuous_state(context)
 
         def _p(self, context):
             """Absolute pressures (p_a, p_b) [Pa]: the states held at the cavitation floor."""
@@ -240,12 +239,6 @@ def HydraulicCylinder_(T):
             d = derivatives.get_mutable_vector()
             d.SetAtIndex(0, P.bulk_modulus / v_a * (self._qa.Eval(context)[0] - P.area_a * v - leak))
             d.SetAtIndex(1, P.bulk_modulus / v_b * (self._qb.Eval(context)[0] + P.area_b * v + leak))
-
-        def _calc_pa(self, context, out):
-            out.SetAtIndex(0, self._p(context)[0])
-
-        def _calc_pb(self, context, out):
-            out.SetAtIndex(0, self._p(context)[1])
 
         def _calc_force(self, context, out):
             p_a, p_b = self._p(context)

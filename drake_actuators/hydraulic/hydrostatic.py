@@ -95,7 +95,7 @@ from pydrake.symbolic import tanh as _sym_tanh
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
 from drake_actuators.hydraulic.servo_valve import ATMOSPHERIC_PRESSURE
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, scalar_output
 from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, maximum, where
 
@@ -252,24 +252,27 @@ def HydrostaticTransmission_(T):
             st = {self.all_state_ticket()}
             P = params
             self.DeclareVectorOutputPort(
-                "force_a", 1, self._out(lambda c: -P.area_a * (self._p(c)[0] - P.ambient_pressure)),
+                "force_a", 1,
+                scalar_output(lambda c: -P.area_a * (self._p(c)[0] - P.ambient_pressure)),
                 prerequisites_of_calc=st)
             self.DeclareVectorOutputPort(
-                "force_b", 1, self._out(lambda c: P.area_b * (self._p(c)[1] - P.ambient_pressure)),
+                "force_b", 1,
+                scalar_output(lambda c: P.area_b * (self._p(c)[1] - P.ambient_pressure)),
                 prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("pressure_a", 1, self._out(lambda c: self._p(c)[0]),
+            self.DeclareVectorOutputPort("pressure_a", 1, scalar_output(lambda c: self._p(c)[0]),
                                          prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("pressure_b", 1, self._out(lambda c: self._p(c)[1]),
+            self.DeclareVectorOutputPort("pressure_b", 1, scalar_output(lambda c: self._p(c)[1]),
                                          prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("volume_flow", 1, self._out(lambda c: self._x(c)[2]),
+            self.DeclareVectorOutputPort("volume_flow", 1, scalar_output(lambda c: self._x(c)[2]),
                                          prerequisites_of_calc=st)
             self.DeclareVectorOutputPort("cavity_volume", 1,
-                                         self._out(lambda c: sum(self.cavity_volumes(c))))
-            self.DeclareVectorOutputPort("cavitation_time", 1, self._out(lambda c: self._x(c)[3]),
+                                         scalar_output(lambda c: sum(self.cavity_volumes(c))))
+            self.DeclareVectorOutputPort("cavitation_time", 1,
+                                         scalar_output(lambda c: self._x(c)[3]),
                                          prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("stored_energy", 1, self._out(self.stored_energy))
+            self.DeclareVectorOutputPort("stored_energy", 1, scalar_output(self.stored_energy))
             self.DeclareVectorOutputPort(
-                "loss_power", 1, self._out(lambda c: self._R * self._x(c)[2] ** 2),
+                "loss_power", 1, scalar_output(lambda c: self._R * self._x(c)[2] ** 2),
                 prerequisites_of_calc=st)
 
         def _x(self, context):
@@ -324,11 +327,6 @@ def HydrostaticTransmission_(T):
                 d.SetAtIndex(2, 0.0 * q)
             one = 1.0 + 0.0 * za
             d.SetAtIndex(3, where(za < pmin, one, where(zb < pmin, one, 0.0 * za)))
-
-        def _out(self, fn):
-            def calc(context, out):
-                out.SetAtIndex(0, fn(context))
-            return calc
 
     Impl.__doc__ = _MODULE_DOC
     return Impl

@@ -67,7 +67,7 @@ import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, keyed_output
 from drake_actuators.params import check_positive, check_range, Params
 from drake_actuators.scalar import clamp, sqrt_signed, where
 
@@ -221,11 +221,12 @@ def ServoValve_(T):
             self._u = self.DeclareVectorInputPort("voltage", 1)
             self._pa = self.DeclareVectorInputPort("pressure_a", 1)
             self._pb = self.DeclareVectorInputPort("pressure_b", 1)
-            self.DeclareVectorOutputPort("volume_flow_a", 1, self._calc_qa)
-            self.DeclareVectorOutputPort("volume_flow_b", 1, self._calc_qb)
+            self.DeclareVectorOutputPort("volume_flow_a", 1, keyed_output(self.flows, 0))
+            self.DeclareVectorOutputPort("volume_flow_b", 1, keyed_output(self.flows, 1))
             self.DeclareVectorOutputPort("spool_position", 1, self._calc_xv,
                                          prerequisites_of_calc={self.all_state_ticket()})
-            self.DeclareVectorOutputPort("supply_volume_flow", 1, self._calc_qs)
+            self.DeclareVectorOutputPort("supply_volume_flow", 1,
+                                         keyed_output(self._supply_and_tank, 2))
             self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss)
 
         def _xv(self, context):
@@ -244,12 +245,6 @@ def ServoValve_(T):
             cmd = clamp(p.command_gain * self._u.Eval(context)[0], -1.0, 1.0)
             derivatives.get_mutable_vector().SetAtIndex(0, (cmd - xv) / p.time_constant)
 
-        def _calc_qa(self, context, out):
-            out.SetAtIndex(0, self.flows(context)[0])
-
-        def _calc_qb(self, context, out):
-            out.SetAtIndex(0, self.flows(context)[1])
-
         def _calc_xv(self, context, out):
             out.SetAtIndex(0, self._xv(context))
 
@@ -259,9 +254,6 @@ def ServoValve_(T):
             q_s = where(pos, q_a, q_b)       # flow drawn from the supply port
             q_t = where(pos, -q_b, -q_a)     # flow returned to the tank port
             return q_a, q_b, q_s, q_t
-
-        def _calc_qs(self, context, out):
-            out.SetAtIndex(0, self._supply_and_tank(context)[2])
 
         def _calc_loss(self, context, out):
             p = self.params

@@ -26,7 +26,7 @@ from typing import Optional
 
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, continuous_state, keyed_output
 
 __all__ = ["Domain", "TRANSLATIONAL", "ROTATIONAL", "define_spring_damper", "define_inertia"]
 
@@ -69,7 +69,7 @@ def define_spring_damper(name: str, params_type: type, domain: Domain, scope, do
                 self._vb = self.DeclareVectorInputPort(f"{d.velocity}_b", 1)
                 self.DeclareVectorOutputPort(d.effort, 1, self._calc_effort)
                 self.DeclareVectorOutputPort(f"{d.effort}_b", 1, self._calc_effort_b)
-                self.DeclareVectorOutputPort("deflection", 1, self._calc_deflection)
+                self.DeclareVectorOutputPort("deflection", 1, keyed_output(self._rel, 0))
                 self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy)
                 self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss)
 
@@ -88,9 +88,6 @@ def define_spring_damper(name: str, params_type: type, domain: Domain, scope, do
 
             def _calc_effort_b(self, context, out):
                 out.SetAtIndex(0, -self.tension(context))
-
-            def _calc_deflection(self, context, out):
-                out.SetAtIndex(0, self._rel(context)[0])
 
             def _calc_energy(self, context, out):
                 dx, _ = self._rel(context)
@@ -133,8 +130,10 @@ def define_inertia(name: str, params_type: type, domain: Domain, scope, *, inert
                 self.DeclareContinuousState(2)  # [position, velocity]
                 self._effort = self.DeclareVectorInputPort(d.effort, 1)
                 state = {self.all_state_ticket()}
-                self.DeclareVectorOutputPort(d.position, 1, self._calc_x, prerequisites_of_calc=state)
-                self.DeclareVectorOutputPort(d.velocity, 1, self._calc_v, prerequisites_of_calc=state)
+                self.DeclareVectorOutputPort(d.position, 1, keyed_output(self._x, 0),
+                                             prerequisites_of_calc=state)
+                self.DeclareVectorOutputPort(d.velocity, 1, keyed_output(self._x, 1),
+                                             prerequisites_of_calc=state)
                 if ground_output is not None:
                     self.DeclareVectorOutputPort(ground_output, 1, self._calc_ground,
                                                  prerequisites_of_calc=state)
@@ -144,8 +143,7 @@ def define_inertia(name: str, params_type: type, domain: Domain, scope, *, inert
                                              prerequisites_of_calc=state)
 
             def _x(self, context):
-                s = context.get_continuous_state_vector()
-                return s.GetAtIndex(0), s.GetAtIndex(1)
+                return continuous_state(context)
 
             def ground_force(self, context):
                 """kg (s - s0) + cg v: the force/torque the body pushes into ground."""
@@ -158,12 +156,6 @@ def define_inertia(name: str, params_type: type, domain: Domain, scope, *, inert
                 out = derivatives.get_mutable_vector()
                 out.SetAtIndex(0, v)
                 out.SetAtIndex(1, (f - self.ground_force(context)) / self._M)
-
-            def _calc_x(self, context, out):
-                out.SetAtIndex(0, self._x(context)[0])
-
-            def _calc_v(self, context, out):
-                out.SetAtIndex(0, self._x(context)[1])
 
             def _calc_ground(self, context, out):
                 out.SetAtIndex(0, self.ground_force(context))

@@ -93,7 +93,7 @@ from typing import Optional
 
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, keyed_output
 from drake_actuators.mechanical.contact import ContactParams, contact_law
 from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 from drake_actuators.scalar import where
@@ -196,13 +196,13 @@ def ClutchedParallelSpring_(T):
             angle = {self.xd_ticket(), self._q.ticket()}
             self.DeclareVectorOutputPort("torque", 1, self._calc_torque,
                                          prerequisites_of_calc=angle)
-            self.DeclareVectorOutputPort("engaged", 1, self._state_calc(0),
+            self.DeclareVectorOutputPort("engaged", 1, keyed_output(self._state, 0),
                                          prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("equilibrium_angle", 1, self._state_calc(1),
+            self.DeclareVectorOutputPort("equilibrium_angle", 1, keyed_output(self._state, 1),
                                          prerequisites_of_calc=state)
             self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy,
                                          prerequisites_of_calc=angle)
-            self.DeclareVectorOutputPort("released_energy", 1, self._state_calc(2),
+            self.DeclareVectorOutputPort("released_energy", 1, keyed_output(self._state, 2),
                                          prerequisites_of_calc=state)
 
         def _state(self, context):
@@ -249,11 +249,6 @@ def ClutchedParallelSpring_(T):
             eng, phi_eq, _ = self._state(context)
             out.SetAtIndex(0, self._spring(context, eng, phi_eq)[1])
 
-        def _state_calc(self, i):
-            def calc(context, out):
-                out.SetAtIndex(0, self._state(context)[i])
-            return calc
-
     Impl.__doc__ = _MODULE_DOC
     return Impl
 
@@ -271,7 +266,7 @@ def EndStops_(T):
             self._q = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             for name in ["torque", "in_contact", "stored_energy", "loss_power"]:
-                self.DeclareVectorOutputPort(name, 1, self._make_calc(name))
+                self.DeclareVectorOutputPort(name, 1, keyed_output(self.law, name))
 
         def law(self, context):
             """Combined law of both stops: dict with torque, in_contact, stored_energy,
@@ -284,11 +279,6 @@ def EndStops_(T):
                         in_contact=lo["in_contact"] + up["in_contact"],
                         stored_energy=lo["stored_energy"] + up["stored_energy"],
                         loss_power=lo["loss_power"] + up["loss_power"])
-
-        def _make_calc(self, key):
-            def calc(context, out):
-                out.SetAtIndex(0, self.law(context)[key])
-            return calc
 
     Impl.__doc__ = _MODULE_DOC
     return Impl

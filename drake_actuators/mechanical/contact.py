@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, keyed_output, scalar_output
 from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import maximum, where
 
@@ -116,21 +116,14 @@ def RotaryContact_(T):
                                       ("penetration", "penetration"), ("in_contact", "in_contact"),
                                       ("stored_energy", "stored_energy"),
                                       ("loss_power", "loss_power")]:
-                self.DeclareVectorOutputPort(name, 1, self._make_calc(sign_or_key))
+                self.DeclareVectorOutputPort(
+                    name, 1, scalar_output(lambda c: -self.law(c)["force"]) if sign_or_key is None
+                    else keyed_output(self.law, sign_or_key))
 
         def law(self, context):
             """:func:`contact_law` at the current inputs."""
             q = self._q.Eval(context)[0]
             return contact_law(self.params, q - self._qw.Eval(context)[0], self._w.Eval(context)[0])
-
-        def _make_calc(self, key):
-            if key is None:
-                def calc(context, out):
-                    out.SetAtIndex(0, -self.law(context)["force"])
-            else:
-                def calc(context, out):
-                    out.SetAtIndex(0, self.law(context)[key])
-            return calc
 
     Impl.__doc__ = _MODULE_DOC
     return Impl

@@ -86,7 +86,7 @@ from typing import Optional
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, keyed_output
 from drake_actuators.mechanical.contact import ContactParams
 from drake_actuators.params import check_positive, check_range, Params
 from drake_actuators.scalar import maximum, where
@@ -288,11 +288,11 @@ def SeriesElasticLink_(T):
             self._qw = self.DeclareVectorInputPort("surface_angle", 1)
             self._tp = self.DeclareVectorInputPort("perturbation_torque", 1)
             for name in ["link_torque", "environment_torque"]:
-                self.DeclareVectorOutputPort(name, 1, self._make_calc(name))
+                self.DeclareVectorOutputPort(name, 1, keyed_output(self.solve, name))
             self.DeclareVectorOutputPort("tip_angle", 1, self._calc_q,
                                          prerequisites_of_calc={self.all_state_ticket()})
             for name in ["tip_angular_velocity", "in_contact", "stored_energy", "loss_power"]:
-                self.DeclareVectorOutputPort(name, 1, self._make_calc(name))
+                self.DeclareVectorOutputPort(name, 1, keyed_output(self.solve, name))
 
         def _q(self, context):
             return context.get_continuous_state_vector().GetAtIndex(0)
@@ -334,11 +334,6 @@ def SeriesElasticLink_(T):
 
         def _calc_q(self, context, out):
             out.SetAtIndex(0, self._q(context))
-
-        def _make_calc(self, key):
-            def calc(context, out):
-                out.SetAtIndex(0, self.solve(context)[key])
-            return calc
 
     Impl.__doc__ = _MODULE_DOC
     return Impl

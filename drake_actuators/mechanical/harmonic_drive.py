@@ -103,7 +103,7 @@ from pydrake.symbolic import abs as sym_abs
 from pydrake.symbolic import exp as sym_exp
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, continuous_state, keyed_output
 from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 from drake_actuators.scalar import clamp, is_symbolic, where
 
@@ -347,14 +347,15 @@ def GearedDrive_(T):
             self._tau_l = self.DeclareVectorInputPort("load_torque", 1)
             state = {self.all_state_ticket()}
             allin = {self.all_state_ticket(), self._tau_m.ticket(), self._tau_l.ticket()}
-            self.DeclareVectorOutputPort("angle", 1, self._calc_angle, prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("angular_velocity", 1, self._calc_w,
+            self.DeclareVectorOutputPort("angle", 1, keyed_output(self._state, 0),
+                                         prerequisites_of_calc=state)
+            self.DeclareVectorOutputPort("angular_velocity", 1, keyed_output(self._state, 1),
                                          prerequisites_of_calc=state)
             self.DeclareVectorOutputPort("motor_angular_velocity", 1, self._calc_wm,
                                          prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("output_torque", 1, self._calc_tau,
+            self.DeclareVectorOutputPort("output_torque", 1, keyed_output(self.solve, "tau_out"),
                                          prerequisites_of_calc=allin)
-            self.DeclareVectorOutputPort("efficiency", 1, self._calc_eff,
+            self.DeclareVectorOutputPort("efficiency", 1, keyed_output(self.solve, "f"),
                                          prerequisites_of_calc=allin)
             self.DeclareVectorOutputPort("mechanical_power_in", 1, self._calc_pin,
                                          prerequisites_of_calc={self.all_state_ticket(),
@@ -370,8 +371,7 @@ def GearedDrive_(T):
             return self._J + self._rho
 
         def _state(self, context):
-            x = context.get_continuous_state_vector()
-            return x.GetAtIndex(0), x.GetAtIndex(1)
+            return continuous_state(context)
 
         def solve(self, context):
             """Dict with a (load acceleration), tau_out, T (= r_g tau_in), f, w_l, w_m, C i."""
@@ -395,20 +395,8 @@ def GearedDrive_(T):
             out.SetAtIndex(0, w)
             out.SetAtIndex(1, self.solve(context)["a"])
 
-        def _calc_angle(self, context, out):
-            out.SetAtIndex(0, self._state(context)[0])
-
-        def _calc_w(self, context, out):
-            out.SetAtIndex(0, self._state(context)[1])
-
         def _calc_wm(self, context, out):
             out.SetAtIndex(0, self.params.ratio * self._state(context)[1])
-
-        def _calc_tau(self, context, out):
-            out.SetAtIndex(0, self.solve(context)["tau_out"])
-
-        def _calc_eff(self, context, out):
-            out.SetAtIndex(0, self.solve(context)["f"])
 
         def _calc_pin(self, context, out):
             w = self._state(context)[1]

@@ -58,7 +58,7 @@ import numpy as np
 import scipy.optimize
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, scalar_output
 from drake_actuators.mechanical.pendulum import PendulumParams
 from drake_actuators.params import check_finite, check_positive, Params
 from drake_actuators.scalar import sin as _sin, cos as _cos
@@ -186,15 +186,16 @@ def KneeLinkage_(T):
             self._f = self.DeclareVectorInputPort("force", 1)
             q_only = {self._q.ticket()}
             self.DeclareVectorOutputPort(
-                "position", 1, self._out(lambda c: actuator_extension(self.params, self._qv(c))),
+                "position", 1,
+                scalar_output(lambda c: actuator_extension(self.params, self._qv(c))),
                 prerequisites_of_calc=q_only)
             self.DeclareVectorOutputPort(
-                "velocity", 1, self._out(lambda c: self._r(c) * self._w.Eval(c)[0]),
+                "velocity", 1, scalar_output(lambda c: self._r(c) * self._w.Eval(c)[0]),
                 prerequisites_of_calc={self._q.ticket(), self._w.ticket()})
             self.DeclareVectorOutputPort(
-                "torque", 1, self._out(lambda c: self._r(c) * self._f.Eval(c)[0]),
+                "torque", 1, scalar_output(lambda c: self._r(c) * self._f.Eval(c)[0]),
                 prerequisites_of_calc={self._q.ticket(), self._f.ticket()})
-            self.DeclareVectorOutputPort("moment_arm", 1, self._out(self._r),
+            self.DeclareVectorOutputPort("moment_arm", 1, scalar_output(self._r),
                                          prerequisites_of_calc=q_only)
 
         def _qv(self, context):
@@ -202,11 +203,6 @@ def KneeLinkage_(T):
 
         def _r(self, context):
             return moment_arm(self.params, self._qv(context))
-
-        def _out(self, fn):
-            def calc(context, out):
-                out.SetAtIndex(0, fn(context))
-            return calc
 
     Impl.__doc__ = _MODULE_DOC
     return Impl

@@ -55,7 +55,7 @@ from typing import Optional
 
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, continuous_state, keyed_output
 from drake_actuators.params import check_positive, Params
 from drake_actuators.scalar import sin as _sin, cos as _cos
 
@@ -145,15 +145,15 @@ def Pendulum_(T):
             self.DeclareContinuousState(2)  # [angle, angular_velocity]
             self._tau = self.DeclareVectorInputPort("torque", 1)
             state = {self.all_state_ticket()}
-            self.DeclareVectorOutputPort("angle", 1, self._calc_q, prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("angular_velocity", 1, self._calc_w,
+            self.DeclareVectorOutputPort("angle", 1, keyed_output(self._x, 0),
+                                         prerequisites_of_calc=state)
+            self.DeclareVectorOutputPort("angular_velocity", 1, keyed_output(self._x, 1),
                                          prerequisites_of_calc=state)
             self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy,
                                          prerequisites_of_calc=state)
 
         def _x(self, context):
-            s = context.get_continuous_state_vector()
-            return s.GetAtIndex(0), s.GetAtIndex(1)
+            return continuous_state(context)
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             q, w = self._x(context)
@@ -161,12 +161,6 @@ def Pendulum_(T):
             out = derivatives.get_mutable_vector()
             out.SetAtIndex(0, w)
             out.SetAtIndex(1, (tau - self._mgl * _sin(q)) / self._J)
-
-        def _calc_q(self, context, out):
-            out.SetAtIndex(0, self._x(context)[0])
-
-        def _calc_w(self, context, out):
-            out.SetAtIndex(0, self._x(context)[1])
 
         def _calc_energy(self, context, out):
             q, w = self._x(context)

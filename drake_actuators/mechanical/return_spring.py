@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, keyed_output
 from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.scalar import maximum, where
 
@@ -121,8 +121,9 @@ def ReturnElement_(T):
             self._x = self.DeclareVectorInputPort("position", 1)
             self._v = self.DeclareVectorInputPort("velocity", 1)
             for name in ("force", "return_force", "end_spring_engaged", "loss_power"):
-                self.DeclareVectorOutputPort(name, 1, self._make(name))
-            self.DeclareVectorOutputPort("stored_energy", 1, self._make("stored_energy"),
+                self.DeclareVectorOutputPort(name, 1, keyed_output(self.law, name))
+            self.DeclareVectorOutputPort("stored_energy", 1,
+                                         keyed_output(self.law, "stored_energy"),
                                          prerequisites_of_calc={self._x.ticket()})
 
         def law(self, context):
@@ -143,11 +144,6 @@ def ReturnElement_(T):
                         stored_energy=0.5 * P.full_stroke_stiffness * e1 * e1
                         + 0.5 * P.end_stroke_stiffness * e2 * e2,
                         loss_power=loss)
-
-        def _make(self, key):
-            def calc(context, out):
-                out.SetAtIndex(0, self.law(context)[key])
-            return calc
 
     Impl.__doc__ = _MODULE_DOC
     return Impl

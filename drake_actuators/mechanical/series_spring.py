@@ -47,7 +47,7 @@ from dataclasses import dataclass
 
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, keyed_output
 from drake_actuators.mechanical.contact import ContactParams, contact_law
 from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
 
@@ -116,9 +116,9 @@ def SeriesSpringWithStops_(T):
             self._xb = self.DeclareVectorInputPort("position_b", 1)
             self._vb = self.DeclareVectorInputPort("velocity_b", 1)
             for name in ("force", "force_b", "deflection", "in_stop", "loss_power"):
-                self.DeclareVectorOutputPort(name, 1, self._make(name))
+                self.DeclareVectorOutputPort(name, 1, keyed_output(self.law, name))
             self.DeclareVectorOutputPort(
-                "stored_energy", 1, self._make("stored_energy"),
+                "stored_energy", 1, keyed_output(self.law, "stored_energy"),
                 prerequisites_of_calc={self._xa.ticket(), self._xb.ticket()})
 
         def law(self, context):
@@ -133,11 +133,6 @@ def SeriesSpringWithStops_(T):
                         stored_energy=0.5 * P.stiffness * d * d + up["stored_energy"]
                         + lo["stored_energy"],
                         loss_power=P.damping * dd * dd + up["loss_power"] + lo["loss_power"])
-
-        def _make(self, key):
-            def calc(context, out):
-                out.SetAtIndex(0, self.law(context)[key])
-            return calc
 
     Impl.__doc__ = _MODULE_DOC
     return Impl
@@ -185,8 +180,9 @@ def LinearEndStops_(T):
             self._x = self.DeclareVectorInputPort("position", 1)
             self._v = self.DeclareVectorInputPort("velocity", 1)
             for name in ("force", "in_contact", "loss_power"):
-                self.DeclareVectorOutputPort(name, 1, self._make(name))
-            self.DeclareVectorOutputPort("stored_energy", 1, self._make("stored_energy"),
+                self.DeclareVectorOutputPort(name, 1, keyed_output(self.law, name))
+            self.DeclareVectorOutputPort("stored_energy", 1,
+                                         keyed_output(self.law, "stored_energy"),
                                          prerequisites_of_calc={self._x.ticket()})
 
         def law(self, context):
@@ -198,11 +194,6 @@ def LinearEndStops_(T):
                         in_contact=lo["in_contact"] + up["in_contact"],
                         stored_energy=lo["stored_energy"] + up["stored_energy"],
                         loss_power=lo["loss_power"] + up["loss_power"])
-
-        def _make(self, key):
-            def calc(context, out):
-                out.SetAtIndex(0, self.law(context)[key])
-            return calc
 
     Impl.__doc__ = _MODULE_DOC
     return Impl

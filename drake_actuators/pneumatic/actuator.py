@@ -90,7 +90,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, keyed_output
 from drake_actuators.mechanical.friction import stick_slip_friction
 from drake_actuators.params import check_nonnegative, check_positive, Params
 from drake_actuators.pneumatic.chamber import chamber_volume, pressure_rate
@@ -318,7 +318,7 @@ def PneumaticRotaryActuator_(T):
             self._tl = self.DeclareVectorInputPort("load_torque", 1)
             st = self.all_state_ticket()
             drive = {st, self._w.ticket(), self._tm.ticket(), self._tl.ticket()}
-            self.DeclareVectorOutputPort("torque", 1, self._calc_torque,
+            self.DeclareVectorOutputPort("torque", 1, keyed_output(self.torques, 3),
                                          prerequisites_of_calc=drive)
             self.DeclareVectorOutputPort("pressure", 2, self._calc_p, prerequisites_of_calc={st})
             self.DeclareVectorOutputPort("mass_flow", 2, self._calc_m,
@@ -327,7 +327,7 @@ def PneumaticRotaryActuator_(T):
                                          prerequisites_of_calc={st})
             self.DeclareVectorOutputPort("actuator_torque", 1, self._calc_ta,
                                          prerequisites_of_calc={st, self._tm.ticket()})
-            self.DeclareVectorOutputPort("friction_torque", 1, self._calc_tf,
+            self.DeclareVectorOutputPort("friction_torque", 1, keyed_output(self.torques, 2),
                                          prerequisites_of_calc=drive)
             self.DeclareVectorOutputPort("volume", 2, self._calc_vol,
                                          prerequisites_of_calc={self._th.ticket()})
@@ -398,9 +398,6 @@ def PneumaticRotaryActuator_(T):
             d.SetAtIndex(1, rates[1] / PRESSURE_STATE_UNIT)
 
         # ------------------------------------------------------------------ outputs
-        def _calc_torque(self, context, out):
-            out.SetAtIndex(0, self.torques(context)[3])
-
         def _calc_p(self, context, out):
             P1, P2 = self._pressures(context)
             out.SetAtIndex(0, P1)
@@ -418,9 +415,6 @@ def PneumaticRotaryActuator_(T):
 
         def _calc_ta(self, context, out):
             out.SetAtIndex(0, self.pneumatic_torque(context) + self.motor_torque(context))
-
-        def _calc_tf(self, context, out):
-            out.SetAtIndex(0, self.torques(context)[2])
 
         def _calc_vol(self, context, out):
             th = self._th.Eval(context)[0]

@@ -7,7 +7,8 @@ import pytest
 from pydrake.systems.framework import LeafSystem_
 
 from drake_actuators import compiled
-from drake_actuators.kernel import component, component_key
+from drake_actuators.kernel import (component, component_key, continuous_state, keyed_output,
+                                    scalar_output)
 from drake_actuators.mechanical.arm_joint import ArmJoint, ArmJointParams, UR5_JOINT1
 
 
@@ -81,3 +82,91 @@ def test_compiled_path_checks_each_component_once_per_process(monkeypatch):
     # and the compiled diagrams are the same systems
     assert [s.get_name() for s in first.GetSystems()] == \
         [s.get_name() for s in second.GetSystems()]
+
+
+@component("_Oscillator_", scope=sys.modules[__name__])
+def _Oscillator_(T):
+    """x'' = -k x + u with the kernel's output factories: scalar_output, keyed_output and
+    continuous_state (the accessor the law reads)."""
+    class Impl(LeafSystem_[T]):
+        def _construct(self, k=4.0, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.k = k
+            self.DeclareContinuousState(2)
+            self._u = self.DeclareVectorInputPort("u", 1)
+            state = {self.all_state_ticket()}
+            self.DeclareVectorOutputPort("position", 1,
+                                         scalar_output(lambda c: continuous_state(c)[0]),
+                                         prerequisites_of_calc=state)
+            for name in ("stored_energy", "power"):
+                self.DeclareVectorOutputPort(name, 1, keyed_output(self.law, name))
+            self.DeclareVectorOutputPort("velocity", 1, keyed_output(continuous_state, 1),
+                                         prerequisites_of_calc=state)
+
+        def law(self, context):
+            x, v = continuous_state(context)
+            return {"stored_energy": 0.5 * self.k * x * x + 0.5 * v * v,
+                    "power": self._u.Eval(context)[0] * v}
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            x, v = continuous_state(context)
+            a = -self.k * x + self._u.Eval(context)[0]
+            derivatives.get_mutable_vector().SetFromVector([v, a])
+
+    return Impl
+
+
+_Oscillator = _Oscillator_[None]
+
+
+def test_continuous_state_is_the_state_as_a_tuple_of_scalars():
+    sys_ = _Oscillator()
+    ctx = sys_.CreateDefaultContext()
+    ctx.SetContinuousState([0.3, -1.25])
+    assert continuous_state(ctx) == (0.3, -1.25)
+    assert all(type(v) is float for v in continuous_state(ctx))
+    ad = sys_.ToAutoDiffXd()
+    actx = ad.CreateDefaultContext()
+    from pydrake.autodiffutils import AutoDiffXd
+    actx.SetContinuousState([AutoDiffXd(0.3, np.array([1.0, 0.0])),
+                             AutoDiffXd(-1.25, np.array([0.0, 1.0]))])
+    x, v = continuous_state(actx)
+    assert (x.value(), v.value()) == (0.3, -1.25)
+    assert list(v.derivatives()) == [0.0, 1.0]
+
+
+def test_scalar_and_keyed_outputs_write_the_law_values():
+    sys_ = _Oscillator(k=2.0)
+    ctx = sys_.CreateDefaultContext()
+    ctx.SetContinuousState([0.5, 3.0])
+    sys_.get_input_port(0).FixValue(ctx, [1.5])
+    out = {sys_.get_output_port(i).get_name(): sys_.get_output_port(i).Eval(ctx)[0]
+           for i in range(sys_.num_output_ports())}
+    assert out == {"position": 0.5, "velocity": 3.0,
+                   "stored_energy": 0.5 * 2.0 * 0.5 * 0.5 + 0.5 * 3.0 * 3.0, "power": 1.5 * 3.0}
+    # the declared dependencies are kept: position and velocity do not feed through from u
+    assert not sys_.HasDirectFeedthrough(0, 0) and not sys_.HasDirectFeedthrough(0, 3)
+    assert sys_.HasDirectFeedthrough(0, 2)
+    # and the factories convert with the system (symbolic: the law's expression)
+    sym = sys_.ToSymbolic()
+    sctx = sym.CreateDefaultContext()
+    from pydrake.symbolic import Expression, Variable
+    u = Variable("u")
+    sym.get_input_port(0).FixValue(sctx, [Expression(u)])
+    sctx.SetContinuousState([Expression(0.5), Expression(3.0)])
+    assert sym.GetOutputPort("power").Eval(sctx)[0].EqualTo(3.0 * u)
+
+
+def test_a_migrated_component_has_the_kernel_copy_and_check():
+    from drake_actuators.electrical.dc_motor import DCMotor, LEAL_JUNIOR_2016_ESEA_MOTOR
+    from drake_actuators.mechanical.rotary import RotaryInertia, RotaryInertiaParams
+    m = DCMotor(LEAL_JUNIOR_2016_ESEA_MOTOR)
+    assert m.ToAutoDiffXd()._construction == ((LEAL_JUNIOR_2016_ESEA_MOTOR,), {})
+    assert component_key(m) == component_key(DCMotor(LEAL_JUNIOR_2016_ESEA_MOTOR))
+    with pytest.raises(TypeError, match="DCMotor: params must be DCMotorParams, got dict"):
+        DCMotor({})
+    # the _two_ended factories: the component named by the factory's template name
+    with pytest.raises(TypeError, match="RotaryInertia: params must be RotaryInertiaParams, "
+                                        "got float"):
+        RotaryInertia(1.0)
+    assert RotaryInertia(RotaryInertiaParams(inertia=2.0)).ToSymbolic().params.inertia == 2.0
