@@ -104,6 +104,8 @@ class CurrentDriveParams(Params):
     ki : float
         Integral gain [V/(A s)], >= 0.
 
+    Notes
+    -----
     Use :meth:`designed` to set ``kp, ki`` from a closed-loop bandwidth.
     """
 

@@ -20,12 +20,12 @@ side b the output piston (+x_b extends the output cylinder)::
     dz_a/dt = (A_a v_a - Q) / C_a
     dz_b/dt = (Q - A_b v_b) / C_b
     I dQ/dt = p_a - p_b - R Q,    I = rho L_h / a_h,   R = 128 mu L_h / (pi D_h^4)   (Poiseuille)
-
-(``fluid_inertia=False``: one volume ``C_a + C_b``, ``p_a = p_b``, ``Q = 0``: the rigid-column limit,
-whose energy is ``(C_a + C_b)(p - p_atm)^2/2`` with the same expressions.)
     p_i = max(z_i, p_min)                                 absolute pressure, never below p_min
     force_a = -A_a (p_a - p_atm)      on the input piston, +x_a (the fluid resists pushing)
     force_b = +A_b (p_b - p_atm)      on the output piston, +x_b
+
+(``fluid_inertia=False``: one volume ``C_a + C_b``, ``p_a = p_b``, ``Q = 0``: the rigid-column limit,
+whose energy is ``(C_a + C_b)(p - p_atm)^2/2`` with the same expressions.)
 
 The fluid's own force on a piston is ``A p_i >= A p_min >= 0``: the column never pulls. The states
 ``z_i`` follow the flows below the floor too, so ``V_cav,i = C_i (p_min - z_i) > 0`` is the cavity

@@ -136,13 +136,14 @@ class HarmonicDriveParams(Params):
     ratio : float
         r_g [-], > 0: reduction ratio (motor speed / output speed).
     rated_torque : float
-        tau_N [N m], > 0: rated output torque at rated speed (torque factor V = |tau_out|/tau_N).
+        tau_N [N m], > 0: rated output torque at rated speed (torque factor
+        ``V = |tau_out|/tau_N``).
     k0, k1, k2, k3 : float
         torque-efficiency coefficients of eq. (2) [-], finite (the convergence guarantee of the
         Newton solve needs k2 <= 0, k3 >= 0, i.e. a concave K; Table 3 satisfies it).
     a0 : float
         [-], a1 [s/rad], a2 [s^2/rad^2], a3 [s^3/rad^3]: speed-efficiency cubic of eq. (4) in
-        the motor speed |w_m|, finite.
+        the motor speed ``|w_m|``, finite.
     gearbox_inertia : float
         J_g [kg m^2], >= 0, on the output side.
     rotor_inertia : float
@@ -193,21 +194,21 @@ def _K_and_slope(p: HarmonicDriveParams, V):
 
 
 def torque_efficiency(params: HarmonicDriveParams, tau_out):
-    """K(V), eq. (2)-(3), with V = |tau_out| / tau_N (the torque magnitude). Scalar-generic."""
+    """K(V), eq. (2)-(3), with ``V = |tau_out| / tau_N`` (the torque magnitude). Scalar-generic."""
     return _K_and_slope(params, _abs(tau_out) / params.rated_torque)[0]
 
 
 def speed_efficiency(params: HarmonicDriveParams, motor_speed):
-    """eta(w_m) = a0 + a1 |w| + a2 w^2 + a3 |w|^3, the cubic of eq. (4). Scalar-generic."""
+    """``eta(w_m) = a0 + a1 |w| + a2 w^2 + a3 |w|^3``, the cubic of eq. (4). Scalar-generic."""
     p = params
     w = _abs(motor_speed)
     return p.a0 + w * (p.a1 + w * (p.a2 + w * p.a3))
 
 
 def efficiency(params: HarmonicDriveParams, motor_speed, tau_out):
-    """f = K(|tau_out|/tau_N) eta(|w_m|), eq. (4), clamped to [EFFICIENCY_FLOOR, 1].
+    """``f = K(|tau_out|/tau_N) eta(|w_m|)``, eq. (4), clamped to [EFFICIENCY_FLOOR, 1].
 
-    With Table 3 the clamp never acts on |w_m| <= 220 rad/s, |tau_out| <= 2 tau_N
+    With Table 3 the clamp never acts on ``|w_m| <= 220`` rad/s, ``|tau_out| <= 2 tau_N``
     (0.130 <= f <= 0.883 there). Scalar-generic.
     """
     return clamp(torque_efficiency(params, tau_out) * speed_efficiency(params, motor_speed),
