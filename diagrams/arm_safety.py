@@ -405,7 +405,7 @@ def _build(actuator, head, covering, reaction, drd, params, seed, log, arm="leaf
         if arm == "leaf":
             b.Connect(zero.get_output_port(), joint.GetInputPort("contact_torque"))
         else:
-            from diagrams.multibody import PointContactAdapter
+            from drake_actuators.mechanical.multibody_adapter import PointContactAdapter
             ee = plant.GetBodyByName("end_effector")
             pa = b.AddNamedSystem("end_effector_point", PointContactAdapter(
                 ee.index(), [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]))

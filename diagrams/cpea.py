@@ -13,7 +13,7 @@ Signal flow (Fig. 6 with the design card's causality)::
           ^ load_torque = ClutchedParallelSpring (eq. (6)) + PendulumGravity (eq. (7)) + EndStops
           |-> angle, angular_velocity (load), motor_angular_velocity -> drive back-EMF, controllers
 
-Cascade (:class:`CascadeController`, one law, two forms)::
+Cascade (:class:`~drake_actuators.control.cascade.CascadeController`, one law, two forms)::
 
     w_ref = r_g kp_pos (phi_cmd - phi_l)                      P position -> motor-speed reference
     e_w   = w_ref - w_m
@@ -59,39 +59,36 @@ load="multibody": the pendulum (link, inertia, gravity) is the joint of the SDFo
 
 from __future__ import annotations
 
-import sys
 import dataclasses
 import os
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import BasicVector_, Diagram, DiagramBuilder, LeafSystem_
-from pydrake.systems.primitives import (Adder, AffineSystem, ConstantVectorSource, LinearSystem,
-                                        PassThrough)
-from pydrake.systems.scalar_conversion import TemplateSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Adder, AffineSystem, ConstantVectorSource, PassThrough
 
+from drake_actuators.control.cascade import CascadeController, CascadeGains, continuous_cascade
 from drake_actuators.control.ilc import ILCParams, IterativeLearningController
 from drake_actuators.electrical.current_drive import (CurrentControlledDrive, CurrentDriveParams,
                                                       PENZLIN_2019_DRIVE)
 from drake_actuators.mechanical.clutched_spring import (ClutchedParallelSpring,
                                                         ClutchedSpringParams, EndStopParams,
                                                         EndStops, PENZLIN_2019_PE)
+from drake_actuators.mechanical.gear_torque import GearJointTorque, LockedGearTorque
 from drake_actuators.mechanical.harmonic_drive import (GearedDrive, HarmonicDriveParams,
-                                                       PENZLIN_2019_HARMONIC_DRIVE, efficiency,
-                                                       solve_output_torque)
+                                                       PENZLIN_2019_HARMONIC_DRIVE, efficiency)
 from drake_actuators.mechanical.pendulum import (PENZLIN_2019_PENDULUM, PendulumGravity,
                                                  PendulumParams)
 from diagrams.ports import CPEA_PORTS, annotate
 from drake_actuators.introspection import state_owners
 from drake_actuators.params import check_positive, Params
-from drake_actuators.scalar import clamp, where
+from drake_actuators.sensors.power import ShaftPower
 
-__all__ = ["CPEAParams", "CascadeGains", "CascadeController", "CascadeController_",
-           "JointPower", "JointPower_", "LockedGearTorque", "LockedGearTorque_",
-           "build_cpea_locked", "GearJointTorque", "GearJointTorque_", "design_cascade_gains",
-           "build_cpea",
-           "speed_loop_plant", "holding_current", "rest_point", "continuous_cascade",
-           "PENZLIN_2019_CPEA", "ASSUMPTIONS",
+# CascadeGains (the type of CPEAParams.gains) and LockedGearTorque are re-exported from
+# drake_actuators.control.cascade and drake_actuators.mechanical.gear_torque
+__all__ = ["CPEAParams", "CascadeGains", "LockedGearTorque", "build_cpea_locked",
+           "design_cascade_gains", "build_cpea", "speed_loop_plant", "holding_current",
+           "rest_point", "PENZLIN_2019_CPEA", "ASSUMPTIONS",
            "CONFIGS", "CONTROLLERS", "LOADS", "CPEA_PENDULUM_SDF"]
 
 CONFIGS = ("engaged", "free", "rigid")
@@ -135,32 +132,6 @@ ASSUMPTIONS = {
     "motor_damping_unit": dict(value="N m s/rad", reason=(
         "Table 3 prints 'Nm/rad'; eq. (1) multiplies d by the motor speed")),
 }
-
-
-@dataclass(frozen=True)
-class CascadeGains(Params):
-    """Gains of the cascade of Fig. 6 (load angle in rad, motor speed in rad/s, current in A).
-
-    Attributes
-    ----------
-    kp_position : float
-        [1/s], > 0: load-speed reference per rad of angle error (motor speed ref = r_g x it).
-    kp_speed : float
-        [A s/rad], > 0: current per rad/s of motor-speed error.
-    ki_speed : float
-        [A/rad], >= 0: integral gain of the speed PI.
-    """
-
-    kp_position: float
-    kp_speed: float
-    ki_speed: float
-
-    def __post_init__(self):
-        check_positive(self, "kp_position", "1/s")
-        check_positive(self, "kp_speed", "A s/rad")
-        if not (np.isfinite(self.ki_speed) and self.ki_speed >= 0):
-            raise ValueError(f"CascadeGains.ki_speed = {self.ki_speed!r} [A/rad] is not allowed: "
-                             "must be finite and >= 0")
 
 
 @dataclass(frozen=True)
@@ -240,145 +211,12 @@ def design_cascade_gains(gear: HarmonicDriveParams = PENZLIN_2019_HARMONIC_DRIVE
     return CascadeGains(kp_position=wc / position_ratio, kp_speed=kp, ki_speed=kp * wc / zero_ratio)
 
 
-@TemplateSystem.define("CascadeController_", scope=sys.modules[__name__])
-def CascadeController_(T):
-    class Impl(LeafSystem_[T]):
-        """Sampled P-position / PI-speed cascade of Fig. 6 (see the module docstring).
-
-        Ports::
-
-                                  +-------------------+
-            angle_command      -> |                   |-> current_command [A] (held, state)
-            angle              -> | CascadeController |
-            motor_angular_velocity|                   |
-                                  +-------------------+
-
-        Discrete state ``[z (speed-error integral) [rad], i_cmd [A]]``, updated every
-        ``period``: ``i_cmd = clamp(kp_w e_w + ki_w z, +-I_max)``, then ``z += period e_w`` unless
-        the output is clamped in the direction of ``e_w`` (conditional integration).
-        """
-
-        def _construct(self, gains: CascadeGains, ratio: float, current_limit: float,
-                       period: float, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.gains, self.ratio, self.current_limit, self.period = (gains, ratio,
-                                                                       current_limit, period)
-            self._r = self.DeclareVectorInputPort("angle_command", 1)
-            self._q = self.DeclareVectorInputPort("angle", 1)
-            self._w = self.DeclareVectorInputPort("motor_angular_velocity", 1)
-            self._xd = self.DeclareDiscreteState(BasicVector_[T]([0.0, 0.0]))
-            self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-            self.DeclareVectorOutputPort("current_command", 1, self._calc,
-                                         prerequisites_of_calc={self.xd_ticket()})
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.gains, other.ratio, other.current_limit, other.period,
-                            converter=converter)
-
-        def _update(self, context, discrete_state):
-            g = self.gains
-            x = context.get_discrete_state(self._xd)
-            z = x.GetAtIndex(0)
-            e_w = (self.ratio * g.kp_position * (self._r.Eval(context)[0] - self._q.Eval(context)[0])
-                   - self._w.Eval(context)[0])
-            u = g.kp_speed * e_w + g.ki_speed * z
-            lim = self.current_limit
-            u_sat = clamp(u, 0.0 * u - lim, 0.0 * u + lim)
-            step = z + self.period * e_w
-            # conditional integration: freeze while clamped in the direction of the error
-            z_new = where(u > lim, where(e_w > 0, z, step), where(u < -lim, where(e_w < 0, z, step),
-                                                                    step))
-            out = discrete_state.get_mutable_vector(self._xd)
-            out.SetAtIndex(0, z_new)
-            out.SetAtIndex(1, u_sat)
-
-        def _calc(self, context, out):
-            out.SetAtIndex(0, context.get_discrete_state(self._xd).GetAtIndex(1))
-
-    return Impl
-
-
-CascadeController = CascadeController_[None]
-
-
-def continuous_cascade(gains: CascadeGains, ratio: float) -> LinearSystem:
-    """The cascade law without the clamp as a continuous ``LinearSystem``.
-
-    Inputs ``[angle_command, angle, motor_angular_velocity]``, state ``z``, output ``i_cmd``:
-    ``z' = r kp_pos (phi_cmd - phi) - w_m``, ``i_cmd = kp_w (r kp_pos (phi_cmd - phi) - w_m) +
-    ki_w z``.
-    """
-    c = ratio * gains.kp_position
-    B = np.array([[c, -c, -1.0]])
-    D = gains.kp_speed * B
-    return LinearSystem(np.zeros((1, 1)), B, np.array([[gains.ki_speed]]), D)
-
-
-@TemplateSystem.define("JointPower_", scope=sys.modules[__name__])
-def JointPower_(T):
-    class Impl(LeafSystem_[T]):
-        """Product of a torque and an angular velocity: ``power = torque * angular_velocity`` [W].
-
-        Ports: inputs ``torque`` [N m], ``angular_velocity`` [rad/s]; output ``power`` [W]
-        (direct feedthrough from both).
-        """
-
-        def _construct(self, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self._t = self.DeclareVectorInputPort("torque", 1)
-            self._w = self.DeclareVectorInputPort("angular_velocity", 1)
-            self.DeclareVectorOutputPort("power", 1, self._calc)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, converter=converter)
-
-        def _calc(self, context, out):
-            out.SetAtIndex(0, self._t.Eval(context)[0] * self._w.Eval(context)[0])
-
-    return Impl
-
-
-JointPower = JointPower_[None]
-
-
-@TemplateSystem.define("LockedGearTorque_", scope=sys.modules[__name__])
-def LockedGearTorque_(T):
-    class Impl(LeafSystem_[T]):
-        """Joint torque of the harmonic drive with its output locked: eq. (5) at ``w_m = 0``.
-
-        ``tau_out = r_g (tau_m - 0) f(0, tau_out)`` (forward branch; no motion, so no inertial or
-        damping torque), solved by
-        :func:`~drake_actuators.mechanical.harmonic_drive.solve_output_torque`.
-        Ports: input ``motor_torque`` [N m]; output ``joint_torque`` [N m] (feedthrough).
-        """
-
-        def _construct(self, params: HarmonicDriveParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            if not isinstance(params, HarmonicDriveParams):
-                raise TypeError("LockedGearTorque: params must be HarmonicDriveParams, "
-                                f"got {type(params).__name__}")
-            self.params = params
-            self._tm = self.DeclareVectorInputPort("motor_torque", 1)
-            self.DeclareVectorOutputPort("joint_torque", 1, self._calc)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
-
-        def _calc(self, context, out):
-            tm = self._tm.Eval(context)[0]
-            out.SetAtIndex(0, solve_output_torque(self.params, self.params.ratio * tm, 0.0 * tm))
-
-    return Impl
-
-
-LockedGearTorque = LockedGearTorque_[None]
-
-
 def build_cpea_locked(params: "CPEAParams | None" = None) -> Diagram:
     """The CPEA in torque mode with its output locked (the benchmark's force-loop test).
 
     The motor drive's current loop (:class:`CurrentControlledDrive`) with the rotor at rest
-    (``angular_velocity = 0``) and the locked gear's static map (:class:`LockedGearTorque`).
+    (``angular_velocity = 0``) and the locked gear's static map
+    (:class:`~drake_actuators.mechanical.gear_torque.LockedGearTorque`).
     The clutch and the parallel spring do not take part: at a locked joint the spring's torque is
     a constant that the joint reaction carries, whatever the configuration. The CPEA has no joint
     torque sensor, so its torque mode is open loop through the gear: ``current_command =
@@ -484,8 +322,9 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
         revolute joint ``hip_joint`` of ``models/cpea_pendulum.sdf`` in a MultibodyPlant,
         connected with :func:`diagrams.multibody.add_joint_actuators`. A rigid gear couples the
         rotor to the joint, so the rotor and gearbox inertias go into the plant as the joint
-        actuator's reflected rotor inertia and :class:`GearJointTorque` applies eq. (5)
-        without inertia terms. Identical to ``leaf`` for a lossless gear (tested to 1e-12);
+        actuator's reflected rotor inertia and
+        :class:`~drake_actuators.mechanical.gear_torque.GearJointTorque` applies eq. (5) without
+        inertia terms. Identical to ``leaf`` for a lossless gear (tested to 1e-12);
         with the Table 3 map the leaf model also weighs the rotor's inertial torque by f.
     params : CPEAParams
     end_stops : bool
@@ -608,7 +447,7 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
     b.ExportOutput(drive.GetOutputPort("loss_power"), "copper_loss_power")
     b.ExportOutput(gear.GetOutputPort("mechanical_power_in"), "motor_mechanical_power")
     b.ExportOutput(gear.GetOutputPort("output_torque"), "gear_output_torque")
-    jp = b.AddNamedSystem("joint_power", JointPower())
+    jp = b.AddNamedSystem("joint_power", ShaftPower())
     b.Connect(gear.GetOutputPort("output_torque"), jp.GetInputPort("torque"))
     b.Connect(w_port, jp.GetInputPort("angular_velocity"))
     b.ExportOutput(jp.GetOutputPort("power"), "joint_power")
@@ -625,63 +464,6 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
     d.set_name(f"cpea_{config}_{controller}_{load}")
     return annotate(d, "build_cpea", {"config": config, "controller": controller, "load": load,
                                       "external_torque": bool(external_torque)}, CPEA_PORTS)
-
-
-@TemplateSystem.define("GearJointTorque_", scope=sys.modules[__name__])
-def GearJointTorque_(T):
-    class Impl(LeafSystem_[T]):
-        """Harmonic-drive output torque on a MultibodyPlant joint whose inertia includes the
-        reflected rotor (``load="multibody"`` of :func:`build_cpea`).
-
-        ``T_g = r_g (tau_m - d w_m)``, ``w_m = r_g w``, ``tau_out`` from
-        :func:`~drake_actuators.mechanical.harmonic_drive.solve_output_torque` (eq. (5) without
-        the inertia terms, forward or back-driven branch); ``joint_torque = tau_out +
-        load_torque``. The rotor and gearbox inertias are in the plant (actuator rotor inertia
-        ``J_m + J_g / r_g^2`` with gear ratio ``r_g``), so the efficiency acts on the
-        electromagnetic torque only: identical to :class:`GearedDrive` when f = 1; with the
-        Table 3 map GearedDrive also weighs the rotor's inertial torque ``r_g^2 J_m a`` by f.
-
-        Ports: inputs ``motor_torque`` [N m], ``load_torque`` [N m], ``angle`` [rad] (unused),
-        ``angular_velocity`` [rad/s] (joint); outputs ``joint_torque``, ``output_torque`` [N m],
-        ``motor_angular_velocity`` [rad/s], ``mechanical_power_in`` [W] (``tau_m w_m``),
-        ``efficiency`` [-].
-        """
-
-        def _construct(self, params: HarmonicDriveParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
-            self._tm = self.DeclareVectorInputPort("motor_torque", 1)
-            self._tl = self.DeclareVectorInputPort("load_torque", 1)
-            self._q = self.DeclareVectorInputPort("angle", 1)
-            self._w = self.DeclareVectorInputPort("angular_velocity", 1)
-            for name in ("joint_torque", "output_torque", "motor_angular_velocity",
-                         "mechanical_power_in", "efficiency"):
-                self.DeclareVectorOutputPort(name, 1, self._make(name))
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
-
-        def _law(self, context):
-            from drake_actuators.mechanical.harmonic_drive import solve_output_torque
-            p = self.params
-            w = self._w.Eval(context)[0]
-            tm = self._tm.Eval(context)[0]
-            wm = p.ratio * w
-            Tg = p.ratio * (tm - p.motor_damping * wm)
-            tau = solve_output_torque(p, Tg, wm)
-            return dict(joint_torque=tau + self._tl.Eval(context)[0], output_torque=tau,
-                        motor_angular_velocity=wm, mechanical_power_in=tm * wm,
-                        efficiency=efficiency(p, wm, tau))
-
-        def _make(self, key):
-            def calc(context, out):
-                out.SetAtIndex(0, self._law(context)[key])
-            return calc
-
-    return Impl
-
-
-GearJointTorque = GearJointTorque_[None]
 
 
 def _add_multibody_load(b, params: CPEAParams):

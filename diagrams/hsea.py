@@ -34,11 +34,9 @@ Everything the paper leaves out or states ambiguously is in :data:`ASSUMPTIONS`.
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 
-from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder
 
 from drake_actuators.params import Params
@@ -53,6 +51,7 @@ from drake_actuators.hydraulic.servo_valve import (ATMOSPHERIC_PRESSURE,
                                                    ServoValve, ServoValveParams)
 from drake_actuators.mechanical.mass import Mass, MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
+from drake_actuators.sensors.power import HydraulicPower
 from diagrams.ports import SEA_JOINT_DRIVE, SEA_PORTS, annotate
 from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_controller,
                                  check_sea_builder_args, resolve_load_mode,
@@ -214,30 +213,6 @@ LEAL_JUNIOR_2016_HSEA_SEC4 = LEAL_JUNIOR_2016_HSEA.replace(
     spring=SpringDamperParams(stiffness=3.336e6, damping=18.4), arm=None, load_mode="fixed")
 
 
-@TemplateSystem.define("_HydraulicPower_", scope=sys.modules[__name__])
-def _HydraulicPower_(T):
-    class Impl(LeafSystem_[T]):
-        """p_a Q_a + p_b Q_b [W]: the power the valve delivers into the chambers."""
-
-        def _construct(self, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self._u = [self.DeclareVectorInputPort(n, 1) for n in
-                       ("pressure_a", "volume_flow_a", "pressure_b", "volume_flow_b")]
-            self.DeclareVectorOutputPort("power", 1, self._calc)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, converter=converter)
-
-        def _calc(self, context, out):
-            pa, qa, pb, qb = (p.Eval(context)[0] for p in self._u)
-            out.SetAtIndex(0, pa * qa + pb * qb)
-
-    return Impl
-
-
-_HydraulicPower = _HydraulicPower_[None]
-
-
 def add_valve_cylinder(builder: DiagramBuilder, valve: ServoValveParams,
                        cylinder: HydraulicCylinderParams, piston: MassParams, prefix: str = ""):
     """Add servo valve -> cylinder -> piston mass; returns dict of the systems and ``force_in``.
@@ -292,7 +267,7 @@ def build_hsea(params: HSEAParams = LEAL_JUNIOR_2016_HSEA, controller: str = "co
     export_load_inputs(b, load)
 
     c, v = h["cylinder"], h["valve"]
-    pw = b.AddNamedSystem("hydraulic_power", _HydraulicPower())
+    pw = b.AddNamedSystem("hydraulic_power", HydraulicPower())
     b.Connect(c.GetOutputPort("pressure_a"), pw.GetInputPort("pressure_a"))
     b.Connect(c.GetOutputPort("pressure_b"), pw.GetInputPort("pressure_b"))
     b.Connect(v.GetOutputPort("volume_flow_a"), pw.GetInputPort("volume_flow_a"))

@@ -30,7 +30,6 @@ Robotics and Automation Letters, on the one-joint model
 
 from __future__ import annotations
 
-import sys
 import os
 from dataclasses import dataclass, field
 from typing import Mapping
@@ -38,18 +37,15 @@ from typing import Mapping
 import numpy as np
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform_
-from pydrake.multibody.math import SpatialForce_, SpatialVelocity_
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce_
 from pydrake.multibody.tree import BodyIndex
-from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem_
+from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, Multiplexer
-from pydrake.systems.scalar_conversion import TemplateSystem
+
+from drake_actuators.mechanical.multibody_adapter import PointContactAdapter
 
 __all__ = ["JointDrive", "JointActuation", "add_joint_actuators", "connect_actuator_to_joint",
            "load_plant", "build_sea_on_multibody", "MODELS_DIR", "SEA_LINK_SDF",
-           "PointContactAdapter", "PointContactAdapter_", "add_point_contact", "SAFETY_ARM_URDF",
+           "PointContactAdapter", "add_point_contact", "SAFETY_ARM_URDF",
            "pendulum_sdf", "add_pendulum_plant"]
 
 MODELS_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "models")
@@ -332,93 +328,11 @@ def build_sea_on_multibody(params=None, controller: str = "force", form: str = "
     return d
 
 
-def PointContactAdapter_(T):
-    """Scalar-generic template of :class:`PointContactAdapter`."""
-
-    class Impl(LeafSystem_[T]):
-        def _construct(self, body_index, point_B, direction_W, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            d = np.asarray(direction_W, dtype=float).ravel()
-            pb = np.asarray(point_B, dtype=float).ravel()
-            if d.size != 3 or pb.size != 3 or not np.all(np.isfinite(d)) \
-                    or not np.all(np.isfinite(pb)):
-                raise ValueError(f"point_B = {point_B!r} and direction_W = {direction_W!r} must "
-                                 "be finite 3-vectors")
-            nrm = float(np.linalg.norm(d))
-            if nrm == 0:
-                raise ValueError("direction_W = [0, 0, 0] is not allowed: it needs a direction")
-            self._body, self._p, self._n = body_index, pb, d / nrm
-            self._poses = self.DeclareAbstractInputPort(
-                "body_poses", AbstractValue.Make([RigidTransform_[T]()]))
-            self._vels = self.DeclareAbstractInputPort(
-                "body_spatial_velocities", AbstractValue.Make([SpatialVelocity_[T]()]))
-            self._force = self.DeclareVectorInputPort("force", 1)
-            poses_t = self.input_port_ticket(self._poses.get_index())
-            vels_t = self.input_port_ticket(self._vels.get_index())
-            force_t = self.input_port_ticket(self._force.get_index())
-            # declared dependencies: the plant's poses do not feed through from its applied force,
-            # so position/velocity -> head -> force -> spatial_force -> plant is no algebraic loop
-            self.DeclareVectorOutputPort("position", 1, self._calc_position,
-                                         prerequisites_of_calc={poses_t})
-            self.DeclareVectorOutputPort("velocity", 1, self._calc_velocity,
-                                         prerequisites_of_calc={poses_t, vels_t})
-            self.DeclareAbstractOutputPort(
-                "spatial_force", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce_[T]()]),
-                self._calc_force, prerequisites_of_calc={force_t})
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other._body, other._p, other._n, converter=converter)
-
-        def _pose(self, context):
-            return self._poses.Eval(context)[int(self._body)]
-
-        def _calc_position(self, context, output):
-            p_WP = self._pose(context).multiply(self._p)
-            output.SetAtIndex(0, self._n.dot(p_WP))
-
-        def _calc_velocity(self, context, output):
-            X = self._pose(context)
-            V = self._vels.Eval(context)[int(self._body)]
-            p_BoP_W = X.rotation().multiply(self._p)
-            v_WP = V.Shift(p_BoP_W).translational()
-            output.SetAtIndex(0, self._n.dot(v_WP))
-
-        def _calc_force(self, context, output):
-            f = self._force.Eval(context)[0]
-            F = ExternallyAppliedSpatialForce_[T]()
-            F.body_index = self._body
-            F.p_BoBq_B = self._p
-            F.F_Bq_W = SpatialForce_[T](np.zeros(3), self._n * f)
-            output.set_value([F])
-
-    return Impl
-
-
-PointContactAdapter_ = TemplateSystem.define("PointContactAdapter_", scope=sys.modules[__name__])(PointContactAdapter_)
-PointContactAdapter = PointContactAdapter_[None]
-PointContactAdapter.__doc__ = """A point of a MultibodyPlant body seen by a 1-D contact model.
-
-A contact model of the library (a head, a covering, a surface) takes the position of the robot's
-surface along one direction and returns the force on the robot along that direction. This adapter
-makes a plant body look like that: from the plant's ``body_poses`` and
-``body_spatial_velocities`` it outputs ``position`` = n . p_WP and ``velocity`` = n . v_WP of the
-point P (``point_B``, in the body frame) along the unit world direction n (``direction_W``), and
-turns the contact model's ``force`` f [N] into the plant's applied spatial force f n at P (input
-``applied_spatial_force`` of the plant). So a head against an arm built from URDF sees exactly
-the end-effector coordinate the plant computes, and pushes back through the plant's dynamics
-(the torque about the joint is the exact r x F, not a small-angle approximation).
-
-Ports: inputs ``body_poses``, ``body_spatial_velocities`` (abstract, from the plant), ``force``
-[N]; outputs ``position`` [m], ``velocity`` [m/s], ``spatial_force`` (abstract). Converts to
-AutoDiffXd and Expression with the plant.
-"""
-
-
 def add_point_contact(builder: DiagramBuilder, plant: MultibodyPlant, body_name: str,
                       point_B, direction_W, contact, position_input: str = "position",
                       force_output: str = "force", name: str = "point_contact"):
     """Connect a 1-D contact model ``contact`` to a point of a plant body (see
-    :class:`PointContactAdapter`).
+    :class:`~drake_actuators.mechanical.multibody_adapter.PointContactAdapter`).
 
     ``contact`` (added to the builder if it is not in it) must have an input ``position_input``
     [m] and an output ``force_output`` [N] (the force on the robot along ``direction_W``). The
