@@ -362,7 +362,12 @@ def _printed_length(exprs) -> int:
 def _fits(exprs, budget) -> bool:
     """Whether the expanded trees of ``exprs`` have at most ``budget`` nodes. Every node
     prints at least one character of its own (a digit, a name, an operator or a bracket), so a
-    printed length within the budget decides it in C++; only a longer one is counted."""
+    printed length within the budget decides it in C++; only a longer one is counted.
+
+    Printing expands shared sub-expressions: only for expressions built from leaves that each
+    passed the per-leaf check (whose trees are counted by the capped walk). TODO: a fused
+    group could still expand exponentially through repeated substitution; a C++ size bound
+    (none in pydrake's symbolic API) would close that."""
     exprs = list(exprs)
     if _printed_length(exprs) <= budget:
         return True
@@ -490,7 +495,13 @@ def _symbolic_differs(leaf, sym, operating_inputs, n_points=4, seed=0):
             exprs += list(_discrete_update(sym, sctx))
     except Exception as err:
         return f"symbolic form needs numeric values ({str(err).splitlines()[0]})"
-    if not _fits(exprs, MAX_TREE_NODES // 10):
+    # counted by the capped walk, not printed: a law whose Expression shares sub-expressions
+    # (a DAG) can expand to an exponentially large tree, which to_string() would build in full
+    # (the CPEA's geared drive: > 2 GB before the printer gave up); the walk stops at the budget.
+    # Once per distinct component and process (_checked_law), so its cost is not per compile.
+    try:
+        _tree_size(exprs, MAX_TREE_NODES // 10)
+    except _TooLarge:
         return f"symbolic form larger than {MAX_TREE_NODES // 10} tree nodes"
     return ""
 

@@ -317,3 +317,43 @@ def test_outputs_merged_into_the_dynamics_unless_that_closes_a_loop():
     from diagrams.arm_safety import build_arm_collision
     c = compile_diagram(build_arm_collision("cea"))
     assert sum(isinstance(s, SymbolicVectorSystem) for s in c.GetSystems()) == 2
+
+
+def test_a_law_whose_tree_expands_exponentially_is_kept_not_printed():
+    """A law that reuses a sub-expression (a DAG) expands to ~2^18 tree nodes: the per-leaf
+    check counts it with the capped walk, which stops at its budget (the printer would build
+    the whole tree: the CPEA's geared drive took > 2 GB), and keeps the leaf as it is. (Deeper
+    nesting would stall DiagramBuilder.Build itself: its feedthrough analysis walks the tree.)"""
+    import sys
+
+    from pydrake.systems.framework import DiagramBuilder, LeafSystem_
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from drake_actuators.compiled import compile_diagram
+    from drake_actuators.kernel import component
+    from drake_actuators.scalar import cos, sin
+
+    @component("_Nested_", scope=sys.modules[__name__])
+    def _Nested_(T):
+        class Impl(LeafSystem_[T]):
+            def _construct(self, depth=16, converter=None):
+                LeafSystem_[T].__init__(self, converter)
+                self.depth = depth
+                self._u = self.DeclareVectorInputPort("u", 1)
+                self.DeclareVectorOutputPort("y", 1, self._calc)
+
+            def _calc(self, context, out):
+                e = self._u.Eval(context)[0]
+                for _ in range(self.depth):
+                    e = 0.5 * (sin(e) + cos(e))     # shared: each level uses the last twice
+                out.SetAtIndex(0, e)
+        return Impl
+
+    b = DiagramBuilder()
+    src = b.AddSystem(ConstantVectorSource([0.5]))
+    leaf = b.AddNamedSystem("nested", _Nested_[None]())
+    b.Connect(src.get_output_port(), leaf.get_input_port())
+    b.ExportOutput(leaf.get_output_port(), "y")
+    c = compile_diagram(b.Build())
+    kept = c.compile_info["kept"]
+    assert any("nested" in k and "larger than" in why for k, why in kept.items()), kept
