@@ -49,6 +49,13 @@ PROTOCOL = dict(
                 "electrical power 1.1 W (transients), at 1/40 of the cost"),
     reference_input="cubic Hermite of eq. (12) at 0.5 ms (C++ TrajectorySource, error < 1e-9 rad)",
     end_stops="left out of the gait runs for speed; the run checks the angle stays inside them",
+    # Table 5 needs the unstated learning function L(q): the rows are also computed with the
+    # documented L scaled by the one of these scales whose iterations came closest to Table 5
+    # (7-cycle rigid runs, RMSE per cycle [deg]: 0.5: 6.27 4.11 2.44 1.51 0.98 0.66 0.46;
+    # 0.7: 6.27 3.38 1.62 0.91 0.56 0.36 0.26; 0.8: 6.27 3.10 1.42 0.80 0.47 0.32 0.25;
+    # 1: 6.27 2.81 1.43 0.73 0.42 0.33 0.26; Table 5: 6.48 2.49 1.65 1.01 0.53 0.38 0.26)
+    ilc_scales_tried=(0.5, 0.7, 0.8, 1.0),
+    ilc_trial_scale=0.7,
 )
 
 from diagrams.cpea import ASSUMPTIONS as _CPEA_ASSUMPTIONS  # noqa: E402
@@ -69,11 +76,20 @@ def _ref_vec(t):
     return np.array([fourier_angle(t, TABLE)])
 
 
-def run_gait(config: str, cycles: int) -> dict:
-    """ILC-controlled gait cycles of ``config`` ("rigid"/"engaged"); per-cycle metrics."""
-    from diagrams.cpea import build_cpea
+def run_gait(config: str, cycles: int, learning_scale: float = 1.0) -> dict:
+    """ILC-controlled gait cycles of ``config`` ("rigid"/"engaged"); per-cycle metrics.
+    ``learning_scale`` multiplies the learning function L(q) of :data:`diagrams.cpea.ASSUMPTIONS`
+    (1: the documented L)."""
+    import dataclasses as _dc
+
+    from diagrams.cpea import PENZLIN_2019_CPEA, _default_ilc, build_cpea
     from pydrake.trajectories import PiecewisePolynomial
-    d = build_cpea(config, "ilc", end_stops=False)
+    kw = {}
+    if learning_scale != 1.0:
+        ilc = _default_ilc(PENZLIN_2019_CPEA)
+        kw["params"] = PENZLIN_2019_CPEA.replace(ilc=_dc.replace(
+            ilc, l0=learning_scale * ilc.l0, l1=learning_scale * ilc.l1))
+    d = build_cpea(config, "ilc", end_stops=False, **kw)
     phi0, w0 = fourier_angle(0.0, TABLE), fourier_derivatives(0.0, TABLE, 1)
     t_end = cycles * T_GAIT + 2e-3
     tk = np.arange(0.0, t_end + 2e-3, 5e-4)
@@ -129,25 +145,33 @@ class Workspace:
                             settling_threshold=PROTOCOL["settle_band"])
         return dict(result=r, info=info, peak_current=float(np.max(np.abs(r["motor_current"]))))
 
-    def gait(self, config):
-        """The ILC gait run of ``config``; with ``parallel`` both configurations are run at
-        once in a 2-process pool on first use."""
+    #: The runs :meth:`gait` starts together: both configurations with the documented
+    #: learning function, and the rigid one with L scaled by PROTOCOL["ilc_trial_scale"].
+    def _gait_keys(self):
+        return [("rigid", 1.0), ("engaged", 1.0), ("rigid", PROTOCOL["ilc_trial_scale"])]
+
+    def gait(self, config, learning_scale=1.0):
+        """The ILC gait run of ``config`` (with the learning function scaled by
+        ``learning_scale``); with ``parallel`` the runs of :meth:`_gait_keys` are run at once
+        in a process pool on first use."""
         if not hasattr(self, "_gaits"):
             self._gaits = {}
-        if config not in self._gaits:
-            todo = [c for c in ("rigid", "engaged") if c not in self._gaits] \
-                if self.parallel else [config]
+        key = (config, float(learning_scale))
+        if key not in self._gaits:
+            todo = [k for k in self._gait_keys() if k not in self._gaits] \
+                if self.parallel and key in self._gait_keys() else [key]
             res = None
             if len(todo) > 1:
                 try:
-                    with ProcessPoolExecutor(max_workers=2) as ex:
-                        res = list(ex.map(_run_gait_args, [(c, self.cycles) for c in todo]))
+                    with ProcessPoolExecutor(max_workers=len(todo)) as ex:
+                        res = list(ex.map(_run_gait_args,
+                                          [(c, self.cycles, s) for c, s in todo]))
                 except Exception:       # no process pool available: run serially
                     res = None
             if res is None:
-                res = [run_gait(c, self.cycles) for c in todo]
+                res = [run_gait(c, self.cycles, s) for c, s in todo]
             self._gaits.update(zip(todo, res))
-        return self._gaits[config]
+        return self._gaits[key]
 
     def eval_cycle(self, config):
         j = min(PROTOCOL["evaluation_cycle"], self.cycles)
@@ -237,12 +261,34 @@ def _rmse(j):
             return Outcome(float("nan"), explanation=f"only {ws.cycles} cycles simulated")
         g = ws.gait("rigid")["cycles"]
         v = g[j - 1]["rmse_deg"]
-        ge = ws.gait("engaged") if ws.parallel else ws._gaits.get("engaged")
+        ge = ws.gait("engaged") if ws.parallel else ws._gaits.get(("engaged", 1.0))
         ve = ge["cycles"][j - 1]["rmse_deg"] if ge is not None else float("nan")
-        return Outcome(v, explanation=(
-            f"eq. (14) over cycle {j}, rigid actuator (with spring: {ve:.3f} deg); "
-            "L(q) = 0.5 + 0.5 q, gamma = 0 assumed (the paper gives no values)"),
-            explained=False, details=dict(rigid=v, engaged=ve))
+        a = _CPEA_ASSUMPTIONS["ilc"]["value"]
+        text = (f"eq. (14) over cycle {j}, rigid actuator (with spring: {ve:.3f} deg); "
+                f"L(q) = {a['l0']:g} + {a['l1']:g} q, gamma = {a['gamma']:g} assumed (the paper "
+                "gives no values)")
+        details = dict(rigid=v, engaged=ve)
+        pub = TABLE5[j - 1]
+        if abs(v / pub - 1) <= TOLERANCE:
+            return Outcome(v, explanation=text, details=details)
+        # the rate of learning is set by the unstated L: the same run with L scaled
+        s = PROTOCOL["ilc_trial_scale"]
+        trial = [c["rmse_deg"] for c in ws.gait("rigid", s)["cycles"]]
+        ok = [abs(x / p - 1) <= TOLERANCE for x, p in zip(trial, TABLE5)]
+        details.update(trial_scale=s, trial_rmse=trial)
+        text += (f". The paper's L(q) sets how fast the error falls; with the documented L scaled "
+                 f"by {s:g} (L(q) = {s * a['l0']:g} + {s * a['l1']:g} q: of the scales tried, "
+                 + ", ".join(f"{x:g}" for x in PROTOCOL["ilc_scales_tried"])
+                 + ", the one closest to Table 5, a coarse fit) the iterations give "
+                 + ", ".join(f"{x:.2f}" for x in trial) + " deg (paper: "
+                 + ", ".join(f"{p:g}" for p in TABLE5[:len(trial)]) + f"), {sum(ok)} of "
+                 f"{len(trial)} within the tolerance, this one {trial[j - 1]:.3f} deg")
+        if ok[j - 1]:
+            text += ": the unstated learning gain accounts for the difference"
+        else:
+            text += (": cause not found (none of the scales tried gives both the paper's fast "
+                     "first step and its slower later ones)")
+        return Outcome(v, explanation=text, explained=ok[j - 1], details=details)
     return compute
 
 
