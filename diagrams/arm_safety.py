@@ -57,6 +57,16 @@ from drake_actuators.mechanical.arm_joint import (ArmJoint, ArmJointParams, CEAD
                                                   ContactLever, GearedMotorParams, SEADrive)
 from drake_actuators.sensors.encoder import EncoderParams, QuantizingEncoder
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable
+
+    from numpy.typing import ArrayLike
+    from pydrake.systems.framework import Diagram
+
+    from diagrams.arm_actuator import ArmActuator
+
 __all__ = ["ArmSafetyParams", "ARM_SAFETY", "ASSUMPTIONS", "CEAActuator", "SEAActuator",
            "make_actuator", "build_arm_collision", "head_position_for", "ArmRun",
            "simulate_arm_collision", "max_impact_force", "tracking_rmse", "ISO_HEAD_LIMIT"]
@@ -242,7 +252,8 @@ class SEAActuator:
                      "motor_angle": drive.GetOutputPort("motor_angle")})
 
 
-def make_actuator(actuator, params: ArmSafetyParams = ARM_SAFETY):
+def make_actuator(actuator: ArmActuator | str,
+                  params: ArmSafetyParams = ARM_SAFETY) -> ArmActuator:
     """An :class:`ArmActuator` from an instance or a name ``"cea"``, ``"sea"``, ``"pa"``,
     ``"hpea"`` (the last two imported lazily from ``diagrams.arm_pneumatic``)."""
     if not isinstance(actuator, str):
@@ -263,7 +274,8 @@ def make_actuator(actuator, params: ArmSafetyParams = ARM_SAFETY):
                      "'hpea' or an ArmActuator instance")
 
 
-def head_position_for(params: ArmSafetyParams = ARM_SAFETY, covering=None) -> float:
+def head_position_for(params: ArmSafetyParams = ARM_SAFETY,
+                      covering: CoveringParams | None = None) -> float:
     """x_head [m] so that first contact on the reference happens at ``params.contact_time``."""
     spec = trajectory_sec61(params.length, params.contact_speed)
     q = quintic_reference(params.contact_time, spec)[0]
@@ -481,10 +493,10 @@ def _build(actuator, head, covering, reaction, drd, params, seed, log, arm="leaf
     return d, loggers
 
 
-def build_arm_collision(actuator="cea", head: str = "constrained",
+def build_arm_collision(actuator: ArmActuator | str = "cea", head: str = "constrained",
                         covering: CoveringParams | None = None, reaction: str = "none",
                         drd: float = 0.025, params: ArmSafetyParams = ARM_SAFETY, seed: int = 0,
-                        arm: str = "leaf", contact_lever: str = "small_angle"):
+                        arm: str = "leaf", contact_lever: str = "small_angle") -> Diagram:
     """The collision diagram (see the module docstring); returns a pydrake ``Diagram``.
 
     Parameters
@@ -550,10 +562,13 @@ DEFAULT_LOG = ("angle", "desired", "contact_force", "actuator_torque", "motor_to
                "friction_torque", "friction_estimate")
 
 
-def simulate_arm_collision(actuator="cea", head="constrained", covering=None, reaction="none",
-                           drd=0.025, params: ArmSafetyParams = ARM_SAFETY, seed=0,
-                           t_final=3.0, accuracy=1e-3, max_step=None, integrator="rk3",
-                           log=DEFAULT_LOG, arm="leaf", contact_lever="small_angle",
+def simulate_arm_collision(actuator: ArmActuator | str = "cea", head: str = "constrained",
+                           covering: CoveringParams | None = None, reaction: str = "none",
+                           drd: float = 0.025, params: ArmSafetyParams = ARM_SAFETY,
+                           seed: int = 0, t_final: float = 3.0, accuracy: float = 1e-3,
+                           max_step: float | None = None, integrator: str = "rk3",
+                           log: Iterable[str] = DEFAULT_LOG, arm: str = "leaf",
+                           contact_lever: str = "small_angle",
                            compiled: bool = True, max_wall_time: float = 600.0,
                            max_steps: int = 5_000_000) -> ArmRun:
     """Build and simulate the collision diagram; logs every integrator step.
@@ -673,7 +688,7 @@ def simulate_arm_collision(actuator="cea", head="constrained", covering=None, re
                   info=tracker.stats(sim, wall, cpu).to_dict())
 
 
-def max_impact_force(t, force) -> float:
+def max_impact_force(t: ArrayLike, force: ArrayLike) -> float:
     """Maximum impact force (MIF) [N]: the peak of the logged contact force, refined by a
     parabola through the largest sample and its neighbours (the log holds integrator steps)."""
     f = np.asarray(force, float)
@@ -694,7 +709,8 @@ def max_impact_force(t, force) -> float:
     return float(f[i])
 
 
-def tracking_rmse(t, desired_angle, angle, t_end=2.0, rate=1000.0) -> float:
+def tracking_rmse(t: ArrayLike, desired_angle: ArrayLike, angle: ArrayLike, t_end: float = 2.0,
+                  rate: float = 1000.0) -> float:
     """RMSE [rad] of ``desired - actual`` joint angle over ``[0, t_end]`` (Sec. 6.3.1), on a
     uniform ``rate`` grid (linear interpolation of the logged samples)."""
     tg = np.arange(0.0, t_end + 0.5 / rate, 1.0 / rate)

@@ -84,6 +84,11 @@ from drake_actuators.introspection import state_owners
 from drake_actuators.params import check_positive, Params
 from drake_actuators.sensors.power import ShaftPower
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from typing import Any
+
 # CascadeGains (the type of CPEAParams.gains) and LockedGearTorque are re-exported from
 # drake_actuators.control.cascade and drake_actuators.mechanical.gear_torque
 __all__ = ["CPEAParams", "CascadeGains", "LockedGearTorque", "build_cpea_locked",
@@ -517,7 +522,8 @@ def holding_current(params: CPEAParams, config: str, phi0: float) -> float:
     return T / (params.gear.ratio * params.drive.torque_constant)
 
 
-def rest_point(diagram, params, config, phi0):
+def rest_point(diagram: Diagram, params: CPEAParams, config: str,
+               phi0: float) -> dict[str, dict[str, Any]]:
     """Operating point ``at`` for :func:`analysis.linearize.linearize` of the open-loop diagram:
     at rest at ``phi0`` with the holding current (an equilibrium)."""
     i0 = holding_current(params, config, phi0)

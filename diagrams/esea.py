@@ -152,7 +152,8 @@ LEAL_JUNIOR_2016_ESEA_SEC4 = LEAL_JUNIOR_2016_ESEA.replace(
 
 
 def add_motor_ball_screw(builder: DiagramBuilder, motor: DCMotorParams,
-                         transmission: RotaryToLinearParams, prefix: str = ""):
+                         transmission: RotaryToLinearParams, prefix: str = ""
+                         ) -> tuple[DCMotor, RotaryToLinearTransmission]:
     """Add a DC motor driving a gearbox + ball screw; returns (motor, transmission).
 
     The caller connects the motor's ``voltage`` input and the transmission's ``force`` input (the

@@ -58,6 +58,11 @@ from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_control
                                  add_spring_and_load, export_energy, export_load_force,
                                  export_load_inputs)
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from typing import Any
+
 __all__ = ["HSEAParams", "build_hsea", "add_valve_cylinder", "LEAL_JUNIOR_2016_HSEA",
            "LEAL_JUNIOR_2016_HSEA_SEC4", "LEAL_JUNIOR_2016_HSEA_GAINS",
            "LEAL_JUNIOR_2016_HSEA_TUNED_GAINS", "LEAL_JUNIOR_2016_HSEA_TUNED", "ASSUMPTIONS",
@@ -214,7 +219,8 @@ LEAL_JUNIOR_2016_HSEA_SEC4 = LEAL_JUNIOR_2016_HSEA.replace(
 
 
 def add_valve_cylinder(builder: DiagramBuilder, valve: ServoValveParams,
-                       cylinder: HydraulicCylinderParams, piston: MassParams, prefix: str = ""):
+                       cylinder: HydraulicCylinderParams, piston: MassParams, prefix: str = ""
+                       ) -> dict[str, Any]:
     """Add servo valve -> cylinder -> piston mass; returns dict of the systems and ``force_in``.
 
     ``force_in`` is the Adder input (index 1) the caller connects to the external force on the

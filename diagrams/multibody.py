@@ -43,6 +43,16 @@ from pydrake.systems.primitives import MatrixGain, Multiplexer
 
 from drake_actuators.mechanical.multibody_adapter import PointContactAdapter
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from pydrake.multibody.tree import ModelInstanceIndex, RevoluteJoint
+    from pydrake.systems.framework import System
+
+    from diagrams.sel import SELParams
+    from drake_actuators.mechanical.pendulum import PendulumParams
+
 __all__ = ["JointDrive", "JointActuation", "add_joint_actuators", "connect_actuator_to_joint",
            "load_plant", "build_sea_on_multibody", "MODELS_DIR", "SEA_LINK_SDF",
            "PointContactAdapter", "add_point_contact", "SAFETY_ARM_URDF",
@@ -149,7 +159,8 @@ def _as_drive(spec):
 
 
 def add_joint_actuators(builder: DiagramBuilder, plant: MultibodyPlant,
-                        drives: Mapping[str, object], model_instance=None) -> JointActuation:
+                        drives: Mapping[str, object],
+                        model_instance: ModelInstanceIndex | None = None) -> JointActuation:
     """Connect actuators to named 1-DOF joints of a finalized ``plant`` (already in ``builder``).
 
     Parameters
@@ -259,10 +270,11 @@ def add_joint_actuators(builder: DiagramBuilder, plant: MultibodyPlant,
 
 
 def connect_actuator_to_joint(builder: DiagramBuilder, plant: MultibodyPlant, joint_name: str,
-                              actuator, torque_output: str = "link_torque_on_load",
+                              actuator: System, torque_output: str = "link_torque_on_load",
                               angle_input: str = "link_angle",
                               velocity_input: str = "link_angular_velocity",
-                              model_instance=None, gear_ratio: float = 1.0) -> JointActuation:
+                              model_instance: ModelInstanceIndex | None = None,
+                              gear_ratio: float = 1.0) -> JointActuation:
     """Connect one actuator to one joint: :func:`add_joint_actuators` with a single entry (for
     several joints of one plant, call :func:`add_joint_actuators` once with all of them)."""
     return add_joint_actuators(
@@ -271,7 +283,8 @@ def connect_actuator_to_joint(builder: DiagramBuilder, plant: MultibodyPlant, jo
         model_instance=model_instance)
 
 
-def load_plant(builder: DiagramBuilder, model: str, gravity=None, name: str = "plant"):
+def load_plant(builder: DiagramBuilder, model: str, gravity: ArrayLike | None = None,
+               name: str = "plant") -> tuple[MultibodyPlant, list[ModelInstanceIndex]]:
     """A continuous (``time_step=0``) MultibodyPlant from a URDF/SDFormat file, finalized and added
     to ``builder`` (no SceneGraph: dynamics only). ``gravity`` [m/s^2] replaces the default
     (0, 0, -9.81) if given. Returns ``(plant, model_instances)``."""
@@ -285,7 +298,8 @@ def load_plant(builder: DiagramBuilder, model: str, gravity=None, name: str = "p
     return plant, instances
 
 
-def build_sea_on_multibody(params=None, controller: str = "force", form: str = "continuous",
+def build_sea_on_multibody(params: SELParams | None = None, controller: str = "force",
+                           form: str = "continuous",
                            feedforward: bool = False, model: str = SEA_LINK_SDF,
                            joint_name: str = "link_joint") -> Diagram:
     """The SEA of ``diagrams.sel`` driving the joint of a MultibodyPlant instead of its
@@ -329,8 +343,9 @@ def build_sea_on_multibody(params=None, controller: str = "force", form: str = "
 
 
 def add_point_contact(builder: DiagramBuilder, plant: MultibodyPlant, body_name: str,
-                      point_B, direction_W, contact, position_input: str = "position",
-                      force_output: str = "force", name: str = "point_contact"):
+                      point_B: ArrayLike, direction_W: ArrayLike, contact: System,
+                      position_input: str = "position", force_output: str = "force",
+                      name: str = "point_contact") -> PointContactAdapter:
     """Connect a 1-D contact model ``contact`` to a point of a plant body (see
     :class:`~drake_actuators.mechanical.multibody_adapter.PointContactAdapter`).
 
@@ -360,7 +375,8 @@ def add_point_contact(builder: DiagramBuilder, plant: MultibodyPlant, body_name:
     return adapter
 
 
-def pendulum_sdf(params, name: str = "pendulum", joint_name: str = "pendulum_joint") -> str:
+def pendulum_sdf(params: PendulumParams, name: str = "pendulum",
+                 joint_name: str = "pendulum_joint") -> str:
     """SDFormat text of a :class:`~drake_actuators.mechanical.pendulum.PendulumParams` pendulum.
 
     One rigid link on a revolute joint about +y; at angle 0 its centre of mass hangs at
@@ -396,8 +412,9 @@ def pendulum_sdf(params, name: str = "pendulum", joint_name: str = "pendulum_joi
 """
 
 
-def add_pendulum_plant(builder: DiagramBuilder, params, name: str = "pendulum_plant",
-                       initial_angle: float = 0.0):
+def add_pendulum_plant(builder: DiagramBuilder, params: PendulumParams,
+                       name: str = "pendulum_plant",
+                       initial_angle: float = 0.0) -> tuple[MultibodyPlant, RevoluteJoint]:
     """A continuous MultibodyPlant of the pendulum of :func:`pendulum_sdf` (gravity ``params.g``
     along -z), finalized and added to ``builder``. Returns ``(plant, joint)``."""
     plant = MultibodyPlant(time_step=0.0)
