@@ -20,14 +20,25 @@ import os
 
 import numpy as np
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from pydrake.geometry import Meshcat
+
+    from diagrams.arm_safety import ArmRun, ArmSafetyParams
+    from drake_actuators.human.head import CoveringParams
+
 __all__ = ["collision_animation", "HEAD_RADIUS"]
 
 #: Radius [m] of the sphere drawn for the head (an adult head's breadth is ~0.15 m).
 HEAD_RADIUS = 0.075
 
 
-def collision_animation(run, path=None, params=None, covering=None, window=None,
-                        slow_motion: float = 4.0, fps: float = 60.0, meshcat=None) -> str:
+def collision_animation(run: ArmRun, path: str | os.PathLike | None = None,
+                        params: ArmSafetyParams | None = None,
+                        covering: CoveringParams | None = None,
+                        window: tuple[float, float] | None = None, slow_motion: float = 4.0,
+                        fps: float = 60.0, meshcat: Meshcat | None = None) -> str:
     """Draw ``run`` (an :class:`~diagrams.arm_safety.ArmRun` with ``"angle"`` logged) on the
     arm's MultibodyPlant in Meshcat and return the static HTML (also written to ``path``).
 

@@ -240,7 +240,7 @@ def fit(evaluate: Callable[[dict], Mapping[str, float]], targets: Sequence[Targe
 
 def value_needed(evaluate: Callable[[dict], Mapping[str, float]], target: Target, name: str,
                  bounds: tuple, base: Mapping | None = None, rtol: float = 0.01,
-                 max_evals: int = 12):
+                 max_evals: int = 12) -> tuple[float | None, dict[float, float]]:
     """The value of parameter ``name`` within ``bounds`` at which the model gives ``target``'s
     published number (the other values as in ``base``), by bisection in log scale on the sign of
     ``log(model / published)``; ``None`` when the model stays on one side over the bounds.

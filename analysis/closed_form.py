@@ -37,6 +37,11 @@ import control
 import numpy as np
 from pydrake.symbolic import Expression, Polynomial, Variable, Variables
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from diagrams.sel import SELParams
+
 __all__ = ["SYMBOLS", "PolynomialModel", "ideal_sea_locked", "SymbolicTransferFunction", "ideal_sea", "ideal_sel",
            "transfer_function", "sel_parameter_values", "S"]
 
@@ -242,7 +247,7 @@ def transfer_function(model: PolynomialModel, input: str, output: str,
                                     Polynomial(det.Expand(), indet), s)
 
 
-def sel_parameter_values(params) -> dict:
+def sel_parameter_values(params: SELParams) -> dict:
     """``{Variable: value}`` of :data:`SYMBOLS` for a ``diagrams.sel.SELParams`` (SEA or SEL)."""
     sym = SYMBOLS
     vals = {sym["J_m"]: params.motor.inertia, sym["d_m"]: params.motor.viscous_damping,

@@ -48,6 +48,14 @@ import numpy as np
 
 from drake_actuators.params import check_number
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from numpy.typing import ArrayLike
+    from pydrake.systems.framework import Diagram
+
 __all__ = ["ExcitationResponse", "simulated_frequency_response", "sampled_bandwidth",
            "fit_sinusoid"]
 
@@ -179,7 +187,8 @@ class ExcitationResponse:
                    runs=d.get("runs", "each"))
 
 
-def fit_sinusoid(t, y, f_hz, weights=None):
+def fit_sinusoid(t: ArrayLike, y: ArrayLike, f_hz: float,
+                 weights: ArrayLike | None = None) -> tuple[float, complex, float]:
     """Least-squares fit ``y ~ c + p cos(w t) + q sin(w t)`` (w = 2 pi f_hz).
 
     Returns ``(c, phasor, residual_rms)`` where ``phasor = p - j q`` is the complex amplitude
@@ -223,7 +232,8 @@ def _port_index(where, what, name, size, index):
     return int(index)
 
 
-def simulated_frequency_response(diagram, input: str, output: str, f_hz, amplitude: float,
+def simulated_frequency_response(diagram: Diagram, input: str, output: str,
+                                 f_hz: float | Sequence[float], amplitude: float,
                                  at: Mapping | None = None, *, periods: int = 4,
                                  settle_periods: int = 2, settle_time: float = 0.0,
                                  input_index: int | None = None,
@@ -434,7 +444,8 @@ def simulated_frequency_response(diagram, input: str, output: str, f_hz, amplitu
                               wall_time=wall, derivatives=bool(derivatives), runs=runs)
 
 
-def sampled_bandwidth(resp, drop_db: float = 3.0, reference: float | None = None):
+def sampled_bandwidth(resp: ExcitationResponse, drop_db: float = 3.0,
+                      reference: float | None = None) -> float | None:
     """The first frequency [Hz] where ``|G|`` falls ``drop_db`` below ``reference`` (default:
     ``|G|`` at the lowest measured frequency), interpolated linearly in (log f, dB) between the
     two measured points that bracket it; ``None`` if ``|G|`` stays above it up to the highest

@@ -19,6 +19,12 @@ import numpy as np
 import scipy.optimize
 import scipy.signal
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from pydrake.systems.primitives import AffineSystem
+
 __all__ = ["FrequencyData", "as_lti", "frequency_response", "bandwidth", "phase_at",
            "resonances", "antiresonances", "margins", "output_impedance", "impedance_db",
            "apparent_inertia", "default_frequency_range", "minimal_poles"]
@@ -92,7 +98,8 @@ class FrequencyData(control.FrequencyResponseData):
         return np.degrees(np.unwrap(np.angle(self._siso())))
 
 
-def as_lti(sys, input=None, output=None):
+def as_lti(sys: control.LTI | AffineSystem, input: int | str | None = None,
+           output: int | str | None = None) -> control.LTI:
     """A SISO python-control system from ``sys`` (control LTI or pydrake LinearSystem).
 
     ``input``/``output`` select a channel of a MIMO system by index or label (required for a
@@ -129,7 +136,9 @@ def _eval(sys, f_hz):
     return np.asarray(sys(s), dtype=complex).reshape(f.shape)
 
 
-def frequency_response(sys, f_hz, input=None, output=None) -> FrequencyData:
+def frequency_response(sys: control.LTI | AffineSystem, f_hz: ArrayLike,
+                       input: int | str | None = None,
+                       output: int | str | None = None) -> FrequencyData:
     """Frequency response of ``sys`` at frequencies ``f_hz`` [Hz], as a python-control FRD.
 
     Returns a :class:`FrequencyData` (a ``control.FrequencyResponseData``): pass it to
@@ -162,7 +171,8 @@ def frequency_response(sys, f_hz, input=None, output=None) -> FrequencyData:
     return FrequencyData.from_samples(f, g, dt=dt, name=sys.name)
 
 
-def default_frequency_range(sys, decades: float = 2.0):
+def default_frequency_range(sys: control.LTI | AffineSystem, decades: float = 2.0
+                            ) -> tuple[float, float]:
     """(f_min, f_max) [Hz] spanning the pole/zero natural frequencies of ``sys`` +- ``decades``."""
     sys = as_lti(sys)
     roots = np.concatenate([np.atleast_1d(sys.poles()), np.atleast_1d(sys.zeros())])
@@ -211,8 +221,9 @@ def _require_stable(sys, what: str, rtol: float = 1e-9) -> None:
                          "response of an unstable system is not its behaviour")
 
 
-def bandwidth(sys, drop_db: float = 3.0, reference: str = "dc", f_min=None, f_max=None,
-              n: int = 2000, input=None, output=None) -> float:
+def bandwidth(sys: control.LTI | AffineSystem, drop_db: float = 3.0, reference: str = "dc",
+              f_min: float | None = None, f_max: float | None = None, n: int = 2000,
+              input: int | str | None = None, output: int | str | None = None) -> float:
     """First frequency [Hz] where ``|G|`` falls ``drop_db`` below the reference gain.
 
     Parameters
@@ -269,7 +280,9 @@ def bandwidth(sys, drop_db: float = 3.0, reference: str = "dc", f_min=None, f_ma
     return float(10 ** scipy.optimize.brentq(g, np.log10(f[k - 1]), np.log10(f[k]), xtol=1e-13))
 
 
-def phase_at(sys, f_hz, input=None, output=None, f_start=None):
+def phase_at(sys: control.LTI | AffineSystem, f_hz: float | ArrayLike,
+             input: int | str | None = None, output: int | str | None = None,
+             f_start: float | None = None) -> float | np.ndarray:
     """Phase [deg] at ``f_hz``, unwrapped continuously from low frequency.
 
     The phase is tracked on a log grid from ``f_start`` (default: 2 decades below the slowest
@@ -318,8 +331,9 @@ def _extrema(sys, f_min, f_max, n, min_prominence_db, sign):
     return out
 
 
-def resonances(sys, f_min, f_max, n: int = 4000, min_prominence_db: float = 1.0,
-               input=None, output=None):
+def resonances(sys: control.LTI | AffineSystem, f_min: float, f_max: float, n: int = 4000,
+               min_prominence_db: float = 1.0, input: int | str | None = None,
+               output: int | str | None = None) -> list[tuple[float, float]]:
     """Peaks of ``|G|`` between ``f_min`` and ``f_max`` [Hz]: list of ``(f_hz, mag_db)``.
 
     Local maxima of 20 log10 ``|G|`` on an ``n``-point log grid with a prominence of at least
@@ -341,8 +355,9 @@ def resonances(sys, f_min, f_max, n: int = 4000, min_prominence_db: float = 1.0,
     return _extrema(as_lti(sys, input, output), f_min, f_max, n, min_prominence_db, +1)
 
 
-def antiresonances(sys, f_min, f_max, n: int = 4000, min_prominence_db: float = 1.0,
-                   input=None, output=None):
+def antiresonances(sys: control.LTI | AffineSystem, f_min: float, f_max: float, n: int = 4000,
+                   min_prominence_db: float = 1.0, input: int | str | None = None,
+                   output: int | str | None = None) -> list[tuple[float, float]]:
     """Dips (anti-resonances) of ``|G|``: list of ``(f_hz, mag_db)``.
 
     Parameters ``sys``, ``f_min``, ``f_max`` [Hz], ``n``, ``min_prominence_db`` [dB], ``input``
@@ -351,7 +366,8 @@ def antiresonances(sys, f_min, f_max, n: int = 4000, min_prominence_db: float = 
     return _extrema(as_lti(sys, input, output), f_min, f_max, n, min_prominence_db, -1)
 
 
-def margins(loop_sys, input=None, output=None) -> dict:
+def margins(loop_sys: control.LTI | AffineSystem | control.FrequencyResponseData,
+            input: int | str | None = None, output: int | str | None = None) -> dict:
     """Gain and phase margins of the loop transfer function ``L`` (negative feedback).
 
     Wraps ``control.stability_margins``. Returns a dict: ``gain_margin_db`` [dB] (inf if the
@@ -377,8 +393,9 @@ def margins(loop_sys, input=None, output=None) -> dict:
             "stability_margin": float(sm)}
 
 
-def output_impedance(sys_velocity_to_force, motion: str = "position", force_sign: float = 1.0,
-                     input=None, output=None):
+def output_impedance(sys_velocity_to_force: control.LTI | AffineSystem, motion: str = "position",
+                     force_sign: float = 1.0, input: int | str | None = None,
+                     output: int | str | None = None) -> control.LTI:
     """Output impedance from the linearization imposed load velocity -> actuator force.
 
     Convention: ``Z`` relates the force with which the actuator **resists** an imposed motion
@@ -431,7 +448,8 @@ def output_impedance(sys_velocity_to_force, motion: str = "position", force_sign
     raise ValueError(f"motion must be 'position' or 'velocity', got {motion!r}")
 
 
-def impedance_db(sys, f_hz, input=None, output=None):
+def impedance_db(sys: control.LTI | AffineSystem, f_hz: ArrayLike, input: int | str | None = None,
+                 output: int | str | None = None) -> np.ndarray:
     """``20 log10 |Z(j 2 pi f)|`` [dB re 1 N/m] (re 1 N m/rad for a rotary impedance).
 
     Parameters
@@ -446,7 +464,9 @@ def impedance_db(sys, f_hz, input=None, output=None):
     return frequency_response(sys, f_hz, input, output).mag_db
 
 
-def apparent_inertia(sys, f_hz, kind: str = "impedance", input=None, output=None) -> float:
+def apparent_inertia(sys: control.LTI | AffineSystem, f_hz: float | ArrayLike,
+                     kind: str = "impedance", input: int | str | None = None,
+                     output: int | str | None = None) -> float:
     """Apparent inertia [kg] (rotary: [kg m^2]) felt at the load, from a low-frequency fit.
 
     ``kind='impedance'``: ``sys`` is ``Z = F/X`` and the least-squares fit of ``|Z| = m w^2``
@@ -476,7 +496,8 @@ def apparent_inertia(sys, f_hz, kind: str = "impedance", input=None, output=None
     raise ValueError(f"kind must be 'impedance' or 'force_per_accel', got {kind!r}")
 
 
-def minimal_poles(sys, rtol: float = 1e-6, atol: float = 1e-6) -> np.ndarray:
+def minimal_poles(sys: control.LTI | AffineSystem, rtol: float = 1e-6,
+                  atol: float = 1e-6) -> np.ndarray:
     """Poles of a SISO system after pole-zero cancellation (the minimal realization's poles).
 
     A pole ``p`` is dropped when a transmission zero ``z`` (each zero used once) lies within

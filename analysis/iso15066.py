@@ -92,7 +92,7 @@ BODY_REGIONS = {r.name: r for r in (
 )}
 
 
-def body_region(region) -> BodyRegion:
+def body_region(region: str | BodyRegion) -> BodyRegion:
     """A :class:`BodyRegion` from itself or its name (a key of :data:`BODY_REGIONS`)."""
     if isinstance(region, BodyRegion):
         return region
@@ -214,8 +214,9 @@ class PFLAssessment:
         return dict(self.__dict__)
 
 
-def assess_transient_contact(region, robot_mass: float, *, speed: float | None = None,
-                             impact_force: float | None = None, covering: Covering | None = None,
+def assess_transient_contact(region: str | BodyRegion, robot_mass: float, *,
+                             speed: float | None = None, impact_force: float | None = None,
+                             covering: Covering | None = None,
                              constrained: bool = False, transient_factor: float = 1.0
                              ) -> PFLAssessment:
     """Assess a transient contact of a robot with a body region (ISO/TS 15066 Annex A).

@@ -36,6 +36,14 @@ from pydrake.systems.primitives import FirstOrderTaylorApproximation, Linearize
 from .simulate import (_constant_vector, _get_all_discrete, set_initial_state, state_owners,
                        vector_input_names, vector_output_names)
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable, Sequence
+
+    from numpy.typing import ArrayLike
+    from pydrake.systems.framework import Context
+
 __all__ = ["linearize", "find_equilibrium", "operating_context", "port_help"]
 
 
@@ -55,7 +63,7 @@ def _labels(diagram, names, getter):
     return labels
 
 
-def port_help(diagram, names, kind: str) -> str:
+def port_help(diagram: Diagram, names: Iterable[str], kind: str) -> str:
     """Which builder option exports the missing ports ``names`` of ``diagram`` (kind
     ``"input"``/``"output"``), from the ``build_info`` the builders of :mod:`diagrams` record
     (:mod:`diagrams.ports`); ``""`` when the diagram carries none or no option has them."""
@@ -67,7 +75,7 @@ def port_help(diagram, names, kind: str) -> str:
     return f"{text} This diagram is {info.describe()}." if text else ""
 
 
-def operating_context(diagram, at: Mapping | None = None):
+def operating_context(diagram: Diagram, at: Mapping | None = None) -> Context:
     """A context of ``diagram`` at the operating point ``at`` (see :func:`linearize`).
 
     Every exported vector input is fixed at ``at['inputs'][name]`` (broadcast to the port size)
@@ -135,7 +143,9 @@ def _describe_worst(diagram, ctx):
     return f"max {what} = {abs(r[k]):.6g} at state index {k} (system {sysname})"
 
 
-def linearize(diagram, input, output, at: Mapping | None = None, equilibrium: str = "require",
+def linearize(diagram: Diagram, input: str | Sequence[str] | None,
+              output: str | Sequence[str] | None, at: Mapping | None = None,
+              equilibrium: str = "require",
               tol: float = 1e-6, state_names: bool = True) -> control.StateSpace:
     """Linearize ``diagram`` from exported input(s) ``input`` to exported output(s) ``output``.
 
@@ -356,7 +366,8 @@ def _constant_pairs(diagram, ctx, ins, outs) -> set:
     return pairs
 
 
-def find_equilibrium(diagram, inputs: Mapping | None = None, guess=None, tol: float = 1e-10,
+def find_equilibrium(diagram: Diagram, inputs: Mapping | None = None,
+                     guess: ArrayLike | None = None, tol: float = 1e-10,
                      time: float = 0.0, residual_tol: float | None = None) -> np.ndarray:
     """Continuous state ``x`` with ``xdot(x, u) = 0`` for constant inputs ``u``.
 

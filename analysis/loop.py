@@ -42,6 +42,12 @@ from pydrake.systems.primitives import PassThrough
 from .linearize import linearize, operating_context, port_help
 from drake_actuators.introspection import _get_all_discrete, _walk
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from typing import Any
+
 __all__ = ["loop_transfer", "break_loop", "INJECTION", "RETURN"]
 
 #: Names of the ports the cut copy exports: the injected signal (input) and its return (output).
@@ -179,7 +185,8 @@ def _copy(diagram, chain, producer, k, to, top):
     return d, cut
 
 
-def break_loop(diagram, at, to=None):
+def break_loop(diagram: Diagram, at: str | OutputPort, to: str | Sequence[str] | None = None
+               ) -> tuple[Diagram, dict[str, Any]]:
     """A copy of ``diagram`` with the signal ``at`` cut (see :func:`loop_transfer`).
 
     Returns ``(copy, info)``: the copy has every port of ``diagram`` plus the input
@@ -218,7 +225,8 @@ def _reaches(A, B, C, D) -> bool:
     return bool(np.any(C[:, reach] != 0))
 
 
-def loop_transfer(diagram, at, to=None, operating_point: Mapping | None = None,
+def loop_transfer(diagram: Diagram, at: str | OutputPort, to: str | Sequence[str] | None = None,
+                  operating_point: Mapping | None = None,
                   equilibrium: str = "require", tol: float = 1e-6) -> control.StateSpace:
     """The open loop of ``diagram`` broken at the signal ``at``, linearized: ``L = -u_r / u_i``.
 

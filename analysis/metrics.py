@@ -8,6 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 _trapz = getattr(np, "trapezoid", None) or np.trapz  # numpy < 2 has only trapz
 
 __all__ = ["power_density", "min_resolvable_force", "dynamic_range", "energy", "peak_power",
@@ -37,7 +42,7 @@ def _series(t, x, xname):
     return t, x
 
 
-def power_density(force, speed, mass):
+def power_density(force: ArrayLike, speed: ArrayLike, mass: ArrayLike) -> float | np.ndarray:
     """Mechanical power density ``P/m = F v / m`` [W/kg].
 
     ``force`` [N] (e.g. the continuous or peak force), ``speed`` [m/s] (the speed at which that
@@ -51,7 +56,8 @@ def power_density(force, speed, mass):
     return float(out) if out.ndim == 0 else out
 
 
-def min_resolvable_force(stiffness, deflection_resolution):
+def min_resolvable_force(stiffness: ArrayLike,
+                         deflection_resolution: ArrayLike) -> float | np.ndarray:
     """Smallest force a deflection sensor can resolve, ``k * dx_min`` [N].
 
     ``stiffness`` [N/m] of the series elastic element, ``deflection_resolution`` [m] of the
@@ -63,7 +69,8 @@ def min_resolvable_force(stiffness, deflection_resolution):
     return float(out) if out.ndim == 0 else out
 
 
-def dynamic_range(max_force, min_force, db: bool = False):
+def dynamic_range(max_force: ArrayLike, min_force: ArrayLike,
+                  db: bool = False) -> float | np.ndarray:
     """Force dynamic range ``max_force / min_force`` (dimensionless), or ``20 log10`` of it [dB]
     if ``db``. ``max_force`` [N] (e.g. peak force), ``min_force`` [N] (e.g. the
     :func:`min_resolvable_force`), both > 0 with ``max_force >= min_force``."""
@@ -76,19 +83,19 @@ def dynamic_range(max_force, min_force, db: bool = False):
     return float(r) if np.ndim(r) == 0 else r
 
 
-def energy(t, power) -> float:
+def energy(t: ArrayLike, power: ArrayLike) -> float:
     """Energy ``integral p dt`` [J] of a power signal [W] sampled at times ``t`` [s] (trapezoid)."""
     t, p = _series(t, power, "power")
     return float(_trapz(p, t))
 
 
-def mean_power(t, power) -> float:
+def mean_power(t: ArrayLike, power: ArrayLike) -> float:
     """Time-averaged power [W] over the record (trapezoid, non-uniform sampling allowed)."""
     t, p = _series(t, power, "power")
     return float(_trapz(p, t) / (t[-1] - t[0]))
 
 
-def peak_power(power, signed: bool = False) -> float:
+def peak_power(power: ArrayLike, signed: bool = False) -> float:
     """Peak power [W]: ``max |p|`` (``signed=True``: the largest positive value, ``max p``)."""
     p = np.asarray(power, dtype=float)
     if p.size == 0 or not np.all(np.isfinite(p)):
@@ -96,13 +103,14 @@ def peak_power(power, signed: bool = False) -> float:
     return float(np.max(p) if signed else np.max(np.abs(p)))
 
 
-def rms(t, x) -> float:
+def rms(t: ArrayLike, x: ArrayLike) -> float:
     """Time-weighted RMS ``sqrt(integral x^2 dt / T)`` (units of ``x``), trapezoid rule."""
     t, x = _series(t, x, "x")
     return float(np.sqrt(_trapz(x * x, t) / (t[-1] - t[0])))
 
 
-def energy_per_cycle(t, power, period, t_start=None, absolute: bool = False) -> np.ndarray:
+def energy_per_cycle(t: ArrayLike, power: ArrayLike, period: float,
+                     t_start: float | None = None, absolute: bool = False) -> np.ndarray:
     """Energy [J] in each complete cycle of length ``period`` [s].
 
     Cycles start at ``t_start`` (default ``t[0]``); only cycles that end within the record are

@@ -14,6 +14,16 @@ from typing import Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.axes import Axes
+    from numpy.typing import ArrayLike
+
+    from analysis.frequency import FrequencyData
+    from analysis.sweep import SweepResult
+
 __all__ = ["bode_plot", "step_plot", "impedance_plot", "sweep_plot"]
 
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
@@ -43,9 +53,10 @@ def _check_curves(curves, n):
     return curves
 
 
-def bode_plot(curves, title: str | None = None, published: Sequence[dict] | None = None,
+def bode_plot(curves: Sequence[tuple[str, FrequencyData]], title: str | None = None,
+              published: Sequence[dict] | None = None,
               mag_label: str = "Magnitude |G|", mag_unit: str = "dB", phase: bool = True,
-              figsize=(7.0, 5.5)) -> Figure:
+              figsize: tuple[float, float] = (7.0, 5.5)) -> Figure:
     """Bode plot of one or more :class:`~analysis.frequency.FrequencyData`.
 
     Parameters
@@ -94,8 +105,9 @@ def bode_plot(curves, title: str | None = None, published: Sequence[dict] | None
     return fig
 
 
-def step_plot(curves, title: str | None = None, published: Sequence[dict] | None = None,
-              ylabel: str = "Output", unit: str = "-", figsize=(7.0, 4.0)) -> Figure:
+def step_plot(curves: Sequence[tuple[str, ArrayLike, ArrayLike]], title: str | None = None,
+              published: Sequence[dict] | None = None, ylabel: str = "Output", unit: str = "-",
+              figsize: tuple[float, float] = (7.0, 4.0)) -> Figure:
     """Time responses ``y(t)`` with optional published step-response markers.
 
     Parameters
@@ -151,8 +163,9 @@ def step_plot(curves, title: str | None = None, published: Sequence[dict] | None
     return fig
 
 
-def impedance_plot(curves, title: str | None = None, published: Sequence[dict] | None = None,
-                   unit: str = "N/m", phase: bool = False, figsize=(7.0, 4.5)) -> Figure:
+def impedance_plot(curves: Sequence[tuple[str, FrequencyData]], title: str | None = None,
+                   published: Sequence[dict] | None = None, unit: str = "N/m",
+                   phase: bool = False, figsize: tuple[float, float] = (7.0, 4.5)) -> Figure:
     """Output impedance magnitude ``|Z|`` in dB re 1 ``unit`` against frequency [Hz].
 
     Parameters
@@ -184,10 +197,10 @@ def _ordered_values(column):
     return values
 
 
-def sweep_plot(data, metric: str, x: str, by: str | None = None, *, kind: str = "lines",
-               xlabel: str | None = None, ylabel: str | None = None, logx: bool = False,
-               logy: bool = False, title: str | None = None, ax=None,
-               figsize=(6.5, 4.0)) -> Figure:
+def sweep_plot(data: SweepResult | pd.DataFrame, metric: str, x: str, by: str | None = None, *,
+               kind: str = "lines", xlabel: str | None = None, ylabel: str | None = None,
+               logx: bool = False, logy: bool = False, title: str | None = None,
+               ax: Axes | None = None, figsize: tuple[float, float] = (6.5, 4.0)) -> Figure:
     """A metric of a parameter sweep against one swept parameter, or two.
 
     Parameters

@@ -50,7 +50,7 @@ _OPS = {"_reduce_add": _sum, "_reduce_mul": _prod, "truediv": operator.truediv,
         "tanh": dmath.tanh, "atan2": dmath.atan2}
 
 
-def evaluate_autodiff(expr, env: dict):
+def evaluate_autodiff(expr: Expression, env: dict) -> float | AutoDiffXd:
     """Evaluate an Expression with the values in ``env`` ({Variable: float | AutoDiffXd}).
 
     Walks the expression tree (``Expression.Unapply``) with Python arithmetic, so AutoDiffXd
@@ -144,7 +144,8 @@ def _val(x):
     return x.value() if isinstance(x, AutoDiffXd) else float(x)
 
 
-def magnitude_sensitivity(tf: SymbolicTransferFunction, values: dict, wrt: list, f_hz: float):
+def magnitude_sensitivity(tf: SymbolicTransferFunction, values: dict, wrt: list,
+                          f_hz: float) -> tuple[float, dict[str, float]]:
     """``|G(j 2 pi f_hz)|`` at ``values`` and its gradient with respect to ``wrt`` (Variables).
 
     Returns ``(magnitude, {str(var): d|G|/d var})``.
@@ -159,7 +160,7 @@ def magnitude_sensitivity(tf: SymbolicTransferFunction, values: dict, wrt: list,
 
 def bandwidth_sensitivity(tf: SymbolicTransferFunction, values: dict, wrt: list,
                           drop_db: float = 3.0, f_min: float | None = None,
-                          f_max: float | None = None):
+                          f_max: float | None = None) -> tuple[float, dict[str, float]]:
     """The ``-drop_db`` bandwidth [Hz] (re the DC gain) and its gradient with respect to ``wrt``.
 
     Returns ``(f_b, {str(var): d f_b / d var})``. The bandwidth itself comes from

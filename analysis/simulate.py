@@ -33,6 +33,11 @@ from drake_actuators.compiled import compile_diagram, transfer_state
 from drake_actuators.params import check_number
 from drake_actuators.simstats import SimulationError, StepStats, StepTracker, drake_aborted
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 __all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "StateOwner",
            "state_owners", "find_subsystem", "set_initial_state", "vector_input_names",
            "vector_output_names"]
@@ -236,8 +241,9 @@ def _raise_no_clone(diagram, err):
 DISCRETE_CHECK_UPDATES = 32
 
 
-def simulate(diagram, t_final: float, inputs: Mapping | None = None,
-             log: Sequence[str] | None = None, initial_state=None,
+def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
+             log: Sequence[str] | None = None,
+             initial_state: ArrayLike | Mapping[str, ArrayLike] | None = None,
              integrator: str = "runge_kutta3", accuracy: float = 1e-6,
              max_step: float | None = None, log_period: float | None = None,
              divergence_limit: float = 1e12, realtime: bool | float = False,

@@ -75,6 +75,13 @@ from diagrams.sel import ASSUMPTIONS as _SEL_ASSUMPTIONS
 from drake_actuators.control.force_control import CALANCA_CONTROL_PERIOD as _FC_PERIOD
 from drake_actuators.mechanical.elastic_link import CALANCA_SEL_TABLE_I
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from typing import Any
+
+    from numpy.typing import ArrayLike
+
 __all__ = ["CALANCA_MOTOR_INERTIA", "CALANCA_SEL_STIFFNESS", "CALANCA_SEA_STIFFNESS",
            "CALANCA_CONTROL_PERIOD", "ASSUMED_MOTOR_VISCOUS_DAMPING", "series_stiffness",
            "whitney_condition", "electromagnetic_condition", "series_compliance_condition",
@@ -115,7 +122,7 @@ def _check(name, value, lo=None, lo_open=True, allow_inf=False):
     return value
 
 
-def series_stiffness(k, h):
+def series_stiffness(k: ArrayLike | None, h: ArrayLike) -> float | np.ndarray:
     """Series stiffness ``k h / (k + h)`` [N m/rad]; ``k`` for ``h = inf``; ``h`` for ``k = None``."""
     if k is None:
         return np.asarray(h, float) * 1.0
@@ -127,7 +134,7 @@ def series_stiffness(k, h):
 
 # --------------------------------------------------------------------------- paper's conditions
 
-def whitney_condition(P, T, h):
+def whitney_condition(P: ArrayLike, T: ArrayLike, h: ArrayLike) -> bool | np.ndarray:
     """Whitney's eq. (14): ``0 < P T h < 1`` (bool, elementwise for arrays).
 
     P [rad/(N m s)] as an admittance gain of a velocity-source actuator (see the module docstring,
@@ -137,14 +144,16 @@ def whitney_condition(P, T, h):
     return _scalar_or_array((x > 0) & (x < 1))
 
 
-def electromagnetic_condition(P, T, h, d_m):
+def electromagnetic_condition(P: ArrayLike, T: ArrayLike, h: ArrayLike,
+                              d_m: ArrayLike) -> bool | np.ndarray:
     """Eq. (18): ``0 < (P + 1) T h < d_m`` (bool). Exact for the forward-Euler model when
     ``d_m T / J_m < 2`` (module docstring, point 2), approximate for the real sampled loop."""
     x = (np.asarray(P, float) + 1.0) * np.asarray(T, float) * np.asarray(h, float)
     return _scalar_or_array((x > 0) & (x < np.asarray(d_m, float)))
 
 
-def series_compliance_condition(P, T, h, k, d_m):
+def series_compliance_condition(P: ArrayLike, T: ArrayLike, h: ArrayLike, k: ArrayLike,
+                                d_m: ArrayLike) -> bool | np.ndarray:
     """Eq. (19) as printed: ``0 < P k T < d_m (1 + k / h)`` (bool; ``h = inf`` allowed).
 
     Substituting ``k h/(k + h)`` for ``h`` in (18) would give ``(P + 1) k T`` on the left.
@@ -155,7 +164,7 @@ def series_compliance_condition(P, T, h, k, d_m):
     return _scalar_or_array((x > 0) & (x < rhs))
 
 
-def proposition3_bound(T, k, d_m):
+def proposition3_bound(T: float, k: float, d_m: float) -> float:
     """Eq. (20): the gain bound ``d_m / (k T)`` [-] of Proposition 3."""
     _check("T", T, 0.0)
     _check("k", k, 0.0)
@@ -165,7 +174,8 @@ def proposition3_bound(T, k, d_m):
 
 # --------------------------------------------------------------------------- forward Euler
 
-def forward_euler_polynomial(P, T, h, J_m, d_m, form: str = "derived"):
+def forward_euler_polynomial(P: float, T: float, h: float, J_m: float, d_m: float,
+                             form: str = "derived") -> np.ndarray:
     """Coefficients ``[1, a1, a0]`` of the forward-Euler discretization of (16).
 
     ``form='derived'``: ``a1 = alpha - 2``, ``a0 = 1 - alpha + T^2 h (P + 1) / J_m`` (what
@@ -188,14 +198,15 @@ def forward_euler_polynomial(P, T, h, J_m, d_m, form: str = "derived"):
     return np.array([1.0, alpha - 2.0, a0])
 
 
-def forward_euler_roots(P, T, h, J_m, d_m, form: str = "derived"):
+def forward_euler_roots(P: float, T: float, h: float, J_m: float, d_m: float,
+                        form: str = "derived") -> np.ndarray:
     """Roots z of :func:`forward_euler_polynomial` (closed form of the quadratic), shape (2,)."""
     _, a1, a0 = forward_euler_polynomial(P, T, h, J_m, d_m, form)
     disc = np.sqrt(complex(a1 * a1 - 4.0 * a0))
     return np.array([(-a1 + disc) / 2.0, (-a1 - disc) / 2.0])
 
 
-def jury_stable(a1, a0):
+def jury_stable(a1: ArrayLike, a0: ArrayLike) -> bool | np.ndarray:
     """Jury test of the monic quadratic ``z^2 + a1 z + a0``: both roots strictly inside ``|z| = 1``
     iff ``|a0| < 1``, ``1 + a1 + a0 > 0`` and ``1 - a1 + a0 > 0``."""
     a1 = np.asarray(a1, float)
@@ -205,7 +216,8 @@ def jury_stable(a1, a0):
 
 # --------------------------------------------------------------------------- exact sampled loop
 
-def continuous_closed_loop_poles(P, h, J_m, d_m, k=None, D=0.0):
+def continuous_closed_loop_poles(P: float, h: float, J_m: float, d_m: float,
+                                 k: float | None = None, D: float = 0.0) -> np.ndarray:
     """Poles of the continuous loop ``J_m s^2 + (d_m + D h_e) s + (P + 1) h_e`` (eq. (16) with the
     series stiffness ``h_e``; ``D`` the derivative gain of eq. (10) acting on ``tau_e' = h_e theta'``)."""
     he = float(series_stiffness(k, h))
@@ -256,8 +268,9 @@ def _closed_loop(Ad, Bd, he, P, D, delay_steps, control_law):
     return M
 
 
-def sampled_closed_loop_matrix(P, T, h, J_m, d_m, k=None, delay_steps=1,
-                               control="P_on_tau_e", D=0.0):
+def sampled_closed_loop_matrix(P: float, T: float, h: float, J_m: float, d_m: float,
+                               k: float | None = None, delay_steps: int = 1,
+                               control: str = "P_on_tau_e", D: float = 0.0) -> np.ndarray:
     """State matrix of the exact sampled-data closed loop (see :func:`sampled_closed_loop_eigenvalues`).
 
     State ``[theta, theta', m_1, ..., m_N]`` at ``t = n T`` with ``m_i[n] = y[n - i]`` the delayed
@@ -270,8 +283,9 @@ def sampled_closed_loop_matrix(P, T, h, J_m, d_m, k=None, delay_steps=1,
     return _closed_loop(Ad, Bd, he, P, D, delay_steps, control)
 
 
-def sampled_closed_loop_eigenvalues(P, T, h, J_m, d_m, k=None, delay_steps=1,
-                                    control="P_on_tau_e", D=0.0):
+def sampled_closed_loop_eigenvalues(P: float, T: float, h: float, J_m: float, d_m: float,
+                                    k: float | None = None, delay_steps: int = 1,
+                                    control: str = "P_on_tau_e", D: float = 0.0) -> np.ndarray:
     """Eigenvalues of the exact sampled-data loop: plant (15) + ZOH, ``u[n] = -P tau_e[n - N]``.
 
     The plant ``J_m theta'' + d_m theta' = u - h_e theta`` (``h_e = h``, or ``k h/(k + h)`` with
@@ -297,15 +311,17 @@ def sampled_closed_loop_eigenvalues(P, T, h, J_m, d_m, k=None, delay_steps=1,
                                                         control, D))
 
 
-def is_stable_sampled(P, T, h, J_m, d_m, k=None, delay_steps=1, control="P_on_tau_e", D=0.0,
-                      margin=0.0):
+def is_stable_sampled(P: float, T: float, h: float, J_m: float, d_m: float,
+                      k: float | None = None, delay_steps: int = 1, control: str = "P_on_tau_e",
+                      D: float = 0.0, margin: float = 0.0) -> bool:
     """True if every eigenvalue of the exact sampled loop has ``|z| < 1 - margin``."""
     z = sampled_closed_loop_eigenvalues(P, T, h, J_m, d_m, k, delay_steps, control, D)
     return bool(np.max(np.abs(z)) < 1.0 - margin)
 
 
-def max_stable_gain(T, h, J_m, d_m, k=None, delay_steps=1, control="P_on_tau_e", D=0.0,
-                    P_max=1.0e6, rtol=1e-10):
+def max_stable_gain(T: float, h: float, J_m: float, d_m: float, k: float | None = None,
+                    delay_steps: int = 1, control: str = "P_on_tau_e", D: float = 0.0,
+                    P_max: float = 1.0e6, rtol: float = 1e-10) -> float:
     """Largest ``P*`` such that the exact sampled loop is stable for ``P`` just below it (bisection).
 
     Starts from ``P = 0`` (which must be stable; else ValueError) and bisects between a stable and an
@@ -337,7 +353,8 @@ def max_stable_gain(T, h, J_m, d_m, k=None, delay_steps=1, control="P_on_tau_e",
     return 0.5 * (lo + hi)
 
 
-def stability_grid(P_values, T_values, h_values, J_m, d_m, k=None, delay_steps=1):
+def stability_grid(P_values: ArrayLike, T_values: ArrayLike, h_values: ArrayLike, J_m: float,
+                   d_m: float, k: float | None = None, delay_steps: int = 1) -> dict[str, Any]:
     """Exact and predicted stability on the grid ``P x T x h`` (arrays of shape (nP, nT, nh)).
 
     Returns

@@ -247,7 +247,7 @@ def _parse(data: bytes, source) -> tuple[dict, int | None]:
     return records, None
 
 
-def load_results(out_path) -> dict[str, dict]:
+def load_results(out_path: str | os.PathLike) -> dict[str, dict]:
     """Read a results file written by :func:`sweep`.
 
     Parameters
@@ -549,7 +549,7 @@ class SweepResult(list):
 # the sweep
 # ----------------------------------------------------------------------------------------------
 
-def grid_product(**axes) -> list[dict]:
+def grid_product(**axes: Any) -> list[dict]:
     """Cartesian product of parameter axes, as a list of points (dicts).
 
     ``grid_product(a=[1, 2], b=["x", "y"])`` gives ``[{"a": 1, "b": "x"}, {"a": 1, "b": "y"},
@@ -593,7 +593,8 @@ def _check_timeout(timeout, executor):
     return t
 
 
-def sweep(fn: Callable[[dict], Any], grid: Iterable[Mapping], out_path, executor=None,
+def sweep(fn: Callable[[dict], Any], grid: Iterable[Mapping], out_path: str | os.PathLike,
+          executor: Any = None,
           progress: bool = True, max_workers: int | None = None,
           key: Callable[[Mapping], str] | None = None, *, retry_errors: bool = False,
           timeout: float | None = None) -> SweepResult:

@@ -5,6 +5,11 @@ from __future__ import annotations
 import control
 import numpy as np
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 __all__ = ["step_metrics", "rmse", "max_abs", "STEP_INFO_KEYS"]
 
 STEP_INFO_KEYS = ("RiseTime", "SettlingTime", "SettlingMin", "SettlingMax", "Overshoot",
@@ -22,8 +27,10 @@ def _as_1d(name, a):
     return a
 
 
-def step_metrics(t, y, final_value=None, settling_threshold: float = 0.02,
-                 rise_limits=(0.1, 0.9), initial_value=None) -> dict:
+def step_metrics(t: ArrayLike, y: ArrayLike, final_value: float | None = None,
+                 settling_threshold: float = 0.02,
+                 rise_limits: tuple[float, float] = (0.1, 0.9),
+                 initial_value: float | None = None) -> dict:
     """Step-response metrics of a sampled response ``y(t)``.
 
     Delegates to ``control.step_info`` on the arrays, so the keys and definitions are
@@ -76,7 +83,7 @@ def step_metrics(t, y, final_value=None, settling_threshold: float = 0.02,
     return out
 
 
-def rmse(a, b) -> float:
+def rmse(a: ArrayLike, b: ArrayLike) -> float:
     """Root-mean-square difference ``sqrt(mean((a - b)^2))`` of two equally sampled signals
     ``a`` and ``b`` of the same shape (result in their units)."""
     a = np.asarray(a, dtype=float)
@@ -88,7 +95,7 @@ def rmse(a, b) -> float:
     return float(np.sqrt(np.mean((a - b) ** 2)))
 
 
-def max_abs(a) -> float:
+def max_abs(a: ArrayLike) -> float:
     """max ``|a|`` (NaN-propagating)."""
     a = np.asarray(a, dtype=float)
     if a.size == 0:
