@@ -6,7 +6,7 @@ source and logs the chosen exported outputs with ``VectorLogSink``::
 
     sources (constant / f(t) / Trajectory) -> [ user diagram ] -> VectorLogSink per logged output
 
-A Simulator monitor watches the continuous and discrete state after every step: a NaN/inf, or a
+A Simulator monitor watches the continuous and discrete state every few steps: a NaN/inf, or a
 magnitude above ``divergence_limit``, stops the run with :class:`SimulationError` naming the time,
 the leaf system that owns the state, the state index (local to that system and global) and the
 value. An integrator failure (Drake's ``RuntimeError`` from ``AdvanceTo``, e.g. a step size below
@@ -237,8 +237,11 @@ def _raise_no_clone(diagram, err):
 
 
 #: The divergence monitor checks the discrete state after every this many discrete or
-#: unrestricted updates (the continuous state after every step).
+#: unrestricted updates ...
 DISCRETE_CHECK_UPDATES = 32
+
+#: ... and the continuous state after every this many steps (and at ``t_final``).
+CONTINUOUS_CHECK_STEPS = 8
 
 
 def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
@@ -435,12 +438,22 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
     # their count has moved by DISCRETE_CHECK_UPDATES since the last check (a CPEA gait run
     # holds 4,218 ILC states updated at every step; copying them at every step cost a fifth of
     # the run). A diverging discrete state is so found within that many updates.
+    # The continuous state is checked every CONTINUOUS_CHECK_STEPS steps (and at the end): the
+    # check (copy, abs, max) was the monitor's main cost, ~9 % of a CPEA gait run; a diverging
+    # state is found within that many steps (a NaN stays NaN, |x| only grows).
     n_updates = [-DISCRETE_CHECK_UPDATES]
+    n_steps = [0]
 
     def monitor(root_ctx):
         tracker.on_step(root_ctx.get_time())
         if recorder is not None:
             recorder.on_step(root_ctx)
+        n_steps[0] += 1
+        if n_steps[0] % CONTINUOUS_CHECK_STEPS and root_ctx.get_time() < t_final:
+            return EventStatus.Succeeded()
+        return check(root_ctx)
+
+    def check(root_ctx):
         pc = plant.GetMyContextFromRoot(root_ctx)
         for kind, owners in (("continuous", cont_owners), ("discrete", disc_owners)):
             if not owners:
