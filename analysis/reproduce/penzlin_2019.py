@@ -21,7 +21,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from analysis.reproduce.registry import Claim, Outcome, assumptions_section, register
+from analysis.reproduce.registry import REGISTRY, Claim, Outcome, assumptions_section, register
 from analysis.simulate import simulate
 from analysis.time_response import step_metrics
 from drake_actuators.control.reference import (PENZLIN_2019_HIP_FOURIER, fit_parallel_spring,
@@ -338,6 +338,22 @@ def _spring_cause(ws):
             f"this pendulum's torque gives K = {d['fit_pendulum'].stiffness:.1f} N m/rad")
 
 
+def _rigid_effort_note(ws):
+    """What the rigid drive's numbers say where peak current, peak power or energy differ."""
+    pub = {c.id: c.published for c in REGISTRY if c.paper == PAPER}
+    peak, rms, en = (pub["fig14_peak_power_rigid"], pub["fig14_rms_power_rigid"],
+                     pub["fig15_energy_rigid"])
+    e = ws.eval_cycle("rigid")["electrical_power"]
+    return (f"Cause not found. The RMS electrical power agrees (ours {e['rms']:.1f} W, paper "
+            f"{rms:g} W), so the mean effort of the rigid drive matches; its peaks do not: the "
+            f"crest factor peak/RMS is {e['peak'] / e['rms']:.2f} here and {peak / rms:.2f} in "
+            f"the paper ({peak:g} / {rms:g} W), i.e. the paper's drive draws its power in "
+            "sharper bursts (the gains of its cascade are not published). Its energy per cycle "
+            f"({en:g} Ws) lies between our net {e['net_energy']:.1f} Ws (regeneration counted) "
+            f"and our positive part {e['energy']:.1f} Ws (PROTOCOL['energy']): the paper does "
+            "not say whether its supply takes the regenerated energy back")
+
+
 def _metric(config, key, power=None, published=None):
     def compute(ws):
         c = ws.eval_cycle(config)
@@ -357,6 +373,9 @@ def _metric(config, key, power=None, published=None):
             if _spring_adds_load(ws) and v >= (1 - TOLERANCE) * rv:
                 expl += ". " + _spring_cause(ws) + f" (rigid: {rv:.2f})"
                 explained = True
+        if (config == "rigid" and published is not None
+                and abs(v / published - 1) > TOLERANCE):
+            expl += ". " + _rigid_effort_note(ws)
         return Outcome(v, explanation=expl, explained=explained, details=dict(other=other))
     return compute
 
