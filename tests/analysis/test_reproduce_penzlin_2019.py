@@ -42,9 +42,14 @@ def test_spring_fit_rows(ws):
     assert d["f_natural_rigid"] == pytest.approx(np.sqrt(19.62 / 2.125) / (2 * np.pi), rel=1e-3)
 
 
-def test_first_ilc_iterations(ws):
+def test_first_ilc_iterations(ws, monkeypatch):
     r1 = evaluate(CLAIMS["table5_rmse_iteration_1"], ws)
     ws.gait("rigid")
+    # iteration 2 misses Table 5 on the documented L, so its row also reads the run with L
+    # scaled (PROTOCOL["ilc_trial_scale"]); that second gait run is not what this test checks:
+    # hand the row the documented run for it (the scaled rows are checked by the report)
+    documented = ws.gait
+    monkeypatch.setattr(ws, "gait", lambda config, learning_scale=1.0: documented(config))
     r2 = evaluate(CLAIMS["table5_rmse_iteration_2"], ws)
     assert 3.0 < r1.outcome.value < 10.0
     assert r2.outcome.value < 0.6 * r1.outcome.value        # the ILC learns from cycle 1
@@ -71,3 +76,23 @@ def test_spring_rows_are_explained_only_where_the_spring_cannot_help(ws):
     assert compute(_Fixed(6.2, 8.0)).explained            # the spring raises the peak
     assert compute(_Fixed(6.2, 6.1)).explained            # 1.6 % < 10 %: no real reduction
     assert not compute(_Fixed(6.2, 4.6)).explained        # 26 %: the spring helps, no excuse
+
+
+def test_table5_row_is_explained_by_the_scaled_learning_function_only_where_it_fits():
+    """A Table 5 row off on the documented L reads the run with L scaled: explained where that
+    run's iteration is within the tolerance, with both sequences in the text."""
+    documented = [6.27, 2.81, 1.43, 0.73, 0.42, 0.33, 0.26]
+    scaled = [6.27, 3.38, 1.62, 0.91, 0.56, 0.36, 0.26]
+
+    class _Ws:
+        cycles, parallel, _gaits = 7, False, {}
+
+        def gait(self, config, learning_scale=1.0):
+            seq = documented if learning_scale == 1.0 else scaled
+            return {"cycles": [{"rmse_deg": v} for v in seq]}
+    for j, explained in ((3, True), (2, False)):
+        o = mod._rmse(j)(_Ws())
+        assert o.value == documented[j - 1] and o.explained is explained
+        assert f"{scaled[j - 1]:.3f} deg" in o.explanation
+        assert ("accounts for the difference" in o.explanation) is explained
+    assert mod._rmse(7)(_Ws()).explanation.count("scaled") == 0      # within on the documented L
