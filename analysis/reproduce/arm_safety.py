@@ -71,6 +71,15 @@ class Workspace:
 
 
     @functools.lru_cache(maxsize=None)
+    def fig15_reading(self, actuator, reaction, drd, side, motor_inertia):
+        """``(stiffness, MIF)`` arrays of one Fig. 15/16 curve on the report's grid with the
+        motor values read as in :func:`joint_readings` (the friction's side, J_1)."""
+        ks = PROTOCOL["sweep_stiffness_full" if self.full else "sweep_stiffness"]
+        p = _reading_params(side, motor_inertia)
+        return np.array(ks, float), np.array([mif_point(dict(
+            actuator=actuator, stiffness=k, reaction=reaction, drd=drd), p) for k in ks])
+
+    @functools.lru_cache(maxsize=None)
     def fig15_16(self):
         """MIF over the covering stiffness for NR/TAO/WTA (DRD 25 ms) and WTA at every DRD.
 
@@ -98,14 +107,7 @@ class Workspace:
 def _fig15_reading(ws, actuator, reaction, drd, side, motor_inertia):
     """``(stiffness, MIF)`` arrays of one Fig. 15/16 curve on the report's grid with the motor
     values read as in :func:`joint_readings` (the friction's side, J_1)."""
-    key = (actuator, reaction, drd, side, float(motor_inertia))
-    cache = ws.__dict__.setdefault("_fig15_readings", {})
-    if key not in cache:
-        ks = PROTOCOL["sweep_stiffness_full" if ws.full else "sweep_stiffness"]
-        p = _reading_params(side, motor_inertia)
-        cache[key] = (np.array(ks, float), np.array([mif_point(dict(
-            actuator=actuator, stiffness=k, reaction=reaction, drd=drd), p) for k in ks]))
-    return cache[key]
+    return ws.fig15_reading(actuator, reaction, drd, side, float(motor_inertia))
 
 
 def mif_point(point, params: arm.ArmSafetyParams = arm.ARM_SAFETY):
@@ -568,9 +570,7 @@ def _opt_at_j474(ws, a, reaction, drd, claim_id, value):
     """``(explained, text, values)`` for a CEA/SEA Fig. 15 optimum: the optimum again at the
     J_1 the CEA's published 474 N needs with the friction on either side (the
     :func:`joint_readings`' inference). Only where the documented set misses the claim."""
-    from analysis.calibrate import Target, within
     c = next(c for c in REGISTRY if c.id == claim_id)
-    t = Target(c.id, c.published, tolerance=c.tolerance, check=c.check)
     need = joint_readings(ws)["j_474"]
     at, parts, hits = {}, [], []
     for side, info in need.items():
@@ -580,7 +580,7 @@ def _opt_at_j474(ws, a, reaction, drd, claim_id, value):
         k, m = _fig15_reading(ws, a, reaction, drd, side, j)
         i = int(np.argmin(m))
         at[side] = dict(motor_inertia=j, mif=float(m[i]), optimal_stiffness=float(k[i]))
-        ok = within(float(m[i]), t)
+        ok = _within_claim(claim_id, float(m[i]))
         hits += [side] if ok else []
         parts.append(f"friction on the {side} side, J_1 = {j:.3g} kg m^2: {m[i]:.0f} N at "
                      f"{k[i] / 1e3:g} kN/m" + (" (within the tolerance)" if ok else ""))

@@ -60,7 +60,7 @@ import sys
 
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, keyed_output
 from drake_actuators.mechanical.harmonic_drive import (HarmonicDriveParams, efficiency,
                                                        solve_output_torque)
 
@@ -106,7 +106,7 @@ def GearJointTorque_(T):
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             for name in ("joint_torque", "output_torque", "motor_angular_velocity",
                          "mechanical_power_in", "efficiency"):
-                self.DeclareVectorOutputPort(name, 1, self._make(name))
+                self.DeclareVectorOutputPort(name, 1, keyed_output(self._law, name))
 
         def _law(self, context):
             p = self.params
@@ -118,11 +118,6 @@ def GearJointTorque_(T):
             return dict(joint_torque=tau + self._tl.Eval(context)[0], output_torque=tau,
                         motor_angular_velocity=wm, mechanical_power_in=tm * wm,
                         efficiency=efficiency(p, wm, tau))
-
-        def _make(self, key):
-            def calc(context, out):
-                out.SetAtIndex(0, self._law(context)[key])
-            return calc
 
     return Impl
 
