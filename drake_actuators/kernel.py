@@ -54,6 +54,19 @@ Three helpers replace the small methods components wrote again and again under o
 * :func:`continuous_state` -- ``continuous_state(context)``: the continuous state as a tuple
   ``(x_0, x_1, ...)`` of scalars of the system's type, for the law to unpack.
 
+Two declare a component's output ports in one line each, with the dependencies Drake needs to
+tell state outputs from direct feedthrough:
+
+* :func:`state_outputs` -- ``state_outputs(self, ["angle", "angular_velocity", "current"])``:
+  output ``i`` is continuous state ``i``, depending on the state only;
+* :func:`law_outputs` -- ``law_outputs(self, self._law, ["torque", "stored_energy",
+  "loss_power"])``: each port writes one entry of the dict the law returns (``depends=``: what
+  the law reads).
+
+Parameters are declared once with unit, bound and doc as field metadata
+(:func:`drake_actuators.params.param`, :func:`drake_actuators.params.parameters`), which also
+write the parameter class's ``Attributes`` docstring and check every bound.
+
 They only move where the same operations are written: a component's values do not change.
 """
 
@@ -61,7 +74,8 @@ from __future__ import annotations
 
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-__all__ = ["component", "component_key", "continuous_state", "keyed_output", "scalar_output"]
+__all__ = ["component", "component_key", "continuous_state", "keyed_output", "law_outputs",
+           "scalar_output", "state_outputs"]
 
 
 def component_key(system):
@@ -91,6 +105,37 @@ def continuous_state(context):
     """The continuous state of ``context`` as a tuple of its scalars ``(x_0, x_1, ...)``."""
     x = context.get_continuous_state_vector()
     return tuple(map(x.GetAtIndex, range(x.size())))
+
+
+def _tickets(system, depends):
+    if depends is None:
+        return None
+    if depends == "state":
+        return {system.all_state_ticket()}
+    return set(depends)
+
+
+def state_outputs(system, names, depends="state"):
+    """Declare one size-1 output port per continuous state, in order: ``names[i]`` writes
+    ``x_i``. ``depends``: ``"state"`` (the default: the outputs depend on the state only, so they
+    carry no direct feedthrough), ``None`` (Drake's default, every source) or a set of tickets.
+    Returns the ports."""
+    tickets = _tickets(system, depends)
+    extra = {} if tickets is None else {"prerequisites_of_calc": tickets}
+    return [system.DeclareVectorOutputPort(name, 1, keyed_output(continuous_state, i), **extra)
+            for i, name in enumerate(names)]
+
+
+def law_outputs(system, law, names, depends="state"):
+    """Declare one size-1 output port per name, each writing ``law(context)[name]``: a
+    component whose law returns its outputs together (a dict) declares them in one line.
+    ``depends`` as for :func:`state_outputs`: what ``law`` reads (``"state"``, ``None`` for
+    every source, or a set of tickets such as ``{self.all_state_ticket(), port.ticket()}``).
+    Returns the ports."""
+    tickets = _tickets(system, depends)
+    extra = {} if tickets is None else {"prerequisites_of_calc": tickets}
+    return [system.DeclareVectorOutputPort(name, 1, keyed_output(law, name), **extra)
+            for name in names]
 
 
 def component(name: str, *, scope, params: type | None = None, T_list=None):

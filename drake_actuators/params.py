@@ -10,21 +10,42 @@ One way to vary a parameter: every parameter class derives from :class:`Params` 
 ``__post_init__`` like any other; an unknown field name raises :class:`UnknownParameterError`
 naming the allowed fields; ``outer__inner=value`` replaces a field of a nested parameter set
 (``ESEA.replace(spring__stiffness=1e5)``).
+
+A parameter is declared once, with its unit, its allowed values and its meaning, as field
+metadata (:func:`param`); :func:`parameters` makes the frozen dataclass and writes the
+``Attributes`` section of its docstring from those declarations, and :class:`Params` checks every
+declared bound before the class's own ``__post_init__`` (left for the checks that relate fields in
+other ways)::
+
+    @parameters
+    class DCMotorParams(Params):
+        '''Parameters of :class:`DCMotor`.'''
+        armature_inductance: float = param("H", "> 0", "L.")
+        viscous_friction: float = param("N m s/rad", ">= 0", "C.", default=0.0)
+
+The bound is one of ``"> a"``, ``">= a"``, ``"< b"``, ``"<= b"`` or an interval ``"[a, b]"``,
+``"(a, b]"``, ... whose ends are numbers, ``inf`` or the name of another field of the class
+(``"[0, supply_pressure)"``); ``None`` for a value only required finite (a ``float``) or not
+checked here. :func:`field_info` lists a class's declarations (unit, bound, doc) for tools: sweep
+axes, sensitivity tables.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import inspect
 import math
 import numbers
+import re
+import textwrap
 import types
 import typing
 
 __all__ = ["check_positive", "check_nonnegative", "check_finite", "check_range", "validate",
            "check_number", "check_flag", "check_instance", "check_field_types", "replace", "Params",
-           "UnknownParameterError",
-           "ParameterTypeError"]
+           "UnknownParameterError", "ParameterTypeError", "param", "parameters", "field_info",
+           "check_declared"]
 
 
 def _fmt(obj, field, value, unit):
@@ -277,6 +298,147 @@ def check_field_types(obj, before: bool = False) -> None:
                 raise ParameterTypeError(f"{head}: must be a {target.__name__}{tail}")
 
 
+# --- declared parameters: unit, bound and doc once, as field metadata ----------------------
+
+_NUM = r"[-+]?(?:inf|\d+(?:\.\d*)?(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?)"
+_END = rf"(?:{_NUM}|[A-Za-z_]\w*)"
+_CMP_RE = re.compile(rf"^\s*(>=|<=|>|<)\s*({_END})\s*$")
+_INT_RE = re.compile(rf"^\s*([\[(])\s*({_END})\s*,\s*({_END})\s*([\])])\s*$")
+
+
+@dataclasses.dataclass(frozen=True)
+class _Bound:
+    """A parsed bound: ``lo``/``hi`` numbers or field names (str), open or closed ends."""
+    text: str
+    lo: object = -math.inf
+    hi: object = math.inf
+    lo_open: bool = False
+    hi_open: bool = False
+
+
+@functools.lru_cache(maxsize=None)
+def _parse_bound(text: str) -> _Bound:
+    def end(tok):
+        try:
+            return float(tok)
+        except ValueError:
+            return tok  # a field name
+    m = _CMP_RE.match(text)
+    if m:
+        op, value = m.group(1), end(m.group(2))
+        if op[0] == ">":
+            return _Bound(text, lo=value, lo_open=(op == ">"))
+        return _Bound(text, hi=value, hi_open=(op == "<"))
+    m = _INT_RE.match(text)
+    if m:
+        return _Bound(text, lo=end(m.group(2)), hi=end(m.group(3)), lo_open=m.group(1) == "(",
+                      hi_open=m.group(4) == ")")
+    raise ValueError(f"param(): bound {text!r} is not understood: use '> a', '>= a', '< b', "
+                     f"'<= b' or an interval such as '[a, b)' whose ends are numbers, inf or "
+                     f"field names")
+
+
+def param(unit: str = "", bound: str | None = None, doc: str = "", *,
+          default=dataclasses.MISSING, default_factory=dataclasses.MISSING):
+    """A dataclass field of a :class:`Params` class with its unit, allowed values and meaning.
+
+    Parameters
+    ----------
+    unit : str
+        The unit (``"N m/rad"``, ``"-"`` for a ratio, ``""`` for none), shown in the docstring
+        and in every error message about the field.
+    bound : str or None
+        The allowed values (see the module docstring): checked when an instance is made, the
+        message naming the field, the value, the unit and the bound.
+    doc : str
+        What the parameter is, with its symbol and source; the docstring's ``Attributes`` entry.
+    default, default_factory
+        As for :func:`dataclasses.field`; without either the field is required.
+    """
+    if bound is not None:
+        _parse_bound(bound)  # a typo in a bound fails at import, not at the first instance
+    meta = {"unit": unit, "bound": bound, "doc": doc}
+    return dataclasses.field(default=default, default_factory=default_factory, metadata=meta)
+
+
+def field_info(cls) -> dict:
+    """``{field: {"unit", "bound", "doc"}}`` of the fields a parameter class declares with
+    :func:`param` (an instance works too), in field order."""
+    cls = cls if isinstance(cls, type) else type(cls)
+    return {f.name: dict(f.metadata) for f in dataclasses.fields(cls) if "bound" in f.metadata}
+
+
+_DECLARED_CACHE: dict = {}
+
+
+def _declared(cls):
+    if cls not in _DECLARED_CACHE:
+        _DECLARED_CACHE[cls] = [(f.name, f.metadata["unit"], _parse_bound(f.metadata["bound"]))
+                                for f in dataclasses.fields(cls)
+                                if f.metadata.get("bound") is not None]
+    return _DECLARED_CACHE[cls]
+
+
+def check_declared(obj) -> None:
+    """Check every field of a parameter dataclass against the bound :func:`param` declared for
+    it (:class:`Params` runs this before the class's own ``__post_init__``). ``None`` passes (an
+    optional field; whether None is allowed is the annotation's business,
+    :func:`check_field_types`); a bound naming another field reads that field's value."""
+    for name, unit, b in _declared(type(obj)):
+        if getattr(obj, name) is None:
+            continue
+        if b.lo == 0.0 and b.hi == math.inf and not isinstance(b.lo, str):
+            (check_positive if b.lo_open else check_nonnegative)(obj, name, unit)
+            continue
+        lo = getattr(obj, b.lo) if isinstance(b.lo, str) else b.lo
+        hi = getattr(obj, b.hi) if isinstance(b.hi, str) else b.hi
+        check_range(obj, name, lo, hi, unit=unit, lo_open=b.lo_open, hi_open=b.hi_open,
+                    lo_field=b.lo if isinstance(b.lo, str) else None,
+                    hi_field=b.hi if isinstance(b.hi, str) else None)
+
+
+def _type_name(annotation) -> str:
+    if isinstance(annotation, str):
+        return annotation
+    return getattr(annotation, "__name__", None) or str(annotation).replace("typing.", "")
+
+
+def _default_text(f) -> str:
+    if f.default is not dataclasses.MISSING:
+        return f" (default {f.default!r})"
+    return ""
+
+
+def _attributes_section(cls) -> str:
+    lines = ["Attributes", "----------"]
+    for f in dataclasses.fields(cls):
+        if "bound" not in f.metadata:
+            continue
+        m = f.metadata
+        unit = f"[{m['unit']}]" if m["unit"] and m["unit"] != "-" else ""
+        bound = f", {m['bound']}" if m["bound"] else ""
+        spec = f"{unit}{bound}{_default_text(f)}".strip(" ,")
+        text = f"{spec}. {m['doc'].strip()}" if spec else m["doc"].strip()
+        lines.append(f"{f.name} : {_type_name(f.type)}")
+        lines.extend(textwrap.wrap(text, 92, initial_indent="    ", subsequent_indent="    ")
+                     or ["    "])
+    return "\n".join(lines)
+
+
+def parameters(cls=None, /, **dataclass_options):
+    """Make ``cls`` (a :class:`Params` subclass) a frozen dataclass and append an ``Attributes``
+    section to its docstring generated from the :func:`param` declarations: name, type, doc,
+    unit, bound and default, written once where the field is declared. ``dataclass_options``
+    go to :func:`dataclasses.dataclass` (``frozen=True`` always)."""
+    def wrap(c):
+        c = dataclasses.dataclass(frozen=True, **dataclass_options)(c)
+        if any("bound" in f.metadata for f in dataclasses.fields(c)):
+            doc = inspect.cleandoc(c.__doc__ or "")
+            c.__doc__ = (doc + "\n\n" if doc else "") + _attributes_section(c) + "\n"
+        return c
+    return wrap if cls is None else wrap(cls)
+
+
 class Params:
     """Base of the frozen parameter dataclasses (``FooParams``, ``FooGains``).
 
@@ -285,6 +447,7 @@ class Params:
     parameter set.
 
     Every subclass's ``__post_init__`` (one is added if it has none) is wrapped in
+    :func:`check_declared` (the bounds declared with :func:`param`, checked first) and
     :func:`check_field_types`: before it, ``float`` fields must hold real numbers, nested
     parameter sets their class and ``tuple`` fields a tuple or list, so the class's own checks
     run on such values and give their range messages; after it, every field must hold the kind its annotation says (a finite real number
@@ -304,11 +467,14 @@ class Params:
                 return  # inherited from a Params subclass: that wrapper checks type(self)
 
             def __post_init__(self):
+                check_field_types(self, before=True)
+                check_declared(self)
                 check_field_types(self)
         else:
             @functools.wraps(own)
             def __post_init__(self, *args):
                 check_field_types(self, before=True)
+                check_declared(self)
                 own(self, *args)
                 check_field_types(self)
         __post_init__._checks_field_types = True

@@ -45,51 +45,28 @@ represented by its equivalent DC (per-phase-pair) constants.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, continuous_state, keyed_output
-from drake_actuators.params import check_nonnegative, check_positive, Params
+from drake_actuators.kernel import (component, continuous_state, law_outputs, scalar_output,
+                                    state_outputs)
+from drake_actuators.params import param, parameters, Params
 
 __all__ = ["DCMotorParams", "DCMotor", "DCMotor_", "LEAL_JUNIOR_2016_ESEA_MOTOR"]
 
 
-@dataclass(frozen=True)
+@parameters
 class DCMotorParams(Params):
-    """Parameters of :class:`DCMotor`.
+    """Parameters of :class:`DCMotor`."""
 
-    Attributes
-    ----------
-    armature_inductance : float
-        L [H], > 0.
-    armature_resistance : float
-        R [Ohm], > 0.
-    back_emf_constant : float
-        Kb [V s/rad], > 0.
-    torque_constant : float
-        Kt [N m/A], > 0.
-    rotor_inertia : float
-        J [kg m^2], > 0: the total inertia J_T of eq. (3) when the transmission and nut/carriage
-        inertia are lumped into the rotor.
-    viscous_friction : float
-        C [N m s/rad], >= 0 (default 0): the total rotary viscous coefficient C_T of eq. (4).
-    """
-
-    armature_inductance: float
-    armature_resistance: float
-    back_emf_constant: float
-    torque_constant: float
-    rotor_inertia: float
-    viscous_friction: float = 0.0
-
-    def __post_init__(self):
-        check_positive(self, "armature_inductance", "H")
-        check_positive(self, "armature_resistance", "Ohm")
-        check_positive(self, "back_emf_constant", "V s/rad")
-        check_positive(self, "torque_constant", "N m/A")
-        check_positive(self, "rotor_inertia", "kg m^2")
-        check_nonnegative(self, "viscous_friction", "N m s/rad")
+    armature_inductance: float = param("H", "> 0", "L.")
+    armature_resistance: float = param("Ohm", "> 0", "R.")
+    back_emf_constant: float = param("V s/rad", "> 0", "Kb.")
+    torque_constant: float = param("N m/A", "> 0", "Kt.")
+    rotor_inertia: float = param("kg m^2", "> 0", "J: the total inertia J_T of eq. (3) when the "
+                                 "transmission and nut/carriage inertia are lumped into the rotor.")
+    viscous_friction: float = param("N m s/rad", ">= 0", "C: the total rotary viscous "
+                                    "coefficient C_T of eq. (4).", default=0.0)
 
     @property
     def electrical_time_constant(self) -> float:
@@ -131,22 +108,12 @@ def DCMotor_(T):
             self.DeclareContinuousState(3)  # [angle, angular_velocity, current]
             self._voltage = self.DeclareVectorInputPort("voltage", 1)
             self._load = self.DeclareVectorInputPort("load_torque", 1)
-            state = {self.all_state_ticket()}
-            self.DeclareVectorOutputPort("angle", 1, keyed_output(self._x, 0),
-                                         prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("angular_velocity", 1, keyed_output(self._x, 1),
-                                         prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("current", 1, keyed_output(self._x, 2),
-                                         prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("torque", 1, self._calc_torque,
-                                         prerequisites_of_calc=state)
+            state_outputs(self, ["angle", "angular_velocity", "current"])
+            law_outputs(self, self._law, ["torque"])
             self.DeclareVectorOutputPort(
-                "electrical_power", 1, self._calc_power,
+                "electrical_power", 1, scalar_output(self._electrical_power),
                 prerequisites_of_calc={self.all_state_ticket(), self._voltage.ticket()})
-            self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy,
-                                         prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss,
-                                         prerequisites_of_calc=state)
+            law_outputs(self, self._law, ["stored_energy", "loss_power"])
 
         def _x(self, context):
             return continuous_state(context)
@@ -162,21 +129,18 @@ def DCMotor_(T):
             out.SetAtIndex(2, (v - p.armature_resistance * i - p.back_emf_constant * w)
                            / p.armature_inductance)
 
-        def _calc_torque(self, context, out):
-            out.SetAtIndex(0, self.params.torque_constant * self._x(context)[2])
-
-        def _calc_power(self, context, out):
-            out.SetAtIndex(0, self._voltage.Eval(context)[0] * self._x(context)[2])
-
-        def _calc_energy(self, context, out):
+        def _law(self, context):
+            """The outputs that depend on the state only: torque Kt i, stored energy
+            J w^2/2 + L i^2/2 and loss R i^2 + C w^2."""
             p = self.params
             _, w, i = self._x(context)
-            out.SetAtIndex(0, 0.5 * p.rotor_inertia * w * w + 0.5 * p.armature_inductance * i * i)
+            return {"torque": p.torque_constant * i,
+                    "stored_energy": 0.5 * p.rotor_inertia * w * w
+                    + 0.5 * p.armature_inductance * i * i,
+                    "loss_power": p.armature_resistance * i * i + p.viscous_friction * w * w}
 
-        def _calc_loss(self, context, out):
-            p = self.params
-            _, w, i = self._x(context)
-            out.SetAtIndex(0, p.armature_resistance * i * i + p.viscous_friction * w * w)
+        def _electrical_power(self, context):
+            return self._voltage.Eval(context)[0] * self._x(context)[2]
 
         def steady_state(self, voltage, load_torque=0.0):
             """Closed-form equilibrium ``(angular_velocity [rad/s], current [A])``.

@@ -170,3 +170,28 @@ def test_a_migrated_component_has_the_kernel_copy_and_check():
                                         "got float"):
         RotaryInertia(1.0)
     assert RotaryInertia(RotaryInertiaParams(inertia=2.0)).ToSymbolic().params.inertia == 2.0
+
+
+def test_state_and_law_outputs_declare_ports_with_their_dependencies():
+    from drake_actuators.electrical.dc_motor import DCMotor, LEAL_JUNIOR_2016_ESEA_MOTOR as P
+    m = DCMotor(P)
+    names = [m.get_output_port(i).get_name() for i in range(m.num_output_ports())]
+    assert names == ["angle", "angular_velocity", "current", "torque", "electrical_power",
+                     "stored_energy", "loss_power"]
+    ctx = m.CreateDefaultContext()
+    m.GetInputPort("voltage").FixValue(ctx, [12.0])
+    m.GetInputPort("load_torque").FixValue(ctx, [0.0])
+    ctx.SetContinuousState([0.1, 20.0, 2.0])
+    ev = {n: m.GetOutputPort(n).Eval(ctx)[0] for n in names}
+    assert ev["angle"] == 0.1 and ev["angular_velocity"] == 20.0 and ev["current"] == 2.0
+    assert ev["torque"] == pytest.approx(P.torque_constant * 2.0, rel=1e-15)
+    assert ev["electrical_power"] == pytest.approx(24.0, rel=1e-15)
+    assert ev["stored_energy"] == pytest.approx(0.5 * P.rotor_inertia * 400
+                                                + 0.5 * P.armature_inductance * 4, rel=1e-15)
+    assert ev["loss_power"] == pytest.approx(P.armature_resistance * 4
+                                             + P.viscous_friction * 400, rel=1e-15)
+    # state-only ports carry no feedthrough; the electrical power reads the voltage
+    for n in names:
+        for u in range(2):
+            feeds = m.HasDirectFeedthrough(u, m.GetOutputPort(n).get_index())
+            assert feeds == (n == "electrical_power" and u == 0), (n, u)

@@ -96,3 +96,71 @@ def test_nested_replace():
         P.replace(spring=P.spring, spring__stiffness=1.0)
     with pytest.raises(ValueError, match=r"SpringDamperParams.stiffness = 0.0"):
         P.replace(spring__stiffness=0.0)
+
+
+# --- declared parameters (param / parameters) --------------------------------------------
+
+from drake_actuators.params import field_info, param, parameters  # noqa: E402
+
+
+@parameters
+class _Valve(Params):
+    """A test parameter set."""
+
+    supply: float = param("Pa", "> 0", "Ps, the supply pressure.")
+    tank: float = param("Pa", "[0, supply)", "Pt.", default=0.0)
+    efficiency: float = param("-", "(0, 1]", "eta.", default=1.0)
+    leak: float = param("m^3/(s Pa)", ">= 0", "Cl.", default=0.0)
+    gain: float | None = param("1/V", "> 0", "Optional gain.", default=None)
+
+
+def test_declared_bounds_are_checked_with_field_value_unit_and_bound():
+    assert _Valve(supply=1e6).tank == 0.0
+    with pytest.raises(ValueError, match=r"_Valve.supply = -1.0 \[Pa\] is not allowed: must be > 0"):
+        _Valve(supply=-1.0)
+    with pytest.raises(ValueError, match=r"_Valve.tank = 2000000.0 \[Pa\] is not allowed: must be in "
+                                         r"\[0.0, 1000000.0\) \(the bound supply = 1000000.0\)"):
+        _Valve(supply=1e6, tank=2e6)
+    with pytest.raises(ValueError, match=r"efficiency = 0.0 \[-\] .*must be in \(0.0, 1.0\]"):
+        _Valve(supply=1e6, efficiency=0.0)
+    with pytest.raises(ValueError, match=r"leak = -1e-12 .*must be >= 0"):
+        _Valve(supply=1e6, leak=-1e-12)
+    with pytest.raises(ValueError, match="must be finite"):
+        _Valve(supply=float("inf"))
+    with pytest.raises(ValueError, match="must be a finite real number"):
+        _Valve(supply="1e6")
+    # an optional field: None passes, a value is checked
+    assert _Valve(supply=1e6, gain=None).gain is None
+    with pytest.raises(ValueError, match=r"gain = 0.0 \[1/V\] is not allowed: must be > 0"):
+        _Valve(supply=1e6, gain=0.0)
+    # replace() goes through the same checks
+    with pytest.raises(ValueError, match="tank"):
+        _Valve(supply=1e6).replace(supply=1.0, tank=10.0)
+
+
+def test_declarations_write_the_attributes_docstring_and_field_info():
+    doc = _Valve.__doc__
+    assert doc.startswith("A test parameter set.\n\nAttributes\n----------\n")
+    assert "supply : float\n    [Pa], > 0. Ps, the supply pressure." in doc
+    assert "tank : float\n    [Pa], [0, supply) (default 0.0). Pt." in doc
+    assert "efficiency : float\n    (0, 1] (default 1.0). eta." in doc  # "-": no unit shown
+    info = field_info(_Valve)
+    assert list(info) == ["supply", "tank", "efficiency", "leak", "gain"]
+    assert info["leak"] == {"unit": "m^3/(s Pa)", "bound": ">= 0", "doc": "Cl."}
+    assert field_info(_Valve(supply=1.0)) == info
+
+
+def test_a_bound_that_does_not_parse_fails_where_it_is_declared():
+    with pytest.raises(ValueError, match="bound '>> 0' is not understood"):
+        param("m", ">> 0", "x")
+    with pytest.raises(ValueError, match="not understood"):
+        param("m", "[0, 1", "x")
+
+
+def test_migrated_parameter_sets_keep_their_messages():
+    from drake_actuators.electrical.dc_motor import DCMotorParams, LEAL_JUNIOR_2016_ESEA_MOTOR
+    with pytest.raises(ValueError, match=r"DCMotorParams.armature_resistance = -1.0 \[Ohm\] is "
+                                         r"not allowed: must be > 0"):
+        LEAL_JUNIOR_2016_ESEA_MOTOR.replace(armature_resistance=-1.0)
+    assert field_info(DCMotorParams)["rotor_inertia"]["unit"] == "kg m^2"
+    assert "viscous_friction : float\n    [N m s/rad], >= 0 (default 0.0)." in DCMotorParams.__doc__
