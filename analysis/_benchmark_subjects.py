@@ -240,7 +240,7 @@ def _prehydra_impedance():
 
 
 def _prehydra_loop_gain():
-    from drake_actuators.control.prehydra import force_controller_tf
+    from drake_actuators.control.lead_lag import force_controller_tf
     return force_controller_tf() * _prehydra_ws().plant(_prehydra_r0(), load="fixed")
 
 

@@ -33,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from diagrams.arm_safety import ARM_SAFETY, head_position_for, simulate_arm_collision  # noqa
 from drake_actuators.compiled import _CHECKED  # noqa
-from drake_actuators.control.arm_control import cea_gains, lowpass_alpha, quintic_reference  # noqa
+from drake_actuators.control.joint_control import cea_gains, lowpass_alpha, quintic_reference  # noqa
 
 
 def numpy_verlet(dt=1e-5, t_final=3.0, p=ARM_SAFETY):

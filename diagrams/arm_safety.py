@@ -47,10 +47,10 @@ from pydrake.systems.primitives import Gain, Multiplexer, VectorLogSink
 
 from diagrams.arm_actuator import REACTIONS, ArmActuatorPorts, ArmContext
 from drake_actuators.compiled import compile_diagram
-from drake_actuators.control.arm_control import (CEAControllerParams, CEAController,
-                                                 CollisionDetector, QuinticReference,
-                                                 SEAController, SEAControllerParams,
-                                                 quintic_reference, trajectory_sec61)
+from drake_actuators.control.joint_control import (CEAControllerParams, CEAController,
+                                                   CollisionDetector, QuinticReference,
+                                                   SEAController, SEAControllerParams,
+                                                   quintic_reference, trajectory_sec61)
 from drake_actuators.human.head import (ConstrainedHead, CoveringParams, HeadParams,
                                         UnconstrainedHead)
 from drake_actuators.mechanical.arm_joint import (ArmJoint, ArmJointParams, CEADrive,
@@ -169,7 +169,7 @@ class CEAActuator:
 
     Physics :class:`~drake_actuators.mechanical.arm_joint.CEADrive` (eqs. 2, 3, 5; J_1 R^2
     lumped into the joint, eq. 4); controller
-    :class:`~drake_actuators.control.arm_control.CEAController` (eq. 30) with the friction
+    :class:`~drake_actuators.control.joint_control.CEAController` (eq. 30) with the friction
     estimates ``ctx.friction_estimate_factor`` times the plant's.
     """
 
@@ -211,7 +211,7 @@ class SEAActuator:
     """Series elastic actuator: motor + transmission + torsional spring, cascade control.
 
     Physics :class:`~drake_actuators.mechanical.arm_joint.SEADrive` (eqs. 8, 9, 5); controller
-    :class:`~drake_actuators.control.arm_control.SEAController` (eqs. 38-42, gains 48-53).
+    :class:`~drake_actuators.control.joint_control.SEAController` (eqs. 38-42, gains 48-53).
     """
 
     name = "sea"

@@ -56,7 +56,7 @@ from diagrams.ports import PREHYDRA_PORTS, annotate
 from drake_actuators.introspection import (find_subsystem, get_all_discrete_state,
                                            set_initial_state)
 from drake_actuators.params import Params, check_positive
-from drake_actuators.control.prehydra import (PREHYDRA_FORCE_GAINS, PREHYDRA_MOTION_GAINS,
+from drake_actuators.control.lead_lag import (PREHYDRA_FORCE_GAINS, PREHYDRA_MOTION_GAINS,
                                               ForceControllerGains, MotionControllerGains,
                                               make_force_controller, make_motion_controller)
 from drake_actuators.electrical.servo_drive import (PREHYDRA_SERVO_DRIVE, ServoDrive,
@@ -65,10 +65,10 @@ from drake_actuators.hydraulic.hydrostatic import (PREHYDRA_HYDROSTATIC, PREHYDR
                                                    HydrostaticParams, HydrostaticTransmission,
                                                    SealFriction, SealFrictionParams,
                                                    hydrostatic_state)
-from drake_actuators.mechanical.knee import (PREHYDRA_INITIAL_ANGLE, PREHYDRA_KNEE,
-                                             PREHYDRA_PENDULUM, KneeGeometryParams, KneeLinkage,
-                                             actuator_extension)
-from drake_actuators.mechanical.knee import moment_arm as _moment_arm
+from drake_actuators.mechanical.linkage import (PREHYDRA_INITIAL_ANGLE, PREHYDRA_KNEE,
+                                                PREHYDRA_PENDULUM, KneeGeometryParams, KneeLinkage,
+                                                actuator_extension)
+from drake_actuators.mechanical.linkage import moment_arm as _moment_arm
 from drake_actuators.mechanical.mass import Mass, MassParams
 from drake_actuators.mechanical.pendulum import Pendulum, PendulumParams
 from drake_actuators.mechanical.return_spring import (PREHYDRA_RETURN_ELEMENT, ReturnElement,
@@ -404,7 +404,7 @@ def rest_angle(params: PREHydrAParams = PREHYDRA) -> float:
     """Pendulum angle [rad] at rest on the retracted cylinder (Sec. VI-A): the output piston at its
     stop (x = 0) and the series spring stretched by the weight, ``X(theta) = -F*(theta)/k``."""
     import scipy.optimize
-    from drake_actuators.mechanical.knee import actuator_extension as X
+    from drake_actuators.mechanical.linkage import actuator_extension as X
     k = params.series_spring.stiffness
 
     def res(q):

@@ -20,7 +20,7 @@ import numpy as np
 
 from analysis.reproduce.registry import REGISTRY, Claim, Outcome, register
 from diagrams import arm_safety as arm
-from drake_actuators.control.arm_control import cea_gains
+from drake_actuators.control.joint_control import cea_gains
 
 PAPER = "arm_safety"
 
@@ -164,7 +164,7 @@ def _rmse(actuator, published):
         explained = exact.rmse * 1e3 <= 1.5 * published
         extra = ""
         if actuator == "sea":
-            from drake_actuators.control.arm_control import sea_gains
+            from drake_actuators.control.joint_control import sea_gains
             g = sea_gains(arm.ARM_SAFETY.arm_inertia, m.motor_inertia, m.gear_ratio,
                           m.spring_stiffness)
             static = 1.0 / m.gear_ratio + g.k_tau_p
@@ -702,7 +702,7 @@ def sensitivity(ws, actuators=("cea", "sea"), factors=None):
 # --------------------------------------------------------------------------- joint readings
 def _k_tau_p_zero_inertia(p=None) -> float:
     """The smallest J_1 for which eq. (48) gives K_tau_p1 >= 0: K_s1 / (R_g1^2 w_in^2)."""
-    from drake_actuators.control.arm_control import sea_gains
+    from drake_actuators.control.joint_control import sea_gains
     p = p or arm.ARM_SAFETY
     m = p.motor
     g = sea_gains(p.arm_inertia, m.motor_inertia, m.gear_ratio, m.spring_stiffness,

@@ -3,7 +3,7 @@ Restoration Exoskeleton Technology", and how we compute each.
 
 Model: :mod:`diagrams.prehydra` (servo drive with a PI velocity loop, rigid-column hydrostatic
 transmission with the vapour floor, seal friction, return element, series spring with stops, knee
-linkage, pendulum with gravity), controllers of :mod:`drake_actuators.control.prehydra`. The values
+linkage, pendulum with gravity), controllers of :mod:`drake_actuators.control.lead_lag`. The values
 the paper leaves out are in ``diagrams.prehydra.ASSUMPTIONS``; the experiment protocols it leaves
 open are in :data:`PROTOCOL`. No parameter or tolerance was chosen to match a published number.
 
@@ -30,10 +30,10 @@ from analysis.linearize import linearize
 from analysis.reproduce.registry import Claim, Outcome, assumptions_section, register
 from analysis.simulate import simulate
 from diagrams import prehydra as ph
-from drake_actuators.control.prehydra import (force_controller_tf, motion_controller_tf,
+from drake_actuators.control.lead_lag import (force_controller_tf, motion_controller_tf,
                                               skewed_sine, skewed_sine_peak_velocity,
                                               skewed_sine_velocity)
-from drake_actuators.mechanical.knee import PREHYDRA_KNEE, PREHYDRA_PENDULUM, moment_arm
+from drake_actuators.mechanical.linkage import PREHYDRA_KNEE, PREHYDRA_PENDULUM, moment_arm
 from drake_actuators.mechanical.return_spring import (KNEE_SWING_RETURN_FORCE_REQUIREMENT,
                                                       PREHYDRA_RETURN_ELEMENT, return_force)
 

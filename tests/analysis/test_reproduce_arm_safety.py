@@ -35,7 +35,7 @@ def test_joint_readings_parameters_in_closed_form():
     friction moved to the joint side (tau_C1 / R_g1, C_v1 / R_g1^2 on the motor)."""
     import pytest
     from diagrams import arm_safety as arm
-    from drake_actuators.control.arm_control import natural_frequency, sea_gains
+    from drake_actuators.control.joint_control import natural_frequency, sea_gains
     p = arm.ARM_SAFETY
     mo = p.motor
     j_k = m._k_tau_p_zero_inertia()

@@ -5,7 +5,7 @@ from diagrams.arm_actuator import ArmActuatorPorts
 from diagrams.arm_safety import (ARM_SAFETY, ASSUMPTIONS, CEAActuator, SEAActuator,
                                  build_arm_collision, head_position_for, make_actuator,
                                  max_impact_force, simulate_arm_collision, tracking_rmse)
-from drake_actuators.control.arm_control import quintic_reference
+from drake_actuators.control.joint_control import quintic_reference
 from drake_actuators.human.head import CoveringParams
 
 

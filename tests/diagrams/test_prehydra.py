@@ -8,7 +8,7 @@ from analysis.simulate import simulate
 from analysis import frequency as fr
 from diagrams.prehydra import (ASSUMPTIONS, PREHYDRA, PREHYDRA_LINEAR, build_prehydra,
                                equilibrium_state, rest_angle, state_vector)
-from drake_actuators.mechanical.knee import PREHYDRA_PENDULUM
+from drake_actuators.mechanical.linkage import PREHYDRA_PENDULUM
 
 TH = -16 * np.pi / 180
 OUTS = ["force", "velocity_command", "pendulum_angle", "pendulum_angular_velocity",
@@ -117,7 +117,7 @@ def test_the_fluid_column_never_pulls_in_a_fast_swing():
     """Motion control, 0.35 s swing: the absolute pressure stays at or above the vapour floor, so
     the fluid force on the output piston is never a pull, and the return element never pushes."""
     P = PREHYDRA
-    from drake_actuators.control.prehydra import skewed_sine
+    from drake_actuators.control.lead_lag import skewed_sine
     d = build_prehydra(P, controller="motion", form="sampled")
     q0 = rest_angle(P)
     eq = equilibrium_state(P, q0)

@@ -1,4 +1,5 @@
-"""Force and motion controllers of the PREHydrA knee actuator, and its skewed-sine reference.
+"""Lead-lag force and motion controllers with gravity feedforward (the PREHydrA knee actuator's),
+and the skewed-sine reference.
 
 "Design, Control and Evaluation of the Electro-Hydrostatic Actuator, PREHydrA, for Gait Restoration
 Exoskeleton Technology", Sec. IV-B (force controller, Fig. 5), Sec. IV-C (motion controller and
@@ -38,7 +39,6 @@ held at ``theta_f`` after ``t_step`` (and at ``theta_0`` before 0); its peak vel
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 
 import control
 import numpy as np
@@ -47,11 +47,11 @@ from pydrake.systems.primitives import Adder, Gain, Saturation, ZeroOrderHold
 
 from drake_actuators.control.linear import to_linear_system
 from drake_actuators.kernel import component
-from drake_actuators.mechanical.knee import (PREHYDRA_FINAL_ANGLE, PREHYDRA_INITIAL_ANGLE,
-                                             PREHYDRA_KNEE, PREHYDRA_PENDULUM, KneeGeometryParams,
-                                             moment_arm)
+from drake_actuators.mechanical.linkage import (PREHYDRA_FINAL_ANGLE, PREHYDRA_INITIAL_ANGLE,
+                                                PREHYDRA_KNEE, PREHYDRA_PENDULUM,
+                                                KneeGeometryParams, moment_arm)
 from drake_actuators.mechanical.pendulum import PendulumParams, _sin
-from drake_actuators.params import check_positive, Params
+from drake_actuators.params import param, parameters, Params
 
 __all__ = ["ForceControllerGains", "MotionControllerGains", "PREHYDRA_FORCE_GAINS",
            "PREHYDRA_MOTION_GAINS", "force_controller_tf", "motion_controller_tf",
@@ -62,41 +62,27 @@ __all__ = ["ForceControllerGains", "MotionControllerGains", "PREHYDRA_FORCE_GAIN
 CONTROLLER_FORMS = ("continuous", "sampled")
 
 
-@dataclass(frozen=True)
+@parameters
 class ForceControllerGains(Params):
-    """C_F of Sec. IV-B. Attributes: ``gain`` k_F [m/(N s)], ``integrator_pole`` p_iF,
-    ``integrator_zero`` z_iF, ``derivative_zero`` z_dF, ``derivative_pole`` p_dF [rad/s], all > 0."""
+    """C_F of Sec. IV-B."""
 
-    gain: float = 1.77e-2
-    integrator_pole: float = 1.89
-    integrator_zero: float = 100.5
-    derivative_zero: float = 100.5
-    derivative_pole: float = 1005.0
-
-    def __post_init__(self):
-        check_positive(self, "gain", "m/(N s)")
-        for f in ("integrator_pole", "integrator_zero", "derivative_zero", "derivative_pole"):
-            check_positive(self, f, "rad/s")
+    gain: float = param("m/(N s)", "> 0", "k_F.", default=1.77e-2)
+    integrator_pole: float = param("rad/s", "> 0", "p_iF.", default=1.89)
+    integrator_zero: float = param("rad/s", "> 0", "z_iF.", default=100.5)
+    derivative_zero: float = param("rad/s", "> 0", "z_dF.", default=100.5)
+    derivative_pole: float = param("rad/s", "> 0", "p_dF.", default=1005.0)
 
 
-@dataclass(frozen=True)
+@parameters
 class MotionControllerGains(Params):
-    """C_theta of Sec. IV-C. Attributes: ``gain`` k_theta [N/rad], ``derivative_zero`` z_d,
-    ``derivative_pole`` p_d, ``filter_pole`` p_f [rad/s], ``filter_gain`` P_f [rad/s] (default
-    None: ``P_f = p_f``, unit DC gain), all > 0."""
+    """C_theta of Sec. IV-C."""
 
-    gain: float = 1.35e4
-    derivative_zero: float = 10.0
-    derivative_pole: float = 100.5
-    filter_pole: float = 63.0
-    filter_gain: float | None = None
-
-    def __post_init__(self):
-        check_positive(self, "gain", "N/rad")
-        for f in ("derivative_zero", "derivative_pole", "filter_pole"):
-            check_positive(self, f, "rad/s")
-        if self.filter_gain is not None:
-            check_positive(self, "filter_gain", "rad/s")
+    gain: float = param("N/rad", "> 0", "k_theta.", default=1.35e4)
+    derivative_zero: float = param("rad/s", "> 0", "z_d.", default=10.0)
+    derivative_pole: float = param("rad/s", "> 0", "p_d.", default=100.5)
+    filter_pole: float = param("rad/s", "> 0", "p_f.", default=63.0)
+    filter_gain: float | None = param("rad/s", "> 0", "P_f; None: ``P_f = p_f``, unit DC gain.",
+                                      default=None)
 
 
 #: Sec. IV-B: k_F = 1.77e-2 m/Ns, p_i = 1.89 rad/s (0.3 Hz), z_i = z_d = 100.5 rad/s (16 Hz),

@@ -1,5 +1,5 @@
-"""Knee geometry of the PREHydrA set-up: the actuator moment arm r(theta_p), the actuator-force to
-knee-torque mapping, and the pendulum of the test set-up.
+"""Moment-arm linkage of a linear actuator on a rotary joint (the PREHydrA knee): the moment arm
+r(theta_p), the actuator-force to joint-torque mapping, and the pendulum of the test set-up.
 
 "Design, Control and Evaluation of the Electro-Hydrostatic Actuator, PREHydrA, for Gait Restoration
 Exoskeleton Technology", Sec. II (Fig. 2, moment arms), Sec. IV-A (Fig. 7, the moment-arm equation)
@@ -50,8 +50,8 @@ The pendulum is :class:`drake_actuators.mechanical.pendulum.Pendulum` with
 
 from __future__ import annotations
 
+import dataclasses
 import sys
-from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
@@ -60,7 +60,7 @@ from pydrake.systems.framework import LeafSystem_
 
 from drake_actuators.kernel import component, scalar_output
 from drake_actuators.mechanical.pendulum import PendulumParams
-from drake_actuators.params import check_finite, check_positive, Params
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import sin as _sin, cos as _cos
 
 _MODULE_DOC = __doc__
@@ -81,39 +81,19 @@ PREHYDRA_FINAL_ANGLE = 0.175
 PREHYDRA_PENDULUM = PendulumParams(mass=4.0, length=0.4, g=9.81, inertia=0.48)
 
 
-
-
-
-
-@dataclass(frozen=True)
+@parameters
 class KneeGeometryParams(Params):
-    """Parameters of the knee actuator configuration (Fig. 2 / Fig. 7).
+    """Parameters of the knee actuator configuration (Fig. 2 / Fig. 7)."""
 
-    Attributes
-    ----------
-    h_knee, d_knee : float
-        h, d [m], > 0: configuration parameters of Fig. 2.
-    offset : float
-        [rad]: ``theta_knee = offset - theta_p`` (default 20 deg).
-    reference_angle : float
-        theta_0 [rad]: pendulum angle at zero actuator extension (default -0.7565).
-    constant_moment_arm : float or None
-        r0 [m], > 0: use a constant arm (linearization of Sec. IV-A); None (default) the geometry.
-    """
-
-    h_knee: float
-    d_knee: float
-    offset: float = KNEE_OFFSET
-    reference_angle: float = PREHYDRA_INITIAL_ANGLE
-    constant_moment_arm: Optional[float] = None
-
-    def __post_init__(self):
-        check_positive(self, "h_knee", "m")
-        check_positive(self, "d_knee", "m")
-        check_finite(self, "offset", "rad")
-        check_finite(self, "reference_angle", "rad")
-        if self.constant_moment_arm is not None:
-            check_positive(self, "constant_moment_arm", "m")
+    h_knee: float = param("m", "> 0", "h: configuration parameter of Fig. 2.")
+    d_knee: float = param("m", "> 0", "d: configuration parameter of Fig. 2.")
+    offset: float = param("rad", None, "``theta_knee = offset - theta_p`` (20 deg).",
+                          default=KNEE_OFFSET)
+    reference_angle: float = param("rad", None, "theta_0: pendulum angle at zero actuator "
+                                   "extension.", default=PREHYDRA_INITIAL_ANGLE)
+    constant_moment_arm: Optional[float] = param(
+        "m", "> 0", "r0: use a constant arm (linearization of Sec. IV-A); None: the "
+        "geometry.", default=None)
 
     @property
     def radius(self) -> float:
@@ -126,7 +106,6 @@ class KneeGeometryParams(Params):
         return float(np.arctan2(self.d_knee, self.h_knee))
 
     def with_constant_arm(self, r0: Optional[float]) -> "KneeGeometryParams":
-        import dataclasses
         return dataclasses.replace(self, constant_moment_arm=r0)
 
 

@@ -4,10 +4,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_actuators.control.arm_control import (TRAJECTORY_SEC61, CEAController,
-                                                 CEAControllerParams, CollisionDetector,
-                                                 cea_gains, lowpass_alpha, natural_frequency,
-                                                 quintic_reference, sea_gains)
+from drake_actuators.control.joint_control import (TRAJECTORY_SEC61, CEAController,
+                                                   CEAControllerParams, CollisionDetector,
+                                                   cea_gains, lowpass_alpha, natural_frequency,
+                                                   quintic_reference, sea_gains)
 
 
 def test_trajectory_via_points_and_sec61_extremes():

@@ -1,4 +1,5 @@
-"""Joint-1 controllers, reference trajectory and collision detection of the arm-safety study.
+"""Sampled joint controllers (computed torque; series-elastic cascade), a quintic-spline reference
+and collision detection with a reaction delay (the arm-safety study's joint 1).
 
 From "Actuators for Improving Robotic Arm Safety While Maintaining Performance: A Comparison
 Study" (Secs. 5.1, 5.2, 5.4, 6.1, 6.2):
@@ -55,7 +56,7 @@ from pydrake.systems.framework import BasicVector_, LeafSystem_
 from drake_actuators.kernel import component
 from drake_actuators.mechanical.friction import stick_slip_friction
 from drake_actuators.scalar import clamp, where
-from drake_actuators.params import Params
+from drake_actuators.params import param, parameters, Params
 
 __all__ = ["TRAJECTORY_SEC61", "TrajectorySpec", "quintic_reference", "QuinticReference",
            "natural_frequency", "cea_gains", "sea_gains", "CEAGains", "SEAGains",
@@ -219,12 +220,12 @@ def natural_frequency(bandwidth_hz: float, zeta: float) -> float:
     return 2 * np.pi * bandwidth_hz / (zeta + np.sqrt(1 + zeta ** 2))
 
 
-@dataclass(frozen=True)
+@parameters
 class CEAGains(Params):
-    """Gains of eq. (30): ``kp`` = K_p1 [1/s^2], ``kd`` = K_d1 [1/s], ``wn`` [rad/s]."""
-    kp: float
-    kd: float
-    wn: float
+    """Gains of eq. (30)."""
+    kp: float = param("1/s^2", None, "K_p1.")
+    kd: float = param("1/s", None, "K_d1.")
+    wn: float = param("rad/s", None, "w_nd.")
 
 
 def cea_gains(bandwidth_hz: float = 3.0, zeta: float = 0.7) -> CEAGains:
@@ -233,15 +234,15 @@ def cea_gains(bandwidth_hz: float = 3.0, zeta: float = 0.7) -> CEAGains:
     return CEAGains(kp=wn ** 2, kd=2 * zeta * wn, wn=wn)
 
 
-@dataclass(frozen=True)
+@parameters
 class SEAGains(Params):
-    """Gains of eqs. (38)-(39) (units: K_dp N m/rad, K_dd N m s/rad, K_tau_p -, K_tau_d s)."""
-    k_dp: float
-    k_dd: float
-    k_tau_p: float
-    k_tau_d: float
-    wn_out: float
-    wn_in: float
+    """Gains of eqs. (38)-(39)."""
+    k_dp: float = param("N m/rad", None, "K_dp1.")
+    k_dd: float = param("N m s/rad", None, "K_dd1.")
+    k_tau_p: float = param("-", None, "K_tau_p1.")
+    k_tau_d: float = param("s", None, "K_tau_d1.")
+    wn_out: float = param("rad/s", None, "w_n of the outer (position) loop.")
+    wn_in: float = param("rad/s", None, "w_n of the inner (torque) loop.")
 
 
 def sea_gains(inertia: float, motor_inertia: float, gear_ratio: float, spring_stiffness: float,
@@ -269,32 +270,22 @@ def lowpass_alpha(cutoff_hz: float, period: float) -> float:
 
 
 # --------------------------------------------------------------------------- controllers
-@dataclass(frozen=True)
+@parameters
 class CEAControllerParams(Params):
-    """Parameters of :class:`CEAController` (plant-side values are the *estimates*).
+    """Parameters of :class:`CEAController` (plant-side values are the *estimates*)."""
 
-    Attributes: ``inertia`` I^_r1 [kg m^2]; ``gear_ratio`` R_g1; ``torque_limit`` tau_max1 [N m];
-    ``coulomb`` tau^_C1 [N m]; ``viscous`` C^_v1 [N m s/rad]; ``stick_velocity`` [rad/s] the
-    estimated-motor-velocity band in which eq. (31) treats the motor as stuck;
-    ``bandwidth_hz``, ``zeta``; ``sample_period`` [s]; ``velocity_cutoff_hz`` f_c [Hz].
-    """
-
-    inertia: float
-    gear_ratio: float = 100.0
-    torque_limit: float = 1.5
-    coulomb: float = 0.75 * 0.165
-    viscous: float = 0.75 * 0.0040
-    stick_velocity: float = 1e-3
-    bandwidth_hz: float = 3.0
-    zeta: float = 0.7
-    sample_period: float = 1e-3
-    velocity_cutoff_hz: float = 50.0
-
-    def __post_init__(self):
-        from drake_actuators.params import validate
-        validate(self, positive=("inertia", "gear_ratio", "torque_limit", "stick_velocity",
-                                 "bandwidth_hz", "zeta", "sample_period", "velocity_cutoff_hz"),
-                 nonnegative=("coulomb", "viscous"))
+    inertia: float = param("kg m^2", "> 0", "I^_r1.")
+    gear_ratio: float = param("-", "> 0", "R_g1.", default=100.0)
+    torque_limit: float = param("N m", "> 0", "tau_max1.", default=1.5)
+    coulomb: float = param("N m", ">= 0", "tau^_C1.", default=0.75 * 0.165)
+    viscous: float = param("N m s/rad", ">= 0", "C^_v1.", default=0.75 * 0.0040)
+    stick_velocity: float = param("rad/s", "> 0", "The estimated-motor-velocity band in which "
+                                  "eq. (31) treats the motor as stuck.", default=1e-3)
+    bandwidth_hz: float = param("Hz", "> 0", "Position-loop bandwidth.", default=3.0)
+    zeta: float = param("-", "> 0", "Position-loop damping ratio.", default=0.7)
+    sample_period: float = param("s", "> 0", "T.", default=1e-3)
+    velocity_cutoff_hz: float = param("Hz", "> 0", "f_c of the velocity estimate.",
+                                      default=50.0)
 
 
 class _SampledJointMixin:
@@ -393,40 +384,27 @@ def CEAController_(T):
 CEAController = CEAController_[None]
 
 
-@dataclass(frozen=True)
+@parameters
 class SEAControllerParams(Params):
-    """Parameters of :class:`SEAController` (estimates).
+    """Parameters of :class:`SEAController` (estimates)."""
 
-    Attributes: ``inertia`` I^_r1 [kg m^2]; ``motor_inertia`` J^_1 [kg m^2]; ``gear_ratio`` R_g1;
-    ``spring_stiffness`` K_s1 [N m/rad]; ``torque_limit`` [N m]; ``coulomb`` [N m];
-    ``viscous`` [N m s/rad]; ``stick_velocity`` [rad/s]; ``inertia_compensation`` K_b1 (1);
-    ``bandwidth_hz``; ``zeta_out``, ``zeta_in``; ``inner_factor`` (5, eq. 53);
-    ``sample_period`` [s]; ``velocity_cutoff_hz`` [Hz].
-    """
-
-    inertia: float
-    motor_inertia: float
-    gear_ratio: float = 100.0
-    spring_stiffness: float = 20e3
-    torque_limit: float = 1.5
-    coulomb: float = 0.75 * 0.165
-    viscous: float = 0.75 * 0.0040
-    stick_velocity: float = 1e-3
-    inertia_compensation: float = 1.0
-    bandwidth_hz: float = 3.0
-    zeta_out: float = 0.7
-    zeta_in: float = 0.7
-    inner_factor: float = 5.0
-    sample_period: float = 1e-3
-    velocity_cutoff_hz: float = 50.0
-
-    def __post_init__(self):
-        from drake_actuators.params import validate
-        validate(self, positive=("inertia", "motor_inertia", "gear_ratio", "spring_stiffness",
-                                 "torque_limit", "stick_velocity", "bandwidth_hz", "zeta_out",
-                                 "zeta_in", "inner_factor", "sample_period",
-                                 "velocity_cutoff_hz"),
-                 nonnegative=("coulomb", "viscous"), finite=("inertia_compensation",))
+    inertia: float = param("kg m^2", "> 0", "I^_r1.")
+    motor_inertia: float = param("kg m^2", "> 0", "J^_1.")
+    gear_ratio: float = param("-", "> 0", "R_g1.", default=100.0)
+    spring_stiffness: float = param("N m/rad", "> 0", "K_s1.", default=20e3)
+    torque_limit: float = param("N m", "> 0", "tau_max1.", default=1.5)
+    coulomb: float = param("N m", ">= 0", "tau^_C1.", default=0.75 * 0.165)
+    viscous: float = param("N m s/rad", ">= 0", "C^_v1.", default=0.75 * 0.0040)
+    stick_velocity: float = param("rad/s", "> 0", "Stuck band of the estimated motor velocity.",
+                                  default=1e-3)
+    inertia_compensation: float = param("-", None, "K_b1.", default=1.0)
+    bandwidth_hz: float = param("Hz", "> 0", "Outer-loop bandwidth.", default=3.0)
+    zeta_out: float = param("-", "> 0", "Outer-loop damping ratio.", default=0.7)
+    zeta_in: float = param("-", "> 0", "Inner-loop damping ratio.", default=0.7)
+    inner_factor: float = param("-", "> 0", "w_in / w_out (5, eq. 53).", default=5.0)
+    sample_period: float = param("s", "> 0", "T.", default=1e-3)
+    velocity_cutoff_hz: float = param("Hz", "> 0", "f_c of the velocity estimates.",
+                                      default=50.0)
 
 
 @component("SEAController_", scope=sys.modules[__name__])

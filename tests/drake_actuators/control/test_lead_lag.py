@@ -7,13 +7,13 @@ import pytest
 
 from analysis.linearize import linearize
 from analysis.simulate import simulate
-from drake_actuators.control.prehydra import (ForceControllerGains,
+from drake_actuators.control.lead_lag import (ForceControllerGains,
                                               GravityFeedforward, MotionControllerGains,
                                               force_controller_tf, gravity_feedforward,
                                               make_force_controller, make_motion_controller,
                                               motion_controller_tf, skewed_sine,
                                               skewed_sine_peak_velocity, skewed_sine_velocity)
-from drake_actuators.mechanical.knee import PREHYDRA_KNEE, moment_arm
+from drake_actuators.mechanical.linkage import PREHYDRA_KNEE, moment_arm
 from tests.conformity import check_feedthrough, check_scalar_conversion
 
 
