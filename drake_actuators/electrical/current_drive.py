@@ -57,13 +57,12 @@ per-phase constants of the brushless motor lumped into DC equivalents.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, continuous_state, keyed_output
-from drake_actuators.params import check_nonnegative, check_positive, Params
+from drake_actuators.kernel import component, continuous_state, law_outputs, state_outputs
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, where
 
 __all__ = ["CurrentDriveParams", "CurrentControlledDrive", "CurrentControlledDrive_",
@@ -81,52 +80,24 @@ DEFAULT_SUPPLY_VOLTAGE = 48.0
 a 10-50 V drive and 48 V is the usual supply near its upper end."""
 
 
-@dataclass(frozen=True)
+@parameters
 class CurrentDriveParams(Params):
     """Parameters of :class:`CurrentControlledDrive`.
-
-    Attributes
-    ----------
-    torque_constant : float
-        C_tau [N m/A], > 0 (torque output ``C_tau i``).
-    speed_constant : float
-        C_omega [rad/(V s)], > 0; the back-EMF is ``w / C_omega``.
-    resistance : float
-        Armature resistance R [Ohm], > 0.
-    inductance : float
-        Armature inductance L [H], > 0.
-    current_limit : float
-        I_max [A], > 0: the current command is clamped to ``[-I_max, I_max]``.
-    supply_voltage : float
-        V_s [V], > 0: the PI output is clamped to ``[-V_s, V_s]``.
-    kp : float
-        Proportional gain [V/A], > 0.
-    ki : float
-        Integral gain [V/(A s)], >= 0.
 
     Notes
     -----
     Use :meth:`designed` to set ``kp, ki`` from a closed-loop bandwidth.
     """
 
-    torque_constant: float
-    speed_constant: float
-    resistance: float
-    inductance: float
-    current_limit: float
-    supply_voltage: float
-    kp: float
-    ki: float
-
-    def __post_init__(self):
-        check_positive(self, "torque_constant", "N m/A")
-        check_positive(self, "speed_constant", "rad/(V s)")
-        check_positive(self, "resistance", "Ohm")
-        check_positive(self, "inductance", "H")
-        check_positive(self, "current_limit", "A")
-        check_positive(self, "supply_voltage", "V")
-        check_positive(self, "kp", "V/A")
-        check_nonnegative(self, "ki", "V/(A s)")
+    torque_constant: float = param("N m/A", "> 0", "C_tau (torque output ``C_tau i``).")
+    speed_constant: float = param("rad/(V s)", "> 0", "C_omega; the back-EMF is ``w / C_omega``.")
+    resistance: float = param("Ohm", "> 0", "Armature resistance R.")
+    inductance: float = param("H", "> 0", "Armature inductance L.")
+    current_limit: float = param("A", "> 0", "I_max: the current command is clamped to "
+                                 "``[-I_max, I_max]``.")
+    supply_voltage: float = param("V", "> 0", "V_s: the PI output is clamped to ``[-V_s, V_s]``.")
+    kp: float = param("V/A", "> 0", "Proportional gain.")
+    ki: float = param("V/(A s)", ">= 0", "Integral gain.")
 
     @classmethod
     def designed(cls, torque_constant: float, speed_constant: float, resistance: float,
@@ -205,20 +176,11 @@ def CurrentControlledDrive_(T):
             self.DeclareContinuousState(2)  # [current, PI integral]
             self._cmd = self.DeclareVectorInputPort("current_command", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
-            state = {self.all_state_ticket()}
             with_cmd = {self.all_state_ticket(), self._cmd.ticket()}
-            self.DeclareVectorOutputPort("current", 1, keyed_output(self._x, 0),
-                                         prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("torque", 1, self._calc_torque,
-                                         prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("voltage", 1, keyed_output(self._control, 0),
-                                         prerequisites_of_calc=with_cmd)
-            self.DeclareVectorOutputPort("electrical_power", 1, self._calc_power,
-                                         prerequisites_of_calc=with_cmd)
-            self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss,
-                                         prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy,
-                                         prerequisites_of_calc=state)
+            state_outputs(self, ["current"])
+            law_outputs(self, self._law, ["torque"])
+            law_outputs(self, self._supply, ["voltage", "electrical_power"], depends=with_cmd)
+            law_outputs(self, self._law, ["loss_power", "stored_energy"])
 
         def _x(self, context):
             return continuous_state(context)
@@ -250,19 +212,18 @@ def CurrentControlledDrive_(T):
             out.SetAtIndex(0, (v - p.resistance * i - w / p.speed_constant) / p.inductance)
             out.SetAtIndex(1, dz)
 
-        def _calc_torque(self, context, out):
-            out.SetAtIndex(0, self.params.torque_constant * self._x(context)[0])
-
-        def _calc_power(self, context, out):
-            out.SetAtIndex(0, self._control(context)[0] * self._x(context)[0])
-
-        def _calc_loss(self, context, out):
+        def _law(self, context):
+            """The outputs that depend on the state only: torque C_tau i, loss R i^2 and stored
+            energy L i^2/2."""
+            p = self.params
             i = self._x(context)[0]
-            out.SetAtIndex(0, self.params.resistance * i * i)
+            return {"torque": p.torque_constant * i, "loss_power": p.resistance * i * i,
+                    "stored_energy": 0.5 * p.inductance * i * i}
 
-        def _calc_energy(self, context, out):
-            i = self._x(context)[0]
-            out.SetAtIndex(0, 0.5 * self.params.inductance * i * i)
+        def _supply(self, context):
+            """The outputs that read the command: voltage v and electrical power v i."""
+            v = self._control(context)[0]
+            return {"voltage": v, "electrical_power": v * self._x(context)[0]}
 
         def steady_state(self, current_command, angular_velocity=0.0):
             """Closed-form unsaturated equilibrium ``(current [A], integral [A s], voltage [V])``.

@@ -56,13 +56,12 @@ torque), continuous-time velocity loop (the drive runs it at tens of kHz).
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component, continuous_state, scalar_output
-from drake_actuators.params import check_nonnegative, check_positive, Params
+from drake_actuators.kernel import component, continuous_state, law_outputs, state_outputs
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, where
 
 _MODULE_DOC = __doc__
@@ -70,51 +69,23 @@ _MODULE_DOC = __doc__
 __all__ = ["ServoDriveParams", "ServoDrive", "ServoDrive_", "PREHYDRA_SERVO_DRIVE"]
 
 
-@dataclass(frozen=True)
+@parameters
 class ServoDriveParams(Params):
-    """Parameters of :class:`ServoDrive`.
+    """Parameters of :class:`ServoDrive`."""
 
-    Attributes
-    ----------
-    rotor_inertia : float
-        J_rotor [kg m^2], > 0.
-    drivetrain_inertia : float
-        J_drivetrain [kg m^2], >= 0: pulleys, coupling and screw reflected to the motor shaft.
-    peak_torque : float
-        tau_peak [N m], > 0: torque limit of the drive.
-    max_speed : float
-        w_max [rad/s], > 0: motor speed limit (the velocity command is clamped to it).
-    belt_ratio : float
-        n_belt [-], > 0: screw revolutions per motor revolution (80/40 = 2).
-    lead : float
-        [m/rev], > 0: ball-screw lead.
-    piston_mass : float
-        m_piston [kg], >= 0: nut, rod and input piston.
-    velocity_bandwidth : float
-        f_v [Hz], > 0: crossover of the drive's velocity loop (``w_c = 2 pi f_v``).
-    initial_position : float
-        x(0) [m] (default 0).
-    """
-
-    rotor_inertia: float
-    drivetrain_inertia: float
-    peak_torque: float
-    max_speed: float
-    belt_ratio: float
-    lead: float
-    piston_mass: float
-    velocity_bandwidth: float
-    initial_position: float = 0.0
-
-    def __post_init__(self):
-        check_positive(self, "rotor_inertia", "kg m^2")
-        check_nonnegative(self, "drivetrain_inertia", "kg m^2")
-        check_positive(self, "peak_torque", "N m")
-        check_positive(self, "max_speed", "rad/s")
-        check_positive(self, "belt_ratio", "-")
-        check_positive(self, "lead", "m/rev")
-        check_nonnegative(self, "piston_mass", "kg")
-        check_positive(self, "velocity_bandwidth", "Hz")
+    rotor_inertia: float = param("kg m^2", "> 0", "J_rotor.")
+    drivetrain_inertia: float = param("kg m^2", ">= 0", "J_drivetrain: pulleys, coupling and screw "
+                                      "reflected to the motor shaft.")
+    peak_torque: float = param("N m", "> 0", "tau_peak: torque limit of the drive.")
+    max_speed: float = param("rad/s", "> 0", "w_max: motor speed limit (the velocity command is "
+                             "clamped to it).")
+    belt_ratio: float = param("-", "> 0", "n_belt: screw revolutions per motor revolution "
+                              "(80/40 = 2).")
+    lead: float = param("m/rev", "> 0", "Ball-screw lead.")
+    piston_mass: float = param("kg", ">= 0", "m_piston: nut, rod and input piston.")
+    velocity_bandwidth: float = param("Hz", "> 0", "f_v: crossover of the drive's velocity loop "
+                                      "(``w_c = 2 pi f_v``).")
+    initial_position: float = param("m", None, "x(0).", default=0.0)
 
     @property
     def ratio(self) -> float:
@@ -166,24 +137,10 @@ def ServoDrive_(T):
             self.DeclareContinuousState(BasicVector_[T]([params.initial_position, 0.0, 0.0]))
             self._u = self.DeclareVectorInputPort("velocity_command", 1)
             self._f = self.DeclareVectorInputPort("force", 1)
-            st = {self.all_state_ticket()}
-            self.DeclareVectorOutputPort("position", 1, scalar_output(lambda c: self._x(c)[0]),
-                                         prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("velocity", 1, scalar_output(lambda c: self._x(c)[1]),
-                                         prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("motor_angle", 1,
-                                         scalar_output(lambda c: self._x(c)[0] / self._r),
-                                         prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("motor_angular_velocity", 1,
-                                         scalar_output(lambda c: self._x(c)[1] / self._r),
-                                         prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("motor_torque", 1,
-                                         scalar_output(lambda c: self.law(c)["force"] * self._r))
-            self.DeclareVectorOutputPort(
-                "motor_power", 1, scalar_output(lambda c: self.law(c)["force"] * self._x(c)[1]))
-            self.DeclareVectorOutputPort(
-                "stored_energy", 1, scalar_output(lambda c: 0.5 * self._M * self._x(c)[1] ** 2),
-                prerequisites_of_calc=st)
+            state_outputs(self, ["position", "velocity"])
+            law_outputs(self, self._motion, ["motor_angle", "motor_angular_velocity"])
+            law_outputs(self, self._drive, ["motor_torque", "motor_power"], depends=None)
+            law_outputs(self, self._motion, ["stored_energy"])
 
         def _x(self, context):
             return continuous_state(context)
@@ -201,6 +158,18 @@ def ServoDrive_(T):
             zero = 0.0 * e
             dz = where(f_pi > fmax, where(e > 0, zero, e), where(f_pi < -fmax, where(e < 0, zero, e), e))
             return dict(error=e, force_pi=f_pi, force=f, integrate=dz)
+
+        def _motion(self, context):
+            """The outputs that depend on the state only: motor angle x / r_t, motor angular
+            velocity v / r_t and stored energy M v^2 / 2."""
+            x, v, _ = self._x(context)
+            return dict(motor_angle=x / self._r, motor_angular_velocity=v / self._r,
+                        stored_energy=0.5 * self._M * v ** 2)
+
+        def _drive(self, context):
+            """The outputs that read the command: motor torque F_m r_t and power F_m v."""
+            f = self.law(context)["force"]
+            return dict(motor_torque=f * self._r, motor_power=f * self._x(context)[1])
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             _, v, _ = self._x(context)
