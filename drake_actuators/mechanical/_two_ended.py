@@ -26,7 +26,7 @@ from typing import Optional
 
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, continuous_state, keyed_output
+from drake_actuators.kernel import component, continuous_state, law_outputs, state_outputs
 
 __all__ = ["Domain", "TRANSLATIONAL", "ROTATIONAL", "define_spring_damper", "define_inertia"]
 
@@ -67,11 +67,8 @@ def define_spring_damper(name: str, params_type: type, domain: Domain, scope, do
                 self._va = self.DeclareVectorInputPort(f"{d.velocity}_a", 1)
                 self._xb = self.DeclareVectorInputPort(f"{d.position}_b", 1)
                 self._vb = self.DeclareVectorInputPort(f"{d.velocity}_b", 1)
-                self.DeclareVectorOutputPort(d.effort, 1, self._calc_effort)
-                self.DeclareVectorOutputPort(f"{d.effort}_b", 1, self._calc_effort_b)
-                self.DeclareVectorOutputPort("deflection", 1, keyed_output(self._rel, 0))
-                self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy)
-                self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss)
+                law_outputs(self, self._law, [d.effort, f"{d.effort}_b", "deflection",
+                                              "stored_energy", "loss_power"], depends=None)
 
             def _rel(self, context):
                 dx = self._xb.Eval(context)[0] - self._xa.Eval(context)[0] - self.params.free_offset
@@ -80,22 +77,15 @@ def define_spring_damper(name: str, params_type: type, domain: Domain, scope, do
 
             def tension(self, context):
                 """k (s_b - s_a - s0) + c (v_b - v_a): the force/torque acting on flange a."""
+                return self._law(context)[d.effort]
+
+            def _law(self, context):
+                p = self.params
                 dx, dv = self._rel(context)
-                return self.params.stiffness * dx + self.params.damping * dv
-
-            def _calc_effort(self, context, out):
-                out.SetAtIndex(0, self.tension(context))
-
-            def _calc_effort_b(self, context, out):
-                out.SetAtIndex(0, -self.tension(context))
-
-            def _calc_energy(self, context, out):
-                dx, _ = self._rel(context)
-                out.SetAtIndex(0, 0.5 * self.params.stiffness * dx * dx)
-
-            def _calc_loss(self, context, out):
-                _, dv = self._rel(context)
-                out.SetAtIndex(0, self.params.damping * dv * dv)
+                e = p.stiffness * dx + p.damping * dv
+                return {d.effort: e, f"{d.effort}_b": -e, "deflection": dx,
+                        "stored_energy": 0.5 * p.stiffness * dx * dx,
+                        "loss_power": p.damping * dv * dv}
 
         Impl.__doc__ = doc if doc is not None else getattr(scope, "__doc__", None)
         return Impl
@@ -129,18 +119,9 @@ def define_inertia(name: str, params_type: type, domain: Domain, scope, *, inert
                 self._s0 = getattr(params, offset_field)
                 self.DeclareContinuousState(2)  # [position, velocity]
                 self._effort = self.DeclareVectorInputPort(d.effort, 1)
-                state = {self.all_state_ticket()}
-                self.DeclareVectorOutputPort(d.position, 1, keyed_output(self._x, 0),
-                                             prerequisites_of_calc=state)
-                self.DeclareVectorOutputPort(d.velocity, 1, keyed_output(self._x, 1),
-                                             prerequisites_of_calc=state)
-                if ground_output is not None:
-                    self.DeclareVectorOutputPort(ground_output, 1, self._calc_ground,
-                                                 prerequisites_of_calc=state)
-                self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy,
-                                             prerequisites_of_calc=state)
-                self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss,
-                                             prerequisites_of_calc=state)
+                state_outputs(self, [d.position, d.velocity])
+                law_outputs(self, self._law, ([] if ground_output is None else [ground_output])
+                            + ["stored_energy", "loss_power"])
 
             def _x(self, context):
                 return continuous_state(context)
@@ -157,17 +138,14 @@ def define_inertia(name: str, params_type: type, domain: Domain, scope, *, inert
                 out.SetAtIndex(0, v)
                 out.SetAtIndex(1, (f - self.ground_force(context)) / self._M)
 
-            def _calc_ground(self, context, out):
-                out.SetAtIndex(0, self.ground_force(context))
-
-            def _calc_energy(self, context, out):
+            def _law(self, context):
                 x, v = self._x(context)
                 dx = x - self._s0
-                out.SetAtIndex(0, 0.5 * self._M * v * v + 0.5 * self._kg * dx * dx)
-
-            def _calc_loss(self, context, out):
-                _, v = self._x(context)
-                out.SetAtIndex(0, self._cg * v * v)
+                out = {"stored_energy": 0.5 * self._M * v * v + 0.5 * self._kg * dx * dx,
+                       "loss_power": self._cg * v * v}
+                if ground_output is not None:
+                    out[ground_output] = self._kg * dx + self._cg * v
+                return out
 
         Impl.__doc__ = doc if doc is not None else getattr(scope, "__doc__", None)
         return Impl

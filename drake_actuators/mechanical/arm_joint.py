@@ -36,48 +36,28 @@ Power balance: ``(actuator_torque + contact_torque) theta_1' = d/dt stored_energ
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component
-from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
+from drake_actuators.kernel import component, law_outputs, scalar_output, state_outputs
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import cos, sin, where
 
 __all__ = ["ArmJointParams", "ArmJoint", "ArmJoint_", "UR5_JOINT1"]
 
 
-@dataclass(frozen=True)
+@parameters
 class ArmJointParams(Params):
-    """Parameters of :class:`ArmJoint`.
+    """Parameters of :class:`ArmJoint`."""
 
-    Attributes
-    ----------
-    link_inertia : float
-        I_1 [kg m^2], > 0: all links (and other joints) about joint 1.
-    payload_mass : float
-        m_payload [kg], >= 0, at the EE.
-    length : float
-        L_1 [m], > 0: joint 1 to EE.
-    actuator_inertia : float
-        [kg m^2], >= 0: the actuator's share of I_r1 (J_1 R_g1^2 for the CEA, eq. 4; 0 else).
-    initial_angle : float
-        theta_1(0) [rad] (default 1.257, the start of the trajectory of Sec. 6.1).
-    """
-
-    link_inertia: float = 4.75
-    payload_mass: float = 3.0
-    length: float = 0.85
-    actuator_inertia: float = 0.0
-    initial_angle: float = 1.257
-
-    def __post_init__(self):
-        check_positive(self, "link_inertia", "kg m^2")
-        check_nonnegative(self, "payload_mass", "kg")
-        check_positive(self, "length", "m")
-        check_nonnegative(self, "actuator_inertia", "kg m^2")
-        check_finite(self, "initial_angle", "rad")
+    link_inertia: float = param("kg m^2", "> 0", "I_1: all links (and other joints) about joint 1.",
+                                default=4.75)
+    payload_mass: float = param("kg", ">= 0", "m_payload, at the EE.", default=3.0)
+    length: float = param("m", "> 0", "L_1: joint 1 to EE.", default=0.85)
+    actuator_inertia: float = param("kg m^2", ">= 0", "The actuator's share of I_r1 (J_1 R_g1^2 "
+                                    "for the CEA, eq. 4; 0 else).", default=0.0)
+    initial_angle: float = param("rad", None, "theta_1(0) (the start of the trajectory of Sec. "
+                                 "6.1).", default=1.257)
 
     @property
     def arm_inertia(self) -> float:
@@ -104,16 +84,13 @@ def ArmJoint_(T):
             self._ta = self.DeclareVectorInputPort("actuator_torque", 1)
             self._tc = self.DeclareVectorInputPort("contact_torque", 1)
             xc = self.DeclareContinuousState(BasicVector_[T]([params.initial_angle, 0.0]), 1, 1, 0)
-            st = {self.all_state_ticket()}
-            self.DeclareVectorOutputPort("angle", 1, self._calc_q, prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("angular_velocity", 1, self._calc_w,
-                                         prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("end_effector_position", 1, self._calc_x,
-                                         prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("end_effector_velocity", 1, self._calc_v,
-                                         prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("stored_energy", 1, self._calc_e,
-                                         prerequisites_of_calc=st)
+            state_outputs(self, ["angle", "angular_velocity"])
+            # one callback each (not one law): end_effector_position is read every step
+            for name, calc in [("end_effector_position", self._calc_x),
+                               ("end_effector_velocity", self._calc_v),
+                               ("stored_energy", self._calc_e)]:
+                self.DeclareVectorOutputPort(name, 1, calc,
+                                             prerequisites_of_calc={self.all_state_ticket()})
             # [angle, angular_velocity] without a Python callback (C++ state port), for
             # diagrams that split it with a Demultiplexer on their continuous path
             self.DeclareStateOutputPort("state", xc)
@@ -124,12 +101,6 @@ def ArmJoint_(T):
             d = derivatives.get_mutable_vector()
             d.SetAtIndex(0, x.GetAtIndex(1))
             d.SetAtIndex(1, tau * self._inv_inertia)
-
-        def _calc_q(self, context, out):
-            out.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(0))
-
-        def _calc_w(self, context, out):
-            out.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(1))
 
         def _calc_x(self, context, out):
             q = context.get_continuous_state_vector().GetAtIndex(0)
@@ -194,40 +165,22 @@ __all__ += ["GearedMotorParams", "UR5_JOINT1_MOTOR", "CEADrive", "CEADrive_", "S
             "SEADrive_"]
 
 
-@dataclass(frozen=True)
+@parameters
 class GearedMotorParams(Params):
-    """Motor + transmission of joint 1 (CEA and SEA, Sec. 6.1 item 2).
+    """Motor + transmission of joint 1 (CEA and SEA, Sec. 6.1 item 2)."""
 
-    Attributes
-    ----------
-    gear_ratio : float
-        R_g1 [-], > 0.
-    motor_inertia : float
-        J_1 [kg m^2], > 0 (the paper omits it; see ``diagrams.arm_safety.ASSUMPTIONS``).
-    coulomb : float
-        tau_C1 [N m], >= 0, motor side (also the static level, eq. 5).
-    viscous : float
-        C_v1 [N m s/rad], >= 0, motor side.
-    torque_limit : float
-        tau_max1 [N m], > 0 (applied by the controller).
-    stick_velocity : float
-        [rad/s] motor-velocity stick band of the Karnopp implementation of eq. (5), > 0.
-    spring_stiffness : float
-        K_s1 [N m/rad], > 0 (SEA only, eq. 8).
-    """
-
-    gear_ratio: float = 100.0
-    motor_inertia: float = 1.0e-4
-    coulomb: float = 0.165
-    viscous: float = 0.0040
-    torque_limit: float = 1.5
-    stick_velocity: float = 1e-3
-    spring_stiffness: float = 20e3
-
-    def __post_init__(self):
-        from drake_actuators.params import validate
-        validate(self, positive=("gear_ratio", "motor_inertia", "torque_limit", "stick_velocity",
-                                 "spring_stiffness"), nonnegative=("coulomb", "viscous"))
+    # unit "" (none in the messages, as before): the units are in the docs
+    gear_ratio: float = param("", "> 0", "R_g1 [-].", default=100.0)
+    motor_inertia: float = param("", "> 0", "J_1 [kg m^2] (the paper omits it; see "
+                                 "``diagrams.arm_safety.ASSUMPTIONS``).", default=1.0e-4)
+    coulomb: float = param("", ">= 0", "tau_C1 [N m], motor side (also the static level, eq. 5).",
+                           default=0.165)
+    viscous: float = param("", ">= 0", "C_v1 [N m s/rad], motor side.", default=0.0040)
+    torque_limit: float = param("", "> 0", "tau_max1 [N m] (applied by the controller).",
+                                default=1.5)
+    stick_velocity: float = param("", "> 0", "[rad/s] motor-velocity stick band of the Karnopp "
+                                  "implementation of eq. (5).", default=1e-3)
+    spring_stiffness: float = param("", "> 0", "K_s1 [N m/rad] (SEA only, eq. 8).", default=20e3)
 
     @property
     def reflected_inertia(self) -> float:
@@ -273,9 +226,7 @@ def CEADrive_(T):
             self._tm = self.DeclareVectorInputPort("motor_torque", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             self._tl = self.DeclareVectorInputPort("load_torque", 1)
-            self.DeclareVectorOutputPort("torque", 1, self._calc_tau)
-            self.DeclareVectorOutputPort("friction_torque", 1, self._calc_f)
-            self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss)
+            law_outputs(self, self._law, ["torque", "friction_torque", "loss_power"], depends=None)
 
         def _friction(self, context, tm):
             p = self.params
@@ -288,17 +239,13 @@ def CEADrive_(T):
         def friction(self, context):
             return self._friction(context, self._tm.Eval(context)[0])
 
-        def _calc_tau(self, context, out):
+        def _law(self, context):
+            """Every output reads the friction once (as each did before the law)."""
             p = self.params
             tm = self._tm.Eval(context)[0]
-            out.SetAtIndex(0, p.gear_ratio * (tm - self._friction(context, tm)))
-
-        def _calc_f(self, context, out):
-            out.SetAtIndex(0, self.friction(context))
-
-        def _calc_loss(self, context, out):
-            out.SetAtIndex(0, self.friction(context) * self.params.gear_ratio
-                           * self._w.Eval(context)[0])
+            f = self._friction(context, tm)
+            return dict(torque=p.gear_ratio * (tm - f), friction_torque=f,
+                        loss_power=f * p.gear_ratio * self._w.Eval(context)[0])
 
     return Impl
 
@@ -338,13 +285,11 @@ def SEADrive_(T):
             self._q = self.DeclareVectorInputPort("angle", 1)
             self.DeclareContinuousState(
                 BasicVector_[T]([params.gear_ratio * initial_angle, 0.0]), 1, 1, 0)
-            st = {self.all_state_ticket()}
-            self.DeclareVectorOutputPort("torque", 1, self._calc_tau)
-            self.DeclareVectorOutputPort("motor_angle", 1, self._calc_qm, prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("motor_velocity", 1, self._calc_wm,
-                                         prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("friction_torque", 1, self._calc_f)
-            self.DeclareVectorOutputPort("stored_energy", 1, self._calc_e)
+            # the spring law is cheap; the friction (its own port) is not
+            law_outputs(self, self._spring_law, ["torque"], depends=None)
+            state_outputs(self, ["motor_angle", "motor_velocity"])
+            self.DeclareVectorOutputPort("friction_torque", 1, scalar_output(self.friction))
+            law_outputs(self, self._spring_law, ["stored_energy"], depends=None)
 
         def _spring(self, context):
             p = self.params
@@ -368,23 +313,12 @@ def SEADrive_(T):
             d.SetAtIndex(1, (self._tm.Eval(context)[0] - f - tau_a / p.gear_ratio)
                          / p.motor_inertia)
 
-        def _calc_tau(self, context, out):
-            out.SetAtIndex(0, self._spring(context))
-
-        def _calc_qm(self, context, out):
-            out.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(0))
-
-        def _calc_wm(self, context, out):
-            out.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(1))
-
-        def _calc_f(self, context, out):
-            out.SetAtIndex(0, self.friction(context))
-
-        def _calc_e(self, context, out):
+        def _spring_law(self, context):
             p = self.params
             wm = context.get_continuous_state_vector().GetAtIndex(1)
             ta = self._spring(context)
-            out.SetAtIndex(0, 0.5 * p.motor_inertia * wm * wm + 0.5 * ta * ta / p.spring_stiffness)
+            return dict(torque=ta, stored_energy=0.5 * p.motor_inertia * wm * wm
+                        + 0.5 * ta * ta / p.spring_stiffness)
 
     return Impl
 

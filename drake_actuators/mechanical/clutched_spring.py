@@ -88,14 +88,13 @@ only).
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 from typing import Optional
 
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component, keyed_output
+from drake_actuators.kernel import component, law_outputs
 from drake_actuators.mechanical.contact import ContactParams, contact_law
-from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import where
 
 _MODULE_DOC = __doc__
@@ -104,41 +103,19 @@ __all__ = ["ClutchedSpringParams", "ClutchedParallelSpring", "ClutchedParallelSp
            "PENZLIN_2019_PE", "EndStopParams", "EndStops", "EndStops_"]
 
 
-@dataclass(frozen=True)
+@parameters
 class ClutchedSpringParams(Params):
-    """Parameters of :class:`ClutchedParallelSpring`.
+    """Parameters of :class:`ClutchedParallelSpring`."""
 
-    Attributes
-    ----------
-    stiffness : float
-        K_PE [N m/rad], > 0 (Table 3: 30).
-    update_period : float
-        [s], > 0 (default 1e-4: the 10 kHz controller rate): period of the clutch update.
-    fixed_equilibrium : float or None
-        [rad]. None (default): engaging latches the current angle (unloaded engagement).
-        A number: engaging always latches this equilibrium (the paper's 0.35 rad).
-    initially_engaged : bool
-        Clutch state at t = 0 (default False).
-    initial_equilibrium : float
-        phi_eq [rad] at t = 0 (default 0.35, Table 3); used if ``initially_engaged``.
-    """
-
-    stiffness: float
-    update_period: float = 1e-4
-    fixed_equilibrium: Optional[float] = None
-    initially_engaged: bool = False
-    initial_equilibrium: float = 0.35
-
-    def __post_init__(self):
-        check_positive(self, "stiffness", "N m/rad")
-        check_positive(self, "update_period", "s")
-        if self.fixed_equilibrium is not None:
-            check_finite(self, "fixed_equilibrium", "rad")
-        check_finite(self, "initial_equilibrium", "rad")
-        if not isinstance(self.initially_engaged, (bool, int)) or \
-                self.initially_engaged not in (0, 1):
-            raise ValueError(f"ClutchedSpringParams.initially_engaged = "
-                             f"{self.initially_engaged!r} is not allowed: must be True or False")
+    stiffness: float = param("N m/rad", "> 0", "K_PE (Table 3: 30).")
+    update_period: float = param("s", "> 0", "Period of the clutch update (default: the 10 kHz "
+                                 "controller rate).", default=1e-4)
+    fixed_equilibrium: Optional[float] = param(
+        "rad", None, "None (default): engaging latches the current angle (unloaded engagement). "
+        "A number: engaging always latches this equilibrium (the paper's 0.35 rad).", default=None)
+    initially_engaged: bool = param("", None, "Clutch state at t = 0.", default=False)
+    initial_equilibrium: float = param("rad", None, "phi_eq at t = 0 (Table 3); used if "
+                                       "``initially_engaged``.", default=0.35)
 
 
 #: Table 3 of Penzlin et al. (2019): K_PE = 30 N m/rad, phi_eq = 0.35 rad (fixed-equilibrium mode).
@@ -146,33 +123,14 @@ PENZLIN_2019_PE = ClutchedSpringParams(stiffness=30.0, fixed_equilibrium=0.35,
                                        initial_equilibrium=0.35)
 
 
-@dataclass(frozen=True)
+@parameters
 class EndStopParams(Params):
-    """Parameters of :class:`EndStops`.
+    """Parameters of :class:`EndStops`."""
 
-    Attributes
-    ----------
-    lower, upper : float
-        Stop angles [rad], ``lower < upper``.
-    stiffness : float
-        h [N m/rad], > 0: stop stiffness.
-    damping : float
-        c [N m s/rad], >= 0 (default 0).
-    """
-
-    lower: float
-    upper: float
-    stiffness: float
-    damping: float = 0.0
-
-    def __post_init__(self):
-        check_finite(self, "lower", "rad")
-        check_finite(self, "upper", "rad")
-        if not self.lower < self.upper:
-            raise ValueError(f"EndStopParams.lower = {self.lower!r} [rad] is not allowed: must be "
-                             f"< upper = {self.upper!r} [rad]")
-        check_positive(self, "stiffness", "N m/rad")
-        check_nonnegative(self, "damping", "N m s/rad")
+    lower: float = param("rad", "< upper", "Lower stop angle.")
+    upper: float = param("rad", None, "Upper stop angle.")
+    stiffness: float = param("N m/rad", "> 0", "h: stop stiffness.")
+    damping: float = param("N m s/rad", ">= 0", "c.", default=0.0)
 
     @property
     def contact(self) -> ContactParams:
@@ -194,16 +152,10 @@ def ClutchedParallelSpring_(T):
             self.DeclarePeriodicDiscreteUpdateEvent(params.update_period, 0.0, self._update)
             state = {self.xd_ticket()}
             angle = {self.xd_ticket(), self._q.ticket()}
-            self.DeclareVectorOutputPort("torque", 1, self._calc_torque,
-                                         prerequisites_of_calc=angle)
-            self.DeclareVectorOutputPort("engaged", 1, keyed_output(self._state, 0),
-                                         prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("equilibrium_angle", 1, keyed_output(self._state, 1),
-                                         prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy,
-                                         prerequisites_of_calc=angle)
-            self.DeclareVectorOutputPort("released_energy", 1, keyed_output(self._state, 2),
-                                         prerequisites_of_calc=state)
+            law_outputs(self, self._spring_law, ["torque"], depends=angle)
+            law_outputs(self, self._state_law, ["engaged", "equilibrium_angle"], depends=state)
+            law_outputs(self, self._spring_law, ["stored_energy"], depends=angle)
+            law_outputs(self, self._state_law, ["released_energy"], depends=state)
 
         def _state(self, context):
             x = context.get_discrete_state(self._xd)
@@ -242,12 +194,13 @@ def ClutchedParallelSpring_(T):
             eng, phi_eq, _ = self._state(context)
             return self._spring(context, eng, phi_eq)[0]
 
-        def _calc_torque(self, context, out):
-            out.SetAtIndex(0, self.torque(context))
-
-        def _calc_energy(self, context, out):
+        def _spring_law(self, context):
             eng, phi_eq, _ = self._state(context)
-            out.SetAtIndex(0, self._spring(context, eng, phi_eq)[1])
+            return dict(zip(("torque", "stored_energy"), self._spring(context, eng, phi_eq)))
+
+        def _state_law(self, context):
+            return dict(zip(("engaged", "equilibrium_angle", "released_energy"),
+                            self._state(context)))
 
     Impl.__doc__ = _MODULE_DOC
     return Impl
@@ -265,8 +218,8 @@ def EndStops_(T):
             self._contact = params.contact
             self._q = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
-            for name in ["torque", "in_contact", "stored_energy", "loss_power"]:
-                self.DeclareVectorOutputPort(name, 1, keyed_output(self.law, name))
+            law_outputs(self, self.law, ["torque", "in_contact", "stored_energy", "loss_power"],
+                        depends=None)
 
         def law(self, context):
             """Combined law of both stops: dict with torque, in_contact, stored_energy,

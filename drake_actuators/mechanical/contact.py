@@ -40,12 +40,10 @@ absolute velocity ``w``), linear in penetration.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, keyed_output, scalar_output
-from drake_actuators.params import check_nonnegative, check_positive, Params
+from drake_actuators.kernel import component, law_outputs
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import maximum, where
 
 _MODULE_DOC = __doc__
@@ -53,24 +51,12 @@ _MODULE_DOC = __doc__
 __all__ = ["ContactParams", "RotaryContact", "RotaryContact_", "contact_law"]
 
 
-@dataclass(frozen=True)
+@parameters
 class ContactParams(Params):
-    """Parameters of :class:`RotaryContact` (and of the tip contact of ``SeriesElasticLink``).
+    """Parameters of :class:`RotaryContact` (and of the tip contact of ``SeriesElasticLink``)."""
 
-    Attributes
-    ----------
-    stiffness : float
-        h [N m/rad], > 0: environment stiffness (Fig. 8 of the paper).
-    damping : float
-        c [N m s/rad], >= 0 (default 0).
-    """
-
-    stiffness: float
-    damping: float = 0.0
-
-    def __post_init__(self):
-        check_positive(self, "stiffness", "N m/rad")
-        check_nonnegative(self, "damping", "N m s/rad")
+    stiffness: float = param("N m/rad", "> 0", "h: environment stiffness (Fig. 8 of the paper).")
+    damping: float = param("N m s/rad", ">= 0", "c.", default=0.0)
 
 
 def contact_law(params: ContactParams, raw_penetration, velocity):
@@ -112,18 +98,18 @@ def RotaryContact_(T):
             self._q = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             self._qw = self.DeclareVectorInputPort("surface_angle", 1)
-            for name, sign_or_key in [("torque", None), ("environment_torque", "force"),
-                                      ("penetration", "penetration"), ("in_contact", "in_contact"),
-                                      ("stored_energy", "stored_energy"),
-                                      ("loss_power", "loss_power")]:
-                self.DeclareVectorOutputPort(
-                    name, 1, scalar_output(lambda c: -self.law(c)["force"]) if sign_or_key is None
-                    else keyed_output(self.law, sign_or_key))
+            law_outputs(self, self._outputs, ["torque", "environment_torque", "penetration",
+                                              "in_contact", "stored_energy", "loss_power"],
+                        depends=None)
 
         def law(self, context):
             """:func:`contact_law` at the current inputs."""
             q = self._q.Eval(context)[0]
             return contact_law(self.params, q - self._qw.Eval(context)[0], self._w.Eval(context)[0])
+
+        def _outputs(self, context):
+            r = self.law(context)
+            return dict(r, torque=-r["force"], environment_torque=r["force"])
 
     Impl.__doc__ = _MODULE_DOC
     return Impl

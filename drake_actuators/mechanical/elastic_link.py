@@ -86,9 +86,9 @@ from typing import Optional
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, keyed_output
+from drake_actuators.kernel import component, law_outputs, state_outputs
 from drake_actuators.mechanical.contact import ContactParams
-from drake_actuators.params import check_positive, check_range, Params
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import maximum, where
 
 __all__ = ["HollowTubeLinkParams", "CALANCA_SEL_TUBE", "CalancaTableI", "CALANCA_SEL_TABLE_I",
@@ -98,38 +98,16 @@ __all__ = ["HollowTubeLinkParams", "CALANCA_SEL_TUBE", "CalancaTableI", "CALANCA
 _MODULE_DOC = __doc__
 
 
-@dataclass(frozen=True)
+@parameters
 class HollowTubeLinkParams(Params):
-    """A hollow circular tube used as a cantilever link (Section II, eqs. (5)-(6); Section IV).
+    """A hollow circular tube used as a cantilever link (Section II, eqs. (5)-(6); Section IV)."""
 
-    Attributes
-    ----------
-    outer_diameter : float
-        D [m], > 0.
-    inner_diameter : float
-        d [m], in [0, D) (0: a solid rod).
-    length : float
-        L [m], > 0.
-    youngs_modulus : float
-        E [Pa], > 0.
-    density : float or None
-        rho [kg/m^3], > 0, optional: needed only for :attr:`mass` and :attr:`link_inertia`.
-    """
-
-    outer_diameter: float
-    inner_diameter: float
-    length: float
-    youngs_modulus: float
-    density: Optional[float] = None
-
-    def __post_init__(self):
-        check_positive(self, "outer_diameter", "m")
-        check_range(self, "inner_diameter", 0.0, self.outer_diameter, "m", hi_open=True,
-                    hi_field="outer_diameter")
-        check_positive(self, "length", "m")
-        check_positive(self, "youngs_modulus", "Pa")
-        if self.density is not None:
-            check_positive(self, "density", "kg/m^3")
+    outer_diameter: float = param("m", "> 0", "D.")
+    inner_diameter: float = param("m", "[0, outer_diameter)", "d (0: a solid rod).")
+    length: float = param("m", "> 0", "L.")
+    youngs_modulus: float = param("Pa", "> 0", "E.")
+    density: Optional[float] = param("kg/m^3", "> 0", "rho, optional: needed only for :attr:`mass` "
+                                     "and :attr:`link_inertia`.", default=None)
 
     @property
     def outer_radius(self) -> float:
@@ -248,31 +226,18 @@ CALANCA_SEL_TABLE_I = CalancaTableI()
 DEFAULT_LINK_DAMPING = 0.01
 
 
-@dataclass(frozen=True)
+@parameters
 class SeriesElasticLinkParams(Params):
-    """Parameters of :class:`SeriesElasticLink`.
+    """Parameters of :class:`SeriesElasticLink`."""
 
-    Attributes
-    ----------
-    stiffness : float
-        k [N m/rad], > 0: the equivalent torsional stiffness k_eq (eq. (6), Table I: 102).
-    link_damping : float
-        d_l [N m s/rad], > 0 (default :data:`DEFAULT_LINK_DAMPING` = 0.01, assumed).
-    contact : ContactParams or None
-        The surface at the tip (h [N m/rad], c [N m s/rad]); None: a free link (the
-        ``surface_angle`` input is then ignored).
-    """
-
-    stiffness: float
-    link_damping: float = DEFAULT_LINK_DAMPING
-    contact: Optional[ContactParams] = None
-
-    def __post_init__(self):
-        check_positive(self, "stiffness", "N m/rad")
-        check_positive(self, "link_damping", "N m s/rad")
-        if self.contact is not None and not isinstance(self.contact, ContactParams):
-            raise TypeError("SeriesElasticLinkParams.contact must be ContactParams or None, got "
-                            f"{type(self.contact).__name__}")
+    stiffness: float = param("N m/rad", "> 0", "k: the equivalent torsional stiffness k_eq (eq. "
+                             "(6), Table I: 102).")
+    link_damping: float = param("N m s/rad", "> 0", "d_l (:data:`DEFAULT_LINK_DAMPING`, assumed).",
+                                default=DEFAULT_LINK_DAMPING)
+    contact: Optional[ContactParams] = param("", None, "The surface at the tip (h [N m/rad], c "
+                                             "[N m s/rad]); None: a free link (the "
+                                             "``surface_angle`` input is then ignored).",
+                                             default=None)
 
 
 @component("SeriesElasticLink_", scope=sys.modules[__name__], params=SeriesElasticLinkParams)
@@ -287,12 +252,10 @@ def SeriesElasticLink_(T):
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             self._qw = self.DeclareVectorInputPort("surface_angle", 1)
             self._tp = self.DeclareVectorInputPort("perturbation_torque", 1)
-            for name in ["link_torque", "environment_torque"]:
-                self.DeclareVectorOutputPort(name, 1, keyed_output(self.solve, name))
-            self.DeclareVectorOutputPort("tip_angle", 1, self._calc_q,
-                                         prerequisites_of_calc={self.all_state_ticket()})
-            for name in ["tip_angular_velocity", "in_contact", "stored_energy", "loss_power"]:
-                self.DeclareVectorOutputPort(name, 1, keyed_output(self.solve, name))
+            law_outputs(self, self.solve, ["link_torque", "environment_torque"], depends=None)
+            state_outputs(self, ["tip_angle"])
+            law_outputs(self, self.solve, ["tip_angular_velocity", "in_contact", "stored_energy",
+                                           "loss_power"], depends=None)
 
         def _q(self, context):
             return context.get_continuous_state_vector().GetAtIndex(0)
@@ -331,9 +294,6 @@ def SeriesElasticLink_(T):
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             derivatives.get_mutable_vector().SetAtIndex(0, self.solve(context)["tip_angular_velocity"])
-
-        def _calc_q(self, context, out):
-            out.SetAtIndex(0, self._q(context))
 
     Impl.__doc__ = _MODULE_DOC
     return Impl

@@ -60,7 +60,7 @@ import sys
 
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, keyed_output
+from drake_actuators.kernel import component, law_outputs
 from drake_actuators.mechanical.harmonic_drive import (HarmonicDriveParams, efficiency,
                                                        solve_output_torque)
 
@@ -104,9 +104,8 @@ def GearJointTorque_(T):
             self._tl = self.DeclareVectorInputPort("load_torque", 1)
             self._q = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
-            for name in ("joint_torque", "output_torque", "motor_angular_velocity",
-                         "mechanical_power_in", "efficiency"):
-                self.DeclareVectorOutputPort(name, 1, keyed_output(self._law, name))
+            law_outputs(self, self._law, ["joint_torque", "output_torque", "motor_angular_velocity",
+                                          "mechanical_power_in", "efficiency"], depends=None)
 
         def _law(self, context):
             p = self.params

@@ -95,7 +95,6 @@ from __future__ import annotations
 
 import sys
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from pydrake.symbolic import Expression
@@ -103,8 +102,8 @@ from pydrake.symbolic import abs as sym_abs
 from pydrake.symbolic import exp as sym_exp
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, continuous_state, keyed_output
-from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
+from drake_actuators.kernel import component, continuous_state, keyed_output, state_outputs
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, is_symbolic, where
 
 __all__ = ["HarmonicDriveParams", "PENZLIN_2019_HARMONIC_DRIVE", "EFFICIENCY_FLOOR",
@@ -127,54 +126,32 @@ def _exp(x):
     return sym_exp(x) if isinstance(x, Expression) else np.exp(x)
 
 
-@dataclass(frozen=True)
+@parameters
 class HarmonicDriveParams(Params):
     """Parameters of the harmonic-drive efficiency model and :class:`GearedDrive`.
 
-    Attributes
-    ----------
-    ratio : float
-        r_g [-], > 0: reduction ratio (motor speed / output speed).
-    rated_torque : float
-        tau_N [N m], > 0: rated output torque at rated speed (torque factor
-        ``V = |tau_out|/tau_N``).
-    k0, k1, k2, k3 : float
-        torque-efficiency coefficients of eq. (2) [-], finite (the convergence guarantee of the
-        Newton solve needs k2 <= 0, k3 >= 0, i.e. a concave K; Table 3 satisfies it).
-    a0 : float
-        [-], a1 [s/rad], a2 [s^2/rad^2], a3 [s^3/rad^3]: speed-efficiency cubic of eq. (4) in
-        the motor speed ``|w_m|``, finite.
-    gearbox_inertia : float
-        J_g [kg m^2], >= 0, on the output side.
-    rotor_inertia : float
-        J_m [kg m^2], >= 0, motor rotor.
-    motor_damping : float
-        d [N m s/rad], >= 0, motor viscous friction (a torque per motor speed).
+    ``k0, k1, k2, k3``: the torque-efficiency coefficients of eq. (2) (the convergence guarantee
+    of the Newton solve needs k2 <= 0, k3 >= 0, i.e. a concave K; Table 3 satisfies it);
+    ``a0, a1, a2, a3``: the speed-efficiency cubic of eq. (4) in the motor speed ``|w_m|``.
     """
 
-    ratio: float
-    rated_torque: float
-    k0: float
-    k1: float
-    k2: float
-    k3: float
-    a0: float
-    a1: float
-    a2: float
-    a3: float
-    gearbox_inertia: float = 0.0
-    rotor_inertia: float = 0.0
-    motor_damping: float = 0.0
-
-    def __post_init__(self):
-        check_positive(self, "ratio", "-")
-        check_positive(self, "rated_torque", "N m")
-        for name, unit in [("k0", "-"), ("k1", "-"), ("k2", "-"), ("k3", "-"), ("a0", "-"),
-                           ("a1", "s/rad"), ("a2", "s^2/rad^2"), ("a3", "s^3/rad^3")]:
-            check_finite(self, name, unit)
-        check_nonnegative(self, "gearbox_inertia", "kg m^2")
-        check_nonnegative(self, "rotor_inertia", "kg m^2")
-        check_nonnegative(self, "motor_damping", "N m s/rad")
+    ratio: float = param("-", "> 0", "r_g: reduction ratio (motor speed / output speed).")
+    rated_torque: float = param("N m", "> 0", "tau_N: rated output torque at rated speed (torque "
+                                "factor ``V = |tau_out|/tau_N``).")
+    k0: float = param("-", None, "Torque-efficiency coefficient of eq. (2).")
+    k1: float = param("-", None, "Torque-efficiency coefficient of eq. (2).")
+    k2: float = param("-", None, "Torque-efficiency coefficient of eq. (2) (<= 0 for the "
+                      "convergence guarantee).")
+    k3: float = param("-", None, "Torque-efficiency coefficient of eq. (2) (>= 0 for the "
+                      "convergence guarantee).")
+    a0: float = param("-", None, "Speed-efficiency cubic of eq. (4), constant term.")
+    a1: float = param("s/rad", None, "Speed-efficiency cubic of eq. (4), |w_m| term.")
+    a2: float = param("s^2/rad^2", None, "Speed-efficiency cubic of eq. (4), w_m^2 term.")
+    a3: float = param("s^3/rad^3", None, "Speed-efficiency cubic of eq. (4), |w_m|^3 term.")
+    gearbox_inertia: float = param("kg m^2", ">= 0", "J_g, on the output side.", default=0.0)
+    rotor_inertia: float = param("kg m^2", ">= 0", "J_m, motor rotor.", default=0.0)
+    motor_damping: float = param("N m s/rad", ">= 0", "d, motor viscous friction (a torque per "
+                                 "motor speed).", default=0.0)
 
 
 # Penzlin et al., "Design and Analysis of a Clutched Parallel Elastic Actuator" (2019), Table 3. The table gives the motor damping
@@ -348,10 +325,7 @@ def GearedDrive_(T):
             self._tau_l = self.DeclareVectorInputPort("load_torque", 1)
             state = {self.all_state_ticket()}
             allin = {self.all_state_ticket(), self._tau_m.ticket(), self._tau_l.ticket()}
-            self.DeclareVectorOutputPort("angle", 1, keyed_output(self._state, 0),
-                                         prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("angular_velocity", 1, keyed_output(self._state, 1),
-                                         prerequisites_of_calc=state)
+            state_outputs(self, ["angle", "angular_velocity"])
             self.DeclareVectorOutputPort("motor_angular_velocity", 1, self._calc_wm,
                                          prerequisites_of_calc=state)
             self.DeclareVectorOutputPort("output_torque", 1, keyed_output(self.solve, "tau_out"),

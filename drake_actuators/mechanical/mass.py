@@ -32,41 +32,24 @@ from __future__ import annotations
 
 import sys
 
-from dataclasses import dataclass
-
 
 from drake_actuators.mechanical._two_ended import TRANSLATIONAL, define_inertia
-from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
+from drake_actuators.params import param, parameters, Params
 
 __all__ = ["MassParams", "Mass", "Mass_", "LEAL_JUNIOR_2016_ESEA_LOAD"]
 
 
-@dataclass(frozen=True)
+@parameters
 class MassParams(Params):
-    """Parameters of :class:`Mass`.
+    """Parameters of :class:`Mass`."""
 
-    Attributes
-    ----------
-    mass : float
-        m [kg], > 0.
-    ground_stiffness : float
-        kg [N/m], >= 0 (default 0): load-interface stiffness K_L of eq. (6).
-    ground_damping : float
-        cg [N s/m], >= 0 (default 0): load-interface viscous coefficient C_L of eq. (6).
-    ground_position : float
-        x0 [m] (default 0): position at which the ground spring is unloaded.
-    """
-
-    mass: float
-    ground_stiffness: float = 0.0
-    ground_damping: float = 0.0
-    ground_position: float = 0.0
-
-    def __post_init__(self):
-        check_positive(self, "mass", "kg")
-        check_nonnegative(self, "ground_stiffness", "N/m")
-        check_nonnegative(self, "ground_damping", "N s/m")
-        check_finite(self, "ground_position", "m")
+    mass: float = param("kg", "> 0", "m.")
+    ground_stiffness: float = param("N/m", ">= 0", "kg: load-interface stiffness K_L of eq. (6).",
+                                    default=0.0)
+    ground_damping: float = param("N s/m", ">= 0", "cg: load-interface viscous coefficient C_L of "
+                                  "eq. (6).", default=0.0)
+    ground_position: float = param("m", None, "x0: position at which the ground spring is "
+                                   "unloaded.", default=0.0)
 
 
 # Leal Junior et al. (2016, DOI 10.5772/63573), Table 1: movable arm sub-assembly mass M = 1.261 kg,

@@ -50,13 +50,12 @@ stiffness K it becomes ``sqrt((K + m g l) / J)``.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 from typing import Optional
 
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, continuous_state, keyed_output
-from drake_actuators.params import check_positive, Params
+from drake_actuators.kernel import component, continuous_state, law_outputs, state_outputs
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import sin as _sin, cos as _cos
 
 _MODULE_DOC = __doc__
@@ -65,34 +64,16 @@ __all__ = ["PendulumParams", "PENZLIN_2019_PENDULUM", "PendulumGravity", "Pendul
            "Pendulum", "Pendulum_"]
 
 
-@dataclass(frozen=True)
+@parameters
 class PendulumParams(Params):
-    """Parameters of :class:`PendulumGravity` and :class:`Pendulum`.
+    """Parameters of :class:`PendulumGravity` and :class:`Pendulum`."""
 
-    Attributes
-    ----------
-    mass : float
-        m [kg], > 0 (default 5, Sec. 4).
-    length : float
-        l [m], > 0 (default 0.4): distance of the mass from the axis.
-    g : float
-        [m/s^2], > 0 (default 9.81).
-    inertia : float or None
-        J [kg m^2], > 0, about the axis; None (default) means the point mass ``m l^2``.
-        Use :attr:`effective_inertia` for the value in use.
-    """
-
-    mass: float = 5.0
-    length: float = 0.4
-    g: float = 9.81
-    inertia: Optional[float] = None
-
-    def __post_init__(self):
-        check_positive(self, "mass", "kg")
-        check_positive(self, "length", "m")
-        check_positive(self, "g", "m/s^2")
-        if self.inertia is not None:
-            check_positive(self, "inertia", "kg m^2")
+    mass: float = param("kg", "> 0", "m (Sec. 4).", default=5.0)
+    length: float = param("m", "> 0", "l: distance of the mass from the axis.", default=0.4)
+    g: float = param("m/s^2", "> 0", "Gravitational acceleration.", default=9.81)
+    inertia: Optional[float] = param(
+        "kg m^2", "> 0", "J, about the axis; None (default) means the point mass ``m l^2``. Use "
+        ":attr:`effective_inertia` for the value in use.", default=None)
 
     @property
     def effective_inertia(self) -> float:
@@ -116,16 +97,12 @@ def PendulumGravity_(T):
             LeafSystem_[T].__init__(self, converter)
             self.params = params
             self._q = self.DeclareVectorInputPort("angle", 1)
-            self.DeclareVectorOutputPort("torque", 1, self._calc_torque)
-            self.DeclareVectorOutputPort("potential_energy", 1, self._calc_energy)
+            law_outputs(self, self._law, ["torque", "potential_energy"], depends=None)
 
-        def _calc_torque(self, context, out):
+        def _law(self, context):
             q = self._q.Eval(context)[0]
-            out.SetAtIndex(0, -self.params.gravity_gain * _sin(q))
-
-        def _calc_energy(self, context, out):
-            q = self._q.Eval(context)[0]
-            out.SetAtIndex(0, self.params.gravity_gain * (1.0 - _cos(q)))
+            return dict(torque=-self.params.gravity_gain * _sin(q),
+                        potential_energy=self.params.gravity_gain * (1.0 - _cos(q)))
 
     Impl.__doc__ = _MODULE_DOC
     return Impl
@@ -144,13 +121,8 @@ def Pendulum_(T):
             self._mgl = params.gravity_gain
             self.DeclareContinuousState(2)  # [angle, angular_velocity]
             self._tau = self.DeclareVectorInputPort("torque", 1)
-            state = {self.all_state_ticket()}
-            self.DeclareVectorOutputPort("angle", 1, keyed_output(self._x, 0),
-                                         prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("angular_velocity", 1, keyed_output(self._x, 1),
-                                         prerequisites_of_calc=state)
-            self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy,
-                                         prerequisites_of_calc=state)
+            state_outputs(self, ["angle", "angular_velocity"])
+            law_outputs(self, self._law, ["stored_energy"])
 
         def _x(self, context):
             return continuous_state(context)
@@ -162,9 +134,9 @@ def Pendulum_(T):
             out.SetAtIndex(0, w)
             out.SetAtIndex(1, (tau - self._mgl * _sin(q)) / self._J)
 
-        def _calc_energy(self, context, out):
+        def _law(self, context):
             q, w = self._x(context)
-            out.SetAtIndex(0, 0.5 * self._J * w * w + self._mgl * (1.0 - _cos(q)))
+            return dict(stored_energy=0.5 * self._J * w * w + self._mgl * (1.0 - _cos(q)))
 
     Impl.__doc__ = _MODULE_DOC
     return Impl

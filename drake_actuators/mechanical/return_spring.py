@@ -36,13 +36,11 @@ Sec. III-A; ``damping`` is a viscous stand-in, 0 by default).
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, keyed_output
-from drake_actuators.params import check_nonnegative, check_positive, Params
+from drake_actuators.kernel import component, law_outputs
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import maximum, where
 
 _MODULE_DOC = __doc__
@@ -54,36 +52,17 @@ __all__ = ["ReturnElementParams", "ReturnElement", "ReturnElement_", "cord_sprin
 KNEE_SWING_RETURN_FORCE_REQUIREMENT = 337.0
 
 
-@dataclass(frozen=True)
+@parameters
 class ReturnElementParams(Params):
-    """Parameters of :class:`ReturnElement`.
+    """Parameters of :class:`ReturnElement`."""
 
-    Attributes
-    ----------
-    full_stroke_stiffness : float
-        k_1 [N/m], > 0.
-    pretension : float
-        F_0 [N], >= 0: force of the full-stroke spring at ``x = 0``.
-    end_stroke_stiffness : float
-        k_2 [N/m], > 0.
-    engagement : float
-        x_e [m], >= 0: extension at which the cord of the end-of-stroke spring becomes taut.
-    damping : float
-        c [N s/m], >= 0 (default 0): viscous stand-in for cord dissipation, acts while a cord is taut.
-    """
-
-    full_stroke_stiffness: float
-    pretension: float
-    end_stroke_stiffness: float
-    engagement: float
-    damping: float = 0.0
-
-    def __post_init__(self):
-        check_positive(self, "full_stroke_stiffness", "N/m")
-        check_nonnegative(self, "pretension", "N")
-        check_positive(self, "end_stroke_stiffness", "N/m")
-        check_nonnegative(self, "engagement", "m")
-        check_nonnegative(self, "damping", "N s/m")
+    full_stroke_stiffness: float = param("N/m", "> 0", "k_1.")
+    pretension: float = param("N", ">= 0", "F_0: force of the full-stroke spring at ``x = 0``.")
+    end_stroke_stiffness: float = param("N/m", "> 0", "k_2.")
+    engagement: float = param("m", ">= 0", "x_e: extension at which the cord of the end-of-stroke "
+                              "spring becomes taut.")
+    damping: float = param("N s/m", ">= 0", "c: viscous stand-in for cord dissipation, acts while "
+                           "a cord is taut.", default=0.0)
 
     @property
     def full_stroke_slack_position(self) -> float:
@@ -120,11 +99,9 @@ def ReturnElement_(T):
             self.params = params
             self._x = self.DeclareVectorInputPort("position", 1)
             self._v = self.DeclareVectorInputPort("velocity", 1)
-            for name in ("force", "return_force", "end_spring_engaged", "loss_power"):
-                self.DeclareVectorOutputPort(name, 1, keyed_output(self.law, name))
-            self.DeclareVectorOutputPort("stored_energy", 1,
-                                         keyed_output(self.law, "stored_energy"),
-                                         prerequisites_of_calc={self._x.ticket()})
+            law_outputs(self, self.law, ["force", "return_force", "end_spring_engaged",
+                                         "loss_power"], depends=None)
+            law_outputs(self, self.law, ["stored_energy"], depends={self._x.ticket()})
 
         def law(self, context):
             P = self.params

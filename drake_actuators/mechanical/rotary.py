@@ -58,65 +58,33 @@ Idealisations: rigid body, linear viscous friction to ground, linear ground spri
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-
 from drake_actuators.mechanical._two_ended import ROTATIONAL, define_inertia, define_spring_damper
-from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
+from drake_actuators.params import param, parameters, Params
 
 __all__ = ["TorsionalSpringDamperParams", "TorsionalSpringDamper", "TorsionalSpringDamper_",
            "RotaryInertiaParams", "RotaryInertia", "RotaryInertia_"]
 
 
-@dataclass(frozen=True)
+@parameters
 class TorsionalSpringDamperParams(Params):
-    """Parameters of :class:`TorsionalSpringDamper`.
+    """Parameters of :class:`TorsionalSpringDamper`."""
 
-    Attributes
-    ----------
-    stiffness : float
-        k [N m/rad], > 0.
-    damping : float
-        c [N m s/rad], >= 0 (default 0).
-    free_offset : float
-        phi0 [rad], the value of ``th_b - th_a`` at which the spring is unloaded (default 0).
-    """
-
-    stiffness: float
-    damping: float = 0.0
-    free_offset: float = 0.0
-
-    def __post_init__(self):
-        check_positive(self, "stiffness", "N m/rad")
-        check_nonnegative(self, "damping", "N m s/rad")
-        check_finite(self, "free_offset", "rad")
+    stiffness: float = param("N m/rad", "> 0", "k.")
+    damping: float = param("N m s/rad", ">= 0", "c.", default=0.0)
+    free_offset: float = param("rad", None, "phi0: the value of ``th_b - th_a`` at which the "
+                               "spring is unloaded.", default=0.0)
 
 
-@dataclass(frozen=True)
+@parameters
 class RotaryInertiaParams(Params):
-    """Parameters of :class:`RotaryInertia`.
+    """Parameters of :class:`RotaryInertia`."""
 
-    Attributes
-    ----------
-    inertia : float
-        J [kg m^2], > 0.
-    viscous_damping : float
-        d [N m s/rad], >= 0 (default 0): viscous friction to ground (d_m of eq. (15)).
-    ground_stiffness : float
-        kg [N m/rad], >= 0 (default 0).
-    ground_angle : float
-        th0 [rad] (default 0): angle at which the ground spring is unloaded.
-    """
-
-    inertia: float
-    viscous_damping: float = 0.0
-    ground_stiffness: float = 0.0
-    ground_angle: float = 0.0
-
-    def __post_init__(self):
-        check_positive(self, "inertia", "kg m^2")
-        check_nonnegative(self, "viscous_damping", "N m s/rad")
-        check_nonnegative(self, "ground_stiffness", "N m/rad")
-        check_finite(self, "ground_angle", "rad")
+    inertia: float = param("kg m^2", "> 0", "J.")
+    viscous_damping: float = param("N m s/rad", ">= 0", "d: viscous friction to ground (d_m of "
+                                   "eq. (15)).", default=0.0)
+    ground_stiffness: float = param("N m/rad", ">= 0", "kg.", default=0.0)
+    ground_angle: float = param("rad", None, "th0: angle at which the ground spring is unloaded.",
+                                default=0.0)
 
 
 _THIS = sys.modules[__name__]

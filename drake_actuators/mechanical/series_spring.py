@@ -43,13 +43,11 @@ are exact (``-f d' = dE/dt + loss`` for the spring, ``-force v = dE/dt + loss`` 
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, keyed_output
+from drake_actuators.kernel import component, law_outputs
 from drake_actuators.mechanical.contact import ContactParams, contact_law
-from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
+from drake_actuators.params import param, parameters, Params
 
 _MODULE_DOC = __doc__
 
@@ -57,40 +55,16 @@ __all__ = ["SeriesSpringParams", "SeriesSpringWithStops", "SeriesSpringWithStops
            "LinearEndStopParams", "LinearEndStops", "LinearEndStops_", "PREHYDRA_SERIES_SPRING"]
 
 
-@dataclass(frozen=True)
+@parameters
 class SeriesSpringParams(Params):
-    """Parameters of :class:`SeriesSpringWithStops`.
+    """Parameters of :class:`SeriesSpringWithStops`."""
 
-    Attributes
-    ----------
-    stiffness : float
-        k [N/m], > 0.
-    stroke : float
-        s [m], > 0: free deflection each way before the stops.
-    stop_stiffness : float
-        [N/m], > 0: stiffness of the housing's stops.
-    damping : float
-        c [N s/m], >= 0 (default 0).
-    stop_damping : float
-        [N s/m], >= 0 (default 0).
-    free_offset : float
-        l0 [m] (default 0).
-    """
-
-    stiffness: float
-    stroke: float
-    stop_stiffness: float
-    damping: float = 0.0
-    stop_damping: float = 0.0
-    free_offset: float = 0.0
-
-    def __post_init__(self):
-        check_positive(self, "stiffness", "N/m")
-        check_positive(self, "stroke", "m")
-        check_positive(self, "stop_stiffness", "N/m")
-        check_nonnegative(self, "damping", "N s/m")
-        check_nonnegative(self, "stop_damping", "N s/m")
-        check_finite(self, "free_offset", "m")
+    stiffness: float = param("N/m", "> 0", "k.")
+    stroke: float = param("m", "> 0", "s: free deflection each way before the stops.")
+    stop_stiffness: float = param("N/m", "> 0", "Stiffness of the housing's stops.")
+    damping: float = param("N s/m", ">= 0", "c.", default=0.0)
+    stop_damping: float = param("N s/m", ">= 0", "Damping of the housing's stops.", default=0.0)
+    free_offset: float = param("m", None, "l0.", default=0.0)
 
     @property
     def max_spring_force(self) -> float:
@@ -115,11 +89,10 @@ def SeriesSpringWithStops_(T):
             self._va = self.DeclareVectorInputPort("velocity_a", 1)
             self._xb = self.DeclareVectorInputPort("position_b", 1)
             self._vb = self.DeclareVectorInputPort("velocity_b", 1)
-            for name in ("force", "force_b", "deflection", "in_stop", "loss_power"):
-                self.DeclareVectorOutputPort(name, 1, keyed_output(self.law, name))
-            self.DeclareVectorOutputPort(
-                "stored_energy", 1, keyed_output(self.law, "stored_energy"),
-                prerequisites_of_calc={self._xa.ticket(), self._xb.ticket()})
+            law_outputs(self, self.law, ["force", "force_b", "deflection", "in_stop", "loss_power"],
+                        depends=None)
+            law_outputs(self, self.law, ["stored_energy"],
+                        depends={self._xa.ticket(), self._xb.ticket()})
 
         def law(self, context):
             P = self.params
@@ -141,33 +114,14 @@ def SeriesSpringWithStops_(T):
 SeriesSpringWithStops = SeriesSpringWithStops_[None]
 
 
-@dataclass(frozen=True)
+@parameters
 class LinearEndStopParams(Params):
-    """Parameters of :class:`LinearEndStops`.
+    """Parameters of :class:`LinearEndStops`."""
 
-    Attributes
-    ----------
-    lower, upper : float
-        Stop positions [m], ``lower < upper``.
-    stiffness : float
-        [N/m], > 0.
-    damping : float
-        [N s/m], >= 0 (default 0).
-    """
-
-    lower: float
-    upper: float
-    stiffness: float
-    damping: float = 0.0
-
-    def __post_init__(self):
-        check_finite(self, "lower", "m")
-        check_finite(self, "upper", "m")
-        if not self.lower < self.upper:
-            raise ValueError(f"LinearEndStopParams.lower = {self.lower!r} [m] is not allowed: must "
-                             f"be < upper = {self.upper!r} [m]")
-        check_positive(self, "stiffness", "N/m")
-        check_nonnegative(self, "damping", "N s/m")
+    lower: float = param("m", "< upper", "Lower stop position.")
+    upper: float = param("m", None, "Upper stop position.")
+    stiffness: float = param("N/m", "> 0", "Stop stiffness.")
+    damping: float = param("N s/m", ">= 0", "Stop damping.", default=0.0)
 
 
 @component("LinearEndStops_", scope=sys.modules[__name__], params=LinearEndStopParams)
@@ -179,11 +133,8 @@ def LinearEndStops_(T):
             self._c = ContactParams(stiffness=params.stiffness, damping=params.damping)
             self._x = self.DeclareVectorInputPort("position", 1)
             self._v = self.DeclareVectorInputPort("velocity", 1)
-            for name in ("force", "in_contact", "loss_power"):
-                self.DeclareVectorOutputPort(name, 1, keyed_output(self.law, name))
-            self.DeclareVectorOutputPort("stored_energy", 1,
-                                         keyed_output(self.law, "stored_energy"),
-                                         prerequisites_of_calc={self._x.ticket()})
+            law_outputs(self, self.law, ["force", "in_contact", "loss_power"], depends=None)
+            law_outputs(self, self.law, ["stored_energy"], depends={self._x.ticket()})
 
         def law(self, context):
             x = self._x.Eval(context)[0]

@@ -34,36 +34,20 @@ The method ``tension(context)`` returns ``f``.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-
 from drake_actuators.mechanical._two_ended import TRANSLATIONAL, define_spring_damper
-from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
+from drake_actuators.params import param, parameters, Params
 
 __all__ = ["SpringDamperParams", "SpringDamper", "SpringDamper_"]
 
 
-@dataclass(frozen=True)
+@parameters
 class SpringDamperParams(Params):
-    """Parameters of :class:`SpringDamper`.
+    """Parameters of :class:`SpringDamper`."""
 
-    Attributes
-    ----------
-    stiffness : float
-        k [N/m], > 0.
-    damping : float
-        c [N s/m], >= 0 (default 0).
-    free_offset : float
-        l0 [m], the value of ``x_b - x_a`` at which the spring is unloaded (default 0).
-    """
-
-    stiffness: float
-    damping: float = 0.0
-    free_offset: float = 0.0
-
-    def __post_init__(self):
-        check_positive(self, "stiffness", "N/m")
-        check_nonnegative(self, "damping", "N s/m")
-        check_finite(self, "free_offset", "m")
+    stiffness: float = param("N/m", "> 0", "k.")
+    damping: float = param("N s/m", ">= 0", "c.", default=0.0)
+    free_offset: float = param("m", None, "l0: the value of ``x_b - x_a`` at which the spring is "
+                               "unloaded.", default=0.0)
 
 
 #: ``SpringDamper_[T]``: the translational instance of the shared two-flange compliance

@@ -41,41 +41,25 @@ from __future__ import annotations
 
 import sys
 import math
-from dataclasses import dataclass
-
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 
 from drake_actuators.kernel import component
-from drake_actuators.params import check_positive, check_range, Params
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import where
 
 __all__ = ["RotaryToLinearParams", "RotaryToLinearTransmission", "RotaryToLinearTransmission_",
            "reflected_inertia", "reflected_damping", "LEAL_JUNIOR_2016_ESEA_TRANSMISSION"]
 
 
-@dataclass(frozen=True)
+@parameters
 class RotaryToLinearParams(Params):
-    """Parameters of :class:`RotaryToLinearTransmission`.
+    """Parameters of :class:`RotaryToLinearTransmission`."""
 
-    Attributes
-    ----------
-    gear_ratio : float
-        n [-], > 0: output revolutions per input (motor) revolution (n < 1 is a reduction).
-    lead : float
-        p [m/rev], > 0: ball-screw lead (nut travel per screw revolution).
-    efficiency : float
-        eta [-], in (0, 1] (default 1, lossless).
-    """
-
-    gear_ratio: float
-    lead: float
-    efficiency: float = 1.0
-
-    def __post_init__(self):
-        check_positive(self, "gear_ratio", "-")
-        check_positive(self, "lead", "m/rev")
-        check_range(self, "efficiency", 0.0, 1.0, "-", lo_open=True)
+    gear_ratio: float = param("-", "> 0", "n: output revolutions per input (motor) revolution "
+                              "(n < 1 is a reduction).")
+    lead: float = param("m/rev", "> 0", "p: ball-screw lead (nut travel per screw revolution).")
+    efficiency: float = param("-", "(0, 1]", "eta (default: lossless).", default=1.0)
 
     @property
     def ratio(self) -> float:
