@@ -1,6 +1,6 @@
 """See the collision: an arm-collision run drawn by Drake's Meshcat on the arm's MultibodyPlant.
 
-:func:`collision_animation` replays a run of :func:`diagrams.arm_safety.simulate_arm_collision`
+:func:`collision_animation` replays a run of :func:`analysis.arm_collision.simulate_arm_collision`
 (its logged joint angle, and the head position of an unconstrained head) on the
 MultibodyPlant of joint 1 (:func:`diagrams.arm_safety.safety_arm_urdf`, the model the
 ``arm="multibody"`` runs simulate) with visual geometry added: the links as a bar from the joint
@@ -25,7 +25,8 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from pydrake.geometry import Meshcat
 
-    from diagrams.arm_safety import ArmRun, ArmSafetyParams
+    from analysis.arm_collision import ArmRun
+    from diagrams.arm_safety import ArmSafetyParams
     from drake_actuators.human.head import CoveringParams
 
 __all__ = ["collision_animation", "HEAD_RADIUS"]
@@ -39,7 +40,7 @@ def collision_animation(run: ArmRun, path: str | os.PathLike | None = None,
                         covering: CoveringParams | None = None,
                         window: tuple[float, float] | None = None, slow_motion: float = 4.0,
                         fps: float = 60.0, meshcat: Meshcat | None = None) -> str:
-    """Draw ``run`` (an :class:`~diagrams.arm_safety.ArmRun` with ``"angle"`` logged) on the
+    """Draw ``run`` (an :class:`~analysis.arm_collision.ArmRun` with ``"angle"`` logged) on the
     arm's MultibodyPlant in Meshcat and return the static HTML (also written to ``path``).
 
     Parameters

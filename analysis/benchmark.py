@@ -545,7 +545,8 @@ def arm_effective_mass(actuator) -> float:
 
 def arm_point(point: dict) -> dict:
     """One collision run (top level: picklable for :func:`analysis.sweep.sweep`)."""
-    from diagrams.arm_safety import ARM_SAFETY, simulate_arm_collision
+    from analysis.arm_collision import simulate_arm_collision
+    from diagrams.arm_safety import ARM_SAFETY
     cov = ARM_SAFETY.covering if point["covered"] else None
     r = simulate_arm_collision(point["actuator"], head=point["head"], covering=cov,
                                log=("angle", "desired", "contact_force"), **arm_run_options())
@@ -561,7 +562,8 @@ def arm_metrics(subjects, out_path: str, executor=None, cases=ARM_CASES,
     """
     from analysis import iso15066 as iso
     from analysis.sweep import sweep
-    from diagrams.arm_safety import ARM_SAFETY, ISO_HEAD_LIMIT
+    from analysis.arm_collision import ISO_HEAD_LIMIT
+    from diagrams.arm_safety import ARM_SAFETY
     subs = [s for s in subjects if s.arm_actuator is not None]
     grid = [dict(actuator=s.arm_actuator, head=h, covered=c) for s in subs for h, c in cases]
     res = sweep(arm_point, grid, out_path, executor=executor, progress=progress)
@@ -1107,7 +1109,8 @@ def benchmark_figures(rows, out_dir, subjects=None, arm_frequency=None) -> list:
 
 def iso_point(point: dict) -> float:
     """MIF [N] of one collision at ``point["speed"]`` m/s (top level: picklable)."""
-    from diagrams.arm_safety import ARM_SAFETY, simulate_arm_collision
+    from analysis.arm_collision import simulate_arm_collision
+    from diagrams.arm_safety import ARM_SAFETY
     p = ARM_SAFETY.replace(contact_speed=float(point["speed"]))
     cov = p.covering if point["covered"] else None
     return float(simulate_arm_collision(point["actuator"], head=point["head"], covering=cov,
@@ -1131,7 +1134,8 @@ def iso_speed_check(actuator: str, out_path: str, head: str = "constrained",
     """
     from analysis import iso15066 as iso
     from analysis.sweep import sweep
-    from diagrams.arm_safety import ARM_SAFETY, ISO_HEAD_LIMIT
+    from analysis.arm_collision import ISO_HEAD_LIMIT
+    from diagrams.arm_safety import ARM_SAFETY
     sp = [float(v) for v in speeds]
     if sorted(sp) != sp or len(sp) < 2 or sp[0] <= 0:
         raise ValueError(f"speeds = {speeds!r} must be >= 2 increasing values > 0 [m/s]")

@@ -23,7 +23,7 @@ resumable), for
 The chosen designs (:data:`CHOSEN_STIFFNESS`) are marked on the plots.
 
 Two explorations need the arm-collision study ("Actuators for Improving Robotic Arm Safety While
-Maintaining Performance: A Comparison Study", :func:`diagrams.arm_safety.simulate_arm_collision`),
+Maintaining Performance: A Comparison Study", :func:`analysis.arm_collision.simulate_arm_collision`),
 each point a simulation run through the sweep:
 
 :func:`arm_sea_tradeoff`
@@ -179,12 +179,12 @@ def impact_point(point: dict) -> dict:
         d = float(point["covering_thickness"])
         cov = CoveringParams(stiffness=float(point["covering_stiffness"]), thickness=d,
                              min_thickness=COVERING_MIN_RATIO * d)
+    from analysis.arm_collision import simulate_arm_collision
     from analysis.benchmark import arm_run_options
-    r = arm.simulate_arm_collision(point["actuator"], head=point.get("head", "constrained"),
-                                   covering=cov, reaction=point.get("reaction", "none"),
-                                   drd=float(point.get("drd", 0.025)), params=p,
-                                   log=("contact_force", "angle", "desired"),
-                                   **arm_run_options())
+    r = simulate_arm_collision(point["actuator"], head=point.get("head", "constrained"),
+                               covering=cov, reaction=point.get("reaction", "none"),
+                               drd=float(point.get("drd", 0.025)), params=p,
+                               log=("contact_force", "angle", "desired"), **arm_run_options())
     return dict(mif=float(r.mif), rmse=float(r.rmse))
 
 

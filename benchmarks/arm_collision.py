@@ -1,6 +1,6 @@
 """Benchmark: CEA, constrained head, no covering, 3 s -- library vs plain NumPy velocity Verlet.
 
-The library runs are ``diagrams.arm_safety.simulate_arm_collision("cea")`` (error-controlled RK3
+The library runs are ``analysis.arm_collision.simulate_arm_collision("cea")`` (error-controlled RK3
 at the arm-safety protocol's accuracy 1e-4, the 1 kHz controller as a discrete system), compiled
 (the default: continuous leaves fused into C++ SymbolicVectorSystems), compiled "cold" (as the
 first diagram of a process: the compiled path checks each distinct component's symbolic form
@@ -31,7 +31,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from diagrams.arm_safety import ARM_SAFETY, head_position_for, simulate_arm_collision  # noqa
+from analysis.arm_collision import simulate_arm_collision  # noqa
+from diagrams.arm_safety import ARM_SAFETY, head_position_for  # noqa
 from drake_actuators.compiled import _CHECKED  # noqa
 from drake_actuators.control.joint_control import cea_gains, lowpass_alpha, quintic_reference  # noqa
 

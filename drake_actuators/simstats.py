@@ -1,7 +1,7 @@
 """Step statistics of a Drake ``Simulator`` run: how many steps, how small, how many evaluations.
 
 The one place that reads Drake's integrator and simulator counters, so every runner
-(``analysis.simulate``, ``diagrams.arm_safety.simulate_arm_collision``) reports the same numbers
+(``analysis.simulate``, ``analysis.arm_collision.simulate_arm_collision``) reports the same numbers
 under the same names. It depends on nothing but NumPy, so any layer may use it.
 
 Usage::

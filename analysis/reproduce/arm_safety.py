@@ -18,6 +18,7 @@ import os
 
 import numpy as np
 
+from analysis.arm_collision import ISO_HEAD_LIMIT, simulate_arm_collision
 from analysis.reproduce.registry import REGISTRY, Claim, Outcome, register
 from diagrams import arm_safety as arm
 from drake_actuators.control.joint_control import cea_gains
@@ -65,7 +66,7 @@ class Workspace:
     @functools.lru_cache(maxsize=None)
     def _run(self, actuator, head, covering, t_final, params):
         cov = params.covering if covering else None
-        return arm.simulate_arm_collision(
+        return simulate_arm_collision(
             actuator, head=head, covering=cov, params=params, t_final=t_final,
             integrator=PROTOCOL["integrator"], accuracy=PROTOCOL["accuracy"])
 
@@ -113,13 +114,13 @@ def _fig15_reading(ws, actuator, reaction, drd, side, motor_inertia):
 def mif_point(point, params: arm.ArmSafetyParams = arm.ARM_SAFETY):
     """One Fig. 15/16 point (top level, so a process pool can run it): MIF [N]."""
     cov = dataclasses.replace(params.covering, stiffness=float(point["stiffness"]))
-    r = arm.simulate_arm_collision(point["actuator"], head="constrained", covering=cov,
-                                   params=params,
-                                   reaction=point["reaction"], drd=float(point["drd"] or 0.025),
-                                   t_final=PROTOCOL["t_final"],
-                                   integrator=PROTOCOL["integrator"],
-                                   accuracy=PROTOCOL["accuracy"],
-                                   log=("contact_force", "angle", "desired"))
+    r = simulate_arm_collision(point["actuator"], head="constrained", covering=cov,
+                               params=params,
+                               reaction=point["reaction"], drd=float(point["drd"] or 0.025),
+                               t_final=PROTOCOL["t_final"],
+                               integrator=PROTOCOL["integrator"],
+                               accuracy=PROTOCOL["accuracy"],
+                               log=("contact_force", "angle", "desired"))
     return r.mif
 
 
@@ -224,11 +225,11 @@ def _pneumatic_tracking(ws, actuator, r, rmse, details):
 def _pneumatic_friction_run(actuator):
     """Peak |actual - estimated| seal friction torque and peak |friction| [N m] over the
     tracking window (the RMSE rows' run, logging the controller's estimate too)."""
-    r = arm.simulate_arm_collision(actuator, head="none", covering=None,
-                                   t_final=PROTOCOL["rmse_window"],
-                                   integrator=PROTOCOL["integrator"],
-                                   accuracy=PROTOCOL["accuracy"],
-                                   log=("friction_torque", "estimated_friction_torque"))
+    r = simulate_arm_collision(actuator, head="none", covering=None,
+                               t_final=PROTOCOL["rmse_window"],
+                               integrator=PROTOCOL["integrator"],
+                               accuracy=PROTOCOL["accuracy"],
+                               log=("friction_torque", "estimated_friction_torque"))
     d = r.signals["friction_torque"] - r.signals["estimated_friction_torque"]
     return dict(mismatch=float(np.max(np.abs(d))),
                 peak=float(np.max(np.abs(r.signals["friction_torque"]))))
@@ -293,7 +294,7 @@ def _covering_constrained(a):
             f"unconstrained). Ours, {r.mif:.0f} N, is below 130 N as Sec. 7 says"
             + (", and the paper's own Fig. 15d optimum for the HPEA without reaction is 121 N, "
                "also below 130 N." if a == "hpea" else "."))
-        return Outcome(r.mif, explained=r.mif < arm.ISO_HEAD_LIMIT, details=dict(mif_N=r.mif),
+        return Outcome(r.mif, explained=r.mif < ISO_HEAD_LIMIT, details=dict(mif_N=r.mif),
                        explanation=text)
     return compute
 
@@ -546,11 +547,11 @@ def _within_claim(claim_id, value):
 def _wta5_note(a, k, mif):
     """What stops the arm after a 5 ms WTA detection, at the curve's optimal stiffness."""
     cov = dataclasses.replace(arm.ARM_SAFETY.covering, stiffness=k)
-    r = arm.simulate_arm_collision(a, head="constrained", covering=cov, reaction="wta",
-                                   drd=0.005, t_final=PROTOCOL["t_final"],
-                                   integrator=PROTOCOL["integrator"],
-                                   accuracy=PROTOCOL["accuracy"],
-                                   log=("contact_force", "angle", "desired", "actuator_torque"))
+    r = simulate_arm_collision(a, head="constrained", covering=cov, reaction="wta",
+                               drd=0.005, t_final=PROTOCOL["t_final"],
+                               integrator=PROTOCOL["integrator"],
+                               accuracy=PROTOCOL["accuracy"],
+                               log=("contact_force", "angle", "desired", "actuator_torque"))
     t, f, tau = r.time, np.ravel(r["contact_force"]), np.ravel(r["actuator_torque"])
     i0, ip = int(np.argmax(f > 0)), int(np.argmax(f))
     after = t > t[i0] + 0.005
@@ -957,7 +958,7 @@ def write_figures_and_tables(ws, out_dir):
             if pid in published:
                 ax.axhline(published[pid], color="k", ls="--", lw=0.8,
                            label=f"paper MIF {published[pid]:g} N")
-            ax.axhline(arm.ISO_HEAD_LIMIT, color="r", ls=":", label="130 N limit")
+            ax.axhline(ISO_HEAD_LIMIT, color="r", ls=":", label="130 N limit")
             ax.set_xlabel("time [s]")
             ax.legend(fontsize=7)
             ax.grid(True)
@@ -986,7 +987,7 @@ def write_figures_and_tables(ws, out_dir):
                 if fig_no == 15 and pub is not None:
                     ax.axhline(pub, color=line.get_color(), ls="--", lw=0.8,
                                label=f"paper {label} optimum {pub:g} N")
-            ax.axhline(arm.ISO_HEAD_LIMIT, color="r", ls=":", label="130 N limit")
+            ax.axhline(ISO_HEAD_LIMIT, color="r", ls=":", label="130 N limit")
             ax.set_title(a.upper())
             ax.set_xlabel("covering stiffness [kN/m]")
             ax.legend(fontsize=7)

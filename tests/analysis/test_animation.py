@@ -3,7 +3,8 @@
 import pytest
 
 from analysis.animation import collision_animation
-from diagrams.arm_safety import ARM_SAFETY, simulate_arm_collision
+from analysis.arm_collision import simulate_arm_collision
+from diagrams.arm_safety import ARM_SAFETY
 
 
 @pytest.fixture(scope="module")

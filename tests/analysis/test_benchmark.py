@@ -184,7 +184,7 @@ def test_report_section_and_figures(tmp_path, monkeypatch, shared_task_metrics, 
 
 
 def test_arm_metrics_against_a_direct_run_and_the_iso_hand_value(tmp_path):
-    from diagrams.arm_safety import simulate_arm_collision
+    from analysis.arm_collision import simulate_arm_collision
     subs = bm.builtin_subjects()
     out = bm.arm_metrics([subs["arm_cea"]], str(tmp_path / "arm.jsonl"),
                          cases=(("constrained", False),), executor="serial")

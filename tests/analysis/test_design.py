@@ -52,13 +52,13 @@ def test_errors(tmp_path):
 
 def test_covering_tradeoff_against_direct_runs_and_the_iso_model(tmp_path):
     from analysis import iso15066 as iso
-    from diagrams import arm_safety as arm
+    from analysis.arm_collision import simulate_arm_collision
     from drake_actuators.human.head import CoveringParams
     r = design.covering_tradeoff("cea", [0.01, 0.02], [7.5e3, 15e3], str(tmp_path / "c.jsonl"),
                                  executor="serial")
     # the (10 mm, 15 kN/m) point is the paper's covering: the same run as the direct one
-    direct = arm.simulate_arm_collision("cea", covering=CoveringParams(15e3, 0.01, 0.0025),
-                                        accuracy=1e-4, log=("contact_force", "angle", "desired"))
+    direct = simulate_arm_collision("cea", covering=CoveringParams(15e3, 0.01, 0.0025),
+                                    accuracy=1e-4, log=("contact_force", "angle", "desired"))
     assert r["mif"][0][1] == pytest.approx(direct.mif, rel=1e-9)
     # the model column is iso15066 for the same covering (d_min = 0.25 d) at 0.25 m/s
     m_r = r["effective_mass_kg"]
@@ -82,10 +82,10 @@ def test_covering_optimum_picks_the_least_mif_and_flags_the_edge():
 
 
 def test_arm_sea_tradeoff_at_the_paper_stiffness_is_the_default_run(tmp_path):
-    from diagrams import arm_safety as arm
+    from analysis.arm_collision import simulate_arm_collision
     r = design.arm_sea_tradeoff([20e3], str(tmp_path / "s.jsonl"), executor="serial")[0]
-    direct = arm.simulate_arm_collision("sea", accuracy=1e-4,
-                                        log=("contact_force", "angle", "desired"))
+    direct = simulate_arm_collision("sea", accuracy=1e-4,
+                                    log=("contact_force", "angle", "desired"))
     assert r["mif"] == pytest.approx(direct.mif, rel=1e-9)
     assert r["tracking_rmse_mrad"] == pytest.approx(1e3 * direct.rmse, rel=1e-9)
 

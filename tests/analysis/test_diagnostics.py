@@ -143,7 +143,7 @@ def test_profile_steps_rejects_bad_options():
 
 
 def test_arm_run_info_has_the_step_statistics():
-    from diagrams.arm_safety import simulate_arm_collision
+    from analysis.arm_collision import simulate_arm_collision
     r = simulate_arm_collision("cea", "constrained", t_final=0.05, accuracy=1e-4, compiled=False)
     info = r.info
     assert info["steps"] > 0 and info["derivative_evaluations"] >= 3 * info["steps"]

@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 
 from diagrams.arm_actuator import ArmActuatorPorts
+from analysis.arm_collision import simulate_arm_collision
 from diagrams.arm_safety import (ARM_SAFETY, ASSUMPTIONS, CEAActuator, SEAActuator,
-                                 build_arm_collision, head_position_for, make_actuator,
-                                 max_impact_force, simulate_arm_collision, tracking_rmse)
+                                 build_arm_collision, head_position_for, make_actuator)
 from drake_actuators.control.joint_control import quintic_reference
 from drake_actuators.human.head import CoveringParams
 
@@ -36,28 +36,10 @@ def test_head_placement_contact_after_2s():
     assert gap == pytest.approx(0.0125, rel=0.02)
 
 
-def test_mif_and_rmse_helpers():
-    t = np.linspace(0, 1, 101)
-    f = np.maximum(100 * np.sin(2 * np.pi * 1.3 * t + 0.1), 0)
-    assert max_impact_force(t, f) == pytest.approx(100, rel=1e-3)
-    assert max_impact_force(t, 0 * t) == 0.0
-    assert tracking_rmse(t, t, t + 0.002) == pytest.approx(0.002)
-
-
-def test_cea_constrained_short_run_contact_and_tao():
-    nr = simulate_arm_collision("cea", t_final=2.3)
-    tao = simulate_arm_collision("cea", reaction="tao", drd=0.005, t_final=2.3)
-    assert nr.mif > 130 and tao.mif < nr.mif
-    i = np.argmax(nr["contact_force"] > 0)
-    assert 2.0 < nr.time[i] < 2.1          # contact after 2 s
-    assert np.all(nr["contact_force"] >= 0)
-
-
 def test_multibody_arm_equals_the_leaf_arm_with_the_exact_lever():
     """Issue 8: the arm as a MultibodyPlant (URDF from the same parameters, the head on its end
     effector through the applied spatial force) gives the leaf arm's response when the leaf
     uses the exact lever -L sin(theta) F; eq. (23)'s -L F differs by the 0.35 % of sin(theta)."""
-    from diagrams.arm_safety import simulate_arm_collision
     kw = dict(t_final=2.25, integrator="rk2", max_step=1e-4,
               log=("angle", "contact_force", "actuator_torque", "desired"))
     leaf = simulate_arm_collision("cea", "constrained", contact_lever="exact", **kw)

@@ -6,7 +6,8 @@ import math
 
 import pytest
 
-from diagrams.arm_safety import ARM_SAFETY, build_arm_collision, simulate_arm_collision
+from analysis.arm_collision import simulate_arm_collision
+from diagrams.arm_safety import ARM_SAFETY, build_arm_collision
 from diagrams.cpea import build_cpea, build_cpea_locked
 from diagrams.esea import build_esea
 from diagrams.hsea import build_hsea

@@ -96,7 +96,7 @@ def test_arm_collision_compiled_groups_and_kept_leaves():
 
 
 def test_arm_collision_compiled_same_steps_and_impact_force_error_controlled():
-    from diagrams.arm_safety import max_impact_force
+    from analysis.arm_collision import max_impact_force
     d = build_arm_collision("cea")
     c = compile_diagram(d)
     a, na = _run(d, 1.6, ["contact_force", "angle"], accuracy=1e-3)

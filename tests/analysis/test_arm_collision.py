@@ -1,9 +1,34 @@
-"""The arm-collision runner stops within its budgets with a SimulationError that says why."""
+"""The arm-collision runner and its metrics: MIF and RMSE, a short run with contact and a
+reaction, and the budgets (a SimulationError that says why)."""
 
+import numpy as np
 import pytest
 
-from diagrams.arm_safety import simulate_arm_collision
+from analysis.arm_collision import (ISO_HEAD_LIMIT, max_impact_force, simulate_arm_collision,
+                                    tracking_rmse)
 from drake_actuators.simstats import SimulationError
+
+
+def test_mif_and_rmse_helpers():
+    t = np.linspace(0, 1, 101)
+    f = np.maximum(100 * np.sin(2 * np.pi * 1.3 * t + 0.1), 0)
+    assert max_impact_force(t, f) == pytest.approx(100, rel=1e-3)
+    assert max_impact_force(t, 0 * t) == 0.0
+    assert tracking_rmse(t, t, t + 0.002) == pytest.approx(0.002)
+
+
+def test_cea_constrained_short_run_contact_and_tao():
+    nr = simulate_arm_collision("cea", t_final=2.3)
+    tao = simulate_arm_collision("cea", reaction="tao", drd=0.005, t_final=2.3)
+    assert nr.mif > ISO_HEAD_LIMIT and tao.mif < nr.mif
+    i = np.argmax(nr["contact_force"] > 0)
+    assert 2.0 < nr.time[i] < 2.1          # contact after 2 s
+    assert np.all(nr["contact_force"] >= 0)
+
+
+def test_iso_head_limit_is_the_skull_forehead_value():
+    from analysis.iso15066 import BODY_REGIONS
+    assert ISO_HEAD_LIMIT == BODY_REGIONS["skull_forehead"].max_force == 130.0
 
 
 def test_step_budget_stops_the_run_and_names_the_time():
