@@ -46,40 +46,29 @@ symmetric.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.primitives import LinearSystem
 
 from drake_actuators.kernel import component
-from drake_actuators.params import check_number, check_positive, Params
+from drake_actuators.params import check_number, param, parameters, Params
 from drake_actuators.scalar import clamp, where
 
 __all__ = ["CascadeGains", "CascadeController", "CascadeController_", "continuous_cascade"]
 
 
-@dataclass(frozen=True)
+@parameters
 class CascadeGains(Params):
-    """Gains of the cascade (load angle in rad, motor speed in rad/s, current in A).
+    """Gains of the cascade (load angle in rad, motor speed in rad/s, current in A)."""
 
-    Attributes
-    ----------
-    kp_position : float
-        [1/s], > 0: load-speed reference per rad of angle error (motor speed ref = r_g x it).
-    kp_speed : float
-        [A s/rad], > 0: current per rad/s of motor-speed error.
-    ki_speed : float
-        [A/rad], >= 0: integral gain of the speed PI.
-    """
-
-    kp_position: float
-    kp_speed: float
-    ki_speed: float
+    kp_position: float = param("1/s", "> 0", "Load-speed reference per rad of angle error (motor "
+                               "speed ref = r_g x it).")
+    kp_speed: float = param("A s/rad", "> 0", "Current per rad/s of motor-speed error.")
+    # the bound is checked below, with its own message ("finite and >= 0")
+    ki_speed: float = param("A/rad", None, "Integral gain of the speed PI, >= 0.")
 
     def __post_init__(self):
-        check_positive(self, "kp_position", "1/s")
-        check_positive(self, "kp_speed", "A s/rad")
         if not (np.isfinite(self.ki_speed) and self.ki_speed >= 0):
             raise ValueError(f"CascadeGains.ki_speed = {self.ki_speed!r} [A/rad] is not allowed: "
                              "must be finite and >= 0")

@@ -83,7 +83,6 @@ sampled loop and damping, not on the paper's plots.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.controllers import PidController
@@ -93,7 +92,7 @@ from pydrake.systems.primitives import (Adder, ConstantVectorSource, DiscreteTim
 
 from drake_actuators.control.pid import _check_common
 from drake_actuators.kernel import component
-from drake_actuators.params import check_finite, check_nonnegative, Params
+from drake_actuators.params import check_finite, param, parameters, Params
 
 __all__ = ["PDForceGains", "CALANCA_SEL_GAINS", "CALANCA_SEL_GAINS_D_MS",
            "CALANCA_IMPEDANCE_INNER_GAINS", "CALANCA_IMPEDANCE_STIFFNESS", "CALANCA_CONTROL_PERIOD",
@@ -101,24 +100,12 @@ __all__ = ["PDForceGains", "CALANCA_SEL_GAINS", "CALANCA_SEL_GAINS_D_MS",
            "add_pd_force_controller", "make_pd_force_controller", "make_impedance_controller"]
 
 
-@dataclass(frozen=True)
+@parameters
 class PDForceGains(Params):
-    """Gains of the PD force law (10) ``tau_m = -p (tau_s - tau_ref) - d dtau_s/dt``.
+    """Gains of the PD force law (10) ``tau_m = -p (tau_s - tau_ref) - d dtau_s/dt``."""
 
-    Attributes
-    ----------
-    p : float
-        Proportional gain P [-] (torque per torque), >= 0.
-    d : float
-        Derivative gain D [s] (torque per torque rate), >= 0.
-    """
-
-    p: float
-    d: float = 0.0
-
-    def __post_init__(self):
-        check_nonnegative(self, "p", "-")
-        check_nonnegative(self, "d", "s")
+    p: float = param("-", ">= 0", "Proportional gain P (torque per torque).")
+    d: float = param("s", ">= 0", "Derivative gain D (torque per torque rate).", default=0.0)
 
 
 CALANCA_SEL_GAINS = PDForceGains(p=4.0, d=8.0)
@@ -140,21 +127,13 @@ CALANCA_CONTROL_PERIOD = 1.0 / 3000.0
 """Control period [s]: the 3 kHz PC/EtherCAT loop (Calanca et al., Sec. IV)."""
 
 
-@dataclass(frozen=True)
+@parameters
 class GravityTorqueParams(Params):
-    """Parameters of :class:`GravityTorque`.
+    """Parameters of :class:`GravityTorque`."""
 
-    Attributes
-    ----------
-    mgl : float
-        m g l [N m]: link mass times gravity times distance of its centre of mass from the joint.
-        Finite (the sign selects the direction of the compensation).
-    """
-
-    mgl: float
-
-    def __post_init__(self):
-        check_finite(self, "mgl", "N m")
+    mgl: float = param("N m", None, "m g l: link mass times gravity times distance of its centre "
+                       "of mass from the joint. Finite (the sign selects the direction of the "
+                       "compensation).")
 
 
 @component("GravityTorque_", scope=sys.modules[__name__], params=GravityTorqueParams)
@@ -191,37 +170,26 @@ def GravityTorque_(T):
 GravityTorque = GravityTorque_[None]
 
 
-@dataclass(frozen=True)
+@parameters
 class ImpedanceParams(Params):
-    """Parameters of the impedance law (11) (used by :func:`make_impedance_controller`).
+    """Parameters of the impedance law (11) (used by :func:`make_impedance_controller`)."""
 
-    Attributes
-    ----------
-    k_des : float
-        Desired stiffness [N m/rad], >= 0.
-    stiffness_for_q_estimate : float or None
-        k [N m/rad], > 0: estimate the link angle as ``q = theta - tau_s / k`` from the motor angle
-        (the SEL has no encoder after the link: its encoders both read theta, Sec. IV). ``None``:
-        ``q`` is measured.
-    mgl : float or None
-        m g l [N m] of the gravity term ``g(q) = m g l sin q``; ``None``: ``g = 0`` (the paper's
-        set-up, assumed moving in a horizontal plane).
-    """
-
-    k_des: float
-    stiffness_for_q_estimate: float | None = None
-    mgl: float | None = None
+    k_des: float = param("N m/rad", ">= 0", "Desired stiffness.")
+    stiffness_for_q_estimate: float | None = param(
+        "N m/rad", None, "k, > 0: estimate the link angle as ``q = theta - tau_s / k`` from the "
+        "motor angle (the SEL has no encoder after the link: its encoders both read theta, "
+        "Sec. IV). ``None``: ``q`` is measured.", default=None)
+    mgl: float | None = param("N m", None, "m g l of the gravity term ``g(q) = m g l sin q``; "
+                              "``None``: ``g = 0`` (the paper's set-up, assumed moving in a "
+                              "horizontal plane).", default=None)
 
     def __post_init__(self):
-        check_nonnegative(self, "k_des", "N m/rad")
-        if self.stiffness_for_q_estimate is not None:
+        if self.stiffness_for_q_estimate is not None:  # its own message: "> 0 (or None)"
             check_finite(self, "stiffness_for_q_estimate", "N m/rad")
             if not self.stiffness_for_q_estimate > 0:
                 raise ValueError(f"ImpedanceParams.stiffness_for_q_estimate = "
                                  f"{self.stiffness_for_q_estimate!r} [N m/rad] is not allowed: "
                                  f"must be > 0 (or None)")
-        if self.mgl is not None:
-            check_finite(self, "mgl", "N m")
 
 
 def add_pd_force_controller(builder, gains: PDForceGains, form: str = "continuous",

@@ -43,53 +43,38 @@ No direct feedthrough (every output is discrete state).
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem_
 
 from drake_actuators.kernel import component
-from drake_actuators.params import check_finite, check_positive, Params
+from drake_actuators.params import check_finite, param, parameters, Params
 
 __all__ = ["ILCParams", "IterativeLearningController", "IterativeLearningController_",
            "ilc_update", "static_gain_closed_form"]
 
 
-@dataclass(frozen=True)
+@parameters
 class ILCParams(Params):
-    """Parameters of :class:`IterativeLearningController`.
+    """Parameters of :class:`IterativeLearningController`."""
 
-    Attributes
-    ----------
-    samples_per_cycle : int
-        N >= 2: samples in one cycle (iteration).
-    sample_period : float
-        T_s [s], > 0; the cycle lasts ``N T_s``.
-    l0, l1 : float
-        Learning function L(q) = l0 + l1 q [-], finite (eq. (10)).
-    gamma : float
-        Forgetting factor in [0, 1) (eq. (11)).
-    q_taps : tuple of float or None
-        Symmetric FIR Q-filter taps (odd length, sum normally 1), applied circularly;
-        None for Q = 1.
-    """
-
-    samples_per_cycle: int
-    sample_period: float
-    l0: float = 0.0
-    l1: float = 1.0
-    gamma: float = 0.0
-    q_taps: Optional[tuple] = None
+    samples_per_cycle: int = param("", None, "N >= 2: samples in one cycle (iteration).")
+    sample_period: float = param("s", "> 0", "T_s; the cycle lasts ``N T_s``.")
+    l0: float = param("-", None, "Direct gain of the learning function L(q) = l0 + l1 q, "
+                      "finite (eq. (10)).", default=0.0)
+    l1: float = param("-", None, "One-sample-lead gain of L(q) = l0 + l1 q, finite (eq. (10)).",
+                      default=1.0)
+    gamma: float = param("-", None, "Forgetting factor in [0, 1) (eq. (11)).", default=0.0)
+    q_taps: Optional[tuple] = param("", None, "Symmetric FIR Q-filter taps (odd length, sum "
+                                    "normally 1), applied circularly; None for Q = 1.",
+                                    default=None)
 
     def __post_init__(self):
         n = self.samples_per_cycle
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
             raise ValueError(f"ILCParams.samples_per_cycle = {n!r} is not allowed: must be an "
                              "integer >= 2")
-        check_positive(self, "sample_period", "s")
-        check_finite(self, "l0", "-")
-        check_finite(self, "l1", "-")
         check_finite(self, "gamma", "-")
         if not 0.0 <= self.gamma < 1.0:
             raise ValueError(f"ILCParams.gamma = {self.gamma!r} is not allowed: must be in [0, 1)")

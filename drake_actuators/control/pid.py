@@ -66,7 +66,6 @@ the derivative of the measured quantity (:func:`make_drake_pid`).
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 
 import numpy as np
 import control
@@ -78,7 +77,7 @@ from pydrake.systems.controllers import PidController
 from drake_actuators.control.linear import to_linear_system
 from drake_actuators.kernel import component, keyed_output
 from drake_actuators.scalar import clamp, where
-from drake_actuators.params import check_nonnegative, check_positive, Params
+from drake_actuators.params import param, parameters, Params
 
 __all__ = ["PidGains", "DEFAULT_DERIVATIVE_FILTER_FREQUENCY", "pid_transfer_function",
            "pid_discrete_transfer_function", "add_pid", "add_error_pid", "make_pid_diagram",
@@ -92,37 +91,21 @@ DEFAULT_DERIVATIVE_FILTER_FREQUENCY = 1.0e3
 """Default derivative filter corner f_d [Hz] (assumed: the paper gives the ideal form only)."""
 
 
-@dataclass(frozen=True)
+@parameters
 class PidGains(Params):
     """Gains of a parallel PID controller acting on the error ``e = r - y``.
-
-    Attributes
-    ----------
-    kp : float
-        Proportional gain [u/e], >= 0.
-    ki : float
-        Integral gain [u/(e s)], >= 0.
-    kd : float
-        Derivative gain [u s/e], >= 0.
-    derivative_filter_frequency : float or None
-        Corner f_d [Hz] of the first-order derivative filter ``kd s / (s/(2 pi f_d) + 1)``, > 0
-        (default :data:`DEFAULT_DERIVATIVE_FILTER_FREQUENCY` = 1 kHz). ``None``: ideal derivative
-        (the paper's eq. (8)), improper, so not realisable as a continuous Drake system.
 
     The units of ``u`` and ``e`` are those of the loop (e.g. force error [N] -> motor voltage [V]).
     """
 
-    kp: float
-    ki: float
-    kd: float
-    derivative_filter_frequency: float | None = DEFAULT_DERIVATIVE_FILTER_FREQUENCY
-
-    def __post_init__(self):
-        check_nonnegative(self, "kp")
-        check_nonnegative(self, "ki")
-        check_nonnegative(self, "kd")
-        if self.derivative_filter_frequency is not None:
-            check_positive(self, "derivative_filter_frequency", "Hz")
+    kp: float = param("", ">= 0", "Proportional gain [u/e].")
+    ki: float = param("", ">= 0", "Integral gain [u/(e s)].")
+    kd: float = param("", ">= 0", "Derivative gain [u s/e].")
+    derivative_filter_frequency: float | None = param(
+        "Hz", "> 0", "Corner f_d of the first-order derivative filter ``kd s / (s/(2 pi f_d) + "
+        "1)``, the default :data:`DEFAULT_DERIVATIVE_FILTER_FREQUENCY` (1 kHz). ``None``: ideal "
+        "derivative (the paper's eq. (8)), improper, so not realisable as a continuous Drake "
+        "system.", default=DEFAULT_DERIVATIVE_FILTER_FREQUENCY)
 
     @property
     def derivative_filter_pole(self) -> float | None:

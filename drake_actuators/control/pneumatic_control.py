@@ -77,13 +77,12 @@ initial_angle``.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
 from drake_actuators.kernel import component
-from drake_actuators.params import (check_nonnegative, check_positive, check_range, check_finite, Params)
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.pneumatic.actuator import PneumaticActuatorParams
 from drake_actuators.pneumatic.valve import flow_function
 from drake_actuators.scalar import clamp, maximum, where
@@ -110,38 +109,16 @@ def natural_frequency(bandwidth_hz: float, damping_ratio: float) -> float:
     return float(2 * np.pi * bandwidth_hz / (damping_ratio + np.sqrt(1 + damping_ratio ** 2)))
 
 
-@dataclass(frozen=True)
+@parameters
 class PneumaticControlGains(Params):
-    """Gains of eqs. (54), (57) and (64).
+    """Gains of eqs. (54), (57) and (64)."""
 
-    Attributes
-    ----------
-    position_p : float
-        K_pp [N m/rad], >= 0.
-    position_d : float
-        K'_dp [N m s/rad], >= 0.
-    motor_p : float
-        K_pm [N m/rad], >= 0 (HPEA).
-    motor_d : float
-        K_dm [N m s/rad], >= 0 (HPEA).
-    pressure_p : float
-        K'_p1 [1/s], >= 0.
-    pressure_i : float
-        K_i1 [1/s^2], >= 0.
-    """
-
-    position_p: float
-    position_d: float
-    motor_p: float
-    motor_d: float
-    pressure_p: float
-    pressure_i: float
-
-    def __post_init__(self):
-        for f, u in (("position_p", "N m/rad"), ("position_d", "N m s/rad"),
-                     ("motor_p", "N m/rad"), ("motor_d", "N m s/rad"), ("pressure_p", "1/s"),
-                     ("pressure_i", "1/s^2")):
-            check_nonnegative(self, f, u)
+    position_p: float = param("N m/rad", ">= 0", "K_pp.")
+    position_d: float = param("N m s/rad", ">= 0", "K'_dp.")
+    motor_p: float = param("N m/rad", ">= 0", "K_pm (HPEA).")
+    motor_d: float = param("N m s/rad", ">= 0", "K_dm (HPEA).")
+    pressure_p: float = param("1/s", ">= 0", "K'_p1.")
+    pressure_i: float = param("1/s^2", ">= 0", "K_i1.")
 
 
 def pneumatic_gains(inertia: float, bandwidth_hz: float = 3.0, damping_ratio: float = 0.7,
@@ -179,59 +156,29 @@ def pneumatic_gains(inertia: float, bandwidth_hz: float = 3.0, damping_ratio: fl
                                  pressure_i=wd ** 2)                      # (75)
 
 
-@dataclass(frozen=True)
+@parameters
 class PneumaticControllerParams(Params):
-    """Parameters of :class:`PneumaticPositionController`.
+    """Parameters of :class:`PneumaticPositionController`."""
 
-    Attributes
-    ----------
-    actuator : PneumaticActuatorParams
-        The controller's model of the actuator (geometry, valve, gas, friction levels before
-        ``friction_estimate_factor``, the motor limit tau_M,HPEA,max).
-    gains : PneumaticControlGains
-        See :func:`pneumatic_gains`.
-    inertia_estimate : float
-        I_hat_r1 [kg m^2], > 0.
-    hybrid : bool
-        True for the HPEA (motor loop eq. 57 active), False for the PA (tau_M = 0).
-    friction_estimate_factor : float
-        [-], >= 0: F_hat = factor F for F_c, F_s, C_vf (Sec. 6.2: 0.75).
-    sample_period : float
-        T [s], > 0 (Sec. 6.1: 1e-3).
-    velocity_cutoff_hz : float
-        f_c [Hz], > 0 (default :data:`ASSUMED_VELOCITY_CUTOFF_HZ`, assumed).
-    initial_angle : float
-        theta_prev of the default state [rad] (the arm's rest angle).
-    min_flow_fraction : float
-        (0, 1]: floor of mu_dj relative to the choked flow function at the supply (1e-3).
-    pressure_rate_feedforward : bool
-        Include Pdot_jd in eq. (64) (default True; see the module docstring).
-    """
-
-    actuator: PneumaticActuatorParams
-    gains: PneumaticControlGains
-    inertia_estimate: float
-    hybrid: bool = False
-    friction_estimate_factor: float = 0.75
-    sample_period: float = 1e-3
-    velocity_cutoff_hz: float = ASSUMED_VELOCITY_CUTOFF_HZ
-    initial_angle: float = 0.0
-    min_flow_fraction: float = 1e-3
-    pressure_rate_feedforward: bool = True
-
-    def __post_init__(self):
-        if not isinstance(self.actuator, PneumaticActuatorParams):
-            raise ValueError(f"PneumaticControllerParams.actuator = {self.actuator!r} is not "
-                             "allowed: must be PneumaticActuatorParams")
-        if not isinstance(self.gains, PneumaticControlGains):
-            raise ValueError(f"PneumaticControllerParams.gains = {self.gains!r} is not allowed: "
-                             "must be PneumaticControlGains")
-        check_positive(self, "inertia_estimate", "kg m^2")
-        check_nonnegative(self, "friction_estimate_factor")
-        check_positive(self, "sample_period", "s")
-        check_positive(self, "velocity_cutoff_hz", "Hz")
-        check_finite(self, "initial_angle", "rad")
-        check_range(self, "min_flow_fraction", 0.0, 1.0, lo_open=True)
+    actuator: PneumaticActuatorParams = param(
+        "", None, "The controller's model of the actuator (geometry, valve, gas, friction levels "
+        "before ``friction_estimate_factor``, the motor limit tau_M,HPEA,max).")
+    gains: PneumaticControlGains = param("", None, "See :func:`pneumatic_gains`.")
+    inertia_estimate: float = param("kg m^2", "> 0", "I_hat_r1.")
+    hybrid: bool = param("", None, "True for the HPEA (motor loop eq. 57 active), False for the PA "
+                         "(tau_M = 0).", default=False)
+    friction_estimate_factor: float = param("", ">= 0", "F_hat = factor F for F_c, F_s, C_vf "
+                                            "(Sec. 6.2: 0.75).", default=0.75)
+    sample_period: float = param("s", "> 0", "T (Sec. 6.1: 1e-3).", default=1e-3)
+    velocity_cutoff_hz: float = param("Hz", "> 0", "f_c (default "
+                                      ":data:`ASSUMED_VELOCITY_CUTOFF_HZ`, assumed).",
+                                      default=ASSUMED_VELOCITY_CUTOFF_HZ)
+    initial_angle: float = param("rad", None, "theta_prev of the default state (the arm's rest "
+                                 "angle).", default=0.0)
+    min_flow_fraction: float = param("", "(0, 1]", "Floor of mu_dj relative to the choked flow "
+                                     "function at the supply (1e-3).", default=1e-3)
+    pressure_rate_feedforward: bool = param("", None, "Include Pdot_jd in eq. (64) (see the "
+                                            "module docstring).", default=True)
 
     @property
     def filter_coefficient(self) -> float:
