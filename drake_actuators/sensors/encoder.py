@@ -36,33 +36,23 @@ Ports::
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 
 import numpy as np
 from pydrake.symbolic import Expression, floor, if_then_else
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
 from drake_actuators.kernel import component
-from drake_actuators.params import check_positive, Params
+from drake_actuators.params import param, parameters, Params
 
 __all__ = ["EncoderParams", "QR12_ENCODER", "quantize_angle", "QuantizingEncoder",
            "QuantizingEncoder_"]
 
 
-@dataclass(frozen=True)
+@parameters
 class EncoderParams(Params):
-    """Encoder parameters.
+    """Encoder parameters."""
 
-    Attributes
-    ----------
-    counts_per_revolution : float
-        N [counts/rev], > 0.
-    """
-
-    counts_per_revolution: float = 80_000
-
-    def __post_init__(self):
-        check_positive(self, "counts_per_revolution", "counts/rev")
+    counts_per_revolution: float = param("counts/rev", "> 0", "N.", default=80_000)
 
     @property
     def resolution(self) -> float:

@@ -38,13 +38,12 @@ derivative; AutoDiffXd linearization sees the unit gain ``1 + n``).
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
 from drake_actuators.kernel import component
-from drake_actuators.params import check_nonnegative, check_positive, Params
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import value_of
 
 __all__ = ["PressureSensorParams", "ARM_SAFETY_PRESSURE_SENSOR", "uniform_hash", "PressureSensor",
@@ -67,33 +66,22 @@ def uniform_hash(seed: int, sample: int, channel: int) -> float:
     return (z >> 11) * (1.0 / (1 << 53))
 
 
-@dataclass(frozen=True)
+@parameters
 class PressureSensorParams(Params):
-    """Parameters of :class:`PressureSensor`.
+    """Parameters of :class:`PressureSensor`."""
 
-    Attributes
-    ----------
-    size : int
-        Number of channels n, >= 1.
-    relative_noise : float
-        a [-], >= 0: the noise is uniform in [-a, a] times the reading (Sec. 6.2: 1e-3).
-    sample_period : float
-        T [s], > 0: a new noise sample every T (default 1e-3, the controllers' rate).
-    seed : int
-        Default seed (a numeric parameter of the Context), >= 0.
-    """
-
-    size: int = 2
-    relative_noise: float = 1e-3
-    sample_period: float = 1e-3
-    seed: int = 0
+    size: int = param("", None, "Number of channels n, >= 1.", default=2)
+    relative_noise: float = param("", ">= 0", "a: the noise is uniform in [-a, a] times the "
+                                  "reading (Sec. 6.2: 1e-3).", default=1e-3)
+    sample_period: float = param("s", "> 0", "T: a new noise sample every T (the default is the "
+                                 "controllers' rate).", default=1e-3)
+    seed: int = param("", None, "Default seed (a numeric parameter of the Context), >= 0.",
+                      default=0)
 
     def __post_init__(self):
         if not (isinstance(self.size, (int, np.integer)) and self.size >= 1):
             raise ValueError(f"PressureSensorParams.size = {self.size!r} is not allowed: "
                              "must be an integer >= 1")
-        check_nonnegative(self, "relative_noise")
-        check_positive(self, "sample_period", "s")
         if not (isinstance(self.seed, (int, np.integer)) and 0 <= self.seed < 2 ** 53):
             raise ValueError(f"PressureSensorParams.seed = {self.seed!r} is not allowed: must be "
                              "an integer in [0, 2^53)")
