@@ -61,12 +61,12 @@ cites (m_head = 4.4 kg, K_head = 150 kN/m, K_neck = 5 kN/m, C_neck = 130 kN s/m 
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component, continuous_state, keyed_output
-from drake_actuators.params import check_nonnegative, check_positive, Params
+from drake_actuators.kernel import (component, continuous_state, keyed_output, law_outputs,
+                                    state_outputs)
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import maximum, minimum
 
 __all__ = ["HeadParams", "CoveringParams", "covering_contact", "ConstrainedHead",
@@ -74,62 +74,28 @@ __all__ = ["HeadParams", "CoveringParams", "covering_contact", "ConstrainedHead"
            "ARM_SAFETY_COVERING"]
 
 
-@dataclass(frozen=True)
+@parameters
 class HeadParams(Params):
-    """Head (and neck) parameters.
+    """Head (and neck) parameters."""
 
-    Attributes
-    ----------
-    stiffness : float
-        K_head [N/m], > 0 (eq. 22).
-    position : float
-        x_head [m]: the head surface (constrained) or its equilibrium x_head0 (unconstrained).
-    mass : float
-        m_head [kg], > 0 (eq. 27; unused by the constrained head).
-    neck_stiffness : float
-        K_neck [N/m], >= 0.
-    neck_damping : float
-        C_neck [N s/m], >= 0.
-    """
-
-    stiffness: float = 150e3
-    position: float = 0.0
-    mass: float = 4.4
-    neck_stiffness: float = 5e3
-    neck_damping: float = 130e3
-
-    def __post_init__(self):
-        check_positive(self, "stiffness", "N/m")
-        from drake_actuators.params import check_finite
-        check_finite(self, "position", "m")
-        check_positive(self, "mass", "kg")
-        check_nonnegative(self, "neck_stiffness", "N/m")
-        check_nonnegative(self, "neck_damping", "N s/m")
+    stiffness: float = param("N/m", "> 0", "K_head (eq. 22).", default=150e3)
+    position: float = param("m", None, "x_head: the head surface (constrained) or its equilibrium "
+                            "x_head0 (unconstrained).", default=0.0)
+    mass: float = param("kg", "> 0", "m_head (eq. 27; unused by the constrained head).",
+                        default=4.4)
+    neck_stiffness: float = param("N/m", ">= 0", "K_neck.", default=5e3)
+    neck_damping: float = param("N s/m", ">= 0", "C_neck.", default=130e3)
 
 
-@dataclass(frozen=True)
+@parameters
 class CoveringParams(Params):
-    """Compliant (foam) covering on the robot surface (eqs. 24-26).
+    """Compliant (foam) covering on the robot surface (eqs. 24-26)."""
 
-    Attributes
-    ----------
-    stiffness : float
-        K_foam [N/m], >= 0 (0: an air gap down to ``min_thickness``).
-    thickness : float
-        d_foam [m], uncompressed thickness, > 0.
-    min_thickness : float
-        d_min [m], the fully compressed thickness, in [0, thickness].
-    """
-
-    stiffness: float = 15e3
-    thickness: float = 0.01
-    min_thickness: float = 0.0025
-
-    def __post_init__(self):
-        check_nonnegative(self, "stiffness", "N/m")
-        check_positive(self, "thickness", "m")
-        from drake_actuators.params import check_range
-        check_range(self, "min_thickness", 0.0, self.thickness, "m")
+    stiffness: float = param("N/m", ">= 0", "K_foam (0: an air gap down to ``min_thickness``).",
+                             default=15e3)
+    thickness: float = param("m", "> 0", "d_foam, uncompressed thickness.", default=0.01)
+    min_thickness: float = param("m", "[0, thickness]", "d_min, the fully compressed thickness.",
+                                 default=0.0025)
 
 
 #: Head/neck values of Sec. 6.1 item 5 (the position is set by the collision diagram).
@@ -221,17 +187,11 @@ def UnconstrainedHead_(T):
             self.head, self.covering = head, covering
             self._x = self.DeclareVectorInputPort("position", 1)
             self.DeclareContinuousState(BasicVector_[T]([head.position, 0.0]), 1, 1, 0)
-            self.DeclareVectorOutputPort("force", 1, keyed_output(self.contact, "force"))
-            self.DeclareVectorOutputPort("head_position", 1, keyed_output(self._state, 0),
-                                         prerequisites_of_calc={self.all_state_ticket()})
-            self.DeclareVectorOutputPort("head_velocity", 1, keyed_output(self._state, 1),
-                                         prerequisites_of_calc={self.all_state_ticket()})
-            self.DeclareVectorOutputPort("covering_compression", 1,
-                                         keyed_output(self.contact, "compression"))
-            self.DeclareVectorOutputPort("overlap", 1, keyed_output(self.contact, "overlap"))
-            self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy)
-            self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss,
-                                         prerequisites_of_calc={self.all_state_ticket()})
+            law_outputs(self, self.contact, ["force"], depends=None)
+            state_outputs(self, ["head_position", "head_velocity"])
+            law_outputs(self, self._law, ["covering_compression", "overlap", "stored_energy"],
+                        depends=None)
+            law_outputs(self, self._dissipation, ["loss_power"])
 
         def _state(self, context):
             return continuous_state(context)
@@ -250,16 +210,20 @@ def UnconstrainedHead_(T):
             d.SetAtIndex(0, vh)
             d.SetAtIndex(1, a)
 
-        def _calc_energy(self, context, out):
+        def _law(self, context):
+            """The outputs that read the robot position: the covering's compression, the overlap
+            and the stored energy (contact + head kinetic + neck spring)."""
             h = self.head
             xh, vh = self._state(context)
-            e = (self.contact(context)["stored_energy"] + 0.5 * h.mass * vh * vh
-                 + 0.5 * h.neck_stiffness * (xh - h.position) ** 2)
-            out.SetAtIndex(0, e)
+            c = self.contact(context)
+            return {"covering_compression": c["compression"], "overlap": c["overlap"],
+                    "stored_energy": (c["stored_energy"] + 0.5 * h.mass * vh * vh
+                                      + 0.5 * h.neck_stiffness * (xh - h.position) ** 2)}
 
-        def _calc_loss(self, context, out):
+        def _dissipation(self, context):
+            """The neck damper's loss C_neck v^2 (state only)."""
             vh = self._state(context)[1]
-            out.SetAtIndex(0, self.head.neck_damping * vh * vh)
+            return {"loss_power": self.head.neck_damping * vh * vh}
 
     return Impl
 
