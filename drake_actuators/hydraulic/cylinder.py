@@ -90,14 +90,12 @@ Idealisations:
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
 from drake_actuators.hydraulic.servo_valve import (ATMOSPHERIC_PRESSURE,
                                                    LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE)
-from drake_actuators.kernel import component, continuous_state, keyed_output
-from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
+from drake_actuators.kernel import component, continuous_state, law_outputs
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, maximum
 
 __all__ = ["HydraulicCylinderParams", "HydraulicCylinder", "HydraulicCylinder_",
@@ -107,56 +105,33 @@ __all__ = ["HydraulicCylinderParams", "HydraulicCylinder", "HydraulicCylinder_",
            "LEAL_JUNIOR_2016_HSEA_LEAKAGE_COEFFICIENT"]
 
 
-@dataclass(frozen=True)
+@parameters
 class HydraulicCylinderParams(Params):
-    """Parameters of :class:`HydraulicCylinder`.
+    """Parameters of :class:`HydraulicCylinder`."""
 
-    Attributes
-    ----------
-    area_a, area_b : float
-        A_a, A_b [m^2], > 0: piston areas on the a (cap, extends for +x) and b (rod) side.
-    bulk_modulus : float
-        beta [Pa], > 0 (effective, including hose compliance).
-    chamber_volume_a, chamber_volume_b : float
-        V_a0, V_b0 [m^3], > 0: chamber volumes at position 0, including hose/dead volume.
-    stroke : float
-        [m], > 0: total piston travel, centred on 0 (``|x| <= stroke/2``); both chambers must keep a
-        positive volume at its ends: ``V_a0 - A_a stroke/2 > 0`` and ``V_b0 - A_b stroke/2 > 0``.
-    leakage_coefficient : float
-        Cl [m^3/(s Pa)], >= 0 (default 0): internal leakage across the piston, ``Cl (p_a - p_b)``
-        from a to b. Equals the paper's total leakage coefficient of eq. (18) (module docstring).
-    minimum_pressure : float
-        [Pa] absolute, >= 0 (default 0): cavitation floor.
-    initial_pressure_a, initial_pressure_b : float
-        [Pa] absolute, >= ``minimum_pressure`` (default one standard atmosphere): default state and
-        reference pressures of ``stored_energy``.
-    """
-
-    area_a: float
-    area_b: float
-    bulk_modulus: float
-    chamber_volume_a: float
-    chamber_volume_b: float
-    stroke: float
-    leakage_coefficient: float = 0.0
-    minimum_pressure: float = 0.0
-    initial_pressure_a: float = ATMOSPHERIC_PRESSURE
-    initial_pressure_b: float = ATMOSPHERIC_PRESSURE
+    area_a: float = param("m^2", "> 0", "A_a: piston area on the a side (cap, extends for +x).")
+    area_b: float = param("m^2", "> 0", "A_b: piston area on the b side (rod).")
+    bulk_modulus: float = param("Pa", "> 0", "beta (effective, including hose compliance).")
+    chamber_volume_a: float = param("m^3", "> 0", "V_a0: chamber a volume at position 0, "
+                                    "including hose/dead volume.")
+    chamber_volume_b: float = param("m^3", "> 0", "V_b0: chamber b volume at position 0, "
+                                    "including hose/dead volume.")
+    stroke: float = param("m", "> 0", "Total piston travel, centred on 0 (``|x| <= stroke/2``); "
+                          "both chambers must keep a positive volume at its ends: "
+                          "``V_a0 - A_a stroke/2 > 0`` and ``V_b0 - A_b stroke/2 > 0``.")
+    leakage_coefficient: float = param(
+        "m^3/(s Pa)", ">= 0", "Cl: internal leakage across the piston, ``Cl (p_a - p_b)`` from a "
+        "to b. Equals the paper's total leakage coefficient of eq. (18) (module docstring).",
+        default=0.0)
+    minimum_pressure: float = param("Pa", ">= 0", "Absolute: cavitation floor.", default=0.0)
+    initial_pressure_a: float = param(
+        "Pa", ">= minimum_pressure", "Absolute (default one standard atmosphere): default state "
+        "and reference pressure of ``stored_energy``, chamber a.", default=ATMOSPHERIC_PRESSURE)
+    initial_pressure_b: float = param(
+        "Pa", ">= minimum_pressure", "Absolute (default one standard atmosphere): default state "
+        "and reference pressure of ``stored_energy``, chamber b.", default=ATMOSPHERIC_PRESSURE)
 
     def __post_init__(self):
-        check_positive(self, "area_a", "m^2")
-        check_positive(self, "area_b", "m^2")
-        check_positive(self, "bulk_modulus", "Pa")
-        check_positive(self, "chamber_volume_a", "m^3")
-        check_positive(self, "chamber_volume_b", "m^3")
-        check_positive(self, "stroke", "m")
-        check_nonnegative(self, "leakage_coefficient", "m^3/(s Pa)")
-        check_nonnegative(self, "minimum_pressure", "Pa")
-        for name in ("initial_pressure_a", "initial_pressure_b"):
-            value = check_finite(self, name, "Pa")
-            if not value >= self.minimum_pressure:
-                raise ValueError(f"HydraulicCylinderParams.{name} = {value!r} [Pa] is not allowed: "
-                                 f"must be >= minimum_pressure = {self.minimum_pressure!r}")
         half = 0.5 * self.stroke
         for side, v0, area in (("a", self.chamber_volume_a, self.area_a),
                                ("b", self.chamber_volume_b, self.area_b)):
@@ -208,18 +183,9 @@ def HydraulicCylinder_(T):
             self._qb = self.DeclareVectorInputPort("volume_flow_b", 1)
             self._x = self.DeclareVectorInputPort("position", 1)
             self._v = self.DeclareVectorInputPort("velocity", 1)
-            state_only = {self.all_state_ticket()}
-            self.DeclareVectorOutputPort("pressure_a", 1, keyed_output(self._p, 0),
-                                         prerequisites_of_calc=state_only)
-            self.DeclareVectorOutputPort("pressure_b", 1, keyed_output(self._p, 1),
-                                         prerequisites_of_calc=state_only)
-            self.DeclareVectorOutputPort("force", 1, self._calc_force,
-                                         prerequisites_of_calc=state_only)
-            self.DeclareVectorOutputPort("load_pressure", 1, self._calc_pl,
-                                         prerequisites_of_calc=state_only)
+            law_outputs(self, self._law, ["pressure_a", "pressure_b", "force", "load_pressure"])
             self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy)
-            self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss,
-                                         prerequisites_of_calc=state_only)
+            law_outputs(self, self._law, ["loss_power"])
 
         def _state(self, context):
             return continuous_state(context)
@@ -240,13 +206,13 @@ def HydraulicCylinder_(T):
             d.SetAtIndex(0, P.bulk_modulus / v_a * (self._qa.Eval(context)[0] - P.area_a * v - leak))
             d.SetAtIndex(1, P.bulk_modulus / v_b * (self._qb.Eval(context)[0] + P.area_b * v + leak))
 
-        def _calc_force(self, context, out):
+        def _law(self, context):
+            """The outputs that depend on the state only (a few operations on the pressures)."""
+            P = self.params
             p_a, p_b = self._p(context)
-            out.SetAtIndex(0, self.params.area_a * p_a - self.params.area_b * p_b)
-
-        def _calc_pl(self, context, out):
-            p_a, p_b = self._p(context)
-            out.SetAtIndex(0, p_a - p_b)
+            dp = p_a - p_b
+            return dict(pressure_a=p_a, pressure_b=p_b, force=P.area_a * p_a - P.area_b * p_b,
+                        load_pressure=dp, loss_power=P.leakage_coefficient * dp * dp)
 
         def _calc_energy(self, context, out):
             P = self.params
@@ -255,11 +221,6 @@ def HydraulicCylinder_(T):
             da = p_a - P.initial_pressure_a
             db = p_b - P.initial_pressure_b
             out.SetAtIndex(0, (v_a * da * da + v_b * db * db) / (2.0 * P.bulk_modulus))
-
-        def _calc_loss(self, context, out):
-            p_a, p_b = self._p(context)
-            dp = p_a - p_b
-            out.SetAtIndex(0, self.params.leakage_coefficient * dp * dp)
 
     return Impl
 

@@ -87,16 +87,14 @@ feedthrough. For linear analysis use ``coulomb_force = 0`` (the tanh's slope ``F
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-
 import numpy as np
 from pydrake.symbolic import Expression
 from pydrake.symbolic import tanh as _sym_tanh
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
 from drake_actuators.hydraulic.servo_valve import ATMOSPHERIC_PRESSURE
-from drake_actuators.kernel import component, scalar_output
-from drake_actuators.params import check_finite, check_nonnegative, check_positive, Params
+from drake_actuators.kernel import component, law_outputs, scalar_output
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, maximum, where
 
 _MODULE_DOC = __doc__
@@ -129,69 +127,36 @@ CLIPPARD_H9C_6D_AREA = np.pi * (9.0 / 16.0 * 0.0254 / 2.0) ** 2
 CLIPPARD_H9C_6D_STROKE = 6.0 * 0.0254
 
 
-@dataclass(frozen=True)
+@parameters
 class HydrostaticParams(Params):
-    """Parameters of :class:`HydrostaticTransmission`.
+    """Parameters of :class:`HydrostaticTransmission`."""
 
-    Attributes
-    ----------
-    area_a, area_b : float
-        A_a, A_b [m^2], > 0: input and output piston areas.
-    stroke : float
-        [m], > 0: piston travel of both cylinders (positions clamped to [0, stroke] in the volumes).
-    dead_volume_a, dead_volume_b : float
-        [m^3], > 0: fluid left in each cylinder and its fittings at the end of travel.
-    hose_length, hose_diameter : float
-        L_h, D_h [m], > 0: hose length and inner diameter.
-    fluid_bulk_modulus : float
-        beta_f [Pa], > 0.
-    hose_bulk_modulus : float
-        beta_h [Pa], > 0: effective modulus of the hose wall (``V_h / beta_h`` is its compliance).
-    fluid_density : float
-        rho [kg/m^3], > 0.
-    fluid_viscosity : float
-        mu [Pa s], > 0 (dynamic).
-    minimum_pressure : float
-        p_min [Pa] absolute, >= 0: vapour / deaeration floor.
-    ambient_pressure : float
-        p_atm [Pa], >= minimum_pressure: pressure on the vented rod sides.
-    initial_pressure : float
-        [Pa] absolute, >= minimum_pressure: default state of both volumes (default p_atm).
-    fluid_inertia : bool
-        True (default): the hose fluid's inertance and resistance join the two volumes. False:
-        one volume, ``p_a = p_b``, ``dz/dt = (A_a v_a - A_b v_b) / (C_a + C_b)`` for both states
-        and ``Q = 0`` (the rigid-column limit, for a model band below the line's first mode).
-    """
-
-    area_a: float
-    area_b: float
-    stroke: float
-    dead_volume_a: float
-    dead_volume_b: float
-    hose_length: float
-    hose_diameter: float
-    fluid_bulk_modulus: float
-    hose_bulk_modulus: float
-    fluid_density: float
-    fluid_viscosity: float
-    minimum_pressure: float = 2.3e3
-    ambient_pressure: float = ATMOSPHERIC_PRESSURE
-    initial_pressure: float = ATMOSPHERIC_PRESSURE
-    fluid_inertia: bool = True
-
-    def __post_init__(self):
-        for name, unit in (("area_a", "m^2"), ("area_b", "m^2"), ("stroke", "m"),
-                           ("dead_volume_a", "m^3"), ("dead_volume_b", "m^3"),
-                           ("hose_length", "m"), ("hose_diameter", "m"),
-                           ("fluid_bulk_modulus", "Pa"), ("hose_bulk_modulus", "Pa"),
-                           ("fluid_density", "kg/m^3"), ("fluid_viscosity", "Pa s")):
-            check_positive(self, name, unit)
-        check_nonnegative(self, "minimum_pressure", "Pa")
-        for name in ("ambient_pressure", "initial_pressure"):
-            value = check_finite(self, name, "Pa")
-            if not value >= self.minimum_pressure:
-                raise ValueError(f"HydrostaticParams.{name} = {value!r} [Pa] is not allowed: must "
-                                 f"be >= minimum_pressure = {self.minimum_pressure!r}")
+    area_a: float = param("m^2", "> 0", "A_a: input piston area.")
+    area_b: float = param("m^2", "> 0", "A_b: output piston area.")
+    stroke: float = param("m", "> 0", "Piston travel of both cylinders (positions clamped to "
+                          "[0, stroke] in the volumes).")
+    dead_volume_a: float = param("m^3", "> 0", "Fluid left in the input cylinder and its fittings "
+                                 "at the end of travel.")
+    dead_volume_b: float = param("m^3", "> 0", "Fluid left in the output cylinder and its "
+                                 "fittings at the end of travel.")
+    hose_length: float = param("m", "> 0", "L_h: hose length.")
+    hose_diameter: float = param("m", "> 0", "D_h: hose inner diameter.")
+    fluid_bulk_modulus: float = param("Pa", "> 0", "beta_f.")
+    hose_bulk_modulus: float = param("Pa", "> 0", "beta_h: effective modulus of the hose wall "
+                                     "(``V_h / beta_h`` is its compliance).")
+    fluid_density: float = param("kg/m^3", "> 0", "rho.")
+    fluid_viscosity: float = param("Pa s", "> 0", "mu (dynamic).")
+    minimum_pressure: float = param("Pa", ">= 0", "p_min, absolute: vapour / deaeration floor.",
+                                    default=2.3e3)
+    ambient_pressure: float = param("Pa", ">= minimum_pressure", "p_atm: pressure on the vented "
+                                    "rod sides.", default=ATMOSPHERIC_PRESSURE)
+    initial_pressure: float = param("Pa", ">= minimum_pressure", "Absolute: default state of both "
+                                    "volumes (default p_atm).", default=ATMOSPHERIC_PRESSURE)
+    fluid_inertia: bool = param(
+        "", None, "True (default): the hose fluid's inertance and resistance join the two volumes. "
+        "False: one volume, ``p_a = p_b``, ``dz/dt = (A_a v_a - A_b v_b) / (C_a + C_b)`` for both "
+        "states and ``Q = 0`` (the rigid-column limit, for a model band below the line's first "
+        "mode).", default=True)
 
     @property
     def hose_volume(self) -> float:
@@ -249,31 +214,13 @@ def HydrostaticTransmission_(T):
             self._va = self.DeclareVectorInputPort("velocity_a", 1)
             self._xb = self.DeclareVectorInputPort("position_b", 1)
             self._vb = self.DeclareVectorInputPort("velocity_b", 1)
-            st = {self.all_state_ticket()}
-            P = params
-            self.DeclareVectorOutputPort(
-                "force_a", 1,
-                scalar_output(lambda c: -P.area_a * (self._p(c)[0] - P.ambient_pressure)),
-                prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort(
-                "force_b", 1,
-                scalar_output(lambda c: P.area_b * (self._p(c)[1] - P.ambient_pressure)),
-                prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("pressure_a", 1, scalar_output(lambda c: self._p(c)[0]),
-                                         prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("pressure_b", 1, scalar_output(lambda c: self._p(c)[1]),
-                                         prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("volume_flow", 1, scalar_output(lambda c: self._x(c)[2]),
-                                         prerequisites_of_calc=st)
+            law_outputs(self, self._law, ["force_a", "force_b", "pressure_a", "pressure_b",
+                                          "volume_flow"])
             self.DeclareVectorOutputPort("cavity_volume", 1,
                                          scalar_output(lambda c: sum(self.cavity_volumes(c))))
-            self.DeclareVectorOutputPort("cavitation_time", 1,
-                                         scalar_output(lambda c: self._x(c)[3]),
-                                         prerequisites_of_calc=st)
+            law_outputs(self, self._law, ["cavitation_time"])
             self.DeclareVectorOutputPort("stored_energy", 1, scalar_output(self.stored_energy))
-            self.DeclareVectorOutputPort(
-                "loss_power", 1, scalar_output(lambda c: self._R * self._x(c)[2] ** 2),
-                prerequisites_of_calc=st)
+            law_outputs(self, self._law, ["loss_power"])
 
         def _x(self, context):
             """(z_a, z_b [Pa], Q [m^3/s], t_cav [s]) from the state (pressures held in MPa)."""
@@ -285,6 +232,15 @@ def HydrostaticTransmission_(T):
             pmin = self.params.minimum_pressure
             za, zb, _, _ = self._x(context)
             return maximum(za, pmin + 0 * za), maximum(zb, pmin + 0 * zb)
+
+        def _law(self, context):
+            """The outputs that depend on the state only (a few operations on the state)."""
+            P = self.params
+            pa, pb = self._p(context)
+            _, _, q, t_cav = self._x(context)
+            return dict(force_a=-P.area_a * (pa - P.ambient_pressure),
+                        force_b=P.area_b * (pb - P.ambient_pressure), pressure_a=pa, pressure_b=pb,
+                        volume_flow=q, cavitation_time=t_cav, loss_power=self._R * q ** 2)
 
         def _c(self, context):
             return self.params.compliances(self._xa.Eval(context)[0], self._xb.Eval(context)[0])
@@ -335,28 +291,14 @@ def HydrostaticTransmission_(T):
 HydrostaticTransmission = HydrostaticTransmission_[None]
 
 
-@dataclass(frozen=True)
+@parameters
 class SealFrictionParams(Params):
-    """Parameters of :class:`SealFriction`.
+    """Parameters of :class:`SealFriction`."""
 
-    Attributes
-    ----------
-    coulomb_force : float
-        F_c [N], >= 0.
-    viscous_coefficient : float
-        c [N s/m], >= 0.
-    velocity_width : float
-        v_w [m/s], > 0: tanh regularisation width of the Coulomb term (default 1 mm/s).
-    """
-
-    coulomb_force: float
-    viscous_coefficient: float
-    velocity_width: float = 1e-3
-
-    def __post_init__(self):
-        check_nonnegative(self, "coulomb_force", "N")
-        check_nonnegative(self, "viscous_coefficient", "N s/m")
-        check_positive(self, "velocity_width", "m/s")
+    coulomb_force: float = param("N", ">= 0", "F_c.")
+    viscous_coefficient: float = param("N s/m", ">= 0", "c.")
+    velocity_width: float = param("m/s", "> 0", "v_w: tanh regularisation width of the Coulomb "
+                                  "term (default 1 mm/s).", default=1e-3)
 
 
 #: Assumed per cylinder (the paper refers to its earlier characterisation without numbers): 10 N
@@ -373,8 +315,7 @@ def SealFriction_(T):
             LeafSystem_[T].__init__(self, converter)
             self.params = params
             self._v = self.DeclareVectorInputPort("velocity", 1)
-            self.DeclareVectorOutputPort("force", 1, self._calc_force)
-            self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss)
+            law_outputs(self, self._law, ["force", "loss_power"], depends=None)
 
         def friction(self, context):
             P = self.params
@@ -383,11 +324,9 @@ def SealFriction_(T):
             th = _sym_tanh(arg) if isinstance(arg, Expression) else np.tanh(arg)
             return -(P.coulomb_force * th + P.viscous_coefficient * v)
 
-        def _calc_force(self, context, out):
-            out.SetAtIndex(0, self.friction(context))
-
-        def _calc_loss(self, context, out):
-            out.SetAtIndex(0, -self.friction(context) * self._v.Eval(context)[0])
+        def _law(self, context):
+            f = self.friction(context)
+            return dict(force=f, loss_power=-f * self._v.Eval(context)[0])
 
     Impl.__doc__ = _MODULE_DOC
     return Impl

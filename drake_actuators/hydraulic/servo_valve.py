@@ -61,14 +61,12 @@ it), turbulent orifice law with a constant discharge coefficient (lumped in ``Kq
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, keyed_output
-from drake_actuators.params import check_positive, check_range, Params
+from drake_actuators.kernel import component, law_outputs, state_outputs
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, sqrt_signed, where
 
 __all__ = ["ServoValveParams", "ServoValve", "ServoValve_",
@@ -94,42 +92,22 @@ def _edge_flows(xv, p_a, p_b, Kq, Ps, Pt, w):
     return q_a, q_b
 
 
-@dataclass(frozen=True)
+@parameters
 class ServoValveParams(Params):
-    """Parameters of :class:`ServoValve`.
+    """Parameters of :class:`ServoValve`."""
 
-    Attributes
-    ----------
-    time_constant : float
-        tau [s], > 0: first-order pilot-stage time constant (eq. (17)).
-    command_gain : float
-        g [1/V], > 0: commanded normalised spool opening per volt; ``|u| >= 1/g`` saturates.
-    flow_coefficient : float
-        Kq [m^3/(s sqrt(Pa))], > 0: per metering edge at full opening, ``Q = Kq xv sqrt(dp)``.
-    supply_pressure : float
-        Ps [Pa] absolute, > 0.
-    tank_pressure : float
-        Pt [Pa] absolute, in [0, Ps) (default one standard atmosphere).
-    regularisation_pressure : float
-        [Pa], > 0 (default 1e3): width of the signed square root near ``dp = 0``; below it the
-        orifice law is linear (laminar-like), relative error ``O((w/dp)^2)`` above it.
-    """
-
-    time_constant: float
-    command_gain: float
-    flow_coefficient: float
-    supply_pressure: float
-    tank_pressure: float = ATMOSPHERIC_PRESSURE
-    regularisation_pressure: float = 1e3
-
-    def __post_init__(self):
-        check_positive(self, "time_constant", "s")
-        check_positive(self, "command_gain", "1/V")
-        check_positive(self, "flow_coefficient", "m^3/(s sqrt(Pa))")
-        check_positive(self, "supply_pressure", "Pa")
-        check_range(self, "tank_pressure", 0.0, self.supply_pressure, unit="Pa", hi_open=True,
-                    hi_field="supply_pressure")
-        check_positive(self, "regularisation_pressure", "Pa")
+    time_constant: float = param("s", "> 0", "tau: first-order pilot-stage time constant (eq. "
+                                 "(17)).")
+    command_gain: float = param("1/V", "> 0", "g: commanded normalised spool opening per volt; "
+                                "``|u| >= 1/g`` saturates.")
+    flow_coefficient: float = param("m^3/(s sqrt(Pa))", "> 0", "Kq: per metering edge at full "
+                                    "opening, ``Q = Kq xv sqrt(dp)``.")
+    supply_pressure: float = param("Pa", "> 0", "Ps, absolute.")
+    tank_pressure: float = param("Pa", "[0, supply_pressure)", "Pt, absolute (default one "
+                                 "standard atmosphere).", default=ATMOSPHERIC_PRESSURE)
+    regularisation_pressure: float = param(
+        "Pa", "> 0", "Width of the signed square root near ``dp = 0``; below it the orifice law "
+        "is linear (laminar-like), relative error ``O((w/dp)^2)`` above it.", default=1e3)
 
     # ---------------------------------------------------------------- linear analysis helpers
     def _load_flow(self, xv, load_pressure):
@@ -221,13 +199,9 @@ def ServoValve_(T):
             self._u = self.DeclareVectorInputPort("voltage", 1)
             self._pa = self.DeclareVectorInputPort("pressure_a", 1)
             self._pb = self.DeclareVectorInputPort("pressure_b", 1)
-            self.DeclareVectorOutputPort("volume_flow_a", 1, keyed_output(self.flows, 0))
-            self.DeclareVectorOutputPort("volume_flow_b", 1, keyed_output(self.flows, 1))
-            self.DeclareVectorOutputPort("spool_position", 1, self._calc_xv,
-                                         prerequisites_of_calc={self.all_state_ticket()})
-            self.DeclareVectorOutputPort("supply_volume_flow", 1,
-                                         keyed_output(self._supply_and_tank, 2))
-            self.DeclareVectorOutputPort("loss_power", 1, self._calc_loss)
+            law_outputs(self, self._law, ["volume_flow_a", "volume_flow_b"], depends=None)
+            state_outputs(self, ["spool_position"])
+            law_outputs(self, self._law, ["supply_volume_flow", "loss_power"], depends=None)
 
         def _xv(self, context):
             return context.get_continuous_state_vector().GetAtIndex(0)
@@ -245,23 +219,18 @@ def ServoValve_(T):
             cmd = clamp(p.command_gain * self._u.Eval(context)[0], -1.0, 1.0)
             derivatives.get_mutable_vector().SetAtIndex(0, (cmd - xv) / p.time_constant)
 
-        def _calc_xv(self, context, out):
-            out.SetAtIndex(0, self._xv(context))
-
-        def _supply_and_tank(self, context):
+        def _law(self, context):
+            """The flows (the orifice law once) and the supply flow and loss from them."""
+            p = self.params
             q_a, q_b = self.flows(context)
             pos = self._xv(context) >= 0
             q_s = where(pos, q_a, q_b)       # flow drawn from the supply port
             q_t = where(pos, -q_b, -q_a)     # flow returned to the tank port
-            return q_a, q_b, q_s, q_t
-
-        def _calc_loss(self, context, out):
-            p = self.params
-            q_a, q_b, q_s, q_t = self._supply_and_tank(context)
             p_a = self._pa.Eval(context)[0]
             p_b = self._pb.Eval(context)[0]
-            out.SetAtIndex(0, p.supply_pressure * q_s - p.tank_pressure * q_t
-                           - p_a * q_a - p_b * q_b)
+            return dict(volume_flow_a=q_a, volume_flow_b=q_b, supply_volume_flow=q_s,
+                        loss_power=p.supply_pressure * q_s - p.tank_pressure * q_t
+                        - p_a * q_a - p_b * q_b)
 
     return Impl
 
