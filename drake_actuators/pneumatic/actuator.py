@@ -85,14 +85,12 @@ pinion without backlash, both cylinders of a group lumped.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
 from drake_actuators.kernel import component, keyed_output
 from drake_actuators.mechanical.friction import stick_slip_friction
-from drake_actuators.params import check_nonnegative, check_positive, Params
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.pneumatic.chamber import chamber_volume, pressure_rate
 from drake_actuators.pneumatic.valve import (AIR_GAS_CONSTANT, ProportionalValveParams,
                                              critical_pressure_ratio, valve_mass_flow)
@@ -102,82 +100,38 @@ __all__ = ["PneumaticActuatorParams", "PneumaticRotaryActuator", "PneumaticRotar
            "PRESSURE_STATE_UNIT"]
 
 
-@dataclass(frozen=True)
+@parameters
 class PneumaticActuatorParams(Params):
-    """Parameters of :class:`PneumaticRotaryActuator` (eqs. 10-21).
+    """Parameters of :class:`PneumaticRotaryActuator` (eqs. 10-21)."""
 
-    Attributes
-    ----------
-    valve : ProportionalValveParams
-        The (identical) valves of both chamber groups, with the gas k, T, P_s, P_atm.
-    piston_area : float
-        A_g [m^2], > 0: area of each chamber group.
-    pinion_radius : float
-        r_p [m], > 0: pitch radius of the pinion.
-    volume_1_at_zero, volume_2_at_zero : float
-        V_01, V_02 [m^3], > 0: chamber-group volumes at theta = 0 (eq. 15).
-    coulomb_friction : float
-        F_c [N], >= 0: seal Coulomb friction on the rack.
-    static_friction : float
-        F_s [N], >= F_c: seal break-away friction.
-    viscous_friction : float
-        C_vf [N s/m], >= 0: seal viscous coefficient on the rack.
-    stick_velocity : float
-        [m/s] on the rack, > 0: half-width of the Karnopp stick band.
-    motor_torque_limit : float
-        tau_M,HPEA,max [N m], >= 0: clamp of the ``motor_torque`` input.
-    gas_constant : float
-        R [J/(kg K)], > 0 (default 287, air).
-    minimum_volume : float
-        [m^3], > 0: lower bound of each volume (default 1e-7).
-    initial_pressures : tuple of 2 floats or None
-        Default [P_1, P_2] [Pa]; None gives both ``(P_atm + P_s)/2``.
-    stroke : float or None
-        [m], > 0, or None (default): the rack stroke. The volumes follow eq. (15) for
-        ``0 <= r_p theta <= stroke`` and keep their end-of-stroke values beyond (module
-        docstring, "End of stroke"); ``volume_2_at_zero - piston_area stroke`` (CG 2's dead
-        volume) must be > 0. None: eq. (15) down to ``minimum_volume``.
-    """
-
-    valve: ProportionalValveParams
-    piston_area: float
-    pinion_radius: float
-    volume_1_at_zero: float
-    volume_2_at_zero: float
-    coulomb_friction: float
-    static_friction: float
-    viscous_friction: float
-    stick_velocity: float
-    motor_torque_limit: float = 0.0
-    gas_constant: float = AIR_GAS_CONSTANT
-    minimum_volume: float = 1e-7
-    initial_pressures: tuple | None = None
-    stroke: float | None = None
+    valve: ProportionalValveParams = param("", None, "The (identical) valves of both chamber "
+                                           "groups, with the gas k, T, P_s, P_atm.")
+    piston_area: float = param("m^2", "> 0", "A_g: area of each chamber group.")
+    pinion_radius: float = param("m", "> 0", "r_p: pitch radius of the pinion.")
+    volume_1_at_zero: float = param("m^3", "> 0", "V_01: chamber-group 1 volume at theta = 0 "
+                                    "(eq. 15).")
+    volume_2_at_zero: float = param("m^3", "> 0", "V_02: chamber-group 2 volume at theta = 0 "
+                                    "(eq. 15).")
+    coulomb_friction: float = param("N", ">= 0", "F_c: seal Coulomb friction on the rack.")
+    static_friction: float = param("N", ">= coulomb_friction", "F_s: seal break-away friction.")
+    viscous_friction: float = param("N s/m", ">= 0", "C_vf: seal viscous coefficient on the rack.")
+    stick_velocity: float = param("m/s", "> 0", "On the rack: half-width of the Karnopp stick "
+                                  "band.")
+    motor_torque_limit: float = param("N m", ">= 0", "tau_M,HPEA,max: clamp of the "
+                                      "``motor_torque`` input.", default=0.0)
+    gas_constant: float = param("J/(kg K)", "> 0", "R (default: air).", default=AIR_GAS_CONSTANT)
+    minimum_volume: float = param("m^3", "> 0", "Lower bound of each volume.", default=1e-7)
+    initial_pressures: tuple | None = param("Pa", None, "Default [P_1, P_2], two finite values "
+                                            "> 0; None gives both ``(P_atm + P_s)/2``.",
+                                            default=None)
+    stroke: float | None = param(
+        "m", "> 0", "The rack stroke, or None (default): the volumes follow eq. (15) for "
+        "``0 <= r_p theta <= stroke`` and keep their end-of-stroke values beyond (module "
+        "docstring, \"End of stroke\"); ``volume_2_at_zero - piston_area stroke`` (CG 2's dead "
+        "volume) must be > 0. None: eq. (15) down to ``minimum_volume``.", default=None)
 
     def __post_init__(self):
-        if not isinstance(self.valve, ProportionalValveParams):
-            raise ValueError(f"PneumaticActuatorParams.valve = {self.valve!r} is not allowed: "
-                             "must be ProportionalValveParams")
-        check_positive(self, "piston_area", "m^2")
-        check_positive(self, "pinion_radius", "m")
-        check_positive(self, "volume_1_at_zero", "m^3")
-        check_positive(self, "volume_2_at_zero", "m^3")
-        check_nonnegative(self, "coulomb_friction", "N")
-        check_nonnegative(self, "static_friction", "N")
-        if not self.static_friction >= self.coulomb_friction:
-            raise ValueError(f"PneumaticActuatorParams.static_friction = {self.static_friction!r} "
-                             f"[N] is not allowed: must be >= coulomb_friction "
-                             f"({self.coulomb_friction})")
-        check_nonnegative(self, "viscous_friction", "N s/m")
-        check_positive(self, "stick_velocity", "m/s")
-        check_nonnegative(self, "motor_torque_limit", "N m")
-        check_positive(self, "gas_constant", "J/(kg K)")
-        check_positive(self, "minimum_volume", "m^3")
         if self.stroke is not None:
-            if not (isinstance(self.stroke, (int, float)) and np.isfinite(self.stroke)
-                    and self.stroke > 0):
-                raise ValueError(f"PneumaticActuatorParams.stroke = {self.stroke!r} [m] is not "
-                                 "allowed: must be a finite value > 0 or None")
             dead_2 = self.volume_2_at_zero - self.piston_area * self.stroke
             if not dead_2 > 0:
                 raise ValueError(f"PneumaticActuatorParams.stroke = {self.stroke!r} [m] is not "

@@ -40,12 +40,10 @@ inflow at ``T`` (no heat transfer model), no leakage, massless piston.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component
-from drake_actuators.params import check_positive, check_range, Params
+from drake_actuators.kernel import component, state_outputs
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.pneumatic.valve import (AIR_GAS_CONSTANT, AIR_HEAT_CAPACITY_RATIO,
                                              ASSUMED_AIR_TEMPERATURE, ATMOSPHERIC_PRESSURE)
 from drake_actuators.scalar import maximum, where
@@ -54,50 +52,29 @@ __all__ = ["ChamberGroupParams", "chamber_volume", "pressure_rate", "ChamberGrou
            "ChamberGroup_"]
 
 
-@dataclass(frozen=True)
+@parameters
 class ChamberGroupParams(Params):
-    """Parameters of :class:`ChamberGroup`, eqs. (13)-(15).
+    """Parameters of :class:`ChamberGroup`, eqs. (13)-(15)."""
 
-    Attributes
-    ----------
-    piston_area : float
-        A [m^2], > 0 (A_g of the paper: the total area of the group).
-    volume_at_zero : float
-        V_0 [m^3], > 0: the volume at ``x = 0`` (V_01 or V_02 of eq. 15).
-    direction : float
-        s, +1 (volume grows with x) or -1 (shrinks).
-    polytropic_index : float
-        k [-], >= 1 (1: isothermal, 1.4: adiabatic air; default 1.4 as in eq. 13).
-    gas_constant : float
-        R [J/(kg K)], > 0 (default 287, air).
-    temperature : float
-        T [K], > 0 (default 293.15 K, assumed: see :mod:`drake_actuators.pneumatic.valve`).
-    minimum_volume : float
-        V_min [m^3], > 0: lower bound of V (default 1e-7 m^3 = 0.1 cm^3).
-    initial_pressure : float
-        [Pa], > 0: default state (default one standard atmosphere).
-    """
-
-    piston_area: float
-    volume_at_zero: float
-    direction: float = 1.0
-    polytropic_index: float = AIR_HEAT_CAPACITY_RATIO
-    gas_constant: float = AIR_GAS_CONSTANT
-    temperature: float = ASSUMED_AIR_TEMPERATURE
-    minimum_volume: float = 1e-7
-    initial_pressure: float = ATMOSPHERIC_PRESSURE
+    piston_area: float = param("m^2", "> 0", "A (A_g of the paper: the total area of the group).")
+    volume_at_zero: float = param("m^3", "> 0", "V_0: the volume at ``x = 0`` (V_01 or V_02 of "
+                                  "eq. 15).")
+    direction: float = param("", None, "s, +1 (volume grows with x) or -1 (shrinks).", default=1.0)
+    # unit "" (none in the message, as before)
+    polytropic_index: float = param("", "[1, 10]", "k [-] (1: isothermal, 1.4: adiabatic air, as "
+                                    "in eq. 13).", default=AIR_HEAT_CAPACITY_RATIO)
+    gas_constant: float = param("J/(kg K)", "> 0", "R (default: air).", default=AIR_GAS_CONSTANT)
+    temperature: float = param("K", "> 0", "T (assumed: see :mod:`drake_actuators.pneumatic.valve`).",
+                               default=ASSUMED_AIR_TEMPERATURE)
+    minimum_volume: float = param("m^3", "> 0", "V_min: lower bound of V (default 0.1 cm^3).",
+                                  default=1e-7)
+    initial_pressure: float = param("Pa", "> 0", "Default state (default one standard "
+                                    "atmosphere).", default=ATMOSPHERIC_PRESSURE)
 
     def __post_init__(self):
-        check_positive(self, "piston_area", "m^2")
-        check_positive(self, "volume_at_zero", "m^3")
         if self.direction not in (1.0, -1.0):
             raise ValueError(f"ChamberGroupParams.direction = {self.direction!r} is not allowed: "
                              "must be +1 or -1")
-        check_range(self, "polytropic_index", 1.0, 10.0)
-        check_positive(self, "gas_constant", "J/(kg K)")
-        check_positive(self, "temperature", "K")
-        check_positive(self, "minimum_volume", "m^3")
-        check_positive(self, "initial_pressure", "Pa")
 
 
 def chamber_volume(position, velocity, volume_at_zero, area, direction, minimum_volume):
@@ -127,7 +104,7 @@ def ChamberGroup_(T):
             self._x = self.DeclareVectorInputPort("position", 1)
             self._v = self.DeclareVectorInputPort("velocity", 1)
             st = {self.all_state_ticket()}
-            self.DeclareVectorOutputPort("pressure", 1, self._calc_p, prerequisites_of_calc=st)
+            state_outputs(self, ["pressure"])
             self.DeclareVectorOutputPort("volume", 1, self._calc_vol,
                                          prerequisites_of_calc={self._x.ticket()})
             self.DeclareVectorOutputPort("force", 1, self._calc_f, prerequisites_of_calc=st)
@@ -144,9 +121,6 @@ def ChamberGroup_(T):
             derivatives.get_mutable_vector().SetAtIndex(
                 0, pressure_rate(P, V, Vdot, self._m.Eval(context)[0], p.polytropic_index,
                                  p.gas_constant, p.temperature))
-
-        def _calc_p(self, context, out):
-            out.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(0))
 
         def _calc_vol(self, context, out):
             p = self.params

@@ -53,13 +53,11 @@ temperature ``T`` at the orifice, a linear area gain up to the saturation ``u_ma
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 
 from drake_actuators.kernel import component
-from drake_actuators.params import check_positive, check_range, Params
+from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, sqrt_signed, where
 
 __all__ = ["ATMOSPHERIC_PRESSURE", "AIR_GAS_CONSTANT", "AIR_HEAT_CAPACITY_RATIO",
@@ -96,57 +94,25 @@ def ideal_gas_coefficients(k: float = AIR_HEAT_CAPACITY_RATIO, R: float = AIR_GA
     return float(c1), float(c2)
 
 
-@dataclass(frozen=True)
+@parameters
 class ProportionalValveParams(Params):
-    """Parameters of the proportional valve, eqs. (16)-(20).
+    """Parameters of the proportional valve, eqs. (16)-(20)."""
 
-    Attributes
-    ----------
-    area_gain : float
-        A_vgain [m^2/V], > 0: orifice area per volt (eq. 20).
-    sonic_coefficient : float
-        C1 [sqrt(K) s/m], > 0 (eq. 17, choked branch).
-    subsonic_coefficient : float
-        C2 [sqrt(K) s/m], > 0 (eq. 17, subsonic branch).
-    discharge_coefficient : float
-        Cf [-], in (0, 1].
-    supply_pressure : float
-        P_s [Pa] absolute, > atmospheric_pressure.
-    atmospheric_pressure : float
-        P_atm [Pa] absolute, > 0 (default one standard atmosphere).
-    temperature : float
-        T [K], > 0 (default :data:`ASSUMED_AIR_TEMPERATURE`, assumed).
-    heat_capacity_ratio : float
-        k [-], > 1 (default 1.4).
-    max_voltage : float
-        u_max [V], > 0: the command at which the orifice is fully open; ``|u|`` is clamped to it.
-    regularisation : float
-        w [-], > 0: width of the signed square root at equal pressures (module docstring).
-    """
-
-    area_gain: float
-    sonic_coefficient: float
-    subsonic_coefficient: float
-    discharge_coefficient: float
-    supply_pressure: float
-    atmospheric_pressure: float = ATMOSPHERIC_PRESSURE
-    temperature: float = ASSUMED_AIR_TEMPERATURE
-    heat_capacity_ratio: float = AIR_HEAT_CAPACITY_RATIO
-    max_voltage: float = 10.0
-    regularisation: float = 1e-4
-
-    def __post_init__(self):
-        check_positive(self, "area_gain", "m^2/V")
-        check_positive(self, "sonic_coefficient", "sqrt(K) s/m")
-        check_positive(self, "subsonic_coefficient", "sqrt(K) s/m")
-        check_range(self, "discharge_coefficient", 0.0, 1.0, lo_open=True)
-        check_positive(self, "atmospheric_pressure", "Pa")
-        check_range(self, "supply_pressure", self.atmospheric_pressure, np.inf, unit="Pa",
-                    lo_open=True, lo_field="atmospheric_pressure")
-        check_positive(self, "temperature", "K")
-        check_range(self, "heat_capacity_ratio", 1.0, np.inf, lo_open=True)
-        check_positive(self, "max_voltage", "V")
-        check_positive(self, "regularisation")
+    area_gain: float = param("m^2/V", "> 0", "A_vgain: orifice area per volt (eq. 20).")
+    sonic_coefficient: float = param("sqrt(K) s/m", "> 0", "C1 (eq. 17, choked branch).")
+    subsonic_coefficient: float = param("sqrt(K) s/m", "> 0", "C2 (eq. 17, subsonic branch).")
+    # unit "" where the messages had none before (the units are in the docs)
+    discharge_coefficient: float = param("", "(0, 1]", "Cf [-].")
+    supply_pressure: float = param("Pa", "> atmospheric_pressure", "P_s, absolute.")
+    atmospheric_pressure: float = param("Pa", "> 0", "P_atm, absolute (default one standard "
+                                        "atmosphere).", default=ATMOSPHERIC_PRESSURE)
+    temperature: float = param("K", "> 0", "T (default :data:`ASSUMED_AIR_TEMPERATURE`, assumed).",
+                               default=ASSUMED_AIR_TEMPERATURE)
+    heat_capacity_ratio: float = param("", "> 1", "k [-].", default=AIR_HEAT_CAPACITY_RATIO)
+    max_voltage: float = param("V", "> 0", "u_max: the command at which the orifice is fully "
+                               "open; ``|u|`` is clamped to it.", default=10.0)
+    regularisation: float = param("", "> 0", "w [-]: width of the signed square root at equal "
+                                  "pressures (module docstring).", default=1e-4)
 
     @property
     def critical_pressure_ratio(self) -> float:
