@@ -88,9 +88,9 @@ import numpy as np
 from pydrake.systems.controllers import PidController
 from pydrake.systems.framework import DiagramBuilder, LeafSystem_
 from pydrake.systems.primitives import (Adder, ConstantVectorSource, DiscreteTimeDelay, Gain,
-                                        Multiplexer, Saturation, ZeroOrderHold)
+                                        Multiplexer, ZeroOrderHold)
 
-from drake_actuators.control.pid import _check_common
+from drake_actuators.control.pid import _check_common, _saturate
 from drake_actuators.kernel import component
 from drake_actuators.params import check_finite, param, parameters, Params
 
@@ -239,12 +239,7 @@ def add_pd_force_controller(builder, gains: PDForceGains, form: str = "continuou
         b.Connect(out, add.get_input_port(0))
         b.Connect(ref_sig, add.get_input_port(1))
         out = add.get_output_port()
-    if limits is not None:
-        sat = b.AddNamedSystem(f"{name}_saturation",
-                               Saturation(np.array([limits[0]]), np.array([limits[1]])))
-        b.Connect(out, sat.get_input_port())
-        out = sat.get_output_port()
-    return ref_in, meas.get_input_port(0), meas.get_input_port(1), out
+    return ref_in, meas.get_input_port(0), meas.get_input_port(1), _saturate(b, out, limits, name)
 
 
 def make_pd_force_controller(gains: PDForceGains, form: str = "continuous",

@@ -373,12 +373,18 @@ def add_pid(builder, gains: PidGains, form: str = "continuous", period: float | 
             hold = builder.AddNamedSystem(f"{name}_delay", DiscreteTimeDelay(T, int(delay_steps), 1))
         builder.Connect(ctrl.get_output_port(), hold.get_input_port())
         out = hold.get_output_port()
-    if limits is not None:
-        sat = builder.AddNamedSystem(f"{name}_saturation",
-                                     Saturation(np.array([limits[0]]), np.array([limits[1]])))
-        builder.Connect(out, sat.get_input_port())
-        out = sat.get_output_port()
-    return ctrl.get_input_port(), out
+    return ctrl.get_input_port(), _saturate(builder, out, limits, name)
+
+
+def _saturate(builder, out, limits, name):
+    """``out`` through a ``Saturation(lo, hi)`` named ``{name}_saturation`` (``limits`` None:
+    ``out`` itself)."""
+    if limits is None:
+        return out
+    sat = builder.AddNamedSystem(f"{name}_saturation",
+                                 Saturation(np.array([limits[0]]), np.array([limits[1]])))
+    builder.Connect(out, sat.get_input_port())
+    return sat.get_output_port()
 
 
 def _add_saturated_pid(builder, gains, form, period, delay_steps, limits, name, method,

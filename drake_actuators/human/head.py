@@ -138,15 +138,20 @@ def _check(head, covering, who):
                         f"got {type(covering).__name__}")
 
 
+def _declare_head(system, head, covering, who):
+    """What both heads do first: check and keep the parameters, declare the ``position`` input."""
+    _check(head, covering, who)
+    system.head, system.covering = head, covering
+    system._x = system.DeclareVectorInputPort("position", 1)
+
+
 @component("ConstrainedHead_", scope=sys.modules[__name__])
 def ConstrainedHead_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, head: HeadParams = ARM_SAFETY_HEAD,
                        covering: CoveringParams | None = None, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            _check(head, covering, "ConstrainedHead")
-            self.head, self.covering = head, covering
-            self._x = self.DeclareVectorInputPort("position", 1)
+            _declare_head(self, head, covering, "ConstrainedHead")
             self.DeclareVectorOutputPort("force", 1, self._calc("force"))
             self.DeclareVectorOutputPort("covering_compression", 1, self._calc("compression"))
             self.DeclareVectorOutputPort("stored_energy", 1, self._calc("stored_energy"))
@@ -183,9 +188,7 @@ def UnconstrainedHead_(T):
         def _construct(self, head: HeadParams = ARM_SAFETY_HEAD,
                        covering: CoveringParams | None = None, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            _check(head, covering, "UnconstrainedHead")
-            self.head, self.covering = head, covering
-            self._x = self.DeclareVectorInputPort("position", 1)
+            _declare_head(self, head, covering, "UnconstrainedHead")
             self.DeclareContinuousState(BasicVector_[T]([head.position, 0.0]), 1, 1, 0)
             law_outputs(self, self.contact, ["force"], depends=None)
             state_outputs(self, ["head_position", "head_velocity"])
