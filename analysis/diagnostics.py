@@ -1,7 +1,7 @@
 """Where an integrator's steps go: step-collapse windows, the state that limits the step there,
 and the cost of each leaf system.
 
-:func:`profile_steps` (or ``simulate(..., diagnose=True)``) runs the simulation as usual while the
+:func:`analysis.simulate.profile_steps` (or ``simulate(..., diagnose=True)``) runs the simulation as usual while the
 Simulator monitor records the time and the continuous state after every step (and the discrete
 state whenever a discrete or unrestricted update happened). After the run it reports
 
@@ -58,7 +58,7 @@ from drake_actuators.simstats import StepStats, sliver_mask
 from drake_actuators.introspection import (StateOwner, _get_all_discrete, _owner_of,
                                            _set_all_discrete)
 
-__all__ = ["profile_steps", "StepProfile", "CollapseWindow", "DominantState", "LeafTiming",
+__all__ = ["StepProfile", "CollapseWindow", "DominantState", "LeafTiming",
            "collapse_windows", "time_weighted_median"]
 
 #: CPU time of this process: less disturbed than wall time by other processes on the machine.
@@ -642,59 +642,3 @@ def _time_leaves(profile: StepProfile, scratch: _Scratch, records, repeats):
         profile.derivative_us = float(np.median(der_us))
         profile.estimated_derivative_time = (profile.derivative_us * 1e-6
                                              * profile.stats.derivative_evaluations)
-
-
-# --------------------------------------------------------------------------- entry point
-
-def profile_steps(diagram, t_final: float, *, collapse_fraction: float = 0.01,
-                  max_gap_steps: int = 5, min_steps: int = 3, error_samples: int = 100,
-                  timing_samples: int = 8, timing_repeats: int = 20, max_windows: int = 10,
-                  **simulate_kwargs) -> StepProfile:
-    """Simulate ``diagram`` and report where the integrator's steps go.
-
-    Parameters
-    ----------
-    diagram : pydrake Diagram
-        As for :func:`analysis.simulate` (it is cloned, not modified).
-    t_final : float
-        End time [s].
-    collapse_fraction : float
-        A step shorter than ``collapse_fraction`` times the run's time-weighted median step
-        is collapsed, in (0, 1); default 1/100.
-    max_gap_steps : int
-        Longer steps bridged inside one window.
-    min_steps : int
-        Fewest collapsed steps that make a window.
-    error_samples : int
-        Steps per window (and over the whole run) whose error estimate is recomputed.
-    timing_samples, timing_repeats : int
-        Recorded states at which the leaves are timed, and repetitions per timing
-        (``timing_samples=0`` skips the timing).
-    max_windows : int
-        Windows listed and analysed (those with the most steps).
-    **simulate_kwargs
-        Passed to :func:`analysis.simulate` (``inputs``, ``integrator``, ``accuracy``,
-        ``max_step``, ``defaults``, ``initial_state``, ...); ``log`` defaults to ``[]`` here.
-
-    Returns
-    -------
-    StepProfile
-        See the module docstring for what each part measures.
-
-    Raises
-    ------
-    ValueError
-        A bad option (named), or any of :func:`analysis.simulate`'s.
-    """
-    from .simulate import simulate
-    if "diagnose" in simulate_kwargs or "diagnose_options" in simulate_kwargs:
-        raise ValueError("profile_steps() sets diagnose/diagnose_options itself; give the "
-                         "options as keyword arguments")
-    options = dict(collapse_fraction=collapse_fraction, max_gap_steps=max_gap_steps,
-                   min_steps=min_steps, error_samples=error_samples,
-                   timing_samples=timing_samples, timing_repeats=timing_repeats,
-                   max_windows=max_windows)
-    check_options(options)
-    simulate_kwargs.setdefault("log", [])
-    return simulate(diagram, t_final, diagnose=True, diagnose_options=options,
-                    **simulate_kwargs).diagnostics

@@ -29,6 +29,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, Leaf
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource, VectorLogSink
 from pydrake.trajectories import Trajectory
 
+from analysis.diagnostics import StepProfile, StepRecorder, analyse_run, check_options
 from drake_actuators.compiled import compile_diagram, transfer_state
 from drake_actuators.params import check_number
 from drake_actuators.simstats import SimulationError, StepStats, StepTracker, drake_aborted
@@ -40,7 +41,7 @@ if TYPE_CHECKING:
 
 __all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "StateOwner",
            "state_owners", "find_subsystem", "set_initial_state", "vector_input_names",
-           "vector_output_names"]
+           "vector_output_names", "profile_steps"]
 
 
 # --------------------------------------------------------------------------- port / state helpers
@@ -294,7 +295,7 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
         Initial time [s] (default 0).
     diagnose : bool
         Also record the continuous state after every step and analyse the run afterwards
-        (:func:`analysis.diagnostics.profile_steps` describes what is measured);
+        (:func:`profile_steps` describes what is measured);
         the result's ``diagnostics`` holds the :class:`~analysis.diagnostics.StepProfile`.
         Costs memory (one state vector per step) and a few extra derivative evaluations per
         analysed step after the run; the integration itself is unchanged.
@@ -340,7 +341,6 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
         raise ValueError("diagnose_options is given but diagnose=False; pass diagnose=True")
     diagnose_options = dict(diagnose_options or {})
     if diagnose:
-        from analysis.diagnostics import check_options
         check_options(diagnose_options)
     inputs = dict(inputs or {})
     in_names = vector_input_names(diagram)
@@ -431,7 +431,6 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
     tracker = StepTracker()
     recorder = None
     if diagnose:
-        from analysis.diagnostics import StepRecorder
         recorder = StepRecorder(root, plant, simulator)
 
     # the discrete state changes only at discrete or unrestricted updates: it is checked when
@@ -540,7 +539,6 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
     stats = tracker.stats(simulator, wall, cpu)
     profile = None
     if recorder is not None:
-        from analysis.diagnostics import analyse_run
         profile = analyse_run(recorder, stats, cont_owners, accuracy=(
             integ.get_target_accuracy() if not integ.get_fixed_step_mode() else None),
             integrator=scheme, **diagnose_options)
@@ -556,7 +554,6 @@ def _annotate_failure(failed, tracker, recorder, simulator, t0, c0, owners, inte
         failed.stats = tracker.stats(simulator, _time.perf_counter() - t0,
                                      _time.process_time() - c0)
         if recorder is not None and len(recorder.times) > 1:
-            from analysis.diagnostics import analyse_run
             opts = {**diagnose_options, "timing_samples": 0}
             failed.diagnostics = analyse_run(recorder, failed.stats, owners, accuracy=(
                 integ.get_target_accuracy() if not integ.get_fixed_step_mode() else None),
@@ -571,3 +568,59 @@ def _dedupe_keep_last(t, data):
     keep = np.ones(t.size, bool)
     keep[:-1] = t[1:] > t[:-1]          # of repeated times keep the last sample
     return t[keep], data[keep]
+
+
+# --------------------------------------------------------------------------- step profile
+
+def profile_steps(diagram, t_final: float, *, collapse_fraction: float = 0.01,
+                  max_gap_steps: int = 5, min_steps: int = 3, error_samples: int = 100,
+                  timing_samples: int = 8, timing_repeats: int = 20, max_windows: int = 10,
+                  **simulate_kwargs) -> StepProfile:
+    """Simulate ``diagram`` and report where the integrator's steps go
+    (:mod:`analysis.diagnostics` describes what is measured).
+
+    Parameters
+    ----------
+    diagram : pydrake Diagram
+        As for :func:`analysis.simulate` (it is cloned, not modified).
+    t_final : float
+        End time [s].
+    collapse_fraction : float
+        A step shorter than ``collapse_fraction`` times the run's time-weighted median step
+        is collapsed, in (0, 1); default 1/100.
+    max_gap_steps : int
+        Longer steps bridged inside one window.
+    min_steps : int
+        Fewest collapsed steps that make a window.
+    error_samples : int
+        Steps per window (and over the whole run) whose error estimate is recomputed.
+    timing_samples, timing_repeats : int
+        Recorded states at which the leaves are timed, and repetitions per timing
+        (``timing_samples=0`` skips the timing).
+    max_windows : int
+        Windows listed and analysed (those with the most steps).
+    **simulate_kwargs
+        Passed to :func:`analysis.simulate` (``inputs``, ``integrator``, ``accuracy``,
+        ``max_step``, ``defaults``, ``initial_state``, ...); ``log`` defaults to ``[]`` here.
+
+    Returns
+    -------
+    StepProfile
+        See the module docstring for what each part measures.
+
+    Raises
+    ------
+    ValueError
+        A bad option (named), or any of :func:`analysis.simulate`'s.
+    """
+    if "diagnose" in simulate_kwargs or "diagnose_options" in simulate_kwargs:
+        raise ValueError("profile_steps() sets diagnose/diagnose_options itself; give the "
+                         "options as keyword arguments")
+    options = dict(collapse_fraction=collapse_fraction, max_gap_steps=max_gap_steps,
+                   min_steps=min_steps, error_samples=error_samples,
+                   timing_samples=timing_samples, timing_repeats=timing_repeats,
+                   max_windows=max_windows)
+    check_options(options)
+    simulate_kwargs.setdefault("log", [])
+    return simulate(diagram, t_final, diagnose=True, diagnose_options=options,
+                    **simulate_kwargs).diagnostics
