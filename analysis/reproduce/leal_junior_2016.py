@@ -63,6 +63,15 @@ SETUPS = {
     "hsea_s4": ("hsea", hsea_mod.LEAL_JUNIOR_2016_HSEA_SEC4, True),
 }
 
+#: Integration scheme of the sampled 1 N step (Figs. 16, 20, 26), per actuator, at simulate()'s
+#: accuracy 1e-6. The HSEA's error control is held by its 10 kHz servo-valve lag and ~900 Hz oil
+#: column, re-excited at every 10 kHz controller sample: runge_kutta3 needs 62,710 (Sec. 3) and
+#: 200,732 (Sec. 4) steps, runge_kutta5 8,077 and 11,089 at the same accuracy (3.4x and 12x less
+#: CPU; overshoot, rise and settling agree to 3e-8 relative, settling and rise identical at the
+#: 20 us log). The ESEA's steps are set by max_step (1e-4 s), not by accuracy: runge_kutta5's
+#: 7 evaluations per step would cost it 2x, so it keeps runge_kutta3.
+STEP_INTEGRATOR = {"esea": "runge_kutta3", "hsea": "runge_kutta5"}
+
 #: Stated design data used by the Section 4.2.4-4.2.5 rows (not model outputs).
 STATED = dict(
     esea_max_force=450.0,         # N, "450 N maximum load capacity" (2.1.4)
@@ -310,7 +319,8 @@ class Workspace:
         d = _build(kind, p, controller="sampled")
         try:
             res = simulate(d, t_final, inputs={"force_reference": 1.0}, log=["force"],
-                           log_period=2e-5, max_step=1e-4, divergence_limit=1e9, compiled=True)
+                           log_period=2e-5, max_step=1e-4, divergence_limit=1e9, compiled=True,
+                           integrator=STEP_INTEGRATOR[kind])
         except SimulationError as e:
             return None, None, str(e).splitlines()[0]
         return step_metrics(res.time, res["force"], final_value=1.0), res, ""
