@@ -7,7 +7,8 @@ Sec. 6.3: :func:`simulate_arm_collision` builds the collision diagram of
 (error-controlled RK3 by default, the diagram compiled, within wall-time and step budgets) and
 returns an :class:`ArmRun` of the logged signals; :func:`max_impact_force` (MIF, Sec. 6.3.2) and
 :func:`tracking_rmse` (Sec. 6.3.1) are the two numbers the paper compares, against
-:data:`ISO_HEAD_LIMIT`, the ISO/TS 15066 quasi-static limit on the skull and forehead.
+:data:`ISO_HEAD_LIMIT`, the ISO/TS 15066 quasi-static limit on the skull and forehead;
+:func:`arm_effective_mass` is the arm's mass at the end effector for the standard's two-body model.
 """
 
 from __future__ import annotations
@@ -17,9 +18,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
+from pydrake.systems.framework import DiagramBuilder
 
-from analysis.iso15066 import BODY_REGIONS
-from diagrams.arm_safety import ARM_SAFETY, ArmSafetyParams, build_logged_arm_collision
+from analysis.iso15066 import BODY_REGIONS, effective_mass_of_joint
+from diagrams.arm_actuator import ArmContext
+from diagrams.arm_safety import (ARM_SAFETY, ArmSafetyParams, build_logged_arm_collision,
+                                 make_actuator)
 from drake_actuators.compiled import compile_diagram
 from drake_actuators.params import check_number
 from drake_actuators.simstats import SimulationError, StepTracker, drake_aborted
@@ -35,7 +39,7 @@ if TYPE_CHECKING:
     from drake_actuators.human.head import CoveringParams
 
 __all__ = ["ArmRun", "simulate_arm_collision", "max_impact_force", "tracking_rmse",
-           "ISO_HEAD_LIMIT", "CHUNK_PERIODS", "DEFAULT_LOG"]
+           "ISO_HEAD_LIMIT", "CHUNK_PERIODS", "DEFAULT_LOG", "arm_effective_mass"]
 
 #: ISO/TS 15066:2016 maximum quasi-static force on the skull and forehead (Table A.2), the limit
 #: the paper applies to the head (Sec. 6.3.2) [N]: 130.
@@ -228,3 +232,13 @@ def tracking_rmse(t: ArrayLike, desired_angle: ArrayLike, angle: ArrayLike, t_en
     tg = np.arange(0.0, t_end + 0.5 / rate, 1.0 / rate)
     e = np.interp(tg, t, desired_angle) - np.interp(tg, t, angle)
     return float(np.sqrt(np.mean(e ** 2)))
+
+
+def arm_effective_mass(actuator) -> float:
+    """m_R = I_r1 / L_1^2 [kg] of the arm-safety joint 1 driven by ``actuator`` (a name or an
+    ArmActuator): the link, payload and the actuator's own inertia (eq. 7) at the EE
+    (:func:`analysis.iso15066.effective_mass_of_joint`)."""
+    p = ARM_SAFETY
+    inertia = make_actuator(actuator).add_to(
+        DiagramBuilder(), ArmContext(link_inertia=p.arm_inertia)).inertia
+    return effective_mass_of_joint(p.arm_inertia + inertia, p.length)

@@ -40,10 +40,25 @@ each point a simulation run through the sweep:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import control
 import numpy as np
+
+from analysis import closed_form as cf
+from analysis import iso15066 as iso
+from analysis.arm_collision import arm_effective_mass, simulate_arm_collision
+from analysis.frequency import (apparent_inertia, bandwidth, margins, minimal_poles,
+                                output_impedance)
+from analysis.linearize import linearize
+from analysis.protocols import arm_run_options
+from analysis.reproduce.leal_junior_2016 import Workspace as LealWorkspace
+from analysis.sweep import sweep
+from diagrams import esea, sel
+from diagrams.arm_safety import ARM_SAFETY
+from drake_actuators.control.pid import pid_transfer_function
+from drake_actuators.human.head import CoveringParams
 
 __all__ = ["CHOSEN_STIFFNESS", "DESIGNS", "tradeoff_point", "stiffness_tradeoff",
            "plot_tradeoff", "impact_point", "arm_sea_tradeoff", "covering_tradeoff",
@@ -60,9 +75,6 @@ DESIGNS = tuple(CHOSEN_STIFFNESS)
 
 
 def _calanca_point(design, k):
-    from analysis import closed_form as cf
-    from analysis.frequency import apparent_inertia, bandwidth
-    from diagrams import sel
     p = sel.CALANCA_SEA if design == "calanca_sea" else sel.CALANCA_SEL
     vals = cf.sel_parameter_values(p)
     vals[cf.SYMBOLS["k"]] = k
@@ -86,13 +98,7 @@ def _calanca_point(design, k):
 
 
 def _esea_point(k):
-    from analysis.frequency import bandwidth, margins, minimal_poles, output_impedance
-    from analysis.linearize import linearize
-    from analysis.reproduce.leal_junior_2016 import Workspace
-    from diagrams import esea
-    from drake_actuators.control.pid import pid_transfer_function
-    import dataclasses
-    _, base, _ = Workspace().setup("esea_s4")       # Sec. 4 plant with the gains used there
+    _, base, _ = LealWorkspace().setup("esea_s4")       # Sec. 4 plant with the gains used there
     p = base.replace(spring=dataclasses.replace(base.spring, stiffness=k))
     plant = linearize(esea.build_esea(p, controller="open_loop"), "voltage", "force")
     T = linearize(esea.build_esea(p), "force_reference", "force")
@@ -126,7 +132,6 @@ def stiffness_tradeoff(design: str, stiffnesses, out_path: str, executor=None,
     Returns one dict per stiffness (``stiffness`` added) in the given order; a failed point is
     ``None`` (its error is in the sweep file).
     """
-    from analysis.sweep import sweep
     if design not in DESIGNS:
         raise ValueError(f"design = {design!r} is not one of {DESIGNS}")
     grid = [dict(design=design, stiffness=float(k)) for k in stiffnesses]
@@ -137,7 +142,7 @@ def stiffness_tradeoff(design: str, stiffnesses, out_path: str, executor=None,
 def plot_tradeoff(results, design: str, ax=None):
     """Bandwidth and ``|Z(10 Hz)|`` against stiffness, the chosen design marked. Returns the
     figure."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # pyplot (and its backend) only when a figure is drawn
     rows = [r for r in results if r is not None]
     k = np.array([r["stiffness"] for r in rows])
     bw = np.array([np.nan if r["bandwidth_hz"] is None else r["bandwidth_hz"] for r in rows])
@@ -165,10 +170,7 @@ def impact_point(point: dict) -> dict:
     K_s1 [N m/rad]), ``covering_stiffness`` [N/m] and ``covering_thickness`` [m] (no covering
     when absent), ``head`` ("constrained"), ``reaction`` ("none"/"tao"/"wta"), ``drd`` [s].
     """
-    import dataclasses
-    from diagrams import arm_safety as arm
-    from drake_actuators.human.head import CoveringParams
-    p = arm.ARM_SAFETY
+    p = ARM_SAFETY
     if point.get("spring_stiffness") is not None:
         k = float(point["spring_stiffness"])
         if not (k > 0 and math.isfinite(k)):
@@ -179,8 +181,6 @@ def impact_point(point: dict) -> dict:
         d = float(point["covering_thickness"])
         cov = CoveringParams(stiffness=float(point["covering_stiffness"]), thickness=d,
                              min_thickness=COVERING_MIN_RATIO * d)
-    from analysis.arm_collision import simulate_arm_collision
-    from analysis.benchmark import arm_run_options
     r = simulate_arm_collision(point["actuator"], head=point.get("head", "constrained"),
                                covering=cov, reaction=point.get("reaction", "none"),
                                drd=float(point.get("drd", 0.025)), params=p,
@@ -195,8 +195,6 @@ ARM_SEA_STIFFNESS = 20e3
 def arm_sea_tradeoff(stiffnesses, out_path: str, executor=None, progress: bool = False) -> list:
     """MIF (constrained head, without / with the paper's covering) and tracking RMSE of the arm
     SEA over its spring stiffness K_s1 [N m/rad]; one dict per stiffness."""
-    from analysis.sweep import sweep
-    from diagrams.arm_safety import ARM_SAFETY
     c = ARM_SAFETY.covering
     grid = []
     for k in stiffnesses:
@@ -224,10 +222,6 @@ def covering_tradeoff(actuator: str, thicknesses, stiffnesses, out_path: str,
     arm's effective mass I_r1 / L_1^2): what the standard's relation predicts without the
     controller.
     """
-    from analysis import iso15066 as iso
-    from analysis.benchmark import arm_effective_mass
-    from analysis.sweep import sweep
-    from diagrams.arm_safety import ARM_SAFETY
     m_r = arm_effective_mass(actuator)      # also checks the actuator name before any run
     ds, ks = [float(d) for d in thicknesses], [float(k) for k in stiffnesses]
     for d in ds:
@@ -271,7 +265,7 @@ def covering_optimum(result: dict) -> list:
 def plot_covering_tradeoff(results, ax=None):
     """MIF against covering stiffness, one line per thickness, for each result; the ISO model
     dashed. Returns the figure."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # pyplot (and its backend) only when a figure is drawn
     results = list(results)
     if ax is None:
         nc = min(2, len(results))

@@ -19,18 +19,20 @@ import os
 import numpy as np
 
 from analysis.arm_collision import ISO_HEAD_LIMIT, simulate_arm_collision
+from analysis.protocols import ARM_COLLISION_RUN
 from analysis.reproduce.registry import REGISTRY, Claim, Outcome, register
 from diagrams import arm_safety as arm
-from drake_actuators.control.joint_control import cea_gains
+from drake_actuators.control.joint_control import cea_gains, sea_gains
 
 PAPER = "arm_safety"
 
 #: Protocol choices the paper leaves open (assumed, fixed before computing).
 PROTOCOL = dict(
-    t_final=3.0,                 # s: the figures show 0-3 s (impact after 2 s)
+    t_final=ARM_COLLISION_RUN["t_final"],     # s: the figures show 0-3 s (impact after 2 s)
     t_final_limit_cycle=6.0,     # s: SEA + covering, constrained ("not shown" limit cycle)
     rmse_window=2.0,             # s: Sec. 6.3.1 "only the first 2 s"
-    integrator="rk3", accuracy=1e-4,   # benchmarks/arm_collision.py: 1e-3 is within 0.05 % on the MIF
+    # the runs' integration, shared with the benchmark (analysis.protocols)
+    integrator=ARM_COLLISION_RUN["integrator"], accuracy=ARM_COLLISION_RUN["accuracy"],
     sensitivity_factors=(0.5, 2.0),    # each assumed numeric value x0.5 and x2
     # Figs. 15-16 sweeps (constrained head, 1 cm covering of varying stiffness); reduced
     # resolution by default, the full one with Workspace(full=True)
@@ -165,7 +167,6 @@ def _rmse(actuator, published):
         explained = exact.rmse * 1e3 <= 1.5 * published
         extra = ""
         if actuator == "sea":
-            from drake_actuators.control.joint_control import sea_gains
             g = sea_gains(arm.ARM_SAFETY.arm_inertia, m.motor_inertia, m.gear_ratio,
                           m.spring_stiffness)
             static = 1.0 / m.gear_ratio + g.k_tau_p
@@ -703,7 +704,6 @@ def sensitivity(ws, actuators=("cea", "sea"), factors=None):
 # --------------------------------------------------------------------------- joint readings
 def _k_tau_p_zero_inertia(p=None) -> float:
     """The smallest J_1 for which eq. (48) gives K_tau_p1 >= 0: K_s1 / (R_g1^2 w_in^2)."""
-    from drake_actuators.control.joint_control import sea_gains
     p = p or arm.ARM_SAFETY
     m = p.motor
     g = sea_gains(p.arm_inertia, m.motor_inertia, m.gear_ratio, m.spring_stiffness,

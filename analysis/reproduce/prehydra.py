@@ -27,6 +27,7 @@ import numpy as np
 
 from analysis import frequency as fr
 from analysis.linearize import linearize
+from analysis.protocols import PREHYDRA_DESIGN_ANGLE, prehydra_design_arm
 from analysis.reproduce.registry import Claim, Outcome, assumptions_section, register
 from analysis.simulate import simulate
 from diagrams import prehydra as ph
@@ -42,7 +43,7 @@ FAST = bool(os.environ.get("DRAKE_ACTUATORS_FAST"))
 
 #: Protocol choices the paper leaves open (fixed before computing; not tuned).
 PROTOCOL = dict(
-    design_angle=-16 * np.pi / 180,          # Sec. IV-B: linearization angle
+    design_angle=PREHYDRA_DESIGN_ANGLE,      # Sec. IV-B: linearization angle (shared)
     moment_arms=(0.060, 0.085, 0.110, 0.135, 0.160, 0.185),   # Sec. II range, m
     crossover_search_hz=(5.0, 200.0),        # the force loop's design crossover (above the
                                              # 0.9 Hz notch, below the piston mode)
@@ -61,7 +62,7 @@ PROTOCOL = dict(
 
 
 def _design_arm():
-    return float(moment_arm(PREHYDRA_KNEE, PROTOCOL["design_angle"]))
+    return prehydra_design_arm()
 
 
 class Workspace:

@@ -6,6 +6,7 @@ import pytest
 
 from analysis import benchmark as bm
 from analysis import closed_form as cf
+from analysis.benchmark.tables import _COLUMNS
 from analysis.frequency import bandwidth, frequency_response
 from diagrams import sel
 
@@ -90,6 +91,8 @@ def test_unstable_loops_get_no_frequency_metrics_and_say_why(rows):
 
 def test_tracking_bandwidth_words():
     # the -3 dB crossing among the points that still track as a sinusoid, else a bound
+    from analysis.benchmark.arm import _tracking_bandwidth
+    from analysis.benchmark.figures import _bound_of
     from analysis.excitation import ExcitationResponse
     f = np.array([1.0, 2.0, 4.0, 8.0])
 
@@ -97,14 +100,14 @@ def test_tracking_bandwidth_words():
         return ExcitationResponse(f_hz=f, response=10 ** (np.asarray(db) / 20) + 0j,
                                   amplitude=0.02, input="desired", output="angle",
                                   coherence=np.asarray(coh, dtype=float))
-    bw, mark = bm._tracking_bandwidth(resp([0, -1, -5, -9], [1, 1, 1, 1]))
+    bw, mark = _tracking_bandwidth(resp([0, -1, -5, -9], [1, 1, 1, 1]))
     x = (-3 + 1) / (-5 + 1)
     assert bw == pytest.approx(2 * 2 ** x, rel=1e-12) and mark is None
-    assert bm._tracking_bandwidth(resp([-3.5, 0, 0, 0], [1] * 4))[1][0] == "< 1"
-    assert bm._tracking_bandwidth(resp([0, 0, -1, -9], [1, 1, 0.5, 0.1]))[1][0] == "2-4"
-    assert bm._tracking_bandwidth(resp([0, 0, -1, -1], [1] * 4))[1][0] == "> 8"
-    assert bm._tracking_bandwidth(resp([0, 0, 0, 0], [0.2, 1, 1, 1]))[1][0] == "< 1"
-    assert bm._bound_of(["2-4", ""]) == (2.0, 4.0) and bm._bound_of(["< 1", ""]) == (None, 1.0)
+    assert _tracking_bandwidth(resp([-3.5, 0, 0, 0], [1] * 4))[1][0] == "< 1"
+    assert _tracking_bandwidth(resp([0, 0, -1, -9], [1, 1, 0.5, 0.1]))[1][0] == "2-4"
+    assert _tracking_bandwidth(resp([0, 0, -1, -1], [1] * 4))[1][0] == "> 8"
+    assert _tracking_bandwidth(resp([0, 0, 0, 0], [0.2, 1, 1, 1]))[1][0] == "< 1"
+    assert _bound_of(["2-4", ""]) == (2.0, 4.0) and _bound_of(["< 1", ""]) == (None, 1.0)
 
 
 def test_errors():
@@ -174,7 +177,7 @@ def test_report_section_and_figures(tmp_path, monkeypatch, shared_task_metrics, 
     md = (tmp_path / "benchmark.md").read_text()
     assert "Torque/force loop bw [Hz]" in md and "Drive current loop bw" in md
     # a |Z| in a header is escaped, so the Markdown table keeps its columns
-    assert all(len(line.replace("\\|", "").split("|")) == len(bm._COLUMNS) + 2
+    assert all(len(line.replace("\\|", "").split("|")) == len(_COLUMNS) + 2
                for line in md.splitlines() if line.startswith("| "))
     # what a person pushing the arm feels, beside the collision metrics
     arm_md = text.split("### Collision and tracking")[1].split("###")[0]

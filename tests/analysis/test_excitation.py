@@ -169,7 +169,7 @@ def test_esea_linearization_agrees_with_the_sampled_nonlinear_model():
     # the benchmark's ESEA (Leal Junior 2016, Sec. 4, gains retuned by the paper's method):
     # the continuous-controller linearization against the *sampled* diagram (10 kHz ZOH, the
     # armature voltage saturated at 48 V) simulated with a 10 N force amplitude
-    from analysis import _benchmark_subjects as bs
+    from analysis.benchmark import subjects as bs
     from diagrams.esea import build_esea
     _, p, _ = bs._leal_ws().setup("esea_s4")
     T = control.minreal(control.tf(bs._leal_ws().closed_loop("esea_s4")), verbose=False)
@@ -188,7 +188,7 @@ def test_sel_linearization_agrees_with_the_nonlinear_model_on_the_surface():
     # the SEL pressed on the stiff surface (one-sided contact) at a 1 N m reference, excited
     # with 0.1 N m: the contact never opens, so the continuous nonlinear diagram's small-signal
     # response is the Taylor linearization's, through the lightly damped 23 Hz resonance
-    from analysis import _benchmark_subjects as bs
+    from analysis.benchmark import subjects as bs
     from diagrams import sel
     T = control.minreal(control.tf(bs._sel_force_loop("sel")), verbose=False)
     bw = bandwidth(T, f_min=0.01, f_max=2e4, n=4000)          # 38 Hz

@@ -1,4 +1,5 @@
-"""The library's actuators as :class:`analysis.benchmark.Subject` s (registered on import).
+"""The library's actuators as :class:`~analysis.benchmark.registry.Subject` s, registered by
+:func:`builtin_subjects` (explicitly, once; importing this module registers nothing).
 
 Common test per subject (see :mod:`analysis.benchmark`):
 
@@ -20,7 +21,8 @@ Common test per subject (see :mod:`analysis.benchmark`):
   Performance: A Comparison Study" (CEA, SEA, PA, HPEA on joint 1): position-controlled joints
   with a 1 kHz sampled model-based controller, which Drake cannot linearize with the continuous
   plant. Their frequency metrics are *simulated* (:mod:`analysis.excitation`, stepped sines,
-  :data:`ARM_EXCITATION`) on :func:`build_arm_joint_test` (the collision diagram's joint,
+  :data:`analysis.benchmark.arm.ARM_EXCITATION`) on
+  :func:`analysis.benchmark.arm.build_arm_joint_test` (the collision diagram's joint,
   actuator, controller and encoder without the head, with the reference and an external joint
   torque exported): position tracking (reference -> joint angle) and the impedance a person
   pushing the arm feels while the controller holds its position; plus the collision metrics.
@@ -38,8 +40,24 @@ import functools
 import control
 import numpy as np
 
-from analysis.benchmark import TASK, Subject, register_subject
+from analysis.benchmark.registry import SUBJECTS, Subject, register_subject
+from analysis.benchmark.task import TASK
+from analysis.cpea import loop_transfer_functions
 from analysis.linearize import linearize
+from analysis.protocols import PREHYDRA_DESIGN_ANGLE, prehydra_design_arm
+from analysis.reproduce.leal_junior_2016 import SETUPS, STATED
+from analysis.reproduce.leal_junior_2016 import Workspace as LealWorkspace
+from analysis.reproduce.prehydra import Workspace as PrehydraWorkspace
+from analysis.simulate import simulate
+from diagrams import cpea, sel
+from diagrams import esea as esea_mod
+from diagrams import hsea as hsea_mod
+from diagrams import prehydra as ph
+from drake_actuators.control.lead_lag import force_controller_tf
+from drake_actuators.control.pid import pid_transfer_function
+
+__all__ = ["builtin_subjects", "COMMON_MOMENT_ARM", "CALANCA_TASK_TORQUE", "PREHYDRA_TASK_FORCE",
+           "HSEA_TASK_SKIP"]
 
 #: [N m] task amplitude of the Calanca joints: the paper states no peak torque; its force-tracking
 #: experiment (Experiment 1) steps the reference to 1 N m against the surface.
@@ -60,19 +78,16 @@ def _invert_siso(sys):
 
 @functools.lru_cache(maxsize=None)
 def _leal_ws():
-    from analysis.reproduce import leal_junior_2016 as lj
-    return lj.Workspace()
+    return LealWorkspace()
 
 
 def _leal_loop_gain(key):
-    from drake_actuators.control.pid import pid_transfer_function
     ws = _leal_ws()
     _, p, _ = ws.setup(key)
     return control.series(pid_transfer_function(p.gains), ws.plant(key))
 
 
 def _hsea_peak_force():
-    from diagrams import hsea as hsea_mod
     a = hsea_mod.ASSUMPTIONS
     return (a["supply_pressure_pa"]["value"] - a["tank_pressure_pa"]["value"]) * hsea_mod.AREA
 
@@ -80,7 +95,6 @@ def _hsea_peak_force():
 def _sim_task(d, reference, t_final, input_name, force, power, power_kind, extra_inputs=None,
               initial_state=None, max_step=1e-4, accuracy=1e-6, log_period=1e-3,
               compiled=True):
-    from analysis.simulate import simulate
     inputs = {input_name: reference}
     inputs.update(extra_inputs or {})
     res = simulate(d, t_final, inputs=inputs, initial_state=initial_state,
@@ -93,9 +107,8 @@ def _sim_task(d, reference, t_final, input_name, force, power, power_kind, extra
 
 
 def _leal_task(key, reference, t_final):
-    from analysis.reproduce.leal_junior_2016 import _build
     kind, p, _ = _leal_ws().setup(key)
-    d = _build(kind, p, controller="sampled")
+    d = (esea_mod.build_esea if kind == "esea" else hsea_mod.build_hsea)(p, controller="sampled")
     return _sim_task(d, reference, t_final, "force_reference", "force",
                      ["electrical_power" if kind == "esea" else "hydraulic_power"],
                      "electrical v i" if kind == "esea" else
@@ -103,7 +116,6 @@ def _leal_task(key, reference, t_final):
 
 
 def _esea_subjects():
-    from analysis.reproduce.leal_junior_2016 import SETUPS, STATED
     for key, label, mass, force, speed in (
             ("esea_s4", "Electric SEA (Leal Junior 2016, Sec. 4)", STATED["esea_mass"],
              STATED["esea_max_force"], STATED["esea_continuous_speed"]),
@@ -139,7 +151,6 @@ HSEA_TASK_SKIP = ("nonlinear run not made: the physical HSEA's valve and chamber
 
 @functools.lru_cache(maxsize=None)
 def _sel_force_loop(config):
-    from diagrams import sel
     p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
     d = sel.build_sel(p, "force", "continuous")
     # pressed on the surface at 1 N m: tau_s = P/(1+P) = 0.8 N m; the PD law's unused integrator
@@ -157,7 +168,6 @@ def _sel_force_loop(config):
 
 @functools.lru_cache(maxsize=None)
 def _sel_impedance(config):
-    from diagrams import sel
     p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
     d = sel.build_sel(p, "force", "continuous")
     Y = linearize(d, "perturbation_torque", "link_angle",
@@ -166,7 +176,6 @@ def _sel_impedance(config):
 
 
 def _sel_loop_gain(config):
-    from diagrams import sel
     p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
     d = sel.build_sel(p, "open_loop", "continuous")
     T = _sel_force_loop(config)
@@ -178,10 +187,8 @@ def _sel_loop_gain(config):
 
 
 def _sel_task(config, reference, t_final):
-    from diagrams import sel
     p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
     d = sel.build_sel(p, "force", "continuous")
-    from analysis.simulate import simulate
     res = simulate(d, t_final, inputs={"torque_reference": reference, "surface_angle": 0.0,
                                        "perturbation_torque": 0.0},
                    log=["link_torque", "motor_torque", "motor_angular_velocity"],
@@ -192,7 +199,6 @@ def _sel_task(config, reference, t_final):
 
 
 def _sel_subjects():
-    from diagrams import sel
     for config, label in (("sel", "Series elastic link (Calanca)"),
                           ("sea", "Rotary SEA, 78 N m/rad (Calanca)")):
         p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
@@ -212,20 +218,16 @@ def _sel_subjects():
 
 @functools.lru_cache(maxsize=None)
 def _prehydra_ws():
-    from analysis.reproduce import prehydra as pm
-    return pm.Workspace()
+    return PrehydraWorkspace()
 
 
 def _prehydra_r0():
-    from analysis.reproduce import prehydra as pm
-    return pm._design_arm()
+    return prehydra_design_arm()
 
 
 @functools.lru_cache(maxsize=None)
 def _prehydra_force_loop():
-    from analysis.reproduce.prehydra import PROTOCOL
-    from diagrams import prehydra as ph
-    P, th, r0 = ph.PREHYDRA_LINEAR, PROTOCOL["design_angle"], _prehydra_r0()
+    P, th, r0 = ph.PREHYDRA_LINEAR, PREHYDRA_DESIGN_ANGLE, _prehydra_r0()
     d = ph.build_prehydra(P, controller="force", load="fixed", moment_arm=r0, fixed_angle=th)
     f_hold = P.pendulum.gravity_gain * np.sin(th) / r0
     eq = ph.equilibrium_state(P, th, load="fixed", moment_arm=r0, force_offset=f_hold)
@@ -240,20 +242,15 @@ def _prehydra_impedance():
 
 
 def _prehydra_loop_gain():
-    from drake_actuators.control.lead_lag import force_controller_tf
     return force_controller_tf() * _prehydra_ws().plant(_prehydra_r0(), load="fixed")
 
 
 def _prehydra_hold():
-    from analysis.reproduce.prehydra import PROTOCOL
-    from diagrams import prehydra as ph
-    return ph.PREHYDRA_LINEAR.pendulum.gravity_gain * np.sin(PROTOCOL["design_angle"]) \
+    return ph.PREHYDRA_LINEAR.pendulum.gravity_gain * np.sin(PREHYDRA_DESIGN_ANGLE) \
         / _prehydra_r0()
 
 
 def _prehydra_task(reference, t_final):
-    from analysis.reproduce.prehydra import PROTOCOL
-    from diagrams import prehydra as ph
     # the full model (Coulomb seal friction included: PREHYDRA, not PREHYDRA_LINEAR) with the
     # continuous form of the force controller (the one linearized for the force loop). At the
     # held force (517.8 N) the series spring rests on its housing stop (464 N = k s), where the
@@ -262,7 +259,7 @@ def _prehydra_task(reference, t_final):
     # integrator step (log_period=None: ~80 us steps in the hold), because a 1 ms log aliases
     # the buzz and the energy balance no longer closes. Accuracy 1e-4 (the hydraulic states in
     # MPa, see drake_actuators.hydraulic.hydrostatic)
-    P, th, r0 = ph.PREHYDRA, PROTOCOL["design_angle"], _prehydra_r0()
+    P, th, r0 = ph.PREHYDRA, PREHYDRA_DESIGN_ANGLE, _prehydra_r0()
     d = ph.build_prehydra(P, controller="force", form="continuous", load="fixed", moment_arm=r0,
                           fixed_angle=th)
     eq = ph.equilibrium_state(P, th, load="fixed", moment_arm=r0, force_offset=_prehydra_hold())
@@ -293,7 +290,6 @@ def _prehydra_subject():
 
 @functools.lru_cache(maxsize=None)
 def _cpea_force_loop():
-    from diagrams import cpea
     P = cpea.PENZLIN_2019_CPEA
     i0 = 0.5 * P.drive.current_limit
     d = cpea.build_cpea_locked(P)
@@ -303,7 +299,6 @@ def _cpea_force_loop():
 
 
 def _cpea_loop_gain():
-    from diagrams import cpea
     dp = cpea.PENZLIN_2019_CPEA.drive
     # PI current law on the R-L armature, rotor locked (no back-EMF): kp (s + ki/kp)/s / (L s + R)
     return control.tf([dp.kp, dp.ki], [1.0, 0.0]) * control.tf([1.0], [dp.inductance,
@@ -312,7 +307,6 @@ def _cpea_loop_gain():
 
 @functools.lru_cache(maxsize=None)
 def _cpea_impedance(config):
-    from diagrams import cpea
     P = cpea.PENZLIN_2019_CPEA
     d = cpea.build_cpea(config, "open_loop", load="none", open_loop_form="continuous",
                         external_torque=True)
@@ -323,7 +317,6 @@ def _cpea_impedance(config):
 
 
 def _cpea_position_loop(config):
-    from analysis.cpea import loop_transfer_functions
     return loop_transfer_functions(config)["position_closed"]
 
 
@@ -331,7 +324,6 @@ _CPEA_TASK_RUNS: dict = {}
 
 
 def _cpea_task(reference, t_final):
-    from diagrams import cpea
     P = cpea.PENZLIN_2019_CPEA
     k = P.gear.ratio * P.drive.torque_constant
     # the three configurations run the same locked-output task: simulate it once per reference
@@ -340,7 +332,6 @@ def _cpea_task(reference, t_final):
     if key in _CPEA_TASK_RUNS:
         return _CPEA_TASK_RUNS[key]
     d = cpea.build_cpea_locked(P)
-    from analysis.simulate import simulate
     res = simulate(d, t_final, inputs={"current_command": lambda t: reference(t) / k},
                    log=["joint_torque", "electrical_power", "copper_loss_power", "stored_energy"],
                    log_period=1e-3, max_step=1e-4)
@@ -352,7 +343,6 @@ def _cpea_task(reference, t_final):
 
 
 def _cpea_subjects():
-    from diagrams import cpea
     P = cpea.PENZLIN_2019_CPEA
     src = '"Design and Analysis of a Clutched Parallel Elastic Actuator", Actuators 2019'
     peak = P.drive.current_limit * P.drive.torque_constant * P.gear.ratio
@@ -382,122 +372,6 @@ def _cpea_subjects():
                    f"= {P.gear.gearbox_inertia + rho / f0:.3g} kg m^2 while accelerating it")))
 
 
-#: The arm joints' simulated frequency test (:func:`arm_excitation`), stated once.
-#: ``tracking``: the reference ``desired`` = theta_0 + A sin(w t) with its exact derivatives (as
-#: the 1 kHz controller receives a trajectory), A = 20 mrad (17 mm at the 0.85 m end effector:
-#: small against the task's 0.8 rad stroke, 250 encoder counts), from rest at theta_0 = 1.257
-#: rad; joint angle / reference angle. ``impedance``: the controller holds theta_0 while an
-#: external torque of 40 N m amplitude acts on the joint (47 N at the end effector, a firm push
-#: by a hand); |tau_ext / theta| [N m/rad], the apparent inertia a fit of |Z| = m w^2 over
-#: ``inertia_band`` where |Z| rises as w^2 there. The controllers' closed loop settles with
-#: 1/(zeta w_bw) = 76 ms (3 Hz, zeta 0.7): ``settle_time`` 0.4 s is discarded (e^-5), then
-#: ``periods`` whole periods are fitted. The frequencies run one after another in one
-#: simulation, as a stepped-sine analyser dwells on each (``runs="one"``: the compiled diagram
-#: is built once, 2-3x cheaper than a run per frequency; each segment settles from the previous
-#: one's motion, which a joint in stick-slip remembers: the CEA's |Z(10 Hz)| is 8.4e4 N m/rad
-#: this way (gamma^2 0.19) and 4.5e4 (gamma^2 0.97) from rest -- a low gamma^2 says the number
-#: is not a property of the joint alone). Integration as in the collision runs (RK3, the arm
-#: protocol's accuracy, max step 2 ms, compiled).
-ARM_EXCITATION = dict(tracking_amplitude=0.02, tracking_f_hz=(1.0, 2.0, 4.0, 8.0),
-                      impedance_amplitude=40.0, impedance_f_hz=(1.0, 10.0, 20.0),
-                      inertia_band=(10.0, 20.0), periods=2, settle_periods=0, settle_time=0.4,
-                      runs="one")
-
-
-def build_arm_joint_test(actuator, params=None):
-    """Joint 1 of the arm-safety study with ``actuator`` and its 1 kHz controller, for frequency
-    tests: the wiring of :func:`diagrams.arm_safety.build_arm_collision` (leaf joint, encoder,
-    the actuator's plug-in ports) without the head, the collision detector and the quintic
-    reference (reaction fixed at 0, "none").
-
-    Exported inputs: ``desired`` (4) [theta_d, dtheta_d, ddtheta_d, dddtheta_d] (rad, rad/s,
-    rad/s^2, rad/s^3), ``external_torque`` [N m] on the joint, +theta (also the actuator's
-    ``load_torque`` where it has one, as the head's contact torque is in the collision diagram).
-    Outputs: ``angle``, ``angular_velocity``, ``measured_angle``, ``actuator_torque`` and the
-    actuator's own outputs.
-    """
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, PassThrough
-
-    from diagrams.arm_actuator import ArmContext
-    from diagrams.arm_safety import ARM_SAFETY, make_actuator
-    from drake_actuators.mechanical.arm_joint import ArmJoint, ArmJointParams
-    from drake_actuators.sensors.encoder import QuantizingEncoder
-    p = ARM_SAFETY if params is None else params
-    act = make_actuator(actuator, p)
-    b = DiagramBuilder()
-    ports = act.add_to(b, ArmContext(
-        link_inertia=p.arm_inertia, initial_angle=p.initial_angle, sample_period=p.sample_period,
-        bandwidth_hz=p.bandwidth_hz, damping_ratio=p.zeta, seed=0,
-        friction_estimate_factor=p.friction_factor))
-    joint = b.AddNamedSystem("joint", ArmJoint(ArmJointParams(
-        link_inertia=p.link_inertia, payload_mass=p.payload_mass, length=p.length,
-        actuator_inertia=ports.inertia, initial_angle=p.initial_angle)))
-    b.Connect(ports.torque, joint.GetInputPort("actuator_torque"))
-    ext = b.AddNamedSystem("external_torque", PassThrough(1))
-    b.ExportInput(ext.get_input_port(), "external_torque")
-    b.Connect(ext.get_output_port(), joint.GetInputPort("contact_torque"))
-    if ports.load_torque is not None:
-        b.Connect(ext.get_output_port(), ports.load_torque)
-    des = b.AddNamedSystem("desired", PassThrough(4))
-    b.ExportInput(des.get_input_port(), "desired")
-    b.Connect(des.get_output_port(), ports.desired)
-    none = b.AddNamedSystem("no_reaction", ConstantVectorSource([0.0]))
-    b.Connect(none.get_output_port(), ports.reaction)
-    enc = b.AddNamedSystem("encoder", QuantizingEncoder(p.encoder))
-    b.Connect(joint.GetOutputPort("angle"), enc.GetInputPort("angle"))
-    b.Connect(enc.GetOutputPort("measured_angle"), ports.measured_angle)
-    if ports.angle is not None:
-        b.Connect(joint.GetOutputPort("angle"), ports.angle)
-    if ports.angular_velocity is not None:
-        demux = b.AddNamedSystem("joint_state", Demultiplexer(2, 1))
-        b.Connect(joint.GetOutputPort("state"), demux.get_input_port())
-        b.Connect(demux.get_output_port(1), ports.angular_velocity)
-    outs = {"angle": joint.GetOutputPort("angle"),
-            "angular_velocity": joint.GetOutputPort("angular_velocity"),
-            "measured_angle": enc.GetOutputPort("measured_angle"),
-            "actuator_torque": ports.torque}
-    for k, port in ports.outputs.items():
-        outs.setdefault(k, port)
-    for k, port in outs.items():
-        b.ExportOutput(port, k)
-    d = b.Build()
-    d.set_name(f"arm_joint_test_{getattr(act, 'name', 'actuator')}")
-    return d
-
-
-def arm_excitation(actuator: str, kind: str, f_hz=None, protocol=None):
-    """The simulated frequency response of an arm joint (:data:`ARM_EXCITATION`).
-
-    ``kind`` ``"tracking"``: ``angle / desired`` (reference with its derivatives);
-    ``"impedance"``: ``angle / external_torque`` with the reference held (invert it for |Z|).
-    Returns an :class:`analysis.excitation.ExcitationResponse`.
-    """
-    from analysis.benchmark import arm_run_options
-    from analysis.excitation import simulated_frequency_response
-    from diagrams.arm_safety import ARM_SAFETY
-    if kind not in ("tracking", "impedance"):
-        raise ValueError(f"kind = {kind!r} is not allowed: must be 'tracking' or 'impedance'")
-    x = dict(ARM_EXCITATION, **(protocol or {}))
-    q0 = ARM_SAFETY.initial_angle
-    at = {"inputs": {"desired": [q0, 0.0, 0.0, 0.0], "external_torque": 0.0}}
-    opts = arm_run_options()
-    scheme = {"rk3": "runge_kutta3", "rk2": "runge_kutta2", "rk45": "runge_kutta5",
-              "radau": "radau3"}.get(opts["integrator"], opts["integrator"])
-    # the collision runner's integration: its scheme and accuracy, max step 2 T
-    common = dict(periods=x["periods"], settle_periods=x["settle_periods"],
-                  settle_time=x["settle_time"], integrator=scheme, accuracy=opts["accuracy"],
-                  max_step=2 * ARM_SAFETY.sample_period, compiled=True, runs=x["runs"])
-    d = build_arm_joint_test(actuator)
-    if kind == "tracking":
-        return simulated_frequency_response(
-            d, "desired", "angle", x["tracking_f_hz"] if f_hz is None else f_hz,
-            x["tracking_amplitude"], at, derivatives=True, **common)
-    return simulated_frequency_response(
-        d, "external_torque", "angle", x["impedance_f_hz"] if f_hz is None else f_hz,
-        x["impedance_amplitude"], at, **common)
-
-
 def _arm_subjects():
     src = ('"Actuators for Improving Robotic Arm Safety While Maintaining Performance: A '
            'Comparison Study"')
@@ -518,11 +392,21 @@ def _arm_subjects():
                        "its tracking metric is the arm-safety quintic (tracking_rmse_mrad)"),
             notes=("1 kHz sampled model-based controller: frequency metrics simulated (stepped "
                    "sines, analysis.excitation) at the amplitudes of "
-                   "analysis._benchmark_subjects.ARM_EXCITATION")))
+                   "analysis.benchmark.arm.ARM_EXCITATION")))
 
 
-_esea_subjects()
-_sel_subjects()
-_prehydra_subject()
-_cpea_subjects()
-_arm_subjects()
+#: The registrations of :func:`builtin_subjects`, in the benchmark's row order.
+_BUILTIN = (_esea_subjects, _sel_subjects, _prehydra_subject, _cpea_subjects, _arm_subjects)
+
+
+_REGISTERED: set = set()
+
+
+def builtin_subjects() -> dict:
+    """Register the library's actuators in :data:`~analysis.benchmark.registry.SUBJECTS` (the
+    first call; later calls find them there) and return that registry."""
+    for make in _BUILTIN:
+        if make not in _REGISTERED:
+            make()
+            _REGISTERED.add(make)
+    return SUBJECTS
