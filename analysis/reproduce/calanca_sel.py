@@ -15,8 +15,7 @@ import functools
 
 import numpy as np
 
-from analysis.reproduce.registry import (REGISTRY, Claim, Outcome, assumptions_section,
-                                         register)
+from analysis.reproduce.registry import Claim, Outcome, assumptions_section, published, register
 from analysis.simulate import simulate
 from analysis.stability import (max_stable_gain, proposition3_bound,
                                 stability_grid)
@@ -139,18 +138,20 @@ def _stiffness(ws):
     l_needed = tube.length * k / T1["k_eq"]
     return Outcome(value=k, explained=True, explanation=(
         f"eq. (6) k = 3 E I / L with I = pi (R^4 - r^4)/4, R = 10 mm, r = 9.5 mm, E = 3 GPa, L = 0.35 m "
-        f"gives {k:.1f} N m/rad ({k / T1['k_eq']:.2f} x the identified 102); reading D, d as radii "
-        f"gives {radii:.0f}. Matching 102 would need E = {e_needed / 1e9:.1f} GPa (PVC: about 3) or "
+        f"gives {k:.1f} N m/rad ({k / T1['k_eq']:.2f} x the identified {T1['k_eq']:g}); reading D, d "
+        f"as radii gives {radii:.0f}. Matching {T1['k_eq']:g} would need E = {e_needed / 1e9:.1f} "
+        "GPa (PVC: about 3) or "
         f"L = {1000 * l_needed:.0f} mm: the stated tube and eq. (6) do not give the stated stiffness. "
         "Compliance outside the tube (the clamp, the strain-gauge section, the mounting) would act "
         "in series and lower the identified stiffness below eq. (6)'s, so it cannot raise "
-        f"{k:.1f} to 102; a stiffer or shorter bending section than stated (E or L above) can"),
+        f"{k:.1f} to {T1['k_eq']:g}; a stiffer or shorter bending section than stated (E or L "
+        "above) can"),
         details=dict(radii_reading=radii, E_needed=e_needed, L_needed=l_needed))
 
 
 _reg("sel_stiffness_range", "Sec. IV, eq. (6)", "SEL equivalent stiffness 'in the range of 100'",
      100.0, "N m/rad", _stiffness, tolerance=0.10, how="eq. (6), hollow PVC tube of Sec. IV")
-_reg("sel_stiffness_identified", "Table I", "SEL identified stiffness k_eq", 102.0, "N m/rad",
+_reg("sel_stiffness_identified", "Table I", "SEL identified stiffness k_eq", T1["k_eq"], "N m/rad",
      _stiffness, tolerance=0.10, how="eq. (6), hollow PVC tube of Sec. IV")
 
 
@@ -166,8 +167,9 @@ def _rise(config):
     return compute
 
 
-def _static(config, published):
+def _static(config):
     def compute(ws):
+        pub = published(f"exp1_{config}_static_error")
         e = ws.exp1(config)
         ff = ws.exp1(config, feedforward=True)
         P = _p(config).gains.p
@@ -175,7 +177,7 @@ def _static(config, published):
             f"with eq. (10) as printed, tau_m = -P (tau_s - tau_ref) - D tau_s', the motor at rest "
             f"balances tau_m = tau_s, so tau_s = P/(P+1) tau_ref: a static error of 1/(P+1) = "
             f"{100 / (P + 1):.0f} % for P = {P:g} (simulated {100 * e['static_error']:.1f} %). The "
-            f"paper's {published} % needs a feedforward of tau_ref (or an integrator) that eq. (10) "
+            f"paper's {pub} % needs a feedforward of tau_ref (or an integrator) that eq. (10) "
             f"does not show: with tau_m = tau_ref - P(...) our frictionless model gives "
             f"{100 * ff['static_error']:.2f} %; the residual few % would then be friction or "
             "calibration, not modelled here"), details=dict(static=e["static"],
@@ -188,9 +190,12 @@ _reg("exp1_sel_rise_time", "Sec. V-A, Fig. 5", "SEL torque-step rise time", 0.01
 _reg("exp1_sea_rise_time", "Sec. V-A, Fig. 5", "SEA torque-step rise time", 0.009, "s",
      _rise("sea"), tolerance=0.10, how="simulated torque step against the stiff surface")
 _reg("exp1_sel_static_error", "Sec. V-A, Fig. 5", "SEL static torque error", 3.5, "%",
-     _static("sel", 3.5), tolerance=0.10, how="|tau_ref - tau_s| / tau_ref after settling")
+     _static("sel"), tolerance=0.10, how="|tau_ref - tau_s| / tau_ref after settling")
 _reg("exp1_sea_static_error", "Sec. V-A, Fig. 5", "SEA static torque error", 5.0, "%",
-     _static("sea", 5.0), tolerance=0.10, how="|tau_ref - tau_s| / tau_ref after settling")
+     _static("sea"), tolerance=0.10, how="|tau_ref - tau_s| / tau_ref after settling")
+
+
+_IMP = sel_mod.CALANCA_SEL        # its impedance control (Sec. V-B): k_des and the inner PD
 
 
 def _peak_ratio(ws):
@@ -198,7 +203,8 @@ def _peak_ratio(ws):
     r = s["peak"] / a["peak"]
     return Outcome(value=r, explanation=(
         f"peak tau_e SEL {s['peak']:.2f} N m vs SEA {a['peak']:.2f} N m (ratio {r:.2f}) hitting a "
-        f"1.2e5 N m/rad surface under impedance control (k_des 2 N m/rad, P 2, D 0)"),
+        f"1.2e5 N m/rad surface under impedance control (k_des {_IMP.impedance_stiffness:g} "
+        f"N m/rad, P {_IMP.impedance_inner_gains.p:g}, D {_IMP.impedance_inner_gains.d:g})"),
         details=dict(sel_peak=s["peak"], sea_peak=a["peak"]))
 
 
@@ -268,7 +274,8 @@ def _agreement(ws):
     v = float(ag["electromagnetic"])
     return Outcome(value=v, explained=True, explanation=(
         f"on P x T x h = {len(PROTOCOL['grid_P'])} x {len(PROTOCOL['grid_T'])} x "
-        f"{len(PROTOCOL['grid_h'])} points (T = 1, 0.33, 0.1 ms, "
+        f"{len(PROTOCOL['grid_h'])} points (T = "
+        + ", ".join(f"{1000 * T:.2g}" for T in PROTOCOL["grid_T"]) + " ms, "
         f"one-sample delay, rigid robot), eq. (18) agrees with the exact sampled-data eigenvalues at "
         f"{100 * v:.1f} % of points (printed eq. (17): {100 * ag['forward_euler_paper']:.1f} %, "
         f"Whitney's (14): {100 * ag['whitney']:.1f} %). (18) is the forward-Euler stability region of "
@@ -312,7 +319,6 @@ def write_figures_and_tables(ws, out_dir):
         fig.savefig(path, dpi=110, bbox_inches="tight")
         figs[name] = path
 
-    published = {c.id: c.published for c in REGISTRY if c.paper == PAPER}
     step, ts = PROTOCOL["exp1_step"], PROTOCOL["exp1_t_step"]
     fig = Figure(figsize=(9, 3.6))
     for i, c in enumerate(("sel", "sea")):
@@ -324,7 +330,7 @@ def write_figures_and_tables(ws, out_dir):
                 label="tau_ref")
         # the paper's numbers: the settled level of its static error, and its 10-90 % rise
         # (drawn from the step instant, where it starts at the earliest)
-        e_pub, t_rise = published[f"exp1_{c}_static_error"], published[f"exp1_{c}_rise_time"]
+        e_pub, t_rise = published(f"exp1_{c}_static_error"), published(f"exp1_{c}_rise_time")
         ax.axhline(step * (1 - e_pub / 100), color="r", ls=":", lw=1,
                    label=f"paper: static error {e_pub:g} %")
         ax.axvspan(ts, ts + t_rise, color="r", alpha=0.1,
@@ -341,7 +347,7 @@ def write_figures_and_tables(ws, out_dir):
         ax.plot(r.time, r["environment_torque"], label="tau_e (ours)")
         ax.plot(r.time, r["link_torque"], "--", label="tau_s (ours)")
         # Prop. 1: |tau_s - tau_e| below (SEL) / above (SEA) the paper's bound x the peak
-        bound = published["exp2_sel_tau_match" if c == "sel" else "exp2_sea_tau_mismatch"]
+        bound = published("exp2_sel_tau_match" if c == "sel" else "exp2_sea_tau_mismatch")
         peak = float(np.max(np.abs(r["environment_torque"])))
         ax.fill_between(r.time, r["environment_torque"] - bound * peak,
                         r["environment_torque"] + bound * peak, color="r", alpha=0.12,
@@ -353,7 +359,8 @@ def write_figures_and_tables(ws, out_dir):
     save(fig, "calanca_fig6_impacts.png")
 
     fig = Figure(figsize=(9, 3.6))
-    for i, (c, pub) in enumerate((("sel", 4.13e-3), ("sea", 14.4e-3))):
+    for i, c in enumerate(("sel", "sea")):
+        pub = published(f"exp3_{c}_apparent_inertia")
         ax = fig.add_subplot(1, 2, i + 1)
         e = ws.exp3(c)
         k = e["result"].time > 0.6
@@ -371,7 +378,8 @@ def write_figures_and_tables(ws, out_dir):
     fig = Figure(figsize=(6, 4))
     ax = fig.add_subplot(1, 1, 1)
     P, h = np.array(PROTOCOL["grid_P"]), np.array(PROTOCOL["grid_h"])
-    it = int(np.argmin(np.abs(np.array(PROTOCOL["grid_T"]) - 1.0 / 3000.0)))
+    it = int(np.argmin(np.abs(np.array(PROTOCOL["grid_T"])
+                              - sel_mod.ASSUMPTIONS["control_period"]["value"])))
     ex = g["exact"][:, it, :]
     em = g["electromagnetic"][:, it, :]
     for i, p in enumerate(P):

@@ -19,7 +19,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Callable
 
-__all__ = ["Claim", "Outcome", "Row", "REGISTRY", "register", "claims_for", "evaluate",
+__all__ = ["Claim", "Outcome", "Row", "REGISTRY", "register", "claims_for", "claim", "published",
+           "evaluate",
            "VERDICTS", "PAPERS", "PAPER_MODULES", "paper_modules", "claim_index",
            "render_claims_index", "run_times_from_report"]
 
@@ -158,6 +159,26 @@ def claims_for(paper: str = "all") -> list[Claim]:
     if paper != "all" and paper not in PAPERS:
         raise ValueError(f"unknown paper {paper!r}: choose 'all' or one of {sorted(PAPERS)}")
     return [c for c in REGISTRY if paper == "all" or c.paper == paper]
+
+
+def claim(claim_id: str) -> Claim:
+    """The registered claim ``claim_id``: the one source of its published value, tolerance and
+    check for the rows, the explanations, the figure markers and the notebooks. Looks in the
+    claims registered so far (a paper module may ask for its own claims while it registers
+    them), then imports every paper module."""
+    for c in REGISTRY:
+        if c.id == claim_id:
+            return c
+    for c in claims_for("all"):
+        if c.id == claim_id:
+            return c
+    raise KeyError(f"no claim {claim_id!r} is registered")
+
+
+def published(claim_id: str) -> float:
+    """The published value of the claim ``claim_id`` (:func:`claim`), e.g. a figure's marker
+    ``dict(label=f"paper: {published('x'):g} Hz", f_hz=published('x'))``."""
+    return claim(claim_id).published
 
 
 def evaluate(claim: Claim, ws) -> Row:
