@@ -69,7 +69,9 @@ from pydrake.systems.primitives import Adder, AffineSystem, ConstantVectorSource
 
 from drake_actuators.control.cascade import CascadeController, CascadeGains, continuous_cascade
 from drake_actuators.control.ilc import ILCParams, IterativeLearningController
-from drake_actuators.electrical.current_drive import (CurrentControlledDrive, CurrentDriveParams,
+from drake_actuators.electrical.current_drive import (DEFAULT_CURRENT_BANDWIDTH_HZ,
+                                                      DEFAULT_SUPPLY_VOLTAGE,
+                                                      CurrentControlledDrive, CurrentDriveParams,
                                                       PENZLIN_2019_DRIVE)
 from drake_actuators.mechanical.clutched_spring import (ClutchedParallelSpring,
                                                         ClutchedSpringParams, EndStopParams,
@@ -104,10 +106,12 @@ CPEA_PENDULUM_SDF = os.path.join(os.path.dirname(os.path.abspath(__file__)), "mo
 
 #: Every value the paper leaves out, what we use and why (the one place for them).
 ASSUMPTIONS = {
-    "current_loop_bandwidth_hz": dict(value=2.0e3, reason=(
+    # the two assumed values PENZLIN_2019_DRIVE is designed with (drake_actuators), documented here
+    "current_loop_bandwidth_hz": dict(value=DEFAULT_CURRENT_BANDWIDTH_HZ, reason=(
         "not in the paper; PI on the ESCON 50/8 at 53.6 kHz, pole-zero cancellation "
         "(drake_actuators.electrical.current_drive.PENZLIN_2019_DRIVE)")),
-    "supply_voltage_v": dict(value=48.0, reason="not in the paper; ESCON 50/8 is a 10-50 V drive"),
+    "supply_voltage_v": dict(value=DEFAULT_SUPPLY_VOLTAGE,
+                             reason="not in the paper; ESCON 50/8 is a 10-50 V drive"),
     "speed_crossover_hz": dict(value=10.0, reason=(
         "not in the paper; the speed is estimated from an encoder with a 0.11 deg resolution "
         "(Sec. 5), which at 10 kHz needs ms-scale filtering, so the speed loop is kept two "
@@ -165,7 +169,7 @@ class CPEAParams(Params):
     end_stops: EndStopParams | None
     gains: CascadeGains
     ilc: ILCParams | None = None
-    sample_period: float = 1e-4
+    sample_period: float = ASSUMPTIONS["sample_period_s"]["value"]
 
     def __post_init__(self):
         check_positive(self, "sample_period", "s")

@@ -21,7 +21,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from analysis.reproduce.registry import REGISTRY, Claim, Outcome, assumptions_section, register
+from analysis.reproduce.registry import Claim, Outcome, assumptions_section, published, register
 from analysis.simulate import simulate
 from analysis.time_response import step_metrics
 from drake_actuators.control.reference import (PENZLIN_2019_HIP_FOURIER, fit_parallel_spring,
@@ -59,8 +59,17 @@ PROTOCOL = dict(
 )
 
 from diagrams.cpea import ASSUMPTIONS as _CPEA_ASSUMPTIONS  # noqa: E402
+from diagrams.cpea import PENZLIN_2019_CPEA as _P  # noqa: E402
 
 ASSUMPTIONS_STOPS = _CPEA_ASSUMPTIONS["end_stops_rad"]["value"]
+
+#: The cascade's assumed crossovers [Hz] (``diagrams.cpea.ASSUMPTIONS``), as the texts quote them.
+_SPEED_HZ = _CPEA_ASSUMPTIONS["speed_crossover_hz"]["value"]
+_POSITION_HZ = _SPEED_HZ / _CPEA_ASSUMPTIONS["position_ratio"]["value"]
+_CURRENT_HZ = _CPEA_ASSUMPTIONS["current_loop_bandwidth_hz"]["value"]
+#: R^2 of the paper's eq. (13) fit on its (unpublished) motion-lab hip torques: stated, not a
+#: claim (the data are not available to fit).
+EQ13_PAPER_R2 = 0.606
 
 POWERS = ("electrical_power", "motor_mechanical_power", "joint_power")
 LOG = ["angle", "motor_current", "current_command", "electrical_power",
@@ -231,15 +240,17 @@ def _settle(ws):
     rise = float(s["info"]["RiseTime"])
     return Outcome(ts, explanation=(
         f"first entry into and stay inside the +-2 % band at {ts:.3f} s (10-90 % rise "
-        f"{rise:.3f} s); the current command sits at the 8 A limit during the acceleration, so "
-        "the response is torque-limited as in the paper; the gains are not published (ours: "
-        "speed 10 Hz, position 2 Hz, ASSUMPTIONS)"), explained=False,
+        f"{rise:.3f} s); the current command sits at the {_P.drive.current_limit:g} A limit "
+        "during the acceleration, so "
+        f"the response is torque-limited as in the paper; the gains are not published (ours: "
+        f"speed {_SPEED_HZ:g} Hz, position {_POSITION_HZ:g} Hz, ASSUMPTIONS)"), explained=False,
         details=dict(settling_time=ts, rise_time=rise, peak_current=s["peak_current"]))
 
 
 def _step_current(ws):
     s = ws.step()
-    return Outcome(s["peak_current"], explanation="peak motor current during the 20 deg step",
+    return Outcome(s["peak_current"], explanation=f"peak motor current during the "
+                   f"{PROTOCOL['step_deg']:g} deg step",
                    details=dict(peak_current=s["peak_current"]))
 
 
@@ -248,7 +259,7 @@ _reg("fig12_settling_time", "Fig. 12 / Sec. 5", "20 deg step without spring: tim
      how="sampled cascade, rigid, 20 deg step from 0; settling time into +-2 % (step_metrics)")
 _reg("fig12_current_limit", "Fig. 12 / Sec. 5", "20 deg step: peak motor current (limited)",
      8.0, "A", _step_current, tolerance=0.05,
-     how="max |i| of the drive (its current command is clamped at 8 A)")
+     how=f"max |i| of the drive (its current command is clamped at {_P.drive.current_limit:g} A)")
 
 # ---------------------------------------------------------------------------------- Table 5
 
@@ -327,10 +338,12 @@ def _spring_cause(ws):
     return (f"on this test bench the spring adds load to the gearbox: along the reference the "
             f"torque the gear output must supply (J_load phi'' + m g l sin phi - tau_PE) has RMS "
             f"{d['rms_out_rigid']:.2f} N m without and {d['rms_out_spring']:.2f} N m with the "
-            f"30 N m/rad, 20 deg spring (peak {d['peak_out_rigid']:.1f} -> "
+            f"{_P.spring.stiffness:g} N m/rad, {np.degrees(_P.spring.fixed_equilibrium):.0f} deg "
+            f"spring (peak {d['peak_out_rigid']:.1f} -> "
             f"{d['peak_out_spring']:.1f} N m), and this torque passes the efficiency map; the "
-            f"motor-side total incl. the reflected rotor inertia r_g^2 J_m = 1.325 kg m^2 (more "
-            f"than the 0.8 kg m^2 pendulum) changes little (RMS {d['rms_rigid']:.2f} -> "
+            f"motor-side total incl. the reflected rotor inertia r_g^2 J_m = "
+            f"{_P.gear.ratio ** 2 * _P.gear.rotor_inertia:.3f} kg m^2 (more "
+            f"than the {_P.load_inertia:g} kg m^2 pendulum) changes little (RMS {d['rms_rigid']:.2f} -> "
             f"{d['rms_spring']:.2f} N m), because the rigid pendulum+rotor already resonates "
             f"near the gait: sqrt(m g l / J_total) = {d['f_natural_rigid']:.3f} Hz vs "
             f"{d['f_gait']:.4f} Hz (with the spring {d['f_natural_spring']:.3f} Hz). The paper "
@@ -340,9 +353,8 @@ def _spring_cause(ws):
 
 def _rigid_effort_note(ws):
     """What the rigid drive's numbers say where peak current, peak power or energy differ."""
-    pub = {c.id: c.published for c in REGISTRY if c.paper == PAPER}
-    peak, rms, en = (pub["fig14_peak_power_rigid"], pub["fig14_rms_power_rigid"],
-                     pub["fig15_energy_rigid"])
+    peak, rms, en = (published("fig14_peak_power_rigid"), published("fig14_rms_power_rigid"),
+                     published("fig15_energy_rigid"))
     e = ws.eval_cycle("rigid")["electrical_power"]
     return (f"Cause not found. The RMS electrical power agrees (ours {e['rms']:.1f} W, paper "
             f"{rms:g} W), so the mean effort of the rigid drive matches; its peaks do not: the "
@@ -397,7 +409,7 @@ def _reduction(key, power, published_pct):
 
 
 _HOW = ("ILC-controlled hip reference, last cycle; electrical power = v i of the drive; energy = "
-        "integral of its positive part over one gait cycle (T = 2.107 s)")
+        f"integral of its positive part over one gait cycle (T = {T_GAIT:.3f} s)")
 for cfg, tag, pub in (("rigid", "rigid", dict(cur=7.0, peak=94.7, rms=26.9, en=18.4)),
                       ("engaged", "spring", dict(cur=5.2, peak=71.1, rms=19.1, en=14.9))):
     _reg(f"fig13_peak_current_{tag}", "Fig. 13 / Sec. 5", f"peak motor current, {tag}",
@@ -428,8 +440,8 @@ def _fit_K(ws):
         f"eq. (13) least squares on the pendulum torque J_load phi'' + m g l sin(phi) along the "
         f"Table 4 reference: K = {f.stiffness:.2f} N m/rad, phi_eq = "
         f"{np.degrees(f.equilibrium_angle):.1f} deg, R^2 = {f.r_squared:.3f} (paper: R^2 = "
-        f"0.606 on motion-lab hip torques of a 75 kg subject, not published). The inertial "
-        f"torque (0.8 kg m^2 x up to {np.max(np.abs(fourier_derivatives(d['t'], TABLE, 2))):.0f} "
+        f"{EQ13_PAPER_R2:g} on motion-lab hip torques of a 75 kg subject, not published). The "
+        f"inertial torque ({_P.load_inertia:g} kg m^2 x up to {np.max(np.abs(fourier_derivatives(d['t'], TABLE, 2))):.0f} "
         "rad/s^2) is out of phase with the angle's gravity-like part, so the fit is flat; with "
         f"the geared inertia J_total the fit gives K = {d['fit_geared'].stiffness:.1f} N m/rad"),
         explained=True, details=dict(K=f.stiffness, phi_eq_deg=np.degrees(f.equilibrium_angle),
@@ -468,15 +480,19 @@ def write_figures_and_tables(ws, out_dir):
     r = s["result"]
     fig, ax = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
     ax[0].plot(r.time, np.degrees(r["angle"]), label="load angle (ours)")
-    ax[0].axhline(PROTOCOL["step_deg"], color="k", ls=":", label="set point 20 deg")
-    ax[0].axvline(0.6, color="r", ls="--", label="paper: set point reached ~0.6 s")
+    t_pub = published("fig12_settling_time")
+    ax[0].axhline(PROTOCOL["step_deg"], color="k", ls=":",
+                  label=f"set point {PROTOCOL['step_deg']:g} deg")
+    ax[0].axvline(t_pub, color="r", ls="--", label=f"paper: set point reached ~{t_pub:g} s")
     ax[0].axvline(s["info"]["SettlingTime"], color="C0", ls="--", label="ours: 2 % settling")
     ax[0].set_ylabel("angle [deg]")
     ax[0].legend(fontsize=8)
-    ax[0].set_title("Fig. 12: 20 deg step without spring (rigid), cascade at 10 kHz")
+    ax[0].set_title(f"Fig. 12: {PROTOCOL['step_deg']:g} deg step without spring (rigid), cascade at "
+                    f"{1e-3 / _P.sample_period:g} kHz")
     ax[1].plot(r.time, r["motor_current"], label="motor current")
     ax[1].plot(r.time, r["current_command"], "--", label="current command")
-    ax[1].axhline(8.0, color="r", ls=":", label="8 A limit")
+    i_max = published("fig12_current_limit")
+    ax[1].axhline(i_max, color="r", ls=":", label=f"{i_max:g} A limit")
     ax[1].set_xlabel("time [s]")
     ax[1].set_ylabel("current [A]")
     ax[1].legend(fontsize=8)
@@ -501,7 +517,9 @@ def write_figures_and_tables(ws, out_dir):
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     ax[0].plot(g["time"], np.degrees(g["reference"]), "k:", label="reference (Table 4)")
     ax[0].plot(g["time"], np.degrees(g["signals"]["angle"]), label="rigid")
-    ax[0].plot(e["time"], np.degrees(e["signals"]["angle"]), "--", label="spring 30 N m/rad, 20 deg")
+    ax[0].plot(e["time"], np.degrees(e["signals"]["angle"]), "--",
+               label=f"spring {_P.spring.stiffness:g} N m/rad, "
+                     f"{np.degrees(_P.spring.fixed_equilibrium):.0f} deg")
     ax[0].set_ylabel("load angle [deg]")
     ax[0].legend(fontsize=8)
     ax[0].set_title("Fig. 13: hip trajectory with ILC, all cycles")
@@ -522,15 +540,19 @@ def write_figures_and_tables(ws, out_dir):
             a.plot(res["time"][k] - (j - 1) * T_GAIT, res["signals"][p][k], ls, label=name)
         a.set_ylabel(lab)
         a.legend(fontsize=8)
-    ax[0].set_title(f"Fig. 14: power in gait cycle {j} (paper: peak 94.7 -> 71.1 W, electrical)")
+    ax[0].set_title(f"Fig. 14: power in gait cycle {j} (paper: peak "
+                    f"{published('fig14_peak_power_rigid'):g} -> "
+                    f"{published('fig14_peak_power_spring'):g} W, electrical)")
     ax[-1].set_xlabel("time in cycle [s]")
     save(fig, "penzlin_fig14_power.png")
 
     # Fig. 15 characteristic values
-    keys = [("peak current", lambda c: c["peak_current"], (7.0, 5.2)),
-            ("peak power", lambda c: c["electrical_power"]["peak"], (94.7, 71.1)),
-            ("RMS power", lambda c: c["electrical_power"]["rms"], (26.9, 19.1)),
-            ("energy/cycle", lambda c: c["electrical_power"]["energy"], (18.4, 14.9))]
+    keys = [(name, f, tuple(published(f"{cid}_{tag}") for tag in ("rigid", "spring")))
+            for name, f, cid in (
+                ("peak current", lambda c: c["peak_current"], "fig13_peak_current"),
+                ("peak power", lambda c: c["electrical_power"]["peak"], "fig14_peak_power"),
+                ("RMS power", lambda c: c["electrical_power"]["rms"], "fig14_rms_power"),
+                ("energy/cycle", lambda c: c["electrical_power"]["energy"], "fig15_energy"))]
     red_ours = [100 * (f(ws.eval_cycle("rigid")) - f(ws.eval_cycle("engaged")))
                 / f(ws.eval_cycle("rigid")) for _, f, _ in keys]
     red_pap = [100 * (a - b) / a for _, _, (a, b) in keys]
@@ -565,6 +587,7 @@ def write_figures_and_tables(ws, out_dir):
     ax[0].set_title("Linearized cascade loops at rest at 20 deg, with and without spring")
     save(fig, "penzlin_loops_bode.png")
 
+    _ILC = _CPEA_ASSUMPTIONS["ilc"]["value"]
     d = ws.torque_demand()
     ms = {c: (L[c]["margins_speed"], L[c]["margins_position"]) for c in L}
     rows = "\n".join(
@@ -576,9 +599,12 @@ def write_figures_and_tables(ws, out_dir):
             f"{ws.eval_cycle(c)[p]['energy']:.1f}" for c in ("rigid", "engaged")) + " |"
         for p in POWERS)
     intro = (
-        "Penzlin et al. (2019), CPEA hip actuator on a 5 kg / 0.4 m pendulum: Table 3 model, "
-        "cascade (PI current 2 kHz, PI speed 10 Hz, P position 2 Hz, gains from the model, "
-        "the same with and without spring) at 10 kHz, serial ILC L(q) = 0.5 + 0.5 q. "
+        f"Penzlin et al. (2019), CPEA hip actuator on a {_P.pendulum.mass:g} kg / "
+        f"{_P.pendulum.length:g} m pendulum: Table 3 model, "
+        f"cascade (PI current {_CURRENT_HZ / 1e3:g} kHz, PI speed {_SPEED_HZ:g} Hz, P position "
+        f"{_POSITION_HZ:g} Hz, gains from the model, "
+        f"the same with and without spring) at {1e-3 / _P.sample_period:g} kHz, serial ILC L(q) = "
+        f"{_ILC['l0']:g} + {_ILC['l1']:g} q. "
         f"The gait runs took {g['wall_time']:.0f} s (rigid) and {e['wall_time']:.0f} s (spring) "
         f"for {n} cycles each. Power in Figs. 14-15 is read as the electrical input v i.")
     sections = [
@@ -594,7 +620,8 @@ def write_figures_and_tables(ws, out_dir):
         "### Eq. (13) spring fit\n\n"
         f"Pendulum torque along the reference: K = {d['fit_pendulum'].stiffness:.2f} N m/rad, "
         f"phi_eq = {np.degrees(d['fit_pendulum'].equilibrium_angle):.1f} deg, R^2 = "
-        f"{d['fit_pendulum'].r_squared:.3f} (paper: 30 N m/rad, 20 deg, R^2 = 0.606 on human "
+        f"{d['fit_pendulum'].r_squared:.3f} (paper: {published('eq13_spring_rate'):g} N m/rad, "
+        f"{published('eq13_equilibrium'):g} deg, R^2 = {EQ13_PAPER_R2:g} on human "
         "gait data). " + _spring_cause(ws) + ".",
     ]
     from diagrams import cpea as cpea_mod
