@@ -149,7 +149,7 @@ class PREHydrAParams(Params):
     drive: ServoDriveParams = PREHYDRA_SERVO_DRIVE
     hydraulics: HydrostaticParams = PREHYDRA_HYDROSTATIC
     seal_friction: SealFrictionParams = PREHYDRA_SEAL_FRICTION
-    output_piston_mass: float = 0.25
+    output_piston_mass: float = ASSUMPTIONS["output_piston_mass_kg"]["value"]
     return_element: ReturnElementParams = PREHYDRA_RETURN_ELEMENT
     series_spring: SeriesSpringParams = PREHYDRA_SERIES_SPRING
     end_stops: LinearEndStopParams = LinearEndStopParams(
@@ -158,8 +158,8 @@ class PREHydrAParams(Params):
     pendulum: PendulumParams = PREHYDRA_PENDULUM
     force_gains: ForceControllerGains = PREHYDRA_FORCE_GAINS
     motion_gains: MotionControllerGains = PREHYDRA_MOTION_GAINS
-    sample_period: float = 1e-3
-    gravity: bool = True
+    sample_period: float = ASSUMPTIONS["sample_period_s"]["value"]
+    gravity: bool = ASSUMPTIONS["pendulum_gravity"]["value"]
 
     def __post_init__(self):
         # the nested sets and the kinds of every field are checked by Params (check_field_types)

@@ -28,13 +28,14 @@ import numpy as np
 from analysis import frequency as fr
 from analysis.linearize import linearize
 from analysis.protocols import PREHYDRA_DESIGN_ANGLE, prehydra_design_arm
-from analysis.reproduce.registry import Claim, Outcome, assumptions_section, register
+from analysis.reproduce.registry import Claim, Outcome, assumptions_section, published, register
 from analysis.simulate import simulate
 from diagrams import prehydra as ph
 from drake_actuators.control.lead_lag import (force_controller_tf, motion_controller_tf,
                                               skewed_sine, skewed_sine_peak_velocity,
                                               skewed_sine_velocity)
-from drake_actuators.mechanical.linkage import PREHYDRA_KNEE, PREHYDRA_PENDULUM, moment_arm
+from drake_actuators.mechanical.linkage import (PREHYDRA_INITIAL_ANGLE, PREHYDRA_KNEE,
+                                                PREHYDRA_PENDULUM, moment_arm)
 from drake_actuators.mechanical.return_spring import (KNEE_SWING_RETURN_FORCE_REQUIREMENT,
                                                       PREHYDRA_RETURN_ELEMENT, return_force)
 
@@ -59,6 +60,14 @@ PROTOCOL = dict(
     excitation_periods=3,                    # periods simulated; MAE over the last 2
     integrator="runge_kutta2", step=1e-4,    # fixed step (the column/stop modes are stiff)
 )
+
+#: Stated numbers the rows compare with that are not claims of their own.
+KNEE_STROKE = 0.142                  # m, Table I: the knee stroke the return element spans
+REQUIRED_ACTUATOR_VELOCITY = 0.892   # m/s, Sec. VI-B: the actuator speed the gait needs
+#: Sec. II's average moment arm (110 mm), one of PROTOCOL's constant arms.
+AVERAGE_ARM = PROTOCOL["moment_arms"][2]
+#: The range of the constant moment arms as the texts quote it ("60-185 mm").
+_ARMS_MM = f"{1000 * PROTOCOL['moment_arms'][0]:.0f}-{1000 * PROTOCOL['moment_arms'][-1]:.0f} mm"
 
 
 def _design_arm():
@@ -172,6 +181,10 @@ class Workspace:
         mae_torque = float(np.mean(np.abs(err * r["moment_arm"][k])))
         return dict(result=r, mae=mae, mae_torque=mae_torque)
 
+    def simulated_impedance(self, f_hz):
+        """(pi/2) MAE / amplitude [N/rad] of the zero-force tracking run at ``f_hz`` (Fig. 15)."""
+        return self.tracking_run(f_hz)["mae"] * np.pi / 2 / (0.5 * PROTOCOL["excitation_range"])
+
 
 # ------------------------------------------------------------------------ rows
 def _reg(id, where, quantity, published, unit, compute, tolerance=0.10, check="approx", how=""):
@@ -189,20 +202,23 @@ def _antires_all(ws):
 
 def _antires(ws):
     vals = _antires_all(ws)
-    v = vals[PROTOCOL["moment_arms"][2]]
+    v = vals[AVERAGE_ARM]
     p = PREHYDRA_PENDULUM
     c = np.cos(PROTOCOL["design_angle"])
-    j_needed = p.gravity_gain * c / (2 * np.pi * 0.8) ** 2
-    l_needed = p.effective_inertia * (2 * np.pi * 0.8) ** 2 / (p.mass * p.g * c)
+    f_pub = published("prehydra_fig8_antiresonance")
+    j_needed = p.gravity_gain * c / (2 * np.pi * f_pub) ** 2
+    l_needed = p.effective_inertia * (2 * np.pi * f_pub) ** 2 / (p.mass * p.g * c)
     return Outcome(value=v, explained=True, explanation=(
         f"the zero of F/x is the pendulum on gravity alone, sqrt(m g l cos(16 deg)/J) = "
-        f"{v:.3f} Hz for m = 4 kg, l = 0.4 m, J = 0.48 kg m^2 (Sec. V), at every moment arm "
-        f"({min(vals.values()):.3f}-{max(vals.values()):.3f} Hz over 60-185 mm). The paper's 0.8 Hz "
+        f"{v:.3f} Hz for m = {p.mass:g} kg, l = {p.length:g} m, J = {p.effective_inertia:g} kg m^2 "
+        f"(Sec. V), at every moment arm "
+        f"({min(vals.values()):.3f}-{max(vals.values()):.3f} Hz over {_ARMS_MM}). The paper's "
+        f"{f_pub:g} Hz "
         f"would need J = {j_needed:.2f} kg m^2 or l = {l_needed:.3f} m; note the paper also says "
         "gravity was neglected in its transfer functions, which leaves no finite anti-resonance. "
-        f"The printed values are not those of one rigid body: J = 0.48 kg m^2 is below m l^2 = "
-        f"{p.mass * p.length ** 2:.2f} kg m^2, the least inertia of 4 kg with its centre of mass "
-        f"at 0.4 m; with that point-mass inertia the same formula gives "
+        f"The printed values are not those of one rigid body: J = {p.effective_inertia:g} kg m^2 is "
+        f"below m l^2 = {p.mass * p.length ** 2:.2f} kg m^2, the least inertia of {p.mass:g} kg with "
+        f"its centre of mass at {p.length:g} m; with that point-mass inertia the same formula gives "
         f"{v * np.sqrt(p.effective_inertia / (p.mass * p.length ** 2)):.3f} Hz"),
         details={f"r={k * 1000:.0f}mm": x for k, x in vals.items()})
 
@@ -210,7 +226,7 @@ def _antires(ws):
 def _antires_spread(ws):
     vals = list(_antires_all(ws).values())
     v = (max(vals) - min(vals)) / np.mean(vals)
-    return Outcome(value=v, explanation=f"relative spread over 60-185 mm: {v:.2e}")
+    return Outcome(value=v, explanation=f"relative spread over {_ARMS_MM}: {v:.2e}")
 
 
 def _resonance(r0):
@@ -223,7 +239,7 @@ def _resonance(r0):
         est = np.sqrt((c + k * r0 ** 2) / p.effective_inertia) / (2 * np.pi)
         return Outcome(value=v, explanation=(
             f"pendulum inertia on the series spring through r = {r0 * 1000:.0f} mm: sqrt((m g l cos "
-            f"+ k r^2)/J) = {est:.2f} Hz with k = 58 kN/m alone; the fluid column in series "
+            f"+ k r^2)/J) = {est:.2f} Hz with k = {k / 1e3:g} kN/m alone; the fluid column in series "
             f"lowers it to {v:.2f} Hz"), details=dict(spring_only_estimate=est))
     return compute
 
@@ -246,17 +262,21 @@ def _force_crossover(ws):
     r0 = _design_arm()
     fc, pm = ws.force_loop(r0)
     C = force_controller_tf()
-    c30 = abs(complex(C(2j * np.pi * 30.0)))
+    f_pub = published("prehydra_force_crossover")
+    c30 = abs(complex(C(2j * np.pi * f_pub)))
     g_needed = 1.0 / c30
-    k_needed = g_needed * 2 * np.pi * 30.0
-    k = 58e3
+    k_needed = g_needed * 2 * np.pi * f_pub
+    k = ph.PREHYDRA_LINEAR.series_spring.stiffness
+    fluid, hose = ph.ASSUMPTIONS["bulk_moduli_pa"]["value"]
     col = 1.0 / (1.0 / k_needed - 1.0 / k) if k_needed < k else float("inf")
     return Outcome(value=fc, explained=True, explanation=(
         f"C_F (paper's gains) times our plant at -16 deg crosses 0 dB at {fc:.1f} Hz (PM {pm:.0f} deg). "
-        f"|C_F(j 2pi 30 Hz)| = {c30:.4f} m/(N s): a 30 Hz crossover needs |G(30 Hz)| = {g_needed:.0f} N s/m, "
+        f"|C_F(j 2pi {f_pub:g} Hz)| = {c30:.4f} m/(N s): a {f_pub:g} Hz crossover needs "
+        f"|G({f_pub:g} Hz)| = {g_needed:.0f} N s/m, "
         f"i.e. an effective series stiffness k_eff = {k_needed / 1e3:.0f} kN/m (G ~ k_eff/s above the "
-        f"resonance): the 58 kN/m spring in series with a fluid column of {col / 1e3:.0f} kN/m. Ours is "
-        f"about 1000 kN/m (assumed bulk moduli 2.5/0.5 GPa, 1.6 cm^2 bore): the paper's column was "
+        f"resonance): the {k / 1e3:g} kN/m spring in series with a fluid column of {col / 1e3:.0f} "
+        f"kN/m. Ours is about 1000 kN/m (assumed bulk moduli {fluid / 1e9:g}/{hose / 1e9:g} GPa, "
+        "1.6 cm^2 bore): the paper's column was "
         "about 5x softer (entrained air, hose) or its plant model had that compliance"),
         details=dict(phase_margin=pm, k_eff_needed=k_needed, column_needed=col))
 
@@ -265,11 +285,13 @@ def _force_pm(ws):
     r0 = _design_arm()
     fc, pm = ws.force_loop(r0)
     C = force_controller_tf()
-    ph30 = np.degrees(np.angle(complex(C(2j * np.pi * 30.0))))
+    f_pub, pm_pub = published("prehydra_force_crossover"), published("prehydra_force_phase_margin")
+    ph30 = np.degrees(np.angle(complex(C(2j * np.pi * f_pub))))
     return Outcome(value=pm, explained=True, explanation=(
-        f"PM {pm:.0f} deg at our {fc:.0f} Hz crossover. The paper's 50 deg at 30 Hz: C_F adds "
-        f"{ph30:+.0f} deg at 30 Hz and a spring-like plant above its resonance gives -90 deg, so "
-        f"50 deg means a further {180 - 90 + ph30 - 50:.0f} deg of lag at 30 Hz in the paper's "
+        f"PM {pm:.0f} deg at our {fc:.0f} Hz crossover. The paper's {pm_pub:g} deg at {f_pub:g} Hz: "
+        f"C_F adds {ph30:+.0f} deg at {f_pub:g} Hz and a spring-like plant above its resonance "
+        f"gives -90 deg, so {pm_pub:g} deg means a further {180 - 90 + ph30 - pm_pub:.0f} deg of lag "
+        f"at {f_pub:g} Hz in the paper's "
         "plant (drive velocity loop, delays) that the stated components do not determine; our drive "
         f"loop (assumed 100 Hz PI) adds about 12 deg"), details=dict(crossover_hz=fc))
 
@@ -292,8 +314,9 @@ def _mae(f_hz):
         Z = ws.impedance(float(moment_arm(PREHYDRA_KNEE, 0.0)))
         zmag = abs(complex(Z(2j * np.pi * f_hz)))
         lin = 2 / np.pi * zmag * 0.5 * PROTOCOL["excitation_range"]
-        need = run["mae"] and 61.0 / run["mae"] * PROTOCOL["excitation_range"]
-        gap = 61.0 / run["mae"] if run["mae"] else float("inf")
+        pub = published("prehydra_fig14_mae_5p5hz")
+        need = run["mae"] and pub / run["mae"] * PROTOCOL["excitation_range"]
+        gap = pub / run["mae"] if run["mae"] else float("inf")
         # the paper's 61 N is measured; its own model of the same loop (Fig. 15) falls short of
         # its measured impedance by "almost factor 2" (Sec. VI-A): a model value between half
         # the measurement and the measurement is that stated deviation
@@ -302,8 +325,8 @@ def _mae(f_hz):
             f"zero-force tracking, imposed {PROTOCOL['excitation_range']} rad p-p sinusoid about 0 at "
             f"{f_hz} Hz (assumed range: Fig. 14's ranges are not tabulated): MAE {run['mae']:.1f} N "
             f"({run['mae_torque']:.2f} N m); linear estimate (2/pi)|Z| A = {lin:.1f} N with |Z| = "
-            f"{zmag:.0f} N/rad; 61 N would take about {need:.2f} rad p-p in this model. The 61 N is "
-            "measured, and the paper finds its measured impedance 'almost factor 2' above its own "
+            f"{zmag:.0f} N/rad; {pub:g} N would take about {need:.2f} rad p-p in this model. The "
+            f"{pub:g} N is measured, and the paper finds its measured impedance 'almost factor 2' above its own "
             "model's (Fig. 15; sensor noise, quantisation, friction, play, none of which its model "
             f"or ours has): the measurement is {gap:.2f}x our model here"
             + (", within that stated deviation" if explained else ", outside that deviation")),
@@ -321,10 +344,9 @@ def _mae_trend(ws):
 
 
 def _inside_band(ws):
-    amp = 0.5 * PROTOCOL["excitation_range"]
     rows, inside = {}, 0
     for f_hz in PROTOCOL["excitation_frequencies"]:
-        z_sim = ws.tracking_run(f_hz)["mae"] * np.pi / 2 / amp
+        z_sim = ws.simulated_impedance(f_hz)
         lo = abs(complex(ws.impedance(PROTOCOL["moment_arms"][0])(2j * np.pi * f_hz)))
         hi = abs(complex(ws.impedance(PROTOCOL["moment_arms"][-1])(2j * np.pi * f_hz)))
         rows[f"{f_hz}Hz"] = (z_sim, lo, hi)
@@ -347,10 +369,11 @@ def constant_force_angles(forces=(-50.0, -40.0, -25.0, 0.0)):
         for F in forces}
 
 
-def _ref_velocity(ts, pub):
+def _ref_velocity(ts):
     def compute(ws):
         v = skewed_sine_peak_velocity(ts, PROTOCOL["theta_0_paper"], PROTOCOL["theta_f"])
-        return Outcome(value=v, explanation="2 (theta_f - theta_0)/t_step with theta_0 = -0.765 rad")
+        return Outcome(value=v, explanation=f"2 (theta_f - theta_0)/t_step with theta_0 = "
+                       f"{PROTOCOL['theta_0_paper']:g} rad")
     return compute
 
 
@@ -366,44 +389,59 @@ def _act_velocity(ts):
         v = _actuator_velocity_peak(ts)
         return Outcome(value=v, explanation=(
             "max over the reference of r(theta_r) dtheta_r/dt with the assumed knee geometry "
-            "(h = 250 mm, d = 60 mm)"))
+            f"(h = {1000 * PREHYDRA_KNEE.h_knee:.0f} mm, d = {1000 * PREHYDRA_KNEE.d_knee:.0f} mm)"))
     return compute
 
 
 def _step_for_required(ws):
     import scipy.optimize
-    v = scipy.optimize.brentq(lambda ts: _actuator_velocity_peak(ts) - 0.892, 0.1, 1.0)
-    return Outcome(value=v, explanation="t_step at which max r(theta_r) dtheta_r/dt = 0.892 m/s")
+    v = scipy.optimize.brentq(
+        lambda ts: _actuator_velocity_peak(ts) - REQUIRED_ACTUATOR_VELOCITY, 0.1, 1.0)
+    return Outcome(value=v, explanation="t_step at which max r(theta_r) dtheta_r/dt = "
+                   f"{REQUIRED_ACTUATOR_VELOCITY:g} m/s")
+
+
+#: The fastest step of Sec. VI-B (Fig. 16), whose overshoot and pressure dip the paper states.
+FASTEST_STEP = PROTOCOL["step_times"][-1]
 
 
 def _overshoot(ws):
-    run = ws.motion_run(0.35)
+    run = ws.motion_run(FASTEST_STEP)
+    fc, pm = ws.force_loop(_design_arm())
     return Outcome(value=run["overshoot_deg"], explanation=(
-        f"max theta_p - 10 deg in the simulated 0.35 s step (sampled controllers, nonlinear model): "
+        f"max theta_p - {np.degrees(PROTOCOL['theta_f']):.0f} deg in the simulated "
+        f"{FASTEST_STEP:g} s step (sampled controllers, nonlinear model): "
         f"{run['overshoot_deg']:.1f} deg; output-piston velocity peak {run['max_output_velocity']:.2f} "
         f"m/s (paper: 0.8 m/s measured). The model has no pendulum end stop or software end stops "
-        f"(the paper's set-up hit its stop at this speed) and our force loop differs (68 Hz / 92 deg "
-        f"vs 30 Hz / 50 deg), so the overshoot is not a like-for-like comparison"),
+        f"(the paper's set-up hit its stop at this speed) and our force loop differs ({fc:.0f} Hz / "
+        f"{pm:.0f} deg vs {published('prehydra_force_crossover'):g} Hz / "
+        f"{published('prehydra_force_phase_margin'):g} deg), so the overshoot is not a like-for-like "
+        "comparison"),
         details={k: run[k] for k in ("max_output_velocity", "max_input_velocity", "cavity")})
 
 
 def _min_pressure(ws):
-    run = ws.motion_run(0.35)
+    run = ws.motion_run(FASTEST_STEP)
     v = run["min_pressure"] / 1e5
     return Outcome(value=v, explanation=(
         f"minimum absolute output pressure {v:.3f} bar at t = {run['t_min_pressure']:.3f} s of the "
-        f"0.35 s step (vapour floor 0.023 bar); largest cavity {run['cavity'] * 1e6:.2f} cm^3. The "
+        f"{FASTEST_STEP:g} s step (vapour floor "
+        f"{ph.ASSUMPTIONS['vapour_pressure_pa']['value'] / 1e5:.3f} bar); largest cavity "
+        f"{run['cavity'] * 1e6:.2f} cm^3. The "
         "dip comes just before the velocity peak of the input piston, as in the paper, but the "
-        "column does not reach the vapour floor: the assumed 80 N pretension and the missing "
+        f"column does not reach the vapour floor: the assumed "
+        f"{ph.ASSUMPTIONS['return_pretension_n']['value']:g} N pretension and the missing "
         "pendulum end stop (which decelerates the pendulum abruptly in the set-up) are candidates"),
         details=dict(cavity=run["cavity"]))
 
 
 def _return_force(ws):
-    v = float(return_force(PREHYDRA_RETURN_ELEMENT, 0.142))
+    v = float(return_force(PREHYDRA_RETURN_ELEMENT, KNEE_STROKE))
+    need = KNEE_SWING_RETURN_FORCE_REQUIREMENT
     return Outcome(value=v, explanation=(
-        f"f_1 + f_2 at the 142 mm knee stroke (Table I): {v:.0f} N; 337 N is reached at "
-        f"{1000 * _x_at(337.0):.0f} mm (pretension 80 N assumed)"))
+        f"f_1 + f_2 at the {1000 * KNEE_STROKE:.0f} mm knee stroke (Table I): {v:.0f} N; {need:g} N "
+        f"is reached at {1000 * _x_at(need):.0f} mm (pretension "
+        f"{ph.ASSUMPTIONS['return_pretension_n']['value']:g} N assumed)"))
 
 
 def _x_at(f):
@@ -412,37 +450,40 @@ def _x_at(f):
 
 
 def _weight(ws):
-    q = -0.7565
+    q = PREHYDRA_INITIAL_ANGLE       # the pendulum at rest on the retracted actuator (Sec. VI-A)
     v = float(PREHYDRA_PENDULUM.gravity_gain * np.sin(q) / moment_arm(PREHYDRA_KNEE, q))
     return Outcome(value=v, explanation=(
-        f"m g l sin(-0.7565)/r(-0.7565) = {v:.1f} N with r = {moment_arm(PREHYDRA_KNEE, q) * 1000:.1f} mm "
+        f"m g l sin({q:g})/r({q:g}) = {v:.1f} N with r = {moment_arm(PREHYDRA_KNEE, q) * 1000:.1f} mm "
         "of the assumed geometry"))
 
 
 def _rot_stiffness(ws):
-    return Outcome(value=58e3 * 0.110 ** 2, explanation="k r^2 = 58 kN/m x (0.110 m)^2")
+    k, r = ph.PREHYDRA.series_spring.stiffness, AVERAGE_ARM
+    return Outcome(value=k * r ** 2, explanation=f"k r^2 = {k / 1e3:g} kN/m x ({r:.3f} m)^2")
 
 
 _reg("prehydra_weight_on_actuator", "Sec. VI-A", "pendulum weight on the actuator at -43.8 deg",
      -57.2, "N", _weight, tolerance=0.05, how="m g l sin(theta)/r(theta), assumed h, d")
 _reg("prehydra_rotational_stiffness", "Sec. III-B", "rotational series stiffness at 110 mm", 700.0,
      "N m/rad", _rot_stiffness, tolerance=0.02, how="k r^2")
-_reg("prehydra_fig3_return_force", "Fig. 3, Sec. III-A", "return force at the 142 mm knee stroke "
-     "vs the 337 N swing requirement", KNEE_SWING_RETURN_FORCE_REQUIREMENT, "N", _return_force,
+_reg("prehydra_fig3_return_force", "Fig. 3, Sec. III-A", f"return force at the "
+     f"{1000 * KNEE_STROKE:.0f} mm knee stroke vs the {KNEE_SWING_RETURN_FORCE_REQUIREMENT:g} N "
+     "swing requirement", KNEE_SWING_RETURN_FORCE_REQUIREMENT, "N", _return_force,
      check="greater", how="ReturnElement law")
 _reg("prehydra_fig8_antiresonance", "Fig. 8, Sec. IV-A", "force-plant anti-resonance", 0.8, "Hz",
-     _antires, tolerance=0.10, how="linearized u_v -> F_out at -16 deg, constant r = 110 mm")
+     _antires, tolerance=0.10, how=f"linearized u_v -> F_out at -16 deg, constant r = "
+     f"{1000 * AVERAGE_ARM:.0f} mm")
 _reg("prehydra_fig8_antiresonance_spread", "Fig. 8", "relative spread of the anti-resonance over "
-     "60-185 mm ('not much' influenced)", 0.10, "-", _antires_spread, check="less",
+     f"{_ARMS_MM} ('not much' influenced)", 0.10, "-", _antires_spread, check="less",
      how="six constant moment arms")
 # Sec. V: the eigenfrequency "between 3 and 10 Hz changes significantly" over the moment arms:
 # a range, so the shortest arm's resonance must not be below 3 Hz nor the longest's above 10 Hz
 # (it was checked as 3 Hz +- 10 % and 10 Hz +- 10 %)
 _reg("prehydra_fig8_resonance_60mm", "Fig. 8, Sec. V", "force-plant resonance at r = 60 mm "
-     "(inside 'between 3 and 10 Hz': not below 3 Hz)", 3.0, "Hz", _resonance(0.060),
+     "(inside 'between 3 and 10 Hz': not below 3 Hz)", 3.0, "Hz", _resonance(PROTOCOL["moment_arms"][0]),
      check="greater", how="linearized u_v -> F_out, constant r")
 _reg("prehydra_fig8_resonance_185mm", "Fig. 8, Sec. V", "force-plant resonance at r = 185 mm "
-     "(inside 'between 3 and 10 Hz': not above 10 Hz)", 10.0, "Hz", _resonance(0.185),
+     "(inside 'between 3 and 10 Hz': not above 10 Hz)", 10.0, "Hz", _resonance(PROTOCOL["moment_arms"][-1]),
      check="less", how="linearized u_v -> F_out, constant r")
 _reg("prehydra_fig10_fixed_load_band", "Fig. 10", "fixed-load plant differs up to about", 10.0, "Hz",
      _fixed_band, tolerance=0.10, how="highest f with |20 log(G_pend/G_fixed)| > 3 dB at -16 deg")
@@ -462,15 +503,16 @@ _reg("prehydra_fig14_mae_grows_with_frequency", "Fig. 14", "MAE(5.5 Hz) / MAE(1 
 _reg("prehydra_fig15_simulated_inside_model_band", "Fig. 15", "fraction of simulated impedances "
      "inside the constant-arm model band", 1.0, "-", _inside_band, tolerance=0.0,
      how="nonlinear sampled runs of Fig. 14 vs linearized theta_p -> F_out at 60 and 185 mm")
-for _ts, _pub in zip((3.0, 2.0, 1.0, 0.5, 0.35), (0.63, 0.94, 1.88, 3.75, 5.36)):
+for _ts, _pub in zip(PROTOCOL["step_times"], (0.63, 0.94, 1.88, 3.75, 5.36)):
     _reg(f"prehydra_fig16_ref_velocity_{_ts:g}s", "Sec. VI-B", f"peak reference velocity, "
-         f"t_step = {_ts:g} s", _pub, "rad/s", _ref_velocity(_ts, _pub), tolerance=0.02,
+         f"t_step = {_ts:g} s", _pub, "rad/s", _ref_velocity(_ts), tolerance=0.02,
          how="skewed-sine formula")
-for _ts, _pub in zip((3.0, 2.0, 1.0, 0.5, 0.35), (0.087, 0.13, 0.26, 0.52, 0.74)):
+for _ts, _pub in zip(PROTOCOL["step_times"], (0.087, 0.13, 0.26, 0.52, 0.74)):
     _reg(f"prehydra_fig16_actuator_velocity_{_ts:g}s", "Sec. VI-B", f"peak actuator velocity, "
          f"t_step = {_ts:g} s", _pub, "m/s", _act_velocity(_ts), tolerance=0.05,
          how="r(theta_r) x reference velocity")
-_reg("prehydra_fig16_step_for_0892", "Sec. VI-B", "step time giving the 0.892 m/s requirement", 0.29,
+_reg("prehydra_fig16_step_for_0892", "Sec. VI-B", "step time giving the "
+     f"{REQUIRED_ACTUATOR_VELOCITY:g} m/s requirement", 0.29,
      "s", _step_for_required, tolerance=0.05, how="root of the peak actuator velocity")
 _reg("prehydra_fig16_overshoot_0p35s", "Fig. 16, Sec. VI-B", "overshoot at t_step = 0.35 s ('a few "
      "degrees')", 5.0, "deg", _overshoot, check="less", how="simulated motion control")
@@ -493,7 +535,8 @@ def write_figures_and_tables(ws, out_dir):
     ax = fig.add_subplot(1, 1, 1)
     x = np.linspace(0, 0.15, 300)
     ax.plot(1000 * x, return_force(PREHYDRA_RETURN_ELEMENT, x), label="return element (ours)")
-    ax.axhline(KNEE_SWING_RETURN_FORCE_REQUIREMENT, color="k", ls=":", label="337 N knee swing (paper)")
+    ax.axhline(KNEE_SWING_RETURN_FORCE_REQUIREMENT, color="k", ls=":",
+               label=f"{KNEE_SWING_RETURN_FORCE_REQUIREMENT:g} N knee swing (paper)")
     ax.set(xlabel="actuator extension x [mm]", ylabel="return force [N]",
            title="Fig. 3: return force over the stroke")
     ax.grid(alpha=0.3)
@@ -508,7 +551,8 @@ def write_figures_and_tables(ws, out_dir):
         d = fr.frequency_response(ws.plant(r0), f)
         a1.semilogx(f, d.mag_db, label=f"r = {r0 * 1000:.0f} mm")
         a2.semilogx(f, d.phase_deg)
-    a1.axvline(0.8, color="k", ls=":", label="paper: anti-resonance 0.8 Hz")
+    f_pub = published("prehydra_fig8_antiresonance")
+    a1.axvline(f_pub, color="k", ls=":", label=f"paper: anti-resonance {f_pub:g} Hz")
     a1.set(ylabel="|F_out/u_v| [dB re 1 N s/m]", title="Fig. 8: force plant u_v -> F_out")
     a2.set(xlabel="frequency [Hz]", ylabel="phase [deg]")
     for a in (a1, a2):
@@ -521,7 +565,8 @@ def write_figures_and_tables(ws, out_dir):
     r0 = _design_arm()
     for load, lab in (("pendulum", "dynamic load (pendulum)"), ("fixed", "fixed load")):
         ax.semilogx(f, fr.frequency_response(ws.plant(r0, load), f).mag_db, label=lab)
-    ax.axvline(10.0, color="k", ls=":", label="paper: differ up to ~10 Hz")
+    f_pub = published("prehydra_fig10_fixed_load_band")
+    ax.axvline(f_pub, color="k", ls=":", label=f"paper: differ up to ~{f_pub:g} Hz")
     ax.set(xlabel="frequency [Hz]", ylabel="|F_out/u_v| [dB re 1 N s/m]",
            title=f"Fig. 10: force plant at -16 deg (r = {r0 * 1000:.0f} mm)")
     ax.grid(alpha=0.3, which="both")
@@ -547,8 +592,7 @@ def write_figures_and_tables(ws, out_dir):
         ax.loglog(fz, np.abs(fr.frequency_response(ws.impedance(r0), fz).complex),
                   label=f"model, r = {r0 * 1000:.0f} mm")
     for fh in PROTOCOL["excitation_frequencies"]:
-        run = ws.tracking_run(fh)
-        ax.loglog([fh], [run["mae"] * np.pi / 2 / (0.5 * PROTOCOL["excitation_range"])], "ko")
+        ax.loglog([fh], [ws.simulated_impedance(fh)], "ko")
     ax.plot([], [], "ko", label="simulated (pi/2) MAE / amplitude")
     ax.set(xlabel="frequency [Hz]", ylabel="|F_out/theta_p| [N/rad]",
            title="Fig. 15: output impedance band (force loop closed)")
@@ -562,7 +606,8 @@ def write_figures_and_tables(ws, out_dir):
     fs = PROTOCOL["excitation_frequencies"]
     ax.plot(fs, [ws.tracking_run(x)["mae"] for x in fs], "o-",
             label=f"ours, {PROTOCOL['excitation_range']} rad p-p")
-    ax.plot([5.5], [61.0], "k*", ms=12, label="paper: 61 N at 5.5 Hz")
+    f_mae, mae_pub = fs[-1], published("prehydra_fig14_mae_5p5hz")
+    ax.plot([f_mae], [mae_pub], "k*", ms=12, label=f"paper: {mae_pub:g} N at {f_mae:g} Hz")
     ax.set(xlabel="excitation frequency [Hz]", ylabel="force MAE [N]",
            title="Fig. 14: zero-force tracking error")
     ax.grid(alpha=0.3)
@@ -591,11 +636,15 @@ def write_figures_and_tables(ws, out_dir):
     axs[0].legend(fontsize="small")
     save(fig, "prehydra_fig16_motion.png")
 
+    anti = _antires_all(ws)[AVERAGE_ARM]
+    res = [fr.resonances(ws.plant(r0), 1.0, 30.0)[0][0]
+           for r0 in (PROTOCOL["moment_arms"][0], PROTOCOL["moment_arms"][-1])]
     return dict(intro=("PREHydrA knee actuator on the pendulum set-up. Model values the paper leaves "
                        "out: `diagrams.prehydra.ASSUMPTIONS`; protocols: "
                        "`analysis.reproduce.prehydra.PROTOCOL`. The anti-resonance is the pendulum "
-                       "on gravity (0.89 Hz, any moment arm); the resonance is the pendulum inertia "
-                       "on the series spring through r (3.3-9.9 Hz over 60-185 mm)."),
+                       f"on gravity ({anti:.2f} Hz, any moment arm); the resonance is the pendulum "
+                       f"inertia on the series spring through r ({res[0]:.1f}-{res[1]:.1f} Hz over "
+                       f"{_ARMS_MM})."),
                 sections=["#### Constant-force experiments (Fig. 14, 0 Hz)\n\n| F_ref [N] | "
                           "equilibrium angle [deg] |\n|---|---|\n" + "\n".join(
                               f"| {F:g} | {np.degrees(q):.1f} |"
