@@ -47,7 +47,8 @@ from drake_actuators.control.pneumatic_control import (ASSUMED_VELOCITY_CUTOFF_H
                                                        pneumatic_gains)
 from drake_actuators.params import check_positive, Params
 from drake_actuators.pneumatic.actuator import PneumaticActuatorParams, PneumaticRotaryActuator
-from drake_actuators.pneumatic.valve import ARM_SAFETY_VALVE, ASSUMED_AIR_TEMPERATURE
+from drake_actuators.pneumatic.valve import (AIR_GAS_CONSTANT, ARM_SAFETY_VALVE,
+                                             ASSUMED_AIR_TEMPERATURE)
 from drake_actuators.sensors.pressure import ARM_SAFETY_PRESSURE_SENSOR, PressureSensorParams
 from drake_actuators.sensors.pressure import PressureSensor
 from diagrams.arm_actuator import ArmActuatorPorts, ArmContext
@@ -70,6 +71,7 @@ ASSUMED_STROKE = 0.075
 #: collision and large against one integration step's velocity change.
 ASSUMED_STICK_VELOCITY = 1e-4
 
+
 def _A(value, unit, reason):
     return dict(value=value, unit=unit, reason=reason)
 
@@ -83,8 +85,8 @@ ASSUMPTIONS = {
                                    "P_s = 6 bar; taken as the absolute pressure of eqs. 17-19 and "
                                    "67-68 (as gauge it would be 7.01e5 Pa abs, +20 % torque)"),
     "atmospheric_pressure": _A(ARM_SAFETY_VALVE.atmospheric_pressure, "Pa", "standard atmosphere"),
-    "gas_constant": _A(287.0, "J/(kg K)", "the paper's 'universal gas constant' R is air's "
-                       "specific gas constant: its C1, C2 match R = 287 to 0.1 %"),
+    "gas_constant": _A(AIR_GAS_CONSTANT, "J/(kg K)", "the paper's 'universal gas constant' R is "
+                       "air's specific gas constant: its C1, C2 match R = 287 to 0.1 %"),
     "dead_volume": _A(ASSUMED_DEAD_VOLUME, "m^3", "V_01 (and V_02 - A_g stroke) not given; "
                       "ports, cushions and tubing of two 40 mm cylinders"),
     "stroke": _A(ASSUMED_STROKE, "m", "from the cylinder part number CQ2A40TN-75DMZ; theta = 0 at "
@@ -105,8 +107,8 @@ ASSUMPTIONS = {
     "mu_d": _A("current", "", "mu_dj of eq. 66 = eq. 17 at the sensed chamber pressure for the "
                "direction of the desired flow (exact valve inverse, as eq. 72 assumes), floored "
                "at 1e-3 of the choked value"),
-    "noise_reading": _A(1e-3, "-", "0.1 % of the reading, uniform in [-0.1 %, +0.1 %], a new "
-                        "sample every controller period"),
+    "noise_reading": _A(ARM_SAFETY_PRESSURE_SENSOR.relative_noise, "-", "0.1 % of the reading, "
+                        "uniform in [-0.1 %, +0.1 %], a new sample every controller period"),
     "valve_regularisation": _A(ARM_SAFETY_VALVE.regularisation, "-", "signed root of eq. 17 at "
                                "equal pressures (about 200 Pa); flow exactly 0 there"),
     "anti_windup": _A(False, "", "no anti-windup on the pressure integrals (the paper states "
@@ -134,7 +136,7 @@ class PneumaticArmParams(Params):
     actuator: PneumaticActuatorParams
     sensor: PressureSensorParams = ARM_SAFETY_PRESSURE_SENSOR
     velocity_cutoff_hz: float = ASSUMED_VELOCITY_CUTOFF_HZ
-    pressure_rate_feedforward: bool = True
+    pressure_rate_feedforward: bool = ASSUMPTIONS["pressure_rate_feedforward"]["value"]
 
     def __post_init__(self):
         if not isinstance(self.actuator, PneumaticActuatorParams):
@@ -153,7 +155,8 @@ PA_PARAMS = PneumaticArmParams(actuator=PneumaticActuatorParams(
     valve=ARM_SAFETY_VALVE, piston_area=_AG, pinion_radius=_RP,
     volume_1_at_zero=ASSUMED_DEAD_VOLUME,
     volume_2_at_zero=ASSUMED_DEAD_VOLUME + _AG * ASSUMED_STROKE,
-    coulomb_friction=104.0, static_friction=144.0, viscous_friction=355.0,
+    coulomb_friction=104.0, static_friction=144.0,
+    viscous_friction=ASSUMPTIONS["viscous_friction_on_rack"]["value"],   # C_vf, read on the rack
     stick_velocity=ASSUMED_STICK_VELOCITY, motor_torque_limit=0.0, stroke=ASSUMED_STROKE))
 
 #: The HPEA: the PA plus the MTI T0852J0001 brushless direct-drive motor,

@@ -69,56 +69,6 @@ __all__ = ["ArmSafetyParams", "ARM_SAFETY", "ASSUMPTIONS", "CEAActuator", "SEAAc
            "head_position_for"]
 
 
-@dataclass(frozen=True)
-class ArmSafetyParams:
-    """All values of Sec. 6.1/6.2 (and the assumed ones, see :data:`ASSUMPTIONS`).
-
-    Robot (item 1): ``length`` L_1 [m], ``link_inertia`` I_1 [kg m^2], ``payload_mass`` [kg].
-    CEA/SEA (item 2): ``motor`` (R_g1, J_1, tau_C1, C_v1, tau_max1, K_s1).
-    Controller (item 4): ``bandwidth_hz``, ``zeta``, ``sample_period`` [s]; ``friction_factor``
-    0.75 (Sec. 6.2); ``velocity_cutoff_hz`` (assumed); ``controller_stick_velocity`` [rad/s]
-    (assumed). Head (item 5) and covering (items 6-7). Encoder (Sec. 6.2).
-    ``contact_time`` [s] (assumed), ``initial_angle`` [rad], ``contact_speed`` [m/s]: the EE
-    speed of the reference after 2 s (0.25 m/s in the paper; other values for speed studies such
-    as the ISO/TS 15066 check of ``analysis.benchmark.iso_speed_check``).
-    """
-
-    length: float = 0.85
-    link_inertia: float = 4.75
-    payload_mass: float = 3.0
-    motor: GearedMotorParams = GearedMotorParams()
-    bandwidth_hz: float = 3.0
-    zeta: float = 0.7
-    sample_period: float = 1e-3
-    friction_factor: float = 0.75
-    velocity_cutoff_hz: float = 50.0
-    controller_stick_velocity: float = 1e-3
-    head: HeadParams = HeadParams()
-    covering: CoveringParams = CoveringParams()
-    encoder: EncoderParams = EncoderParams()
-    contact_time: float = 2.05
-    initial_angle: float = 1.257
-    contact_speed: float = 0.25
-
-    def __post_init__(self):
-        from drake_actuators.params import validate
-        validate(self, positive=("length", "link_inertia", "bandwidth_hz", "zeta",
-                                 "sample_period", "friction_factor", "velocity_cutoff_hz",
-                                 "controller_stick_velocity", "contact_time", "contact_speed"),
-                 nonnegative=("payload_mass",), finite=("initial_angle",))
-
-    @property
-    def arm_inertia(self) -> float:
-        """I_1 + m_payload L_1^2 [kg m^2] (eq. 7)."""
-        return self.link_inertia + self.payload_mass * self.length ** 2
-
-    def replace(self, **kw) -> "ArmSafetyParams":
-        return dataclasses.replace(self, **kw)
-
-
-#: The values of Sec. 6.1/6.2 of the paper (+ the assumed ones).
-ARM_SAFETY = ArmSafetyParams()
-
 #: Values the paper leaves out: value, unit, reason. (Referenced by the reproduction report.)
 ASSUMPTIONS = {
     "motor_inertia": dict(value=1.0e-4, unit="kg m^2", reason=(
@@ -152,6 +102,61 @@ ASSUMPTIONS = {
         "covering's surface (Sec. 6.3.2, zero-stiffness case: proximity sensing).")),
 }
 
+#: J_1 and the plant's stick band of :data:`ASSUMPTIONS`, with the Sec. 6.1 item 2 values.
+ASSUMED_MOTOR = GearedMotorParams(motor_inertia=ASSUMPTIONS["motor_inertia"]["value"],
+                                  stick_velocity=ASSUMPTIONS["plant_stick_velocity"]["value"])
+
+
+@dataclass(frozen=True)
+class ArmSafetyParams:
+    """All values of Sec. 6.1/6.2 (and the assumed ones, see :data:`ASSUMPTIONS`).
+
+    Robot (item 1): ``length`` L_1 [m], ``link_inertia`` I_1 [kg m^2], ``payload_mass`` [kg].
+    CEA/SEA (item 2): ``motor`` (R_g1, J_1, tau_C1, C_v1, tau_max1, K_s1).
+    Controller (item 4): ``bandwidth_hz``, ``zeta``, ``sample_period`` [s]; ``friction_factor``
+    0.75 (Sec. 6.2); ``velocity_cutoff_hz`` (assumed); ``controller_stick_velocity`` [rad/s]
+    (assumed). Head (item 5) and covering (items 6-7). Encoder (Sec. 6.2).
+    ``contact_time`` [s] (assumed), ``initial_angle`` [rad], ``contact_speed`` [m/s]: the EE
+    speed of the reference after 2 s (0.25 m/s in the paper; other values for speed studies such
+    as the ISO/TS 15066 check of ``analysis.benchmark.iso_speed_check``).
+    """
+
+    length: float = 0.85
+    link_inertia: float = 4.75
+    payload_mass: float = 3.0
+    motor: GearedMotorParams = ASSUMED_MOTOR
+    bandwidth_hz: float = 3.0
+    zeta: float = 0.7
+    sample_period: float = 1e-3
+    friction_factor: float = 0.75
+    velocity_cutoff_hz: float = ASSUMPTIONS["velocity_cutoff_hz"]["value"]
+    controller_stick_velocity: float = ASSUMPTIONS["controller_stick_velocity"]["value"]
+    head: HeadParams = HeadParams()
+    covering: CoveringParams = CoveringParams()
+    encoder: EncoderParams = EncoderParams()
+    contact_time: float = ASSUMPTIONS["contact_time"]["value"]
+    initial_angle: float = 1.257
+    contact_speed: float = 0.25
+
+    def __post_init__(self):
+        from drake_actuators.params import validate
+        validate(self, positive=("length", "link_inertia", "bandwidth_hz", "zeta",
+                                 "sample_period", "friction_factor", "velocity_cutoff_hz",
+                                 "controller_stick_velocity", "contact_time", "contact_speed"),
+                 nonnegative=("payload_mass",), finite=("initial_angle",))
+
+    @property
+    def arm_inertia(self) -> float:
+        """I_1 + m_payload L_1^2 [kg m^2] (eq. 7)."""
+        return self.link_inertia + self.payload_mass * self.length ** 2
+
+    def replace(self, **kw) -> "ArmSafetyParams":
+        return dataclasses.replace(self, **kw)
+
+
+#: The values of Sec. 6.1/6.2 of the paper (+ the assumed ones).
+ARM_SAFETY = ArmSafetyParams()
+
 
 # --------------------------------------------------------------------------- actuators
 def _name(ctx, s):
@@ -169,8 +174,10 @@ class CEAActuator:
 
     name = "cea"
 
-    def __init__(self, motor: GearedMotorParams = GearedMotorParams(),
-                 velocity_cutoff_hz: float = 50.0, controller_stick_velocity: float = 1e-3):
+    def __init__(self, motor: GearedMotorParams = ASSUMED_MOTOR,
+                 velocity_cutoff_hz: float = ASSUMPTIONS["velocity_cutoff_hz"]["value"],
+                 controller_stick_velocity: float =
+                 ASSUMPTIONS["controller_stick_velocity"]["value"]):
         self.motor = motor
         self.velocity_cutoff_hz = velocity_cutoff_hz
         self.controller_stick_velocity = controller_stick_velocity
@@ -210,8 +217,10 @@ class SEAActuator:
 
     name = "sea"
 
-    def __init__(self, motor: GearedMotorParams = GearedMotorParams(),
-                 velocity_cutoff_hz: float = 50.0, controller_stick_velocity: float = 1e-3):
+    def __init__(self, motor: GearedMotorParams = ASSUMED_MOTOR,
+                 velocity_cutoff_hz: float = ASSUMPTIONS["velocity_cutoff_hz"]["value"],
+                 controller_stick_velocity: float =
+                 ASSUMPTIONS["controller_stick_velocity"]["value"]):
         self.motor = motor
         self.velocity_cutoff_hz = velocity_cutoff_hz
         self.controller_stick_velocity = controller_stick_velocity

@@ -20,7 +20,8 @@ import numpy as np
 
 from analysis.arm_collision import ISO_HEAD_LIMIT, simulate_arm_collision
 from analysis.protocols import ARM_COLLISION_RUN
-from analysis.reproduce.registry import REGISTRY, Claim, Outcome, register
+from analysis.reproduce.registry import (Claim, Outcome, assumptions_section, claim, published,
+                                         register)
 from diagrams import arm_safety as arm
 from drake_actuators.control.joint_control import cea_gains, sea_gains
 
@@ -46,8 +47,20 @@ PROTOCOL = dict(
     drd_fig16=(0.005, 0.025, 0.05),            # s (+ 0.1 with full=True)
     little_reduction_ratio=0.8,   # "little or no reduction" (Fig. 16, DRD >= 50 ms): >= this
     zero_force=1.0,               # N: "reduced to zero" (Fig. 16, CEA, 5 ms, zero stiffness)
-    near_zero_force=13.0,         # N: "near zero" (Fig. 16, 5 ms): a tenth of the 130 N limit
+    near_zero_force=ISO_HEAD_LIMIT / 10,   # N: "near zero" (Fig. 16, 5 ms): a tenth of the limit
 )
+
+#: The largest end-effector speed [m/s] of the Sec. 6.1 trajectory (``trajectory_sec61``: -1.8,
+#: then 1.8 m/s), at which the friction rows evaluate the friction left uncompensated.
+PEAK_EE_SPEED = 1.8
+#: The DRDs [s] the rows name: Fig. 15's, and Fig. 16's shortest and longest.
+DRD = PROTOCOL["drd_fig15"]
+DRD_SHORT, DRD_LONG = PROTOCOL["drd_fig16"][0], PROTOCOL["drd_fig16"][-1]
+#: The Figs. 13-14 covering as the texts name it ("1 cm 15 kN/m").
+_COV = arm.ARM_SAFETY.covering
+_COVERING = f"{100 * _COV.thickness:g} cm {_COV.stiffness / 1e3:g} kN/m"
+#: The ISO/TS 15066 head limit as the texts name it ("130 N"), from analysis.iso15066.
+_LIMIT = f"{ISO_HEAD_LIMIT:g} N"
 
 _PNEUMATIC = importlib.util.find_spec("diagrams.arm_pneumatic") is not None
 
@@ -118,7 +131,7 @@ def mif_point(point, params: arm.ArmSafetyParams = arm.ARM_SAFETY):
     cov = dataclasses.replace(params.covering, stiffness=float(point["stiffness"]))
     r = simulate_arm_collision(point["actuator"], head="constrained", covering=cov,
                                params=params,
-                               reaction=point["reaction"], drd=float(point["drd"] or 0.025),
+                               reaction=point["reaction"], drd=float(point["drd"] or DRD),
                                t_final=PROTOCOL["t_final"],
                                integrator=PROTOCOL["integrator"],
                                accuracy=PROTOCOL["accuracy"],
@@ -132,7 +145,7 @@ _FIG_MIF_CLAIM = {(11, "cea"): "mif_constrained_cea", (11, "pa"): "mif_constrain
                   (14, "hpea"): "mif_covering_unconstrained_hpea"}
 
 #: (reaction, DRD) of a Fig. 15 curve -> the key of its optimum claim (fig15_<act>_<key>_opt).
-_OPT_KEY = {("none", 0.0): "nr", ("tao", 0.025): "tao", ("wta", 0.025): "wta"}
+_OPT_KEY = {("none", 0.0): "nr", ("tao", DRD): "tao", ("wta", DRD): "wta"}
 
 
 def _curve(ws, a, reaction, drd):
@@ -157,7 +170,7 @@ def _rmse(actuator, published):
         exact = ws.run(actuator, "none", False, PROTOCOL["rmse_window"],
                        arm.ARM_SAFETY.replace(friction_factor=1.0))
         m = arm.ARM_SAFETY.motor
-        v_peak = 1.8 / arm.ARM_SAFETY.length
+        v_peak = PEAK_EE_SPEED / arm.ARM_SAFETY.length
         dtau = (1 - arm.ARM_SAFETY.friction_factor) * (m.coulomb + m.viscous * m.gear_ratio
                                                        * v_peak) * m.gear_ratio
         I = arm.ARM_SAFETY.arm_inertia + (m.reflected_inertia if actuator == "cea" else 0.0)
@@ -181,7 +194,8 @@ def _rmse(actuator, published):
         return Outcome(rmse, explained=explained, details=details, explanation=(
             f"the 25 % low friction estimate of Sec. 6.2 with the printed motor-side C_v1 = "
             f"{m.viscous} N m s/rad leaves {dtau:.1f} N m of uncompensated joint friction at the "
-            f"peak speed 1.8/L_1 rad/s (R_g1 = {m.gear_ratio:g}); against the PD stiffness "
+            f"peak speed {PEAK_EE_SPEED:g}/L_1 rad/s (R_g1 = {m.gear_ratio:g}); against the PD "
+            "stiffness "
             f"I_r1 K_p1 = {I * cea_gains().kp:.0f} N m/rad that is a quasi-static error of "
             f"{e_qs:.1f} mrad. With exact friction estimates the RMSE is "
             f"{exact.rmse * 1e3:.2f} mrad" + ("" if explained else
@@ -206,7 +220,7 @@ def _pneumatic_tracking(ws, actuator, r, rmse, details):
               f"N m (friction up to {f['peak']:.1f} N m), as the paper's 'about 7 N m', and the "
               f"actuator needs at most {need:.0f} N m of the {cap:.0f} N m that (P_s - P_atm) A_g "
               "r_p gives")
-    pub = next(c.published for c in REGISTRY if c.id == f"rmse_{actuator}")
+    pub = published(f"rmse_{actuator}")
     if actuator == "pa":
         text = ("cause not found. The paper blames the seals' friction and too little torque. "
                 + common + ": it never runs out of torque, so of the two named causes one is as "
@@ -267,10 +281,6 @@ for _a, _pub, _fig in (("cea", 1.7, "Fig. 7"), ("sea", 2.5, "Fig. 8"), ("pa", 15
 
 
 # --------------------------------------------------------------------------- impacts
-def _published(claim_id):
-    return next(c.published for c in REGISTRY if c.id == claim_id)
-
-
 def _at_peak(r, name):
     """``name``'s logged value at the contact-force peak of run ``r``."""
     return float(np.ravel(r[name])[int(np.argmax(r["contact_force"]))])
@@ -284,17 +294,18 @@ def _contact_speed(r):
 
 
 def _covering_constrained(a):
-    """Fig. 13's PA/HPEA: the paper states both sides of 130 N (Sec. 6.3.2 against Sec. 7)."""
+    """Fig. 13's PA/HPEA: the paper states both sides of the limit (Sec. 6.3.2 against Sec. 7)."""
     def compute(ws):
         r = ws.run(a, "constrained", True)
         text = (
             "the paper contradicts itself: Sec. 6.3.2 says that in Fig. 13 'the MIFs for all "
-            "actuators still exceed the 130 N limit', while its conclusions (Sec. 7) say that "
+            f"actuators still exceed the {_LIMIT} limit', while its conclusions (Sec. 7) say that "
             "'the addition of the 1 cm-thick compliant covering reduced the MIF values for the "
             "PA and HPEA below the safety limit, for both impacts' (constrained and "
-            f"unconstrained). Ours, {r.mif:.0f} N, is below 130 N as Sec. 7 says"
-            + (", and the paper's own Fig. 15d optimum for the HPEA without reaction is 121 N, "
-               "also below 130 N." if a == "hpea" else "."))
+            f"unconstrained). Ours, {r.mif:.0f} N, is below {_LIMIT} as Sec. 7 says"
+            + (", and the paper's own Fig. 15d optimum for the HPEA without reaction is "
+               f"{published('fig15_hpea_nr_opt'):g} N, also below {_LIMIT}." if a == "hpea"
+               else "."))
         return Outcome(r.mif, explained=r.mif < ISO_HEAD_LIMIT, details=dict(mif_N=r.mif),
                        explanation=text)
     return compute
@@ -306,12 +317,16 @@ def _hpea_motor_note(ws):
     from diagrams import arm_pneumatic as pn
     tm, tmax = _at_peak(hp, "motor_torque"), pn.HPEA_PARAMS.actuator.motor_torque_limit
     static = tmax / arm.ARM_SAFETY.length
+    p_hp = published("mif_covering_unconstrained_hpea")
+    p_pa = published("mif_covering_unconstrained_pa")
     return (f"cause not found. The paper's HPEA is less safe than its PA 'due to the torque "
-            f"added by its electric motor' (Fig. 14: 129 against 106 N, +23 N). Here the PA "
+            f"added by its electric motor' (Fig. 14: {p_hp:g} against {p_pa:g} N, "
+            f"{p_hp - p_pa:+g} N). Here the PA "
             f"gives {pa.mif:.1f} N (reproduced) and the HPEA {hp.mif:.1f} N: its motor is at "
             f"{tm:.1f} N m at the peak (tau_M,HPEA,max = {tmax:g} N m) and adds "
             f"{hp.mif - pa.mif:+.1f} N; the full {tmax:g} N m at L_1 is {static:.1f} N quasi-"
-            "statically, less than the paper's +23 N, so the motor torque alone does not give "
+            f"statically, less than the paper's {p_hp - p_pa:+g} N, so the motor torque alone does "
+            "not give "
             "the paper's HPEA")
 
 
@@ -325,11 +340,12 @@ def _mif(actuator, head, covering, t_final=None):
 _ACTS = ["cea", "sea"] + (["pa", "hpea"] if _PNEUMATIC else [])
 for _a in _ACTS:
     _reg(f"mif_constrained_{_a}_above_limit", "Fig. 11", f"MIF constrained, no covering, "
-         f"{_a.upper()} (above the 130 N ISO/TS 15066 limit)", 130.0, "N",
+         f"{_a.upper()} (above the {_LIMIT} ISO/TS 15066 limit)", ISO_HEAD_LIMIT, "N",
          _mif(_a, "constrained", False), check="greater",
          how="MIF = peak contact force of eq. (22), constrained head, no covering, no reaction")
     _reg(f"mif_covering_constrained_{_a}_above_limit", "Fig. 13",
-         f"MIF constrained, 1 cm 15 kN/m covering, {_a.upper()} (above 130 N)", 130.0, "N",
+         f"MIF constrained, {_COVERING} covering, {_a.upper()} (above {_LIMIT})", ISO_HEAD_LIMIT,
+         "N",
          _covering_constrained(_a) if _a in ("pa", "hpea") else
          _mif(_a, "constrained", True,
               PROTOCOL["t_final_limit_cycle"] if _a == "sea" else None), check="greater",
@@ -341,14 +357,15 @@ def _mif_cea_j(ws):
     hi = ws.run("cea", "constrained", False, None, base.replace(motor=dataclasses.replace(
         base.motor, motor_inertia=10 * J0)))
     lo, up = sorted((r.mif, hi.mif))
-    explained = lo <= 474.0 <= up
+    pub = published("mif_constrained_cea")
+    explained = lo <= pub <= up
     return Outcome(r.mif, explained=explained, details=dict(mif_N=r.mif, mif_J_x10_N=hi.mif),
                    explanation=(
         f"the CEA's MIF is set by its reflected motor inertia J_1 R_g1^2 (eq. 4), and the paper "
         f"omits J_1: with the assumed J_1 = {J0:g} kg m^2 (I_r1 = "
         f"{base.arm_inertia + base.motor.reflected_inertia:.2f} kg m^2) the MIF is {r.mif:.0f} N, "
         f"with J_1 = {10 * J0:g} kg m^2 (I_r1 = {base.arm_inertia + 10 * base.motor.reflected_inertia:.2f}"
-        f" kg m^2) it is {hi.mif:.0f} N" + (", a range that contains the published 474 N."
+        f" kg m^2) it is {hi.mif:.0f} N" + (f", a range that contains the published {pub:g} N."
                                            if explained else ".") + " "
         + _j474_text(joint_readings(ws)["j_474"])))
 
@@ -381,7 +398,8 @@ def _limit_cycle(ws):
     return Outcome(r.mif, details=dict(mif_N=r.mif, peak_last_2s_N=late), explanation=(
         f"cause not found. The oscillation is sustained here too (peak {late:.0f} N in the "
         f"last 2 s of {T:g} s against {r.mif:.0f} N overall), at a lower force. The SEA's "
-        "unstated J_1 moves it away from 316 N: at the J_1 the paper's 474 N needs the limit "
+        f"unstated J_1 moves it away from {published('mif_sea_limit_cycle'):g} N: at the J_1 the "
+        f"paper's {published('mif_constrained_cea'):g} N needs the limit "
         "cycle's MIF is " + " and ".join(parts) + "."))
 
 
@@ -395,9 +413,10 @@ def _uncon_ratio(actuator):
     def compute(ws):
         c = ws.run(actuator, "constrained", False)
         u = ws.run(actuator, "unconstrained", False)
+        c_kn = arm.ARM_SAFETY.head.neck_damping / 1e3      # eq. (27)'s C_neck, kN read as N
         soft = ws.run(actuator, "unconstrained", False, None,
                       arm.ARM_SAFETY.replace(head=dataclasses.replace(
-                          arm.ARM_SAFETY.head, neck_damping=130.0)))
+                          arm.ARM_SAFETY.head, neck_damping=c_kn)))
         ratio = u.mif / c.mif
         h = arm.ARM_SAFETY.head
         return Outcome(ratio, explained=soft.mif < c.mif, details=dict(
@@ -407,7 +426,7 @@ def _uncon_ratio(actuator):
                 f"parallel with the neck spring: the head's velocity relaxes in m/C = "
                 f"{h.mass / h.neck_damping * 1e6:.0f} us, so the head is clamped during the impact "
                 f"(MIF {u.mif:.0f} N vs {c.mif:.0f} N constrained). The text says spring *in "
-                f"series* with the damper; with C_neck = 130 N s/m (kN read as N) the MIF is "
+                f"series* with the damper; with C_neck = {c_kn:g} N s/m (kN read as N) the MIF is "
                 f"{soft.mif:.0f} N, lower as the paper reports."))
     return compute
 
@@ -417,10 +436,11 @@ for _a in ("cea", "sea"):
          f"{_a.upper()} (lower)", 1.0, "-", _uncon_ratio(_a), check="less",
          how="same run with the eq. (27) head+neck model")
     _reg(f"mif_unconstrained_{_a}_above_limit", "Fig. 12", f"MIF unconstrained, no covering, "
-         f"{_a.upper()} (above 130 N)", 130.0, "N", _mif(_a, "unconstrained", False),
+         f"{_a.upper()} (above {_LIMIT})", ISO_HEAD_LIMIT, "N", _mif(_a, "unconstrained", False),
          check="greater")
     _reg(f"mif_covering_unconstrained_{_a}_above_limit", "Fig. 14", f"MIF unconstrained, "
-         f"covering, {_a.upper()} (above 130 N)", 130.0, "N", _mif(_a, "unconstrained", True),
+         f"covering, {_a.upper()} (above {_LIMIT})", ISO_HEAD_LIMIT, "N",
+         _mif(_a, "unconstrained", True),
          check="greater")
 
 
@@ -432,7 +452,8 @@ def _order(which):
             speed = {a: _contact_speed(ws.run(a, "constrained", False)) for a in ("pa", "hpea")}
             return Outcome(float(v), details=dict(m, contact_speed=speed), explanation=(
                 f"cause not found. The PA's {m['pa']:.1f} N is within the tolerance of the "
-                f"paper's {_published('mif_constrained_pa'):g} N, but the HPEA gives {m['hpea']:.1f} N, "
+                f"paper's {published('mif_constrained_pa'):g} N, but the HPEA gives "
+                f"{m['hpea']:.1f} N, "
                 f"{100 * (1 - m['hpea'] / m['pa']):.1f} % less. Without a covering the MIF "
                 "follows the speed at which the EE meets the head (F ~ v sqrt(K_h m_eff)): "
                 f"the HPEA arrives at {speed['hpea']:.3f} m/s, the PA at {speed['pa']:.3f} m/s "
@@ -520,7 +541,7 @@ def _opt(a, reaction, drd, claim=None):
             return Outcome(float(m[i]), details=details,
                            explanation=_hpea_motor_note(ws) + f"; the HPEA's optimum here is "
                            f"at {k[i] / 1e3:g} kN/m, the Fig. 13-14 covering.")
-        if claim is not None and reaction == "wta" and drd == 0.005:
+        if claim is not None and reaction == "wta" and drd == DRD_SHORT:
             return Outcome(float(m[i]), details=details,
                            explanation=_wta5_note(a, float(k[i]), float(m[i])))
         if claim is None or a not in ("cea", "sea"):
@@ -534,14 +555,14 @@ def _opt(a, reaction, drd, claim=None):
 #: The Fig. 15 optimum claims of the actuators whose motor values (J_1, friction) the joint
 #: readings vary: claim id -> (actuator, reaction, DRD).
 _FIG15_MOTOR_OPTIMA = {"fig15_cea_nr_opt": ("cea", "none", 0.0),
-                       "fig15_cea_tao_opt": ("cea", "tao", 0.025),
-                       "fig15_cea_wta_opt": ("cea", "wta", 0.025),
-                       "fig15_sea_tao_below_limit": ("sea", "tao", 0.025)}
+                       "fig15_cea_tao_opt": ("cea", "tao", DRD),
+                       "fig15_cea_wta_opt": ("cea", "wta", DRD),
+                       "fig15_sea_tao_below_limit": ("sea", "tao", DRD)}
 
 
 def _within_claim(claim_id, value):
     from analysis.calibrate import Target, within
-    c = next(c for c in REGISTRY if c.id == claim_id)
+    c = claim(claim_id)
     return within(value, Target(c.id, c.published, tolerance=c.tolerance, check=c.check))
 
 
@@ -549,7 +570,7 @@ def _wta5_note(a, k, mif):
     """What stops the arm after a 5 ms WTA detection, at the curve's optimal stiffness."""
     cov = dataclasses.replace(arm.ARM_SAFETY.covering, stiffness=k)
     r = simulate_arm_collision(a, head="constrained", covering=cov, reaction="wta",
-                               drd=0.005, t_final=PROTOCOL["t_final"],
+                               drd=DRD_SHORT, t_final=PROTOCOL["t_final"],
                                integrator=PROTOCOL["integrator"],
                                accuracy=PROTOCOL["accuracy"],
                                log=("contact_force", "angle", "desired", "actuator_torque"))
@@ -572,7 +593,7 @@ def _opt_at_j474(ws, a, reaction, drd, claim_id, value):
     """``(explained, text, values)`` for a CEA/SEA Fig. 15 optimum: the optimum again at the
     J_1 the CEA's published 474 N needs with the friction on either side (the
     :func:`joint_readings`' inference). Only where the documented set misses the claim."""
-    c = next(c for c in REGISTRY if c.id == claim_id)
+    c = claim(claim_id)
     need = joint_readings(ws)["j_474"]
     at, parts, hits = {}, [], []
     for side, info in need.items():
@@ -589,7 +610,8 @@ def _opt_at_j474(ws, a, reaction, drd, claim_id, value):
     sign = {"less": "below ", "greater": "above ", "approx": ""}[c.check]
     text = (f"the paper omits J_1, which sets the {a.upper()}'s reflected inertia J_1 R_g1^2 "
             "(eq. 4) and so the energy the covering must absorb; at the J_1 that the paper's "
-            "own 474 N (Fig. 11, CEA) needs -- inferred from that claim, not fitted to this one "
+            f"own {published('mif_constrained_cea'):g} N (Fig. 11, CEA) needs -- inferred from "
+            "that claim, not fitted to this one "
             "-- this optimum on the same grid is: " + "; ".join(parts)
             + f" (paper: {sign}{c.published:g} N; documented J_1 = "
             f"{arm.ARM_SAFETY.motor.motor_inertia:g}: {value:.0f} N). ")
@@ -597,7 +619,8 @@ def _opt_at_j474(ws, a, reaction, drd, claim_id, value):
         text += ("The unstated J_1 accounts for the difference. See the joint readings "
                  "section for which claims each reading reproduces.")
     else:
-        text += ("Cause not found: J_1 read from the 474 N does not reproduce it.")
+        text += (f"Cause not found: J_1 read from the {published('mif_constrained_cea'):g} N "
+                 "does not reproduce it.")
     return bool(hits), text, at
 
 
@@ -630,51 +653,52 @@ def _zero_stiffness(a, drd):
     return compute
 
 
-_HOW15 = ("sweep of the covering stiffness (PROTOCOL sweep_stiffness, 1 cm, d_min 2.5 mm), "
-          "constrained head, 3 s; minimum over the grid")
+_HOW15 = (f"sweep of the covering stiffness (PROTOCOL sweep_stiffness, {100 * _COV.thickness:g} "
+          f"cm, d_min {1e3 * _COV.min_thickness:g} mm), "
+          f"constrained head, {PROTOCOL['t_final']:g} s; minimum over the grid")
 _reg("fig15_cea_nr_opt", "Fig. 15a, Sec. 6.3.2", "CEA, NR: MIF at the optimal stiffness", 202.0,
      "N", _opt("cea", "none", 0.0, "fig15_cea_nr_opt"), how=_HOW15)
 _reg("fig15_cea_tao_opt", "Fig. 15a, Sec. 6.3.2", "CEA, TAO (DRD 25 ms): MIF at the optimum",
-     162.0, "N", _opt("cea", "tao", 0.025, "fig15_cea_tao_opt"), how=_HOW15)
+     162.0, "N", _opt("cea", "tao", DRD, "fig15_cea_tao_opt"), how=_HOW15)
 _reg("fig15_cea_wta_opt", "Fig. 15a, Sec. 6.3.2", "CEA, WTA (DRD 25 ms): MIF at the optimum",
-     82.0, "N", _opt("cea", "wta", 0.025, "fig15_cea_wta_opt"), how=_HOW15)
+     82.0, "N", _opt("cea", "wta", DRD, "fig15_cea_wta_opt"), how=_HOW15)
 for _a in ("cea", "sea"):
     _reg(f"fig15_{_a}_optimum_interior", "Fig. 15", f"{_a.upper()}, NR: optimal stiffness "
          "inside the swept range (1 = yes)", 1.0, "-", _interior(_a), tolerance=0.0,
          how=_HOW15)
     _reg(f"fig16_{_a}_wta50_little_reduction", "Fig. 16", f"{_a.upper()}: min MIF with WTA at "
          "DRD 50 ms / min MIF with NR (little or no reduction)",
-         PROTOCOL["little_reduction_ratio"], "-", _drd_ratio(_a, 0.05), check="greater",
+         PROTOCOL["little_reduction_ratio"], "-", _drd_ratio(_a, DRD_LONG), check="greater",
          how=_HOW15)
-_reg("fig15_sea_nr_above_limit", "Fig. 15b", "SEA, NR: MIF at the optimum (above 130 N)", 130.0,
-     "N", _opt("sea", "none", 0.0), check="greater", how=_HOW15)
-_reg("fig15_sea_tao_below_limit", "Fig. 15b", "SEA, TAO: MIF at the optimum (below 130 N)",
-     130.0, "N", _opt("sea", "tao", 0.025, "fig15_sea_tao_below_limit"), check="less",
+_reg("fig15_sea_nr_above_limit", "Fig. 15b", f"SEA, NR: MIF at the optimum (above {_LIMIT})",
+     ISO_HEAD_LIMIT, "N", _opt("sea", "none", 0.0), check="greater", how=_HOW15)
+_reg("fig15_sea_tao_below_limit", "Fig. 15b", f"SEA, TAO: MIF at the optimum (below {_LIMIT})",
+     ISO_HEAD_LIMIT, "N", _opt("sea", "tao", DRD, "fig15_sea_tao_below_limit"), check="less",
      how=_HOW15)
 _reg("fig15_hpea_nr_opt", "Fig. 15d, Sec. 6.3.2", "HPEA, NR: MIF at the optimal stiffness",
      121.0, "N", _opt("hpea", "none", 0.0, "fig15_hpea_nr_opt"), how=_HOW15)
 _reg("fig15_hpea_tao_opt", "Fig. 15d, Sec. 6.3.2", "HPEA, TAO (DRD 25 ms): MIF at the optimum",
-     105.0, "N", _opt("hpea", "tao", 0.025), how=_HOW15)
+     105.0, "N", _opt("hpea", "tao", DRD), how=_HOW15)
 _reg("fig15_hpea_wta_opt", "Fig. 15d, Sec. 6.3.2", "HPEA, WTA (DRD 25 ms): MIF at the optimum",
-     88.0, "N", _opt("hpea", "wta", 0.025), how=_HOW15)
+     88.0, "N", _opt("hpea", "wta", DRD), how=_HOW15)
 _reg("fig15_pa_wta_opt", "Fig. 15c, Sec. 6.3.2", "PA, WTA (DRD 25 ms): MIF at the optimum",
-     88.0, "N", _opt("pa", "wta", 0.025), how=_HOW15)
+     88.0, "N", _opt("pa", "wta", DRD), how=_HOW15)
 for _a in ("pa", "hpea"):
     _reg(f"fig15_{_a}_optimum_interior", "Fig. 15", f"{_a.upper()}, NR: optimal stiffness "
          "inside the swept range (1 = yes)", 1.0, "-", _interior(_a), tolerance=0.0,
          how=_HOW15)
     _reg(f"fig16_{_a}_wta50_little_reduction", "Fig. 16", f"{_a.upper()}: min MIF with WTA at "
          "DRD 50 ms / min MIF with NR (little or no reduction)",
-         PROTOCOL["little_reduction_ratio"], "-", _drd_ratio(_a, 0.05), check="greater",
+         PROTOCOL["little_reduction_ratio"], "-", _drd_ratio(_a, DRD_LONG), check="greater",
          how=_HOW15)
 for _a in ("sea", "pa", "hpea"):
     _reg(f"fig16_{_a}_wta5_near_zero", "Fig. 16, Sec. 6.3.2", f"{_a.upper()}, WTA, DRD 5 ms: MIF "
          "at the optimal stiffness (near zero)", PROTOCOL["near_zero_force"], "N",
-         _opt(_a, "wta", 0.005, f"fig16_{_a}_wta5_near_zero"), check="less",
-         how=_HOW15 + "; near zero = below a tenth of 130 N")
+         _opt(_a, "wta", DRD_SHORT, f"fig16_{_a}_wta5_near_zero"), check="less",
+         how=_HOW15 + f"; near zero = below a tenth of {_LIMIT}")
 _reg("fig16_cea_wta5_zero_stiffness", "Fig. 16a, Sec. 6.3.2", "CEA, WTA, DRD 5 ms, zero "
      "stiffness: MIF (reduced to zero)", PROTOCOL["zero_force"], "N",
-     _zero_stiffness("cea", 0.005), check="less", how=_HOW15)
+     _zero_stiffness("cea", DRD_SHORT), check="less", how=_HOW15)
 
 
 # --------------------------------------------------------------------------- sensitivity
@@ -725,10 +749,10 @@ def _reading_params(friction_side: str, motor_inertia: float):
     return base.replace(motor=m)
 
 
-#: The published numbers the motor values (J_1, the friction's side) act on (Sec. 6.3).
-READING_TARGETS = (("rmse_cea", 1.7, "approx"), ("max_error_cea", 3.5, "less"),
-                   ("rmse_sea", 2.5, "approx"), ("max_error_sea", 5.0, "less"),
-                   ("mif_constrained_cea", 474.0, "approx"), ("fig11_cea_largest", 1.0, "greater"))
+#: The claims whose published numbers the motor values (J_1, the friction's side) act on
+#: (Sec. 6.3); their values, tolerances and checks are read from the claims.
+READING_TARGETS = ("rmse_cea", "max_error_cea", "rmse_sea", "max_error_sea",
+                   "mif_constrained_cea", "fig11_cea_largest")
 
 
 def _reading_outputs(ws, p):
@@ -752,8 +776,9 @@ def _reading_outputs(ws, p):
 @functools.lru_cache(maxsize=None)
 def _readings_cached(ws):
     from analysis.calibrate import Target, compare_readings, value_needed
-    targets = [Target(i, v, tolerance=0.10, check=c) for i, v, c in READING_TARGETS
-               + ((("fig11_pa_smallest", 1.0, "less"),) if _PNEUMATIC else ())]
+    targets = [Target(c.id, c.published, tolerance=c.tolerance, check=c.check)
+               for c in map(claim, READING_TARGETS + (("fig11_pa_smallest",) if _PNEUMATIC
+                                                      else ()))]
     j0, j_k = arm.ARM_SAFETY.motor.motor_inertia, _k_tau_p_zero_inertia()
     readings = {
         f"motor side, J_1 = {j0:.2g} (documented set)": ("motor", j0),
@@ -800,9 +825,9 @@ def joint_readings(ws) -> dict:
 
 def _friction_mismatch(side: str) -> float:
     """Joint-side friction left uncompensated [N m] by the 25 % low estimate at the peak
-    trajectory speed 1.8/L_1, with the friction read on ``side``."""
+    trajectory speed 1.8/L_1 (:data:`PEAK_EE_SPEED`), with the friction read on ``side``."""
     p = _reading_params(side, arm.ARM_SAFETY.motor.motor_inertia)
-    m, v = p.motor, 1.8 / p.length
+    m, v = p.motor, PEAK_EE_SPEED / p.length
     return (1 - p.friction_factor) * (m.coulomb + m.viscous * m.gear_ratio * v) * m.gear_ratio
 
 
@@ -822,7 +847,7 @@ def _j474_text(need) -> str:
                          f"(largest error {info['max_error_mrad']:.2f} mrad) with its motor "
                          f"torque at tau_max1 for {100 * info['saturated_fraction']:.1f} % of "
                          "the first 2 s")
-    return "The CEA's 474 N: " + "; ".join(parts) + "."
+    return f"The CEA's {published('mif_constrained_cea'):g} N: " + "; ".join(parts) + "."
 
 
 def _readings_section(ws):
@@ -845,7 +870,8 @@ def _readings_section(ws):
     txt = (f"The friction values of Sec. 6.1 item 2 (tau_C1 = {m.coulomb} N m, C_v1 = "
            f"{m.viscous} N m s/rad) act on the motor in eq. (5) as printed. Read so, the 25 % low "
            f"estimate of Sec. 6.2 leaves up to {dm:.1f} N m of joint friction uncompensated at "
-           "the peak speed 1.8/L_1, which contradicts Sec. 6.3.1: the PA's 'about 7 N m' "
+           f"the peak speed {PEAK_EE_SPEED:g}/L_1, which contradicts Sec. 6.3.1: the PA's "
+           "'about 7 N m' "
            "difference between estimated and actual friction is called much larger than the "
            "CEA's and SEA's. Read at the joint (the same numbers acting on theta_1) the "
            f"difference is {dj:.3f} N m. J_1 is not given; {d['j_k']:.2g} kg m^2 is the "
@@ -872,12 +898,13 @@ def _readings_section(ws):
             ok = _within_claim(cid, float(m.min()))
             cells.append(f"{m.min():.0f} N{' ok' if ok else ''}")
         base = min(_curve(ws, a, reaction, drd)[1])
-        lines.append(f"| {cid} ({_published(cid):g}) | {base:.0f} N"
+        lines.append(f"| {cid} ({published(cid):g}) | {base:.0f} N"
                      f"{' ok' if _within_claim(cid, float(base)) else ''} | "
                      + " | ".join(cells) + " |")
     sides = [s for s, i in need.items() if i["motor_inertia"] is not None]
     fig15 = ("\n\nThe Fig. 15 optima of the CEA and SEA (the actuators that use these motor "
-             "values; report grid) at the J_1 the 474 N needs -- one value inferred from one "
+             f"values; report grid) at the J_1 the {published('mif_constrained_cea'):g} N needs -- "
+             "one value inferred from one "
              "claim, checked against four others:\n\n"
              "| claim (paper) | documented set | " + " | ".join(
                  f"{s} side, J_1 = {need[s]['motor_inertia']:.3g}" for s in sides) + " |\n"
@@ -899,8 +926,9 @@ def _animation_section(ws, out_dir, figs):
     except Exception as err:           # no free port for Meshcat's server, say: not a row
         return head + f"The animation could not be drawn ({type(err).__name__}: {err})."
     figs.append(name)
-    return (head + f"[{name}]({name}): the CEA meeting the constrained head through the 1 cm, "
-            f"15 kN/m covering (MIF {r.mif:.0f} N), drawn by Drake's Meshcat on the arm's "
+    return (head + f"[{name}]({name}): the CEA meeting the constrained head through the "
+            f"{100 * _COV.thickness:g} cm, {_COV.stiffness / 1e3:g} kN/m covering (MIF "
+            f"{r.mif:.0f} N), drawn by Drake's Meshcat on the arm's "
             "MultibodyPlant from the simulated joint angle, four times slower than real time "
             "(open the file in a browser; it needs no server).")
 
@@ -911,7 +939,6 @@ def write_figures_and_tables(ws, out_dir):
     import matplotlib.pyplot as plt
     os.makedirs(out_dir, exist_ok=True)
     figs = []
-    published = {c.id: c.published for c in REGISTRY if c.paper == PAPER}
     # Figs. 7-8 (and 9-10): motion control
     for a, fig_no in (("cea", 7), ("sea", 8)) + ((("pa", 9), ("hpea", 10)) if _PNEUMATIC else ()):
         r = ws.run(a, "none", False, 2.0)
@@ -923,12 +950,12 @@ def write_figures_and_tables(ws, out_dir):
         ax[1].plot(t, r["actuator_torque"], label="actuator torque on the joint")
         ax[1].set_ylabel("torque [N m]")
         ax[2].plot(t, 1e3 * (r["desired"][0] - r["angle"]), label=f"RMSE {r.rmse * 1e3:.1f} mrad")
-        e_max = published.get(f"max_error_{a}")
+        e_max = published(f"max_error_{a}", None)
         if e_max is not None:       # the paper's largest error (a bound, or 'up to' for the PA)
             for sgn in (1, -1):
                 ax[2].axhline(sgn * e_max, color="r", ls=":", lw=0.8,
                               label=f"paper: |error| < {e_max:g} mrad, RMSE "
-                                    f"{published[f'rmse_{a}']:g} mrad" if sgn > 0 else None)
+                                    f"{published(f'rmse_{a}'):g} mrad" if sgn > 0 else None)
         ax[2].set_ylabel("position error [mrad]")
         if "friction_torque" in r.signals and "friction_estimate" in r.signals:
             R = arm.ARM_SAFETY.motor.gear_ratio if a in ("cea", "sea") else 1.0
@@ -954,16 +981,16 @@ def write_figures_and_tables(ws, out_dir):
             r = ws.run(a, head, cov)
             m = r.time >= 2.0
             ax.plot(r.time[m], r["contact_force"][m], label=f"{a.upper()} MIF {r.mif:.0f} N")
-            pid = _FIG_MIF_CLAIM.get((fig_no, a))
-            if pid in published:
-                ax.axhline(published[pid], color="k", ls="--", lw=0.8,
-                           label=f"paper MIF {published[pid]:g} N")
-            ax.axhline(ISO_HEAD_LIMIT, color="r", ls=":", label="130 N limit")
+            pub = published(_FIG_MIF_CLAIM.get((fig_no, a), ""), None)
+            if pub is not None:
+                ax.axhline(pub, color="k", ls="--", lw=0.8, label=f"paper MIF {pub:g} N")
+            ax.axhline(ISO_HEAD_LIMIT, color="r", ls=":", label=f"{_LIMIT} limit")
             ax.set_xlabel("time [s]")
             ax.legend(fontsize=7)
             ax.grid(True)
         np.atleast_1d(axs)[0].set_ylabel("impact force [N]")
-        fig.suptitle(f"Fig. {fig_no}: {head} head, {'1 cm 15 kN/m covering' if cov else 'no covering'}")
+        fig.suptitle(f"Fig. {fig_no}: {head} head, "
+                     f"{_COVERING + ' covering' if cov else 'no covering'}")
         fig.tight_layout()
         name = f"arm_safety_fig{fig_no}.png"
         fig.savefig(os.path.join(out_dir, name), dpi=90)
@@ -971,9 +998,8 @@ def write_figures_and_tables(ws, out_dir):
         figs.append(name)
     d = ws.fig15_16()
     acts = sorted({a for (a, _, _, _) in d}, key=["cea", "sea", "pa", "hpea"].index)
-    published = {c.id: c.published for c in REGISTRY if c.paper == PAPER}
-    for fig_no, curves in ((15, [("none", 0.0, "NR"), ("tao", 0.025, "TAO"),
-                                 ("wta", 0.025, "WTA")]),
+    for fig_no, curves in ((15, [("none", 0.0, "NR"), ("tao", DRD, "TAO"),
+                                 ("wta", DRD, "WTA")]),
                            (16, [("wta", x, f"WTA, DRD {1e3 * x:g} ms")
                                  for x in PROTOCOL["drd_fig16"] + ((0.1,) if ws.full else ())])):
         fig, axs = plt.subplots(1, len(acts), figsize=(3.6 * len(acts), 3), sharey=True)
@@ -983,18 +1009,18 @@ def write_figures_and_tables(ws, out_dir):
                 line, = ax.plot(k / 1e3, m, "o-", ms=3, label=label)
                 # the paper's MIF at the optimal stiffness, where it states one (Sec. 6.3.2);
                 # the stiffness of its optimum is not stated: a level across the axis
-                pub = published.get(f"fig15_{a}_{_OPT_KEY.get((reaction, drd), '')}_opt")
+                pub = published(f"fig15_{a}_{_OPT_KEY.get((reaction, drd), '')}_opt", None)
                 if fig_no == 15 and pub is not None:
                     ax.axhline(pub, color=line.get_color(), ls="--", lw=0.8,
                                label=f"paper {label} optimum {pub:g} N")
-            ax.axhline(ISO_HEAD_LIMIT, color="r", ls=":", label="130 N limit")
+            ax.axhline(ISO_HEAD_LIMIT, color="r", ls=":", label=f"{_LIMIT} limit")
             ax.set_title(a.upper())
             ax.set_xlabel("covering stiffness [kN/m]")
             ax.legend(fontsize=7)
             ax.grid(True)
         np.atleast_1d(axs)[0].set_ylabel("MIF [N]")
-        fig.suptitle(f"Fig. {fig_no}: constrained head, 1 cm covering" +
-                     (", DRD 25 ms" if fig_no == 15 else ", WTA"))
+        fig.suptitle(f"Fig. {fig_no}: constrained head, {100 * _COV.thickness:g} cm covering" +
+                     (f", DRD {1e3 * DRD:g} ms" if fig_no == 15 else ", WTA"))
         fig.tight_layout()
         name = f"arm_safety_fig{fig_no}.png"
         fig.savefig(os.path.join(out_dir, name), dpi=90)
@@ -1020,7 +1046,6 @@ def write_figures_and_tables(ws, out_dir):
                 "### Sensitivity of the constrained, uncovered MIF to each assumed value\n\n"
                 + "\n".join(tab), _readings_section(ws)]
     if _PNEUMATIC:
-        from analysis.reproduce.registry import assumptions_section
         from diagrams import arm_pneumatic
         sections.insert(1, assumptions_section(arm_pneumatic,
                                                title="Assumed values of the PA and HPEA"))

@@ -175,10 +175,19 @@ def claim(claim_id: str) -> Claim:
     raise KeyError(f"no claim {claim_id!r} is registered")
 
 
-def published(claim_id: str) -> float:
+_REQUIRED = object()
+
+
+def published(claim_id: str, default=_REQUIRED) -> float:
     """The published value of the claim ``claim_id`` (:func:`claim`), e.g. a figure's marker
-    ``dict(label=f"paper: {published('x'):g} Hz", f_hz=published('x'))``."""
-    return claim(claim_id).published
+    ``dict(label=f"paper: {published('x'):g} Hz", f_hz=published('x'))``; ``default`` (if
+    given) where no such claim is registered (a panel for which the paper states none)."""
+    try:
+        return claim(claim_id).published
+    except KeyError:
+        if default is _REQUIRED:
+            raise
+        return default
 
 
 def evaluate(claim: Claim, ws) -> Row:
