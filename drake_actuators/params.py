@@ -26,7 +26,9 @@ other ways)::
 The bound is one of ``"> a"``, ``">= a"``, ``"< b"``, ``"<= b"`` or an interval ``"[a, b]"``,
 ``"(a, b]"``, ... whose ends are numbers, ``inf`` or the name of another field of the class
 (``"[0, supply_pressure)"``); ``None`` for a value only required finite (a ``float``) or not
-checked here. :func:`field_info` lists a class's declarations (unit, bound, doc) for tools: sweep
+checked here. The message names the unit, and a one-sided bound naming a field that field's
+value (``... = 1.0 [Pa] is not allowed: must be >= minimum_pressure = 2300.0``); an interval
+is named as such (``must be in [0.0, 1e7) (the bound supply_pressure = 1e7)``). :func:`field_info` lists a class's declarations (unit, bound, doc) for tools: sweep
 axes, sensitivity tables.
 """
 
@@ -277,6 +279,8 @@ def check_field_types(obj, before: bool = False) -> None:
         head = f"{type(obj).__name__}.{name} = {value!r} is not allowed"
         tail = " or None" if optional else ""
         if kind == "float":
+            # a number's messages name the unit declared with param(), as check_finite's do
+            head = _fmt(obj, name, value, _units(type(obj)).get(name, ""))
             if _is_bool(value) or not isinstance(value, numbers.Real):
                 raise ValueError(f"{head}: must be a finite real number{tail}")
             if not before and not math.isfinite(value):
@@ -369,6 +373,15 @@ def field_info(cls) -> dict:
 
 
 _DECLARED_CACHE: dict = {}
+_UNITS_CACHE: dict = {}
+
+
+def _units(cls) -> dict:
+    """``{field: unit}`` of the fields ``cls`` declares with :func:`param`."""
+    if cls not in _UNITS_CACHE:
+        _UNITS_CACHE[cls] = {f.name: f.metadata["unit"] for f in dataclasses.fields(cls)
+                             if "unit" in f.metadata}
+    return _UNITS_CACHE[cls]
 
 
 def _declared(cls):
@@ -383,18 +396,40 @@ def check_declared(obj) -> None:
     """Check every field of a parameter dataclass against the bound :func:`param` declared for
     it (:class:`Params` runs this before the class's own ``__post_init__``). ``None`` passes (an
     optional field; whether None is allowed is the annotation's business,
-    :func:`check_field_types`); a bound naming another field reads that field's value."""
+    :func:`check_field_types`); a bound naming another field reads that field's value. A
+    one-sided bound naming a field says so (``must be >= minimum_pressure = 100000.0``), a
+    two-sided one gives the interval (``must be in [0.0, 1e7) (the bound supply_pressure =
+    1e7)``)."""
     for name, unit, b in _declared(type(obj)):
         if getattr(obj, name) is None:
             continue
         if b.lo == 0.0 and b.hi == math.inf and not isinstance(b.lo, str):
             (check_positive if b.lo_open else check_nonnegative)(obj, name, unit)
             continue
+        if isinstance(b.lo, str) and b.hi == math.inf:
+            _check_against_field(obj, name, unit, ">" if b.lo_open else ">=", b.lo)
+            continue
+        if isinstance(b.hi, str) and b.lo == -math.inf:
+            _check_against_field(obj, name, unit, "<" if b.hi_open else "<=", b.hi)
+            continue
         lo = getattr(obj, b.lo) if isinstance(b.lo, str) else b.lo
         hi = getattr(obj, b.hi) if isinstance(b.hi, str) else b.hi
         check_range(obj, name, lo, hi, unit=unit, lo_open=b.lo_open, hi_open=b.hi_open,
                     lo_field=b.lo if isinstance(b.lo, str) else None,
                     hi_field=b.hi if isinstance(b.hi, str) else None)
+
+
+_COMPARE = {">": lambda a, b: a > b, ">=": lambda a, b: a >= b, "<": lambda a, b: a < b,
+            "<=": lambda a, b: a <= b}
+
+
+def _check_against_field(obj, field, unit, op, other):
+    """``field op other`` (a one-sided bound naming the field ``other``), finite first."""
+    value = check_finite(obj, field, unit)
+    bound = getattr(obj, other)
+    if not _COMPARE[op](value, bound):
+        raise ValueError(f"{_fmt(obj, field, value, unit)}: must be {op} {other} = {bound!r}")
+    return value
 
 
 def _type_name(annotation) -> str:

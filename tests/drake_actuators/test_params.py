@@ -114,6 +114,15 @@ class _Valve(Params):
     gain: float | None = param("1/V", "> 0", "Optional gain.", default=None)
 
 
+@parameters
+class _Bounded(Params):
+    offset: float = param("m", None, "Only finite.", default=0.0)
+    minimum: float = param("Pa", "> 0", "p_min.", default=1.0)
+    initial: float = param("Pa", ">= minimum", "p_0.", default=3.0)
+    lower: float = param("m", "< upper", "Lower stop.", default=0.0)
+    upper: float = param("m", None, "Upper stop.", default=1.0)
+
+
 def test_declared_bounds_are_checked_with_field_value_unit_and_bound():
     assert _Valve(supply=1e6).tank == 0.0
     with pytest.raises(ValueError, match=r"_Valve.supply = -1.0 \[Pa\] is not allowed: must be > 0"):
@@ -127,6 +136,17 @@ def test_declared_bounds_are_checked_with_field_value_unit_and_bound():
         _Valve(supply=1e6, leak=-1e-12)
     with pytest.raises(ValueError, match="must be finite"):
         _Valve(supply=float("inf"))
+    # a field only required finite names its unit too
+    with pytest.raises(ValueError, match=r"_Bounded.offset = inf \[m\] is not allowed: must be "
+                                         r"finite$"):
+        _Bounded(offset=float("inf"))
+    # a one-sided bound naming a field names it with its value; two-sided: the interval
+    with pytest.raises(ValueError, match=r"_Bounded.initial = 1.0 \[Pa\] is not allowed: must be "
+                                         r">= minimum = 2.0$"):
+        _Bounded(minimum=2.0, initial=1.0)
+    with pytest.raises(ValueError, match=r"_Bounded.lower = 3.0 \[m\] is not allowed: must be < "
+                                         r"upper = 1.0$"):
+        _Bounded(lower=3.0)
     with pytest.raises(ValueError, match="must be a finite real number"):
         _Valve(supply="1e6")
     # an optional field: None passes, a value is checked
