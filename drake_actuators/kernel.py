@@ -11,14 +11,17 @@ same lines: a ``_construct_copy`` that replays the constructor for scalar conver
     def ArmJoint_(T):
         class Impl(LeafSystem_[T]):
             def _construct(self, params=UR5_JOINT1, converter=None):
-                LeafSystem_[T].__init__(self, converter)
-                self.params = params
-                ...                     # ports, state, the law
+                ...                     # state, ports, the law: self.params is set
         return Impl
 
 The decorated template is an ordinary ``TemplateSystem`` (``ArmJoint_[float]``,
 ``ArmJoint_[None]``, ``ToAutoDiffXd``, ``ToSymbolic`` as before). The kernel adds to ``Impl``:
 
+* the opening: ``LeafSystem_[T].__init__(self, converter)`` and, with ``params=``,
+  ``self.params = <the parameters argument>`` before ``_construct`` runs, so a component's
+  ``_construct`` starts with its state and ports (``component(..., opening=False)``: the
+  component does both itself -- another base initialisation, parameters computed from its
+  arguments);
 * the construction record: the arguments ``_construct`` was called with (``converter``
   excluded), kept on the instance, so
 * ``_construct_copy`` -- the copy constructor the scalar conversion calls -- is generated: it
@@ -54,14 +57,17 @@ Three helpers replace the small methods components wrote again and again under o
 * :func:`continuous_state` -- ``continuous_state(context)``: the continuous state as a tuple
   ``(x_0, x_1, ...)`` of scalars of the system's type, for the law to unpack.
 
-Two declare a component's output ports in one line each, with the dependencies Drake needs to
+Three declare a component's output ports in one line each, with the dependencies Drake needs to
 tell state outputs from direct feedthrough:
 
 * :func:`state_outputs` -- ``state_outputs(self, ["angle", "angular_velocity", "current"])``:
   output ``i`` is continuous state ``i``, depending on the state only;
 * :func:`law_outputs` -- ``law_outputs(self, self._law, ["torque", "stored_energy",
   "loss_power"])``: each port writes one entry of the dict the law returns (``depends=``: what
-  the law reads).
+  the law reads; a dict ``{port: law key}`` names a port otherwise than its entry);
+* :func:`discrete_outputs` -- ``discrete_outputs(self, self._xd, {"current_command": 1,
+  "voltage": (5, 6)})``: ports that are entries of a discrete state group, depending on the
+  discrete state only.
 
 Parameters are declared once with unit, bound and doc as field metadata
 (:func:`drake_actuators.params.param`, :func:`drake_actuators.params.parameters`), which also
@@ -72,10 +78,13 @@ They only move where the same operations are written: a component's values do no
 
 from __future__ import annotations
 
+import inspect
+
+from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-__all__ = ["component", "component_key", "continuous_state", "keyed_output", "law_outputs",
-           "scalar_output", "state_outputs"]
+__all__ = ["component", "component_key", "continuous_state", "discrete_outputs", "keyed_output",
+           "law_outputs", "scalar_output", "state_outputs"]
 
 
 def component_key(system):
@@ -129,23 +138,53 @@ def state_outputs(system, names, depends="state"):
 def law_outputs(system, law, names, depends="state"):
     """Declare one size-1 output port per name, each writing ``law(context)[name]``: a
     component whose law returns its outputs together (a dict) declares them in one line.
+    ``names``: a list of port names that are the law's keys, or a dict ``{port name: law key}``
+    for ports named otherwise than the law's entry (``{"covering_compression": "compression"}``).
     ``depends`` as for :func:`state_outputs`: what ``law`` reads (``"state"``, ``None`` for
     every source, or a set of tickets such as ``{self.all_state_ticket(), port.ticket()}``).
     Returns the ports."""
     tickets = _tickets(system, depends)
     extra = {} if tickets is None else {"prerequisites_of_calc": tickets}
-    return [system.DeclareVectorOutputPort(name, 1, keyed_output(law, name), **extra)
-            for name in names]
+    keys = names if isinstance(names, dict) else {name: name for name in names}
+    return [system.DeclareVectorOutputPort(name, 1, keyed_output(law, key), **extra)
+            for name, key in keys.items()]
 
 
-def component(name: str, *, scope, params: type | None = None, T_list=None):
+def discrete_outputs(system, group, names):
+    """Declare one output port per entry of ``names`` (``{port name: index}``, in order), each
+    writing entries of the discrete state group ``group`` (the index ``DeclareDiscreteState``
+    returned): an ``int`` index gives a size-1 port, a tuple of indices a port of that size
+    (``{"voltage": (5, 6)}``). The ports depend on the discrete state only (prerequisite
+    ``xd_ticket()``), so they carry no direct feedthrough. Returns the ports."""
+    def calc_of(idx):
+        def calc(context, out):
+            x = context.get_discrete_state(group)
+            for i, j in enumerate(idx):
+                out.SetAtIndex(i, x.GetAtIndex(j))
+        return calc
+    ports = []
+    for name, idx in names.items():
+        idx = (idx,) if isinstance(idx, int) else tuple(idx)
+        ports.append(system.DeclareVectorOutputPort(name, len(idx), calc_of(idx),
+                                                    prerequisites_of_calc={system.xd_ticket()}))
+    return ports
+
+
+def component(name: str, *, scope, params: type | None = None, T_list=None,
+              opening: bool = True):
     """Decorate a template function ``f(T) -> Impl`` into a ``TemplateSystem`` named ``name``
     (in module ``scope``) with the kernel's bookkeeping (see the module docstring).
 
     ``Impl`` derives from ``LeafSystem_[T]`` and defines ``_construct(self, ..., converter=None)``
-    (it may omit ``_construct_copy``). ``params``: the class the parameters argument must be
-    an instance of. ``T_list``: as for ``TemplateSystem.define`` (default: float, AutoDiffXd,
-    Expression).
+    (it may omit ``_construct_copy``). ``params``: the class the parameters argument (the first
+    after ``self``, positional or by its name) must be an instance of. ``T_list``: as for
+    ``TemplateSystem.define`` (default: float, AutoDiffXd, Expression).
+
+    ``opening`` (default True): before ``_construct`` runs, the kernel calls
+    ``LeafSystem_[T].__init__(self, converter)`` and, with ``params=``, sets ``self.params`` to
+    the parameters argument, so ``_construct`` starts with its state and ports.
+    ``opening=False``: ``_construct`` does both itself (a different base initialisation,
+    parameters computed from the arguments).
     """
     short = name.rstrip("_")
 
@@ -155,14 +194,24 @@ def component(name: str, *, scope, params: type | None = None, T_list=None):
             construct = Impl.__dict__.get("_construct")
             if construct is None:
                 raise TypeError(f"component {short}: its class must define _construct")
+            base_init = LeafSystem_[T].__init__
+            # the parameters argument: the first after self (its name and default)
+            first = next(iter(list(inspect.signature(construct).parameters.values())[1:]), None)
+            first_name = first.name if first is not None else None
+            first_default = _DEFAULT if first is None or first.default is first.empty \
+                else first.default
 
             def _construct(self, *args, converter=None, **kwargs):
-                if params is not None:
-                    given = args[0] if args else kwargs.get("params", _DEFAULT)
-                    if given is not _DEFAULT and not isinstance(given, params):
-                        raise TypeError(f"{short}: params must be {params.__name__}, got "
-                                        f"{type(given).__name__}")
+                given = args[0] if args else kwargs.get(first_name, first_default)
+                if params is not None and given is not _DEFAULT \
+                        and not isinstance(given, params):
+                    raise TypeError(f"{short}: params must be {params.__name__}, got "
+                                    f"{type(given).__name__}")
                 self._construction = (args, kwargs)
+                if opening:
+                    base_init(self, converter)
+                    if params is not None and given is not _DEFAULT:
+                        self.params = given
                 construct(self, *args, converter=converter, **kwargs)
 
             def _construct_copy(self, other, converter=None):

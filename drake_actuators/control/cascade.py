@@ -51,7 +51,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.primitives import LinearSystem
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, discrete_outputs
 from drake_actuators.params import check_number, param, parameters, Params
 from drake_actuators.scalar import clamp, where
 
@@ -87,10 +87,6 @@ def CascadeController_(T):
 
         def _construct(self, gains: CascadeGains, ratio: float, current_limit: float,
                        period: float, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            if not isinstance(gains, CascadeGains):
-                raise TypeError(f"CascadeController: params must be CascadeGains, got "
-                                f"{type(gains).__name__}")
             check_number("CascadeController", "ratio", ratio, "-", positive=True)
             check_number("CascadeController", "current_limit", current_limit, "A", positive=True)
             check_number("CascadeController", "period", period, "s", positive=True)
@@ -101,8 +97,7 @@ def CascadeController_(T):
             self._w = self.DeclareVectorInputPort("motor_angular_velocity", 1)
             self._xd = self.DeclareDiscreteState(BasicVector_[T]([0.0, 0.0]))
             self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-            self.DeclareVectorOutputPort("current_command", 1, self._calc,
-                                         prerequisites_of_calc={self.xd_ticket()})
+            discrete_outputs(self, self._xd, {"current_command": 1})
 
         def _update(self, context, discrete_state):
             g = self.gains
@@ -120,9 +115,6 @@ def CascadeController_(T):
             out = discrete_state.get_mutable_vector(self._xd)
             out.SetAtIndex(0, z_new)
             out.SetAtIndex(1, u_sat)
-
-        def _calc(self, context, out):
-            out.SetAtIndex(0, context.get_discrete_state(self._xd).GetAtIndex(1))
 
     return Impl
 

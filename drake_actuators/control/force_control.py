@@ -154,8 +154,6 @@ def GravityTorque_(T):
         """
 
         def _construct(self, params: GravityTorqueParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._q = self.DeclareVectorInputPort("angle", 1)
             self.DeclareVectorOutputPort("torque", 1, self._calc_torque)
 

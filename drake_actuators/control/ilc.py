@@ -48,7 +48,7 @@ from typing import Optional
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, discrete_outputs
 from drake_actuators.params import check_finite, param, parameters, Params
 
 __all__ = ["ILCParams", "IterativeLearningController", "IterativeLearningController_",
@@ -125,8 +125,6 @@ def static_gain_closed_form(g, r, l1, gamma, iterations):
 def IterativeLearningController_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ILCParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             n = params.samples_per_cycle
             self._n = n
             self._r = self.DeclareVectorInputPort("reference", 1)
@@ -134,17 +132,8 @@ def IterativeLearningController_(T):
             # [u (N), e (N), u_held, k, j, last_rmse]
             self._xd = self.DeclareDiscreteState(BasicVector(np.zeros(2 * n + 4)))
             self.DeclarePeriodicDiscreteUpdateEvent(params.sample_period, 0.0, self._update)
-            st = {self.xd_ticket()}
-            self.DeclareVectorOutputPort("learned_input", 1, self._out(2 * n), prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("iteration", 1, self._out(2 * n + 2),
-                                         prerequisites_of_calc=st)
-            self.DeclareVectorOutputPort("last_cycle_rmse", 1, self._out(2 * n + 3),
-                                         prerequisites_of_calc=st)
-
-        def _out(self, i):
-            def calc(context, out):
-                out.SetAtIndex(0, context.get_discrete_state(self._xd).GetAtIndex(i))
-            return calc
+            discrete_outputs(self, self._xd, {"learned_input": 2 * n, "iteration": 2 * n + 2,
+                                              "last_cycle_rmse": 2 * n + 3})
 
         def _update(self, context, discrete_state):
             n = self._n

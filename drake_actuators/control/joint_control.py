@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, discrete_outputs
 from drake_actuators.mechanical.friction import stick_slip_friction
 from drake_actuators.scalar import clamp, where
 from drake_actuators.params import param, parameters, Params
@@ -192,7 +192,6 @@ def QuinticReference_(T):
         rad/s^2, rad/s^3)."""
 
         def _construct(self, spec: TrajectorySpec = TRAJECTORY_SEC61, converter=None):
-            LeafSystem_[T].__init__(self, converter)
             self.spec = spec
             self._float = T is float
             self.DeclareVectorOutputPort("desired", 4, self._calc,
@@ -314,11 +313,6 @@ class _SampledJointMixin:
         dstate.get_mutable_vector(self._xu).SetAtIndex(0, x[0])
         dstate.get_mutable_vector(self._xm).SetFromVector(x[1:])
 
-    def _make_out(self, i):
-        def calc(context, out):
-            out.SetAtIndex(0, context.get_discrete_state(self._xm).GetAtIndex(i - 1))
-        return calc
-
     def _limit(self, tau, tmax):
         if self._float:
             return min(max(tau, -tmax), tmax)
@@ -335,7 +329,7 @@ class _SampledJointMixin:
         return where(r == 1.0, 0.0 * tau, where(r == 2.0, 0.0 * tau - tmax, tau))
 
 
-@component("CEAController_", scope=sys.modules[__name__])
+@component("CEAController_", scope=sys.modules[__name__], params=CEAControllerParams)
 def CEAController_(T):
     class Impl(_SampledJointMixin, LeafSystem_[T]):
         """Computed-torque controller of the CEA, eq. (30), sampled at 1 kHz.
@@ -356,14 +350,12 @@ def CEAController_(T):
 
         def _construct(self, params: CEAControllerParams, initial_angle: float = 1.257,
                        converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params, self.initial_angle = params, initial_angle
+            self.initial_angle = initial_angle
             self.gains = cea_gains(params.bandwidth_hz, params.zeta)
             self._alpha = lowpass_alpha(params.velocity_cutoff_hz, params.sample_period)
             self._declare_common(T, [0.0, initial_angle, 0.0, 0.0], params.sample_period)
-            for name, i in (("velocity_estimate", 2), ("friction_estimate", 3)):
-                self.DeclareVectorOutputPort(name, 1, self._make_out(i),
-                                             prerequisites_of_calc={self.xd_ticket()})
+            # entries 2 and 3 of the layout: 1 and 2 of the memory group
+            discrete_outputs(self, self._xm, {"velocity_estimate": 1, "friction_estimate": 2})
 
         def _update(self, context, dstate):
             p, g = self.params, self.gains
@@ -407,7 +399,7 @@ class SEAControllerParams(Params):
                                       default=50.0)
 
 
-@component("SEAController_", scope=sys.modules[__name__])
+@component("SEAController_", scope=sys.modules[__name__], params=SEAControllerParams)
 def SEAController_(T):
     class Impl(_SampledJointMixin, LeafSystem_[T]):
         """SEA cascade, eqs. (38)-(42), sampled at 1 kHz.
@@ -432,8 +424,7 @@ def SEAController_(T):
 
         def _construct(self, params: SEAControllerParams, initial_angle: float = 1.257,
                        converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params, self.initial_angle = params, initial_angle
+            self.initial_angle = initial_angle
             self.gains = sea_gains(params.inertia, params.motor_inertia, params.gear_ratio,
                                    params.spring_stiffness, params.bandwidth_hz, params.zeta_out,
                                    params.zeta_in, params.inner_factor)
@@ -441,10 +432,9 @@ def SEAController_(T):
             x0 = [0.0, initial_angle, 0.0, 0.0, params.gear_ratio * initial_angle, 0.0, 0.0, 0.0, 0.0]
             self._declare_common(T, x0, params.sample_period)
             self._thm = self.DeclareVectorInputPort("motor_angle", 1)
-            for name, i in (("velocity_estimate", 2), ("friction_estimate", 7),
-                            ("desired_torque", 8)):
-                self.DeclareVectorOutputPort(name, 1, self._make_out(i),
-                                             prerequisites_of_calc={self.xd_ticket()})
+            # entries 2, 7 and 8 of the layout: 1, 6 and 7 of the memory group
+            discrete_outputs(self, self._xm, {"velocity_estimate": 1, "friction_estimate": 6,
+                                              "desired_torque": 7})
 
         def _update(self, context, dstate):
             p, g, al = self.params, self.gains, self._alpha
@@ -498,7 +488,6 @@ def CollisionDetector_(T):
 
         def _construct(self, drd: float = 0.025, code: int = 0, sample_period: float = 1e-3,
                        threshold: float = 0.0, converter=None):
-            LeafSystem_[T].__init__(self, converter)
             if not drd >= 0:
                 raise ValueError(f"CollisionDetector: drd = {drd!r} [s] is not allowed: "
                                  "must be >= 0")

@@ -157,7 +157,6 @@ def GravityFeedforward_(T):
 
         def _construct(self, pendulum: PendulumParams = PREHYDRA_PENDULUM,
                        knee: KneeGeometryParams = PREHYDRA_KNEE, converter=None):
-            LeafSystem_[T].__init__(self, converter)
             self.pendulum, self.knee = pendulum, knee
             self._q = self.DeclareVectorInputPort("angle_reference", 1)
             self.DeclareVectorOutputPort("force", 1, self._calc)

@@ -144,7 +144,6 @@ def SaturatedPid_(T):
 
         def _construct(self, gains: PidGains, limits, anti_windup: str, tracking_time=None,
                        period=None, converter=None):
-            LeafSystem_[T].__init__(self, converter)
             self.gains, self.limits, self.anti_windup = gains, tuple(limits), anti_windup
             self.tracking_time, self.period = tracking_time, period
             self._e = self.DeclareVectorInputPort("error", 1)

@@ -81,7 +81,7 @@ import sys
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, discrete_outputs
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.pneumatic.actuator import PneumaticActuatorParams
 from drake_actuators.pneumatic.valve import flow_function
@@ -197,8 +197,6 @@ def PneumaticPositionController_(T):
         """See the module docstring of :mod:`drake_actuators.control.pneumatic_control`."""
 
         def _construct(self, params: PneumaticControllerParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             a = params.actuator
             mid = 0.5 * (a.valve.atmospheric_pressure + a.valve.supply_pressure)
             x0 = np.zeros(_N_STATE)
@@ -210,20 +208,10 @@ def PneumaticPositionController_(T):
             self._ref = self.DeclareVectorInputPort("desired", 4)
             self._r = self.DeclareVectorInputPort("reaction", 1)
             self.DeclarePeriodicDiscreteUpdateEvent(params.sample_period, 0.0, self._update)
-            tk = {self.xd_ticket()}
-            for name, idx in (("voltage", (5, 6)), ("motor_torque", (7,)),
-                              ("desired_pressure", (8, 9)), ("desired_torque", (10,)),
-                              ("estimated_friction_torque", (11,)),
-                              ("estimated_angular_velocity", (1,))):
-                self.DeclareVectorOutputPort(name, len(idx), self._make_calc(idx),
-                                             prerequisites_of_calc=tk)
-
-        def _make_calc(self, idx):
-            def calc(context, out):
-                x = context.get_discrete_state_vector()
-                for i, j in enumerate(idx):
-                    out.SetAtIndex(i, x.GetAtIndex(j))
-            return calc
+            discrete_outputs(self, self._xd, {
+                "voltage": (5, 6), "motor_torque": 7, "desired_pressure": (8, 9),
+                "desired_torque": 10, "estimated_friction_torque": 11,
+                "estimated_angular_velocity": 1})
 
         # ----------------------------------------------------------------- one sample
         def compute(self, x, theta, pressures, desired, reaction):

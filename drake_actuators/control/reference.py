@@ -227,7 +227,6 @@ def FourierReferenceSource_(T):
 
         def _construct(self, table=None, output_units="rad", with_derivatives=True,
                        converter=None):
-            LeafSystem_[T].__init__(self, converter)
             table = PENZLIN_2019_HIP_FOURIER if table is None else table
             _check_table(table)
             if output_units not in ("rad", "deg"):

@@ -171,8 +171,6 @@ def CurrentControlledDrive_(T):
         """PI current-controlled drive on an R-L armature; see the module docstring."""
 
         def _construct(self, params: CurrentDriveParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self.DeclareContinuousState(2)  # [current, PI integral]
             self._cmd = self.DeclareVectorInputPort("current_command", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)

@@ -103,8 +103,6 @@ def DCMotor_(T):
         """DC motor, eqs. (1)-(2) of Leal Junior et al. (2016); see the module docstring."""
 
         def _construct(self, params: DCMotorParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self.DeclareContinuousState(3)  # [angle, angular_velocity, current]
             self._voltage = self.DeclareVectorInputPort("voltage", 1)
             self._load = self.DeclareVectorInputPort("load_torque", 1)

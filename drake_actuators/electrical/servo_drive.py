@@ -129,8 +129,6 @@ PREHYDRA_SERVO_DRIVE = ServoDriveParams(
 def ServoDrive_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ServoDriveParams = PREHYDRA_SERVO_DRIVE, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._M = params.reflected_mass
             self._wc = params.loop_frequency
             self._r = params.ratio

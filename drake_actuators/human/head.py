@@ -150,31 +150,29 @@ def ConstrainedHead_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, head: HeadParams = ARM_SAFETY_HEAD,
                        covering: CoveringParams | None = None, converter=None):
-            LeafSystem_[T].__init__(self, converter)
             _declare_head(self, head, covering, "ConstrainedHead")
-            self.DeclareVectorOutputPort("force", 1, self._calc("force"))
-            self.DeclareVectorOutputPort("covering_compression", 1, self._calc("compression"))
-            self.DeclareVectorOutputPort("stored_energy", 1, self._calc("stored_energy"))
-            self.DeclareVectorOutputPort("overlap", 1, self._calc("overlap"))
+            self.DeclareVectorOutputPort("force", 1, self._force_calc())
+            law_outputs(self, self.contact, {"covering_compression": "compression",
+                                             "stored_energy": "stored_energy",
+                                             "overlap": "overlap"}, depends=None)
 
         def contact(self, context):
             return covering_contact(self._x.Eval(context)[0], self.head.position,
                                     self.head.stiffness, self.covering)
 
-        def _calc(self, key):
-            if key == "force":
-                h = self.head
-                kh, xh, cov = h.stiffness, h.position, self.covering
-                x_port = self._x
-                if cov is None:
-                    def calc(context, out):       # fast path: eq. (22)
-                        d = xh - x_port.Eval(context)[0]
-                        if isinstance(d, float):
-                            out.SetAtIndex(0, kh * d if d > 0.0 else 0.0)
-                        else:
-                            out.SetAtIndex(0, kh * maximum(d, 0.0 * d))
-                    return calc
-            return keyed_output(self.contact, key)
+        def _force_calc(self):
+            h = self.head
+            kh, xh, cov = h.stiffness, h.position, self.covering
+            x_port = self._x
+            if cov is None:
+                def calc(context, out):       # fast path: eq. (22)
+                    d = xh - x_port.Eval(context)[0]
+                    if isinstance(d, float):
+                        out.SetAtIndex(0, kh * d if d > 0.0 else 0.0)
+                    else:
+                        out.SetAtIndex(0, kh * maximum(d, 0.0 * d))
+                return calc
+            return keyed_output(self.contact, "force")
 
     return Impl
 
@@ -187,7 +185,6 @@ def UnconstrainedHead_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, head: HeadParams = ARM_SAFETY_HEAD,
                        covering: CoveringParams | None = None, converter=None):
-            LeafSystem_[T].__init__(self, converter)
             _declare_head(self, head, covering, "UnconstrainedHead")
             self.DeclareContinuousState(BasicVector_[T]([head.position, 0.0]), 1, 1, 0)
             law_outputs(self, self.contact, ["force"], depends=None)

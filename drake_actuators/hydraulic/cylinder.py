@@ -175,8 +175,6 @@ def HydraulicCylinder_(T):
         """See the module docstring of :mod:`drake_actuators.hydraulic.cylinder`."""
 
         def _construct(self, params: HydraulicCylinderParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self.DeclareContinuousState(
                 BasicVector_[T]([params.initial_pressure_a, params.initial_pressure_b]))
             self._qa = self.DeclareVectorInputPort("volume_flow_a", 1)

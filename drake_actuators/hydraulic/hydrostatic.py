@@ -205,8 +205,6 @@ PREHYDRA_HYDROSTATIC = HydrostaticParams(
 def HydrostaticTransmission_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: HydrostaticParams = PREHYDRA_HYDROSTATIC, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._I = params.inertance
             self._R = params.resistance
             self.DeclareContinuousState(BasicVector_[T](hydrostatic_state(params.initial_pressure)))
@@ -312,8 +310,6 @@ PREHYDRA_SEAL_FRICTION = SealFrictionParams(coulomb_force=10.0, viscous_coeffici
 def SealFriction_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: SealFrictionParams = PREHYDRA_SEAL_FRICTION, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._v = self.DeclareVectorInputPort("velocity", 1)
             law_outputs(self, self._law, ["force", "loss_power"], depends=None)
 

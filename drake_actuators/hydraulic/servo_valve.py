@@ -193,8 +193,6 @@ def ServoValve_(T):
         """See the module docstring of :mod:`drake_actuators.hydraulic.servo_valve`."""
 
         def _construct(self, params: ServoValveParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self.DeclareContinuousState(1)
             self._u = self.DeclareVectorInputPort("voltage", 1)
             self._pa = self.DeclareVectorInputPort("pressure_a", 1)

@@ -61,8 +61,6 @@ def define_spring_damper(name: str, params_type: type, domain: Domain, scope, do
         class Impl(LeafSystem_[T]):
 
             def _construct(self, params, converter=None):
-                LeafSystem_[T].__init__(self, converter)
-                self.params = params
                 self._xa = self.DeclareVectorInputPort(f"{d.position}_a", 1)
                 self._va = self.DeclareVectorInputPort(f"{d.velocity}_a", 1)
                 self._xb = self.DeclareVectorInputPort(f"{d.position}_b", 1)
@@ -111,8 +109,6 @@ def define_inertia(name: str, params_type: type, domain: Domain, scope, *, inert
         class Impl(LeafSystem_[T]):
 
             def _construct(self, params, converter=None):
-                LeafSystem_[T].__init__(self, converter)
-                self.params = params
                 self._M = getattr(params, inertia_field)
                 self._cg = getattr(params, damping_field)
                 self._kg = getattr(params, stiffness_field)

@@ -78,8 +78,6 @@ UR5_JOINT1 = ArmJointParams()
 def ArmJoint_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ArmJointParams = UR5_JOINT1, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._inv_inertia = 1.0 / params.total_inertia
             self._ta = self.DeclareVectorInputPort("actuator_torque", 1)
             self._tc = self.DeclareVectorInputPort("contact_torque", 1)
@@ -127,7 +125,6 @@ ArmJoint = ArmJoint_[None]
 def ContactLever_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, length: float = 0.85, converter=None):
-            LeafSystem_[T].__init__(self, converter)
             if not (float(length) > 0 and np.isfinite(length)):
                 raise ValueError(f"ContactLever: length = {length!r} [m] is not allowed: must "
                                  "be > 0")
@@ -221,8 +218,6 @@ def CEADrive_(T):
         """
 
         def _construct(self, params: GearedMotorParams = UR5_JOINT1_MOTOR, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._tm = self.DeclareVectorInputPort("motor_torque", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             self._tl = self.DeclareVectorInputPort("load_torque", 1)
@@ -279,8 +274,7 @@ def SEADrive_(T):
 
         def _construct(self, params: GearedMotorParams = UR5_JOINT1_MOTOR,
                        initial_angle: float = 1.257, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params, self.initial_angle = params, initial_angle
+            self.initial_angle = initial_angle
             self._tm = self.DeclareVectorInputPort("motor_torque", 1)
             self._q = self.DeclareVectorInputPort("angle", 1)
             self.DeclareContinuousState(

@@ -245,8 +245,6 @@ def SeriesElasticLink_(T):
     class Impl(LeafSystem_[T]):
 
         def _construct(self, params: SeriesElasticLinkParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self.DeclareContinuousState(1)  # [tip angle q]
             self._th = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)

@@ -75,8 +75,6 @@ def LockedGearTorque_(T):
         :class:`~drake_actuators.mechanical.harmonic_drive.HarmonicDriveParams`."""
 
         def _construct(self, params: HarmonicDriveParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._tm = self.DeclareVectorInputPort("motor_torque", 1)
             self.DeclareVectorOutputPort("joint_torque", 1, self._calc)
 
@@ -98,8 +96,6 @@ def GearJointTorque_(T):
         :class:`~drake_actuators.mechanical.harmonic_drive.HarmonicDriveParams`."""
 
         def _construct(self, params: HarmonicDriveParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._tm = self.DeclareVectorInputPort("motor_torque", 1)
             self._tl = self.DeclareVectorInputPort("load_torque", 1)
             self._q = self.DeclareVectorInputPort("angle", 1)

@@ -303,7 +303,6 @@ def GearedDrive_(T):
 
         def _construct(self, params: HarmonicDriveParams, load_inertia: float = 0.0,
                        converter=None):
-            LeafSystem_[T].__init__(self, converter)
             try:
                 ok = math.isfinite(load_inertia) and load_inertia >= 0
             except TypeError:
@@ -316,7 +315,6 @@ def GearedDrive_(T):
             if not J + rho > 0:
                 raise ValueError("GearedDrive: total inertia load_inertia + gearbox_inertia + "
                                  f"ratio^2 rotor_inertia = {J + rho!r} [kg m^2] must be > 0")
-            self.params = params
             self.load_inertia = load_inertia
             self._J = J
             self._rho = rho

@@ -158,8 +158,6 @@ def gravity_torque(pendulum: PendulumParams, theta):
 def KneeLinkage_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: KneeGeometryParams = PREHYDRA_KNEE, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._q = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             self._f = self.DeclareVectorInputPort("force", 1)

@@ -73,7 +73,6 @@ def PointContactAdapter_(T):
         spatial force ``f n`` at P (see the module docstring)."""
 
         def _construct(self, body_index, point_B, direction_W, converter=None):
-            LeafSystem_[T].__init__(self, converter)
             d = np.asarray(direction_W, dtype=float).ravel()
             pb = np.asarray(point_B, dtype=float).ravel()
             if d.size != 3 or pb.size != 3 or not np.all(np.isfinite(d)) \

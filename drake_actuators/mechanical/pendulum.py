@@ -94,8 +94,6 @@ PENZLIN_2019_PENDULUM = PendulumParams(mass=5.0, length=0.4, g=9.81)
 def PendulumGravity_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: PendulumParams = PENZLIN_2019_PENDULUM, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._q = self.DeclareVectorInputPort("angle", 1)
             law_outputs(self, self._law, ["torque", "potential_energy"], depends=None)
 
@@ -115,8 +113,6 @@ PendulumGravity = PendulumGravity_[None]
 def Pendulum_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: PendulumParams = PENZLIN_2019_PENDULUM, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._J = params.effective_inertia
             self._mgl = params.gravity_gain
             self.DeclareContinuousState(2)  # [angle, angular_velocity]

@@ -95,8 +95,6 @@ def ReturnElement_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ReturnElementParams = PREHYDRA_RETURN_ELEMENT,
                        converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._x = self.DeclareVectorInputPort("position", 1)
             self._v = self.DeclareVectorInputPort("velocity", 1)
             law_outputs(self, self.law, ["force", "return_force", "end_spring_engaged",

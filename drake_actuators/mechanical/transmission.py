@@ -157,8 +157,6 @@ def RotaryToLinearTransmission_(T):
         """Gearbox + ball screw, ideal kinematics with efficiency; see the module docstring."""
 
         def _construct(self, params: RotaryToLinearParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._angle = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             self._force = self.DeclareVectorInputPort("force", 1)

@@ -261,8 +261,6 @@ def PneumaticRotaryActuator_(T):
         """See the module docstring of :mod:`drake_actuators.pneumatic.actuator`."""
 
         def _construct(self, params: PneumaticActuatorParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             u = PRESSURE_STATE_UNIT
             self.DeclareContinuousState(BasicVector_[T]([v / u for v in params.default_pressures]))
             self._u = self.DeclareVectorInputPort("voltage", 2)

@@ -97,8 +97,6 @@ def ChamberGroup_(T):
         """See the module docstring of :mod:`drake_actuators.pneumatic.chamber`."""
 
         def _construct(self, params: ChamberGroupParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self.DeclareContinuousState(BasicVector_[T]([params.initial_pressure]))
             self._m = self.DeclareVectorInputPort("mass_flow", 1)
             self._x = self.DeclareVectorInputPort("position", 1)

@@ -172,8 +172,6 @@ def ProportionalValve_(T):
         """See the module docstring of :mod:`drake_actuators.pneumatic.valve`."""
 
         def _construct(self, params: ProportionalValveParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._u = self.DeclareVectorInputPort("voltage", 1)
             self._p = self.DeclareVectorInputPort("pressure", 1)
             self.DeclareVectorOutputPort("mass_flow", 1, self._calc_flow)

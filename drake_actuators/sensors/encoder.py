@@ -79,14 +79,13 @@ def QuantizingEncoder_(T):
         def _construct(self, params: EncoderParams = QR12_ENCODER, sample_period=None,
                        initial_angle: float = 0.0, exact_symbolic: bool = False,
                        converter=None):
-            LeafSystem_[T].__init__(self, converter)
             if sample_period is not None and not sample_period > 0:
                 raise ValueError(f"QuantizingEncoder: sample_period = {sample_period!r} [s] is "
                                  "not allowed: must be > 0 or None")
             if not isinstance(exact_symbolic, bool):
                 raise TypeError(f"QuantizingEncoder: exact_symbolic must be True or False, got "
                                 f"{exact_symbolic!r}")
-            self.params, self.sample_period, self.initial_angle = params, sample_period, initial_angle
+            self.sample_period, self.initial_angle = sample_period, initial_angle
             self.exact_symbolic = exact_symbolic
             self._float = T is float
             self._exact_expr = exact_symbolic and T is Expression

@@ -63,7 +63,6 @@ def ShaftPower_(T):
         """``power = torque * angular_velocity`` [W] (see the module docstring)."""
 
         def _construct(self, converter=None):
-            LeafSystem_[T].__init__(self, converter)
             self._t = self.DeclareVectorInputPort("torque", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             self.DeclareVectorOutputPort("power", 1, self._calc)
@@ -83,7 +82,6 @@ def HydraulicPower_(T):
         """``power = p_a Q_a + p_b Q_b`` [W] into two chambers (see the module docstring)."""
 
         def _construct(self, converter=None):
-            LeafSystem_[T].__init__(self, converter)
             self._u = [self.DeclareVectorInputPort(n, 1) for n in
                        ("pressure_a", "volume_flow_a", "pressure_b", "volume_flow_b")]
             self.DeclareVectorOutputPort("power", 1, self._calc)

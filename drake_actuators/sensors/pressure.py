@@ -98,8 +98,6 @@ def PressureSensor_(T):
 
         def _construct(self, params: PressureSensorParams = ARM_SAFETY_PRESSURE_SENSOR,
                        converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             n = params.size
             self._seed_index = self.DeclareNumericParameter(BasicVector_[T]([float(params.seed)]))
             self._xd = self.DeclareDiscreteState(n + 1)

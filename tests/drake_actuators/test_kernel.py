@@ -7,8 +7,8 @@ import pytest
 from pydrake.systems.framework import LeafSystem_
 
 from drake_actuators import compiled
-from drake_actuators.kernel import (component, component_key, continuous_state, keyed_output,
-                                    scalar_output)
+from drake_actuators.kernel import (component, component_key, continuous_state,
+                                    discrete_outputs, keyed_output, law_outputs, scalar_output)
 from drake_actuators.mechanical.arm_joint import ArmJoint, ArmJointParams, UR5_JOINT1
 
 
@@ -16,7 +16,6 @@ from drake_actuators.mechanical.arm_joint import ArmJoint, ArmJointParams, UR5_J
 def _Scaled_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, gain=2.0, table=None, converter=None):
-            LeafSystem_[T].__init__(self, converter)
             self.gain = gain
             self._u = self.DeclareVectorInputPort("u", 1)
             self.DeclareVectorOutputPort("y", 1, self._calc)
@@ -195,3 +194,58 @@ def test_state_and_law_outputs_declare_ports_with_their_dependencies():
         for u in range(2):
             feeds = m.HasDirectFeedthrough(u, m.GetOutputPort(n).get_index())
             assert feeds == (n == "electrical_power" and u == 0), (n, u)
+
+
+@component("_OwnOpening_", scope=sys.modules[__name__], params=ArmJointParams, opening=False)
+def _OwnOpening_(T):
+    class Impl(LeafSystem_[T]):
+        def _construct(self, params=UR5_JOINT1, scale=2.0, converter=None):
+            LeafSystem_[T].__init__(self, converter)          # opening=False: its own
+            self.params = params.replace(length=scale * params.length)
+            self.DeclareVectorOutputPort("length", 1, scalar_output(lambda c: self.params.length))
+
+    return Impl
+
+
+@component("_Sampled_", scope=sys.modules[__name__])
+def _Sampled_(T):
+    class Impl(LeafSystem_[T]):
+        def _construct(self, converter=None):
+            self._u = self.DeclareVectorInputPort("u", 1)
+            self._xd = self.DeclareDiscreteState(4)
+            discrete_outputs(self, self._xd, {"pair": (3, 1), "first": 0})
+            law_outputs(self, self._law, {"doubled": "twice", "u": "u"}, depends=None)
+
+        def _law(self, context):
+            u = self._u.Eval(context)[0]
+            return {"twice": 2.0 * u, "u": u}
+
+    return Impl
+
+
+def test_the_kernel_opens_the_component_unless_told_not_to():
+    leaf = ArmJoint(UR5_JOINT1)                          # its _construct has no opening
+    assert leaf.params is UR5_JOINT1 and leaf.ToSymbolic().params is UR5_JOINT1
+    assert ArmJoint().params is UR5_JOINT1               # the default parameters too
+    own = _OwnOpening_[None](UR5_JOINT1, scale=3.0)
+    assert own.params.length == 3.0 * UR5_JOINT1.length
+    assert own.ToAutoDiffXd().params == own.params       # the copy replays the arguments
+    with pytest.raises(TypeError, match="_OwnOpening: params must be ArmJointParams, got float"):
+        _OwnOpening_[None](1.0)
+    with pytest.raises(TypeError, match="ArmJoint: params must be ArmJointParams, got int"):
+        ArmJoint(params=3)                               # by its name, too
+
+
+def test_discrete_and_renamed_law_outputs():
+    sys_ = _Sampled_[None]()
+    names = [sys_.get_output_port(i).get_name() for i in range(sys_.num_output_ports())]
+    assert names == ["pair", "first", "doubled", "u"]
+    assert [sys_.get_output_port(i).size() for i in range(4)] == [2, 1, 1, 1]
+    ctx = sys_.CreateDefaultContext()
+    ctx.SetDiscreteState([10.0, 11.0, 12.0, 13.0])
+    sys_.get_input_port(0).FixValue(ctx, [1.5])
+    assert list(sys_.GetOutputPort("pair").Eval(ctx)) == [13.0, 11.0]
+    assert sys_.GetOutputPort("first").Eval(ctx)[0] == 10.0
+    assert sys_.GetOutputPort("doubled").Eval(ctx)[0] == 3.0
+    # the discrete-state ports do not feed through from the input; the law's do
+    assert [sys_.HasDirectFeedthrough(0, i) for i in range(4)] == [False, False, True, True]
