@@ -93,7 +93,7 @@ from typing import Optional
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
 from drake_actuators.kernel import component, law_outputs
-from drake_actuators.mechanical.contact import ContactParams, contact_law
+from drake_actuators.mechanical.contact import ContactParams, stops_law
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import where
 
@@ -142,8 +142,6 @@ class EndStopParams(Params):
 def ClutchedParallelSpring_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ClutchedSpringParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._q = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             self._cmd = self.DeclareVectorInputPort("clutch_command", 1)
@@ -213,8 +211,6 @@ ClutchedParallelSpring = ClutchedParallelSpring_[None]
 def EndStops_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: EndStopParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._contact = params.contact
             self._q = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
@@ -224,14 +220,10 @@ def EndStops_(T):
         def law(self, context):
             """Combined law of both stops: dict with torque, in_contact, stored_energy,
             loss_power."""
-            q = self._q.Eval(context)[0]
-            w = self._w.Eval(context)[0]
-            lo = contact_law(self._contact, self.params.lower - q, -w)
-            up = contact_law(self._contact, q - self.params.upper, w)
-            return dict(torque=lo["force"] - up["force"],
-                        in_contact=lo["in_contact"] + up["in_contact"],
-                        stored_energy=lo["stored_energy"] + up["stored_energy"],
-                        loss_power=lo["loss_power"] + up["loss_power"])
+            law = stops_law(self._contact, self.params.lower, self.params.upper,
+                            self._q.Eval(context)[0], self._w.Eval(context)[0])
+            law["torque"] = law.pop("force")
+            return law
 
     Impl.__doc__ = _MODULE_DOC
     return Impl

@@ -48,7 +48,7 @@ from drake_actuators.scalar import maximum, where
 
 _MODULE_DOC = __doc__
 
-__all__ = ["ContactParams", "RotaryContact", "RotaryContact_", "contact_law"]
+__all__ = ["ContactParams", "RotaryContact", "RotaryContact_", "contact_law", "stops_law"]
 
 
 @parameters
@@ -89,12 +89,25 @@ def contact_law(params: ContactParams, raw_penetration, velocity):
                 stored_energy=0.5 * h * pen * pen, loss_power=loss)
 
 
+def stops_law(params: ContactParams, lower, upper, position, velocity):
+    """Two :func:`contact_law` stops, at ``lower`` and ``upper`` of ``position``, scalar-generic.
+
+    Returns
+    -------
+    dict with ``force`` (the lower stop's minus the upper's, along +position), ``in_contact``
+    (the number of stops touching), ``stored_energy`` [J] and ``loss_power`` [W] (both stops').
+    """
+    lo = contact_law(params, lower - position, -velocity)
+    up = contact_law(params, position - upper, velocity)
+    return dict(force=lo["force"] - up["force"], in_contact=lo["in_contact"] + up["in_contact"],
+                stored_energy=lo["stored_energy"] + up["stored_energy"],
+                loss_power=lo["loss_power"] + up["loss_power"])
+
+
 @component("RotaryContact_", scope=sys.modules[__name__], params=ContactParams)
 def RotaryContact_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ContactParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._q = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             self._qw = self.DeclareVectorInputPort("surface_angle", 1)

@@ -46,7 +46,7 @@ import sys
 from pydrake.systems.framework import LeafSystem_
 
 from drake_actuators.kernel import component, law_outputs
-from drake_actuators.mechanical.contact import ContactParams, contact_law
+from drake_actuators.mechanical.contact import ContactParams, contact_law, stops_law
 from drake_actuators.params import param, parameters, Params
 
 _MODULE_DOC = __doc__
@@ -82,8 +82,6 @@ PREHYDRA_SERIES_SPRING = SeriesSpringParams(stiffness=58.0e3, stroke=0.008, stop
 def SeriesSpringWithStops_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: SeriesSpringParams = PREHYDRA_SERIES_SPRING, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._stop = ContactParams(stiffness=params.stop_stiffness, damping=params.stop_damping)
             self._xa = self.DeclareVectorInputPort("position_a", 1)
             self._va = self.DeclareVectorInputPort("velocity_a", 1)
@@ -128,8 +126,6 @@ class LinearEndStopParams(Params):
 def LinearEndStops_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: LinearEndStopParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params = params
             self._c = ContactParams(stiffness=params.stiffness, damping=params.damping)
             self._x = self.DeclareVectorInputPort("position", 1)
             self._v = self.DeclareVectorInputPort("velocity", 1)
@@ -137,14 +133,8 @@ def LinearEndStops_(T):
             law_outputs(self, self.law, ["stored_energy"], depends={self._x.ticket()})
 
         def law(self, context):
-            x = self._x.Eval(context)[0]
-            v = self._v.Eval(context)[0]
-            lo = contact_law(self._c, self.params.lower - x, -v)
-            up = contact_law(self._c, x - self.params.upper, v)
-            return dict(force=lo["force"] - up["force"],
-                        in_contact=lo["in_contact"] + up["in_contact"],
-                        stored_energy=lo["stored_energy"] + up["stored_energy"],
-                        loss_power=lo["loss_power"] + up["loss_power"])
+            return stops_law(self._c, self.params.lower, self.params.upper,
+                             self._x.Eval(context)[0], self._v.Eval(context)[0])
 
     Impl.__doc__ = _MODULE_DOC
     return Impl
