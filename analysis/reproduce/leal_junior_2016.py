@@ -581,6 +581,284 @@ def _kq_table(inf):
     return "\n".join(lines)
 
 
+# --------------------------------------------------------------------------- ESEA inverse problems
+#: The Table 1 entries the ESEA inverse problems vary (keys of :func:`_esea_values`); "np" is the
+#: transmission ratio n p / 2 pi (at p1 the spring K acts almost only through K n p, like n p).
+ESEA_ENTRIES = ("La", "Ra", "Kb", "Kt", "J_T", "np", "K_L")
+_ENTRY_LABEL = dict(La="L_a", Ra="R_a", Kb="K_b", Kt="K_T", J_T="J_T", np="n p", K_L="K_L")
+
+
+def _esea_values(params):
+    """The scalar values of eqs. (1)-(6) in a set-up (SI, the readings of ``esea.ASSUMPTIONS``)."""
+    m, s, a = params.motor, params.spring, params.arm
+    return dict(La=m.armature_inductance, Ra=m.armature_resistance, Kb=m.back_emf_constant,
+                Kt=m.torque_constant, J_T=m.rotor_inertia, C_T=m.viscous_friction,
+                np=params.transmission.ratio, K=s.stiffness, C=s.damping,
+                M=None if a is None else a.mass, K_L=None if a is None else a.ground_stiffness,
+                C_L=None if a is None else a.ground_damping,
+                locked=(params.load_mode == "fixed" or a is None))
+
+
+def esea_plant_ss(params, **factors):
+    """Eqs. (1)-(6) as a state space, armature voltage -> spring force (the plant G the PID is
+    tuned on), built from the values directly so the inverse problems can vary them cheaply.
+
+    States (i, w, theta[, x2, v2]): L_a i' = V - R_a i - K_b w; J_T w' = K_T i - C_T w - r F;
+    F = K (r theta - x2) + C (r w - v2); M v2' = F - K_L x2 - C_L v2 (dropped when the output is
+    locked, Sec. 4). ``factors`` multiply entries of :data:`ESEA_ENTRIES` (e.g. ``Ra=0.5``).
+    Equal to ``Workspace.plant`` (the linearized Drake diagram) to rounding (tests).
+    """
+    v = _esea_values(params)
+    for k, f in factors.items():
+        if k not in v or v[k] is None:
+            raise ValueError(f"esea_plant_ss: unknown or absent entry {k!r}")
+        v[k] = v[k] * f
+    La, Ra, Kb, Kt, J, Ct, r, K, C = (v[k] for k in ("La", "Ra", "Kb", "Kt", "J_T", "C_T",
+                                                      "np", "K", "C"))
+    n = 3 if v["locked"] else 5
+    A, B = np.zeros((n, n)), np.zeros((n, 1))
+    F = np.zeros(n)
+    F[1], F[2] = C * r, K * r
+    if not v["locked"]:
+        F[3], F[4] = -K, -C
+    A[0, 0], A[0, 1], B[0, 0] = -Ra / La, -Kb / La, 1 / La
+    A[1, 0], A[1, 1] = Kt / J, -Ct / J
+    A[1] -= r / J * F
+    A[2, 1] = 1.0
+    if not v["locked"]:
+        A[3, 4] = 1.0
+        A[4] = F / v["M"]
+        A[4, 3] -= v["K_L"] / v["M"]
+        A[4, 4] -= v["C_L"] / v["M"]
+    return control.ss(A, B, F[None, :], 0.0)
+
+
+def _esea_loop(G, gains):
+    """Closed loop F/F_ref of plant ``G`` under ``gains`` (pid_transfer_function: the rows' PID)."""
+    return control.ss(control.feedback(pid_transfer_function(gains) * G, 1))
+
+
+def _ideal_pid_value(gains, s):
+    return gains.kp + gains.ki / s + gains.kd * s
+
+
+@_memo
+def esea_tuning_inverse(ws):
+    """Which reading of Table 1 or of the specification makes Table 2 the method's output.
+
+    Eqs. (9)-(10) with the ideal PID: eq. (9) is linear in the gains, so Table 2 fixes the
+    plant value at the placed pole, ``G(p1) = -1/C(p1)``; eq. (10) then fixes the phase margin.
+    Returns a dict (all numbers of the row texts) with ``text``:
+
+    * ``g_ours``, ``g_needed``: G(p1) of Table 1 and the one Table 2 needs; their ratio;
+    * ``pair``, ``pair_overshoot``, ``pair_settling``, ``pm_table2``, ``fc_table2_hz``: Table 2's
+      own closed loop on our plant (the pole pair it places, the margin it has);
+    * ``respec``: the method on our plant with the specification read off Table 2's loop;
+    * ``ki_per_deg``, ``pm_for_ki``, ``gains_at_pm_for_ki``: ki against the phase margin;
+    * ``single``: per Table 1 entry, the best factor and the G(p1) mismatch it leaves;
+    * ``pairs``: two-entry readings that satisfy eq. (9) with Table 2 exactly, with Table 2's
+      phase margin and linear step on each.
+    """
+    from scipy.optimize import brentq, fsolve, minimize_scalar
+    from drake_actuators.control.tuning import dominant_poles
+    p = SETUPS["esea_s2"][1]
+    t2 = esea_mod.LEAL_JUNIOR_2016_ESEA_GAINS
+    spec = TUNING_SPEC
+    a, b = dominant_poles(spec["overshoot"], spec["settling_time"])
+    p1 = complex(a, b)
+    G = esea_plant_ss(p)
+    g_ours = complex(G(p1))
+    g_need = -1.0 / _ideal_pid_value(t2, p1)
+    ratio = g_need / g_ours
+
+    ideal = PidGains(t2.kp, t2.ki, t2.kd, None)
+    T2 = control.feedback(pid_transfer_function(ideal) * G, 1)
+    poles = np.asarray(control.poles(T2))
+    cplx = poles[poles.imag > 0]
+    pair = complex(cplx[np.argmin(np.abs(cplx - p1))])
+    zeta = -pair.real / abs(pair)
+    pair_os = 100 * float(np.exp(-np.pi * zeta / np.sqrt(1 - zeta ** 2)))
+    pair_ts = -4.0 / pair.real
+    mg = margins(pid_transfer_function(ideal) * G)
+    pm2, fc2 = mg["phase_margin_deg"], mg["gain_crossover_hz"]
+    r = tune_pid_pole_placement_phase_margin(G, pair_os, pair_ts, pm2)
+    respec = min(r.candidates, key=lambda c: abs(c.ki - t2.ki) + abs(c.kp - t2.kp))
+
+    def lowest(pm):
+        try:
+            rr = tune_pid_pole_placement_phase_margin(G, spec["overshoot"], spec["settling_time"], pm)
+        except ValueError:
+            return None
+        return min(rr.candidates, key=lambda c: c.crossover_frequency)
+    ki_per_deg = (lowest(60.5).ki - lowest(59.5).ki) / 1.0
+    pm_ki = brentq(lambda pm: lowest(pm).ki - t2.ki, 55.0, 60.0, xtol=1e-4)
+    at_ki = lowest(pm_ki)
+
+    target = np.log(g_need)
+    single = {}
+    for e in ESEA_ENTRIES:
+        def err(lf, e=e):
+            return abs(np.log(complex(esea_plant_ss(p, **{e: np.exp(lf)})(p1))) - target)
+        res = minimize_scalar(err, bounds=(-np.log(10), np.log(10)), method="bounded",
+                              options=dict(xatol=1e-6))
+        d = np.log(complex(esea_plant_ss(p, **{e: np.exp(res.x)})(p1))) - target
+        single[e] = dict(factor=float(np.exp(res.x)), mag_pct=100 * float(np.expm1(-d.real)),
+                         phase_deg=float(-np.degrees(d.imag)))
+
+    pairs = []
+    t_step = np.linspace(0.0, 0.5, 50001)
+    names = [e for e in ESEA_ENTRIES if e != "K_L"]
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            e1, e2 = names[i], names[j]
+
+            def f(x, e1=e1, e2=e2):
+                d = np.log(complex(esea_plant_ss(p, **{e1: np.exp(x[0]), e2: np.exp(x[1])})(p1))) \
+                    - target
+                return [d.real, d.imag]
+            x, info, ier, _ = fsolve(f, [0.0, 0.0], full_output=True)
+            if ier != 1 or max(abs(np.array(f(x)))) > 1e-8 or max(abs(x)) > np.log(10):
+                continue
+            fac = {e1: float(np.exp(x[0])), e2: float(np.exp(x[1]))}
+            Gx = esea_plant_ss(p, **fac)
+            m2 = margins(pid_transfer_function(ideal) * Gx)
+            Tx = _esea_loop(Gx, t2)
+            y = _modal_step(Tx, t_step)
+            si = step_metrics(t_step, y, final_value=float(np.real(control.dcgain(Tx))))
+            pairs.append(dict(factors=fac, pm=m2["phase_margin_deg"],
+                              fc_hz=m2["gain_crossover_hz"], overshoot=si["Overshoot"],
+                              settling=si["SettlingTime"]))
+    best_pair = min(pairs, key=lambda q: abs(q["pm"] - spec["phase_margin_deg"])) if pairs else None
+
+    def fac_text(fac):
+        return " and ".join(f"{_ENTRY_LABEL[k]} x{v:.3g}" for k, v in fac.items())
+    bs = sorted(single.items(), key=lambda kv: abs(kv[1]["mag_pct"]) + abs(kv[1]["phase_deg"]))
+    text = (
+        f"Eq. (9) is linear in the gains: Table 2 (kp {t2.kp:g}, ki {t2.ki:g}, kd {t2.kd:g}) "
+        f"places the pole p1 = {a:.0f} +- {b:.1f}j 1/s (10 %, 0.02 s) only on a plant with G(p1) "
+        f"= {abs(g_need):.4f} at {np.degrees(np.angle(g_need)):.1f} deg; Table 1 (our eqs. "
+        f"(1)-(6)) gives {abs(g_ours):.4f} at {np.degrees(np.angle(g_ours)):.1f} deg, "
+        f"{100 * (abs(ratio) - 1):+.1f} % and {np.degrees(np.angle(ratio)):+.1f} deg away. On our "
+        f"plant Table 2 places {pair.real:.1f} +- {pair.imag:.1f}j (zeta {zeta:.3f}: "
+        f"{pair_os:.2f} %, 4/sigma = {pair_ts:.4f} s) with a phase margin of {pm2:.2f} deg at "
+        f"{fc2:.2f} Hz; the method with that specification ({pair_os:.2f} %, {pair_ts:.4f} s, "
+        f"{pm2:.2f} deg) returns kp {respec.kp:.4g}, ki {respec.ki:.4g}, kd {respec.kd:.4g}, i.e. "
+        "Table 2 is the method's output on the Table 1 plant for that specification, not the "
+        f"stated one. ki is set by eq. (10) and moves {ki_per_deg:.1f} V/(N s) per degree of "
+        f"margin (the 10 % tolerance on ki is {abs(0.1 * t2.ki / ki_per_deg):.3f} deg); ki = "
+        f"{t2.ki:g} needs {pm_ki:.2f} deg on our plant (kp {at_ki.kp:.4g}, kd {at_ki.kd:.4g}). "
+        "No single Table 1 entry closes the G(p1) gap (best factor, mismatch left): "
+        + "; ".join(f"{_ENTRY_LABEL[k]} x{v['factor']:.3g}"
+                    + (" (bound)" if abs(np.log(v['factor'])) > 0.999 * np.log(10) else "")
+                    + f": {v['mag_pct']:+.1f} %, {v['phase_deg']:+.1f} deg" for k, v in bs[:4])
+        + f". Two entries changed together satisfy eq. (9) exactly ({len(pairs)} pairs within x0.1-"
+          "x10), but none also gives eq. (10)'s 60 deg with Table 2"
+        + (f" (closest: {fac_text(best_pair['factors'])}, {best_pair['pm']:.1f} deg at "
+           f"{best_pair['fc_hz']:.1f} Hz)" if best_pair else "")
+        + ". Cause not found: no reading of one or two Table 1 entries, and no reading of the "
+          "specification but one Table 2 itself defines, makes eqs. (9)-(10) return Table 2")
+    return dict(p1=p1, g_ours=g_ours, g_needed=g_need, ratio=ratio, pair=pair,
+                pair_zeta=zeta, pair_overshoot=pair_os, pair_settling=pair_ts, pm_table2=pm2,
+                fc_table2_hz=fc2, respec=dict(kp=respec.kp, ki=respec.ki, kd=respec.kd),
+                ki_per_deg=ki_per_deg, pm_for_ki=pm_ki,
+                gains_at_pm_for_ki=dict(kp=at_ki.kp, ki=at_ki.ki, kd=at_ki.kd),
+                single=single, pairs=pairs, text=text)
+
+
+@_memo
+def esea_step_inverse(ws):
+    """The Table 1 value each Sec. 2.3 step claim needs alone, with the Table 2 gains.
+
+    For each entry of :data:`ESEA_ENTRIES` the factor (x0.1-x10, nearest 1) at which the linear
+    step of the Table 2 loop overshoots 8 %, and what that loop then gives for the settling
+    time, the gain crossover, the -3 dB bandwidth and the resonance. Returns
+    ``{"entries": {entry: dict or None}, "consistent_pairs": [...], "text": str}``.
+    """
+    from scipy.optimize import brentq
+    p = SETUPS["esea_s2"][1]
+    t2 = esea_mod.LEAL_JUNIOR_2016_ESEA_GAINS
+
+    def lm(e, f):
+        G = esea_plant_ss(p, **{e: f})
+        m = loop_metrics(_esea_loop(G, t2), step="modal")
+        m["fc_hz"] = margins(pid_transfer_function(t2) * G)["gain_crossover_hz"]
+        return m
+
+    t_os = np.linspace(0.0, 0.2, 20001)
+
+    def overshoot(e, f):
+        """Linear overshoot [%] re the DC gain (the peak is within 0.2 s); nan if unstable."""
+        T = _esea_loop(esea_plant_ss(p, **{e: f}), t2)
+        if np.any(np.asarray(minimal_poles(T)).real >= 0):
+            return np.nan
+        y = _modal_step(T, t_os)
+        return 100.0 * (y.max() / float(np.real(control.dcgain(T))) - 1.0)
+    grid = np.geomspace(0.1, 10.0, 11)
+    out = {}
+    for e in ESEA_ENTRIES:
+        os_ = [overshoot(e, f) for f in grid]
+        brackets = [i for i in range(len(grid) - 1)
+                    if np.isfinite(os_[i]) and np.isfinite(os_[i + 1])
+                    and (os_[i] - 8.0) * (os_[i + 1] - 8.0) <= 0]
+        if not brackets:
+            out[e] = None
+            continue
+        i = min(brackets, key=lambda k: abs(np.log(np.sqrt(grid[k] * grid[k + 1]))))
+        f8 = float(np.exp(brentq(lambda lf: overshoot(e, np.exp(lf)) - 8.0,
+                                 np.log(grid[i]), np.log(grid[i + 1]), xtol=1e-4)))
+        m = lm(e, f8)
+        out[e] = dict(factor=f8, overshoot=m["linear_overshoot"], settling=m["linear_settling"],
+                      fc_hz=m["fc_hz"], bandwidth_hz=m["bandwidth_hz"],
+                      resonance_hz=m["resonance_hz"])
+    v = _esea_values(p)
+    parts = []
+    for e, d in out.items():
+        if d is None:
+            parts.append(f"{_ENTRY_LABEL[e]}: no value gives 8 %")
+            continue
+        parts.append(f"{_ENTRY_LABEL[e]} = {v[e] * d['factor']:.3g} (x{d['factor']:.3g}): "
+                     f"settling {d['settling']:.3g} s, crossover {d['fc_hz']:.3g} Hz, -3 dB "
+                     f"{_fmt(d['bandwidth_hz'])} Hz, resonance {_fmt(d['resonance_hz'])} Hz")
+    pairs = esea_tuning_inverse(ws)["pairs"]
+    text = ("With the Table 2 gains, the Table 1 value that alone gives the 8 % overshoot "
+            "(linear step), and what the loop then does: " + "; ".join(parts)
+            + ". None gives 0.03 +- 0.0075 s together with a crossover (the paper's 40 Hz band) "
+              "within 10 % of 40 Hz and a resonance above 200 Hz.")
+    if pairs:
+        text += (f" The {len(pairs)} two-entry readings on which Table 2 satisfies eq. (9) (the "
+                 "stated pole is placed) give "
+                 f"{min(q['overshoot'] for q in pairs):.3g}-{max(q['overshoot'] for q in pairs):.3g}"
+                 f" % and {min(q['settling'] for q in pairs):.3g}-"
+                 f"{max(q['settling'] for q in pairs):.3g} s: wherever Table 2 places the stated "
+                 "pole its 4/200 = 0.02 s settling governs, never 0.03 s. Cause not found")
+    return dict(entries=out, text=text)
+
+
+def esea_s4_modes(ws):
+    """Why the Sec. 4 ESEA (output locked, Fig. 23) has one closed-loop |F/F_ref| feature and one
+    |Z| peak: its only mechanical mode and the slow PI pole, in numbers (dict with ``text``)."""
+    p = SETUPS["esea_s4"][1]
+    v = _esea_values(p)
+    m_ref = v["J_T"] / v["np"] ** 2                       # J_T reflected to the nut [kg]
+    f_mode = float(np.sqrt(v["K"] / m_ref) / (2 * np.pi))
+    c_emf = v["Kt"] * v["Kb"] / v["Ra"] / v["np"] ** 2   # back-EMF damping at the nut [N s/m]
+    zeta = float((c_emf + v["C_T"] / v["np"] ** 2 + v["C"]) / (2 * np.sqrt(v["K"] * m_ref)))
+    ol = np.sort(np.asarray(minimal_poles(ws.plant("esea_s4"))).real)
+    m_max = float(v["K"] / (2 * np.pi * 100.0) ** 2)
+    arm = esea_mod.LEAL_JUNIOR_2016_ESEA.arm
+    f_arm = float(np.sqrt(v["K"] / arm.mass) / (2 * np.pi))
+    text = (f"The Sec. 4 ESEA has one mechanical mode: J_T reflected through n p/2pi, "
+            f"{m_ref:.0f} kg at the nut (eq. (3) lumps the nut sub-assembly into J_T), on the "
+            f"{v['K']:.4g} N/m spring with the output locked (Fig. 23): sqrt(K/m) = {f_mode:.1f} Hz, "
+            f"damped by the back-EMF (K_T K_b/R_a/(n p/2pi)^2 = {c_emf:.3g} N s/m) to zeta "
+            f"{zeta:.2f}, i.e. the plant's poles are real ({', '.join(f'{x:.0f}' for x in ol)} 1/s). "
+            f"A resonance above 100 Hz on this spring needs a moving mass below {m_max:.2f} kg; "
+            f"Table 1's only one is the arm M = {arm.mass:g} kg, sqrt(K/M) = {f_arm:.0f} Hz, which "
+            "the Sec. 4 set-up (load stiffness and damping left out, output locked) removes")
+    return dict(reflected_mass_kg=m_ref, mode_hz=f_mode, mode_zeta=zeta, plant_poles=ol.tolist(),
+                max_mass_for_100hz_kg=m_max, arm_mode_hz=f_arm, text=text)
+
+
 # --------------------------------------------------------------------------- row computations
 def _details(m):
     return {k: v for k, v in m.items()}
@@ -616,20 +894,45 @@ def _freq_explanation(ws, key, field, m, value):
     paper_bw = {"esea_s2": 40.0, "esea_s4": 40.0, "hsea_s3": 100.0, "hsea_s4": 30.0}[key]
     if field == "bandwidth_hz":
         close = abs(wc - paper_bw) <= 0.1 * paper_bw
+        extra = ""
+        if key == "esea_s4" and not close:
+            extra = (f" ({100 * (wc / paper_bw - 1):+.1f} %): the method places the crossover where "
+                     "eqs. (9)-(10) meet on the Sec. 4 plant, and Sec. 4 gives no gains to compare; "
+                     "cause of the difference not found")
         return (f"gains: {source}. Our -3 dB frequency of |F/F_ref| is {_fmt(value)} Hz; the open-loop "
                 f"gain crossover is {_fmt(wc)} Hz" + (
                     f", within 10 % of the paper's {paper_bw:g} Hz: the paper's 'frequency band' is the "
                     "crossover the tuning places, not the closed loop's -3 dB point (|F/F_ref| stays "
                     "near 0 dB well past the crossover when the phase margin is 60 deg)" if close else
-                    f", also not the paper's {paper_bw:g} Hz")), close
+                    f", also not the paper's {paper_bw:g} Hz" + extra)), close
     if field == "phase_lag_deg":
         lag_paper_f = float(-phase_at(ws.closed_loop(key), paper_bw, f_start=1e-3))
-        return (f"gains: {source}. Lag {_fmt(value)} deg at our {_fmt(m['bandwidth_hz'])} Hz "
-                f"bandwidth, {_fmt(lag_paper_f)} deg at the paper's {paper_bw:g} Hz"), False
-    return (f"gains: {source}. |F/F_ref| peaks (>= 1 dB): "
+        mg = margins(control.series(pid_transfer_function(p.gains), ws.plant(key)))
+        lag_open = 180.0 - mg["phase_margin_deg"]
+        text = (f"gains: {source}. Lag {_fmt(value)} deg at our {_fmt(m['bandwidth_hz'])} Hz "
+                f"bandwidth, {_fmt(lag_paper_f)} deg at the paper's {paper_bw:g} Hz")
+        if key != "esea_s2":
+            return text, False
+        # the reading that explains the bandwidth row: Fig. 15's "frequency band" is the
+        # crossover of the loop C G, and its phase there is the loop's
+        explained = abs(wc - paper_bw) <= 0.1 * paper_bw and lag_open > 90.0
+        return (text + f". Read as the bandwidth row reads Fig. 15 (its 40 Hz 'frequency band' is "
+                f"the crossover of the loop C G, {_fmt(wc)} Hz), the phase 'greater than 90 deg at "
+                f"40 Hz' is the loop's: C G lags {lag_open:.1f} deg at its {_fmt(wc)} Hz crossover "
+                f"(phase margin {mg['phase_margin_deg']:.1f} deg; the method's 60 deg margin means "
+                "a 120 deg lag at the crossover by construction), greater than 90 deg as published"
+                ), explained
+    text = (f"gains: {source}. |F/F_ref| peaks (>= 1 dB): "
             f"{', '.join(f'{f:.3g} Hz' for f, _ in m.get('peaks', [])) or 'none'}; least-damped "
             f"closed-loop pole at {_fmt(m.get('least_damped_hz'))} Hz (zeta "
-            f"{_fmt(m.get('least_damped_zeta'), 2)})"), False
+            f"{_fmt(m.get('least_damped_zeta'), 2)})")
+    if key == "esea_s4" and not m.get("peaks"):
+        modes = esea_s4_modes(ws)
+        return (text + f" (the pair the method places, |p1| = "
+                f"{abs(complex(*_placed_pair(TUNING_SPEC['settling_time']))) / (2 * np.pi):.1f} Hz). "
+                + modes["text"] + ": the Sec. 4 ESEA as the paper sets it up has no resonance, "
+                "and the paper's 'above 100 Hz' needs the arm (Sec. 2's 259 Hz mode)"), True
+    return text, False
 
 
 #: The Sec. 4 HSEA time response (12 %, 0.07 s, Sec. 4.2.2) is word for word the reference
@@ -737,13 +1040,56 @@ def _step_row(key, field):
         value = info[field]
         if kind == "hsea":
             return _hsea_step_outcome(ws, key, field, info, m, source)
-        return Outcome(value=value, explanation=(
-            f"gains: {source}. Sampled nonlinear step: overshoot {info['Overshoot']:.3g} %, settling "
-            f"{info['SettlingTime']:.3g} s; the continuous linear loop gives "
-            f"{_fmt(m['linear_overshoot'])} % and {_fmt(m['linear_settling'])} s, so sampling and "
-            "saturation do not account for the difference. " + _alternatives_step_note(ws, kind)),
-            details=dict(info, **_details(m)))
+        text = (f"gains: {source}. Sampled nonlinear step: overshoot {info['Overshoot']:.3g} %, "
+                f"settling {info['SettlingTime']:.3g} s; the continuous linear loop gives "
+                f"{_fmt(m['linear_overshoot'])} % and {_fmt(m['linear_settling'])} s, so sampling "
+                "and saturation do not account for the difference. "
+                + _alternatives_step_note(ws, kind))
+        details = dict(info, **_details(m))
+        if key == "esea_s2":
+            inv = esea_step_inverse(ws)
+            return Outcome(value=value, explanation=text + ". " + inv["text"],
+                           details=dict(details, step_inverse=inv["entries"]))
+        if key == "esea_s4":
+            tail = esea_s4_slow_tail(ws)
+            return Outcome(value=value, explanation=text + ". " + tail["text"], explained=True,
+                           details=dict(details, slow_tail=tail))
+        return Outcome(value=value, explanation=text, details=details)
     return compute
+
+
+#: Sec. 2.3 (Fig. 16) and Sec. 4.2.2 (Fig. 26) state the ESEA step in the same sentence.
+ESEA_STEP_SENTENCES = (
+    "The electric SEA shows an 8% overshoot and it settling time is 0.03 s which is very fast.",
+    "ESEA shows an 8% overshoot and settling time of 0.03 s which is very fast.")
+
+
+def esea_s4_slow_tail(ws):
+    """The Sec. 4 ESEA step: the slow closed-loop pole next to the PI zero ki/kp and the tail it
+    leaves, which sets our 2 % settling time; and the Sec. 4.2.2 sentence that is Sec. 2.3's."""
+    kind, p, _ = ws.setup("esea_s4")
+    T = control.ss(ws.closed_loop("esea_s4"))
+    A, B, C = (np.asarray(x, dtype=float) for x in (T.A, T.B, T.C))
+    lam, V = np.linalg.eig(A)
+    amp = (C[0] @ V) * np.linalg.solve(V, B[:, 0]) / lam      # step coefficient of exp(lam t)
+    real = np.abs(lam.imag) < 1e-9 * np.abs(lam)
+    k = int(np.argmin(np.where(real, -lam.real, np.inf)))
+    pole, a_slow = float(lam[k].real), float(np.real(amp[k]))
+    dc = float(np.real(control.dcgain(T)))
+    rel = abs(a_slow) / dc
+    t_2pc = float(np.log(rel / 0.02) / -pole) if rel > 0.02 else 0.0
+    zero = p.gains.ki / p.gains.kp
+    info, _, _ = ws.step("esea_s4")
+    text = (f"Sec. 4.2.2's ESEA sentence ('{ESEA_STEP_SENTENCES[1]}') is Sec. 2.3's ('"
+            f"{ESEA_STEP_SENTENCES[0]}'), and the whole paragraph with its HSEA 12 % / 0.07 s is "
+            "Sec. 2.3's (the same copy the HSEA Sec. 4 rows note): the 0.03 s is the Sec. 2 "
+            "set-up's claim (row esea_s2_settling), not a result of the Sec. 4 plant. On the Sec. 4 "
+            f"plant the method's gains put the PI zero at ki/kp = {zero:.2f} 1/s and a closed-loop "
+            f"pole beside it at {pole:.2f} 1/s whose step term is {100 * rel:.2f} % of the final "
+            f"value: it stays outside the 2 % band until ln({rel:.4f}/0.02)/{-pole:.2f} = "
+            f"{t_2pc:.4f} s, which is our settling time (sampled {info['SettlingTime']:.4f} s)"
+            if info is not None else "")
+    return dict(pi_zero=zero, slow_pole=pole, slow_fraction=rel, t_2pc=t_2pc, text=text)
 
 
 def _hsea_step_outcome(ws, key, field, info, m, source):
@@ -881,9 +1227,17 @@ def _z_peaks(key):
         if bad is not None:
             return bad
         pk = resonances(ws.impedance(key), 0.1, 5e3, min_prominence_db=1.0)
-        return Outcome(value=float(len(pk)), explanation=(
-            f"peaks of |Z| at {', '.join(f'{f:.3g} Hz ({d:.1f} dB)' for f, d in pk) or 'none'}"),
-            details=dict(peaks=[(float(f), float(d)) for f, d in pk]))
+        text = f"peaks of |Z| at {', '.join(f'{f:.3g} Hz ({d:.1f} dB)' for f, d in pk) or 'none'}"
+        details = dict(peaks=[(float(f), float(d)) for f, d in pk])
+        if key == "esea_s4" and len(pk) == 1:
+            modes = esea_s4_modes(ws)
+            wc = _crossover_hz(ws, key)
+            return Outcome(value=1.0, explanation=(
+                text + f": the paper's first peak ('due to controller gains'; our loop crosses over "
+                f"at {wc:.1f} Hz). Its second is at 'the system's resonance frequency', which the "
+                "Sec. 4 ESEA does not have: " + modes["text"]), explained=True,
+                details=dict(details, **modes))
+        return Outcome(value=float(len(pk)), explanation=text, details=details)
     return compute
 
 
@@ -1009,14 +1363,18 @@ def _tune_row(key, gain):
                 details=dict(kp=c.kp, ki=c.ki, kd=c.kd,
                              crossover_hz=c.crossover_frequency / (2 * np.pi),
                              ki_lower_bound=r.ki_lower_bound, kq_for_published=kq[gain]))
+        inv = esea_tuning_inverse(ws)
         return Outcome(value=getattr(c, gain), explanation=(
             f"lowest-crossover solution of eqs. (9)-(10) with kp, kd > 0: crossover "
             f"{c.crossover_frequency / (2 * np.pi):.1f} Hz, kp = {c.kp:.4g}, ki = {c.ki:.4g}, kd = "
             f"{c.kd:.4g} ({c.reason or 'valid'}); published kp {table.kp:g}, ki {table.ki:g}, kd "
             f"{table.kd:g}. eqs. (15)-(16) give the bound ki >= {r.ki_lower_bound:.4g}; the published "
-            "ki satisfies it but not eqs. (9)-(10) with the published kp and kd on our plant"),
+            "ki satisfies it but not eqs. (9)-(10) with the published kp and kd on our plant. "
+            + inv["text"]),
             details=dict(kp=c.kp, ki=c.ki, kd=c.kd, crossover_hz=c.crossover_frequency / (2 * np.pi),
-                         ki_lower_bound=r.ki_lower_bound))
+                         ki_lower_bound=r.ki_lower_bound,
+                         inverse={k: ([v.real, v.imag] if isinstance(v, complex) else v)
+                                  for k, v in inv.items() if k not in ("text", "pairs")}))
     return compute
 
 
@@ -1053,6 +1411,25 @@ def _assumption_table():
             v = a["value"]
             lines.append(f"| {dname} | {k} | {v if isinstance(v, str) else f'{v:.4g}'} | "
                          f"{a.get('table', '-')} | {a['reason']} |")
+    return "\n".join(lines)
+
+
+def _esea_inverse_section(ws):
+    """The ESEA inverse problems (Table 2 from eqs. (9)-(10); the Sec. 2.3 step; Sec. 4 modes)."""
+    inv = esea_tuning_inverse(ws)
+    lines = ["#### Which reading makes Table 2 the output of eqs. (9)-(10) "
+             "(`esea_tuning_inverse`)", "", inv["text"], "",
+             "| Entries changed (eq. (9) met exactly with Table 2) | Phase margin with Table 2 "
+             "[deg] | Crossover [Hz] | Overshoot (linear) [%] | Settling (linear) [s] |",
+             "|---|---|---|---|---|"]
+    for q in inv["pairs"]:
+        fac = ", ".join(f"{_ENTRY_LABEL[k]} x{v:.3g}" for k, v in q["factors"].items())
+        lines.append(f"| {fac} | {q['pm']:.2f} | {q['fc_hz']:.2f} | {_fmt(q['overshoot'])} | "
+                     f"{_fmt(q['settling'], 3)} |")
+    lines += ["", "#### The Table 1 value the Sec. 2.3 step claims need (`esea_step_inverse`)", "",
+              esea_step_inverse(ws)["text"], "",
+              "#### The Sec. 4 ESEA's modes (`esea_s4_modes`, `esea_s4_slow_tail`)", "",
+              esea_s4_modes(ws)["text"] + ". " + esea_s4_slow_tail(ws)["text"]]
     return "\n".join(lines)
 
 
@@ -1160,6 +1537,7 @@ def write_figures_and_tables(ws, out_dir):
         _alt_table("How the missing/ambiguous Table 3 values move the HSEA (Sec. 3) results "
                    "(the Sec. 3 set-up's retuned gains unless stated)", hsea_alternatives(ws)),
         _kq_table(hsea_flow_gain_inference(ws)),
+        _esea_inverse_section(ws),
         "#### Figures\n\n" + "\n".join(f"![{n}]({n})" for n in figs),
     ]
     intro = ("Our models are the papers' equations as Drake systems; the interpretations of "
