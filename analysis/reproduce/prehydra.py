@@ -66,6 +66,8 @@ KNEE_STROKE = 0.142                  # m, Table I: the knee stroke the return el
 REQUIRED_ACTUATOR_VELOCITY = 0.892   # m/s, Sec. VI-B: the actuator speed the gait needs
 #: Sec. II's average moment arm (110 mm), one of PROTOCOL's constant arms.
 AVERAGE_ARM = PROTOCOL["moment_arms"][2]
+#: The linearization angle as the texts quote it ("-16 deg").
+_ANGLE = f"{np.degrees(PROTOCOL['design_angle']):.0f} deg"
 #: The range of the constant moment arms as the texts quote it ("60-185 mm").
 _ARMS_MM = f"{1000 * PROTOCOL['moment_arms'][0]:.0f}-{1000 * PROTOCOL['moment_arms'][-1]:.0f} mm"
 
@@ -209,7 +211,8 @@ def _antires(ws):
     j_needed = p.gravity_gain * c / (2 * np.pi * f_pub) ** 2
     l_needed = p.effective_inertia * (2 * np.pi * f_pub) ** 2 / (p.mass * p.g * c)
     return Outcome(value=v, explained=True, explanation=(
-        f"the zero of F/x is the pendulum on gravity alone, sqrt(m g l cos(16 deg)/J) = "
+        f"the zero of F/x is the pendulum on gravity alone, sqrt(m g l cos("
+        f"{abs(np.degrees(PROTOCOL['design_angle'])):.0f} deg)/J) = "
         f"{v:.3f} Hz for m = {p.mass:g} kg, l = {p.length:g} m, J = {p.effective_inertia:g} kg m^2 "
         f"(Sec. V), at every moment arm "
         f"({min(vals.values()):.3f}-{max(vals.values()):.3f} Hz over {_ARMS_MM}). The paper's "
@@ -253,7 +256,7 @@ def _fixed_band(ws):
     bad = np.nonzero(np.abs(db) > 3.0)[0]
     v = float(f[bad[-1]]) if bad.size else float("nan")
     return Outcome(value=v, explanation=(
-        f"highest frequency where the pendulum and fixed-load plants (theta = -16 deg, r = "
+        f"highest frequency where the pendulum and fixed-load plants (theta = {_ANGLE}, r = "
         f"{r0 * 1000:.0f} mm) differ by more than 3 dB: {v:.1f} Hz (above the {fr.resonances(Gp, 1, 30)[0][0]:.1f} Hz "
         "resonance the pendulum inertia blocks the linkage and both tend to k_eff/s)"))
 
@@ -270,7 +273,8 @@ def _force_crossover(ws):
     fluid, hose = ph.ASSUMPTIONS["bulk_moduli_pa"]["value"]
     col = 1.0 / (1.0 / k_needed - 1.0 / k) if k_needed < k else float("inf")
     return Outcome(value=fc, explained=True, explanation=(
-        f"C_F (paper's gains) times our plant at -16 deg crosses 0 dB at {fc:.1f} Hz (PM {pm:.0f} deg). "
+        f"C_F (paper's gains) times our plant at {_ANGLE} crosses 0 dB at {fc:.1f} Hz (PM "
+        f"{pm:.0f} deg). "
         f"|C_F(j 2pi {f_pub:g} Hz)| = {c30:.4f} m/(N s): a {f_pub:g} Hz crossover needs "
         f"|G({f_pub:g} Hz)| = {g_needed:.0f} N s/m, "
         f"i.e. an effective series stiffness k_eff = {k_needed / 1e3:.0f} kN/m (G ~ k_eff/s above the "
@@ -471,7 +475,7 @@ _reg("prehydra_fig3_return_force", "Fig. 3, Sec. III-A", f"return force at the "
      "swing requirement", KNEE_SWING_RETURN_FORCE_REQUIREMENT, "N", _return_force,
      check="greater", how="ReturnElement law")
 _reg("prehydra_fig8_antiresonance", "Fig. 8, Sec. IV-A", "force-plant anti-resonance", 0.8, "Hz",
-     _antires, tolerance=0.10, how=f"linearized u_v -> F_out at -16 deg, constant r = "
+     _antires, tolerance=0.10, how=f"linearized u_v -> F_out at {_ANGLE}, constant r = "
      f"{1000 * AVERAGE_ARM:.0f} mm")
 _reg("prehydra_fig8_antiresonance_spread", "Fig. 8", "relative spread of the anti-resonance over "
      f"{_ARMS_MM} ('not much' influenced)", 0.10, "-", _antires_spread, check="less",
@@ -486,11 +490,12 @@ _reg("prehydra_fig8_resonance_185mm", "Fig. 8, Sec. V", "force-plant resonance a
      "(inside 'between 3 and 10 Hz': not above 10 Hz)", 10.0, "Hz", _resonance(PROTOCOL["moment_arms"][-1]),
      check="less", how="linearized u_v -> F_out, constant r")
 _reg("prehydra_fig10_fixed_load_band", "Fig. 10", "fixed-load plant differs up to about", 10.0, "Hz",
-     _fixed_band, tolerance=0.10, how="highest f with |20 log(G_pend/G_fixed)| > 3 dB at -16 deg")
-_reg("prehydra_force_crossover", "Sec. IV-B", "force-loop bandwidth (crossover) at -16 deg", 30.0,
+     _fixed_band, tolerance=0.10,
+     how=f"highest f with |20 log(G_pend/G_fixed)| > 3 dB at {_ANGLE}")
+_reg("prehydra_force_crossover", "Sec. IV-B", f"force-loop bandwidth (crossover) at {_ANGLE}", 30.0,
      "Hz", _force_crossover, tolerance=0.10, how="first |C_F G| = 1 crossing in 5-200 Hz")
-_reg("prehydra_force_phase_margin", "Sec. IV-B", "force-loop phase margin at -16 deg", 50.0, "deg",
-     _force_pm, tolerance=0.10, how="phase of C_F G at that crossover")
+_reg("prehydra_force_phase_margin", "Sec. IV-B", f"force-loop phase margin at {_ANGLE}", 50.0,
+     "deg", _force_pm, tolerance=0.10, how="phase of C_F G at that crossover")
 _reg("prehydra_motion_crossover", "Sec. IV-C, Fig. 9", "motion-loop bandwidth (crossover)", 5.0, "Hz",
      _motion("fc"), tolerance=0.10, how="C_theta x (F_ref -> theta_p with C_F closed)")
 _reg("prehydra_motion_phase_margin", "Sec. IV-C", "motion-loop phase margin", 30.0, "deg",
@@ -568,7 +573,7 @@ def write_figures_and_tables(ws, out_dir):
     f_pub = published("prehydra_fig10_fixed_load_band")
     ax.axvline(f_pub, color="k", ls=":", label=f"paper: differ up to ~{f_pub:g} Hz")
     ax.set(xlabel="frequency [Hz]", ylabel="|F_out/u_v| [dB re 1 N s/m]",
-           title=f"Fig. 10: force plant at -16 deg (r = {r0 * 1000:.0f} mm)")
+           title=f"Fig. 10: force plant at {_ANGLE} (r = {r0 * 1000:.0f} mm)")
     ax.grid(alpha=0.3, which="both")
     ax.legend()
     save(fig, "prehydra_fig10_fixed_load.png")
