@@ -46,6 +46,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem_
 from pydrake.systems.primitives import Adder, Gain, Saturation, ZeroOrderHold
 
 from drake_actuators.control.linear import to_linear_system
+from drake_actuators.control.pid import build_error_controller, error_junction
 from drake_actuators.kernel import component
 from drake_actuators.mechanical.linkage import (PREHYDRA_FINAL_ANGLE, PREHYDRA_INITIAL_ANGLE,
                                                 PREHYDRA_KNEE, PREHYDRA_PENDULUM,
@@ -114,9 +115,7 @@ def make_tf_controller(tf, form: str = "continuous", period: float | None = None
     if form not in CONTROLLER_FORMS:
         raise ValueError(f"form = {form!r} is not allowed: must be one of {CONTROLLER_FORMS}")
     b = DiagramBuilder()
-    neg = b.AddNamedSystem(f"{name}_negate", Gain(-1.0, 1))
-    add = b.AddNamedSystem(f"{name}_error", Adder(2, 1))
-    b.Connect(neg.get_output_port(), add.get_input_port(1))
+    junction = error_junction(b, name)
     if form == "continuous":
         if period is not None:
             raise ValueError("period is only used by form='sampled'")
@@ -129,17 +128,12 @@ def make_tf_controller(tf, form: str = "continuous", period: float | None = None
         hold = b.AddNamedSystem(f"{name}_hold", ZeroOrderHold(float(period), 1))
         b.Connect(c.get_output_port(), hold.get_input_port())
         out = hold.get_output_port()
-    b.Connect(add.get_output_port(), c.get_input_port())
+    b.Connect(junction[1].get_output_port(), c.get_input_port())
     if output_limits is not None:
         sat = b.AddNamedSystem(f"{name}_saturation", Saturation([output_limits[0]], [output_limits[1]]))
         b.Connect(out, sat.get_input_port())
         out = sat.get_output_port()
-    b.ExportInput(add.get_input_port(0), "reference")
-    b.ExportInput(neg.get_input_port(), "measurement")
-    b.ExportOutput(out, "control")
-    d = b.Build()
-    d.set_name(name)
-    return d
+    return build_error_controller(b, junction, out, name)
 
 
 def make_force_controller(gains: ForceControllerGains = PREHYDRA_FORCE_GAINS,

@@ -82,7 +82,7 @@ from drake_actuators.params import param, parameters, Params
 __all__ = ["PidGains", "DEFAULT_DERIVATIVE_FILTER_FREQUENCY", "pid_transfer_function",
            "pid_discrete_transfer_function", "add_pid", "add_error_pid", "make_pid_diagram",
            "make_drake_pid", "ANTI_WINDUP", "SaturatedPid", "SaturatedPid_",
-           "default_tracking_time"]
+           "default_tracking_time", "error_junction", "build_error_controller"]
 
 #: Anti-windup schemes of :func:`add_pid` (``None``: none).
 ANTI_WINDUP = ("clamping", "back_calculation")
@@ -449,14 +449,28 @@ def make_pid_diagram(gains: PidGains, form: str = "continuous", period: float | 
     e_in, u_out = add_pid(b, gains, form=form, period=period, delay_steps=delay_steps,
                           output_limits=output_limits, name=name, method=method,
                           anti_windup=anti_windup, tracking_time=tracking_time)
-    neg = b.AddNamedSystem(f"{name}_negate", Gain(-1.0, 1))
-    add = b.AddNamedSystem(f"{name}_error", Adder(2, 1))
-    b.Connect(neg.get_output_port(), add.get_input_port(1))
-    b.Connect(add.get_output_port(), e_in)
-    b.ExportInput(add.get_input_port(0), "reference")
-    b.ExportInput(neg.get_input_port(), "measurement")
-    b.ExportOutput(u_out, "control")
-    d = b.Build()
+    junction = error_junction(b, name)
+    b.Connect(junction[1].get_output_port(), e_in)
+    return build_error_controller(b, junction, u_out, name)
+
+
+def error_junction(builder, name: str):
+    """Add ``{name}_negate`` and ``{name}_error``, the junction ``reference - measurement`` of a
+    controller diagram; returns them (connect ``[1]``'s output to the controller's input)."""
+    neg = builder.AddNamedSystem(f"{name}_negate", Gain(-1.0, 1))
+    add = builder.AddNamedSystem(f"{name}_error", Adder(2, 1))
+    builder.Connect(neg.get_output_port(), add.get_input_port(1))
+    return neg, add
+
+
+def build_error_controller(builder, junction, control_out, name: str):
+    """Export the :func:`error_junction`'s inputs as ``reference`` and ``measurement`` and
+    ``control_out`` as ``control``; build the diagram, named ``name``."""
+    neg, add = junction
+    builder.ExportInput(add.get_input_port(0), "reference")
+    builder.ExportInput(neg.get_input_port(), "measurement")
+    builder.ExportOutput(control_out, "control")
+    d = builder.Build()
     d.set_name(name)
     return d
 
