@@ -150,19 +150,6 @@ def test_bad_parameters_name_the_field(field, value):
         dataclasses.replace(P, **{field: value})
 
 
-def test_float_fast_path_matches_the_generic_equations():
-    s = PneumaticRotaryActuator(P)
-    rng = np.random.default_rng(1)
-    for _ in range(200):
-        x = rng.uniform(0.9e5, 6.2e5, 2)
-        u = rng.uniform(-12, 12, 2)
-        th, w = rng.uniform(-0.2, 2.6), rng.uniform(-3, 3)
-        ctx = _ctx(s, {"voltage": u, "angle": th, "angular_velocity": w, "motor_torque": 0.0}, x)
-        fast = s.EvalTimeDerivatives(ctx).CopyToVector() * U
-        generic, _ = P.pressure_rates(x, u, th, w)
-        np.testing.assert_allclose(fast, generic, rtol=1e-12, atol=1e-6)
-
-
 # ---------------------------------------------------------------- end of stroke
 STROKE = 0.075
 PS = dataclasses.replace(P, stroke=STROKE)     # the arm PA's stroke (SMC CQ2A40TN-75DMZ)
@@ -219,16 +206,23 @@ def test_bad_stroke_is_a_value_error(value):
         dataclasses.replace(P, stroke=value)
 
 
-def test_float_fast_path_matches_the_generic_equations_with_a_stroke():
-    s = PneumaticRotaryActuator(PS)
-    rng = np.random.default_rng(2)
+@pytest.mark.parametrize("params,seed,angles,speed", [(P, 1, (-0.2, 2.6), 3.0),
+                                                     (PS, 2, (-0.5, 2.9), 6.0)],
+                         ids=["no_stroke", "stroke"])
+def test_float_fast_path_matches_the_generic_equations(params, seed, angles, speed):
+    s = PneumaticRotaryActuator(params)
+    rng = np.random.default_rng(seed)
     for _ in range(200):
         x = rng.uniform(0.9e5, 6.2e5, 2)
         u = rng.uniform(-12, 12, 2)
-        th, w = rng.uniform(-0.5, 2.9), rng.uniform(-6, 6)
+        th, w = rng.uniform(*angles), rng.uniform(-speed, speed)
         ctx = _ctx(s, {"voltage": u, "angle": th, "angular_velocity": w, "motor_torque": 0.0}, x)
         fast = s.EvalTimeDerivatives(ctx).CopyToVector() * U
-        generic, _ = PS.pressure_rates(x, u, th, w)
+        generic, _ = params.pressure_rates(x, u, th, w)
         np.testing.assert_allclose(fast, generic, rtol=1e-12, atol=1e-6)
+
+
+def test_scalar_conversion_with_a_stroke():
+    s = PneumaticRotaryActuator(PS)
     check_scalar_conversion(s, {**INPUTS, "angle": -0.3}, x=XS)
     check_scalar_conversion(s, {**INPUTS, "angle": 2.6}, x=XS)
