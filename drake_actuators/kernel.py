@@ -83,8 +83,8 @@ import inspect
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-__all__ = ["component", "component_key", "continuous_state", "discrete_outputs", "keyed_output",
-           "law_outputs", "scalar_output", "state_outputs"]
+__all__ = ["component", "component_key", "continuous_state", "discrete_outputs",
+           "keyed_output", "law_outputs", "scalar_output", "state_outputs"]
 
 
 def component_key(system):
@@ -131,8 +131,16 @@ def state_outputs(system, names, depends="state"):
     Returns the ports."""
     tickets = _tickets(system, depends)
     extra = {} if tickets is None else {"prerequisites_of_calc": tickets}
-    return [system.DeclareVectorOutputPort(name, 1, keyed_output(continuous_state, i), **extra)
+    return [system.DeclareVectorOutputPort(name, 1, _state_entry(i), **extra)
             for i, name in enumerate(names)]
+
+
+def _state_entry(i):
+    # reads x_i alone: a port read does not build the whole state tuple (the CPEA gait run read
+    # its state ports 343,000 times, 1.7 s of 12 s CPU, through continuous_state)
+    def calc(context, out):
+        out.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(i))
+    return calc
 
 
 def law_outputs(system, law, names, depends="state"):

@@ -1,11 +1,12 @@
 import dataclasses
 
 import pytest
+from pydrake.autodiffutils import AutoDiffXd
 
 from drake_actuators.mechanical.gear_torque import GearJointTorque, LockedGearTorque
 from drake_actuators.mechanical.harmonic_drive import (PENZLIN_2019_HARMONIC_DRIVE as P,
                                                        efficiency)
-from tests.conformity import check_scalar_conversion, fix_inputs
+from tests.conformity import fix_inputs
 
 UNIT = dataclasses.replace(P, k0=1.0, k1=0.0, k2=0.0, a0=1.0, a1=0.0, a2=0.0, a3=0.0)
 
@@ -24,7 +25,20 @@ def test_locked_gear_solves_eq5_at_rest():
     assert 0.13 * 15.0 < tau < 15.0
     assert _outputs(LockedGearTorque(UNIT), {"motor_torque": 0.3})["joint_torque"] == \
         pytest.approx(15.0, rel=1e-15)
-    check_scalar_conversion(LockedGearTorque(P), {"motor_torque": 0.3})
+    # float and AutoDiffXd (no Expression form: Drake's feedthrough analysis of the unrolled
+    # Newton solve cost every Build ~3 s); the dependency is the declared one
+    g = LockedGearTorque(P)
+    assert g.ToSymbolicMaybe() is None
+    assert g.HasDirectFeedthrough(0, 0)
+    ad = g.ToAutoDiffXd()
+    c = ad.CreateDefaultContext()
+    ad.GetInputPort("motor_torque").FixValue(c, [AutoDiffXd(0.3, [1.0])])
+    y = ad.GetOutputPort("joint_torque").Eval(c)[0]
+    assert y.value() == tau
+    h = 1e-6  # d tau_out / d tau_m against a central difference of the float system
+    fd = (_outputs(g, {"motor_torque": 0.3 + h})["joint_torque"]
+          - _outputs(g, {"motor_torque": 0.3 - h})["joint_torque"]) / (2 * h)
+    assert y.derivatives()[0] == pytest.approx(fd, rel=1e-7)
     with pytest.raises(TypeError, match="LockedGearTorque: params must be HarmonicDriveParams"):
         LockedGearTorque(0.5)
 
