@@ -124,13 +124,13 @@ def arm_frequency_point(point: dict) -> dict:
 #: small against the task's 0.8 rad stroke, 250 encoder counts), from rest at theta_0 = 1.257
 #: rad; joint angle / reference angle. ``impedance``: the controller holds theta_0 while an
 #: external torque of 40 N m amplitude acts on the joint (47 N at the end effector, a firm push
-#: by a hand); |tau_ext / theta| [N m/rad], the apparent inertia a fit of |Z| = m w^2 over
-#: ``inertia_band`` where |Z| rises as w^2 there. The controllers' closed loop settles with
+#: by a hand); ``|tau_ext / theta|`` [N m/rad], the apparent inertia a fit of ``|Z|`` = m w^2 over
+#: ``inertia_band`` where ``|Z|`` rises as w^2 there. The controllers' closed loop settles with
 #: 1/(zeta w_bw) = 76 ms (3 Hz, zeta 0.7): ``settle_time`` 0.4 s is discarded (e^-5), then
 #: ``periods`` whole periods are fitted. The frequencies run one after another in one
 #: simulation, as a stepped-sine analyser dwells on each (``runs="one"``: the compiled diagram
 #: is built once, 2-3x cheaper than a run per frequency; each segment settles from the previous
-#: one's motion, which a joint in stick-slip remembers: the CEA's |Z(10 Hz)| is 8.4e4 N m/rad
+#: one's motion, which a joint in stick-slip remembers: the CEA's ``|Z(10 Hz)|`` is 8.4e4 N m/rad
 #: this way (gamma^2 0.19) and 4.5e4 (gamma^2 0.97) from rest -- a low gamma^2 says the number
 #: is not a property of the joint alone). Integration as in the collision runs (RK3, the arm
 #: protocol's accuracy, max step 2 ms, compiled).
@@ -199,7 +199,7 @@ def arm_excitation(actuator: str, kind: str, f_hz=None, protocol=None):
     """The simulated frequency response of an arm joint (:data:`ARM_EXCITATION`).
 
     ``kind`` ``"tracking"``: ``angle / desired`` (reference with its derivatives);
-    ``"impedance"``: ``angle / external_torque`` with the reference held (invert it for |Z|).
+    ``"impedance"``: ``angle / external_torque`` with the reference held (invert it for ``|Z|``).
     Returns an :class:`analysis.excitation.ExcitationResponse`.
     """
     if kind not in ("tracking", "impedance"):

@@ -62,7 +62,8 @@ METRIC_DEFINITIONS = {
     "dynamic_range": "peak force / force resolution (stated data)",
 }
 
-#: |log-slope - 2| of |Z| over the zero-force band below which the band is inertia-dominated.
+#: ``|log-slope - 2|`` of ``|Z|`` over the zero-force band below which the band is
+#: inertia-dominated.
 INERTIA_SLOPE_TOLERANCE = 0.15
 
 

@@ -455,7 +455,7 @@ def hsea_alternatives(ws):
 
 def _hsea_targets():
     """Sec. 3.3's claims as calibration targets (tolerances of the rows); ``peak_hz`` is the
-    largest peak of |F/F_ref| (the resonance one sees on a Bode plot)."""
+    largest peak of ``|F/F_ref|`` (the resonance one sees on a Bode plot)."""
     from analysis.calibrate import Target
     return (Target("bandwidth_hz", 100.0, 0.25), Target("phase_lag_deg", 45.0, 0.25),
             Target("peak_hz", 1100.0, 0.10), Target("linear_overshoot", 11.0, 0.25),
@@ -835,8 +835,8 @@ def esea_step_inverse(ws):
 
 
 def esea_s4_modes(ws):
-    """Why the Sec. 4 ESEA (output locked, Fig. 23) has one closed-loop |F/F_ref| feature and one
-    |Z| peak: its only mechanical mode and the slow PI pole, in numbers (dict with ``text``)."""
+    """Why the Sec. 4 ESEA (output locked, Fig. 23) has one closed-loop ``|F/F_ref|`` feature
+    and one ``|Z|`` peak: its only mechanical mode and the slow PI pole, in numbers (dict with ``text``)."""
     p = SETUPS["esea_s4"][1]
     v = _esea_values(p)
     m_ref = v["J_T"] / v["np"] ** 2                       # J_T reflected to the nut [kg]

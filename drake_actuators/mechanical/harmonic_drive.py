@@ -145,9 +145,11 @@ class HarmonicDriveParams(Params):
     k3: float = param("-", None, "Torque-efficiency coefficient of eq. (2) (>= 0 for the "
                       "convergence guarantee).")
     a0: float = param("-", None, "Speed-efficiency cubic of eq. (4), constant term.")
-    a1: float = param("s/rad", None, "Speed-efficiency cubic of eq. (4), |w_m| term.")
+    a1: float = param("s/rad", None,
+                      "Speed-efficiency cubic of eq. (4), ``|w_m|`` term.")
     a2: float = param("s^2/rad^2", None, "Speed-efficiency cubic of eq. (4), w_m^2 term.")
-    a3: float = param("s^3/rad^3", None, "Speed-efficiency cubic of eq. (4), |w_m|^3 term.")
+    a3: float = param("s^3/rad^3", None,
+                      "Speed-efficiency cubic of eq. (4), ``|w_m|^3`` term.")
     gearbox_inertia: float = param("kg m^2", ">= 0", "J_g, on the output side.", default=0.0)
     rotor_inertia: float = param("kg m^2", ">= 0", "J_m, motor rotor.", default=0.0)
     motor_damping: float = param("N m s/rad", ">= 0", "d, motor viscous friction (a torque per "

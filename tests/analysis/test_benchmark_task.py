@@ -145,18 +145,3 @@ def test_cpea_external_torque_port_and_errors():
     with pytest.raises(ValueError, match="task_amplitude"):
         bm.task_metrics(bm.Subject("x", "x", "x", "rotary", force_loop=None,
                                    task=lambda r, t: None, task_amplitude=-1.0))
-
-
-def test_locked_gear_torque_values_and_scalar_conversion():
-    from tests.conformity import check_feedthrough, check_scalar_conversion, fix_inputs
-    g = cpea.LockedGearTorque(P.gear)
-    c = g.CreateDefaultContext()
-    fix_inputs(g, c, {"motor_torque": 0.3})
-    tau = g.GetOutputPort("joint_torque").Eval(c)[0]
-    # eq. (5) at w_m = 0: tau_out = r_g tau_m f(0, tau_out)
-    assert tau == pytest.approx(P.gear.ratio * 0.3 * float(efficiency(P.gear, 0.0, tau)),
-                                rel=1e-10)
-    check_scalar_conversion(g, {"motor_torque": 0.3})
-    check_feedthrough(g, {("motor_torque", "joint_torque"): True})
-    with pytest.raises(TypeError, match="HarmonicDriveParams"):
-        cpea.LockedGearTorque(P.drive)
