@@ -55,8 +55,8 @@ from pydrake.systems.framework import Diagram
 
 from drake_actuators.simstats import StepStats, sliver_mask
 
-from drake_actuators.introspection import (StateOwner, _get_all_discrete, _owner_of,
-                                           _set_all_discrete)
+from drake_actuators.introspection import (StateOwner, get_all_discrete_state, owner_of,
+                                           set_all_discrete_state)
 
 __all__ = ["StepProfile", "CollapseWindow", "DominantState", "LeafTiming",
            "collapse_windows", "time_weighted_median"]
@@ -120,7 +120,7 @@ class StepRecorder:
             index = len(self.times) - 1
         if counts != self._counts:
             self._counts = counts
-            snap = root_ctx.Clone() if self._abstract else _get_all_discrete(root_ctx)
+            snap = root_ctx.Clone() if self._abstract else get_all_discrete_state(root_ctx)
             if self.snap_index and self.snap_index[-1] == index:
                 self.snaps[-1] = snap
             else:
@@ -165,7 +165,7 @@ class _Scratch:
         else:
             self.ctx = self.base
             if snap is not None and snap.size:
-                _set_all_discrete(self.ctx, snap)
+                set_all_discrete_state(self.ctx, snap)
         self.ctx.SetTime(self.rec.times[j0])
         self.plant.GetMyMutableContextFromRoot(self.ctx).SetContinuousState(self.rec.states[j0])
         return self.ctx
@@ -421,7 +421,7 @@ def _dominant(errors, owners):
     tops = Counter(int(np.argmax(e)) for e in errors)
     out = []
     for k, c in tops.most_common():
-        o = _owner_of(owners, k)
+        o = owner_of(owners, k)
         out.append(DominantState(o.path if o else "?", o.locate(k) if o else k, k,
                                  c / len(errors)))
     return tuple(out), [float(np.max(e)) for e in errors]
@@ -443,7 +443,7 @@ def _fastest_mode(scratch, j0, j1, owners):
     for i in np.argsort(v)[::-1][:3]:
         if v[i] < 0.05:
             break
-        o = _owner_of(owners, int(i))
+        o = owner_of(owners, int(i))
         mode.append(DominantState(o.path if o else "?", o.locate(int(i)) if o else int(i),
                                   int(i), float(v[i])))
     return float(np.abs(lam[k])), tuple(mode)

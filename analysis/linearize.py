@@ -33,8 +33,10 @@ import scipy.optimize
 from pydrake.systems.framework import Diagram, InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import FirstOrderTaylorApproximation, Linearize
 
-from .simulate import (_constant_vector, _get_all_discrete, set_initial_state, state_owners,
-                       vector_input_names, vector_output_names)
+from drake_actuators.introspection import get_all_discrete_state
+
+from .simulate import (_constant_vector, set_initial_state, state_owners, vector_input_names,
+                       vector_output_names)
 
 from typing import TYPE_CHECKING
 
@@ -109,7 +111,7 @@ def _require_finite_state(diagram, ctx):
     index in the state vector ``[x_continuous, x_discrete]`` and the leaf system owning it)."""
     nc = ctx.num_continuous_states()
     parts = (("continuous", ctx.get_continuous_state_vector().CopyToVector(), 0),
-             ("discrete", _get_all_discrete(ctx), nc))
+             ("discrete", get_all_discrete_state(ctx), nc))
     for kind, x, offset in parts:
         bad = np.flatnonzero(~np.isfinite(x))
         if bad.size:
@@ -130,7 +132,7 @@ def _residual(diagram, ctx):
     if ctx.num_discrete_state_groups():
         xn = diagram.EvalUniquePeriodicDiscreteUpdate(ctx)
         nxt = np.concatenate([xn.get_vector(i).CopyToVector() for i in range(xn.num_groups())])
-        return nxt - _get_all_discrete(ctx), "discrete"
+        return nxt - get_all_discrete_state(ctx), "discrete"
     return np.zeros(0), "none"
 
 
@@ -274,7 +276,7 @@ def linearize(diagram: Diagram, input: str | Sequence[str] | None,
     if n == 0:  # python-control wants a (0, 0) A for a static gain
         A = np.zeros((0, 0))
     sys = control.ss(A, B, C, D, dt, **kwargs)
-    x0 = np.concatenate([ctx.get_continuous_state_vector().CopyToVector(), _get_all_discrete(ctx)])
+    x0 = np.concatenate([ctx.get_continuous_state_vector().CopyToVector(), get_all_discrete_state(ctx)])
     residual, _ = _residual(diagram, ctx)
     sys.linearization = "taylor" if equilibrium == "taylor" else "equilibrium"
     sys.operating_point = {
@@ -333,7 +335,7 @@ def _constant_pairs(diagram, ctx, ins, outs) -> set:
     actx.SetTimeStateAndParametersFrom(ctx)
     ad.FixInputPortsFrom(diagram, ctx, actx)
     nc = ctx.num_continuous_states()
-    x0 = np.concatenate([ctx.get_continuous_state_vector().CopyToVector(), _get_all_discrete(ctx)])
+    x0 = np.concatenate([ctx.get_continuous_state_vector().CopyToVector(), get_all_discrete_state(ctx)])
 
     def seed(i_name):
         """Seed [x; u_i] as Drake does; returns the input port to reset (or None)."""

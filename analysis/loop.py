@@ -40,7 +40,7 @@ from pydrake.systems.framework import (Diagram, DiagramBuilder, InputPortIndex, 
 from pydrake.systems.primitives import PassThrough
 
 from .linearize import linearize, operating_context, port_help
-from drake_actuators.introspection import _get_all_discrete, _walk
+from drake_actuators.introspection import get_all_discrete_state, walk
 
 from typing import TYPE_CHECKING
 
@@ -56,7 +56,7 @@ INJECTION, RETURN = "loop_injection", "loop_return"
 
 def _path_of(diagram, system):
     """The '/'-joined path of ``system`` in ``diagram`` and the chain of systems to it."""
-    for path, sub in _walk(diagram):
+    for path, sub in walk(diagram):
         if sub is system:
             chain, cur = [], diagram
             for part in path.split("/"):
@@ -284,7 +284,7 @@ def loop_transfer(diagram: Diagram, at: str | OutputPort, to: str | Sequence[str
     inputs = dict(op.get("inputs") or {})
     inputs[INJECTION] = u0
     x0 = np.concatenate([ctx.get_continuous_state_vector().CopyToVector(),
-                         _get_all_discrete(ctx)])
+                         get_all_discrete_state(ctx)])
     G = linearize(copy, INJECTION, RETURN,
                   at={"inputs": inputs, "state": x0, "time": ctx.get_time()},
                   equilibrium=equilibrium, tol=tol)

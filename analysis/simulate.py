@@ -46,9 +46,10 @@ __all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "Stat
 
 # --------------------------------------------------------------------------- port / state helpers
 # (they live in drake_actuators.introspection, below the diagrams that use them too)
-from drake_actuators.introspection import (StateOwner, _get_all_discrete, _is_vector,  # noqa: E402
-                                           _owner_of, find_subsystem, set_initial_state,
-                                           state_owners, vector_input_names, vector_output_names)
+from drake_actuators.introspection import (StateOwner, get_all_discrete_state,  # noqa: E402
+                                           is_vector_port, owner_of, find_subsystem,
+                                           set_initial_state, state_owners, vector_input_names,
+                                           vector_output_names)
 
 
 # --------------------------------------------------------------------------- sources
@@ -140,7 +141,7 @@ def _nonfinite_derivative(plant, plant_ctx, owners):
         ctx.SetTimeStateAndParametersFrom(plant_ctx)
         for i in range(plant.num_input_ports()):
             port = plant.get_input_port(i)
-            if _is_vector(port):
+            if is_vector_port(port):
                 port.FixValue(ctx, port.Eval(plant_ctx))
         x = ctx.get_continuous_state_vector().CopyToVector()
         xd = plant.EvalTimeDerivatives(ctx).CopyToVector()
@@ -160,7 +161,7 @@ def _nonfinite_derivative(plant, plant_ctx, owners):
     if bad.size == 0:
         return None
     k = int(bad[0])
-    o = _owner_of(owners, k)
+    o = owner_of(owners, k)
     return o, (o.locate(k) if o else None), k, float(xd[k])
 
 
@@ -464,14 +465,14 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
                 if n - n_updates[0] < DISCRETE_CHECK_UPDATES:
                     continue
                 n_updates[0] = n
-                x = _get_all_discrete(pc)
+                x = get_all_discrete_state(pc)
             if x.size and np.abs(x).max() <= divergence_limit:      # False for NaN
                 continue
             finite = np.isfinite(x)
             ax = np.where(finite, np.abs(x), np.inf)
             if ax.size and ax.max() > divergence_limit:
                 k = int(np.argmax(ax))
-                owner = _owner_of(owners, k)
+                owner = owner_of(owners, k)
                 why = "is not finite" if not finite[k] else f"exceeds divergence_limit={divergence_limit:g}"
                 failure.update(time=root_ctx.get_time(), system=owner.path if owner else "?",
                                state_index=owner.locate(k) if owner else None,
@@ -535,7 +536,8 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
     if times is None:
         times = np.array([t_start, simulator.get_context().get_time()])
     pc = plant.GetMyContextFromRoot(simulator.get_context())
-    final = np.concatenate([pc.get_continuous_state_vector().CopyToVector(), _get_all_discrete(pc)])
+    final = np.concatenate([pc.get_continuous_state_vector().CopyToVector(),
+                            get_all_discrete_state(pc)])
     stats = tracker.stats(simulator, wall, cpu)
     profile = None
     if recorder is not None:

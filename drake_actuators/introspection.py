@@ -16,47 +16,48 @@ from pydrake.systems.framework import Diagram, PortDataType
 
 from drake_actuators.compiled import get_all_discrete_state, set_all_discrete_state
 
-__all__ = ["vector_input_names", "vector_output_names", "walk", "walk_contexts",
+__all__ = ["is_vector_port", "vector_input_names", "vector_output_names", "walk", "walk_contexts",
            "find_subsystem", "StateOwner", "state_owners", "owner_of", "set_initial_state",
            "get_all_discrete_state", "set_all_discrete_state"]
 
 
 
-def _is_vector(port) -> bool:
+def is_vector_port(port) -> bool:
+    """True for a vector-valued port (an abstract one cannot be logged or fixed to numbers)."""
     return port.get_data_type() == PortDataType.kVectorValued
 
 
 def vector_input_names(diagram) -> list[str]:
     """Names of the exported vector-valued input ports of ``diagram``, in port order."""
     return [diagram.get_input_port(i).get_name() for i in range(diagram.num_input_ports())
-            if _is_vector(diagram.get_input_port(i))]
+            if is_vector_port(diagram.get_input_port(i))]
 
 
 def vector_output_names(diagram) -> list[str]:
     """Names of the exported vector-valued output ports of ``diagram``, in port order."""
     return [diagram.get_output_port(i).get_name() for i in range(diagram.num_output_ports())
-            if _is_vector(diagram.get_output_port(i))]
+            if is_vector_port(diagram.get_output_port(i))]
 
 
-def _walk(system, prefix=""):
+def walk(system, prefix=""):
     """Yield (path, system) for ``system``'s subsystems, depth first; paths joined with '/'."""
     if isinstance(system, Diagram):
         for sub in system.GetSystems():
             path = f"{prefix}{sub.get_name()}"
             yield path, sub
             if isinstance(sub, Diagram):
-                yield from _walk(sub, path + "/")
+                yield from walk(sub, path + "/")
 
 
-def _walk_contexts(diagram, ctx, prefix=""):
-    """Like :func:`_walk` but also yield each subsystem's context, found from ``diagram``'s ``ctx``
+def walk_contexts(diagram, ctx, prefix=""):
+    """Like :func:`walk` but also yield each subsystem's context, found from ``diagram``'s ``ctx``
     (works whether or not ``diagram`` is itself nested in a larger diagram)."""
     for sub in diagram.GetSystems():
         path = f"{prefix}{sub.get_name()}"
         sc = diagram.GetSubsystemContext(sub, ctx)
         yield path, sub, sc
         if isinstance(sub, Diagram):
-            yield from _walk_contexts(sub, sc, path + "/")
+            yield from walk_contexts(sub, sc, path + "/")
 
 
 def find_subsystem(diagram, name: str):
@@ -65,7 +66,7 @@ def find_subsystem(diagram, name: str):
     ``name`` is either a path ``"outer/inner/leaf"`` relative to ``diagram`` or a bare system name
     that is unique in the tree. Raises ValueError listing the names otherwise.
     """
-    items = list(_walk(diagram))
+    items = list(walk(diagram))
     for path, sub in items:
         if path == name:
             return sub
@@ -108,28 +109,26 @@ def state_owners(diagram, kind: str = "continuous") -> list[StateOwner]:
         n = ctx.num_total_states() - ctx.num_continuous_states() - ctx.num_abstract_states()
         if n == 0:
             return []
-        _set_all_discrete(ctx, np.arange(n, dtype=float))
+        set_all_discrete_state(ctx, np.arange(n, dtype=float))
     else:
         raise ValueError(f"kind must be 'continuous' or 'discrete', got {kind!r}")
     owners = []
-    for path, sub, sc in _walk_contexts(diagram, ctx):
+    for path, sub, sc in walk_contexts(diagram, ctx):
         if isinstance(sub, Diagram):
             continue
         if kind == "continuous":
             v = sc.get_continuous_state_vector().CopyToVector()
         else:
-            v = _get_all_discrete(sc)
+            v = get_all_discrete_state(sc)
         if v.size:
             owners.append(StateOwner(path, int(round(v[0])), int(v.size), kind))
     return sorted(owners, key=lambda o: o.start)
 
 
-# every discrete group of a context as one vector, and back (one implementation, shared)
-_get_all_discrete = get_all_discrete_state
-_set_all_discrete = set_all_discrete_state
 
-
-def _owner_of(owners, index):
+def owner_of(owners, index):
+    """The :class:`StateOwner` of ``owners`` (from :func:`state_owners`) holding state entry
+    ``index`` of the whole diagram, or None."""
     for o in owners:
         if o.start <= index < o.start + o.size:
             return o
@@ -165,8 +164,8 @@ def _set_vector_state(ctx, value, what):
     if nc:
         ctx.SetContinuousState(x[:nc])
     if nd:
-        _set_all_discrete(ctx, x[nc:])
+        set_all_discrete_state(ctx, x[nc:])
 
 
 #: Public names of the helpers (the underscored ones are kept for the modules that used them).
-walk, walk_contexts, owner_of = _walk, _walk_contexts, _owner_of
+walk, walk_contexts, owner_of = walk, walk_contexts, owner_of
