@@ -1064,6 +1064,7 @@ ESEA_STEP_SENTENCES = (
     "ESEA shows an 8% overshoot and settling time of 0.03 s which is very fast.")
 
 
+@_memo
 def esea_s4_slow_tail(ws):
     """The Sec. 4 ESEA step: the slow closed-loop pole next to the PI zero ki/kp and the tail it
     leaves, which sets our 2 % settling time; and the Sec. 4.2.2 sentence that is Sec. 2.3's."""

@@ -8,12 +8,16 @@ import numpy as np
 import pytest
 
 from analysis.reproduce import leal_junior_2016 as lj
-from analysis.reproduce.registry import claims_for, evaluate
+
+
+# the workspace of the Leal Junior report (conftest.py), whose inverse problems the report's
+# rows and section have computed: one computation for both, in one xdist worker
+pytestmark = pytest.mark.xdist_group("leal_junior_2016_report")
 
 
 @pytest.fixture(scope="module")
-def ws():
-    return lj.Workspace()
+def ws(report_and_workspace):
+    return report_and_workspace[2]
 
 
 def test_analytic_plant_is_the_linearized_diagram(ws):
@@ -86,18 +90,18 @@ def test_sec4_esea_modes_and_slow_tail(ws):
     assert t["t_2pc"] == pytest.approx(ws.metrics("esea_s4")["linear_settling"], rel=0.01)
 
 
-def test_verdicts_of_the_esea_rows(ws):
-    """The rows whose cause the inverse problems quantify, and the ones left not reproduced."""
-    rows = {c.id: c for c in claims_for("leal_junior_2016")}
+def test_verdicts_of_the_esea_rows(report):
+    """The rows whose cause the inverse problems quantify, and the ones left not reproduced
+    (as the report evaluated them)."""
+    rows = report[1]
     want = dict(esea_s2_phase="differs - explained", esea_s4_resonance="differs - explained",
                 esea_s4_settling="differs - explained",
                 esea_s4_impedance_peaks="differs - explained",
                 esea_s2_overshoot="not reproduced", esea_s2_settling="not reproduced",
                 esea_tuning_ki="not reproduced", esea_tuning_kd="not reproduced")
     for rid, verdict in want.items():
-        r = evaluate(rows[rid], ws)
-        assert r.verdict == verdict, (rid, r.verdict)
-    phase = evaluate(rows["esea_s2_phase"], ws)
+        assert rows[rid].verdict == verdict, (rid, rows[rid].verdict)
+    phase = rows["esea_s2_phase"]
     assert phase.outcome.value == pytest.approx(85.0, abs=0.1)          # unchanged: closed loop
     assert "lags 115.1 deg" in phase.outcome.explanation
 

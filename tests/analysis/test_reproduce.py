@@ -58,36 +58,9 @@ def test_every_issue_claim_is_registered():
         assert c.how, f"{c.id} does not say how it is computed"
 
 
-#: the tests that read the ``report`` fixture share one xdist worker (scripts/test.sh runs
-#: ``--dist loadgroup``): the Leal Junior report is computed once, not once per worker
+#: the tests that read the ``report`` fixture (tests/analysis/conftest.py) share one xdist
+#: worker (scripts/test.sh runs ``--dist loadgroup``): the Leal Junior report is computed once
 LEAL_REPORT = pytest.mark.xdist_group("leal_junior_2016_report")
-
-
-@pytest.fixture(scope="module")
-def report_and_workspace(tmp_path_factory):
-    """The Leal Junior report (one paper: run in this process) and the workspace it computed
-    its rows in, so that tests of the workspace's cached computations (the flow-gain
-    inference) read the report's instead of computing them again."""
-    from analysis.reproduce import leal_junior_2016 as lj
-    from analysis.reproduce.report import run
-    made = []
-
-    class Recorded(lj.Workspace):
-        def __init__(self, *args, **kwargs):
-            super().__init__(*args, **kwargs)
-            made.append(self)
-
-    out = tmp_path_factory.mktemp("report")
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(lj, "Workspace", Recorded)
-        rows = run("leal_junior_2016", str(out), progress=False)
-    assert len(made) == 1
-    return out, {r.claim.id: r for r in rows}, made[0]
-
-
-@pytest.fixture(scope="module")
-def report(report_and_workspace):
-    return report_and_workspace[:2]
 
 
 @LEAL_REPORT
