@@ -32,6 +32,10 @@ PROTOCOL = dict(
     exp1_step=1.0,            # N m torque reference step, link resting on the surface (angle 0)
     exp1_t_step=0.05,         # s
     exp1_t_final=0.8,         # s (settled: the contact loop is ~25 Hz, zeta ~0.13)
+    exp1_rise_window=0.15,    # s after the step of the stiffness variants of the rise time
+    # tried apart (not recomputed by the report): 0, 2, 3 samples of delay give SEL 7.2, 7.0,
+    # 6.7 ms and SEA 8.2, 7.8, 7.7 ms (1 sample: 7.1 / 8.0)
+    exp1_delays_tried=((0, 0.0072, 0.0082), (2, 0.0070, 0.0078), (3, 0.0067, 0.0077)),
     exp2_surface=0.05,        # rad, surface position
     exp2_amplitude=0.25,      # rad, amplitude of the sinusoidal equilibrium angle q_ref
     exp2_frequency=0.5,       # Hz
@@ -67,6 +71,33 @@ class Workspace:
         static = float(np.mean(r["link_torque"][r.time > PROTOCOL["exp1_t_final"] - 0.1]))
         return dict(result=r, info=info, static=static,
                     static_error=abs(step - static) / step)
+
+    @functools.lru_cache(maxsize=None)
+    def exp1_rise(self, config, stiffness):
+        """10-90 % rise [s] of the Experiment 1 step with the series stiffness (k_eq of the SEL,
+        k of the SEA) set to ``stiffness`` [N m/rad]: a short run (PROTOCOL["exp1_rise_window"]),
+        the levels taken from the static value P/(P+1) of eq. (10) that the full run settles to."""
+        import dataclasses as dc
+        p = _p(config)
+        p = (p.replace(link=dc.replace(p.link, stiffness=float(stiffness))) if config == "sel"
+             else p.replace(sea_spring=dc.replace(p.sea_spring, stiffness=float(stiffness))))
+        d = sel_mod.build_sel(p, "force", "sampled")
+        step, ts = PROTOCOL["exp1_step"], PROTOCOL["exp1_t_step"]
+        r = simulate(d, ts + PROTOCOL["exp1_rise_window"],
+                     inputs={"torque_reference": lambda t: np.array([step if t >= ts else 0.0]),
+                             "surface_angle": 0.0, "perturbation_torque": 0.0},
+                     log=["link_torque"], log_period=1e-4, max_step=1e-4, compiled=True)
+        k = r.time >= ts
+        P = p.gains.p
+        return float(step_metrics(r.time[k] - ts, r["link_torque"][k],
+                                  final_value=step * P / (P + 1))["RiseTime"])
+
+    @functools.lru_cache(maxsize=None)
+    def exp1_stiffness_for(self, config, rise):
+        """The series stiffness [N m/rad] at which :meth:`exp1_rise` is ``rise`` [s]."""
+        import scipy.optimize
+        return float(scipy.optimize.brentq(lambda k: self.exp1_rise(config, k) - rise,
+                                           30.0, 110.0, xtol=1.0))
 
     @functools.lru_cache(maxsize=None)
     def exp2(self, config):
@@ -159,11 +190,70 @@ def _rise(config):
     def compute(ws):
         e = ws.exp1(config)
         v = e["info"]["RiseTime"]
-        return Outcome(value=v, explanation=(
+        other = "sea" if config == "sel" else "sel"
+        k_sel, k_sea = T1["k_eq"], T1["k_sea"]
+        k_own = k_sel if config == "sel" else k_sea
+        pub = {c: published(f"exp1_{c}_rise_time") for c in ("sel", "sea")}
+        ours = {config: v, other: ws.exp1(other)["info"]["RiseTime"]}
+        # the configurations differ in the series stiffness only (the link is held by the
+        # surface): each run at the other's stiffness, and the stiffness each published rise needs
+        swapped = {"sel": ws.exp1_rise("sel", k_sea), "sea": ws.exp1_rise("sea", k_sel)}
+        need = {c: ws.exp1_stiffness_for(c, pub[c]) for c in ("sel", "sea")}
+        alt = {"ref": {}, "full": {}, "tau_e": {}}
+        for c in ("sel", "sea"):
+            r = ws.exp1(c)["result"]
+            k = r.time >= PROTOCOL["exp1_t_step"]
+            t, y = r.time[k] - PROTOCOL["exp1_t_step"], r["link_torque"][k]
+            alt["ref"][c] = step_metrics(t, y, final_value=PROTOCOL["exp1_step"])["RiseTime"]
+            alt["full"][c] = step_metrics(t, y, rise_limits=(0.0, 1.0))["RiseTime"]
+            alt["tau_e"][c] = step_metrics(t, r["environment_torque"][k])["RiseTime"]
+        k6 = CALANCA_SEL_TUBE.equivalent_torsional_stiffness
+        r6 = ws.exp1_rise("sel", k6)
+        text = (
             f"10-90 % rise of tau_s after a {PROTOCOL['exp1_step']} N m step against the surface "
             f"(sampled 3 kHz, 1-sample delay, D read in ms, d_m = "
             f"{sel_mod.ASSUMPTIONS['motor_viscous_damping']['value']} assumed): {1000 * v:.1f} ms, "
-            f"overshoot {e['info']['Overshoot']:.0f} %"), details=e["info"])
+            f"overshoot {e['info']['Overshoot']:.0f} %. With the link held by the surface both "
+            f"set-ups are the locked loop J theta'' + (d_m + D k) theta' + (P + 1) k theta = P "
+            "tau_ref with the same motor and tuning (Table I), and differ in the series stiffness "
+            f"k alone: the SEL at the SEA's {k_sea:g} N m/rad rises in "
+            f"{1000 * swapped['sel']:.1f} ms and the SEA at the SEL's {k_sel:g} in "
+            f"{1000 * swapped['sea']:.1f} ms (at their own: SEL {1000 * ours['sel']:.1f}, SEA "
+            f"{1000 * ours['sea']:.1f} ms). Table I's k_eq = {k_sel:g} > k = {k_sea:g} therefore makes the SEL "
+            f"the faster (ours SEL/SEA = {ours['sel'] / ours['sea']:.2f}; sqrt(k/k_eq) = "
+            f"{np.sqrt(k_sea / k_sel):.2f}); the paper's {1000 * pub['sel']:g} / "
+            f"{1000 * pub['sea']:g} ms = {pub['sel'] / pub['sea']:.2f} needs k_eq below k: in "
+            f"this loop {1000 * pub['sel']:g} ms needs k_eq = {need['sel']:.0f} N m/rad and "
+            f"{1000 * pub['sea']:g} ms needs k = {need['sea']:.0f} N m/rad. What both set-ups "
+            "share moves both rises together and keeps the order: the rise measured on 10-90 % "
+            f"of tau_ref instead of the settled value gives SEL / SEA {1000 * alt['ref']['sel']:.1f} "
+            f"/ {1000 * alt['ref']['sea']:.1f} ms, 0-100 % {1000 * alt['full']['sel']:.1f} / "
+            f"{1000 * alt['full']['sea']:.1f} ms, on tau_e {1000 * alt['tau_e']['sel']:.1f} / "
+            f"{1000 * alt['tau_e']['sea']:.1f} ms; 0, 2 or 3 samples of delay "
+            + ", ".join(f"{1000 * a:.1f} / {1000 * b:.1f}" for _, a, b in PROTOCOL["exp1_delays_tried"])
+            + " ms")
+        if config == "sel":
+            explained = min(k6, k_sel) < need["sel"] < max(k6, k_sel)
+            text += (
+                f". The paper's two values for this link bracket its rise: eq. (6) for the "
+                f"stated tube gives k_eq = {k6:.1f} N m/rad and a rise of {1000 * r6:.1f} ms, "
+                f"Table I's {k_sel:g} gives {1000 * v:.1f} ms; the measured {1000 * pub['sel']:g} "
+                f"ms lies between (k_eq = {need['sel']:.0f}), so the difference is the paper's "
+                "inconsistent link stiffness (rows sel_stiffness_*)")
+        else:
+            explained = False
+            text += (
+                f". Cause not found for the SEA: {1000 * pub['sea']:g} ms would need "
+                f"{need['sea']:.0f} N m/rad, i.e. a further {1 / (1 / need['sea'] - 1 / k_sea):.0f} "
+                f"N m/rad in series with the stated {k_sea:g} N m/rad spring (mount, DIN-bar link, "
+                "encoder coupling), which the paper does not give; 10-90 % of tau_ref gives "
+                f"{1000 * alt['ref']['sea']:.1f} ms, inside the tolerance, but is not a reading "
+                f"of the paper's responses, which settle within {published('exp1_sea_static_error'):g} "
+                "% of tau_ref, and makes the SEL "
+                f"{1000 * alt['ref']['sel']:.1f} ms")
+        return Outcome(value=v, explained=explained, explanation=text,
+                       details=dict(e["info"], swapped_stiffness_rise=swapped, readings=alt,
+                                    stiffness_needed=need, eq6_stiffness=k6, eq6_rise=r6))
     return compute
 
 

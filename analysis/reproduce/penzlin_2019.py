@@ -234,17 +234,47 @@ def _reg(id, where, quantity, published, unit, compute, tolerance=TOLERANCE, che
 
 # ---------------------------------------------------------------------------------- Fig. 12
 
+#: Sec. 5: "the angle discretization during the experiment was 0.11 deg" (one encoder count).
+ANGLE_RESOLUTION_DEG = 0.11
+
+
+def _band_entry(t, y, target, half_width):
+    """First time after which ``|y - target| <= half_width`` for good (nan if never)."""
+    out = np.nonzero(np.abs(y - target) > half_width)[0]
+    if out.size == 0:
+        return float(t[0])
+    return float(t[out[-1] + 1]) if out[-1] + 1 < t.size else float("nan")
+
+
 def _settle(ws):
     s = ws.step()
     ts = float(s["info"]["SettlingTime"])
     rise = float(s["info"]["RiseTime"])
+    r = s["result"]
+    y = np.degrees(np.asarray(r["angle"]))
+    amp = PROTOCOL["step_deg"]
+    q = ANGLE_RESOLUTION_DEG
+    one_count = _band_entry(r.time, y, amp, q)          # the encoder reads 20 deg (truncating)
+    half_count = _band_entry(r.time, y, amp, q / 2)     # (rounding)
+    t_pub = published("fig12_settling_time")
+    explained = abs(one_count / t_pub - 1) <= TOLERANCE and abs(half_count / t_pub - 1) <= TOLERANCE
     return Outcome(ts, explanation=(
         f"first entry into and stay inside the +-2 % band at {ts:.3f} s (10-90 % rise "
         f"{rise:.3f} s); the current command sits at the {_P.drive.current_limit:g} A limit "
         "during the acceleration, so "
         f"the response is torque-limited as in the paper; the gains are not published (ours: "
-        f"speed {_SPEED_HZ:g} Hz, position {_POSITION_HZ:g} Hz, ASSUMPTIONS)"), explained=False,
-        details=dict(settling_time=ts, rise_time=rise, peak_current=s["peak_current"]))
+        f"speed {_SPEED_HZ:g} Hz, position {_POSITION_HZ:g} Hz, ASSUMPTIONS). The response creeps "
+        f"in without overshoot ({y[np.argmin(np.abs(r.time - t_pub))]:.2f} deg at {t_pub:g} s), "
+        "so 'the set point was reached' depends on how close counts: the paper's encoder "
+        f"resolves {q:g} deg (Sec. 5), and our angle stays within one count of "
+        f"{amp:g} deg from {one_count:.3f} s (within half a count, a rounding read-out, from "
+        f"{half_count:.3f} s): "
+        + (f"read that way ours is {one_count:.2f}-{half_count:.2f} s against the paper's "
+           f"about {t_pub:g} s; the 2 % band is ours, not the paper's"
+           if explained else "neither reading gives the paper's value")),
+        explained=explained,
+        details=dict(settling_time=ts, rise_time=rise, peak_current=s["peak_current"],
+                     one_count_time=one_count, half_count_time=half_count))
 
 
 def _step_current(ws):
@@ -356,14 +386,57 @@ def _rigid_effort_note(ws):
     peak, rms, en = (published("fig14_peak_power_rigid"), published("fig14_rms_power_rigid"),
                      published("fig15_energy_rigid"))
     e = ws.eval_cycle("rigid")["electrical_power"]
-    return (f"Cause not found. The RMS electrical power agrees (ours {e['rms']:.1f} W, paper "
+    cyc = ws.gait("rigid")["cycles"][1:]
+    peaks = [c["electrical_power"]["peak"] for c in cyc]
+    e_minus = e["energy"] - e["net_energy"]             # regenerated energy of the cycle [Ws]
+    share = (e["energy"] - en) / e_minus if e_minus > 0 else float("nan")
+    R, C = _P.drive.resistance, _P.drive.torque_constant
+    i_pub = published("fig13_peak_current_rigid")
+    w_need = (peak - R * i_pub ** 2) / (C * i_pub)
+    return (f"Cause not found. Our peak electrical power stays at {min(peaks):.1f}-"
+            f"{max(peaks):.1f} W in every learned cycle (2..{len(cyc) + 1}), so no choice of "
+            f"cycle gives {peak:g} W; {peak:g} W at the paper's {i_pub:g} A peak current needs "
+            f"(P - R i^2)/(C_tau i) = {w_need:.0f} rad/s at the motor at that instant ("
+            f"{w_need / _P.gear.ratio:.2f} rad/s at the joint; the reference reaches "
+            f"{np.max(np.abs(fourier_derivatives(np.linspace(0, T_GAIT, 2001), TABLE, 1))):.2f}), "
+            "within the reference's speeds, so the paper's peak is not inconsistent with its "
+            "current, only with our cascade's timing of current and speed. "
+            f"The RMS electrical power agrees (ours {e['rms']:.1f} W, paper "
             f"{rms:g} W), so the mean effort of the rigid drive matches; its peaks do not: the "
             f"crest factor peak/RMS is {e['peak'] / e['rms']:.2f} here and {peak / rms:.2f} in "
             f"the paper ({peak:g} / {rms:g} W), i.e. the paper's drive draws its power in "
             "sharper bursts (the gains of its cascade are not published). Its energy per cycle "
             f"({en:g} Ws) lies between our net {e['net_energy']:.1f} Ws (regeneration counted) "
             f"and our positive part {e['energy']:.1f} Ws (PROTOCOL['energy']): the paper does "
-            "not say whether its supply takes the regenerated energy back")
+            "not say whether its supply takes the regenerated energy back; its value would "
+            f"need {100 * share:.0f} % of our regenerated {e_minus:.1f} Ws returned")
+
+
+def _current_by_cycle(ws, pub):
+    """The rigid peak current per learned cycle (2..N): the paper does not say which cycle its
+    Fig. 13 peak is from, and the peak falls while the ILC learns."""
+    cyc = ws.gait("rigid")["cycles"]
+    js = range(2, len(cyc) + 1)
+    peaks = {j: cyc[j - 1]["peak_current"] for j in js}
+    rms = {j: cyc[j - 1]["electrical_power"]["rms"] for j in js}
+    rms_pub = published("fig14_rms_power_rigid")
+    fits = [j for j in js if abs(peaks[j] / pub - 1) <= TOLERANCE]
+    both = [j for j in fits if abs(rms[j] / rms_pub - 1) <= TOLERANCE]
+    explained = bool(both) and min(peaks.values()) <= pub <= max(peaks.values())
+    text = ("The peak current falls while the ILC learns, and the paper does not say which "
+            "cycle its Fig. 13 peak is from (its Fig. 13 shows the whole run): ours per learned "
+            "cycle " + ", ".join(f"{j}: {peaks[j]:.2f} A" for j in js)
+            + f" (RMS electrical power " + ", ".join(f"{rms[j]:.1f}" for j in js) + " W)")
+    if explained:
+        text += (f"; the paper's {pub:g} A is inside that range, and cycle"
+                 + ("s " if len(both) > 1 else " ") + ", ".join(map(str, both))
+                 + f" give both it and the paper's RMS power ({rms_pub:g} W) within the "
+                 "tolerance: the difference is the learning state of the cycle compared, not "
+                 "the drive (the peak power of the same cycles stays short, see "
+                 "fig14_peak_power_rigid)")
+    else:
+        text += f"; no learned cycle gives both the paper's {pub:g} A and its {rms_pub:g} W RMS"
+    return text, explained
 
 
 def _metric(config, key, power=None, published=None):
@@ -387,7 +460,11 @@ def _metric(config, key, power=None, published=None):
                 explained = True
         if (config == "rigid" and published is not None
                 and abs(v / published - 1) > TOLERANCE):
-            expl += ". " + _rigid_effort_note(ws)
+            if key == "peak_current":
+                note, explained = _current_by_cycle(ws, published)
+                expl += ". " + note
+            else:
+                expl += ". " + _rigid_effort_note(ws)
         return Outcome(v, explanation=expl, explained=explained, details=dict(other=other))
     return compute
 

@@ -135,8 +135,14 @@ class Workspace:
 
     # ---------------------------------------------------------------- simulations
     @functools.lru_cache(maxsize=None)
-    def motion_run(self, t_step):
+    def motion_run(self, t_step, pretension=None):
+        """The motion-controlled step of ``t_step`` [s]; ``pretension`` [N] replaces the return
+        element's assumed pretension (None: :data:`diagrams.prehydra.ASSUMPTIONS`)."""
         P = ph.PREHYDRA
+        if pretension is not None:
+            import dataclasses
+            P = P.replace(return_element=dataclasses.replace(P.return_element,
+                                                             pretension=float(pretension)))
         d = ph.build_prehydra(P, controller="motion", form="sampled")
         q_rest = ph.rest_angle(P)
         eq = ph.equilibrium_state(P, q_rest)
@@ -154,6 +160,7 @@ class Workspace:
         q = r["pendulum_angle"]
         return dict(result=r, q_rest=q_rest,
                     overshoot_deg=float(np.degrees(q.max() - PROTOCOL["theta_f"])),
+                    swing_deg=float(np.degrees(q.max() - q_rest)),
                     min_pressure=float(r["output_pressure"].min()),
                     max_output_velocity=float(r["output_velocity"].max()),
                     max_input_velocity=float(r["input_velocity"].max()),
@@ -247,18 +254,51 @@ def _resonance(r0):
     return compute
 
 
+#: Band-edge criteria tried for Fig. 10's "up to about 10 Hz" (the paper states none): the
+#: magnitude ratio in dB (3: the row's; 6: a factor 2; 10) and a phase difference in deg.
+FIXED_BAND_CRITERIA_DB = (3.0, 6.0, 10.0)
+FIXED_BAND_PHASE_DEG = 10.0
+
+
 def _fixed_band(ws):
     r0 = _design_arm()
     Gp, Gf = ws.plant(r0, "pendulum"), ws.plant(r0, "fixed")
     f = np.logspace(-1, 2.3, 4000)
     ratio = np.abs(fr.frequency_response(Gp, f).complex / fr.frequency_response(Gf, f).complex)
     db = 20 * np.log10(ratio)
-    bad = np.nonzero(np.abs(db) > 3.0)[0]
-    v = float(f[bad[-1]]) if bad.size else float("nan")
-    return Outcome(value=v, explanation=(
+    dph = np.abs(np.degrees(np.angle(fr.frequency_response(Gp, f).complex
+                                     / fr.frequency_response(Gf, f).complex)))
+
+    def edge(x, thr):
+        bad = np.nonzero(x > thr)[0]
+        return float(f[bad[-1]]) if bad.size else float("nan")
+    v = edge(np.abs(db), 3.0)
+    # the paper states no criterion for "a significant change": the band edge by other ones
+    by_db = {thr: edge(np.abs(db), thr) for thr in FIXED_BAND_CRITERIA_DB}
+    phase_edge = edge(dph, FIXED_BAND_PHASE_DEG)
+    f_pub = published("prehydra_fig10_fixed_load_band")
+    at_pub = float(np.interp(np.log(f_pub), np.log(f), np.abs(db)))
+    near = min(by_db, key=lambda thr: abs(by_db[thr] / f_pub - 1))
+    fres = fr.resonances(Gp, 1, 30)[0][0]
+    explained = abs(by_db[near] / f_pub - 1) <= 0.10
+    return Outcome(value=v, explained=explained, explanation=(
         f"highest frequency where the pendulum and fixed-load plants (theta = {_ANGLE}, r = "
-        f"{r0 * 1000:.0f} mm) differ by more than 3 dB: {v:.1f} Hz (above the {fr.resonances(Gp, 1, 30)[0][0]:.1f} Hz "
-        "resonance the pendulum inertia blocks the linkage and both tend to k_eff/s)"))
+        f"{r0 * 1000:.0f} mm) differ by more than 3 dB: {v:.1f} Hz (above the {fres:.1f} Hz "
+        "resonance the pendulum inertia blocks the linkage and both tend to k_eff/s). The paper "
+        "reads 'a significant change ... up to about "
+        f"{f_pub:g} Hz' off its Fig. 10 without a criterion, and the edge is set by the criterion, "
+        "not the model: the magnitudes differ by "
+        + ", ".join(f"more than {thr:g} dB up to {x:.1f} Hz" for thr, x in by_db.items())
+        + f"; at {f_pub:g} Hz they still differ by {at_pub:.1f} dB (a factor "
+        f"{10 ** (at_pub / 20):.2f}), and the phases differ by more than "
+        f"{FIXED_BAND_PHASE_DEG:g} deg only up to {phase_edge:.1f} Hz (the 180 deg between the "
+        f"anti-resonance and the {fres:.1f} Hz resonance). "
+        + (f"With a {near:g} dB criterion (a factor {10 ** (near / 20):.2f}) ours is "
+           f"{by_db[near]:.1f} Hz, the paper's "
+           "value; our resonance is inside the paper's 'between 3 and 10 Hz' (Sec. V)"
+           if explained else "no criterion tried gives the paper's value")),
+        details=dict(edge_by_db=by_db, phase_edge_hz=phase_edge, db_at_published=at_pub,
+                     resonance_hz=fres))
 
 
 def _force_crossover(ws):
@@ -409,34 +449,77 @@ def _step_for_required(ws):
 FASTEST_STEP = PROTOCOL["step_times"][-1]
 
 
+#: Sec. VI-B / abstract: the 0.35 s experiment's measured "full swing (70 deg)" (with its
+#: measured 0.8 m/s), and a return-element pretension tried for the pressure dip [N].
+PAPER_FULL_SWING_DEG = 70.0
+MEASURED_ACTUATOR_VELOCITY = 0.8
+PRETENSION_TRIED = 70.0
+
+
 def _overshoot(ws):
     run = ws.motion_run(FASTEST_STEP)
+    alt = ws.motion_run(FASTEST_STEP, PRETENSION_TRIED)
     fc, pm = ws.force_loop(_design_arm())
-    return Outcome(value=run["overshoot_deg"], explanation=(
+    commanded = np.degrees(PROTOCOL["theta_f"] - PROTOCOL["theta_0_paper"])
+    paper_overshoot = PAPER_FULL_SWING_DEG - commanded
+    between = published("prehydra_fig16_overshoot_0p35s") < run["overshoot_deg"] < paper_overshoot
+    return Outcome(value=run["overshoot_deg"], explained=between, explanation=(
         f"max theta_p - {np.degrees(PROTOCOL['theta_f']):.0f} deg in the simulated "
         f"{FASTEST_STEP:g} s step (sampled controllers, nonlinear model): "
-        f"{run['overshoot_deg']:.1f} deg; output-piston velocity peak {run['max_output_velocity']:.2f} "
-        f"m/s (paper: 0.8 m/s measured). The model has no pendulum end stop or software end stops "
-        f"(the paper's set-up hit its stop at this speed) and our force loop differs ({fc:.0f} Hz / "
-        f"{pm:.0f} deg vs {published('prehydra_force_crossover'):g} Hz / "
-        f"{published('prehydra_force_phase_margin'):g} deg), so the overshoot is not a like-for-like "
-        "comparison"),
-        details={k: run[k] for k in ("max_output_velocity", "max_input_velocity", "cavity")})
+        f"{run['overshoot_deg']:.1f} deg, a swing of {run['swing_deg']:.1f} deg from rest; "
+        f"output-piston velocity peak {run['max_output_velocity']:.2f} m/s. The paper's own "
+        "numbers for this experiment disagree: Sec. VII's 'a few degrees' against the abstract's "
+        f"'full swing ({PAPER_FULL_SWING_DEG:g} deg) within 0.35 s ({MEASURED_ACTUATOR_VELOCITY:g} "
+        f"m/s actuator velocity)', whose {MEASURED_ACTUATOR_VELOCITY:g} m/s is the measured peak "
+        "(Sec. VI-B: higher than the reference's "
+        f"{published('prehydra_fig16_actuator_velocity_0.35s'):g} m/s 'due to the overshoot'), "
+        f"and whose {PAPER_FULL_SWING_DEG:g} deg is {paper_overshoot:.1f} deg more than the "
+        f"commanded theta_f - theta_0 = {commanded:.1f} deg: a measured overshoot of about "
+        f"{paper_overshoot:.0f} deg, with the pendulum reaching its mechanical end stop (Sec. "
+        f"VI-B). Ours ({run['overshoot_deg']:.1f} deg, {run['max_output_velocity']:.2f} m/s) "
+        + ("lies between the two statements" if between else "is outside both statements")
+        + f". Not caused by the unstated return pretension (with {PRETENSION_TRIED:g} N instead "
+        f"of {ph.ASSUMPTIONS['return_pretension_n']['value']:g} N: {alt['overshoot_deg']:.1f} "
+        f"deg); our force loop differs ({fc:.0f} Hz / {pm:.0f} deg vs "
+        f"{published('prehydra_force_crossover'):g} Hz / "
+        f"{published('prehydra_force_phase_margin'):g} deg) and the model has no end stops"),
+        details=dict(max_output_velocity=run["max_output_velocity"],
+                     max_input_velocity=run["max_input_velocity"], cavity=run["cavity"],
+                     swing_deg=run["swing_deg"], paper_swing_overshoot_deg=float(paper_overshoot),
+                     overshoot_at_pretension_tried=alt["overshoot_deg"]))
 
 
 def _min_pressure(ws):
     run = ws.motion_run(FASTEST_STEP)
+    alt = ws.motion_run(FASTEST_STEP, PRETENSION_TRIED)
     v = run["min_pressure"] / 1e5
-    return Outcome(value=v, explanation=(
+    v_alt = alt["min_pressure"] / 1e5
+    bound = published("prehydra_fig16_min_pressure_0p35s")
+    f0 = ph.ASSUMPTIONS["return_pretension_n"]["value"]
+    area = ph.PREHYDRA.hydraulics.area_b
+    floor = ph.ASSUMPTIONS["vapour_pressure_pa"]["value"] / 1e5
+    # the dip is the output piston's force balance: the pendulum pulls the column through the
+    # series spring against the return element, so less return force lowers p by 1/A
+    slope = (v - v_alt) / (f0 - PRETENSION_TRIED)          # bar per N of pretension
+    needed = f0 - (v - bound) / slope if slope > 0 else float("nan")
+    explained = v_alt < bound and slope > 0 and v_alt > floor
+    return Outcome(value=v, explained=explained, explanation=(
         f"minimum absolute output pressure {v:.3f} bar at t = {run['t_min_pressure']:.3f} s of the "
-        f"{FASTEST_STEP:g} s step (vapour floor "
-        f"{ph.ASSUMPTIONS['vapour_pressure_pa']['value'] / 1e5:.3f} bar); largest cavity "
-        f"{run['cavity'] * 1e6:.2f} cm^3. The "
-        "dip comes just before the velocity peak of the input piston, as in the paper, but the "
-        f"column does not reach the vapour floor: the assumed "
-        f"{ph.ASSUMPTIONS['return_pretension_n']['value']:g} N pretension and the missing "
-        "pendulum end stop (which decelerates the pendulum abruptly in the set-up) are candidates"),
-        details=dict(cavity=run["cavity"]))
+        f"{FASTEST_STEP:g} s step (vapour floor {floor:.3f} bar); largest cavity "
+        f"{run['cavity'] * 1e6:.2f} cm^3. The dip comes just before the velocity peak of the "
+        "input piston, as in the paper. It is the output piston's force balance: the pendulum "
+        "pulls the column through the series spring against the return element, so every N of "
+        f"return force less lowers it by 1/A = {1e-5 / area:.4f} bar (A = {area * 1e4:.2f} "
+        f"cm^2). With the return pretension at {PRETENSION_TRIED:g} N instead of the assumed "
+        f"{f0:g} N (unstated: 57.2 N of pendulum weight + 2 x 10 N assumed seal break-away, "
+        f"rounded up) the dip is {v_alt:.3f} bar ({(v - v_alt) / (f0 - PRETENSION_TRIED):.4f} "
+        f"bar/N, the 1/A above); the paper's 'almost below 0 bar' (< {bound:g} bar) needs a "
+        f"pretension below {needed:.1f} N, {f0 - needed:.1f} N ({100 * (f0 - needed) / f0:.0f} %) "
+        "under our assumption (or as much less output-seal friction): the difference is within the "
+        "unstated return element and seal values, not a property of the model"),
+        details=dict(cavity=run["cavity"], min_pressure_at_pretension_tried=v_alt,
+                     pretension_tried=PRETENSION_TRIED, pretension_needed=needed,
+                     bar_per_newton=slope))
 
 
 def _return_force(ws):

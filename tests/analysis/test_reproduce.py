@@ -178,6 +178,17 @@ def test_calanca_rows(calanca):
     assert rows["exp3_sel_inertia_linear"].outcome.value == pytest.approx(20.86e-3 / 5, rel=0.02)
     assert rows["exp3_sea_inertia_linear"].outcome.value == pytest.approx(20.86e-3 / 5 + 10.6e-3,
                                                                           rel=0.02)
+    # Experiment 1: the set-ups differ in the series stiffness alone (each at the other's gives
+    # the other's rise); Table I's k_eq > k makes the SEL faster, the paper's 10 ms lies between
+    # the rises at eq. (6)'s and Table I's link stiffness; the SEA's 9 ms stays unexplained.
+    sel, sea = rows["exp1_sel_rise_time"], rows["exp1_sea_rise_time"]
+    assert sel.outcome.details["swapped_stiffness_rise"]["sel"] == pytest.approx(sea.outcome.value, abs=2e-4)
+    assert sea.outcome.details["swapped_stiffness_rise"]["sea"] == pytest.approx(sel.outcome.value, abs=2e-4)
+    assert sel.outcome.value < sea.outcome.value
+    need = sel.outcome.details["stiffness_needed"]
+    assert sel.outcome.details["eq6_stiffness"] < need["sel"] < 102.0 and need["sel"] < need["sea"] < 78.0
+    assert sel.outcome.details["eq6_rise"] > 0.010 > sel.outcome.value
+    assert sel.verdict == "differs - explained" and sea.verdict == "not reproduced"
     # Proposition 2: the SEL's impact torque is lower.
     assert rows["exp2_peak_ratio"].outcome.value < 1.0
     # Proposition 3 with a one-sample delay: the exact bound is below d_m/(kT).

@@ -96,3 +96,33 @@ def test_table5_row_is_explained_by_the_scaled_learning_function_only_where_it_f
         assert f"{scaled[j - 1]:.3f} deg" in o.explanation
         assert ("accounts for the difference" in o.explanation) is explained
     assert mod._rmse(7)(_Ws()).explanation.count("scaled") == 0      # within on the documented L
+
+
+def test_settling_read_to_one_encoder_count(ws):
+    """The step creeps in without overshoot: within one 0.11 deg count of the set point (and
+    half a count) it is about 0.6 s, the paper's value; the row keeps the 2 % band."""
+    st = evaluate(CLAIMS["fig12_settling_time"], ws)
+    d = st.outcome.details
+    assert st.outcome.value == pytest.approx(d["settling_time"])
+    assert d["settling_time"] < d["one_count_time"] < d["half_count_time"]
+    assert d["one_count_time"] == pytest.approx(0.6, rel=0.10)
+    assert d["half_count_time"] == pytest.approx(0.6, rel=0.10)
+    assert st.verdict == "differs - explained"
+
+
+def test_rigid_peak_current_is_read_per_learned_cycle():
+    """Explained only when a learned cycle gives both the paper's peak current and its RMS
+    power within the tolerance and the paper's value is inside the per-cycle range."""
+    def ws_of(peaks, rms):
+        class _Ws:
+            def gait(self, config, learning_scale=1.0):
+                return {"cycles": [{"peak_current": p, "electrical_power": {"rms": r}}
+                                   for p, r in zip(peaks, rms)]}
+        return _Ws()
+    text, ok = mod._current_by_cycle(ws_of([8.7, 7.5, 7.7, 7.6, 6.8, 6.5, 6.2],
+                                           [20.6, 31.2, 30.9, 29.5, 27.6, 26.8, 25.2]), 7.0)
+    assert ok and "cycles 4, 5, 6 give both" in text
+    _, ok = mod._current_by_cycle(ws_of([8.7, 7.5, 6.2], [20.6, 31.2, 25.2]), 7.0)
+    assert not ok                                  # cycle 2's current fits, not its RMS power
+    _, ok = mod._current_by_cycle(ws_of([8.7, 6.0, 5.9], [20.6, 26.9, 26.9]), 7.0)
+    assert not ok                                  # 7.0 A outside the learned cycles' range

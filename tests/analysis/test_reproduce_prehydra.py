@@ -83,3 +83,29 @@ def test_figures(ws, tmp_path, monkeypatch):
     for name in out["json"]["figures"]:
         assert os.path.getsize(tmp_path / name) > 5000
     assert "intro" in out and out["sections"]
+
+
+def test_fixed_load_band_depends_on_the_criterion(ws):
+    """Fig. 10 states no criterion: 3 dB (the row's) gives 13.3 Hz, a factor 2 (6 dB) the
+    paper's about 10 Hz; the row says so and is explained."""
+    row = registry.evaluate(CLAIMS["prehydra_fig10_fixed_load_band"], ws)
+    by_db = row.outcome.details["edge_by_db"]
+    assert by_db[3.0] == pytest.approx(row.outcome.value)
+    assert by_db[3.0] > by_db[6.0] > by_db[10.0]
+    assert by_db[6.0] == pytest.approx(10.0, rel=0.10)
+    assert row.verdict == "differs - explained"
+
+
+def test_pressure_dip_is_the_piston_force_balance(ws):
+    """The dip moves by 1/A per N of return pretension; the paper's < 0.5 bar needs a
+    pretension a few N below the assumed 80 N."""
+    row = registry.evaluate(CLAIMS["prehydra_fig16_min_pressure_0p35s"], ws)
+    d = row.outcome.details
+    area = m.ph.PREHYDRA.hydraulics.area_b
+    assert d["bar_per_newton"] == pytest.approx(1e-5 / area, rel=0.02)
+    assert d["min_pressure_at_pretension_tried"] < 0.5 < row.outcome.value
+    assert 70.0 < d["pretension_needed"] < 80.0
+    assert row.verdict == "differs - explained"
+    over = registry.evaluate(CLAIMS["prehydra_fig16_overshoot_0p35s"], ws)
+    assert over.outcome.details["paper_swing_overshoot_deg"] == pytest.approx(16.1, abs=0.1)
+    assert 5.0 < over.outcome.value < over.outcome.details["paper_swing_overshoot_deg"]
