@@ -36,6 +36,10 @@ PROTOCOL = dict(
     # tried apart (not recomputed by the report): 0, 2, 3 samples of delay give SEL 7.2, 7.0,
     # 6.7 ms and SEA 8.2, 7.8, 7.7 ms (1 sample: 7.1 / 8.0)
     exp1_delays_tried=((0, 0.0072, 0.0082), (2, 0.0070, 0.0078), (3, 0.0067, 0.0077)),
+    # also tried apart: a surface of 300, 1000, 3000 N m/rad (instead of 1.2e5) gives SEL 7.4,
+    # 7.2, 7.1 ms and SEA 8.2, 8.1, 8.0 ms; the SEA with J_RL instead of J_RLFS 8.0 ms
+    exp1_surfaces_tried=((300.0, 0.0074, 0.0082), (1000.0, 0.0072, 0.0081), (3000.0, 0.0071, 0.0080)),
+    exp1_sea_rl_rise=0.0080,
     exp2_surface=0.05,        # rad, surface position
     exp2_amplitude=0.25,      # rad, amplitude of the sinusoidal equilibrium angle q_ref
     exp2_frequency=0.5,       # Hz
@@ -250,7 +254,11 @@ def _rise(config):
                 f"{1000 * alt['ref']['sea']:.1f} ms, inside the tolerance, but is not a reading "
                 f"of the paper's responses, which settle within {published('exp1_sea_static_error'):g} "
                 "% of tau_ref, and makes the SEL "
-                f"{1000 * alt['ref']['sel']:.1f} ms")
+                f"{1000 * alt['ref']['sel']:.1f} ms; a softer surface ("
+                + ", ".join(f"{h:g} N m/rad: {1000 * b:.1f} ms"
+                            for h, _, b in PROTOCOL["exp1_surfaces_tried"])
+                + f") or the link without the sensor support (J_RL: "
+                f"{1000 * PROTOCOL['exp1_sea_rl_rise']:.1f} ms) leaves it at about 8 ms")
         return Outcome(value=v, explained=explained, explanation=text,
                        details=dict(e["info"], swapped_stiffness_rise=swapped, readings=alt,
                                     stiffness_needed=need, eq6_stiffness=k6, eq6_rise=r6))

@@ -55,6 +55,11 @@ PROTOCOL = dict(
     # 0.7: 6.27 3.38 1.62 0.91 0.56 0.36 0.26; 0.8: 6.27 3.10 1.42 0.80 0.47 0.32 0.25;
     # 1: 6.27 2.81 1.43 0.73 0.42 0.33 0.26; Table 5: 6.48 2.49 1.65 1.01 0.53 0.38 0.26)
     ilc_scales_tried=(0.5, 0.7, 0.8, 1.0),
+    # tried apart for iteration 2 (2-3 cycle rigid runs; the first update u_1 = L e_0 does not
+    # see gamma): L scaled by 1.2: 2.94 deg; (l0, l1) = (0, 1): 2.79, (1, 0): 2.82, (0, 1.3):
+    # 3.14 deg; the documented (0.5, 0.5): 2.81. Table 5: 2.49
+    ilc_first_step_tried=(("1.2 x (0.5, 0.5)", 2.94), ("(0, 1)", 2.79), ("(1, 0)", 2.82),
+                          ("(0, 1.3)", 3.14)),
     ilc_trial_scale=0.7,
 )
 
@@ -329,6 +334,16 @@ def _rmse(j):
         else:
             text += (": cause not found (none of the scales tried gives both the paper's fast "
                      "first step and its slower later ones)")
+            if j == 2:
+                tried = PROTOCOL["ilc_first_step_tried"]
+                best = min([x for _, x in tried] + [v])
+                text += (f". The first learning step has a floor here: u_2 = L e_1 (the "
+                         "forgetting factor does not enter it), and other learning functions "
+                         "give " + ", ".join(f"L = {n}: {x:.2f}" for n, x in tried)
+                         + f" deg (documented {v:.2f}), none below {best:.2f} deg, "
+                         f"{100 * (best / pub - 1):.0f} % above the paper's {pub:g}: L alone "
+                         "cannot give it; the cascade under the learned input (its gains are "
+                         "not published) is the candidate left, not tested")
         return Outcome(v, explanation=text, explained=ok[j - 1], details=details)
     return compute
 
