@@ -48,6 +48,13 @@ PROTOCOL = dict(
     little_reduction_ratio=0.8,   # "little or no reduction" (Fig. 16, DRD >= 50 ms): >= this
     zero_force=1.0,               # N: "reduced to zero" (Fig. 16, CEA, 5 ms, zero stiffness)
     near_zero_force=ISO_HEAD_LIMIT / 10,   # N: "near zero" (Fig. 16, 5 ms): a tenth of the limit
+    # the PA/HPEA readings of the tracking rows: bounds [Hz] of the velocity-filter cutoff
+    # searched for the value a published RMSE needs (the assumed one is 50 Hz)
+    pneumatic_cutoff_bounds=(4.0, 50.0),
+    # a finer grid [N/m] for the CEA's WTA optimum at other J_1 (CEA points take ~0.15 s)
+    sweep_stiffness_fine_cea=(5e3, 6.25e3, 7.5e3, 8.75e3, 10e3, 11.25e3, 12.5e3, 13.75e3, 15e3,
+                              17.5e3, 20e3, 25e3, 30e3),
+    cea_wta_inertia_bounds=(1e-4, 6.5e-4),     # kg m^2: documented J_1 .. the 474 N's
 )
 
 #: The largest end-effector speed [m/s] of the Sec. 6.1 trajectory (``trajectory_sec61``: -1.8,
@@ -85,6 +92,20 @@ class Workspace:
             actuator, head=head, covering=cov, params=params, t_final=t_final,
             integrator=PROTOCOL["integrator"], accuracy=PROTOCOL["accuracy"])
 
+
+    @functools.lru_cache(maxsize=None)
+    def pneumatic(self, actuator, head="none", covering=False, t_final=None, cutoff_hz=None,
+                  viscous="rack"):
+        """A PA/HPEA run with the velocity-filter cutoff ``cutoff_hz`` (None: the assumed one)
+        and eq. (21)'s viscous term read as ``"rack"`` (the documented r_p C_vf r_p theta_dot)
+        or ``"joint"`` (r_p C_vf theta_dot: r_p applied to both terms of eq. 21, C_vf per rad/s
+        of the joint); see :func:`pneumatic_params`."""
+        cov = arm.ARM_SAFETY.covering if covering else None
+        t_final = float(t_final or PROTOCOL["t_final"])
+        return simulate_arm_collision(
+            _pneumatic_actuator(actuator, cutoff_hz, viscous), head=head, covering=cov,
+            t_final=t_final, integrator=PROTOCOL["integrator"], accuracy=PROTOCOL["accuracy"],
+            log=("angle", "desired", "contact_force", "actuator_torque"))
 
     @functools.lru_cache(maxsize=None)
     def fig15_reading(self, actuator, reaction, drd, side, motor_inertia):
@@ -204,36 +225,178 @@ def _rmse(actuator, published):
     return compute
 
 
-def _pneumatic_tracking(ws, actuator, r, rmse, details):
-    """The PA/HPEA tracking rows: the cause the paper names (seal friction mismatch, not enough
-    torque), checked against the model with numbers; the cause of the difference is not found."""
+def _pneumatic_actuator(actuator, cutoff_hz=None, viscous="rack"):
+    """The PA/HPEA plug-in with the velocity-filter cutoff ``cutoff_hz`` [Hz] (None: the
+    assumed one) and eq. (21)'s viscous term read on the ``"rack"`` (documented: tau = r_p C_vf
+    r_p theta_dot, 0.35 N m s/rad) or at the ``"joint"`` (tau = r_p C_vf theta_dot, 11.2 N m s/rad:
+    a rack coefficient C_vf / r_p)."""
     from diagrams import arm_pneumatic as pn
-    p = (pn.HPEA_PARAMS if actuator == "hpea" else pn.PA_PARAMS).actuator
-    v = p.valve
-    cap = (v.supply_pressure - v.atmospheric_pressure) * p.piston_area * p.pinion_radius
+    hyb = actuator == "hpea"
+    base = pn.HPEA_PARAMS if hyb else pn.PA_PARAMS
+    a = base.actuator
+    if viscous == "joint":
+        a = dataclasses.replace(a, viscous_friction=a.viscous_friction / a.pinion_radius)
+    elif viscous != "rack":
+        raise ValueError(f"viscous = {viscous!r} is not allowed: must be 'rack' or 'joint'")
+    prm = dataclasses.replace(base, actuator=a, velocity_cutoff_hz=float(
+        cutoff_hz or base.velocity_cutoff_hz))
+    return pn.PneumaticArmActuator(hybrid=hyb, params=prm)
+
+
+def pneumatic_torque_need(viscous="rack"):
+    """``(peak need, capacity PA, capacity HPEA, fraction of 0-2 s above the PA's capacity,
+    peak friction)`` [N m, -]: the torque the Sec. 6.1 trajectory needs, I_r1 theta_d'' + the
+    seal friction of eq. (21) at theta_d' (``viscous`` as in :func:`_pneumatic_actuator`),
+    against (P_s - P_atm) A_g r_p (+ tau_M,HPEA,max)."""
+    from diagrams import arm_pneumatic as pn
+    from drake_actuators.control.joint_control import quintic_reference
+    a = pn.PA_PARAMS.actuator
+    rp, v = a.pinion_radius, a.valve
+    c = a.viscous_friction * rp * (rp if viscous == "rack" else 1.0)
+    t = np.arange(0.0, PROTOCOL["rmse_window"] + 5e-5, 1e-4)
+    q = np.array([quintic_reference(float(x)) for x in t])
+    fr = rp * a.coulomb_friction * np.sign(q[:, 1]) + c * q[:, 1]
+    need = np.abs(arm.ARM_SAFETY.arm_inertia * q[:, 2] + fr)
+    cap = (v.supply_pressure - v.atmospheric_pressure) * a.piston_area * rp
+    cap_h = cap + pn.HPEA_PARAMS.actuator.motor_torque_limit
+    return (float(need.max()), float(cap), float(cap_h), float(np.mean(need > cap)),
+            float(np.abs(fr).max()))
+
+
+def _ptrack(ws, actuator, cutoff_hz=None, viscous="rack"):
+    """``(RMSE, largest error)`` [mrad] of a PA/HPEA tracking run (see Workspace.pneumatic)."""
+    r = ws.pneumatic(actuator, "none", False, PROTOCOL["rmse_window"],
+                     None if cutoff_hz is None else float(cutoff_hz), viscous)
+    return r.rmse * 1e3, _max_err(r) * 1e3
+
+
+def pneumatic_readings(ws) -> dict:
+    """The PA/HPEA tracking rows against the two unstated readings that move them: eq. (21)'s
+    viscous term (rack / joint, :func:`_pneumatic_actuator`) and the velocity-filter cutoff
+    (assumed 50 Hz): the cutoff each published RMSE needs (bisection), the sibling numbers there,
+    and the torque the trajectory needs against the capacity."""
+    return _pneumatic_readings_cached(ws)
+
+
+@functools.lru_cache(maxsize=None)
+def _pneumatic_readings_cached(ws):
+    from analysis.calibrate import Target, value_needed
+    out = dict(torque={}, tracking={}, needed={})
+    for visc in ("rack", "joint"):
+        need, cap, cap_h, frac, fr = pneumatic_torque_need(visc)
+        out["torque"][visc] = dict(peak_need_Nm=need, capacity_pa_Nm=cap, capacity_hpea_Nm=cap_h,
+                                   fraction_above_pa=frac, peak_friction_Nm=fr)
+        for a in ("pa", "hpea"):
+            out["tracking"][(a, visc)] = _ptrack(ws, a, None, visc)
+    lo, hi = PROTOCOL["pneumatic_cutoff_bounds"]
+    for a in ("pa", "hpea"):
+        c = claim(f"rmse_{a}")
+        t = Target(c.id, c.published, tolerance=c.tolerance, check=c.check)
+        for visc in ("rack", "joint"):
+            def ev(v, a=a, visc=visc):
+                return {t.id: _ptrack(ws, a, v["fc"], visc)[0]}
+            fc, seen = value_needed(ev, t, "fc", (lo, hi), rtol=0.02)
+            info = dict(cutoff_hz=fc, evaluated={float(k): float(v) for k, v in seen.items()})
+            if fc is not None:
+                other = "hpea" if a == "pa" else "pa"
+                own, oth = _ptrack(ws, a, fc, visc), _ptrack(ws, other, fc, visc)
+                info.update(rmse=own[0], max_error=own[1], other_rmse=oth[0],
+                            other_max_error=oth[1],
+                            mif_constrained_pa=ws.pneumatic("pa", "constrained", False, None, fc,
+                                                            visc).mif,
+                            mif_constrained_hpea=ws.pneumatic("hpea", "constrained", False, None,
+                                                              fc, visc).mif)
+            out["needed"][(a, visc)] = info
+    # the PA's largest error over its RMSE, over every run made (the paper: 40 / 15.2)
+    ratios = [m / r for (a, _), (r, m) in out["tracking"].items() if a == "pa"]
+    for (a, visc), info in out["needed"].items():
+        ratios += [m / r for r, m in (_ptrack(ws, "pa", f, visc) for f in info["evaluated"])]
+    out["pa_max_over_rmse"] = (min(ratios), max(ratios))
+    return out
+
+
+def _pneumatic_tracking(ws, actuator, r, rmse, details):
+    """The PA/HPEA tracking rows: the causes the paper names (seal friction mismatch, not enough
+    torque) and the two unstated readings that move the numbers (:func:`pneumatic_readings`)."""
+    from diagrams import arm_pneumatic as pn
     f = _pneumatic_friction_run(actuator)
     m = r.time <= PROTOCOL["rmse_window"]
-    need = float(np.max(np.abs(r["actuator_torque"][m])))
+    d = pneumatic_readings(ws)
+    tq_r, tq_j = d["torque"]["rack"], d["torque"]["joint"]
     details.update(friction_mismatch_peak_Nm=f["mismatch"], friction_peak_Nm=f["peak"],
-                   torque_capacity_Nm=cap, torque_peak_Nm=need)
-    common = (f"Here the estimated and actual seal friction differ by up to {f['mismatch']:.1f} "
-              f"N m (friction up to {f['peak']:.1f} N m), as the paper's 'about 7 N m', and the "
-              f"actuator needs at most {need:.0f} N m of the {cap:.0f} N m that (P_s - P_atm) A_g "
-              "r_p gives")
-    pub = published(f"rmse_{actuator}")
-    if actuator == "pa":
-        text = ("cause not found. The paper blames the seals' friction and too little torque. "
-                + common + ": it never runs out of torque, so of the two named causes one is as "
-                "large here as in the paper and the other absent; what makes the paper's PA "
-                f"track {pub / rmse:.0f}x worse is not in this model")
-    else:
-        text = (f"cause not found. The paper's HPEA has the PA's seal friction and adds the "
-                f"motor's {p.motor_torque_limit:g} N m. " + common + f" plus the motor's: our "
-                f"HPEA tracks better than the paper's ({rmse:.2f} against {pub:g} mrad) by a margin "
-                "the named causes do not explain")
-    return Outcome(rmse, details=details, explanation=text + (
-        "; the unstated values (dead volume, velocity filter, stick band) are in the PA and "
-        "HPEA assumptions"))
+                   torque_capacity_Nm=tq_r["capacity_pa_Nm"],
+                   torque_peak_Nm=float(np.max(np.abs(r["actuator_torque"][m]))),
+                   torque_need=d["torque"],
+                   tracking_by_viscous_reading={f"{a}, {v}": dict(rmse_mrad=x[0],
+                                                                  max_error_mrad=x[1])
+                                                for (a, v), x in d["tracking"].items()},
+                   cutoff_needed={f"{a}, {v}": i for (a, v), i in d["needed"].items()},
+                   pa_max_error_over_rmse=d["pa_max_over_rmse"])
+    pa_j, hp_j = d["tracking"][("pa", "joint")], d["tracking"][("hpea", "joint")]
+    fc0 = pn.PA_PARAMS.velocity_cutoff_hz
+    c_rp = pn.PA_PARAMS.actuator.viscous_friction * pn.PA_PARAMS.actuator.pinion_radius
+    friction = (
+        f"Eq. (21) prints C_vf theta_dot; read on the rack (ours: r_p^2 C_vf = "
+        f"{c_rp * pn.PA_PARAMS.actuator.pinion_radius:.2f} "
+        f"N m s/rad) the seal friction peaks at {tq_r['peak_friction_Nm']:.1f} N m on the "
+        f"trajectory, and the trajectory needs at most {tq_r['peak_need_Nm']:.1f} N m of the "
+        f"PA's (P_s - P_atm) A_g r_p = {tq_r['capacity_pa_Nm']:.1f} N m, so the paper's second "
+        "cause ('not able to produce enough torque') is absent; our 'about 7 N m' friction "
+        f"mismatch ({f['mismatch']:.1f} N m) is only a spike at the velocity reversals. Read with "
+        f"r_p on both terms (r_p C_vf theta_dot, {c_rp:.1f} "
+        f"N m s/rad) the friction peaks at {tq_j['peak_friction_Nm']:.1f} N m, 25 % of which is "
+        f"{0.25 * tq_j['peak_friction_Nm']:.1f} N m (the paper's 'about 7 N m' as the Sec. 6.2 "
+        f"mismatch), and the need peaks at {tq_j['peak_need_Nm']:.1f} N m, above the PA's "
+        f"{tq_j['capacity_pa_Nm']:.1f} N m for {100 * tq_j['fraction_above_pa']:.1f} % of the "
+        f"first 2 s and below the HPEA's {tq_j['capacity_hpea_Nm']:.1f} N m (with its motor): both "
+        f"of the paper's causes hold. That reading gives PA {pa_j[0]:.2f} mrad RMSE (largest "
+        f"error {pa_j[1]:.1f}) and HPEA {hp_j[0]:.2f} mrad ({hp_j[1]:.2f}) at the assumed "
+        f"{fc0:g} Hz velocity filter. ")
+
+    def cut(a, visc):
+        i = d["needed"][(a, visc)]
+        if i["cutoff_hz"] is None:
+            ev = i["evaluated"]
+            return (f"{a.upper()} ({visc} reading): no cutoff in {min(ev):.3g}-{max(ev):.3g} Hz "
+                    f"(RMSE {min(ev.values()):.2f}-{max(ev.values()):.2f} mrad)")
+        o = "HPEA" if a == "pa" else "PA"
+        return (f"{a.upper()} ({visc} reading): f_c = {i['cutoff_hz']:.1f} Hz (RMSE "
+                f"{i['rmse']:.2f}, largest error {i['max_error']:.1f} mrad; there the {o} gives "
+                f"{i['other_rmse']:.2f} mrad, largest {i['other_max_error']:.1f}, and the "
+                f"constrained MIFs are PA {i['mif_constrained_pa']:.0f} N, HPEA "
+                f"{i['mif_constrained_hpea']:.0f} N)")
+    cutoff = ("The velocity filter's cutoff (not given; assumed "
+              f"{fc0:g} Hz) moves both RMSEs most: the published RMSE needs " + "; ".join(
+                  cut(actuator, v) for v in ("rack", "joint")) + ". ")
+    lo, hi = d["pa_max_over_rmse"]
+    pub_pa = published("rmse_pa"), published("max_error_pa")
+    hp = d["needed"][("hpea", "rack")]
+    pa = d["needed"][("pa", "rack")]
+    if actuator == "hpea":
+        ok = (hp["cutoff_hz"] is not None
+              and hp["max_error"] < published("max_error_hpea"))
+        text = (("the unstated velocity-filter cutoff sets the HPEA's RMSE. " if ok else
+                 "cause not found. ") + cutoff + friction
+                + (f"At f_c = {hp['cutoff_hz']:.1f} Hz the HPEA's own two numbers hold (RMSE "
+                   f"{hp['rmse']:.2f} mrad, largest error {hp['max_error']:.1f} < "
+                   f"{published('max_error_hpea'):g} mrad). It conflicts with the PA: the same "
+                   f"controller (Sec. 5.3) at that cutoff tracks at {hp['other_rmse']:.2f} mrad "
+                   f"(paper {pub_pa[0]:g}), and the PA's constrained MIF becomes "
+                   f"{hp['mif_constrained_pa']:.0f} N (paper {published('mif_constrained_pa'):g} "
+                   "N); the PA's RMSE needs f_c = "
+                   + (f"{pa['cutoff_hz']:.1f} Hz" if pa['cutoff_hz'] else "a cutoff outside "
+                      "the bounds") + ", so no one cutoff gives both. The main verdicts stay on "
+                   f"{fc0:g} Hz." if ok else ""))
+        return Outcome(rmse, explained=bool(ok), details=details, explanation=text)
+    text = ("cause not found. The paper blames the seals' friction and too little torque. "
+            + friction + cutoff
+            + f"No cutoff gives the PA's two numbers together: its largest error over its RMSE "
+            f"is {lo:.2f}-{hi:.2f} in every run above, the paper's {pub_pa[1]:g} / {pub_pa[0]:g} "
+            f"= {pub_pa[1] / pub_pa[0]:.2f}; and the HPEA's RMSE needs f_c = "
+            + (f"{hp['cutoff_hz']:.1f} Hz" if hp["cutoff_hz"] else "another cutoff")
+            + " (the same controller). The remaining gap is not in these readings; the other "
+            "unstated values (dead volume, stick band) are in the PA and HPEA assumptions")
+    return Outcome(rmse, details=details, explanation=text)
 
 
 @functools.lru_cache(maxsize=None)
@@ -325,9 +488,54 @@ def _hpea_motor_note(ws):
             f"gives {pa.mif:.1f} N (reproduced) and the HPEA {hp.mif:.1f} N: its motor is at "
             f"{tm:.1f} N m at the peak (tau_M,HPEA,max = {tmax:g} N m) and adds "
             f"{hp.mif - pa.mif:+.1f} N; the full {tmax:g} N m at L_1 is {static:.1f} N quasi-"
-            f"statically, less than the paper's {p_hp - p_pa:+g} N, so the motor torque alone does "
-            "not give "
-            "the paper's HPEA")
+            f"statically and at most {2 * static:.1f} N applied as a step on the contact spring, so "
+            f"the paper's {p_hp - p_pa:+g} N needs the motor's torque to act nearly as a step. "
+            + _hpea_readings_text(ws))
+
+
+def _pa_smallest_readings_text(ws):
+    """The constrained, uncovered PA and HPEA MIFs with the readings of the tracking rows."""
+    d = pneumatic_readings(ws)["needed"]
+    rows = {"viscous term at the joint": (
+        ws.pneumatic("pa", "constrained", False, None, None, "joint").mif,
+        ws.pneumatic("hpea", "constrained", False, None, None, "joint").mif)}
+    for (a, visc), i in d.items():
+        if i["cutoff_hz"]:
+            rows[f"f_c = {i['cutoff_hz']:.1f} Hz ({a.upper()} RMSE, viscous on the {visc})"] = (
+                i["mif_constrained_pa"], i["mif_constrained_hpea"])
+    return ("With the readings of the tracking rows (PA / HPEA): " + "; ".join(
+        f"{k}: {p:.0f} / {h:.0f} N" for k, (p, h) in rows.items())
+        + (": the PA is below the HPEA only in " + ", ".join(
+            k for k, (p, h) in rows.items() if p < h) if any(p < h for p, h in rows.values())
+           else ": in none is the PA the smallest")
+        + f" (the CEA and SEA, which these readings do not change, give "
+        f"{ws.run('cea').mif:.0f} and {ws.run('sea').mif:.0f} N).")
+
+
+def _hpea_readings(ws):
+    """``{reading: (PA unconstrained+covering, HPEA unconstrained+covering, HPEA constrained
+    + covering)}`` MIFs [N] with the PA/HPEA readings of the tracking rows (eq. 21's viscous
+    term at the joint; the cutoff the HPEA's RMSE needs)."""
+    d = pneumatic_readings(ws)["needed"]
+    fc_r, fc_j = d[("hpea", "rack")]["cutoff_hz"], d[("hpea", "joint")]["cutoff_hz"]
+    readings = {"viscous term at the joint": (None, "joint")}
+    if fc_r:
+        readings[f"f_c = {fc_r:.1f} Hz"] = (fc_r, "rack")
+    if fc_j:
+        readings[f"viscous at the joint and f_c = {fc_j:.1f} Hz"] = (fc_j, "joint")
+    return {k: tuple(ws.pneumatic(a, h, True, None, fc, v).mif
+                     for a, h in (("pa", "unconstrained"), ("hpea", "unconstrained"),
+                                  ("hpea", "constrained")))
+            for k, (fc, v) in readings.items()}
+
+
+def _hpea_readings_text(ws):
+    return ("With the readings of the tracking rows (PA / HPEA unconstrained, HPEA constrained, "
+            "covering): " + "; ".join(f"{k}: {a:.1f} / {b:.1f} / {c:.1f} N"
+                                      for k, (a, b, c) in _hpea_readings(ws).items())
+            + f" (paper {published('mif_covering_unconstrained_pa'):g} / "
+            f"{published('mif_covering_unconstrained_hpea'):g} N unconstrained, Fig. 15d optimum "
+            f"{published('fig15_hpea_nr_opt'):g} N): none gives the paper's HPEA")
 
 
 def _mif(actuator, head, covering, t_final=None):
@@ -395,10 +603,33 @@ def _limit_cycle(ws):
                         _reading_params(side, info["motor_inertia"]))
             parts.append(f"{rr.mif:.0f} N (friction on the {side} side, J_1 = "
                          f"{info['motor_inertia']:.3g})")
-    return Outcome(r.mif, details=dict(mif_N=r.mif, peak_last_2s_N=late), explanation=(
+    # what sets the amplitude: the motor torque is at its limit throughout the cycle, so the
+    # unstated values that shape the loop around the saturation, each x0.5 and x2
+    base, m = arm.ARM_SAFETY, arm.ARM_SAFETY.motor
+    tm = np.abs(np.ravel(r["motor_torque"])[r.time > T - 2.0])
+    sat = float(np.mean(tm >= m.torque_limit * (1 - 1e-9)))
+    sens = {}
+    for f in PROTOCOL["sensitivity_factors"]:
+        sens[f"J_1 x{f:g}"] = base.replace(motor=dataclasses.replace(
+            m, motor_inertia=m.motor_inertia * f))
+        sens[f"velocity cutoff x{f:g}"] = base.replace(
+            velocity_cutoff_hz=base.velocity_cutoff_hz * f)
+    sens["friction at the joint"] = _reading_params("joint", m.motor_inertia)
+    mifs = {k: ws.run("sea", "constrained", True, T, p).mif for k, p in sens.items()}
+    static = m.torque_limit * m.gear_ratio / base.length
+    pub = published("mif_sea_limit_cycle")
+    return Outcome(r.mif, details=dict(mif_N=r.mif, peak_last_2s_N=late,
+                                       saturated_fraction_last_2s=sat, sensitivity_N=mifs),
+                   explanation=(
         f"cause not found. The oscillation is sustained here too (peak {late:.0f} N in the "
-        f"last 2 s of {T:g} s against {r.mif:.0f} N overall), at a lower force. The SEA's "
-        f"unstated J_1 moves it away from {published('mif_sea_limit_cycle'):g} N: at the J_1 the "
+        f"last 2 s of {T:g} s against {r.mif:.0f} N overall), at a lower force. The motor torque "
+        f"is at tau_max1 = {m.torque_limit:g} N m for {100 * sat:.0f} % of the last 2 s: the "
+        f"cycle is bang-bang, its peak {r.mif / static:.2f}x the quasi-static "
+        f"tau_max1 R_g1 / L_1 = {static:.0f} N (the paper's {pub:g} N would be "
+        f"{pub / static:.2f}x). The unstated values around the saturated loop give "
+        + ", ".join(f"{k}: {v:.0f} N" for k, v in mifs.items())
+        + (", none above ours" if max(mifs.values()) <= r.mif else
+           f", at most {max(mifs.values()):.0f} N") + f"; at the J_1 the "
         f"paper's {published('mif_constrained_cea'):g} N needs the limit "
         "cycle's MIF is " + " and ".join(parts) + "."))
 
@@ -458,7 +689,8 @@ def _order(which):
                 "follows the speed at which the EE meets the head (F ~ v sqrt(K_h m_eff)): "
                 f"the HPEA arrives at {speed['hpea']:.3f} m/s, the PA at {speed['pa']:.3f} m/s "
                 f"({100 * (speed['hpea'] / speed['pa'] - 1):+.1f} %), which outweighs the "
-                "HPEA motor's torque; the paper does not give its impact speeds."))
+                "HPEA motor's torque; the paper does not give its impact speeds. "
+                + _pa_smallest_readings_text(ws)))
         v = m["cea"] / max(x for a, x in m.items() if a != "cea")
         # the CEA-SEA order within a few N: is it a numerical setting's? The plant's stick band
         # (a numerical regularisation of eq. 5) x0.5 and x2, as in the sensitivity table
@@ -548,6 +780,15 @@ def _opt(a, reaction, drd, claim=None):
             return Outcome(float(m[i]), details=details)
         explained, text, at = _opt_at_j474(ws, a, reaction, drd, claim, float(m[i]))
         details["at_j474"] = at
+        if claim == "fig15_cea_wta_opt" and not explained:
+            d = cea_wta_inertia(ws)
+            details["inertia_needed"] = d
+            explained = d["toward"]
+            if explained:
+                text = "the unstated J_1 sets it; " + text.replace(
+                    "Cause not found: J_1 read from the 474 N does not reproduce it.",
+                    "J_1 read from the 474 N overshoots it.")
+            text += " " + _cea_wta_inertia_text(d)
         return Outcome(float(m[i]), details=details, explained=explained, explanation=text)
     return compute
 
@@ -586,7 +827,144 @@ def _wta5_note(a, k, mif):
             f"{1e3 * (t[ip] - t[i0]):.0f} ms after contact at {mif:.0f} N, a compression of "
             f"{1e3 * mif / k:.1f} mm of the {1e3 * (c.thickness - c.min_thickness):.1f} mm "
             f"available: 'near zero' (< {PROTOCOL['near_zero_force']:g} N) needs the arm "
-            f"stopped within {1e3 * PROTOCOL['near_zero_force'] / k:.1f} mm at this stiffness")
+            f"stopped within {1e3 * PROTOCOL['near_zero_force'] / k:.1f} mm at this stiffness"
+            + (_pa_wta5_text() if a == "pa" else ""))
+
+
+#: Finer stiffnesses [N/m] for the PA's 5 ms WTA optimum (its report-grid optimum is 7.5 kN/m).
+_PA_WTA5_FINE = (0.0, 1e3, 2e3, 3e3, 3.5e3, 4e3, 4.5e3, 5e3, 6e3, 7e3)
+
+
+def _pa_wta5_point(k, supply_pressure=None):
+    """MIF [N] of the PA's 5 ms WTA at covering stiffness ``k`` (P_s absolute, or the given)."""
+    from diagrams import arm_pneumatic as pn
+    a = pn.PA_PARAMS.actuator
+    if supply_pressure is not None:
+        a = dataclasses.replace(a, valve=dataclasses.replace(a.valve,
+                                                             supply_pressure=supply_pressure))
+    act = pn.PneumaticArmActuator(params=dataclasses.replace(pn.PA_PARAMS, actuator=a))
+    cov = dataclasses.replace(arm.ARM_SAFETY.covering, stiffness=float(k))
+    return simulate_arm_collision(act, head="constrained", covering=cov, reaction="wta",
+                                  drd=DRD_SHORT, t_final=PROTOCOL["t_final"],
+                                  integrator=PROTOCOL["integrator"],
+                                  accuracy=PROTOCOL["accuracy"],
+                                  log=("contact_force", "angle", "desired")).mif
+
+
+def _travel_after_contact(a):
+    """``(travel [mm], time [ms] to 90 % of the reversed torque)`` of the EE after first contact
+    with a zero-stiffness covering, 5 ms WTA: how far the arm goes before it withdraws."""
+    cov = dataclasses.replace(arm.ARM_SAFETY.covering, stiffness=0.0)
+    r = simulate_arm_collision(a, head="constrained", covering=cov, reaction="wta",
+                               drd=DRD_SHORT, t_final=PROTOCOL["t_final"],
+                               integrator=PROTOCOL["integrator"],
+                               accuracy=PROTOCOL["accuracy"],
+                               log=("angle", "desired", "contact_force", "reaction",
+                                    "actuator_torque"))
+    t, q = r.time, np.ravel(r["angle"])
+    t_c = t[int(np.argmax(np.ravel(r["reaction"]) != 0))] - DRD_SHORT
+    after = (t >= t_c) & (t <= t_c + 0.1)     # the stop and the reversal, before the withdrawal
+    x = arm.ARM_SAFETY.length * (np.cos(np.interp(t_c, t, q)) - np.cos(q[after]))
+    tau = np.ravel(r["actuator_torque"])[after]
+    return 1e3 * float(x.max()), 1e3 * float(t[after][np.argmax(tau < 0.9 * tau.min())] - t_c)
+
+
+@functools.lru_cache(maxsize=None)
+def pa_wta5_readings() -> dict:
+    """The PA's 5 ms WTA optimum on a finer grid, with P_s = 6 bar read as gauge, and the EE's
+    travel after contact (PA, HPEA) with a zero-stiffness covering."""
+    from diagrams import arm_pneumatic as pn
+    v = pn.PA_PARAMS.actuator.valve
+    gauge = v.supply_pressure + v.atmospheric_pressure
+    fine = [_pa_wta5_point(k) for k in _PA_WTA5_FINE]
+    g = [_pa_wta5_point(k, gauge) for k in _PA_WTA5_FINE]
+    i, j = int(np.argmin(fine)), int(np.argmin(g))
+    return dict(fine=(fine[i], _PA_WTA5_FINE[i]), gauge=(g[j], _PA_WTA5_FINE[j]),
+                travel={a: _travel_after_contact(a) for a in ("pa", "hpea")},
+                available_mm=1e3 * (arm.ARM_SAFETY.covering.thickness
+                                    - arm.ARM_SAFETY.covering.min_thickness))
+
+
+def _pa_wta5_text():
+    d = pa_wta5_readings()
+    (fm, fk), (gm, gk) = d["fine"], d["gauge"]
+    (tp, rp), (th, _) = d["travel"]["pa"], d["travel"]["hpea"]
+    return (f". On a finer grid ({len(_PA_WTA5_FINE)} stiffnesses to 7 kN/m) the optimum is "
+            f"{fm:.1f} N at {fk / 1e3:g} kN/m; with P_s = 6 bar read as gauge {gm:.1f} N at "
+            f"{gk / 1e3:g} kN/m. With a zero-stiffness covering the PA's EE travels {tp:.2f} mm "
+            f"after contact, more than the {d['available_mm']:.1f} mm the covering allows, its "
+            f"torque reaching 90 % of the reversed value {rp:.0f} ms after contact (the chamber "
+            f"pressures reverse through the valves); the HPEA, whose motor reverses at once, "
+            f"travels {th:.2f} mm and stays inside it. The paper's 'almost zero' needs a PA that "
+            "stops inside the covering, which no reading tried here gives")
+
+
+def _cea_fine_optimum(p, reaction, drd):
+    """``(MIF, stiffness)`` of the CEA's Fig. 15 optimum on PROTOCOL's fine grid, params ``p``."""
+    ks = PROTOCOL["sweep_stiffness_fine_cea"]
+    v = [mif_point(dict(actuator="cea", stiffness=k, reaction=reaction, drd=drd), p) for k in ks]
+    i = int(np.argmin(v))
+    return float(v[i]), float(ks[i])
+
+
+def cea_wta_inertia(ws) -> dict:
+    """The J_1 (friction on the motor, eq. 5 as printed) at which the CEA's WTA optimum (DRD
+    25 ms, fine grid) is the published 82 N, and the CEA's other Fig. 11/15 numbers there
+    against the documented J_1: ``toward`` is True when each of them moves toward the paper."""
+    return _cea_wta_inertia_cached(ws)
+
+
+@functools.lru_cache(maxsize=None)
+def _cea_wta_inertia_cached(ws):
+    from analysis.calibrate import Target, value_needed
+    c = claim("fig15_cea_wta_opt")
+    t = Target(c.id, c.published, tolerance=c.tolerance, check=c.check)
+    j, seen = value_needed(
+        lambda v: {t.id: _cea_fine_optimum(_reading_params("motor", v["J"]), "wta", DRD)[0]},
+        t, "J", PROTOCOL["cea_wta_inertia_bounds"], rtol=0.05)
+    out = dict(motor_inertia=j, evaluated={float(k): float(x) for k, x in seen.items()},
+               toward=False)
+    if j is None:
+        return out
+    others = {}
+    for name, (reaction, d) in (("fig15_cea_nr_opt", ("none", 0.0)),
+                                ("fig15_cea_tao_opt", ("tao", DRD))):
+        others[name] = tuple(_cea_fine_optimum(_reading_params("motor", x), reaction, d)[0]
+                             for x in (arm.ARM_SAFETY.motor.motor_inertia, j))
+    others["mif_constrained_cea"] = tuple(
+        ws.run("cea", "constrained", False, None, _reading_params("motor", x)).mif
+        for x in (arm.ARM_SAFETY.motor.motor_inertia, j))
+    wta_at = _cea_fine_optimum(_reading_params("motor", j), "wta", DRD)
+    zero5 = mif_point(dict(actuator="cea", stiffness=0.0, reaction="wta", drd=DRD_SHORT),
+                      _reading_params("motor", j))
+    toward = all(abs(np.log(b / published(k))) <= abs(np.log(a / published(k)))
+                 for k, (a, b) in others.items())
+    out.update(mif=wta_at[0], optimal_stiffness=wta_at[1], others=others,
+               mif_wta5_zero_stiffness=zero5,
+               toward=bool(toward and zero5 < PROTOCOL["zero_force"]))
+    return out
+
+
+def _cea_wta_inertia_text(d) -> str:
+    if d["motor_inertia"] is None:
+        ev = d["evaluated"]
+        return (f"On the fine grid no J_1 in {min(ev):.2g}-{max(ev):.2g} kg m^2 gives "
+                f"{published('fig15_cea_wta_opt'):g} N (optimum {min(ev.values()):.0f}-"
+                f"{max(ev.values()):.0f} N).")
+    o = d["others"]
+    return (f"On the finer grid of {len(PROTOCOL['sweep_stiffness_fine_cea'])} stiffnesses "
+            f"the published {published('fig15_cea_wta_opt'):g} N needs J_1 = "
+            f"{d['motor_inertia']:.3g} kg m^2 ({d['mif']:.1f} N at "
+            f"{d['optimal_stiffness'] / 1e3:g} kN/m), between the documented "
+            f"{arm.ARM_SAFETY.motor.motor_inertia:g} and the "
+            f"{max(PROTOCOL['cea_wta_inertia_bounds']):.2g} the 474 N needs. There the CEA's "
+            "other numbers move " + ("toward" if d["toward"] else "not all toward")
+            + " the paper but do not reach it (documented J_1 -> this J_1, paper): "
+            + "; ".join(f"{k} {a:.0f} -> {b:.0f} N ({published(k):g})" for k, (a, b) in o.items())
+            + f"; the 5 ms WTA at zero stiffness still gives {d['mif_wta5_zero_stiffness']:.1f} "
+            "N. No one J_1 gives all four CEA numbers: each needs its own (the 474 N "
+            f"{max(PROTOCOL['cea_wta_inertia_bounds']):.2g}). The main verdict stays on the "
+            "documented J_1.")
 
 
 def _opt_at_j474(ws, a, reaction, drd, claim_id, value):

@@ -55,3 +55,32 @@ def test_joint_readings_parameters_in_closed_form():
     assert m._friction_mismatch("joint") == pytest.approx(0.25 * (mo.coulomb + mo.viscous * v))
     with pytest.raises(ValueError, match="friction_side"):
         m._reading_params("gear", 1e-4)
+
+
+def test_pneumatic_readings_parameters_and_torque_need():
+    """The PA/HPEA readings of the tracking rows: eq. (21)'s viscous term on the rack
+    (documented, r_p^2 C_vf) or at the joint (r_p C_vf), the cutoff passed through, and the
+    trajectory's torque need against (P_s - P_atm) A_g r_p in closed form."""
+    import pytest
+    from diagrams import arm_pneumatic as pn
+    a = pn.PA_PARAMS.actuator
+    rp = a.pinion_radius
+    j = m._pneumatic_actuator("pa", 11.0, "joint")
+    assert not j.hybrid and j.params.velocity_cutoff_hz == 11.0
+    assert j.params.actuator.viscous_friction * rp * rp == pytest.approx(a.viscous_friction * rp)
+    assert m._pneumatic_actuator("hpea").params == pn.HPEA_PARAMS        # the documented set
+    with pytest.raises(ValueError, match="viscous"):
+        m._pneumatic_actuator("pa", None, "gear")
+    need_r, cap, cap_h, frac_r, fr_r = m.pneumatic_torque_need("rack")
+    need_j, _, _, frac_j, fr_j = m.pneumatic_torque_need("joint")
+    v = a.valve
+    assert cap == pytest.approx((v.supply_pressure - v.atmospheric_pressure) * a.piston_area * rp)
+    assert cap_h == pytest.approx(cap + 11.6)
+    w = 1.8 / 0.85                      # the trajectory's peak joint speed [rad/s]
+    assert fr_r == pytest.approx(rp * a.coulomb_friction + rp * rp * a.viscous_friction * w,
+                                 rel=1e-3)
+    assert fr_j == pytest.approx(rp * a.coulomb_friction + rp * a.viscous_friction * w, rel=1e-3)
+    # the documented reading never needs more than the PA has; the joint reading does, briefly,
+    # and stays within the HPEA's capacity (Sec. 6.3.1: 'not able to produce enough torque')
+    assert need_r < cap and frac_r == 0.0
+    assert cap < need_j < cap_h and 0.0 < frac_j < 0.2
