@@ -781,13 +781,11 @@ def _opt(a, reaction, drd, claim=None):
         explained, text, at = _opt_at_j474(ws, a, reaction, drd, claim, float(m[i]))
         details["at_j474"] = at
         if claim == "fig15_cea_wta_opt" and not explained:
+            # the J_1 this one number needs is what was tried, not a cause: at it the CEA's
+            # other published numbers (NR and TAO optima, the constrained 474 N) still differ,
+            # so no one reading of the unstated J_1 gives the paper's CEA (review, session 5)
             d = cea_wta_inertia(ws)
             details["inertia_needed"] = d
-            explained = d["toward"]
-            if explained:
-                text = "the unstated J_1 sets it; " + text.replace(
-                    "Cause not found: J_1 read from the 474 N does not reproduce it.",
-                    "J_1 read from the 474 N overshoots it.")
             text += " " + _cea_wta_inertia_text(d)
         return Outcome(float(m[i]), details=details, explained=explained, explanation=text)
     return compute
