@@ -41,7 +41,7 @@ from analysis.frequency import (bandwidth, frequency_response, margins, minimal_
                                 output_impedance, phase_at, resonances)
 from analysis.linearize import linearize
 from analysis.metrics import dynamic_range, min_resolvable_force, power_density
-from analysis.reproduce.registry import Claim, Outcome, register
+from analysis.reproduce.registry import Claim, Outcome, published, register
 from analysis.simulate import SimulationError, simulate
 from analysis.time_response import step_metrics
 from diagrams import esea as esea_mod
@@ -1434,6 +1434,21 @@ def _esea_inverse_section(ws):
     return "\n".join(lines)
 
 
+
+def _bode_marker(label: str, setup: str) -> dict:
+    """A Bode figure's published point: the -3 dB bandwidth and the lag there of ``setup``
+    (``"esea_s2"``, ...), read from its ``<setup>_bandwidth`` and ``<setup>_phase`` claims;
+    ``label`` is formatted with ``bw`` and ``ph``."""
+    bw, ph = published(f"{setup}_bandwidth"), published(f"{setup}_phase")
+    return dict(label=label.format(bw=bw, ph=ph), f_hz=bw, mag_db=-3.0, phase_deg=-ph)
+
+
+def _step_marker(label: str, setup: str, **style) -> dict:
+    """A step figure's published overshoot and settling time of ``setup``, from its claims."""
+    return dict(label=label, overshoot=published(f"{setup}_overshoot"),
+                settling_time=published(f"{setup}_settling"), **style)
+
+
 def write_figures_and_tables(ws, out_dir):
     """Figures 15, 16, 21, 22, 25, 26, 27 of the paper from our models, and the extra tables."""
     import matplotlib.pyplot as plt
@@ -1452,30 +1467,32 @@ def write_figures_and_tables(ws, out_dir):
         figs[name] = path
         return name
 
+    f_res = published("hsea_s3_resonance")          # Hz, the HSEA's stated resonance
+    z_hf = published("esea_s4_impedance_hf")        # dB re 1 N/m, the spring's |Z| (Fig. 27)
     save(bode_plot([("ESEA, Sec. 2 set-up (ours)", fr("esea_s2"))],
                    title="Fig. 15: ESEA closed-loop F/F_ref",
-                   published=[dict(label="paper: bandwidth 40 Hz, lag > 90 deg", f_hz=40.0,
-                                   mag_db=-3.0, phase_deg=-90.0)],
+                   published=[_bode_marker("paper: bandwidth {bw:g} Hz, lag > {ph:g} deg",
+                                           "esea_s2")],
                    mag_label="|F/F_ref|"), "fig15_esea_bode.png")
     if ws.metrics("hsea_s3")["stable"]:
         save(bode_plot([("HSEA, Sec. 3 set-up (ours, gains by the paper's method)",
                          fr("hsea_s3"))],
                        title="Fig. 21: HSEA closed-loop F/F_ref (Table 4's gains are unstable "
                              "on this plant)",
-                       published=[dict(label="paper: bandwidth 100 Hz at 45 deg", f_hz=100.0,
-                                       mag_db=-3.0, phase_deg=-45.0),
-                                  dict(label="paper: resonance 1100 Hz", f_hz=1100.0,
+                       published=[_bode_marker("paper: bandwidth {bw:g} Hz at {ph:g} deg",
+                                               "hsea_s3"),
+                                  dict(label=f"paper: resonance {f_res:g} Hz", f_hz=f_res,
                                        mag_db=float(20 * np.log10(abs(ws.closed_loop("hsea_s3")(
-                                           2j * np.pi * 1100.0)))), color="tab:gray")],
+                                           2j * np.pi * f_res)))), color="tab:gray")],
                        mag_label="|F/F_ref|"), "fig21_hsea_bode.png")
     else:  # an unstable closed loop has no meaningful frequency response: show the plant
         save(bode_plot([("HSEA plant, valve voltage -> force (ours)",
                          frequency_response(ws.plant("hsea_s3"), f))],
                        title="Fig. 21 replaced: the HSEA closed loop is unstable with the Table 4 "
                              "gains;\nthe open-loop plant F/u",
-                       published=[dict(label="paper: resonance 1100 Hz", f_hz=1100.0,
+                       published=[dict(label=f"paper: resonance {f_res:g} Hz", f_hz=f_res,
                                        mag_db=float(20 * np.log10(abs(ws.plant("hsea_s3")(
-                                           2j * np.pi * 1100.0)))))],
+                                           2j * np.pi * f_res)))))],
                        mag_label="|F/u|", mag_unit="dB re 1 N/V"), "fig21_hsea_bode.png")
     s4 = [(lab, fr(key)) for key, lab in (("esea_s4", "ESEA, Sec. 4 (ours)"),
                                           ("hsea_s4", "HSEA, Sec. 4 (ours)"))
@@ -1485,10 +1502,8 @@ def write_figures_and_tables(ws, out_dir):
     save(bode_plot(s4,
                    title="Fig. 25: closed-loop F/F_ref, spring 3.336e6 N/m, output locked"
                    + (f"\n({', '.join(s4_skipped)}: unstable, not shown)" if s4_skipped else ""),
-                   published=[dict(label="paper ESEA: 40 Hz at 90 deg", f_hz=40.0, mag_db=-3.0,
-                                   phase_deg=-90.0),
-                              dict(label="paper HSEA: 30 Hz at 55 deg", f_hz=30.0, mag_db=-3.0,
-                                   phase_deg=-55.0)],
+                   published=[_bode_marker("paper ESEA: {bw:g} Hz at {ph:g} deg", "esea_s4"),
+                              _bode_marker("paper HSEA: {bw:g} Hz at {ph:g} deg", "hsea_s4")],
                    mag_label="|F/F_ref|"), "fig25_sec4_bode.png")
 
     def step_curves(keys_labels):
@@ -1506,18 +1521,17 @@ def write_figures_and_tables(ws, out_dir):
 
     c, sk = step_curves([("esea_s2", "ESEA Sec. 2 (ours, sampled)")])
     save(step_plot(c, title="Fig. 16: ESEA 1 N force step" + note(sk),
-                   published=[dict(label="paper", overshoot=8.0, settling_time=0.03)],
+                   published=[_step_marker("paper", "esea_s2")],
                    ylabel="Force", unit="N"), "fig16_esea_step.png")
     c, sk = step_curves([("hsea_s3", "HSEA Sec. 3 (ours, sampled)")])
     if c:
         save(step_plot(c, title="Fig. 22: HSEA 1 N force step" + note(sk),
-                       published=[dict(label="paper", overshoot=11.0, settling_time=0.02)],
+                       published=[_step_marker("paper", "hsea_s3")],
                        ylabel="Force", unit="N"), "fig22_hsea_step.png")
     c, sk = step_curves([("esea_s4", "ESEA Sec. 4 (ours)"), ("hsea_s4", "HSEA Sec. 4 (ours)")])
     save(step_plot(c, title="Fig. 26: 1 N steps, common spring, output locked" + note(sk),
-                   published=[dict(label="paper ESEA", overshoot=8.0, settling_time=0.03),
-                              dict(label="paper HSEA", overshoot=12.0, settling_time=0.07,
-                                   color="tab:gray")],
+                   published=[_step_marker("paper ESEA", "esea_s4"),
+                              _step_marker("paper HSEA", "hsea_s4", color="tab:gray")],
                    ylabel="Force", unit="N"), "fig26_sec4_steps.png")
     fz = np.logspace(-1, 4, 1500)
     zc, zs = [], []
@@ -1528,7 +1542,7 @@ def write_figures_and_tables(ws, out_dir):
             zs.append(label.split(" (")[0])
     save(impedance_plot(zc, title="Fig. 27: output impedance F/X, spring 3.336e6 N/m" + note(zs),
                         published=[dict(label="spring stiffness (paper: |130| dB)",
-                                        f_hz=[1e3, 1e4], mag_db=[130.46, 130.46])]),
+                                        f_hz=[1e3, 1e4], mag_db=[z_hf, z_hf])]),
          "fig27_impedance.png")
 
     sections = [
