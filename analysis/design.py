@@ -48,7 +48,7 @@ import numpy as np
 
 from analysis import closed_form as cf
 from analysis import iso15066 as iso
-from analysis.arm_collision import arm_effective_mass, simulate_arm_collision
+from analysis.arm_collision import ISO_HEAD_LIMIT, arm_effective_mass, simulate_arm_collision
 from analysis.frequency import (apparent_inertia, bandwidth, margins, minimal_poles,
                                 output_impedance)
 from analysis.linearize import linearize
@@ -280,7 +280,7 @@ def plot_covering_tradeoff(results, ax=None):
             m = [np.nan if v is None else v for v in r["mif"][i]]
             a.plot(ks, m, "o-", color=f"C{i}", label=f"{1e3 * d:g} mm")
             a.plot(ks, r["iso_force"][i], "--", color=f"C{i}", lw=1)
-        a.axhline(130.0, color="k", lw=0.8, ls=":")
+        a.axhline(ISO_HEAD_LIMIT, color="k", lw=0.8, ls=":")  # ISO/TS 15066 forehead
         a.set_xlabel("covering stiffness [kN/m]")
         a.set_ylabel("MIF [N] (dashed: ISO two-body model)")
         title = r["actuator"].upper() + ("" if r["reaction"] == "none" else
