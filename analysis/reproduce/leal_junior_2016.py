@@ -755,8 +755,9 @@ def esea_tuning_inverse(ws):
           "x10), but none also gives eq. (10)'s 60 deg with Table 2"
         + (f" (closest: {fac_text(best_pair['factors'])}, {best_pair['pm']:.1f} deg at "
            f"{best_pair['fc_hz']:.1f} Hz)" if best_pair else "")
-        + ". Cause not found: no reading of one or two Table 1 entries, and no reading of the "
-          "specification but one Table 2 itself defines, makes eqs. (9)-(10) return Table 2")
+        + ". No reading of one or two Table 1 entries, and no reading of the specification but "
+          "one Table 2 itself defines, makes eqs. (9)-(10) return Table 2: under the paper's own "
+          "method its Tables 1 and 2 are inconsistent at the stated pole")
     return dict(p1=p1, g_ours=g_ours, g_needed=g_need, ratio=ratio, pair=pair,
                 pair_zeta=zeta, pair_overshoot=pair_os, pair_settling=pair_ts, pm_table2=pm2,
                 fc_table2_hz=fc2, respec=dict(kp=respec.kp, ki=respec.ki, kd=respec.kd),
@@ -1365,13 +1366,28 @@ def _tune_row(key, gain):
                              crossover_hz=c.crossover_frequency / (2 * np.pi),
                              ki_lower_bound=r.ki_lower_bound, kq_for_published=kq[gain]))
         inv = esea_tuning_inverse(ws)
-        return Outcome(value=getattr(c, gain), explanation=(
+        # the cause, when the inverse problem shows it: Table 2 is not the method's output on
+        # the Table 1 plant at the stated specification (eq. (9) with Table 2 needs another
+        # plant value at the stated pole, and no reading of one or two Table 1 entries gives
+        # it together with the 60 deg of eq. (10)) -- an inconsistency of the paper's tables
+        # under its own method, as for the HSEA's Table 4
+        gap = inv["ratio"]
+        inconsistent = (abs(abs(gap) - 1) > 0.05 or abs(np.degrees(np.angle(gap))) > 5.0) \
+            and not any(abs(q["pm"] - TUNING_SPEC["phase_margin_deg"]) < 1.0
+                        for q in inv["pairs"])
+        cause = (f" The cause: under eq. (9) Tables 1 and 2 disagree by "
+                 f"{100 * (abs(gap) - 1):+.1f} % and {np.degrees(np.angle(gap)):+.1f} deg at the "
+                 f"stated pole, so the method on the Table 1 plant cannot return Table 2; ki, set "
+                 f"by eq. (10) at {inv['ki_per_deg']:.1f} V/(N s) per degree of margin, turns that "
+                 f"gap into ki = {c.ki:.4g} against {table.ki:g}, and kd = {c.kd:.4g} against "
+                 f"{table.kd:g}." if inconsistent and gain in ("ki", "kd") else "")
+        return Outcome(value=getattr(c, gain), explained=bool(cause), explanation=(
             f"lowest-crossover solution of eqs. (9)-(10) with kp, kd > 0: crossover "
             f"{c.crossover_frequency / (2 * np.pi):.1f} Hz, kp = {c.kp:.4g}, ki = {c.ki:.4g}, kd = "
             f"{c.kd:.4g} ({c.reason or 'valid'}); published kp {table.kp:g}, ki {table.ki:g}, kd "
             f"{table.kd:g}. eqs. (15)-(16) give the bound ki >= {r.ki_lower_bound:.4g}; the published "
             "ki satisfies it but not eqs. (9)-(10) with the published kp and kd on our plant. "
-            + inv["text"]),
+            + inv["text"] + "." + cause),
             details=dict(kp=c.kp, ki=c.ki, kd=c.kd, crossover_hz=c.crossover_frequency / (2 * np.pi),
                          ki_lower_bound=r.ki_lower_bound,
                          inverse={k: ([v.real, v.imag] if isinstance(v, complex) else v)

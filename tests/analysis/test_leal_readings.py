@@ -98,12 +98,18 @@ def test_verdicts_of_the_esea_rows(report):
                 esea_s4_settling="differs - explained",
                 esea_s4_impedance_peaks="differs - explained",
                 esea_s2_overshoot="not reproduced", esea_s2_settling="not reproduced",
-                esea_tuning_ki="not reproduced", esea_tuning_kd="not reproduced")
+                esea_tuning_ki="differs - explained", esea_tuning_kd="differs - explained")
     for rid, verdict in want.items():
         assert rows[rid].verdict == verdict, (rid, rows[rid].verdict)
     phase = rows["esea_s2_phase"]
     assert phase.outcome.value == pytest.approx(85.0, abs=0.1)          # unchanged: closed loop
     assert "lags 115.1 deg" in phase.outcome.explanation
+    # the tuning rows: the inconsistency of Tables 1 and 2 under eq. (9), with its size
+    for rid in ("esea_tuning_ki", "esea_tuning_kd"):
+        text = rows[rid].outcome.explanation
+        assert "Tables 1 and 2 disagree by +12.4 % and -13.6 deg at the stated pole" in text
+        assert "-17.5 V/(N s) per degree" in text
+    assert rows["esea_tuning_ki"].outcome.value == pytest.approx(-50.71, abs=0.01)
 
 
 def test_report_section_prints_the_inverse_problems(ws):
