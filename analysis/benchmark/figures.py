@@ -16,6 +16,18 @@ from analysis.frequency import frequency_response
 
 __all__ = ["benchmark_figures"]
 
+
+def _not_run(ax):
+    """An arm panel without data (the arm runs were not made) says so."""
+    ax.text(0.5, 0.5, "not run", transform=ax.transAxes, ha="center")
+
+
+def _legend_or_not_run(ax):
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
+    else:
+        _not_run(ax)
+
 def _fr_db(sys, f):
     d = frequency_response(sys, f)
     return 20 * np.log10(np.maximum(d.mag, 1e-300)), d.phase_deg
@@ -61,7 +73,7 @@ def _barh(ax, items, xlabel, title):
                 ax.plot([lo], [y], ">", color=c, ms=9)
                 ax.text(lo * 1.15, y, f"> {lo:g}", va="center", fontsize=7)
     if not rows_:
-        ax.text(0.5, 0.5, "not run", transform=ax.transAxes, ha="center")
+        _not_run(ax)
         ax.set_title(title, fontsize=8)
         return
     ax.set_yticks(range(len(rows_)), [r[0] for r in rows_], fontsize=7)
@@ -162,7 +174,7 @@ def benchmark_figures(rows, out_dir, subjects=None, arm_frequency=None) -> list:
                     10 ** math.ceil(math.log10(max(vals_all) * 2.0)))
         _log_axis(ax)
     else:
-        ax.text(0.5, 0.5, "not run", transform=ax.transAxes, ha="center")
+        _not_run(ax)
     ax.set_xlabel("|Z| at the joint [N m/rad]", fontsize=8)
     ax.set_title(f"Arm joints (simulated): impedance holding position,\nexternal torque "
                  f"{z_txt}; plain 1 Hz, hatched 10 Hz", fontsize=8)
@@ -191,10 +203,7 @@ def benchmark_figures(rows, out_dir, subjects=None, arm_frequency=None) -> list:
     ax.set_ylabel("|theta / theta_d| [dB]", fontsize=8)
     ax.set_title(f"Arm joints (simulated): position tracking, {a_txt}\n(open marker: coherence "
                  f"< {MIN_COHERENCE:g}; v: below {floor:g} dB)", fontsize=8)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=7)
-    else:
-        ax.text(0.5, 0.5, "not run", transform=ax.transAxes, ha="center")
+    _legend_or_not_run(ax)
     ax.grid(True, which="both", lw=0.3, alpha=0.5)
     fig.suptitle("Cross-actuator benchmark: each panel one kind of loop (see the table)")
     fig.tight_layout()
@@ -255,10 +264,7 @@ def benchmark_figures(rows, out_dir, subjects=None, arm_frequency=None) -> list:
     b2.set_ylabel("|Z| at the joint [dB re 1 N m/rad]")
     b2.set_title(f"Arm joints: holding position, external torque {z_txt} (simulated;\n"
                  f"measured points, open: coherence < {MIN_COHERENCE:g})", fontsize=9)
-    if b2.get_legend_handles_labels()[0]:
-        b2.legend(fontsize=7)
-    else:
-        b2.text(0.5, 0.5, "not run", transform=b2.transAxes, ha="center")
+    _legend_or_not_run(b2)
     fig2.tight_layout()
     names.append("benchmark_impedance.png")
     fig2.savefig(os.path.join(out_dir, names[-1]), dpi=110)
