@@ -466,6 +466,9 @@ def parameters(cls=None, /, **dataclass_options):
     unit, bound and default, written once where the field is declared. ``dataclass_options``
     go to :func:`dataclasses.dataclass` (``frozen=True`` always)."""
     def wrap(c):
+        if not (isinstance(c, type) and issubclass(c, Params)):
+            raise TypeError(f"@parameters needs a subclass of Params (whose instances check the "
+                            f"declared bounds), got {c!r}")
         c = dataclasses.dataclass(frozen=True, **dataclass_options)(c)
         if any("bound" in f.metadata for f in dataclasses.fields(c)):
             doc = inspect.cleandoc(c.__doc__ or "")

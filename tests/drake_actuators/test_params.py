@@ -184,3 +184,10 @@ def test_migrated_parameter_sets_keep_their_messages():
         LEAL_JUNIOR_2016_ESEA_MOTOR.replace(armature_resistance=-1.0)
     assert field_info(DCMotorParams)["rotor_inertia"]["unit"] == "kg m^2"
     assert "viscous_friction : float\n    [N m s/rad], >= 0 (default 0.0)." in DCMotorParams.__doc__
+
+
+def test_parameters_refuses_a_class_that_would_not_check_its_bounds():
+    with pytest.raises(TypeError, match="@parameters needs a subclass of Params"):
+        @parameters
+        class NotParams:
+            x: float = param("m", "> 0", "x.")
