@@ -33,13 +33,10 @@ PROTOCOL = dict(
     exp1_t_step=0.05,         # s
     exp1_t_final=0.8,         # s (settled: the contact loop is ~25 Hz, zeta ~0.13)
     exp1_rise_window=0.15,    # s after the step of the stiffness variants of the rise time
-    # tried apart (not recomputed by the report): 0, 2, 3 samples of delay give SEL 7.2, 7.0,
-    # 6.7 ms and SEA 8.2, 7.8, 7.7 ms (1 sample: 7.1 / 8.0)
-    exp1_delays_tried=((0, 0.0072, 0.0082), (2, 0.0070, 0.0078), (3, 0.0067, 0.0077)),
-    # also tried apart: a surface of 300, 1000, 3000 N m/rad (instead of 1.2e5) gives SEL 7.4,
-    # 7.2, 7.1 ms and SEA 8.2, 8.1, 8.0 ms; the SEA with J_RL instead of J_RLFS 8.0 ms
-    exp1_surfaces_tried=((300.0, 0.0074, 0.0082), (1000.0, 0.0072, 0.0081), (3000.0, 0.0071, 0.0080)),
-    exp1_sea_rl_rise=0.0080,
+    # variants of the Experiment 1 step, each run by the report (Workspace.exp1_rise): samples
+    # of delay and surface stiffnesses [N m/rad] instead of the assumed 1 and 1.2e5
+    exp1_delays=(0, 2, 3),
+    exp1_surfaces=(300.0, 1000.0, 3000.0),
     exp2_surface=0.05,        # rad, surface position
     exp2_amplitude=0.25,      # rad, amplitude of the sinusoidal equilibrium angle q_ref
     exp2_frequency=0.5,       # Hz
@@ -77,14 +74,29 @@ class Workspace:
                     static_error=abs(step - static) / step)
 
     @functools.lru_cache(maxsize=None)
-    def exp1_rise(self, config, stiffness):
-        """10-90 % rise [s] of the Experiment 1 step with the series stiffness (k_eq of the SEL,
-        k of the SEA) set to ``stiffness`` [N m/rad]: a short run (PROTOCOL["exp1_rise_window"]),
-        the levels taken from the static value P/(P+1) of eq. (10) that the full run settles to."""
+    def exp1_rise(self, config, stiffness=None, delay_steps=None, surface_stiffness=None,
+                  link_inertia=None):
+        """10-90 % rise [s] of the Experiment 1 step with one or more of Table I's / the
+        assumptions' values changed: the series stiffness (k_eq of the SEL, k of the SEA)
+        ``stiffness`` [N m/rad], the samples of delay ``delay_steps``, the surface's contact
+        stiffness ``surface_stiffness`` [N m/rad], the SEA's rigid link inertia ``link_inertia``
+        [kg m^2] (None: unchanged). A short run (PROTOCOL["exp1_rise_window"]), the levels taken
+        from the static value P/(P+1) of eq. (10) that the full run settles to (none of these
+        values enters it)."""
         import dataclasses as dc
         p = _p(config)
-        p = (p.replace(link=dc.replace(p.link, stiffness=float(stiffness))) if config == "sel"
-             else p.replace(sea_spring=dc.replace(p.sea_spring, stiffness=float(stiffness))))
+        if stiffness is not None:
+            p = (p.replace(link=dc.replace(p.link, stiffness=float(stiffness))) if config == "sel"
+                 else p.replace(sea_spring=dc.replace(p.sea_spring, stiffness=float(stiffness))))
+        if delay_steps is not None:
+            p = p.replace(delay_steps=int(delay_steps))
+        if surface_stiffness is not None:
+            p = p.replace(link=dc.replace(p.link, contact=dc.replace(
+                p.link.contact, stiffness=float(surface_stiffness))))
+        if link_inertia is not None:
+            if config != "sea":
+                raise ValueError(f"link_inertia is the SEA's rigid link; config = {config!r}")
+            p = p.replace(sea_link=dc.replace(p.sea_link, inertia=float(link_inertia)))
         d = sel_mod.build_sel(p, "force", "sampled")
         step, ts = PROTOCOL["exp1_step"], PROTOCOL["exp1_t_step"]
         r = simulate(d, ts + PROTOCOL["exp1_rise_window"],
@@ -234,7 +246,9 @@ def _rise(config):
             f"/ {1000 * alt['ref']['sea']:.1f} ms, 0-100 % {1000 * alt['full']['sel']:.1f} / "
             f"{1000 * alt['full']['sea']:.1f} ms, on tau_e {1000 * alt['tau_e']['sel']:.1f} / "
             f"{1000 * alt['tau_e']['sea']:.1f} ms; 0, 2 or 3 samples of delay "
-            + ", ".join(f"{1000 * a:.1f} / {1000 * b:.1f}" for _, a, b in PROTOCOL["exp1_delays_tried"])
+            + ", ".join(f"{1000 * ws.exp1_rise('sel', delay_steps=n):.1f} / "
+                        f"{1000 * ws.exp1_rise('sea', delay_steps=n):.1f}"
+                        for n in PROTOCOL["exp1_delays"])
             + " ms")
         if config == "sel":
             explained = min(k6, k_sel) < need["sel"] < max(k6, k_sel)
@@ -255,10 +269,11 @@ def _rise(config):
                 f"of the paper's responses, which settle within {published('exp1_sea_static_error'):g} "
                 "% of tau_ref, and makes the SEL "
                 f"{1000 * alt['ref']['sel']:.1f} ms; a softer surface ("
-                + ", ".join(f"{h:g} N m/rad: {1000 * b:.1f} ms"
-                            for h, _, b in PROTOCOL["exp1_surfaces_tried"])
+                + ", ".join(f"{h:g} N m/rad: {1000 * ws.exp1_rise('sea', surface_stiffness=h):.1f} ms"
+                            for h in PROTOCOL["exp1_surfaces"])
                 + f") or the link without the sensor support (J_RL: "
-                f"{1000 * PROTOCOL['exp1_sea_rl_rise']:.1f} ms) leaves it at about 8 ms")
+                f"{1000 * ws.exp1_rise('sea', link_inertia=T1.J_RL):.1f} ms) leaves it at "
+                f"about {1000 * v:.0f} ms")
         return Outcome(value=v, explained=explained, explanation=text,
                        details=dict(e["info"], swapped_stiffness_rise=swapped, readings=alt,
                                     stiffness_needed=need, eq6_stiffness=k6, eq6_rise=r6))
