@@ -208,7 +208,6 @@ def _rise(config):
         v = e["info"]["RiseTime"]
         other = "sea" if config == "sel" else "sel"
         k_sel, k_sea = T1["k_eq"], T1["k_sea"]
-        k_own = k_sel if config == "sel" else k_sea
         pub = {c: published(f"exp1_{c}_rise_time") for c in ("sel", "sea")}
         ours = {config: v, other: ws.exp1(other)["info"]["RiseTime"]}
         # the configurations differ in the series stiffness only (the link is held by the
