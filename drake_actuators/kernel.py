@@ -106,7 +106,15 @@ def keyed_output(law, key):
     """The calc callback of a size-1 output port that writes ``law(context)[key]``: one entry of
     the dict (or tuple) ``law`` returns."""
     def calc(context, out):
-        out.SetAtIndex(0, law(context)[key])
+        values = law(context)
+        try:
+            out.SetAtIndex(0, values[key])
+        except (KeyError, IndexError):
+            have = sorted(values) if isinstance(values, dict) else f"{len(values)} entries"
+            name = getattr(law, "__qualname__", repr(law))
+            raise KeyError(f"output port calc: the law {name} returned no entry {key!r} "
+                           f"(it returns {have}); declare the port with one of those keys, "
+                           "or map the port name to one ({port: key})") from None
     return calc
 
 

@@ -249,3 +249,25 @@ def test_discrete_and_renamed_law_outputs():
     assert sys_.GetOutputPort("doubled").Eval(ctx)[0] == 3.0
     # the discrete-state ports do not feed through from the input; the law's do
     assert [sys_.HasDirectFeedthrough(0, i) for i in range(4)] == [False, False, True, True]
+
+
+@component("_Misnamed_", scope=sys.modules[__name__])
+def _Misnamed_(T):
+    class Impl(LeafSystem_[T]):
+        def _construct(self, converter=None):
+            self._u = self.DeclareVectorInputPort("u", 1)
+            law_outputs(self, self._law, ["twice", "thrice"], depends=None)
+
+        def _law(self, context):
+            return {"twice": 2.0 * self._u.Eval(context)[0]}
+
+    return Impl
+
+
+def test_a_port_whose_key_the_law_lacks_names_the_key_and_the_law_s_keys():
+    sys_ = _Misnamed_[None]()
+    ctx = sys_.CreateDefaultContext()
+    sys_.get_input_port(0).FixValue(ctx, [1.0])
+    assert sys_.GetOutputPort("twice").Eval(ctx)[0] == 2.0
+    with pytest.raises(KeyError, match=r"returned no entry 'thrice' \(it returns \['twice'\]\)"):
+        sys_.GetOutputPort("thrice").Eval(ctx)
