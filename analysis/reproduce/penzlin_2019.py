@@ -55,11 +55,10 @@ PROTOCOL = dict(
     # 0.7: 6.27 3.38 1.62 0.91 0.56 0.36 0.26; 0.8: 6.27 3.10 1.42 0.80 0.47 0.32 0.25;
     # 1: 6.27 2.81 1.43 0.73 0.42 0.33 0.26; Table 5: 6.48 2.49 1.65 1.01 0.53 0.38 0.26)
     ilc_scales_tried=(0.5, 0.7, 0.8, 1.0),
-    # tried apart for iteration 2 (2-3 cycle rigid runs; the first update u_1 = L e_0 does not
-    # see gamma): L scaled by 1.2: 2.94 deg; (l0, l1) = (0, 1): 2.79, (1, 0): 2.82, (0, 1.3):
-    # 3.14 deg; the documented (0.5, 0.5): 2.81. Table 5: 2.49
-    ilc_first_step_tried=(("1.2 x (0.5, 0.5)", 2.94), ("(0, 1)", 2.79), ("(1, 0)", 2.82),
-                          ("(0, 1.3)", 3.14)),
+    # iteration 2 with other learning functions (l0, l1) of L(q) = l0 + l1 q (2-cycle rigid
+    # runs, Workspace.first_learning_steps; the first update u_1 = L e_0 does not see gamma):
+    # the documented (0.5, 0.5) scaled by 1.2, each term alone, and l1 alone raised
+    ilc_first_step_variants=((0.6, 0.6), (0.0, 1.0), (1.0, 0.0), (0.0, 1.3)),
     ilc_trial_scale=0.7,
 )
 
@@ -90,19 +89,24 @@ def _ref_vec(t):
     return np.array([fourier_angle(t, TABLE)])
 
 
-def run_gait(config: str, cycles: int, learning_scale: float = 1.0) -> dict:
+def run_gait(config: str, cycles: int, learning_scale: float = 1.0, learning=None) -> dict:
     """ILC-controlled gait cycles of ``config`` ("rigid"/"engaged"); per-cycle metrics.
     ``learning_scale`` multiplies the learning function L(q) of :data:`diagrams.cpea.ASSUMPTIONS`
-    (1: the documented L)."""
+    (1: the documented L); ``learning = (l0, l1)`` replaces it by L(q) = l0 + l1 q (then
+    ``learning_scale`` must be 1)."""
     import dataclasses as _dc
 
     from diagrams.cpea import PENZLIN_2019_CPEA, _default_ilc, build_cpea
     from pydrake.trajectories import PiecewisePolynomial
     kw = {}
-    if learning_scale != 1.0:
+    if learning is not None and learning_scale != 1.0:
+        raise ValueError(f"run_gait: learning = {learning!r} and learning_scale = "
+                         f"{learning_scale!r} given together; give one")
+    if learning_scale != 1.0 or learning is not None:
         ilc = _default_ilc(PENZLIN_2019_CPEA)
-        kw["params"] = PENZLIN_2019_CPEA.replace(ilc=_dc.replace(
-            ilc, l0=learning_scale * ilc.l0, l1=learning_scale * ilc.l1))
+        l0, l1 = ((learning_scale * ilc.l0, learning_scale * ilc.l1) if learning is None
+                  else (float(learning[0]), float(learning[1])))
+        kw["params"] = PENZLIN_2019_CPEA.replace(ilc=_dc.replace(ilc, l0=l0, l1=l1))
     d = build_cpea(config, "ilc", end_stops=False, **kw)
     phi0, w0 = fourier_angle(0.0, TABLE), fourier_derivatives(0.0, TABLE, 1)
     t_end = cycles * T_GAIT + 2e-3
@@ -186,6 +190,24 @@ class Workspace:
                 res = [run_gait(c, self.cycles, s) for c, s in todo]
             self._gaits.update(zip(todo, res))
         return self._gaits[key]
+
+    def first_learning_steps(self):
+        """Iteration 2's RMSE [deg] (rigid) with each learning function (l0, l1) of
+        PROTOCOL["ilc_first_step_variants"]: 2-cycle runs (in a process pool with
+        ``parallel``); a list of ((l0, l1), rmse)."""
+        if not hasattr(self, "_first_steps"):
+            todo = [("rigid", 2, 1.0, tuple(v)) for v in PROTOCOL["ilc_first_step_variants"]]
+            res = None
+            if self.parallel:
+                try:
+                    with ProcessPoolExecutor(max_workers=min(len(todo), 2)) as ex:
+                        res = list(ex.map(_run_gait_args, todo))
+                except Exception:       # no process pool available: run serially
+                    res = None
+            if res is None:
+                res = [run_gait(*a) for a in todo]
+            self._first_steps = [(a[3], r["cycles"][1]["rmse_deg"]) for a, r in zip(todo, res)]
+        return self._first_steps
 
     def eval_cycle(self, config):
         j = min(PROTOCOL["evaluation_cycle"], self.cycles)
@@ -335,11 +357,13 @@ def _rmse(j):
             text += (": cause not found (none of the scales tried gives both the paper's fast "
                      "first step and its slower later ones)")
             if j == 2:
-                tried = PROTOCOL["ilc_first_step_tried"]
+                tried = ws.first_learning_steps()
                 best = min([x for _, x in tried] + [v])
+                details.update(first_learning_steps=tried)
                 text += (f". The first learning step has a floor here: u_2 = L e_1 (the "
                          "forgetting factor does not enter it), and other learning functions "
-                         "give " + ", ".join(f"L = {n}: {x:.2f}" for n, x in tried)
+                         "(l0, l1) give " + ", ".join(f"({a:g}, {b:g}): {x:.2f}"
+                                                      for (a, b), x in tried)
                          + f" deg (documented {v:.2f}), none below {best:.2f} deg, "
                          f"{100 * (best / pub - 1):.0f} % above the paper's {pub:g}: L alone "
                          "cannot give it; the cascade under the learned input (its gains are "

@@ -50,6 +50,8 @@ def test_first_ilc_iterations(ws, monkeypatch):
     # hand the row the documented run for it (the scaled rows are checked by the report)
     documented = ws.gait
     monkeypatch.setattr(ws, "gait", lambda config, learning_scale=1.0: documented(config))
+    # nor the 2-cycle runs with other learning functions its text quotes (four runs)
+    monkeypatch.setattr(ws, "first_learning_steps", lambda: [((0.0, 1.0), 2.79)])
     r2 = evaluate(CLAIMS["table5_rmse_iteration_2"], ws)
     assert 3.0 < r1.outcome.value < 10.0
     assert r2.outcome.value < 0.6 * r1.outcome.value        # the ILC learns from cycle 1
@@ -90,12 +92,24 @@ def test_table5_row_is_explained_by_the_scaled_learning_function_only_where_it_f
         def gait(self, config, learning_scale=1.0):
             seq = documented if learning_scale == 1.0 else scaled
             return {"cycles": [{"rmse_deg": v} for v in seq]}
+
+        def first_learning_steps(self):
+            return [((0.6, 0.6), 2.94), ((0.0, 1.0), 2.79)]
     for j, explained in ((3, True), (2, False)):
         o = mod._rmse(j)(_Ws())
         assert o.value == documented[j - 1] and o.explained is explained
         assert f"{scaled[j - 1]:.3f} deg" in o.explanation
         assert ("accounts for the difference" in o.explanation) is explained
+    # iteration 2: the other learning functions' first steps, and the floor they share
+    text = mod._rmse(2)(_Ws()).explanation
+    assert "(0.6, 0.6): 2.94, (0, 1): 2.79" in text
+    assert "none below 2.79 deg, 12 % above the paper's 2.49" in text
     assert mod._rmse(7)(_Ws()).explanation.count("scaled") == 0      # within on the documented L
+
+
+def test_run_gait_refuses_two_learning_functions():
+    with pytest.raises(ValueError, match="learning = .* and learning_scale = 0.7 given together"):
+        mod.run_gait("rigid", 1, learning_scale=0.7, learning=(0.0, 1.0))
 
 
 def test_settling_read_to_one_encoder_count(ws):
