@@ -883,6 +883,14 @@ def _freq_row(key, field):
                 f"the closed loop with the {source} gains is unstable (largest pole real part "
                 f"{m['max_real_pole']:.3g} 1/s)"), details=_details(m))
         expl, explained = _freq_explanation(ws, key, field, m, value)
+        if field == "resonance_hz" and key == "esea_s4" and not np.isfinite(value):
+            # no peak and no lightly damped pole: the row's number is the undamped natural
+            # frequency of the plant's one mechanical mode (HOW_RES_S4), the frequency at which
+            # a resonance of this set-up would sit if it were not overdamped
+            value = esea_s4_modes(ws)["mode_hz"]
+            expl = (f"no |F/F_ref| peak and no closed-loop pole with zeta < 0.3: the value is the "
+                    f"undamped natural frequency of the plant's one mechanical mode, "
+                    f"{_fmt(value)} Hz (overdamped). " + expl)
         return Outcome(value=value, explanation=expl, explained=explained, details=_details(m))
     return compute
 
@@ -1148,6 +1156,8 @@ def _reg(id, where, quantity, published, unit, compute, tolerance=0.10, check="a
 HOW_BW = "-3 dB of |F/F_ref| re DC, linearized continuous diagram"
 HOW_PH = "phase lag of F/F_ref at our -3 dB frequency"
 HOW_RES = "highest |F/F_ref| peak (>= 1 dB) in 1 Hz-10 kHz, else least-damped closed-loop pole with zeta < 0.3"
+HOW_RES_S4 = (HOW_RES + ", else the undamped natural frequency sqrt(K/m) of the plant's mechanical "
+              "mode (J_T reflected to the nut on the spring, output locked)")
 HOW_STEP = "1 N step, sampled (10 kHz) nonlinear diagram, python-control step_info"
 
 for _key, _sec, _fig, _who, _vals in (
@@ -1173,7 +1183,7 @@ for _key, _sec, _fig, _who, _vals in (
          check=_vals["ph"][2], how=HOW_PH)
     _reg(f"{_key}_resonance", f"{_sec}, {_fig[0]}", f"{_who} resonance frequency",
          _vals["res"][0], "Hz", _freq_row(_key, "resonance_hz"), tolerance=_vals["res"][1],
-         check=_vals["res"][2], how=HOW_RES)
+         check=_vals["res"][2], how=HOW_RES_S4 if _key == "esea_s4" else HOW_RES)
     _reg(f"{_key}_overshoot", f"{_sec}, {_fig[1]}", f"{_who} 1 N step overshoot",
          _vals["os"][0], "%", _step_row(_key, "Overshoot"), tolerance=_vals["os"][1], how=HOW_STEP)
     _reg(f"{_key}_settling", f"{_sec}, {_fig[1]}", f"{_who} 1 N step settling time (2 %)",

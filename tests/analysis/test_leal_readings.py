@@ -110,6 +110,10 @@ def test_verdicts_of_the_esea_rows(report):
         assert "Tables 1 and 2 disagree by +12.4 % and -13.6 deg at the stated pole" in text
         assert "-17.5 V/(N s) per degree" in text
     assert rows["esea_tuning_ki"].outcome.value == pytest.approx(-50.71, abs=0.01)
+    # no peak, no lightly damped pole: the number is the locked mode's sqrt(K/m), overdamped
+    res = rows["esea_s4_resonance"].outcome
+    assert res.value == pytest.approx(14.2, abs=0.05)
+    assert "undamped natural frequency" in res.explanation
 
 
 def test_report_section_prints_the_inverse_problems(ws):
