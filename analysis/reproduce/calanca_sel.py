@@ -15,7 +15,8 @@ import functools
 
 import numpy as np
 
-from analysis.reproduce.registry import Claim, Outcome, assumptions_section, published, register
+from analysis.reproduce.registry import (Claim, Outcome, assumptions_section, claim, published,
+                                         register)
 from analysis.simulate import simulate
 from analysis.stability import (max_stable_gain, proposition3_bound,
                                 stability_grid)
@@ -37,6 +38,9 @@ PROTOCOL = dict(
     # of delay and surface stiffnesses [N m/rad] instead of the assumed 1 and 1.2e5
     exp1_delays=(0, 2, 3),
     exp1_surfaces=(300.0, 1000.0, 3000.0),
+    # the motor damping d_m's range read jointly (ASSUMPTIONS: 0.05 N m s/rad assumed): a
+    # tenth to ten times it
+    reading_motor_damping=(0.005, 0.5),
     exp2_surface=0.05,        # rad, surface position
     exp2_amplitude=0.25,      # rad, amplitude of the sinusoidal equilibrium angle q_ref
     exp2_frequency=0.5,       # Hz
@@ -75,12 +79,13 @@ class Workspace:
 
     @functools.lru_cache(maxsize=None)
     def exp1_rise(self, config, stiffness=None, delay_steps=None, surface_stiffness=None,
-                  link_inertia=None):
+                  link_inertia=None, motor_damping=None):
         """10-90 % rise [s] of the Experiment 1 step with one or more of Table I's / the
         assumptions' values changed: the series stiffness (k_eq of the SEL, k of the SEA)
         ``stiffness`` [N m/rad], the samples of delay ``delay_steps``, the surface's contact
         stiffness ``surface_stiffness`` [N m/rad], the SEA's rigid link inertia ``link_inertia``
-        [kg m^2] (None: unchanged). A short run (PROTOCOL["exp1_rise_window"]), the levels taken
+        [kg m^2], the motor-side viscous damping d_m ``motor_damping`` [N m s/rad] (None:
+        unchanged). A short run (PROTOCOL["exp1_rise_window"]), the levels taken
         from the static value P/(P+1) of eq. (10) that the full run settles to (none of these
         values enters it)."""
         import dataclasses as dc
@@ -93,6 +98,8 @@ class Workspace:
         if surface_stiffness is not None:
             p = p.replace(link=dc.replace(p.link, contact=dc.replace(
                 p.link.contact, stiffness=float(surface_stiffness))))
+        if motor_damping is not None:
+            p = p.replace(motor=dc.replace(p.motor, viscous_damping=float(motor_damping)))
         if link_inertia is not None:
             if config != "sea":
                 raise ValueError(f"link_inertia is the SEA's rigid link; config = {config!r}")
@@ -273,6 +280,16 @@ def _rise(config):
                 + f") or the link without the sensor support (J_RL: "
                 f"{1000 * ws.exp1_rise('sea', link_inertia=T1.J_RL):.1f} ms) leaves it at "
                 f"about {1000 * v:.0f} ms")
+            # the shared unstated values at the ends of their ranges (joint readings section)
+            hi = PROTOCOL["reading_motor_damping"][1]
+            d0, dm_hi = ws.exp1_rise("sea", delay_steps=0), ws.exp1_rise("sea", motor_damping=hi)
+            text += (f"; no delay ({1000 * d0:.1f} ms) or d_m = {hi:g} N m s/rad, "
+                     f"{hi / sel_mod.ASSUMPTIONS['motor_viscous_damping']['value']:g} x the "
+                     f"assumed ({1000 * dm_hi:.1f} ms), come inside the tolerance but not to "
+                     f"{1000 * pub['sea']:g} ms, and keep the SEL at "
+                     f"{1000 * ws.exp1_rise('sel', delay_steps=0):.1f} / "
+                     f"{1000 * ws.exp1_rise('sel', motor_damping=hi):.1f} ms (joint readings "
+                     "section)")
         return Outcome(value=v, explained=explained, explanation=text,
                        details=dict(e["info"], swapped_stiffness_rise=swapped, readings=alt,
                                     stiffness_needed=need, eq6_stiffness=k6, eq6_rise=r6))
@@ -420,6 +437,117 @@ _reg("appendix_prop3_delay1", "Appendix, Prop. 3, eq. (20)",
      check="greater", how="bisection on the exact sampled loop, analysis.stability.max_stable_gain")
 
 
+# --------------------------------------------------------------------------- joint readings
+#: The claims the joint readings of Experiment 1 are checked against: the two rise times, and
+#: Table I's identified link stiffness (the k_eq a reading uses is its model value).
+READING_TARGETS = ("exp1_sel_rise_time", "exp1_sea_rise_time", "sel_stiffness_identified")
+
+
+@functools.lru_cache(maxsize=None)
+def _joint_readings(ws):
+    from analysis.calibrate import Target, compare_readings
+    targets = [Target(c.id, c.published, tolerance=c.tolerance, check=c.check)
+               for c in map(claim, READING_TARGETS)]
+    a = sel_mod.ASSUMPTIONS
+    doc = dict(k_eq=float(T1["k_eq"]), k=float(T1["k_sea"]),
+               d_m=float(a["motor_viscous_damping"]["value"]), delay=int(a["delay_steps"]["value"]))
+    need = {c: ws.exp1_stiffness_for(c, published(f"exp1_{c}_rise_time")) for c in ("sel", "sea")}
+    k6 = float(CALANCA_SEL_TUBE.equivalent_torsional_stiffness)
+    lo_dm, hi_dm = PROTOCOL["reading_motor_damping"]
+    changes = {
+        "documented set": {},
+        f"k_eq of eq. (6) for the stated tube ({k6:.1f})": dict(k_eq=k6),
+        f"k_eq the SEL's {1000 * published('exp1_sel_rise_time'):g} ms needs ({need['sel']:.1f})":
+            dict(k_eq=need["sel"]),
+        f"k the SEA's {1000 * published('exp1_sea_rise_time'):g} ms needs ({need['sea']:.1f})":
+            dict(k=need["sea"]),
+        "both stiffnesses the rises need": dict(k_eq=need["sel"], k=need["sea"]),
+    }
+    changes.update({f"{n} samples of delay": dict(delay=n) for n in PROTOCOL["exp1_delays"]})
+    changes.update({f"d_m = {x:g} N m s/rad": dict(d_m=x) for x in (lo_dm, hi_dm)})
+    readings = {name: dict(doc, **c) for name, c in changes.items()}
+
+    def evaluate(v):
+        kw = dict(delay_steps=v["delay"], motor_damping=v["d_m"])
+        return {"exp1_sel_rise_time": ws.exp1_rise("sel", v["k_eq"], **kw),
+                "exp1_sea_rise_time": ws.exp1_rise("sea", v["k"], **kw),
+                "sel_stiffness_identified": v["k_eq"]}
+    rows = compare_readings(evaluate, targets, readings)
+    return dict(targets=targets, rows=rows, documented=doc, stiffness_needed=need,
+                eq6_stiffness=k6)
+
+
+def joint_readings(ws) -> dict:
+    """The values Experiment 1's rise times depend on, read jointly: the series stiffnesses
+    (Table I's k_eq against eq. (6)'s for the stated tube, and the k_eq and k each published rise
+    needs, :meth:`Workspace.exp1_stiffness_for`), the assumed delay and motor damping d_m
+    (``diagrams.sel.ASSUMPTIONS``), against :data:`READING_TARGETS`
+    (:func:`analysis.calibrate.compare_readings`). Returns ``targets``, ``rows`` (one
+    ReadingResult per reading, its ``values`` k_eq, k, d_m, delay), ``documented`` and
+    ``stiffness_needed``. The main verdicts stay on the documented set."""
+    return _joint_readings(ws)
+
+
+def _readings_section(ws):
+    d = joint_readings(ws)
+    ts, rows, need = d["targets"], d["rows"], d["stiffness_needed"]
+    sel_t, sea_t, k_t = ts
+    head = ("| reading | k_eq [N m/rad] | k [N m/rad] | d_m [N m s/rad] | delay | "
+            f"SEL rise [ms] ({1000 * sel_t.published:g}) | SEA rise [ms] ({1000 * sea_t.published:g}) | "
+            f"k_eq against Table I's {k_t.published:g} | reproduced |")
+    tab = [head, "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        v, o, ok = r.values, r.outputs, r.within
+        tab.append(f"| {r.name} | {v['k_eq']:.1f} | {v['k']:.1f} | {v['d_m']:g} | {v['delay']} | "
+                   f"{1000 * o[sel_t.id]:.1f}{' ok' if ok[sel_t.id] else ''} | "
+                   f"{1000 * o[sea_t.id]:.1f}{' ok' if ok[sea_t.id] else ''} | "
+                   f"{o[k_t.id] / k_t.published:.2f}{' ok' if ok[k_t.id] else ''} | "
+                   f"{r.n_within}/{len(ts)} |")
+    best = max(rows, key=lambda r: (r.n_within, -r.rms))
+    shared = [r for r in rows if r.values["k_eq"] == d["documented"]["k_eq"]
+              and r.values["k"] == d["documented"]["k"]]
+    sel_range = [1000 * r.outputs[sel_t.id] for r in shared]
+    sea_range = [1000 * r.outputs[sea_t.id] for r in shared]
+    all_ok = [r.name for r in rows if r.n_within == len(ts)]
+    faster = all(r.outputs[sel_t.id] < r.outputs[sea_t.id] for r in shared)
+
+    def shared_hits(t):
+        hits = [f"{r.name} ({1000 * r.outputs[t.id]:.1f} ms)" for r in shared if r.within[t.id]]
+        return ", ".join(hits) if hits else "none"
+    text = (
+        "Experiment 1's rise times depend on the series stiffness of each set-up (the paper "
+        f"states the SEL's twice: Table I's identified k_eq = {k_t.published:g} N m/rad and eq. "
+        f"(6) for the stated tube, {d['eq6_stiffness']:.1f}) and on values it leaves out: the "
+        "delay and the motor damping d_m (assumed, `diagrams.sel.ASSUMPTIONS`). Read jointly "
+        "(`analysis.calibrate.compare_readings`): the values the SEL and SEA share (the delay, "
+        f"d_m over {PROTOCOL['reading_motor_damping'][0]:g}-{PROTOCOL['reading_motor_damping'][1]:g}"
+        f" N m s/rad) move both rises together, SEL {min(sel_range):.1f}-{max(sel_range):.1f} ms "
+        f"and SEA {min(sea_range):.1f}-{max(sea_range):.1f} ms"
+        + (", and keep the SEL the faster" if faster else "") + "; inside the tolerance they "
+        f"bring the SEL's rise with {shared_hits(sel_t)} and the SEA's with "
+        f"{shared_hits(sea_t)}"
+        + ("" if any(r.within[sel_t.id] and r.within[sea_t.id] for r in shared)
+           else ", never both") + ". Each rise alone is reproduced by its own series stiffness, "
+        f"the SEL's {1000 * sel_t.published:g} ms by k_eq = {need['sel']:.1f} and the SEA's "
+        f"{1000 * sea_t.published:g} ms by k = {need['sea']:.1f} N m/rad (Table I: "
+        f"{d['documented']['k']:g}, i.e. a further "
+        f"{1 / (1 / need['sea'] - 1 / d['documented']['k']):.0f} N m/rad in series that the "
+        "paper does not give). The claims pull against each other on k_eq: the SEL's rise "
+        f"needs {need['sel']:.1f}, {need['sel'] / k_t.published:.2f} x Table I's identified "
+        f"{k_t.published:g} (which the stiffness rows read, 'in the range of 100'), and "
+        f"{need['sel'] / d['eq6_stiffness']:.2f} x eq. (6)'s {d['eq6_stiffness']:.1f} for the "
+        "stated tube: no k_eq gives the rise and the identified stiffness together. "
+        + (f"The reading(s) {', '.join(all_ok)} reproduce all {len(ts)}." if all_ok else
+           f"No reading reproduces all {len(ts)}; the one closest, '{best.name}', reproduces "
+           f"{best.n_within} (log-ratio RMS {best.rms:.3f}, documented set {rows[0].rms:.3f}).")
+        + " The static errors (rows exp1_*_static_error) depend on none of these values: eq. "
+        "(10)'s static balance gives 1/(P + 1) for any stiffness, delay or d_m; they need the "
+        "feedforward reading of eq. (10) that their rows show. The main verdicts stay on the "
+        "documented set.")
+    return ("### Joint readings of the unstated values (Experiment 1)\n\n" + text + "\n\n"
+            + "\n".join(tab))
+
+
 # --------------------------------------------------------------------------- figures
 def write_figures_and_tables(ws, out_dir):
     import os
@@ -508,5 +636,5 @@ def write_figures_and_tables(ws, out_dir):
                        "`analysis.reproduce.calanca_sel.PROTOCOL`; model assumptions in "
                        "`diagrams.sel.ASSUMPTIONS`."),
                 sections=["#### Figures\n\n" + "\n".join(f"![{n}]({n})" for n in figs),
-                          assumptions_section(sel_mod)],
+                          _readings_section(ws), assumptions_section(sel_mod)],
                 json=dict(figures=list(figs)))

@@ -197,6 +197,34 @@ def test_calanca_rows(calanca):
         assert (out / name).stat().st_size > 10_000
 
 
+def test_calanca_joint_readings(calanca):
+    """Experiment 1 read jointly: the documented reading is the report's rows, the shared
+    unstated values (delay, d_m) keep the SEL the faster, each rise is reproduced by its own
+    series stiffness, and the SEL's needs a k_eq that Table I's identified 102 does not allow."""
+    from analysis.reproduce import calanca_sel as mod
+    out, rows = calanca
+    d = mod.joint_readings(mod.Workspace())
+    by = {r.name: r for r in d["rows"]}
+    doc = d["rows"][0]
+    assert doc.name == "documented set"
+    for c in ("sel", "sea"):
+        assert doc.outputs[f"exp1_{c}_rise_time"] == pytest.approx(
+            rows[f"exp1_{c}_rise_time"].outcome.value, abs=1e-4)
+    both = by["both stiffnesses the rises need"]
+    assert both.within["exp1_sel_rise_time"] and both.within["exp1_sea_rise_time"]
+    assert not both.within["sel_stiffness_identified"]       # k_eq 49.8 against 102
+    assert both.values["k_eq"] == pytest.approx(d["stiffness_needed"]["sel"])
+    shared = [r for r in d["rows"] if r.values["k_eq"] == doc.values["k_eq"]
+              and r.values["k"] == doc.values["k"]]
+    assert len(shared) == 6
+    assert all(r.outputs["exp1_sel_rise_time"] < r.outputs["exp1_sea_rise_time"] for r in shared)
+    assert not any(r.within["exp1_sel_rise_time"] for r in shared)
+    assert max(r.n_within for r in d["rows"]) < len(d["targets"])   # no one set gives all
+    md = (out / "report.md").read_text()
+    assert "### Joint readings of the unstated values (Experiment 1)" in md
+    assert "no k_eq gives the rise and the identified stiffness together" in md
+
+
 def test_power_density_and_dynamic_range_like_with_like():
     """ESEA power density by the paper's own definition (stated force x stated continuous speed
     / mass), the model's peak-speed figure beside it; the HSEA dynamic range notes that the
