@@ -577,6 +577,264 @@ _reg("eq13_equilibrium", "Eq. (13) / Fig. 8", "fitted preload angle phi_eq", 20.
      tolerance=TOLERANCE, how="the same fit")
 
 
+# ---------------------------------------------------------------------------------- joint readings
+
+#: The unstated values the report's runs can be read under without another simulation, each
+#: with its alternatives, the documented one first: the scale of the learning function L (the
+#: documented one and PROTOCOL["ilc_trial_scale"]; the spring run is made with the documented L
+#: only), the learned cycle Figs. 13-15 are read on (PROTOCOL["evaluation_cycle"], or any other
+#: learned cycle), the energy of Fig. 15 (the positive part of the electrical power,
+#: PROTOCOL["energy"], or the net energy with the regenerated part returned to the supply) and
+#: how close "the set point was reached" in Fig. 12 is (the +-2 % band, or one encoder count).
+def _reading_choices(ws) -> dict:
+    j = min(PROTOCOL["evaluation_cycle"], ws.cycles)
+    return dict(L=(1.0, float(PROTOCOL["ilc_trial_scale"])),
+                cycle=(j,) + tuple(k for k in range(ws.cycles, 1, -1) if k != j),
+                energy=("positive", "net"), band=("2 %", "one count"))
+
+
+#: The values each reading target moves with (the others leave it unchanged).
+def _reading_depends(cid: str) -> tuple:
+    if cid == "fig12_settling_time":
+        return ("band",)
+    if cid.startswith("table5_"):
+        return ("L",)
+    return ("L", "cycle") + (("energy",) if "energy" in cid else ())
+
+
+_READING_METRICS = (("fig13_peak_current", lambda c, e: c["peak_current"]),
+                    ("fig14_peak_power", lambda c, e: c["electrical_power"]["peak"]),
+                    ("fig14_rms_power", lambda c, e: c["electrical_power"]["rms"]),
+                    ("fig15_energy", lambda c, e: c["electrical_power"][
+                        "energy" if e == "positive" else "net_energy"]))
+_READING_REDUCTIONS = dict(fig15_reduction_peak_current="fig13_peak_current",
+                           fig15_reduction_peak="fig14_peak_power",
+                           fig15_reduction_rms="fig14_rms_power",
+                           fig15_reduction_energy="fig15_energy")
+
+
+def _reading_targets(ws) -> list:
+    """The claims a reading moves, as :class:`analysis.calibrate.Target` s with the claims'
+    values and tolerances. A reduction (a percentage the model may make negative) is compared
+    as the ratio spring / rigid, ``1 - pct / 100``, with the tolerance that makes the two
+    checks the same: ``|ratio / ratio_pub - 1| <= tol pct_pub / (100 - pct_pub)`` is
+    ``|pct / pct_pub - 1| <= tol``."""
+    from analysis.calibrate import Target
+    from analysis.reproduce.registry import claim
+    ids = (["fig12_settling_time"]
+           + [f"table5_rmse_iteration_{j}" for j in range(1, min(ws.cycles, len(TABLE5)) + 1)]
+           + [f"{m}_{tag}" for tag in ("rigid", "spring") for m, _ in _READING_METRICS]
+           + list(_READING_REDUCTIONS))
+    out = []
+    for c in map(claim, ids):
+        if c.id in _READING_REDUCTIONS:
+            out.append(Target(c.id, 1 - c.published / 100, check=c.check,
+                              tolerance=c.tolerance * c.published / (100 - c.published)))
+        else:
+            out.append(Target(c.id, c.published, tolerance=c.tolerance, check=c.check))
+    return out
+
+
+def _reading_outputs(ws, v, settle=None) -> dict:
+    """The model's value of each reading target under the reading ``v`` (L, cycle, energy,
+    band), read from the runs the report makes; reductions as the ratio spring / rigid. The
+    spring rows and the reductions only with the documented L (the one spring run).
+    ``settle``: the Fig. 12 row's details (computed when not given)."""
+    settle = settle if settle is not None else _settle(ws).details
+    out = dict(fig12_settling_time=settle["settling_time"] if v["band"] == "2 %"
+               else settle["one_count_time"])
+    rigid = ws.gait("rigid", v["L"])["cycles"]
+    for j in range(1, min(ws.cycles, len(TABLE5)) + 1):
+        out[f"table5_rmse_iteration_{j}"] = rigid[j - 1]["rmse_deg"]
+    runs = dict(rigid=rigid)
+    if v["L"] == 1.0:
+        runs["spring"] = ws.gait("engaged")["cycles"]
+    for tag, cyc in runs.items():
+        for m, f in _READING_METRICS:
+            out[f"{m}_{tag}"] = f(cyc[v["cycle"] - 1], v["energy"])
+    if "spring" in runs:
+        for red, m in _READING_REDUCTIONS.items():
+            out[red] = out[f"{m}_spring"] / out[f"{m}_rigid"]
+    return out
+
+
+def _reading_name(v) -> str:
+    return f"L x {v['L']:g}, cycle {v['cycle']}, {v['energy']} energy, {v['band']} band"
+
+
+@functools.lru_cache(maxsize=None)
+def _readings_cached(ws):
+    import itertools
+
+    from analysis.calibrate import compare_readings
+    choices = _reading_choices(ws)
+    targets = _reading_targets(ws)
+    readings = [dict(zip(choices, vs)) for vs in itertools.product(*choices.values())]
+    settle = _settle(ws).details
+    outputs = {_reading_name(v): _reading_outputs(ws, v, settle) for v in readings}
+    rows = []
+    for v in readings:                  # per reading: the targets its runs give a value for
+        name = _reading_name(v)
+        ts = [t for t in targets if t.id in outputs[name]]
+        rows += compare_readings(lambda _v, o=outputs[name]: o, ts, {name: v})
+    return dict(choices=choices, targets=targets, rows=rows)
+
+
+def joint_readings(ws) -> dict:
+    """The unstated values of the paper read jointly (:func:`_reading_choices`: the learning
+    function's scale, the learned cycle of Figs. 13-15, the energy with or without regeneration,
+    the Fig. 12 settling band), every combination against every claim they move
+    (:func:`_reading_targets`), from the runs the report makes (no other simulation). Returns
+    ``choices``, ``targets``, ``rows`` (:class:`analysis.calibrate.ReadingResult` s, the
+    documented set first; under L scaled the spring rows and reductions have no value),
+    ``needs`` (claim -> the readings of the values it moves that reproduce it), ``pulls``
+    (pairs of claim groups each reproduced by some reading evaluating both but never by the
+    same one), ``apart`` (pairs never reproduced together where one is reproduced only under
+    readings that give the other no value), ``best`` (of the readings that give every claim a
+    value, the one that reproduces most) and ``best_part`` (the same among the others). The main
+    verdicts stay on the documented set (``diagrams.cpea.ASSUMPTIONS``, :data:`PROTOCOL`)."""
+    import itertools
+    d = dict(_readings_cached(ws))
+    rows, targets = d["rows"], d["targets"]
+    ok = {t.id: {r.name for r in rows if r.within.get(t.id)} for t in targets}
+    seen = {t.id: {r.name for r in rows if t.id in r.within} for t in targets}
+    order = {k: {v: i for i, v in enumerate(vs)} for k, vs in d["choices"].items()}
+    needs = {}
+    for t in targets:
+        dims = _reading_depends(t.id)
+        needs[t.id] = sorted({tuple((k, r.values[k]) for k in dims) for r in rows
+                              if r.within.get(t.id)},
+                             key=lambda x: [order[k][v] for k, v in x])
+    # claims reproduced by the same readings form a group; two groups pull against each other
+    # when each is reproduced by some reading that evaluates both, and no reading does both
+    groups = {}
+    for t in targets:
+        if ok[t.id]:
+            groups.setdefault(frozenset(ok[t.id]), []).append(t.id)
+    pulls, apart = [], []
+    for a, b in itertools.combinations(list(groups), 2):
+        if a & b:
+            continue
+        common = set.intersection(*(seen[c] for c in groups[a] + groups[b]))
+        (pulls if a & common and b & common else apart).append((groups[a], groups[b]))
+    full = [r for r in rows if len(r.within) == len(targets)]
+    best = max(full, key=lambda r: (r.n_within, -r.rms))
+    part = [r for r in rows if len(r.within) < len(targets)]
+    d.update(needs=needs, pulls=pulls, apart=apart, best=best, documented=rows[0],
+             best_part=max(part, key=lambda r: (r.n_within, -r.rms)) if part else None,
+             any_all=[r.name for r in full if r.n_within == len(targets)])
+    return d
+
+
+def _reading_label(k, v) -> str:
+    if k == "L":
+        return f"L x {v:g}"
+    return f"cycle {v}" if k == "cycle" else f"{v} {k}"
+
+
+def _needs_text(cid, needs, rows) -> str:
+    """The readings of the values claim ``cid`` moves with that reproduce it, the learned
+    cycles gathered (or 'none', with the range the readings give)."""
+    if not needs:
+        vals = [r.outputs[cid] for r in rows if cid in r.outputs]
+        if cid in _READING_REDUCTIONS:
+            vals = [100 * (1 - x) for x in vals]
+        return f"none (the readings give {min(vals):.2f} to {max(vals):.2f})"
+    by = {}
+    for combo in needs:
+        rest = tuple(_reading_label(k, v) for k, v in combo if k != "cycle")
+        by.setdefault(rest, []).extend(v for k, v in combo if k == "cycle")
+    parts = []
+    for rest, cycles in by.items():
+        c = (("cycle" + ("s " if len(cycles) > 1 else " ")
+              + ", ".join(map(str, sorted(cycles)))) if cycles else "")
+        parts.append(", ".join(rest) + (": " + c if rest and c else c))
+    return "; ".join(parts)
+
+
+def _reading_cell(cid, r) -> str:
+    if cid not in r.outputs:
+        return "--"
+    x = r.outputs[cid]
+    txt = f"{100 * (1 - x):.1f}" if cid in _READING_REDUCTIONS else f"{x:.2f}"
+    return txt + (" ok" if r.within[cid] else "")
+
+
+def _readings_section(ws):
+    d = joint_readings(ws)
+    ts, rows, choices = d["targets"], d["rows"], d["choices"]
+    doc = d["documented"]
+    by_name = {r.name: r for r in rows}
+    # the documented set, each value changed alone, and the best joint reading
+    cols = [("documented", doc)]
+    for k, alts in choices.items():
+        for a in alts[1:]:
+            cols.append((_reading_label(k, a), by_name[_reading_name(dict(doc.values, **{k: a}))]))
+    best, part = d["best"], d["best_part"]
+    for r in (best, part):
+        if r is not None and all(r is not c for _, c in cols):
+            cols.append((f"best: {r.name}", r))
+    head = ("| claim (paper) | " + " | ".join(n for n, _ in cols)
+            + " | reproduced by (the values it moves) |")
+    tab = [head, "|---|" + "---|" * (len(cols) + 1)]
+    for t in ts:
+        pub = 100 * (1 - t.published) if t.id in _READING_REDUCTIONS else t.published
+        tab.append(f"| {t.id} ({pub:g}) | " + " | ".join(_reading_cell(t.id, r) for _, r in cols)
+                   + f" | {_needs_text(t.id, d['needs'][t.id], rows)} |")
+    tab.append("| reproduced | " + " | ".join(f"{r.n_within}/{len(r.within)}" for _, r in cols)
+               + " | |")
+    n_read = len(rows)
+    never = [t.id for t in ts if not d["needs"][t.id]]
+    L_alt = choices["L"][1]
+    txt = (f"The values the paper leaves open that the report's runs can be read under, without "
+           f"another simulation: the learning function L (documented, or scaled by {L_alt:g}, "
+           "the scale closest to Table 5 of those tried), the learned cycle Figs. 13-15 are "
+           f"read on (cycle {choices['cycle'][0]}, PROTOCOL['evaluation_cycle'], or any of "
+           + ", ".join(map(str, sorted(choices["cycle"][1:])))
+           + "), the energy of Fig. 15 (the positive part of the electrical power, "
+           "PROTOCOL['energy'], or the net energy with the regenerated part returned) and the "
+           f"Fig. 12 settling band (+-2 %, or one {ANGLE_RESOLUTION_DEG:g} deg encoder count): "
+           + " x ".join(str(len(v)) for v in choices.values()) + f" = {n_read} readings. "
+           f"The spring run is made with the documented L only, so under L x {L_alt:g} the "
+           "spring rows and the reductions have no value (--); a continuous fit of L, or of "
+           "the cascade's unpublished gains, needs new gait runs and is not made here. "
+           f"The documented set reproduces {doc.n_within} of {len(ts)} of these claims; the "
+           f"best reading, '{best.name}', reproduces {best.n_within} (log-ratio RMS "
+           f"{best.rms:.3f} against {doc.rms:.3f})"
+           + (f"; of the readings under L x {L_alt:g} (which give {len(part.within)} of the "
+              f"claims a value), '{part.name}' reproduces {part.n_within}" if part is not None
+              else "")
+           + ". ")
+    if d["any_all"]:
+        txt += "One reading reproduces all of them: " + "; ".join(d["any_all"]) + ". "
+    else:
+        txt += (f"No reading reproduces all {len(ts)}: no reading at all reproduces "
+                + ", ".join(never) + ". " if never else
+                f"No reading reproduces all {len(ts)}, though each is reproduced by some. ")
+    if d["pulls"]:
+        txt += ("Claims that pull against each other (each reproduced by some reading, never "
+                "by the same one): " + "; ".join(
+                    f"{', '.join(a)} ({_needs_text(a[0], d['needs'][a[0]], rows)}) against "
+                    f"{', '.join(b)} ({_needs_text(b[0], d['needs'][b[0]], rows)})"
+                    for a, b in d["pulls"]) + ". ")
+    else:
+        txt += ("No two claims pull against each other among the readings that give both a "
+                "value. ")
+    if d["apart"]:
+        txt += ("Never reproduced together, but only because one is reproduced where the other "
+                "has no value (not computed, not a pull): " + "; ".join(
+                    f"{', '.join(a)} ({_needs_text(a[0], d['needs'][a[0]], rows)}) and "
+                    f"{', '.join(b)} ({_needs_text(b[0], d['needs'][b[0]], rows)})"
+                    for a, b in d["apart"]) + ". ")
+    txt += "The main verdicts stay on the documented set."
+    return ("### Joint readings of the unstated values\n\n" + txt + "\n\n" + "\n".join(tab),
+            dict(documented=doc.name, best=best.name, n_targets=len(ts),
+                 readings={r.name: dict(values=r.values, outputs=r.outputs, within=r.within)
+                           for r in rows},
+                 pulls=[list(p) for p in d["pulls"]], apart=[list(p) for p in d["apart"]],
+                 never=never))
+
+
 # ---------------------------------------------------------------------------------- figures
 
 def write_figures_and_tables(ws, out_dir):
@@ -740,6 +998,9 @@ def write_figures_and_tables(ws, out_dir):
         f"{published('eq13_equilibrium'):g} deg, R^2 = {EQ13_PAPER_R2:g} on human "
         "gait data). " + _spring_cause(ws) + ".",
     ]
+    readings, readings_json = _readings_section(ws)
+    sections.append(readings)
     from diagrams import cpea as cpea_mod
     sections.append(assumptions_section(cpea_mod))
-    return dict(intro=intro, sections=sections, json=dict(figures=figs))
+    return dict(intro=intro, sections=sections,
+                json=dict(figures=figs, joint_readings=readings_json))

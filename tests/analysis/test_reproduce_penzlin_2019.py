@@ -140,3 +140,69 @@ def test_rigid_peak_current_is_read_per_learned_cycle():
     assert not ok                                  # cycle 2's current fits, not its RMS power
     _, ok = mod._current_by_cycle(ws_of([8.7, 6.0, 5.9], [20.6, 26.9, 26.9]), 7.0)
     assert not ok                                  # 7.0 A outside the learned cycles' range
+
+
+def test_joint_readings_of_the_unstated_values(monkeypatch):
+    """Every reading (L scale x learned cycle x energy x settling band) against every claim it
+    moves, from fixed per-cycle numbers (no simulation): what each claim needs alone, which
+    claims pull against each other, and that the spring rows have no value under L scaled."""
+    from analysis.reproduce.registry import Outcome
+
+    def cycles(rmse, cur, peak, rms, en, net):
+        return [dict(rmse_deg=a, peak_current=b, electrical_power=dict(
+            peak=c, rms=d, energy=e, net_energy=f)) for a, b, c, d, e, f in
+            zip(rmse, cur, peak, rms, en, net)]
+    runs = {("rigid", 1.0): cycles([6.27, 2.81, 1.43], [8.7, 7.5, 6.2], [50, 72, 66],
+                                   [20, 31, 26], [22, 35, 26.6], [13, 19, 14.9]),
+            ("rigid", 0.7): cycles([6.27, 3.38, 1.62], [8.7, 6.7, 7.2], [50, 65, 68],
+                                   [20, 27, 29], [22, 30, 29], [13, 17, 15]),
+            ("engaged", 1.0): cycles([6.32, 2.85, 1.45], [8.7, 5.6, 8.0], [57, 73.5, 98.8],
+                                     [21, 29, 26.6], [23, 34, 26.5], [12.8, 20.8, 14.8])}
+
+    class _Ws:
+        cycles = 3
+
+        def gait(self, config, learning_scale=1.0):
+            return {"cycles": runs[(config, learning_scale)]}
+    monkeypatch.setattr(mod, "_settle", lambda ws: Outcome(0.42, details=dict(
+        settling_time=0.42, one_count_time=0.55)))
+    ws = _Ws()
+    d = mod.joint_readings(ws)
+    assert len(d["rows"]) == 2 * 2 * 2 * 2 and len(d["targets"]) == 16
+    doc = d["documented"]
+    assert doc.name == "L x 1, cycle 3, positive energy, 2 % band"
+    # documented: iteration 1 (6.27 / 6.48) and the rigid RMS power (26 / 26.9) only
+    assert [k for k, v in doc.within.items() if v] == ["table5_rmse_iteration_1",
+                                                       "fig14_rms_power_rigid"]
+    # the reduction is compared as spring / rigid with the equivalent tolerance: cycle 2 gives
+    # 1 - 5.6 / 7.5 = 25.3 % of the paper's 25.7 %, inside 10 %
+    r2 = next(r for r in d["rows"] if r.name == "L x 1, cycle 2, positive energy, 2 % band")
+    assert r2.outputs["fig15_reduction_peak_current"] == pytest.approx(5.6 / 7.5)
+    assert r2.within["fig15_reduction_peak_current"] and r2.within["fig13_peak_current_spring"]
+    assert mod._reading_cell("fig15_reduction_peak_current", r2) == "25.3 ok"
+    # under L scaled the spring rows and the reductions have no value
+    scaled = next(r for r in d["rows"] if r.values["L"] == 0.7)
+    assert len(scaled.within) == 8 and "fig15_energy_spring" not in scaled.outputs
+    # what each claim needs alone
+    n = d["needs"]
+    assert n["fig12_settling_time"] == [(("band", "one count"),)]
+    assert n["table5_rmse_iteration_3"] == [(("L", 0.7),)]           # 1.62 / 1.65
+    assert n["table5_rmse_iteration_2"] == []                          # 2.81, 3.38 / 2.49
+    assert n["fig15_energy_spring"] == [(("L", 1.0), ("cycle", 3), ("energy", "net"))]
+    assert n["fig15_reduction_peak_current"] == [(("L", 1.0), ("cycle", 2))]
+    assert mod._needs_text("fig14_rms_power_rigid", n["fig14_rms_power_rigid"], d["rows"]) == \
+        "L x 1: cycle 3; L x 0.7: cycles 2, 3"
+    # the rigid RMS power needs cycle 3 under the documented L, the spring's peak current and
+    # the reduction cycle 2: a pull; Table 5's iteration 3 needs L x 0.7, where the spring rows
+    # have no value: apart, not a pull
+    pairs = {(tuple(a), tuple(b)) for a, b in d["pulls"]}
+    assert any("fig14_rms_power_rigid" in a and "fig15_reduction_peak_current" in b
+               or "fig14_rms_power_rigid" in b and "fig15_reduction_peak_current" in a
+               for a, b in pairs)
+    assert any("table5_rmse_iteration_3" in a + b and "fig15_energy_spring" in a + b
+               for a, b in map(lambda p: (tuple(p[0]), tuple(p[1])), d["apart"]))
+    assert not d["any_all"]
+    text, js = mod._readings_section(ws)
+    assert text.startswith("### Joint readings of the unstated values")
+    assert "No reading reproduces all 16" in text and "| 2/16 |" in text
+    assert js["never"] == [k for k in n if not n[k]]
