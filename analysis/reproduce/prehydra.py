@@ -28,7 +28,8 @@ import numpy as np
 from analysis import frequency as fr
 from analysis.linearize import linearize
 from analysis.protocols import PREHYDRA_DESIGN_ANGLE, prehydra_design_arm
-from analysis.reproduce.registry import Claim, Outcome, assumptions_section, published, register
+from analysis.reproduce.registry import (Claim, Outcome, assumptions_section, claim, published,
+                                         register)
 from analysis.simulate import simulate
 from diagrams import prehydra as ph
 from drake_actuators.control.lead_lag import (force_controller_tf, motion_controller_tf,
@@ -76,15 +77,34 @@ def _design_arm():
     return prehydra_design_arm()
 
 
+def _variant(P, values):
+    """``P`` with the unstated values of ``values`` (``((name, value), ...)`` with names of
+    :data:`UNSTATED`; None or empty: ``P`` itself)."""
+    import dataclasses
+    for name, v in (values or ()):
+        if name == "fluid_bulk_modulus":
+            P = P.replace(hydraulics=dataclasses.replace(P.hydraulics, fluid_bulk_modulus=float(v)))
+        elif name == "velocity_bandwidth":
+            P = P.replace(drive=dataclasses.replace(P.drive, velocity_bandwidth=float(v)))
+        elif name == "return_pretension":
+            P = P.replace(return_element=dataclasses.replace(P.return_element,
+                                                             pretension=float(v)))
+        else:
+            raise ValueError(f"_variant(): unknown unstated value {name!r}: must be one of "
+                             f"{sorted(UNSTATED)}")
+    return P
+
+
 class Workspace:
     def __init__(self, out_dir=None, full=False):
         self.out_dir, self.full = out_dir, full
 
     # ---------------------------------------------------------------- linear models
     @functools.lru_cache(maxsize=None)
-    def plant(self, r0, load="pendulum"):
-        """u_v -> F_out at theta = -16 deg with a constant arm r0 (Fig. 8 / Fig. 10)."""
-        P = ph.PREHYDRA_LINEAR
+    def plant(self, r0, load="pendulum", values=None):
+        """u_v -> F_out at theta = -16 deg with a constant arm r0 (Fig. 8 / Fig. 10); ``values``
+        replaces unstated values (:func:`_variant`; None: the documented set)."""
+        P = _variant(ph.PREHYDRA_LINEAR, values)
         th = PROTOCOL["design_angle"]
         d = ph.build_prehydra(P, controller="open_loop", load=load, moment_arm=r0, fixed_angle=th)
         f_hold = P.pendulum.gravity_gain * np.sin(th) / r0
@@ -94,8 +114,8 @@ class Workspace:
                          tol=1e-3)
 
     @functools.lru_cache(maxsize=None)
-    def closed_force(self, r0, output="pendulum_angle", load="pendulum"):
-        P = ph.PREHYDRA_LINEAR
+    def closed_force(self, r0, output="pendulum_angle", load="pendulum", values=None):
+        P = _variant(ph.PREHYDRA_LINEAR, values)
         th = PROTOCOL["design_angle"]
         d = ph.build_prehydra(P, controller="force", load=load, moment_arm=r0)
         eq = ph.equilibrium_state(P, th, load=load, moment_arm=r0)
@@ -124,21 +144,24 @@ class Workspace:
         return fc, float(pm)
 
     @functools.lru_cache(maxsize=None)
-    def force_loop(self, r0):
-        L = force_controller_tf() * self.plant(r0)
+    def force_loop(self, r0, values=None):
+        L = force_controller_tf() * (self.plant(r0) if values is None
+                                     else self.plant(r0, values=values))
         return self.crossover(L, *PROTOCOL["crossover_search_hz"])
 
     @functools.lru_cache(maxsize=None)
-    def motion_loop(self, r0):
-        L = motion_controller_tf() * self.closed_force(r0)
+    def motion_loop(self, r0, values=None):
+        L = motion_controller_tf() * (self.closed_force(r0) if values is None
+                                      else self.closed_force(r0, values=values))
         return self.crossover(L, *PROTOCOL["motion_crossover_search_hz"])
 
     # ---------------------------------------------------------------- simulations
     @functools.lru_cache(maxsize=None)
-    def motion_run(self, t_step, pretension=None):
+    def motion_run(self, t_step, pretension=None, values=None):
         """The motion-controlled step of ``t_step`` [s]; ``pretension`` [N] replaces the return
-        element's assumed pretension (None: :data:`diagrams.prehydra.ASSUMPTIONS`)."""
-        P = ph.PREHYDRA
+        element's assumed pretension (None: :data:`diagrams.prehydra.ASSUMPTIONS`), ``values``
+        other unstated values (:func:`_variant`)."""
+        P = _variant(ph.PREHYDRA, values)
         if pretension is not None:
             import dataclasses
             P = P.replace(return_element=dataclasses.replace(P.return_element,
@@ -168,8 +191,8 @@ class Workspace:
                     t_min_pressure=float(r.time[int(np.argmin(r["output_pressure"]))]) - pre)
 
     @functools.lru_cache(maxsize=None)
-    def tracking_run(self, f_hz, range_pp=None, force_ref=0.0):
-        P = ph.PREHYDRA
+    def tracking_run(self, f_hz, range_pp=None, force_ref=0.0, values=None):
+        P = _variant(ph.PREHYDRA, values)
         a = 0.5 * (PROTOCOL["excitation_range"] if range_pp is None else range_pp)
         d = ph.build_prehydra(P, controller="force", form="sampled", load="imposed",
                               initial_angle=0.0)
@@ -260,18 +283,32 @@ FIXED_BAND_CRITERIA_DB = (3.0, 6.0, 10.0)
 FIXED_BAND_PHASE_DEG = 10.0
 
 
+def _band_ratio(ws, values=None):
+    """(f [Hz], G_pend / G_fixed) at the design arm (Fig. 10); ``values``: :func:`_variant`."""
+    r0 = _design_arm()
+    if values is None:
+        Gp, Gf = ws.plant(r0, "pendulum"), ws.plant(r0, "fixed")
+    else:
+        Gp, Gf = ws.plant(r0, "pendulum", values), ws.plant(r0, "fixed", values)
+    f = np.logspace(-1, 2.3, 4000)
+    return f, fr.frequency_response(Gp, f).complex / fr.frequency_response(Gf, f).complex
+
+
+def _band_edge(f, x, thr):
+    """The highest frequency of ``f`` where ``x`` exceeds ``thr`` (nan: nowhere)."""
+    bad = np.nonzero(x > thr)[0]
+    return float(f[bad[-1]]) if bad.size else float("nan")
+
+
 def _fixed_band(ws):
     r0 = _design_arm()
-    Gp, Gf = ws.plant(r0, "pendulum"), ws.plant(r0, "fixed")
-    f = np.logspace(-1, 2.3, 4000)
-    ratio = np.abs(fr.frequency_response(Gp, f).complex / fr.frequency_response(Gf, f).complex)
-    db = 20 * np.log10(ratio)
-    dph = np.abs(np.degrees(np.angle(fr.frequency_response(Gp, f).complex
-                                     / fr.frequency_response(Gf, f).complex)))
+    Gp = ws.plant(r0, "pendulum")
+    f, q = _band_ratio(ws)
+    db = 20 * np.log10(np.abs(q))
+    dph = np.abs(np.degrees(np.angle(q)))
 
     def edge(x, thr):
-        bad = np.nonzero(x > thr)[0]
-        return float(f[bad[-1]]) if bad.size else float("nan")
+        return _band_edge(f, x, thr)
     v = edge(np.abs(db), 3.0)
     # the paper states no criterion for "a significant change": the band edge by other ones
     by_db = {thr: edge(np.abs(db), thr) for thr in FIXED_BAND_CRITERIA_DB}
@@ -609,6 +646,308 @@ _reg("prehydra_fig16_min_pressure_0p35s", "Fig. 16, Sec. VI-B", "minimum absolut
      how="simulated motion control, output-cylinder pressure")
 
 
+# ------------------------------------------------------------------------ joint readings
+#: The unstated values the joint readings vary, each with its documented value (the
+#: ``diagrams.prehydra.ASSUMPTIONS`` entry it comes from), unit, print scale and physical bounds
+#: (the pretension's lower bound is the published pendulum weight: :func:`unstated_bounds`).
+UNSTATED = dict(
+    fluid_bulk_modulus=dict(
+        assumption="bulk_moduli_pa", unit="GPa", scale=1e-9, symbol="beta_f",
+        documented=ph.PREHYDRA.hydraulics.fluid_bulk_modulus, bounds=(0.1e9, 3.0e9), reason=(
+            "effective modulus of the coolant: 3.0 GPa is a 50 % glycol without air, 0.1 GPa one "
+            "with a few per cent of entrained air at a few bar (a hand-bled closed circuit)")),
+    velocity_bandwidth=dict(
+        assumption="velocity_loop", unit="Hz", scale=1.0, symbol="f_v",
+        documented=ph.PREHYDRA.drive.velocity_bandwidth, bounds=(20.0, 120.0), reason=(
+            "crossover of the drive's velocity loop: from a loose 20 Hz tuning to 120 Hz; "
+            "above it our C_F loop's gain stays near 1 up to the piston mode (no crossover "
+            "in the search band)")),
+    return_pretension=dict(
+        assumption="return_pretension_n", unit="N", scale=1.0, symbol="F_0",
+        documented=ph.PREHYDRA.return_element.pretension, bounds=None, reason=(
+            "the element must hold the pendulum at rest on the retracted cylinder: not below the "
+            "published pendulum weight on the actuator (Sec. VI-A); at most 1.5x the documented "
+            "value")),
+)
+#: Values only the nonlinear runs see: a constant force does not enter the linearization.
+NONLINEAR_ONLY = ("return_pretension",)
+#: The rows the unstated values move (and those they might break), read jointly.
+READING_TARGETS = (
+    "prehydra_fig3_return_force", "prehydra_fig8_antiresonance", "prehydra_fig8_resonance_60mm",
+    "prehydra_fig8_resonance_185mm", "prehydra_fig10_fixed_load_band",
+    "prehydra_force_crossover", "prehydra_force_phase_margin", "prehydra_motion_crossover",
+    "prehydra_motion_phase_margin", "prehydra_fig14_mae_5p5hz",
+    "prehydra_fig16_overshoot_0p35s", "prehydra_fig16_min_pressure_0p35s")
+#: The targets the linear analyses give (the joint fit's, cheap to evaluate).
+LINEAR_TARGETS = READING_TARGETS[1:9]
+#: The cascade rule of thumb the documented velocity loop follows (ASSUMPTIONS['velocity_loop']):
+#: the drive's velocity loop at least this many times the force loop's crossover.
+CASCADE_FACTOR = 3.0
+
+
+def unstated_bounds(name: str) -> tuple:
+    """Physical bounds of the unstated value ``name`` of :data:`UNSTATED`."""
+    u = UNSTATED[name]
+    if u["bounds"] is not None:
+        return u["bounds"]
+    return (abs(published("prehydra_weight_on_actuator")), 1.5 * u["documented"])
+
+
+def _keys(values: dict):
+    """(key of the linear analyses, key of the nonlinear runs) for ``values`` (name -> value):
+    the values that differ from the documented ones, None where none does."""
+    diff = tuple((n, float(values[n])) for n in UNSTATED
+                 if n in values and float(values[n]) != UNSTATED[n]["documented"])
+    lin = tuple(x for x in diff if x[0] not in NONLINEAR_ONLY)
+    return lin or None, diff or None
+
+
+def reading_output(ws, target_id: str, values: dict) -> float:
+    """The model value of the row ``target_id`` (:data:`READING_TARGETS`) with the unstated
+    ``values`` (name -> value; the others documented), by the row's own computation (the runs
+    cached in the Workspace)."""
+    lin, full = _keys(values)
+    r0 = _design_arm()
+    if target_id == "prehydra_fig3_return_force":
+        P = _variant(ph.PREHYDRA, full)
+        return float(return_force(P.return_element, KNEE_STROKE))
+    if target_id == "prehydra_fig8_antiresonance":
+        a = fr.antiresonances(ws.plant(AVERAGE_ARM, "pendulum", lin), 0.2, 3.0)
+        return a[0][0] if a else float("nan")
+    if target_id in ("prehydra_fig8_resonance_60mm", "prehydra_fig8_resonance_185mm"):
+        arm = PROTOCOL["moment_arms"][0 if target_id.endswith("60mm") else -1]
+        return fr.resonances(ws.plant(arm, "pendulum", lin), 1.0, 30.0)[0][0]
+    if target_id == "prehydra_fig10_fixed_load_band":
+        f, q = _band_ratio(ws, lin)
+        return _band_edge(f, np.abs(20 * np.log10(np.abs(q))), 3.0)
+    if target_id in ("prehydra_force_crossover", "prehydra_force_phase_margin"):
+        fc, pm = ws.force_loop(r0) if lin is None else ws.force_loop(r0, lin)
+        return fc if target_id == "prehydra_force_crossover" else pm
+    if target_id in ("prehydra_motion_crossover", "prehydra_motion_phase_margin"):
+        fc, pm = ws.motion_loop(r0) if lin is None else ws.motion_loop(r0, lin)
+        return fc if target_id == "prehydra_motion_crossover" else pm
+    if target_id == "prehydra_fig14_mae_5p5hz":
+        f_hz = PROTOCOL["excitation_frequencies"][-1]
+        return (ws.tracking_run(f_hz) if full is None else ws.tracking_run(f_hz, values=full))["mae"]
+    if target_id in ("prehydra_fig16_overshoot_0p35s", "prehydra_fig16_min_pressure_0p35s"):
+        run = ws.motion_run(FASTEST_STEP) if full is None else ws.motion_run(FASTEST_STEP,
+                                                                            values=full)
+        return (run["overshoot_deg"] if target_id == "prehydra_fig16_overshoot_0p35s"
+                else run["min_pressure"] / 1e5)
+    raise KeyError(f"reading_output(): no computation for {target_id!r}: must be one of "
+                   f"{READING_TARGETS}")
+
+
+def _targets(ids=READING_TARGETS):
+    from analysis.calibrate import Target
+    return [Target(c.id, c.published, tolerance=c.tolerance, check=c.check)
+            for c in map(claim, ids)]
+
+
+def _fmt_value(name, v):
+    u = UNSTATED[name]
+    return f"{u['symbol']} = {v * u['scale']:.3g} {u['unit']}"
+
+
+#: The rows whose conflict the joint fit resolves as far as the bounds allow (cheap: one force
+#: loop per evaluation); every reading is then evaluated on all of :data:`READING_TARGETS`.
+FIT_TARGETS = ("prehydra_force_crossover", "prehydra_force_phase_margin")
+
+
+def _needed_names(target_id):
+    """The unstated values whose one value :func:`joint_readings` seeks for ``target_id``."""
+    if target_id == "prehydra_fig16_min_pressure_0p35s":
+        return ("return_pretension",)
+    if target_id in LINEAR_TARGETS:
+        return tuple(n for n in UNSTATED if n not in NONLINEAR_ONLY)
+    return ("fluid_bulk_modulus",)
+
+
+@functools.lru_cache(maxsize=None)
+def _joint_readings_cached(ws):
+    from analysis.calibrate import compare_readings, fit, value_needed
+    targets = _targets()
+    by_id = {t.id: t for t in targets}
+    doc = {n: u["documented"] for n, u in UNSTATED.items()}
+
+    def evaluate(v):
+        return {t.id: reading_output(ws, t.id, v) for t in targets}
+    base = compare_readings(evaluate, targets, {"documented set": doc})[0]
+    # the one value of one unstated value that reproduces each row the documented set misses
+    needed = {}
+    for t in targets:
+        if base.within[t.id]:
+            continue
+        for n in _needed_names(t.id):
+            if n == "return_pretension":
+                # the row's own reading: the pressure falls by 1/A per N of pretension less
+                d = _min_pressure(ws).details
+                x = d["pretension_needed"]
+                seen = {doc[n]: base.outputs[t.id],
+                        d["pretension_tried"]: d["min_pressure_at_pretension_tried"]}
+            else:
+                x, seen = value_needed(lambda v, t=t: {t.id: reading_output(ws, t.id, v)}, t, n,
+                                       unstated_bounds(n), base=doc, rtol=0.02, max_evals=8)
+            needed[(t.id, n)] = (x, seen)
+    # the force loop's two numbers jointly over both linear values (one loop per evaluation)
+    fit_t = [by_id[i] for i in FIT_TARGETS]
+    lin_names = [n for n in UNSTATED if n not in NONLINEAR_ONLY]
+    jf = fit(lambda v: {t.id: reading_output(ws, t.id, v) for t in fit_t}, fit_t,
+             {n: unstated_bounds(n) for n in lin_names}, {n: doc[n] for n in lin_names},
+             fixed={n: doc[n] for n in NONLINEAR_ONLY}, max_nfev=20, diff_step=0.02)
+    readings = {"documented set": doc}
+    for (tid, n), (x, _) in needed.items():
+        if x is not None:
+            readings[f"{_fmt_value(n, x)} ({tid} alone)"] = dict(doc, **{n: x})
+    # the fitted set, with the pretension the pressure dip needs there (the row's 1/A slope)
+    fitted = dict(jf.values)
+    dip = by_id["prehydra_fig16_min_pressure_0p35s"]
+    slope = _min_pressure(ws).details["bar_per_newton"]
+    p_fit = reading_output(ws, dip.id, fitted)
+    f0 = fitted["return_pretension"] - (p_fit - dip.published) / slope
+    lo, hi = unstated_bounds("return_pretension")
+    fitted["return_pretension"] = float(min(max(f0, lo), hi))
+    readings["joint fit of the force loop, F_0 for the dip there"] = fitted
+    rows = compare_readings(evaluate, targets, readings)
+    return dict(targets=targets, rows=rows, needed=needed, fit=jf, fitted=fitted,
+                dip_at_fit_before=p_fit, pretension_for_dip_at_fit=f0)
+
+
+def joint_readings(ws) -> dict:
+    """The unstated values of :data:`UNSTATED` (effective fluid bulk modulus, drive velocity-loop
+    crossover, return pretension) read jointly against the rows they move
+    (:data:`READING_TARGETS`): the documented set, each value one row needs alone
+    (:func:`analysis.calibrate.value_needed`), and a joint fit of the linear rows
+    (:func:`analysis.calibrate.fit`) with the pretension the pressure dip needs at it. The main
+    verdicts stay on the documented set (``diagrams.prehydra.ASSUMPTIONS``)."""
+    return _joint_readings_cached(ws)
+
+
+def _num(x):
+    """A model or published number as the rows print it (4 significant digits)."""
+    return f"{x:.4g}"
+
+
+def _breaks(row, base):
+    """The targets ``base`` (the documented reading) reproduces and ``row`` does not."""
+    return [t for t, ok in base.within.items() if ok and not row.within[t]]
+
+
+def _readings_section(ws):
+    """The report section "Joint readings of the unstated values" (:func:`joint_readings`)."""
+    from analysis.calibrate import within
+    d = joint_readings(ws)
+    ts, rows, jf = d["targets"], d["rows"], d["fit"]
+    base = rows[0]
+    sign = {"less": "< ", "greater": "> ", "approx": ""}
+    f_pub = published("prehydra_force_crossover")
+    rule = CASCADE_FACTOR * f_pub
+
+    def values_text(v):
+        return ", ".join(_fmt_value(n, v[n]) for n in UNSTATED)
+    legend = [f"- **R{k}** {r.name}: {values_text(r.values)}" for k, r in enumerate(rows)]
+    head = "| row (published) | " + " | ".join(f"R{k}" for k in range(len(rows))) + " |"
+    tab = [head, "|" + "---|" * (len(rows) + 1)]
+    for t in ts:
+        tab.append(f"| {t.id} ({sign[t.check]}{t.published:g}) | " + " | ".join(
+            _num(r.outputs[t.id]) + (" ok" if r.within[t.id] else "") for r in rows) + " |")
+    tab.append("| reproduced | " + " | ".join(f"{r.n_within}/{len(ts)}" for r in rows) + " |")
+    tab.append(f"| {UNSTATED['velocity_bandwidth']['symbol']} >= {CASCADE_FACTOR:g} x "
+               f"{f_pub:g} Hz (cascade rule) | " + " | ".join(
+                   "yes" if r.values["velocity_bandwidth"] >= rule else "no" for r in rows) + " |")
+    # the value of each unstated value that one row needs alone
+    need = ["| row (published) | documented | " + " | ".join(
+        f"{u['symbol']} needed alone" for u in UNSTATED.values()) + " |",
+        "|" + "---|" * (len(UNSTATED) + 2)]
+    for t in ts:
+        if base.within[t.id]:
+            continue
+        cells = []
+        for n, u in UNSTATED.items():
+            if (t.id, n) not in d["needed"]:
+                cells.append("-")
+                continue
+            x, seen = d["needed"][(t.id, n)]
+            if x is not None:
+                cells.append(_fmt_value(n, x).split(" = ")[1])
+                continue
+            lo, hi = unstated_bounds(n)
+            near = min(seen, key=lambda v: abs(np.log(seen[v] / t.published)))
+            cells.append(f"none in {lo * u['scale']:.3g}-{hi * u['scale']:.3g} {u['unit']} "
+                         f"(model {_num(min(seen.values()))}-{_num(max(seen.values()))}; "
+                         f"nearest {_num(seen[near])} at {near * u['scale']:.3g} {u['unit']}"
+                         + (", within tolerance" if within(seen[near], t) else "") + ")")
+        need.append(f"| {t.id} ({sign[t.check]}{t.published:g}) | {_num(base.outputs[t.id])} | "
+                    + " | ".join(cells) + " |")
+    # which reading reproduces what, and what each alternative breaks
+    n_best = max(r.n_within for r in rows)
+    best = [f"R{k}" for k, r in enumerate(rows) if r.n_within == n_best]
+    never = [t.id for t in ts if not any(r.within[t.id] for r in rows)]
+    spans = {t: (min(r.outputs[t] for r in rows), max(r.outputs[t] for r in rows))
+             for t in never}
+    floor = ph.ASSUMPTIONS["vapour_pressure_pa"]["value"] / 1e5
+    dip_id = "prehydra_fig16_min_pressure_0p35s"
+    on_floor = []
+    for k, r in enumerate(rows):
+        if r.outputs[dip_id] <= 1.01 * floor:
+            full = _keys(r.values)[1]
+            run = ws.motion_run(FASTEST_STEP) if full is None else ws.motion_run(FASTEST_STEP,
+                                                                                values=full)
+            on_floor.append(f"R{k} (largest cavity {run['cavity'] * 1e6:.2f} cm^3)")
+    broken = []
+    for k, r in enumerate(rows[1:], 1):
+        b = _breaks(r, base)
+        cascade = r.values["velocity_bandwidth"] < rule
+        if b or cascade:
+            broken.append(f"R{k} breaks " + ", ".join(
+                [f"{t} ({_num(r.outputs[t])})" for t in b]
+                + ([f"the cascade rule ({_fmt_value('velocity_bandwidth', r.values['velocity_bandwidth'])}"
+                    f" < {rule:g} Hz)"] if cascade else [])))
+    fit_txt = (f"The joint fit of {' and '.join(FIT_TARGETS)} over "
+               + " and ".join(f"{UNSTATED[n]['symbol']} in {unstated_bounds(n)[0] * UNSTATED[n]['scale']:.3g}-"
+                              f"{unstated_bounds(n)[1] * UNSTATED[n]['scale']:.3g} {UNSTATED[n]['unit']}"
+                              for n in jf.pulls)
+               + f" ({jf.nfev} evaluations) ends at "
+               + ", ".join(_fmt_value(n, jf.values[n]) + (
+                   " (at its bound)" if min(abs(np.log(jf.values[n] / b))
+                                            for b in unstated_bounds(n)) < 1e-3 else "")
+                   for n in jf.pulls)
+               + ": " + ", ".join(f"{t} {_num(jf.outputs[t])} ({jf.residuals[t]:+.3f} log-ratio"
+                                 + (", ok" if jf.within[t] else "") + ")" for t in FIT_TARGETS)
+               + "; at it " + "; ".join(
+                   f"{UNSTATED[n]['symbol']} up would help {', '.join(p['up']) or 'none'} and "
+                   f"down {', '.join(p['down']) or 'none'}" for n, p in jf.pulls.items())
+               + (". Conflicts left: " + "; ".join(f"{a} vs {b} on {n}" for n, a, b in jf.conflicts)
+                  if jf.conflicts else ", none left unresolved") + ". There the dip is "
+               f"{d['dip_at_fit_before']:.3f} bar with the documented pretension, and the < "
+               f"{published('prehydra_fig16_min_pressure_0p35s'):g} bar needs "
+               f"F_0 = {d['pretension_for_dip_at_fit']:.1f} N (the row's 1/A slope), which R"
+               f"{len(rows) - 1} uses.")
+    txt = (f"The values the paper leaves out that move these rows are the coolant's effective bulk "
+           f"modulus ({UNSTATED['fluid_bulk_modulus']['reason']}), the drive's velocity-loop "
+           f"crossover ({UNSTATED['velocity_bandwidth']['reason']}) and the return pretension "
+           f"({UNSTATED['return_pretension']['reason']}); the pretension, a constant force, enters "
+           "only the nonlinear runs. Every row is computed by its own computation with the "
+           f"reading's values. The documented set R0 reproduces {base.n_within} of {len(ts)}. "
+           + ("One reading reproduces all: " if n_best == len(ts) else
+              "No reading reproduces all; the best reproduce ") + f"{n_best} ({', '.join(best)}). "
+           + ("Never reproduced: " + "; ".join(
+               f"{t} ({_num(lo)}-{_num(hi)} over the readings)" for t, (lo, hi) in spans.items())
+              + (" (the anti-resonance is set by the stated m, l, J alone)"
+                 if "prehydra_fig8_antiresonance" in never else "") + ". " if never else "")
+           + "What pulls against what: " + "; ".join(broken) + " (the cascade rule: the paper's "
+           "rule of thumb the documented velocity loop follows, "
+           "`diagrams.prehydra.ASSUMPTIONS['velocity_loop']`)"
+           + (f"; in {', '.join(on_floor)} the pressure dip meets its bound by sitting on the "
+              f"vapour floor ({floor:.3f} bar)" if on_floor else "")
+           + ". " + fit_txt
+           + " The main verdicts stay on the documented set.")
+    return ("### Joint readings of the unstated values\n\n" + txt + "\n\n" + "\n".join(legend)
+            + "\n\n" + "\n".join(tab) + "\n\nThe value one row needs alone (the others "
+            "documented; `analysis.calibrate.value_needed`, bisection within the bounds; F_0 by "
+            "the min-pressure row's own 1/A slope):\n\n" + "\n".join(need))
+
+
 # ------------------------------------------------------------------------ figures
 def write_figures_and_tables(ws, out_dir):
     from matplotlib.figure import Figure
@@ -738,5 +1077,6 @@ def write_figures_and_tables(ws, out_dir):
                               f"| {F:g} | {np.degrees(q):.1f} |"
                               for F, q in constant_force_angles().items()),
                           "#### Figures\n\n" + "\n".join(f"![{n}]({n})" for n in figs),
+                          _readings_section(ws),
                           assumptions_section(ph)],
                 json=dict(figures=figs))

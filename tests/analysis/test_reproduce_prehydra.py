@@ -109,3 +109,53 @@ def test_pressure_dip_is_the_piston_force_balance(ws):
     over = registry.evaluate(CLAIMS["prehydra_fig16_overshoot_0p35s"], ws)
     assert over.outcome.details["paper_swing_overshoot_deg"] == pytest.approx(16.1, abs=0.1)
     assert 5.0 < over.outcome.value < over.outcome.details["paper_swing_overshoot_deg"]
+
+
+_DOC = {n: u["documented"] for n, u in m.UNSTATED.items()}
+
+
+@pytest.mark.parametrize("cid", ["prehydra_fig3_return_force", "prehydra_fig8_antiresonance",
+                                 "prehydra_fig8_resonance_60mm", "prehydra_fig10_fixed_load_band",
+                                 "prehydra_force_crossover", "prehydra_force_phase_margin",
+                                 "prehydra_motion_phase_margin",
+                                 "prehydra_fig16_min_pressure_0p35s"])
+def test_joint_reading_of_the_documented_set_is_the_row(ws, cid):
+    # the joint readings compute each row by the row's own computation: the documented set gives
+    # the main rows' values
+    got = m.reading_output(ws, cid, _DOC)
+    assert got == pytest.approx(registry.evaluate(CLAIMS[cid], ws).outcome.value, rel=1e-9)
+
+
+def test_joint_readings_move_the_force_loop_and_pull_against_the_resonance(ws):
+    from analysis.calibrate import Target, value_needed
+    c = CLAIMS["prehydra_force_crossover"]
+    t = Target(c.id, c.published, tolerance=c.tolerance)
+    # a slower drive velocity loop alone gives the paper's 30 Hz crossover (26.4 Hz), below the
+    # 3 x 30 Hz of the cascade rule the documented 100 Hz follows
+    fv, seen = value_needed(lambda v: {t.id: m.reading_output(ws, t.id, v)}, t,
+                            "velocity_bandwidth", m.unstated_bounds("velocity_bandwidth"),
+                            base=_DOC, rtol=0.02, max_evals=8)
+    assert 24.0 < fv < 29.0 < m.CASCADE_FACTOR * c.published
+    at = dict(_DOC, velocity_bandwidth=fv)
+    assert m.reading_output(ws, t.id, at) == pytest.approx(c.published, rel=0.02)
+    assert 55.0 < m.reading_output(ws, "prehydra_force_phase_margin", at) < 92.0
+    # a softer column (0.136 GPa) gives it too, but puts the 60 mm resonance below 3 Hz
+    soft = dict(_DOC, fluid_bulk_modulus=0.136e9)
+    assert m.reading_output(ws, t.id, soft) == pytest.approx(c.published, rel=0.05)
+    assert m.reading_output(ws, "prehydra_fig8_resonance_60mm", soft) < 3.0 < \
+        m.reading_output(ws, "prehydra_fig8_resonance_60mm", _DOC)
+    # no unstated value moves the anti-resonance (the stated m, l, J set it)
+    assert m.reading_output(ws, "prehydra_fig8_antiresonance", soft) == pytest.approx(
+        m.reading_output(ws, "prehydra_fig8_antiresonance", _DOC), rel=1e-6)
+    with pytest.raises(ValueError, match="unknown unstated value"):
+        m._variant(m.ph.PREHYDRA, (("seal_mass", 1.0),))
+
+
+def test_joint_reading_pretension_lowers_the_dip(ws):
+    # the pretension the min-pressure row computes (73.7 N) puts the simulated dip on the bound
+    need = registry.evaluate(CLAIMS["prehydra_fig16_min_pressure_0p35s"], ws).outcome.details[
+        "pretension_needed"]
+    lo, hi = m.unstated_bounds("return_pretension")
+    assert lo == pytest.approx(57.2) and lo < need < _DOC["return_pretension"] < hi
+    p = m.reading_output(ws, "prehydra_fig16_min_pressure_0p35s", dict(_DOC, return_pretension=need))
+    assert p == pytest.approx(0.5, abs=0.01)
