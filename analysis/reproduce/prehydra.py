@@ -358,8 +358,26 @@ def _force_crossover(ws):
         f"resonance): the {k / 1e3:g} kN/m spring in series with a fluid column of {col / 1e3:.0f} "
         f"kN/m. Ours is about 1000 kN/m (assumed bulk moduli {fluid / 1e9:g}/{hose / 1e9:g} GPa, "
         "1.6 cm^2 bore): the paper's column was "
-        "about 5x softer (entrained air, hose) or its plant model had that compliance"),
+        "about 5x softer (entrained air, hose) or its plant model had that compliance"
+        + _crossover_by_drive(ws)),
         details=dict(phase_margin=pm, k_eff_needed=k_needed, column_needed=col))
+
+
+def _crossover_by_drive(ws):
+    """The other unstated value that gives the published force crossover alone: the drive's
+    velocity-loop crossover (joint readings), and the cascade rule it then breaks."""
+    from analysis.calibrate import value_needed
+    t = _targets(("prehydra_force_crossover",))[0]
+    doc = {n: u["documented"] for n, u in UNSTATED.items()}
+    x, _ = value_needed(lambda v: {t.id: reading_output(ws, t.id, v)}, t, "velocity_bandwidth",
+                        unstated_bounds("velocity_bandwidth"), base=doc, rtol=0.02, max_evals=8)
+    if x is None:
+        lo, hi = unstated_bounds("velocity_bandwidth")
+        return f"; no drive velocity loop between {lo:g} and {hi:g} Hz gives it with our column"
+    return (f"; with our column, a drive velocity loop at {_fmt_value('velocity_bandwidth', x)} "
+            f"instead of the assumed {doc['velocity_bandwidth']:g} Hz gives it too, below the "
+            f"{CASCADE_FACTOR:g} x {t.published:g} Hz that a cascade's inner loop is placed at "
+            "(ASSUMPTIONS['velocity_loop']): the two unstated values trade, see the joint readings")
 
 
 def _force_pm(ws):

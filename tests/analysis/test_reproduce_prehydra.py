@@ -139,6 +139,8 @@ def test_joint_readings_move_the_force_loop_and_pull_against_the_resonance(ws):
     at = dict(_DOC, velocity_bandwidth=fv)
     assert m.reading_output(ws, t.id, at) == pytest.approx(c.published, rel=0.02)
     assert 55.0 < m.reading_output(ws, "prehydra_force_phase_margin", at) < 92.0
+    # the crossover row names that trade (the same value, computed by the row)
+    assert f"drive velocity loop at f_v = {fv:.3g} Hz" in m._crossover_by_drive(ws)
     # a softer column (0.136 GPa) gives it too, but puts the 60 mm resonance below 3 Hz
     soft = dict(_DOC, fluid_bulk_modulus=0.136e9)
     assert m.reading_output(ws, t.id, soft) == pytest.approx(c.published, rel=0.05)
