@@ -360,7 +360,7 @@ def _rmse(j):
                 tried = ws.first_learning_steps()
                 best = min([x for _, x in tried] + [v])
                 details.update(first_learning_steps=tried)
-                text += (f". The first learning step has a floor here: u_2 = L e_1 (the "
+                text += (". The first learning step has a floor here: u_2 = L e_1 (the "
                          "forgetting factor does not enter it), and other learning functions "
                          "(l0, l1) give " + ", ".join(f"({a:g}, {b:g}): {x:.2f}"
                                                       for (a, b), x in tried)
@@ -465,7 +465,7 @@ def _current_by_cycle(ws, pub):
     text = ("The peak current falls while the ILC learns, and the paper does not say which "
             "cycle its Fig. 13 peak is from (its Fig. 13 shows the whole run): ours per learned "
             "cycle " + ", ".join(f"{j}: {peaks[j]:.2f} A" for j in js)
-            + f" (RMS electrical power " + ", ".join(f"{rms[j]:.1f}" for j in js) + " W)")
+            + " (RMS electrical power " + ", ".join(f"{rms[j]:.1f}" for j in js) + " W)")
     if explained:
         text += (f"; the paper's {pub:g} A is inside that range, and cycle"
                  + ("s " if len(both) > 1 else " ") + ", ".join(map(str, both))
@@ -811,21 +811,19 @@ def _readings_section(ws):
         txt += (f"No reading reproduces all {len(ts)}: no reading at all reproduces "
                 + ", ".join(never) + ". " if never else
                 f"No reading reproduces all {len(ts)}, though each is reproduced by some. ")
+    def pairs(groups, word):
+        def one(ids):
+            return f"{', '.join(ids)} ({_needs_text(ids[0], d['needs'][ids[0]], rows)})"
+        return "; ".join(f"{one(a)} {word} {one(b)}" for a, b in groups) + ". "
     if d["pulls"]:
         txt += ("Claims that pull against each other (each reproduced by some reading, never "
-                "by the same one): " + "; ".join(
-                    f"{', '.join(a)} ({_needs_text(a[0], d['needs'][a[0]], rows)}) against "
-                    f"{', '.join(b)} ({_needs_text(b[0], d['needs'][b[0]], rows)})"
-                    for a, b in d["pulls"]) + ". ")
+                "by the same one): " + pairs(d["pulls"], "against"))
     else:
         txt += ("No two claims pull against each other among the readings that give both a "
                 "value. ")
     if d["apart"]:
         txt += ("Never reproduced together, but only because one is reproduced where the other "
-                "has no value (not computed, not a pull): " + "; ".join(
-                    f"{', '.join(a)} ({_needs_text(a[0], d['needs'][a[0]], rows)}) and "
-                    f"{', '.join(b)} ({_needs_text(b[0], d['needs'][b[0]], rows)})"
-                    for a, b in d["apart"]) + ". ")
+                "has no value (not computed, not a pull): " + pairs(d["apart"], "and"))
     txt += "The main verdicts stay on the documented set."
     return ("### Joint readings of the unstated values\n\n" + txt + "\n\n" + "\n".join(tab),
             dict(documented=doc.name, best=best.name, n_targets=len(ts),
