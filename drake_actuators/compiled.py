@@ -354,6 +354,12 @@ class _TooLarge(Exception):
     pass
 
 
+class _Opaque(Exception):
+    """An uninterpreted function in a symbolic form: a component's stand-in for a law that has
+    no closed expression on variables (the harmonic drive's solve), for structural analysis
+    only -- it cannot be evaluated, so the leaf is not compilable."""
+
+
 def _printed_length(exprs) -> int:
     """Characters of ``exprs`` printed (Expressions; floats count 0)."""
     return sum(len(e.to_string()) for e in exprs if isinstance(e, Expression))
@@ -390,8 +396,11 @@ def _tree_size(exprs, budget=MAX_TREE_NODES) -> int:
         count += 1
         if count > budget:
             raise _TooLarge(count)
-        if e.get_kind() in leaf_kinds:
+        k = e.get_kind()
+        if k in leaf_kinds:
             continue
+        if k == ExpressionKind.UninterpretedFunction:
+            raise _Opaque(e.to_string().split("(")[0])
         for a in e.Unapply()[1]:
             t = type(a)
             if t is Expression:
@@ -503,6 +512,8 @@ def _symbolic_differs(leaf, sym, operating_inputs, n_points=4, seed=0):
         _tree_size(exprs, MAX_TREE_NODES // 10)
     except _TooLarge:
         return f"symbolic form larger than {MAX_TREE_NODES // 10} tree nodes"
+    except _Opaque as e:
+        return f"symbolic form holds the opaque function {e} (structure only)"
     return ""
 
 

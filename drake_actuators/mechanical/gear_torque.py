@@ -44,13 +44,14 @@ Ports (the Drake ``@system`` blocks)::
 inputs ``motor_torque`` [N m], ``load_torque`` [N m], ``angle`` [rad] (declared so that the
 system drives a joint through :func:`diagrams.multibody.add_joint_actuators`'s ports; unused),
 ``angular_velocity`` [rad/s] (joint side). No state. Direct feedthrough: ``LockedGearTorque``
-from ``motor_torque`` (declared; it has no symbolic form, see below); ``GearJointTorque``
-declares none of its own (Python's default: any output may depend on any input), its law
-depends on ``motor_torque``, ``load_torque`` and ``angular_velocity``. No algebraic loop forms: a joint's angle and velocity are state outputs
-of the plant. (Asking ``HasDirectFeedthrough`` of ``GearJointTorque`` alone starts Drake's
-symbolic sparsity analysis of the Newton solve, which takes minutes; ``LockedGearTorque``
-converts to float and AutoDiffXd only, so that Drake reads its declared dependency instead --
-each Build of the locked CPEA diagram took ~3 s for that analysis.)
+from ``motor_torque`` (declared); ``GearJointTorque`` declares none of its own (Python's
+default: any output may depend on any input), Drake's symbolic analysis finds that its law
+depends on ``motor_torque``, ``load_torque`` (the joint torque only) and ``angular_velocity``.
+No algebraic loop forms: a joint's angle and velocity are state outputs of the plant. (Asking ``HasDirectFeedthrough`` of ``GearJointTorque`` alone starts Drake's
+symbolic sparsity analysis; on symbolic variables the solve is an opaque function of its
+inputs, see :mod:`~drake_actuators.mechanical.harmonic_drive`, "Expression form", so that it
+takes 0.03 s for every pair -- with the unrolled Newton tree it took more than 5 minutes, and
+each Build of the locked CPEA diagram ~3 s.)
 
 Idealisations: rigid gear (no flexspline compliance), no backlash, no Coulomb friction beyond the
 efficiency map; the fixed Newton iteration count of ``solve_output_torque``.
@@ -60,7 +61,6 @@ from __future__ import annotations
 
 import sys
 
-from pydrake.autodiffutils import AutoDiffXd
 from pydrake.systems.framework import LeafSystem_
 
 from drake_actuators.kernel import component, law_outputs
@@ -70,14 +70,7 @@ from drake_actuators.mechanical.harmonic_drive import (HarmonicDriveParams, effi
 __all__ = ["LockedGearTorque", "LockedGearTorque_", "GearJointTorque", "GearJointTorque_"]
 
 
-# float and AutoDiffXd only: the symbolic form of the Newton solve made every Build of a diagram
-# holding this system take ~3 s (Drake's feedthrough analysis converts it to Expression and asks
-# the output's variables, a walk of the unrolled tree: 1.8 s for the six iterations, x10 per
-# iteration); without one, Drake takes the declared dependency (joint_torque from motor_torque,
-# which is true). Linearization uses AutoDiffXd; the compiled path keeps the leaf (its Expression
-# form was over the size budget anyway).
-@component("LockedGearTorque_", scope=sys.modules[__name__], params=HarmonicDriveParams,
-           T_list=[float, AutoDiffXd])
+@component("LockedGearTorque_", scope=sys.modules[__name__], params=HarmonicDriveParams)
 def LockedGearTorque_(T):
     class Impl(LeafSystem_[T]):
         """Joint torque of the harmonic drive with its output locked: eq. (5) at ``w_m = 0``

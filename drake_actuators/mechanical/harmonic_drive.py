@@ -49,6 +49,17 @@ iteration (6 iterations: ~1 s per evaluation of the drive's acceleration), which
 For Expression the clamp is left out of the iterations (it never acts on the map). Finally
 ``tau_out = T phi(f(m))`` (exact at the fixed point, and differentiable through ``T = 0``).
 
+Expression form. On constant Expressions the solve is the closed Newton expression above (it
+evaluates to the float law). On symbolic *variables* -- what Drake's structural analyses pass:
+the direct-feedthrough and sparsity queries, ``ToSymbolic`` inspection -- ``tau_out`` and ``f``
+are the opaque functions ``harmonic_drive_output_torque(B, w_m)`` and
+``harmonic_drive_efficiency(B, w_m)`` (``pydrake.symbolic.uninterpreted_function``): they carry
+exactly the dependency on ``B`` and ``w_m`` that the analyses need, where the unrolled tree made
+Drake walk an exponentially shared DAG (``HasDirectFeedthrough`` of a ``GearJointTorque`` alone:
+more than 5 minutes; each Build of the locked CPEA diagram ~3 s). Such a form cannot be
+evaluated or compiled (:mod:`drake_actuators.compiled` keeps the leaf in Python); simulation
+and linearization use float and AutoDiffXd.
+
 The geared drive (:class:`GearedDrive`) is the rigid 1-DOF body rotor + gear + load side: with
 ``w_m = r_g w_l`` the rotor and the load are one inertia (two rigidly coupled inertia states would
 be an algebraic constraint). With ``J = J_load + J_g``, ``rho = r_g^2 J_m``, ``a = w_l'``::
@@ -100,6 +111,7 @@ import numpy as np
 from pydrake.symbolic import Expression
 from pydrake.symbolic import abs as sym_abs
 from pydrake.symbolic import exp as sym_exp
+from pydrake.symbolic import uninterpreted_function
 from pydrake.systems.framework import LeafSystem_
 
 from drake_actuators.kernel import component, continuous_state, keyed_output, state_outputs
@@ -261,8 +273,22 @@ def _solve_magnitude_float(p: HarmonicDriveParams, s, eta, J, rho, forward, n_it
     return m, f, phi_and_slope(f)[0]
 
 
+#: Names of the opaque functions that stand for the solve in the Expression form on symbolic
+#: variables (see the module docstring, "Expression form").
+OPAQUE_TORQUE, OPAQUE_EFFICIENCY = "harmonic_drive_output_torque", "harmonic_drive_efficiency"
+
+
+def _has_variables(x) -> bool:
+    return isinstance(x, Expression) and not x.GetVariables().empty()
+
+
 def _solve_branches(p, B, w_motor, J, rho, n_iter):
     """tau_out and f for the signed drive B (``B w >= 0``: motor drives); both branches if symbolic."""
+    if _has_variables(B) or _has_variables(w_motor):
+        # the structure only: tau_out and f as opaque functions of (B, w_m) (module docstring)
+        args = [x if isinstance(x, Expression) else Expression(float(x)) for x in (B, w_motor)]
+        return (B * w_motor >= 0, uninterpreted_function(OPAQUE_TORQUE, args),
+                uninterpreted_function(OPAQUE_EFFICIENCY, args))
     if type(B) in (float, np.float64) and type(w_motor) in (float, np.float64):
         eta = speed_efficiency(p, float(w_motor))
         forward = B * w_motor >= 0

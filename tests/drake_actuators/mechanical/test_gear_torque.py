@@ -25,10 +25,10 @@ def test_locked_gear_solves_eq5_at_rest():
     assert 0.13 * 15.0 < tau < 15.0
     assert _outputs(LockedGearTorque(UNIT), {"motor_torque": 0.3})["joint_torque"] == \
         pytest.approx(15.0, rel=1e-15)
-    # float and AutoDiffXd (no Expression form: Drake's feedthrough analysis of the unrolled
-    # Newton solve cost every Build ~3 s); the dependency is the declared one
+    # the Expression form on variables is the solve as an opaque function of the gear torque
+    # (structure only), so Drake's feedthrough analysis is cheap and finds the declared one
     g = LockedGearTorque(P)
-    assert g.ToSymbolicMaybe() is None
+    assert g.ToSymbolicMaybe() is not None
     assert g.HasDirectFeedthrough(0, 0)
     ad = g.ToAutoDiffXd()
     c = ad.CreateDefaultContext()
@@ -70,3 +70,31 @@ def test_gear_joint_torque_both_branches():
     assert g.ToSymbolic() is not None
     with pytest.raises(TypeError, match="GearJointTorque: params must be HarmonicDriveParams"):
         GearJointTorque(UNIT.ratio)
+
+
+def test_the_symbolic_form_on_variables_is_opaque_with_the_law_s_dependencies():
+    """On symbolic variables the solve is harmonic_drive_output_torque(B, w_m): Drake's sparsity
+    analysis of GearJointTorque gives the law's true dependencies (it walked the unrolled Newton
+    tree for minutes before), and the compiled path refuses the opaque function."""
+    from pydrake.symbolic import Expression, ExpressionKind, Variable
+
+    from drake_actuators.compiled import _Opaque, _tree_size
+    from drake_actuators.mechanical.harmonic_drive import OPAQUE_TORQUE, solve_output_torque
+    B, w = Variable("B"), Variable("w")
+    tau = solve_output_torque(P, Expression(B), Expression(w))
+    assert tau.get_kind() == ExpressionKind.UninterpretedFunction
+    assert tau.to_string().startswith(OPAQUE_TORQUE) and tau.GetVariables().size() == 2
+    # constants still give the closed Newton expression, equal to the float law
+    c = solve_output_torque(P, Expression(12.0), Expression(30.0))
+    assert c.Evaluate() == pytest.approx(float(solve_output_torque(P, 12.0, 30.0)), rel=1e-12)
+    g = GearJointTorque(P)
+    names = [g.get_output_port(o).get_name() for o in range(g.num_output_ports())]
+    feeds = {g.get_input_port(i).get_name(): {n for o, n in enumerate(names)
+                                              if g.HasDirectFeedthrough(i, o)}
+             for i in range(g.num_input_ports())}
+    assert feeds["angle"] == set()
+    assert feeds["load_torque"] == {"joint_torque"}
+    assert feeds["motor_torque"] == set(names) - {"motor_angular_velocity"}
+    assert feeds["angular_velocity"] == set(names)
+    with pytest.raises(_Opaque, match=OPAQUE_TORQUE):     # the compiled path keeps the leaf
+        _tree_size([tau + 1.0])

@@ -211,19 +211,26 @@ def test_scalar_conversion_and_linearization():
 
 
 def test_symbolic_evaluation_matches_float():
+    """On constant Expressions the symbolic form is the closed Newton expression and gives the
+    float law; on variables it is the opaque structure (module docstring, "Expression form"):
+    the acceleration depends on exactly the speed and the two torques."""
     from pydrake.symbolic import Expression, Variable
     sys = GearedDrive(P, load_inertia=J_LOAD).ToSymbolic()
+    f = GearedDrive(P, load_inertia=J_LOAD)
     ctx = sys.CreateDefaultContext()
-    v = Variable("w")
-    ctx.SetContinuousState([Expression(0.0), Expression(v)])
     sys.GetInputPort("motor_torque").FixValue(ctx, [Expression(0.3)])
     sys.GetInputPort("load_torque").FixValue(ctx, [Expression(-6.0)])
-    a_sym = sys.EvalTimeDerivatives(ctx).CopyToVector()[1]
-    f = GearedDrive(P, load_inertia=J_LOAD)
     for w in [1.7, -0.5]:
-        fctx = _drive_ctx(f, w, 0.3, -6.0)
-        a = f.EvalTimeDerivatives(fctx).CopyToVector()[1]
-        assert a_sym.Evaluate({v: w}) == pytest.approx(a, rel=1e-12)
+        ctx.SetContinuousState([Expression(0.0), Expression(w)])
+        a_sym = sys.EvalTimeDerivatives(ctx).CopyToVector()[1]
+        a = f.EvalTimeDerivatives(_drive_ctx(f, w, 0.3, -6.0)).CopyToVector()[1]
+        assert a_sym.Evaluate() == pytest.approx(a, rel=1e-12)
+    v, tm, tl = Variable("w"), Variable("tm"), Variable("tl")
+    ctx.SetContinuousState([Expression(0.0), Expression(v)])
+    sys.GetInputPort("motor_torque").FixValue(ctx, [Expression(tm)])
+    sys.GetInputPort("load_torque").FixValue(ctx, [Expression(tl)])
+    a_sym = sys.EvalTimeDerivatives(ctx).CopyToVector()[1]
+    assert {x.get_name() for x in a_sym.GetVariables()} == {"w", "tm", "tl"}
 
 
 @pytest.mark.parametrize("field,value", [("ratio", 0.0), ("rated_torque", -1.0), ("k1", np.nan),
