@@ -41,7 +41,7 @@ from analysis.frequency import (bandwidth, frequency_response, margins, minimal_
                                 output_impedance, phase_at, resonances)
 from analysis.linearize import linearize
 from analysis.metrics import dynamic_range, min_resolvable_force, power_density
-from analysis.reproduce.registry import Claim, Outcome, published, register
+from analysis.reproduce.registry import Claim, Outcome, claim, published, register
 from analysis.simulate import SimulationError, simulate
 from analysis.time_response import step_metrics
 from diagrams import esea as esea_mod
@@ -1419,14 +1419,53 @@ for _key, _tab, _g in (("esea_s2", "Table 2", esea_mod.LEAL_JUNIOR_2016_ESEA_GAI
 
 
 # --------------------------------------------------------------------------- figures, tables
-def _alt_table(title, alts):
-    lines = [f"#### {title}", "",
-             "| Variant | Stable | Bandwidth [Hz] | Lag at bandwidth [deg] | Resonance [Hz] | "
-             "Overshoot (linear) [%] | Settling (linear) [s] |", "|---|---|---|---|---|---|---|"]
-    for name, m in alts:
-        lines.append(f"| {name} | {'yes' if m['stable'] else 'no'} | {_fmt(m['bandwidth_hz'])} | "
-                     f"{_fmt(m['phase_lag_deg'])} | {_fmt(m['resonance_hz'])} | "
-                     f"{_fmt(m['linear_overshoot'])} | {_fmt(m['linear_settling'], 2)} |")
+#: The loop metrics of the alternatives tables and the row each is compared with (the claims'
+#: values, tolerances and checks; overshoot and settling of the linear loop).
+_ALT_METRICS = (("bandwidth_hz", "bandwidth"), ("phase_lag_deg", "phase"),
+                ("resonance_hz", "resonance"), ("linear_overshoot", "overshoot"),
+                ("linear_settling", "settling"))
+
+
+def _alt_within(key, alts):
+    """Per variant, which of the section's claims (``{key}_bandwidth`` ...) its linear loop
+    metrics reproduce (analysis.calibrate.within; an unstable or missing value does not)."""
+    from analysis.calibrate import Target, within
+    ts = {m: Target(c.id, c.published, tolerance=c.tolerance, check=c.check)
+          for m, c in ((m, claim(f"{key}_{r}")) for m, r in _ALT_METRICS)}
+    return [{m: bool(np.isfinite(v[m]) and v[m] > 0 and within(float(v[m]), t))
+             for m, t in ts.items()} for _, v in alts]
+
+
+def _alt_table(title, alts, key=None):
+    """The alternatives table; with ``key`` (``"esea_s2"``, ``"hsea_s3"``) each value the
+    section's claim reproduces is marked ``ok``, with the count per variant and a summary:
+    the joint reading of the ambiguous values against that section's five numbers."""
+    ok = _alt_within(key, alts) if key else [{} for _ in alts]
+    head = ("| Variant | Stable | Bandwidth [Hz] | Lag at bandwidth [deg] | Resonance [Hz] | "
+            "Overshoot (linear) [%] | Settling (linear) [s] |")
+    lines = [f"#### {title}", "", head + (" reproduced |" if key else ""),
+             "|---|---|---|---|---|---|---|" + ("---|" if key else "")]
+    for (name, m), o in zip(alts, ok):
+        cells = [_fmt(m[k], 2 if k == "linear_settling" else 3) + (" ok" if o.get(k) else "")
+                 for k, _ in _ALT_METRICS]
+        lines.append(f"| {name} | {'yes' if m['stable'] else 'no'} | " + " | ".join(cells) + " |"
+                     + (f" {sum(o.values())}/{len(o)} |" if key else ""))
+    if key:
+        n = [sum(o.values()) for o in ok]
+        best = max(range(len(alts)), key=lambda i: n[i])
+        sign = {"approx": "", "greater": "> ", "less": "< "}
+        pubs = ", ".join(f"{r} {sign[claim(f'{key}_{r}').check]}{published(f'{key}_{r}'):g}"
+                         for _, r in _ALT_METRICS)
+        lines += ["", (
+            f"Against the section's claims ({pubs}; each with its row's tolerance, overshoot and "
+            f"settling of the linear loop): the interpretation reproduces {n[0]} of "
+            f"{len(_ALT_METRICS)}; "
+            + (f"'{alts[best][0]}' reproduces the most, {n[best]}; " if n[best] > n[0] else
+               "no variant reproduces more; ")
+            + ("one reading reproduces all of them." if max(n) == len(_ALT_METRICS) else
+               "no reading of these values reproduces all of them.")
+            + " The bandwidth is the -3 dB point of |F/F_ref|, as in the rows (which also read "
+            "the crossover, see them).")]
     return "\n".join(lines)
 
 
@@ -1574,9 +1613,10 @@ def write_figures_and_tables(ws, out_dir):
     sections = [
         _assumption_table(),
         _alt_table("How the ambiguous Table 1 readings move the ESEA (Sec. 2) results",
-                   esea_alternatives(ws)),
+                   esea_alternatives(ws), "esea_s2"),
         _alt_table("How the missing/ambiguous Table 3 values move the HSEA (Sec. 3) results "
-                   "(the Sec. 3 set-up's retuned gains unless stated)", hsea_alternatives(ws)),
+                   "(the Sec. 3 set-up's retuned gains unless stated)", hsea_alternatives(ws),
+                   "hsea_s3"),
         _kq_table(hsea_flow_gain_inference(ws)),
         _esea_inverse_section(ws),
         "#### Figures\n\n" + "\n".join(f"![{n}]({n})" for n in figs),

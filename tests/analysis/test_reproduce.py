@@ -74,6 +74,11 @@ def test_report_files(report):
     for name in data["extra"]["leal_junior_2016"]["figures"]:
         assert (out / name).stat().st_size > 10_000
     assert "How the ambiguous Table 1 readings" in md
+    # the readings against the section's claims: the documented ESEA reproduces the resonance
+    # (> 200 Hz) only; the Sec. 4 spring reading K = K_H reproduces three, none all five
+    assert "| spring K = K_H = 3.336e6 N/m | yes | 249 | 131 ok | 777 ok | 69.6 | 0.036 ok | 3/5 |" in md
+    assert ("the interpretation reproduces 1 of 5; 'spring K = K_H = 3.336e6 N/m' reproduces "
+            "the most, 3; no reading of these values reproduces all of them") in md
 
 
 @LEAL_REPORT
