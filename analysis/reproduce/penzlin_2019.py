@@ -143,6 +143,18 @@ def _run_gait_args(args):
     return run_gait(*args)
 
 
+def _run_gaits(args, parallel, workers):
+    """:func:`run_gait` for each argument tuple of ``args``: in a process pool of ``workers``
+    if ``parallel``, else (or when no pool can be started) one after the other."""
+    if parallel:
+        try:
+            with ProcessPoolExecutor(max_workers=workers) as ex:
+                return list(ex.map(_run_gait_args, args))
+        except Exception:       # no process pool available: run serially
+            pass
+    return [run_gait(*a) for a in args]
+
+
 class Workspace:
     """Cached computations. ``cycles`` defaults to 7 (3 with DRAKE_ACTUATORS_FAST=1)."""
 
@@ -178,16 +190,7 @@ class Workspace:
         if key not in self._gaits:
             todo = [k for k in self._gait_keys() if k not in self._gaits] \
                 if self.parallel and key in self._gait_keys() else [key]
-            res = None
-            if len(todo) > 1:
-                try:
-                    with ProcessPoolExecutor(max_workers=len(todo)) as ex:
-                        res = list(ex.map(_run_gait_args,
-                                          [(c, self.cycles, s) for c, s in todo]))
-                except Exception:       # no process pool available: run serially
-                    res = None
-            if res is None:
-                res = [run_gait(c, self.cycles, s) for c, s in todo]
+            res = _run_gaits([(c, self.cycles, s) for c, s in todo], len(todo) > 1, len(todo))
             self._gaits.update(zip(todo, res))
         return self._gaits[key]
 
@@ -197,15 +200,7 @@ class Workspace:
         ``parallel``); a list of ((l0, l1), rmse)."""
         if not hasattr(self, "_first_steps"):
             todo = [("rigid", 2, 1.0, tuple(v)) for v in PROTOCOL["ilc_first_step_variants"]]
-            res = None
-            if self.parallel:
-                try:
-                    with ProcessPoolExecutor(max_workers=min(len(todo), 2)) as ex:
-                        res = list(ex.map(_run_gait_args, todo))
-                except Exception:       # no process pool available: run serially
-                    res = None
-            if res is None:
-                res = [run_gait(*a) for a in todo]
+            res = _run_gaits(todo, self.parallel, min(len(todo), 2))
             self._first_steps = [(a[3], r["cycles"][1]["rmse_deg"]) for a, r in zip(todo, res)]
         return self._first_steps
 
