@@ -17,7 +17,7 @@ Signal flow (causality of the design card; every element is a LeafSystem)::
 Controllers (``controller=``): ``"force"`` C_F on F_ref - F_out (input ``force_reference``),
 ``"motion"`` C_theta + FF cascaded around C_F (input ``angle_reference``), ``"open_loop"`` (input
 ``velocity_command``, the plant u_v -> F_out of Figs. 8 and 10). ``form="continuous"`` for
-linearization, ``"sampled"`` for simulation (Tustin at :data:`ASSUMPTIONS` ``sample_period``, ZOH).
+linearization, ``"sampled"`` for simulation (Tustin at ``params.sample_period``, ZOH).
 
 Load side (``load=``): ``"pendulum"`` (Fig. 5/6), ``"fixed"`` (the linkage held at
 ``fixed_angle``: the fixed-load plant of Fig. 10), ``"imposed"`` (the pendulum angle follows the
@@ -40,12 +40,13 @@ outputs (in this order): ``force`` [N] (F_out, load cell, + pushing), ``velocity
 ``motor_power`` [W], ``stored_energy`` [J], ``loss_power`` [W]; with ``controller="motion"`` also
 ``force_reference`` [N] (C_theta + FF) and ``feedforward`` [N].
 
-All values the paper leaves out are in :data:`ASSUMPTIONS` (one place, with reasons).
+The paper's set-up (:data:`diagrams.cases.prehydra.PREHYDRA`) and all values the paper leaves out
+(:data:`diagrams.cases.prehydra.ASSUMPTIONS`, one place, with reasons) are in the case module
+:mod:`diagrams.cases.prehydra`.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,124 +57,49 @@ from diagrams.ports import PREHYDRA_PORTS, annotate
 from drake_actuators.introspection import (find_subsystem, get_all_discrete_state,
                                            set_initial_state)
 from drake_actuators.params import Params, check_positive
-from drake_actuators.control.lead_lag import (PREHYDRA_FORCE_GAINS, PREHYDRA_MOTION_GAINS,
-                                              ForceControllerGains, MotionControllerGains,
+from drake_actuators.control.lead_lag import (ForceControllerGains, MotionControllerGains,
                                               make_force_controller, make_motion_controller)
-from drake_actuators.electrical.servo_drive import (PREHYDRA_SERVO_DRIVE, ServoDrive,
-                                                    ServoDriveParams)
-from drake_actuators.hydraulic.hydrostatic import (PREHYDRA_HYDROSTATIC, PREHYDRA_SEAL_FRICTION,
-                                                   HydrostaticParams, HydrostaticTransmission,
+from drake_actuators.electrical.servo_drive import ServoDrive, ServoDriveParams
+from drake_actuators.hydraulic.hydrostatic import (HydrostaticParams, HydrostaticTransmission,
                                                    SealFriction, SealFrictionParams,
                                                    hydrostatic_state)
-from drake_actuators.mechanical.linkage import (PREHYDRA_INITIAL_ANGLE, PREHYDRA_KNEE,
-                                                PREHYDRA_PENDULUM, KneeGeometryParams, KneeLinkage,
-                                                actuator_extension)
+from drake_actuators.mechanical.linkage import KneeGeometryParams, KneeLinkage, actuator_extension
 from drake_actuators.mechanical.linkage import moment_arm as _moment_arm
 from drake_actuators.mechanical.mass import Mass, MassParams
 from drake_actuators.mechanical.pendulum import Pendulum, PendulumParams
-from drake_actuators.mechanical.return_spring import (PREHYDRA_RETURN_ELEMENT, ReturnElement,
-                                                      ReturnElementParams)
+from drake_actuators.mechanical.return_spring import ReturnElement, ReturnElementParams
 from drake_actuators.mechanical.rotary import RotaryInertia, RotaryInertiaParams
-from drake_actuators.mechanical.series_spring import (PREHYDRA_SERIES_SPRING, LinearEndStopParams,
-                                                      LinearEndStops, SeriesSpringParams,
-                                                      SeriesSpringWithStops)
+from drake_actuators.mechanical.series_spring import (LinearEndStopParams, LinearEndStops,
+                                                      SeriesSpringParams, SeriesSpringWithStops)
 
-__all__ = ["PREHydrAParams", "PREHYDRA", "PREHYDRA_LINEAR", "ASSUMPTIONS", "build_prehydra",
-           "equilibrium_state", "state_vector", "rest_angle", "CONTROLLERS", "LOADS", "MOMENT_ARM_RANGE"]
+__all__ = ["PREHydrAParams", "build_prehydra", "equilibrium_state", "state_vector", "rest_angle",
+           "CONTROLLERS", "LOADS"]
 
 CONTROLLERS = ("force", "motion", "open_loop")
 LOADS = ("pendulum", "fixed", "imposed", "multibody")
-#: Sec. II: the knee moment arm ranges over 60-185 mm (average 110 mm).
-MOMENT_ARM_RANGE = (0.060, 0.185)
-
-#: Everything the paper does not give, with the reason for the value (one place).
-ASSUMPTIONS = {
-    "velocity_loop": dict(value="PI, zero at w_c/4, 100 Hz crossover", reason=(
-        "the S20260 drive's internal velocity loop (Sec. IV) is not described; a PI loop with a "
-        "100 Hz crossover is a typical tuned servo-drive velocity bandwidth and 3x the 30 Hz force "
-        "loop, as the paper's cascade rule of thumb asks")),
-    "motor": dict(value="J 0.16 kg cm^2, 2.7 N m peak, 8000 rpm", reason=(
-        "AKM22C class datasheet values (Table II gives 0.84 N m continuous, 290 W)")),
-    "drivetrain_inertia_kg_m2": dict(value=PREHYDRA_SERVO_DRIVE.drivetrain_inertia, reason=(
-        "80T and 40T MXL pulleys and a 14 mm x 325 mm steel screw turning at twice the motor speed, "
-        "reflected to the motor; with the rotor: 28.7 kg at the input piston")),
-    "cylinder_bore_stroke": dict(value="9/16 in bore (1.60 cm^2), 6 in stroke", reason=(
-        "read from the Clippard H9C-6D part code (Table II); 1100 N needs 69 bar")),
-    "hose_bore_m": dict(value=PREHYDRA_HYDROSTATIC.hose_diameter, reason=(
-        "Parker 550H, 0.5 m (Table II); bore not given, 4 mm assumed: fluid inertia 1.1 kg at the "
-        "piston")),
-    "bulk_moduli_pa": dict(value=(PREHYDRA_HYDROSTATIC.fluid_bulk_modulus,
-                                  PREHYDRA_HYDROSTATIC.hose_bulk_modulus), reason=(
-        "50 % glycol coolant 2.5 GPa; thermoplastic hose wall 0.5 GPa effective (about 2 % volume "
-        "growth per 100 bar); column stiffness about 1e6 N/m, 17x the series spring")),
-    "hose_fluid_inertia": dict(value=False, reason=(
-        "the 0.5 m x 4 mm hose's fluid reflects 1.1 kg to the pistons; lumped with laminar "
-        "friction only it forms a 177 Hz line mode with damping ratio 0.03, which the paper's C_F "
-        "(160 Hz derivative pole) destabilises in our model. The real line is damped by unsteady "
-        "friction, port losses and seal stick-slip that a one-mode laminar model lacks, and the "
-        "paper's 30 Hz loop does not see it: the rigid-column limit (one volume) is used; "
-        "HydrostaticParams(fluid_inertia=True) keeps the mode")),
-    "dead_volume_m3": dict(value=PREHYDRA_HYDROSTATIC.dead_volume_a, reason=(
-        "2 cm^3 per cylinder with its fittings and bleed screw")),
-    "vapour_pressure_pa": dict(value=PREHYDRA_HYDROSTATIC.minimum_pressure, reason=(
-        "water-glycol at 20 C; the paper's 'pressure drop to almost below 0 bar' (absolute)")),
-    "seal_friction": dict(value="10 N Coulomb + 50 N s/m per cylinder", reason=(
-        "characterised in the authors' earlier work without published numbers; the Coulomb part is "
-        "left out of linear analysis (PREHYDRA_LINEAR)")),
-    "output_piston_mass_kg": dict(value=0.25, reason=(
-        "brass piston and rod of the output cylinder plus the series element's input shaft")),
-    "return_pretension_n": dict(value=PREHYDRA_RETURN_ELEMENT.pretension, reason=(
-        "retracts against the pendulum's 57.2 N (Sec. VI-A) plus 2 x 10 N seal break-away")),
-    "series_spring_stops": dict(value="5.8 MN/m, 200 N s/m", reason=(
-        "steel housing shoulders, 100x the spring")),
-    "cylinder_end_stops": dict(value="0 and 152.4 mm, 1e7 N/m, 2000 N s/m", reason=(
-        "the output cylinder's travel ends: at 0 the return element holds the pendulum at rest")),
-    "knee_geometry_m": dict(value=(PREHYDRA_KNEE.h_knee, PREHYDRA_KNEE.d_knee), reason=(
-        "h, d not printed; r(theta_knee = 0) = d = 60 mm and r(65 deg) = 185 mm give Sec. II's range "
-        "(and -59.1 N of pendulum weight at -43.8 deg against the measured -57.2 N)")),
-    "sample_period_s": dict(value=1e-3, reason=(
-        "the Simulink Real-Time rate is not given; 1 kHz (ZOH lag 5.4 deg at 30 Hz)")),
-    "controller_discretization": dict(value="tustin", reason="C_F, C_theta given in s"),
-    "filter_gain": dict(value="P_f = p_f", reason="unit DC gain of the 10 Hz filter of C_theta"),
-    "pendulum_gravity": dict(value=True, reason=(
-        "Sec. IV-A says gravity is neglected in the transfer functions, but the anti-resonance "
-        "'caused by the pendulum eigenfrequency' independent of the moment arm (Fig. 8) needs the "
-        "gravity stiffness m g l cos(theta); the linearization keeps it (gravity=False drops it)")),
-}
-
-
 @dataclass(frozen=True)
 class PREHydrAParams(Params):
-    """Everything :func:`build_prehydra` needs (defaults: :data:`PREHYDRA`)."""
+    """Everything :func:`build_prehydra` needs (the paper's set-up:
+    :data:`diagrams.cases.prehydra.PREHYDRA`)."""
 
-    drive: ServoDriveParams = PREHYDRA_SERVO_DRIVE
-    hydraulics: HydrostaticParams = PREHYDRA_HYDROSTATIC
-    seal_friction: SealFrictionParams = PREHYDRA_SEAL_FRICTION
-    output_piston_mass: float = ASSUMPTIONS["output_piston_mass_kg"]["value"]
-    return_element: ReturnElementParams = PREHYDRA_RETURN_ELEMENT
-    series_spring: SeriesSpringParams = PREHYDRA_SERIES_SPRING
-    end_stops: LinearEndStopParams = LinearEndStopParams(
-        lower=0.0, upper=PREHYDRA_HYDROSTATIC.stroke, stiffness=1e7, damping=2000.0)
-    knee: KneeGeometryParams = PREHYDRA_KNEE
-    pendulum: PendulumParams = PREHYDRA_PENDULUM
-    force_gains: ForceControllerGains = PREHYDRA_FORCE_GAINS
-    motion_gains: MotionControllerGains = PREHYDRA_MOTION_GAINS
-    sample_period: float = ASSUMPTIONS["sample_period_s"]["value"]
-    gravity: bool = ASSUMPTIONS["pendulum_gravity"]["value"]
+    drive: ServoDriveParams
+    hydraulics: HydrostaticParams
+    seal_friction: SealFrictionParams
+    output_piston_mass: float                  # [kg] output piston, rod and spring input shaft
+    return_element: ReturnElementParams
+    series_spring: SeriesSpringParams
+    end_stops: LinearEndStopParams             # the output cylinder's travel ends
+    knee: KneeGeometryParams
+    pendulum: PendulumParams
+    force_gains: ForceControllerGains
+    motion_gains: MotionControllerGains
+    sample_period: float                       # [s] of the sampled controllers
+    gravity: bool = True                       # generic: the pendulum swings on gravity
 
     def __post_init__(self):
         # the nested sets and the kinds of every field are checked by Params (check_field_types)
         check_positive(self, "output_piston_mass", "kg")
         check_positive(self, "sample_period", "s")
-
-
-
-#: The set-up of Sec. V with the values of :data:`ASSUMPTIONS`.
-PREHYDRA = PREHydrAParams()
-#: The same for linear analysis: Coulomb seal friction removed (its regularised slope at v = 0
-#: would act as a 1e4 N s/m damper), viscous seal friction kept.
-PREHYDRA_LINEAR = PREHYDRA.replace(seal_friction=dataclasses.replace(PREHYDRA_SEAL_FRICTION,
-                                                                     coulomb_force=0.0))
 
 
 def _sum(b, ports, name):
@@ -183,9 +109,9 @@ def _sum(b, ports, name):
     return add.get_output_port()
 
 
-def build_prehydra(params: PREHydrAParams = PREHYDRA, controller: str = "force",
+def build_prehydra(params: PREHydrAParams, controller: str = "force",
                    form: str = "continuous", load: str = "pendulum",
-                   moment_arm: float | None = None, fixed_angle: float = -16 * np.pi / 180,
+                   moment_arm: float | None = None, fixed_angle: float | None = None,
                    initial_angle: float | None = None) -> Diagram:
     """Build the PREHydrA knee set-up (see the module docstring for the ports).
 
@@ -198,18 +124,23 @@ def build_prehydra(params: PREHydrAParams = PREHYDRA, controller: str = "force",
         ``"multibody"``: the pendulum is a MultibodyPlant joint built from ``params.pendulum``
         (:func:`diagrams.multibody.pendulum_sdf`); a rigid body needs J >= m l^2, which the
         paper's 0.48 kg m^2 with 4 kg at 0.4 m (0.64 kg m^2) is not, so it raises for
-        :data:`PREHYDRA` and runs for the point-mass reading (``inertia=None``). Its energy is not
+        :data:`diagrams.cases.prehydra.PREHYDRA` and runs for the point-mass reading (``inertia=None``). Its energy is not
         in ``stored_energy`` (the plant has no such port).
     moment_arm : float or None
         Constant moment arm r0 [m] (linearization of Sec. IV-A) or None for r(theta).
-    fixed_angle : float
-        Pendulum angle [rad] held with ``load="fixed"`` (default -16 deg).
+    fixed_angle : float or None
+        Pendulum angle [rad] held with ``load="fixed"`` (required there; the paper's -16 deg is
+        :data:`diagrams.cases.prehydra.PREHYDRA_DESIGN_ANGLE`).
     initial_angle : float or None
-        Default pendulum angle [rad] (pendulum / imposed loads; default the rest angle -43.8 deg).
+        Default pendulum angle [rad] (pendulum / imposed loads; None: the knee's reference angle
+        ``params.knee.reference_angle``, the paper's rest angle -43.8 deg).
     """
     from drake_actuators.params import check_instance, check_number
     check_instance("build_prehydra", "params", params, PREHydrAParams)
-    check_number("build_prehydra", "fixed_angle", fixed_angle, "rad")
+    if load == "fixed" and fixed_angle is None:
+        raise ValueError("build_prehydra: load = 'fixed' needs fixed_angle [rad]")
+    if fixed_angle is not None:
+        check_number("build_prehydra", "fixed_angle", fixed_angle, "rad")
     if initial_angle is not None:
         check_number("build_prehydra", "initial_angle", initial_angle, "rad")
     if moment_arm is not None:
@@ -222,7 +153,7 @@ def build_prehydra(params: PREHydrAParams = PREHYDRA, controller: str = "force",
         raise ValueError(f"form = {form!r} is not allowed: must be 'continuous' or 'sampled'")
     P = params
     knee_p = P.knee.with_constant_arm(moment_arm)
-    q0 = PREHYDRA_INITIAL_ANGLE if initial_angle is None else float(initial_angle)
+    q0 = P.knee.reference_angle if initial_angle is None else float(initial_angle)
     b = DiagramBuilder()
     drive = b.AddNamedSystem("drive", ServoDrive(P.drive))
     fr_in = b.AddNamedSystem("input_friction", SealFriction(P.seal_friction))
@@ -317,7 +248,7 @@ def build_prehydra(params: PREHydrAParams = PREHYDRA, controller: str = "force",
             b.ExportInput(fc.GetInputPort("reference"), "force_reference")
         else:
             mc = b.AddNamedSystem("motion_controller", make_motion_controller(
-                P.motion_gains, form, period, P.pendulum, P.knee))
+                P.motion_gains, P.pendulum, P.knee, form, period))
             b.Connect(q, mc.GetInputPort("angle"))
             b.Connect(mc.GetOutputPort("force_reference"), fc.GetInputPort("reference"))
             b.ExportInput(mc.GetInputPort("angle_reference"), "angle_reference")
@@ -354,8 +285,7 @@ def build_prehydra(params: PREHydrAParams = PREHYDRA, controller: str = "force",
                     PREHYDRA_PORTS)
 
 
-def equilibrium_state(params: PREHydrAParams = PREHYDRA, angle: float = -16 * np.pi / 180,
-                      load: str = "pendulum", moment_arm: float | None = None,
+def equilibrium_state(params: PREHydrAParams, angle: float, load: str = "pendulum", moment_arm: float | None = None,
                       force_offset: float = 0.0) -> dict:
     """An equilibrium of ``build_prehydra(params, load=load, moment_arm=moment_arm, ...)`` with the
     pendulum (or the fixed / imposed angle) at rest at ``angle``.
@@ -400,7 +330,7 @@ def equilibrium_state(params: PREHydrAParams = PREHYDRA, angle: float = -16 * np
     return out
 
 
-def rest_angle(params: PREHydrAParams = PREHYDRA) -> float:
+def rest_angle(params: PREHydrAParams) -> float:
     """Pendulum angle [rad] at rest on the retracted cylinder (Sec. VI-A): the output piston at its
     stop (x = 0) and the series spring stretched by the weight, ``X(theta) = -F*(theta)/k``."""
     import scipy.optimize

@@ -40,19 +40,20 @@ import functools
 import control
 import numpy as np
 
+from analysis import frequency as fr
 from analysis.benchmark.registry import SUBJECTS, Subject, register_subject
 from analysis.benchmark.task import TASK
 from analysis.cpea import loop_transfer_functions
 from analysis.linearize import linearize
-from analysis.protocols import PREHYDRA_DESIGN_ANGLE, prehydra_design_arm
 from analysis.reproduce.leal_junior_2016 import SETUPS, STATED
 from analysis.reproduce.leal_junior_2016 import Workspace as LealWorkspace
-from analysis.reproduce.prehydra import Workspace as PrehydraWorkspace
 from analysis.simulate import simulate
 from diagrams import cpea, sel
 from diagrams import esea as esea_mod
 from diagrams import hsea as hsea_mod
 from diagrams import prehydra as ph
+from diagrams.cases import prehydra as prehydra_case
+from diagrams.cases.prehydra import PREHYDRA_DESIGN_ANGLE, prehydra_design_arm
 from drake_actuators.control.lead_lag import force_controller_tf
 from drake_actuators.control.pid import pid_transfer_function
 
@@ -218,7 +219,7 @@ def _sel_subjects():
 
 @functools.lru_cache(maxsize=None)
 def _prehydra_ws():
-    return PrehydraWorkspace()
+    return prehydra_case.Workspace(linearize, simulate, fr)
 
 
 def _prehydra_r0():
@@ -227,7 +228,7 @@ def _prehydra_r0():
 
 @functools.lru_cache(maxsize=None)
 def _prehydra_force_loop():
-    P, th, r0 = ph.PREHYDRA_LINEAR, PREHYDRA_DESIGN_ANGLE, _prehydra_r0()
+    P, th, r0 = prehydra_case.PREHYDRA_LINEAR, PREHYDRA_DESIGN_ANGLE, _prehydra_r0()
     d = ph.build_prehydra(P, controller="force", load="fixed", moment_arm=r0, fixed_angle=th)
     f_hold = P.pendulum.gravity_gain * np.sin(th) / r0
     eq = ph.equilibrium_state(P, th, load="fixed", moment_arm=r0, force_offset=f_hold)
@@ -242,11 +243,11 @@ def _prehydra_impedance():
 
 
 def _prehydra_loop_gain():
-    return force_controller_tf() * _prehydra_ws().plant(_prehydra_r0(), load="fixed")
+    return force_controller_tf(prehydra_case.PREHYDRA_FORCE_GAINS) * _prehydra_ws().plant(_prehydra_r0(), load="fixed")
 
 
 def _prehydra_hold():
-    return ph.PREHYDRA_LINEAR.pendulum.gravity_gain * np.sin(PREHYDRA_DESIGN_ANGLE) \
+    return prehydra_case.PREHYDRA_LINEAR.pendulum.gravity_gain * np.sin(PREHYDRA_DESIGN_ANGLE) \
         / _prehydra_r0()
 
 
@@ -259,7 +260,7 @@ def _prehydra_task(reference, t_final):
     # integrator step (log_period=None: ~80 us steps in the hold), because a 1 ms log aliases
     # the buzz and the energy balance no longer closes. Accuracy 1e-4 (the hydraulic states in
     # MPa, see drake_actuators.hydraulic.hydrostatic)
-    P, th, r0 = ph.PREHYDRA, PREHYDRA_DESIGN_ANGLE, _prehydra_r0()
+    P, th, r0 = prehydra_case.PREHYDRA, PREHYDRA_DESIGN_ANGLE, _prehydra_r0()
     d = ph.build_prehydra(P, controller="force", form="continuous", load="fixed", moment_arm=r0,
                           fixed_angle=th)
     eq = ph.equilibrium_state(P, th, load="fixed", moment_arm=r0, force_offset=_prehydra_hold())

@@ -3,9 +3,12 @@ Restoration Exoskeleton Technology", and how we compute each.
 
 Model: :mod:`diagrams.prehydra` (servo drive with a PI velocity loop, rigid-column hydrostatic
 transmission with the vapour floor, seal friction, return element, series spring with stops, knee
-linkage, pendulum with gravity), controllers of :mod:`drake_actuators.control.lead_lag`. The values
-the paper leaves out are in ``diagrams.prehydra.ASSUMPTIONS``; the experiment protocols it leaves
-open are in :data:`PROTOCOL`. No parameter or tolerance was chosen to match a published number.
+linkage, pendulum with gravity), controllers of :mod:`drake_actuators.control.lead_lag`. The case
+:mod:`diagrams.cases.prehydra` holds the paper's numbers (``STATED``), the values it leaves out
+(``ASSUMPTIONS``), the experiment protocols it leaves open (``PROTOCOL``) and the set-ups (its
+``Workspace``); this module registers the claims and compares, the figures are drawn by
+:mod:`analysis.reproduce.prehydra_figures`. No parameter or tolerance was chosen to match a
+published number.
 
 Where the resonances come from (constant moment arm r, linearized at theta_p = -16 deg):
 
@@ -27,46 +30,27 @@ import numpy as np
 
 from analysis import frequency as fr
 from analysis.linearize import linearize
-from analysis.protocols import PREHYDRA_DESIGN_ANGLE, prehydra_design_arm
+from analysis.reproduce.prehydra_figures import draw_figures
 from analysis.reproduce.registry import (Claim, Outcome, assumptions_section, claim, published,
                                          register)
 from analysis.simulate import simulate
-from diagrams import prehydra as ph
-from drake_actuators.control.lead_lag import (force_controller_tf, motion_controller_tf,
-                                              skewed_sine, skewed_sine_peak_velocity,
-                                              skewed_sine_velocity)
-from drake_actuators.mechanical.linkage import (PREHYDRA_INITIAL_ANGLE, PREHYDRA_KNEE,
-                                                PREHYDRA_PENDULUM, moment_arm)
-from drake_actuators.mechanical.return_spring import (KNEE_SWING_RETURN_FORCE_REQUIREMENT,
-                                                      PREHYDRA_RETURN_ELEMENT, return_force)
+from diagrams.cases import prehydra as case
+from diagrams.cases.prehydra import (AVERAGE_ARM, CASCADE_FACTOR, FASTEST_STEP, KNEE_STROKE,
+                                     KNEE_SWING_RETURN_FORCE_REQUIREMENT,
+                                     MEASURED_ACTUATOR_VELOCITY, NONLINEAR_ONLY,
+                                     PAPER_FULL_SWING_DEG, PREHYDRA_INITIAL_ANGLE, PREHYDRA_KNEE,
+                                     PREHYDRA_PENDULUM, PREHYDRA_RETURN_ELEMENT, PRETENSION_TRIED,
+                                     PROTOCOL, REQUIRED_ACTUATOR_VELOCITY, STATED, UNSTATED,
+                                     constant_force_angles, prehydra_design_arm, unstated_bounds,
+                                     variant)
+from drake_actuators.control.lead_lag import (force_controller_tf, skewed_sine,
+                                              skewed_sine_peak_velocity, skewed_sine_velocity)
+from drake_actuators.mechanical.linkage import moment_arm
+from drake_actuators.mechanical.return_spring import return_force
 
-PAPER = "prehydra"
+PAPER = case.PAPER
 FAST = bool(os.environ.get("DRAKE_ACTUATORS_FAST"))
 
-#: Protocol choices the paper leaves open (fixed before computing; not tuned).
-PROTOCOL = dict(
-    design_angle=PREHYDRA_DESIGN_ANGLE,      # Sec. IV-B: linearization angle (shared)
-    moment_arms=(0.060, 0.085, 0.110, 0.135, 0.160, 0.185),   # Sec. II range, m
-    crossover_search_hz=(5.0, 200.0),        # the force loop's design crossover (above the
-                                             # 0.9 Hz notch, below the piston mode)
-    motion_crossover_search_hz=(1.0, 30.0),
-    step_times=(3.0, 2.0, 1.0, 0.5, 0.35),   # Sec. VI-B
-    fast_step_times=(0.5, 0.35),             # figures with DRAKE_ACTUATORS_FAST
-    theta_0_paper=-0.765, theta_f=0.175,     # Sec. VI-B (the reference formula)
-    motion_pre=0.1, motion_post=0.5,         # s of rest before / after the step
-    # Fig. 14: the excitation is manual; we impose a sinusoid of this peak-to-peak range about
-    # theta = 0 (the paper keeps it "as close to the pendulum zero angle as possible")
-    excitation_range=0.2,                    # rad peak-to-peak
-    excitation_frequencies=(1.0, 3.0, 5.5),  # Hz
-    excitation_periods=3,                    # periods simulated; MAE over the last 2
-    integrator="runge_kutta2", step=1e-4,    # fixed step (the column/stop modes are stiff)
-)
-
-#: Stated numbers the rows compare with that are not claims of their own.
-KNEE_STROKE = 0.142                  # m, Table I: the knee stroke the return element spans
-REQUIRED_ACTUATOR_VELOCITY = 0.892   # m/s, Sec. VI-B: the actuator speed the gait needs
-#: Sec. II's average moment arm (110 mm), one of PROTOCOL's constant arms.
-AVERAGE_ARM = PROTOCOL["moment_arms"][2]
 #: The linearization angle as the texts quote it ("-16 deg").
 _ANGLE = f"{np.degrees(PROTOCOL['design_angle']):.0f} deg"
 #: The range of the constant moment arms as the texts quote it ("60-185 mm").
@@ -77,150 +61,18 @@ def _design_arm():
     return prehydra_design_arm()
 
 
-def _variant(P, values):
-    """``P`` with the unstated values of ``values`` (``((name, value), ...)`` with names of
-    :data:`UNSTATED`; None or empty: ``P`` itself)."""
-    import dataclasses
-    for name, v in (values or ()):
-        if name == "fluid_bulk_modulus":
-            P = P.replace(hydraulics=dataclasses.replace(P.hydraulics, fluid_bulk_modulus=float(v)))
-        elif name == "velocity_bandwidth":
-            P = P.replace(drive=dataclasses.replace(P.drive, velocity_bandwidth=float(v)))
-        elif name == "return_pretension":
-            P = P.replace(return_element=dataclasses.replace(P.return_element,
-                                                             pretension=float(v)))
-        else:
-            raise ValueError(f"_variant(): unknown unstated value {name!r}: must be one of "
-                             f"{sorted(UNSTATED)}")
-    return P
+class Workspace(case.Workspace):
+    """The case's :class:`diagrams.cases.prehydra.Workspace` with the analysis tools."""
 
-
-class Workspace:
     def __init__(self, out_dir=None, full=False):
-        self.out_dir, self.full = out_dir, full
-
-    # ---------------------------------------------------------------- linear models
-    @functools.lru_cache(maxsize=None)
-    def plant(self, r0, load="pendulum", values=None):
-        """u_v -> F_out at theta = -16 deg with a constant arm r0 (Fig. 8 / Fig. 10); ``values``
-        replaces unstated values (:func:`_variant`; None: the documented set)."""
-        P = _variant(ph.PREHYDRA_LINEAR, values)
-        th = PROTOCOL["design_angle"]
-        d = ph.build_prehydra(P, controller="open_loop", load=load, moment_arm=r0, fixed_angle=th)
-        f_hold = P.pendulum.gravity_gain * np.sin(th) / r0
-        eq = ph.equilibrium_state(P, th, load=load, moment_arm=r0,
-                                  force_offset=f_hold if load == "fixed" else 0.0)
-        return linearize(d, "velocity_command", "force", at={"state": ph.state_vector(d, eq)},
-                         tol=1e-3)
-
-    @functools.lru_cache(maxsize=None)
-    def closed_force(self, r0, output="pendulum_angle", load="pendulum", values=None):
-        P = _variant(ph.PREHYDRA_LINEAR, values)
-        th = PROTOCOL["design_angle"]
-        d = ph.build_prehydra(P, controller="force", load=load, moment_arm=r0)
-        eq = ph.equilibrium_state(P, th, load=load, moment_arm=r0)
-        inp = "force_reference" if load == "pendulum" else "pendulum_angular_velocity"
-        return linearize(d, inp, output, at={"state": ph.state_vector(d, eq),
-                                             "inputs": {"force_reference": eq["force"]}}, tol=1e-3)
-
-    def impedance(self, r0):
-        """theta_p -> F_out [N/rad] with the force loop closed (Fig. 15 model)."""
-        G = self.closed_force(r0, "force", "imposed")
-        import control
-        return control.minreal(control.tf("s") * control.tf(G), verbose=False)
-
-    @staticmethod
-    def crossover(L, lo, hi):
-        f = np.logspace(np.log10(lo), np.log10(hi), 6000)
-        m = np.abs(fr.frequency_response(L, f).complex)
-        idx = np.nonzero(np.diff(np.sign(m - 1.0)))[0]
-        if idx.size == 0:
-            raise ValueError(f"|L| does not cross 1 between {lo} and {hi} Hz")
-        k = idx[0]
-        fc = float(np.sqrt(f[k] * f[k + 1]))
-        ph_deg = fr.phase_at(L, fc, f_start=1e-3)
-        pm = 180.0 + ph_deg
-        pm = (pm + 180.0) % 360.0 - 180.0
-        return fc, float(pm)
-
-    @functools.lru_cache(maxsize=None)
-    def force_loop(self, r0, values=None):
-        L = force_controller_tf() * (self.plant(r0) if values is None
-                                     else self.plant(r0, values=values))
-        return self.crossover(L, *PROTOCOL["crossover_search_hz"])
-
-    @functools.lru_cache(maxsize=None)
-    def motion_loop(self, r0, values=None):
-        L = motion_controller_tf() * (self.closed_force(r0) if values is None
-                                      else self.closed_force(r0, values=values))
-        return self.crossover(L, *PROTOCOL["motion_crossover_search_hz"])
-
-    # ---------------------------------------------------------------- simulations
-    @functools.lru_cache(maxsize=None)
-    def motion_run(self, t_step, pretension=None, values=None):
-        """The motion-controlled step of ``t_step`` [s]; ``pretension`` [N] replaces the return
-        element's assumed pretension (None: :data:`diagrams.prehydra.ASSUMPTIONS`), ``values``
-        other unstated values (:func:`_variant`)."""
-        P = _variant(ph.PREHYDRA, values)
-        if pretension is not None:
-            import dataclasses
-            P = P.replace(return_element=dataclasses.replace(P.return_element,
-                                                             pretension=float(pretension)))
-        d = ph.build_prehydra(P, controller="motion", form="sampled")
-        q_rest = ph.rest_angle(P)
-        eq = ph.equilibrium_state(P, q_rest)
-        pre, post = PROTOCOL["motion_pre"], PROTOCOL["motion_post"]
-        ref = lambda t: np.array([skewed_sine(t - pre, t_step, theta_0=q_rest,
-                                              theta_f=PROTOCOL["theta_f"])])
-        r = simulate(d, pre + t_step + post, inputs={"angle_reference": ref},
-                     initial_state={k: eq[k] for k in ("drive", "hydraulics", "output_piston",
-                                                       "pendulum")},
-                     log=["pendulum_angle", "force", "output_pressure", "output_velocity",
-                          "input_velocity", "cavity_volume", "cavitation_time",
-                          "force_reference"],
-                     integrator=PROTOCOL["integrator"], max_step=PROTOCOL["step"],
-                     log_period=1e-3, compiled=True)
-        q = r["pendulum_angle"]
-        return dict(result=r, q_rest=q_rest,
-                    overshoot_deg=float(np.degrees(q.max() - PROTOCOL["theta_f"])),
-                    swing_deg=float(np.degrees(q.max() - q_rest)),
-                    min_pressure=float(r["output_pressure"].min()),
-                    max_output_velocity=float(r["output_velocity"].max()),
-                    max_input_velocity=float(r["input_velocity"].max()),
-                    cavity=float(r["cavity_volume"].max()),
-                    t_min_pressure=float(r.time[int(np.argmin(r["output_pressure"]))]) - pre)
-
-    @functools.lru_cache(maxsize=None)
-    def tracking_run(self, f_hz, range_pp=None, force_ref=0.0, values=None):
-        P = _variant(ph.PREHYDRA, values)
-        a = 0.5 * (PROTOCOL["excitation_range"] if range_pp is None else range_pp)
-        d = ph.build_prehydra(P, controller="force", form="sampled", load="imposed",
-                              initial_angle=0.0)
-        eq = ph.equilibrium_state(P, 0.0, load="imposed", force_offset=force_ref)
-        w = 2 * np.pi * f_hz
-        n = PROTOCOL["excitation_periods"]
-        T = n / f_hz
-        r = simulate(d, T, inputs={"force_reference": force_ref,
-                                   "pendulum_angular_velocity": lambda t: np.array([a * w * np.cos(w * t)])},
-                     initial_state={k: eq[k] for k in ("drive", "hydraulics", "output_piston",
-                                                       "imposed_angle")},
-                     log=["force", "pendulum_angle", "moment_arm", "output_pressure"],
-                     integrator=PROTOCOL["integrator"], max_step=PROTOCOL["step"], log_period=2e-4,
-                     compiled=True)
-        k = r.time >= T - 2.0 / f_hz
-        err = force_ref - r["force"][k]
-        mae = float(np.mean(np.abs(err)))
-        mae_torque = float(np.mean(np.abs(err * r["moment_arm"][k])))
-        return dict(result=r, mae=mae, mae_torque=mae_torque)
-
-    def simulated_impedance(self, f_hz):
-        """(pi/2) MAE / amplitude [N/rad] of the zero-force tracking run at ``f_hz`` (Fig. 15)."""
-        return self.tracking_run(f_hz)["mae"] * np.pi / 2 / (0.5 * PROTOCOL["excitation_range"])
+        super().__init__(linearize, simulate, fr, out_dir=out_dir, full=full)
 
 
 # ------------------------------------------------------------------------ rows
-def _reg(id, where, quantity, published, unit, compute, tolerance=0.10, check="approx", how=""):
-    register(Claim(id=id, paper=PAPER, where=where, quantity=quantity, published=published,
+def _reg(id, where, quantity, unit, compute, tolerance=0.10, check="approx", how=""):
+    """Register the claim ``id`` with its published value from the case's
+    :data:`diagrams.cases.prehydra.STATED`."""
+    register(Claim(id=id, paper=PAPER, where=where, quantity=quantity, published=STATED[id],
                    unit=unit, compute=compute, tolerance=tolerance, check=check, how=how))
 
 
@@ -266,7 +118,7 @@ def _resonance(r0):
     def compute(ws):
         res = fr.resonances(ws.plant(r0), 1.0, 30.0)
         v = res[0][0]
-        k = ph.PREHYDRA_LINEAR.series_spring.stiffness
+        k = case.PREHYDRA_LINEAR.series_spring.stiffness
         p = PREHYDRA_PENDULUM
         c = p.gravity_gain * np.cos(PROTOCOL["design_angle"])
         est = np.sqrt((c + k * r0 ** 2) / p.effective_inertia) / (2 * np.pi)
@@ -284,7 +136,7 @@ FIXED_BAND_PHASE_DEG = 10.0
 
 
 def _band_ratio(ws, values=None):
-    """(f [Hz], G_pend / G_fixed) at the design arm (Fig. 10); ``values``: :func:`_variant`."""
+    """(f [Hz], G_pend / G_fixed) at the design arm (Fig. 10); ``values``: :func:`diagrams.cases.prehydra.variant`."""
     r0 = _design_arm()
     if values is None:
         Gp, Gf = ws.plant(r0, "pendulum"), ws.plant(r0, "fixed")
@@ -341,13 +193,13 @@ def _fixed_band(ws):
 def _force_crossover(ws):
     r0 = _design_arm()
     fc, pm = ws.force_loop(r0)
-    C = force_controller_tf()
+    C = force_controller_tf(case.PREHYDRA_FORCE_GAINS)
     f_pub = published("prehydra_force_crossover")
     c30 = abs(complex(C(2j * np.pi * f_pub)))
     g_needed = 1.0 / c30
     k_needed = g_needed * 2 * np.pi * f_pub
-    k = ph.PREHYDRA_LINEAR.series_spring.stiffness
-    fluid, hose = ph.ASSUMPTIONS["bulk_moduli_pa"]["value"]
+    k = case.PREHYDRA_LINEAR.series_spring.stiffness
+    fluid, hose = case.ASSUMPTIONS["bulk_moduli_pa"]["value"]
     col = 1.0 / (1.0 / k_needed - 1.0 / k) if k_needed < k else float("inf")
     return Outcome(value=fc, explained=True, explanation=(
         f"C_F (paper's gains) times our plant at {_ANGLE} crosses 0 dB at {fc:.1f} Hz (PM "
@@ -383,7 +235,7 @@ def _crossover_by_drive(ws):
 def _force_pm(ws):
     r0 = _design_arm()
     fc, pm = ws.force_loop(r0)
-    C = force_controller_tf()
+    C = force_controller_tf(case.PREHYDRA_FORCE_GAINS)
     f_pub, pm_pub = published("prehydra_force_crossover"), published("prehydra_force_phase_margin")
     ph30 = np.degrees(np.angle(complex(C(2j * np.pi * f_pub))))
     return Outcome(value=pm, explained=True, explanation=(
@@ -458,16 +310,6 @@ def _inside_band(ws):
         "play), which a noise-free model cannot show"), details=rows)
 
 
-def constant_force_angles(forces=(-50.0, -40.0, -25.0, 0.0)):
-    """Equilibrium pendulum angles [rad] of the constant-force experiments (Fig. 14, 0 Hz):
-    ``m g l sin(theta) = F r(theta)``."""
-    import scipy.optimize
-    p = PREHYDRA_PENDULUM
-    return {F: float(scipy.optimize.brentq(
-        lambda q: p.gravity_gain * np.sin(q) - F * moment_arm(PREHYDRA_KNEE, q), -0.75, 0.5))
-        for F in forces}
-
-
 def _ref_velocity(ts):
     def compute(ws):
         v = skewed_sine_peak_velocity(ts, PROTOCOL["theta_0_paper"], PROTOCOL["theta_f"])
@@ -500,20 +342,13 @@ def _step_for_required(ws):
                    f"{REQUIRED_ACTUATOR_VELOCITY:g} m/s")
 
 
-#: The fastest step of Sec. VI-B (Fig. 16), whose overshoot and pressure dip the paper states.
-FASTEST_STEP = PROTOCOL["step_times"][-1]
-
-
-#: Sec. VI-B / abstract: the 0.35 s experiment's measured "full swing (70 deg)" (with its
-#: measured 0.8 m/s), and a return-element pretension tried for the pressure dip [N].
-PAPER_FULL_SWING_DEG = 70.0
-MEASURED_ACTUATOR_VELOCITY = 0.8
-PRETENSION_TRIED = 70.0
+#: The unstated values of the pretension tried (:data:`diagrams.cases.prehydra.PRETENSION_TRIED`).
+_PRETENSION_TRIED_VALUES = (("return_pretension", PRETENSION_TRIED),)
 
 
 def _overshoot(ws):
     run = ws.motion_run(FASTEST_STEP)
-    alt = ws.motion_run(FASTEST_STEP, PRETENSION_TRIED)
+    alt = ws.motion_run(FASTEST_STEP, _PRETENSION_TRIED_VALUES)
     fc, pm = ws.force_loop(_design_arm())
     commanded = np.degrees(PROTOCOL["theta_f"] - PROTOCOL["theta_0_paper"])
     paper_overshoot = PAPER_FULL_SWING_DEG - commanded
@@ -534,7 +369,7 @@ def _overshoot(ws):
         f"VI-B). Ours ({run['overshoot_deg']:.1f} deg, {run['max_output_velocity']:.2f} m/s) "
         + ("lies between the two statements" if between else "is outside both statements")
         + f". Not caused by the unstated return pretension (with {PRETENSION_TRIED:g} N instead "
-        f"of {ph.ASSUMPTIONS['return_pretension_n']['value']:g} N: {alt['overshoot_deg']:.1f} "
+        f"of {case.ASSUMPTIONS['return_pretension_n']['value']:g} N: {alt['overshoot_deg']:.1f} "
         f"deg); our force loop differs ({fc:.0f} Hz / {pm:.0f} deg vs "
         f"{published('prehydra_force_crossover'):g} Hz / "
         f"{published('prehydra_force_phase_margin'):g} deg) and the model has no end stops"),
@@ -546,13 +381,13 @@ def _overshoot(ws):
 
 def _min_pressure(ws):
     run = ws.motion_run(FASTEST_STEP)
-    alt = ws.motion_run(FASTEST_STEP, PRETENSION_TRIED)
+    alt = ws.motion_run(FASTEST_STEP, _PRETENSION_TRIED_VALUES)
     v = run["min_pressure"] / 1e5
     v_alt = alt["min_pressure"] / 1e5
     bound = published("prehydra_fig16_min_pressure_0p35s")
-    f0 = ph.ASSUMPTIONS["return_pretension_n"]["value"]
-    area = ph.PREHYDRA.hydraulics.area_b
-    floor = ph.ASSUMPTIONS["vapour_pressure_pa"]["value"] / 1e5
+    f0 = case.ASSUMPTIONS["return_pretension_n"]["value"]
+    area = case.PREHYDRA.hydraulics.area_b
+    floor = case.ASSUMPTIONS["vapour_pressure_pa"]["value"] / 1e5
     # the dip is the output piston's force balance: the pendulum pulls the column through the
     # series spring against the return element, so less return force lowers p by 1/A
     slope = (v - v_alt) / (f0 - PRETENSION_TRIED)          # bar per N of pretension
@@ -583,7 +418,7 @@ def _return_force(ws):
     return Outcome(value=v, explanation=(
         f"f_1 + f_2 at the {1000 * KNEE_STROKE:.0f} mm knee stroke (Table I): {v:.0f} N; {need:g} N "
         f"is reached at {1000 * _x_at(need):.0f} mm (pretension "
-        f"{ph.ASSUMPTIONS['return_pretension_n']['value']:g} N assumed)"))
+        f"{case.ASSUMPTIONS['return_pretension_n']['value']:g} N assumed)"))
 
 
 def _x_at(f):
@@ -600,95 +435,70 @@ def _weight(ws):
 
 
 def _rot_stiffness(ws):
-    k, r = ph.PREHYDRA.series_spring.stiffness, AVERAGE_ARM
+    k, r = case.PREHYDRA.series_spring.stiffness, AVERAGE_ARM
     return Outcome(value=k * r ** 2, explanation=f"k r^2 = {k / 1e3:g} kN/m x ({r:.3f} m)^2")
 
 
 _reg("prehydra_weight_on_actuator", "Sec. VI-A", "pendulum weight on the actuator at -43.8 deg",
-     -57.2, "N", _weight, tolerance=0.05, how="m g l sin(theta)/r(theta), assumed h, d")
-_reg("prehydra_rotational_stiffness", "Sec. III-B", "rotational series stiffness at 110 mm", 700.0,
+     "N", _weight, tolerance=0.05, how="m g l sin(theta)/r(theta), assumed h, d")
+_reg("prehydra_rotational_stiffness", "Sec. III-B", "rotational series stiffness at 110 mm",
      "N m/rad", _rot_stiffness, tolerance=0.02, how="k r^2")
 _reg("prehydra_fig3_return_force", "Fig. 3, Sec. III-A", f"return force at the "
      f"{1000 * KNEE_STROKE:.0f} mm knee stroke vs the {KNEE_SWING_RETURN_FORCE_REQUIREMENT:g} N "
-     "swing requirement", KNEE_SWING_RETURN_FORCE_REQUIREMENT, "N", _return_force,
-     check="greater", how="ReturnElement law")
-_reg("prehydra_fig8_antiresonance", "Fig. 8, Sec. IV-A", "force-plant anti-resonance", 0.8, "Hz",
+     "swing requirement", "N", _return_force, check="greater", how="ReturnElement law")
+_reg("prehydra_fig8_antiresonance", "Fig. 8, Sec. IV-A", "force-plant anti-resonance", "Hz",
      _antires, tolerance=0.10, how=f"linearized u_v -> F_out at {_ANGLE}, constant r = "
      f"{1000 * AVERAGE_ARM:.0f} mm")
 _reg("prehydra_fig8_antiresonance_spread", "Fig. 8", "relative spread of the anti-resonance over "
-     f"{_ARMS_MM} ('not much' influenced)", 0.10, "-", _antires_spread, check="less",
+     f"{_ARMS_MM} ('not much' influenced)", "-", _antires_spread, check="less",
      how="six constant moment arms")
 # Sec. V: the eigenfrequency "between 3 and 10 Hz changes significantly" over the moment arms:
 # a range, so the shortest arm's resonance must not be below 3 Hz nor the longest's above 10 Hz
 # (it was checked as 3 Hz +- 10 % and 10 Hz +- 10 %)
 _reg("prehydra_fig8_resonance_60mm", "Fig. 8, Sec. V", "force-plant resonance at r = 60 mm "
-     "(inside 'between 3 and 10 Hz': not below 3 Hz)", 3.0, "Hz", _resonance(PROTOCOL["moment_arms"][0]),
+     "(inside 'between 3 and 10 Hz': not below 3 Hz)", "Hz", _resonance(PROTOCOL["moment_arms"][0]),
      check="greater", how="linearized u_v -> F_out, constant r")
 _reg("prehydra_fig8_resonance_185mm", "Fig. 8, Sec. V", "force-plant resonance at r = 185 mm "
-     "(inside 'between 3 and 10 Hz': not above 10 Hz)", 10.0, "Hz", _resonance(PROTOCOL["moment_arms"][-1]),
+     "(inside 'between 3 and 10 Hz': not above 10 Hz)", "Hz", _resonance(PROTOCOL["moment_arms"][-1]),
      check="less", how="linearized u_v -> F_out, constant r")
-_reg("prehydra_fig10_fixed_load_band", "Fig. 10", "fixed-load plant differs up to about", 10.0, "Hz",
+_reg("prehydra_fig10_fixed_load_band", "Fig. 10", "fixed-load plant differs up to about", "Hz",
      _fixed_band, tolerance=0.10,
      how=f"highest f with |20 log(G_pend/G_fixed)| > 3 dB at {_ANGLE}")
-_reg("prehydra_force_crossover", "Sec. IV-B", f"force-loop bandwidth (crossover) at {_ANGLE}", 30.0,
+_reg("prehydra_force_crossover", "Sec. IV-B", f"force-loop bandwidth (crossover) at {_ANGLE}",
      "Hz", _force_crossover, tolerance=0.10, how="first |C_F G| = 1 crossing in 5-200 Hz")
-_reg("prehydra_force_phase_margin", "Sec. IV-B", f"force-loop phase margin at {_ANGLE}", 50.0,
+_reg("prehydra_force_phase_margin", "Sec. IV-B", f"force-loop phase margin at {_ANGLE}",
      "deg", _force_pm, tolerance=0.10, how="phase of C_F G at that crossover")
-_reg("prehydra_motion_crossover", "Sec. IV-C, Fig. 9", "motion-loop bandwidth (crossover)", 5.0, "Hz",
+_reg("prehydra_motion_crossover", "Sec. IV-C, Fig. 9", "motion-loop bandwidth (crossover)", "Hz",
      _motion("fc"), tolerance=0.10, how="C_theta x (F_ref -> theta_p with C_F closed)")
-_reg("prehydra_motion_phase_margin", "Sec. IV-C", "motion-loop phase margin", 30.0, "deg",
+_reg("prehydra_motion_phase_margin", "Sec. IV-C", "motion-loop phase margin", "deg",
      _motion("pm"), tolerance=0.10, how="same loop")
-_reg("prehydra_fig14_mae_5p5hz", "Fig. 14, Sec. VI-A", "zero-force tracking MAE at 5.5 Hz", 61.0, "N",
+_reg("prehydra_fig14_mae_5p5hz", "Fig. 14, Sec. VI-A", "zero-force tracking MAE at 5.5 Hz", "N",
      _mae(5.5), tolerance=0.10, how="sampled force loop, imposed sinusoidal pendulum motion "
      "(PROTOCOL range)")
 _reg("prehydra_fig14_mae_grows_with_frequency", "Fig. 14", "MAE(5.5 Hz) / MAE(1 Hz) (grows with "
-     "frequency)", 1.0, "-", _mae_trend, check="greater", how="same runs at 1, 3, 5.5 Hz")
+     "frequency)", "-", _mae_trend, check="greater", how="same runs at 1, 3, 5.5 Hz")
 _reg("prehydra_fig15_simulated_inside_model_band", "Fig. 15", "fraction of simulated impedances "
-     "inside the constant-arm model band", 1.0, "-", _inside_band, tolerance=0.0,
+     "inside the constant-arm model band", "-", _inside_band, tolerance=0.0,
      how="nonlinear sampled runs of Fig. 14 vs linearized theta_p -> F_out at 60 and 185 mm")
-for _ts, _pub in zip(PROTOCOL["step_times"], (0.63, 0.94, 1.88, 3.75, 5.36)):
+for _ts in PROTOCOL["step_times"]:
     _reg(f"prehydra_fig16_ref_velocity_{_ts:g}s", "Sec. VI-B", f"peak reference velocity, "
-         f"t_step = {_ts:g} s", _pub, "rad/s", _ref_velocity(_ts), tolerance=0.02,
+         f"t_step = {_ts:g} s", "rad/s", _ref_velocity(_ts), tolerance=0.02,
          how="skewed-sine formula")
-for _ts, _pub in zip(PROTOCOL["step_times"], (0.087, 0.13, 0.26, 0.52, 0.74)):
+for _ts in PROTOCOL["step_times"]:
     _reg(f"prehydra_fig16_actuator_velocity_{_ts:g}s", "Sec. VI-B", f"peak actuator velocity, "
-         f"t_step = {_ts:g} s", _pub, "m/s", _act_velocity(_ts), tolerance=0.05,
+         f"t_step = {_ts:g} s", "m/s", _act_velocity(_ts), tolerance=0.05,
          how="r(theta_r) x reference velocity")
 _reg("prehydra_fig16_step_for_0892", "Sec. VI-B", "step time giving the "
-     f"{REQUIRED_ACTUATOR_VELOCITY:g} m/s requirement", 0.29,
+     f"{REQUIRED_ACTUATOR_VELOCITY:g} m/s requirement",
      "s", _step_for_required, tolerance=0.05, how="root of the peak actuator velocity")
 _reg("prehydra_fig16_overshoot_0p35s", "Fig. 16, Sec. VI-B", "overshoot at t_step = 0.35 s ('a few "
-     "degrees')", 5.0, "deg", _overshoot, check="less", how="simulated motion control")
+     "degrees')", "deg", _overshoot, check="less", how="simulated motion control")
 _reg("prehydra_fig16_min_pressure_0p35s", "Fig. 16, Sec. VI-B", "minimum absolute pressure at "
-     "t_step = 0.35 s ('almost below 0 bar')", 0.5, "bar", _min_pressure, check="less",
+     "t_step = 0.35 s ('almost below 0 bar')", "bar", _min_pressure, check="less",
      how="simulated motion control, output-cylinder pressure")
 
 
 # ------------------------------------------------------------------------ joint readings
-#: The unstated values the joint readings vary, each with its documented value (the
-#: ``diagrams.prehydra.ASSUMPTIONS`` entry it comes from), unit, print scale and physical bounds
-#: (the pretension's lower bound is the published pendulum weight: :func:`unstated_bounds`).
-UNSTATED = dict(
-    fluid_bulk_modulus=dict(
-        assumption="bulk_moduli_pa", unit="GPa", scale=1e-9, symbol="beta_f",
-        documented=ph.PREHYDRA.hydraulics.fluid_bulk_modulus, bounds=(0.1e9, 3.0e9), reason=(
-            "effective modulus of the coolant: 3.0 GPa is a 50 % glycol without air, 0.1 GPa one "
-            "with a few per cent of entrained air at a few bar (a hand-bled closed circuit)")),
-    velocity_bandwidth=dict(
-        assumption="velocity_loop", unit="Hz", scale=1.0, symbol="f_v",
-        documented=ph.PREHYDRA.drive.velocity_bandwidth, bounds=(20.0, 120.0), reason=(
-            "crossover of the drive's velocity loop: from a loose 20 Hz tuning to 120 Hz; "
-            "above it our C_F loop's gain stays near 1 up to the piston mode (no crossover "
-            "in the search band)")),
-    return_pretension=dict(
-        assumption="return_pretension_n", unit="N", scale=1.0, symbol="F_0",
-        documented=ph.PREHYDRA.return_element.pretension, bounds=None, reason=(
-            "the element must hold the pendulum at rest on the retracted cylinder: not below the "
-            "published pendulum weight on the actuator (Sec. VI-A); at most 1.5x the documented "
-            "value")),
-)
-#: Values only the nonlinear runs see: a constant force does not enter the linearization.
-NONLINEAR_ONLY = ("return_pretension",)
 #: The rows the unstated values move (and those they might break), read jointly.
 READING_TARGETS = (
     "prehydra_fig3_return_force", "prehydra_fig8_antiresonance", "prehydra_fig8_resonance_60mm",
@@ -698,17 +508,6 @@ READING_TARGETS = (
     "prehydra_fig16_overshoot_0p35s", "prehydra_fig16_min_pressure_0p35s")
 #: The targets the linear analyses give (the joint fit's, cheap to evaluate).
 LINEAR_TARGETS = READING_TARGETS[1:9]
-#: The cascade rule of thumb the documented velocity loop follows (ASSUMPTIONS['velocity_loop']):
-#: the drive's velocity loop at least this many times the force loop's crossover.
-CASCADE_FACTOR = 3.0
-
-
-def unstated_bounds(name: str) -> tuple:
-    """Physical bounds of the unstated value ``name`` of :data:`UNSTATED`."""
-    u = UNSTATED[name]
-    if u["bounds"] is not None:
-        return u["bounds"]
-    return (abs(published("prehydra_weight_on_actuator")), 1.5 * u["documented"])
 
 
 def _keys(values: dict):
@@ -727,7 +526,7 @@ def reading_output(ws, target_id: str, values: dict) -> float:
     lin, full = _keys(values)
     r0 = _design_arm()
     if target_id == "prehydra_fig3_return_force":
-        P = _variant(ph.PREHYDRA, full)
+        P = variant(case.PREHYDRA, full)
         return float(return_force(P.return_element, KNEE_STROKE))
     if target_id == "prehydra_fig8_antiresonance":
         a = fr.antiresonances(ws.plant(AVERAGE_ARM, "pendulum", lin), 0.2, 3.0)
@@ -837,7 +636,7 @@ def joint_readings(ws) -> dict:
     (:data:`READING_TARGETS`): the documented set, each value one row needs alone
     (:func:`analysis.calibrate.value_needed`), and a joint fit of the linear rows
     (:func:`analysis.calibrate.fit`) with the pretension the pressure dip needs at it. The main
-    verdicts stay on the documented set (``diagrams.prehydra.ASSUMPTIONS``)."""
+    verdicts stay on the documented set (``diagrams.cases.prehydra.ASSUMPTIONS``)."""
     return _joint_readings_cached(ws)
 
 
@@ -903,7 +702,7 @@ def _readings_section(ws):
     never = [t.id for t in ts if not any(r.within[t.id] for r in rows)]
     spans = {t: (min(r.outputs[t] for r in rows), max(r.outputs[t] for r in rows))
              for t in never}
-    floor = ph.ASSUMPTIONS["vapour_pressure_pa"]["value"] / 1e5
+    floor = case.ASSUMPTIONS["vapour_pressure_pa"]["value"] / 1e5
     dip_id = "prehydra_fig16_min_pressure_0p35s"
     on_floor = []
     for k, r in enumerate(rows):
@@ -955,7 +754,7 @@ def _readings_section(ws):
                  if "prehydra_fig8_antiresonance" in never else "") + ". " if never else "")
            + "What pulls against what: " + "; ".join(broken) + " (the cascade rule: the paper's "
            "rule of thumb the documented velocity loop follows, "
-           "`diagrams.prehydra.ASSUMPTIONS['velocity_loop']`)"
+           "`diagrams.cases.prehydra.ASSUMPTIONS['velocity_loop']`)"
            + (f"; in {', '.join(on_floor)} the pressure dip meets its bound by sitting on the "
               f"vapour floor ({floor:.3f} bar)" if on_floor else "")
            + ". " + fit_txt
@@ -968,125 +767,13 @@ def _readings_section(ws):
 
 # ------------------------------------------------------------------------ figures
 def write_figures_and_tables(ws, out_dir):
-    from matplotlib.figure import Figure
-    figs = []
-
-    def save(fig, name):
-        fig.savefig(os.path.join(out_dir, name), dpi=110, bbox_inches="tight")
-        figs.append(name)
-
-    # Fig. 3
-    fig = Figure(figsize=(6, 4))
-    ax = fig.add_subplot(1, 1, 1)
-    x = np.linspace(0, 0.15, 300)
-    ax.plot(1000 * x, return_force(PREHYDRA_RETURN_ELEMENT, x), label="return element (ours)")
-    ax.axhline(KNEE_SWING_RETURN_FORCE_REQUIREMENT, color="k", ls=":",
-               label=f"{KNEE_SWING_RETURN_FORCE_REQUIREMENT:g} N knee swing (paper)")
-    ax.set(xlabel="actuator extension x [mm]", ylabel="return force [N]",
-           title="Fig. 3: return force over the stroke")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    save(fig, "prehydra_fig3_return_force.png")
-
-    # Fig. 8 / 10
-    f = np.logspace(-1, 2.5, 800)
-    fig = Figure(figsize=(7, 6))
-    a1, a2 = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2, sharex=None)
-    for r0 in PROTOCOL["moment_arms"]:
-        d = fr.frequency_response(ws.plant(r0), f)
-        a1.semilogx(f, d.mag_db, label=f"r = {r0 * 1000:.0f} mm")
-        a2.semilogx(f, d.phase_deg)
-    f_pub = published("prehydra_fig8_antiresonance")
-    a1.axvline(f_pub, color="k", ls=":", label=f"paper: anti-resonance {f_pub:g} Hz")
-    a1.set(ylabel="|F_out/u_v| [dB re 1 N s/m]", title="Fig. 8: force plant u_v -> F_out")
-    a2.set(xlabel="frequency [Hz]", ylabel="phase [deg]")
-    for a in (a1, a2):
-        a.grid(alpha=0.3, which="both")
-    a1.legend(fontsize="small", ncol=2)
-    save(fig, "prehydra_fig8_force_plant.png")
-
-    fig = Figure(figsize=(7, 4))
-    ax = fig.add_subplot(1, 1, 1)
-    r0 = _design_arm()
-    for load, lab in (("pendulum", "dynamic load (pendulum)"), ("fixed", "fixed load")):
-        ax.semilogx(f, fr.frequency_response(ws.plant(r0, load), f).mag_db, label=lab)
-    f_pub = published("prehydra_fig10_fixed_load_band")
-    ax.axvline(f_pub, color="k", ls=":", label=f"paper: differ up to ~{f_pub:g} Hz")
-    ax.set(xlabel="frequency [Hz]", ylabel="|F_out/u_v| [dB re 1 N s/m]",
-           title=f"Fig. 10: force plant at {_ANGLE} (r = {r0 * 1000:.0f} mm)")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend()
-    save(fig, "prehydra_fig10_fixed_load.png")
-
-    # Fig. 9
-    fig = Figure(figsize=(7, 4))
-    ax = fig.add_subplot(1, 1, 1)
-    for r0 in PROTOCOL["moment_arms"]:
-        ax.semilogx(f, fr.frequency_response(ws.closed_force(r0), f).mag_db, label=f"r = {r0 * 1000:.0f} mm")
-    ax.set(xlabel="frequency [Hz]", ylabel="|theta_p/F_ref| [dB re 1 rad/N]",
-           title="Fig. 9: motion plant (force loop closed)")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize="small", ncol=2)
-    save(fig, "prehydra_fig9_motion_plant.png")
-
-    # Fig. 15
-    fig = Figure(figsize=(7, 4))
-    ax = fig.add_subplot(1, 1, 1)
-    fz = np.logspace(-1, 1.2, 300)
-    for r0 in (PROTOCOL["moment_arms"][0], PROTOCOL["moment_arms"][-1]):
-        ax.loglog(fz, np.abs(fr.frequency_response(ws.impedance(r0), fz).complex),
-                  label=f"model, r = {r0 * 1000:.0f} mm")
-    for fh in PROTOCOL["excitation_frequencies"]:
-        ax.loglog([fh], [ws.simulated_impedance(fh)], "ko")
-    ax.plot([], [], "ko", label="simulated (pi/2) MAE / amplitude")
-    ax.set(xlabel="frequency [Hz]", ylabel="|F_out/theta_p| [N/rad]",
-           title="Fig. 15: output impedance band (force loop closed)")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize="small")
-    save(fig, "prehydra_fig15_impedance.png")
-
-    # Fig. 14
-    fig = Figure(figsize=(6, 4))
-    ax = fig.add_subplot(1, 1, 1)
-    fs = PROTOCOL["excitation_frequencies"]
-    ax.plot(fs, [ws.tracking_run(x)["mae"] for x in fs], "o-",
-            label=f"ours, {PROTOCOL['excitation_range']} rad p-p")
-    f_mae, mae_pub = fs[-1], published("prehydra_fig14_mae_5p5hz")
-    ax.plot([f_mae], [mae_pub], "k*", ms=12, label=f"paper: {mae_pub:g} N at {f_mae:g} Hz")
-    ax.set(xlabel="excitation frequency [Hz]", ylabel="force MAE [N]",
-           title="Fig. 14: zero-force tracking error")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    save(fig, "prehydra_fig14_mae.png")
-
-    # Fig. 16
-    steps = PROTOCOL["step_times"] if not FAST else PROTOCOL["fast_step_times"]
-    fig = Figure(figsize=(8, 9))
-    axs = [fig.add_subplot(4, 1, i + 1) for i in range(4)]
-    for ts in steps:
-        run = ws.motion_run(ts)
-        r = run["result"]
-        t = r.time - PROTOCOL["motion_pre"]
-        axs[0].plot(t, np.degrees(r["pendulum_angle"]), label=f"t_step = {ts:g} s")
-        axs[0].plot(t, np.degrees(skewed_sine(t, ts, run["q_rest"], PROTOCOL["theta_f"])), "k:", lw=0.7)
-        axs[1].plot(t, r["output_velocity"])
-        axs[2].plot(t, r["input_velocity"])
-        axs[3].plot(t, r["output_pressure"] / 1e5)
-    axs[0].set(ylabel="theta_p [deg]", title="Fig. 16: motion tracking (dotted: references)")
-    axs[1].set(ylabel="v_out [m/s]")
-    axs[2].set(ylabel="v_in [m/s]")
-    axs[3].set(ylabel="p_out abs [bar]", xlabel="time from step start [s]")
-    for a in axs:
-        a.grid(alpha=0.3)
-    axs[0].legend(fontsize="small")
-    save(fig, "prehydra_fig16_motion.png")
-
+    figs = draw_figures(ws, out_dir, fast=FAST)
     anti = _antires_all(ws)[AVERAGE_ARM]
     res = [fr.resonances(ws.plant(r0), 1.0, 30.0)[0][0]
            for r0 in (PROTOCOL["moment_arms"][0], PROTOCOL["moment_arms"][-1])]
     return dict(intro=("PREHydrA knee actuator on the pendulum set-up. Model values the paper leaves "
-                       "out: `diagrams.prehydra.ASSUMPTIONS`; protocols: "
-                       "`analysis.reproduce.prehydra.PROTOCOL`. The anti-resonance is the pendulum "
+                       "out: `diagrams.cases.prehydra.ASSUMPTIONS`; protocols: "
+                       "`diagrams.cases.prehydra.PROTOCOL`. The anti-resonance is the pendulum "
                        f"on gravity ({anti:.2f} Hz, any moment arm); the resonance is the pendulum "
                        f"inertia on the series spring through r ({res[0]:.1f}-{res[1]:.1f} Hz over "
                        f"{_ARMS_MM})."),
@@ -1096,5 +783,5 @@ def write_figures_and_tables(ws, out_dir):
                               for F, q in constant_force_angles().items()),
                           "#### Figures\n\n" + "\n".join(f"![{n}]({n})" for n in figs),
                           _readings_section(ws),
-                          assumptions_section(ph)],
+                          assumptions_section(case)],
                 json=dict(figures=figs))

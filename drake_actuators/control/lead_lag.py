@@ -48,14 +48,11 @@ from pydrake.systems.primitives import Adder, Gain, Saturation, ZeroOrderHold
 from drake_actuators.control.linear import to_linear_system
 from drake_actuators.control.pid import build_error_controller, error_junction
 from drake_actuators.kernel import component
-from drake_actuators.mechanical.linkage import (PREHYDRA_FINAL_ANGLE, PREHYDRA_INITIAL_ANGLE,
-                                                PREHYDRA_KNEE, PREHYDRA_PENDULUM,
-                                                KneeGeometryParams, moment_arm)
+from drake_actuators.mechanical.linkage import KneeGeometryParams, moment_arm
 from drake_actuators.mechanical.pendulum import PendulumParams, _sin
 from drake_actuators.params import param, parameters, Params
 
-__all__ = ["ForceControllerGains", "MotionControllerGains", "PREHYDRA_FORCE_GAINS",
-           "PREHYDRA_MOTION_GAINS", "force_controller_tf", "motion_controller_tf",
+__all__ = ["ForceControllerGains", "MotionControllerGains", "force_controller_tf", "motion_controller_tf",
            "make_tf_controller", "make_force_controller", "make_motion_controller",
            "GravityFeedforward", "GravityFeedforward_", "gravity_feedforward",
            "skewed_sine", "skewed_sine_velocity", "skewed_sine_peak_velocity", "CONTROLLER_FORMS"]
@@ -67,40 +64,33 @@ CONTROLLER_FORMS = ("continuous", "sampled")
 class ForceControllerGains(Params):
     """C_F of Sec. IV-B."""
 
-    gain: float = param("m/(N s)", "> 0", "k_F.", default=1.77e-2)
-    integrator_pole: float = param("rad/s", "> 0", "p_iF.", default=1.89)
-    integrator_zero: float = param("rad/s", "> 0", "z_iF.", default=100.5)
-    derivative_zero: float = param("rad/s", "> 0", "z_dF.", default=100.5)
-    derivative_pole: float = param("rad/s", "> 0", "p_dF.", default=1005.0)
+    gain: float = param("m/(N s)", "> 0", "k_F.")
+    integrator_pole: float = param("rad/s", "> 0", "p_iF.")
+    integrator_zero: float = param("rad/s", "> 0", "z_iF.")
+    derivative_zero: float = param("rad/s", "> 0", "z_dF.")
+    derivative_pole: float = param("rad/s", "> 0", "p_dF.")
 
 
 @parameters
 class MotionControllerGains(Params):
     """C_theta of Sec. IV-C."""
 
-    gain: float = param("N/rad", "> 0", "k_theta.", default=1.35e4)
-    derivative_zero: float = param("rad/s", "> 0", "z_d.", default=10.0)
-    derivative_pole: float = param("rad/s", "> 0", "p_d.", default=100.5)
-    filter_pole: float = param("rad/s", "> 0", "p_f.", default=63.0)
+    gain: float = param("N/rad", "> 0", "k_theta.")
+    derivative_zero: float = param("rad/s", "> 0", "z_d.")
+    derivative_pole: float = param("rad/s", "> 0", "p_d.")
+    filter_pole: float = param("rad/s", "> 0", "p_f.")
     filter_gain: float | None = param("rad/s", "> 0", "P_f; None: ``P_f = p_f``, unit DC gain.",
                                       default=None)
 
 
-#: Sec. IV-B: k_F = 1.77e-2 m/Ns, p_i = 1.89 rad/s (0.3 Hz), z_i = z_d = 100.5 rad/s (16 Hz),
-#: p_d = 1005 rad/s (160 Hz).
-PREHYDRA_FORCE_GAINS = ForceControllerGains()
-#: Sec. IV-C: k_theta = 1.35e4 N/rad, z_d = 10 rad/s, p_d = 100.5 rad/s, p_f = 63 rad/s.
-PREHYDRA_MOTION_GAINS = MotionControllerGains()
-
-
-def force_controller_tf(g: ForceControllerGains = PREHYDRA_FORCE_GAINS) -> control.TransferFunction:
+def force_controller_tf(g: ForceControllerGains) -> control.TransferFunction:
     """C_F(s) [m/s per N] as a python-control transfer function."""
     s = control.tf("s")
     return g.gain * (s + g.integrator_zero) / (s + g.integrator_pole) \
         * (s + g.derivative_zero) / (s + g.derivative_pole)
 
 
-def motion_controller_tf(g: MotionControllerGains = PREHYDRA_MOTION_GAINS) -> control.TransferFunction:
+def motion_controller_tf(g: MotionControllerGains) -> control.TransferFunction:
     """C_theta(s) [N/rad] as a python-control transfer function."""
     s = control.tf("s")
     pf = g.filter_pole if g.filter_gain is None else g.filter_gain
@@ -136,7 +126,7 @@ def make_tf_controller(tf, form: str = "continuous", period: float | None = None
     return build_error_controller(b, junction, out, name)
 
 
-def make_force_controller(gains: ForceControllerGains = PREHYDRA_FORCE_GAINS,
+def make_force_controller(gains: ForceControllerGains,
                           form: str = "continuous", period: float | None = None,
                           velocity_limit: float | None = None):
     """C_F: ``reference`` F_ref [N], ``measurement`` F_out [N] -> ``control`` u_v [m/s]."""
@@ -149,8 +139,8 @@ def GravityFeedforward_(T):
     class Impl(LeafSystem_[T]):
         """``angle_reference`` [rad] -> ``force`` [N] = m g l sin(theta_ref) / r(theta_ref)."""
 
-        def _construct(self, pendulum: PendulumParams = PREHYDRA_PENDULUM,
-                       knee: KneeGeometryParams = PREHYDRA_KNEE, converter=None):
+        def _construct(self, pendulum: PendulumParams, knee: KneeGeometryParams,
+                       converter=None):
             self.pendulum, self.knee = pendulum, knee
             self._q = self.DeclareVectorInputPort("angle_reference", 1)
             self.DeclareVectorOutputPort("force", 1, self._calc)
@@ -165,17 +155,15 @@ def GravityFeedforward_(T):
 GravityFeedforward = GravityFeedforward_[None]
 
 
-def gravity_feedforward(theta, pendulum: PendulumParams = PREHYDRA_PENDULUM,
-                        knee: KneeGeometryParams = PREHYDRA_KNEE):
+def gravity_feedforward(theta, pendulum: PendulumParams, knee: KneeGeometryParams):
     """FF [N] = m g l sin(theta) / r(theta) (NumPy)."""
     theta = np.asarray(theta, dtype=float)
     return pendulum.gravity_gain * np.sin(theta) / moment_arm(knee, theta)
 
 
-def make_motion_controller(gains: MotionControllerGains = PREHYDRA_MOTION_GAINS,
-                           form: str = "continuous", period: float | None = None,
-                           pendulum: PendulumParams = PREHYDRA_PENDULUM,
-                           knee: KneeGeometryParams = PREHYDRA_KNEE, feedforward: bool = True):
+def make_motion_controller(gains: MotionControllerGains, pendulum: PendulumParams,
+                           knee: KneeGeometryParams, form: str = "continuous",
+                           period: float | None = None, feedforward: bool = True):
     """C_theta + FF (Fig. 6): ``angle_reference``, ``angle`` [rad] -> ``force_reference`` [N]
     and ``feedforward`` [N]. ``feedforward=False`` drops FF (the output ``feedforward`` is 0)."""
     b = DiagramBuilder()
@@ -203,8 +191,7 @@ def make_motion_controller(gains: MotionControllerGains = PREHYDRA_MOTION_GAINS,
     return d
 
 
-def skewed_sine(t, t_step: float, theta_0: float = PREHYDRA_INITIAL_ANGLE,
-                theta_f: float = PREHYDRA_FINAL_ANGLE):
+def skewed_sine(t, t_step: float, theta_0: float, theta_f: float):
     """theta_r(t) [rad] of Sec. VI-B (NumPy; held at the ends outside [0, t_step])."""
     t = np.asarray(t, dtype=float)
     tc = np.clip(t, 0.0, t_step)
@@ -212,8 +199,7 @@ def skewed_sine(t, t_step: float, theta_0: float = PREHYDRA_INITIAL_ANGLE,
     return theta_0 + d * tc / t_step - d / (2 * np.pi) * np.sin(2 * np.pi * tc / t_step)
 
 
-def skewed_sine_velocity(t, t_step: float, theta_0: float = PREHYDRA_INITIAL_ANGLE,
-                         theta_f: float = PREHYDRA_FINAL_ANGLE):
+def skewed_sine_velocity(t, t_step: float, theta_0: float, theta_f: float):
     """d theta_r / dt [rad/s] (0 outside [0, t_step])."""
     t = np.asarray(t, dtype=float)
     inside = (t >= 0) & (t <= t_step)
@@ -221,7 +207,6 @@ def skewed_sine_velocity(t, t_step: float, theta_0: float = PREHYDRA_INITIAL_ANG
     return np.where(inside, d / t_step * (1 - np.cos(2 * np.pi * t / t_step)), 0.0)
 
 
-def skewed_sine_peak_velocity(t_step: float, theta_0: float = PREHYDRA_INITIAL_ANGLE,
-                              theta_f: float = PREHYDRA_FINAL_ANGLE) -> float:
+def skewed_sine_peak_velocity(t_step: float, theta_0: float, theta_f: float) -> float:
     """2 (theta_f - theta_0) / t_step [rad/s], reached at t_step / 2."""
     return 2.0 * (theta_f - theta_0) / t_step

@@ -7,7 +7,7 @@ on the motor, a 40-tooth pulley on a 5 mm-lead ball screw, the input-cylinder pi
 the nut. "The electric motor plus ball screw (M) used an internal feedback controller to control
 the velocity of the motor and input cylinder piston, v_in" (Sec. IV): the force controller's
 output ``u_v`` is that velocity command. The paper gives neither the drive's loop form nor its
-bandwidth; the form below and its bandwidth are assumptions (:data:`PREHYDRA_SERVO_DRIVE`).
+bandwidth; the form below and its bandwidth are assumptions (:data:`diagrams.cases.prehydra.PREHYDRA_SERVO_DRIVE`).
 
 Kinematics (everything in input-piston coordinates, ``x`` [m], +x pushes fluid into the hose)::
 
@@ -66,7 +66,7 @@ from drake_actuators.scalar import clamp, where
 
 _MODULE_DOC = __doc__
 
-__all__ = ["ServoDriveParams", "ServoDrive", "ServoDrive_", "PREHYDRA_SERVO_DRIVE"]
+__all__ = ["ServoDriveParams", "ServoDrive", "ServoDrive_"]
 
 
 @parameters
@@ -113,22 +113,10 @@ class ServoDriveParams(Params):
         return 2.0 * np.pi * self.velocity_bandwidth
 
 
-#: Table II items 2, 5, 7, 9 (AKM22C 0.84 N m motor, 80:40 belt, 5 mm lead). Assumed (the paper
-#: gives none of these): AKM22C-class rotor inertia 0.16 kg cm^2 and peak torque 2.7 N m (about
-#: 3.2x continuous, the class datasheet), 8000 rpm speed limit; drivetrain 5.6e-5 kg m^2 at the motor
-#: (80T MXL aluminium pulley ~1.5e-5, 40T pulley ~1e-6 x 4, 14 mm x 325 mm steel screw 9.6e-6 x 4
-#: since it turns at twice the motor speed); 0.3 kg nut, rod and piston; a 100 Hz velocity loop
-#: (a typical tuned servo-drive velocity bandwidth, 3x above the 30 Hz force loop of Sec. IV-B).
-PREHYDRA_SERVO_DRIVE = ServoDriveParams(
-    rotor_inertia=1.6e-5, drivetrain_inertia=5.6e-5, peak_torque=2.7,
-    max_speed=8000.0 * 2.0 * np.pi / 60.0, belt_ratio=80.0 / 40.0, lead=0.005,
-    piston_mass=0.3, velocity_bandwidth=100.0)
-
-
 @component("ServoDrive_", scope=sys.modules[__name__], params=ServoDriveParams)
 def ServoDrive_(T):
     class Impl(LeafSystem_[T]):
-        def _construct(self, params: ServoDriveParams = PREHYDRA_SERVO_DRIVE, converter=None):
+        def _construct(self, params: ServoDriveParams, converter=None):
             self._M = params.reflected_mass
             self._wc = params.loop_frequency
             self._r = params.ratio

@@ -100,9 +100,7 @@ from drake_actuators.scalar import clamp, maximum, where
 _MODULE_DOC = __doc__
 
 __all__ = ["HydrostaticParams", "HydrostaticTransmission", "HydrostaticTransmission_",
-           "SealFrictionParams", "SealFriction", "SealFriction_", "CLIPPARD_H9C_6D_AREA",
-           "CLIPPARD_H9C_6D_STROKE", "PREHYDRA_HYDROSTATIC", "PREHYDRA_SEAL_FRICTION",
-           "PRESSURE_STATE_UNIT", "hydrostatic_state"]
+           "SealFrictionParams", "SealFriction", "SealFriction_", "PRESSURE_STATE_UNIT", "hydrostatic_state"]
 
 #: [Pa] unit of the pressure states of :class:`HydrostaticTransmission` (1 MPa; see its docstring:
 #: Drake's error control is absolute in the state's unit).
@@ -121,10 +119,6 @@ def hydrostatic_state(pressure_a, pressure_b=None, volume_flow=0.0, cavitation_t
     return [pressure_a / PRESSURE_STATE_UNIT, pb / PRESSURE_STATE_UNIT, volume_flow,
             cavitation_time]
 
-#: Assumed from the Clippard part code (9/16 in bore, 6 in stroke): pi (14.29 mm / 2)^2 [m^2].
-CLIPPARD_H9C_6D_AREA = np.pi * (9.0 / 16.0 * 0.0254 / 2.0) ** 2
-#: 6 in [m].
-CLIPPARD_H9C_6D_STROKE = 6.0 * 0.0254
 
 
 @parameters
@@ -188,23 +182,10 @@ class HydrostaticParams(Params):
         return 1.0 / (ca / self.area_a ** 2 + cb / self.area_b ** 2)
 
 
-#: Table II items 11-15 with assumed values the paper does not give: the H9C-6D bore and stroke
-#: from the part code; 2 cm^3 dead volume per cylinder and fittings; a 4 mm bore hose; a 50 % glycol
-#: coolant (rho 1070 kg/m^3, mu 4 mPa s at 20 C, beta_f 2.5 GPa); an effective hose-wall modulus
-#: 0.5 GPa (about 2 % volume growth per 100 bar, a thermoplastic hose); a 2.3 kPa vapour floor;
-#: the rigid-column limit (``fluid_inertia=False``: the hose's first fluid mode, near 177 Hz with
-#: this bore, is left out; see ``diagrams.prehydra.ASSUMPTIONS['hose_fluid_inertia']``).
-PREHYDRA_HYDROSTATIC = HydrostaticParams(
-    area_a=CLIPPARD_H9C_6D_AREA, area_b=CLIPPARD_H9C_6D_AREA, stroke=CLIPPARD_H9C_6D_STROKE,
-    dead_volume_a=2.0e-6, dead_volume_b=2.0e-6, hose_length=0.5, hose_diameter=4.0e-3,
-    fluid_bulk_modulus=2.5e9, hose_bulk_modulus=0.5e9, fluid_density=1070.0,
-    fluid_viscosity=4.0e-3, minimum_pressure=2.3e3, fluid_inertia=False)
-
-
 @component("HydrostaticTransmission_", scope=sys.modules[__name__], params=HydrostaticParams)
 def HydrostaticTransmission_(T):
     class Impl(LeafSystem_[T]):
-        def _construct(self, params: HydrostaticParams = PREHYDRA_HYDROSTATIC, converter=None):
+        def _construct(self, params: HydrostaticParams, converter=None):
             self._I = params.inertance
             self._R = params.resistance
             self.DeclareContinuousState(BasicVector_[T](hydrostatic_state(params.initial_pressure)))
@@ -299,17 +280,10 @@ class SealFrictionParams(Params):
                                   "term (default 1 mm/s).", default=1e-3)
 
 
-#: Assumed per cylinder (the paper refers to its earlier characterisation without numbers): 10 N
-#: Coulomb (O-ring seals of a 14 mm brass cylinder) and 50 N s/m viscous; a 10 mm/s tanh width
-#: (the regularisation keeps the 0.25 kg output piston integrable at a 0.1 ms step).
-PREHYDRA_SEAL_FRICTION = SealFrictionParams(coulomb_force=10.0, viscous_coefficient=50.0,
-                                            velocity_width=0.01)
-
-
 @component("SealFriction_", scope=sys.modules[__name__], params=SealFrictionParams)
 def SealFriction_(T):
     class Impl(LeafSystem_[T]):
-        def _construct(self, params: SealFrictionParams = PREHYDRA_SEAL_FRICTION, converter=None):
+        def _construct(self, params: SealFrictionParams, converter=None):
             self._v = self.DeclareVectorInputPort("velocity", 1)
             law_outputs(self, self._law, ["force", "loss_power"], depends=None)
 

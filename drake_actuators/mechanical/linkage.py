@@ -14,17 +14,17 @@ moment arm"). With ``u(theta) = atan(d/h) + (offset - theta)/2`` and ``R = sqrt(
 
     X(theta) = 2 R [cos(u(theta)) - cos(u(theta_0))],      dX/dtheta = r(theta)
 
-``X = 0`` at ``theta_0`` (default -0.7565 rad = -43.8 deg, the retracted actuator, Sec. VI-A). The
+``X = 0`` at ``theta_0`` (the paper's -0.7565 rad = -43.8 deg, the retracted actuator, Sec. VI-A). The
 actuator force ``F`` (positive pushing, extension) gives the pendulum torque ``tau = r F`` in
 +theta_p: "positive actuator motion and force corresponds to extension of the ... knee" (Sec. II).
 
-Configuration (assumed, :data:`PREHYDRA_KNEE`): the paper does not print h_knee and d_knee. For
-``theta_knee`` in [0, 65 deg] (the knee's gait range, Sec. II) ``r`` rises monotonically from
-``R sin(atan(d/h)) = d`` to ``r(65 deg)``; ``d = 60 mm`` and ``h = 250 mm`` give the stated
-60-185 mm range (:func:`geometry_from_range`). Its mean over the knee-angle range is 126 mm; the
-paper's 110 mm is a time average over the gait cycle, weighted to the small stance angles. Check
-against an independent number: the static actuator force of the hanging-off pendulum at -43.8 deg,
-``m g l sin(theta) / r(theta)`` = -59.1 N, against the measured -57.2 N (Sec. VI-A).
+Configuration (assumed, :data:`diagrams.cases.prehydra.PREHYDRA_KNEE`): the paper does not print
+h_knee and d_knee. For ``theta_knee`` in [0, 65 deg] (the knee's gait range, Sec. II) ``r`` rises
+monotonically from ``R sin(atan(d/h)) = d`` to ``r(65 deg)``; ``d = 60 mm`` and ``h = 250 mm``
+give the stated 60-185 mm range (:func:`geometry_from_range`). Its mean over the knee-angle range
+is 126 mm; the paper's 110 mm is a time average over the gait cycle, weighted to the small stance
+angles. Check against an independent number: the static actuator force of the hanging-off pendulum
+at -43.8 deg, ``m g l sin(theta) / r(theta)`` = -59.1 N, against the measured -57.2 N (Sec. VI-A).
 
 KneeLinkage
 -----------
@@ -45,7 +45,7 @@ Ports::
                        +-------------+
 
 The pendulum is :class:`drake_actuators.mechanical.pendulum.Pendulum` with
-:data:`PREHYDRA_PENDULUM` (0.48 kg m^2 about the axis, 4 kg, 0.4 m, gravity).
+:data:`diagrams.cases.prehydra.PREHYDRA_PENDULUM` (0.48 kg m^2 about the axis, 4 kg, 0.4 m, gravity).
 """
 
 from __future__ import annotations
@@ -66,19 +66,7 @@ from drake_actuators.scalar import sin as _sin, cos as _cos
 _MODULE_DOC = __doc__
 
 __all__ = ["KneeGeometryParams", "KneeLinkage", "KneeLinkage_", "moment_arm", "actuator_extension",
-           "angle_from_extension", "geometry_from_range", "gravity_torque", "PREHYDRA_KNEE",
-           "PREHYDRA_PENDULUM", "PREHYDRA_INITIAL_ANGLE", "PREHYDRA_FINAL_ANGLE",
-           "KNEE_OFFSET"]
-
-#: 20 deg offset between pendulum and knee angle (Sec. IV-A) [rad].
-KNEE_OFFSET = 20.0 * np.pi / 180.0
-#: Pendulum rest angle on the retracted actuator, -0.7565 rad (-43.8 deg), Sec. VI-A.
-PREHYDRA_INITIAL_ANGLE = -0.7565
-#: Final angle of the motion experiments, 0.175 rad (10 deg), Sec. VI-B.
-PREHYDRA_FINAL_ANGLE = 0.175
-#: Sec. V: "a pendulum with inertia (0.48 kg m^2) about the rotation axis ..., a mass of 4 kg and a
-#: length of 0.4 m" (g = 9.81, Sec. IV-C).
-PREHYDRA_PENDULUM = PendulumParams(mass=4.0, length=0.4, g=9.81, inertia=0.48)
+           "angle_from_extension", "geometry_from_range", "gravity_torque"]
 
 
 @parameters
@@ -87,10 +75,9 @@ class KneeGeometryParams(Params):
 
     h_knee: float = param("m", "> 0", "h: configuration parameter of Fig. 2.")
     d_knee: float = param("m", "> 0", "d: configuration parameter of Fig. 2.")
-    offset: float = param("rad", None, "``theta_knee = offset - theta_p`` (20 deg).",
-                          default=KNEE_OFFSET)
+    offset: float = param("rad", None, "``theta_knee = offset - theta_p`` (the paper's 20 deg).")
     reference_angle: float = param("rad", None, "theta_0: pendulum angle at zero actuator "
-                                   "extension.", default=PREHYDRA_INITIAL_ANGLE)
+                                   "extension.")
     constant_moment_arm: Optional[float] = param(
         "m", "> 0", "r0: use a constant arm (linearization of Sec. IV-A); None: the "
         "geometry.", default=None)
@@ -117,12 +104,6 @@ def geometry_from_range(r_min: float, r_max: float, knee_range: float) -> tuple:
     d = r_min
     h = (r_max - d * np.cos(knee_range / 2.0)) / np.sin(knee_range / 2.0)
     return float(h), float(d)
-
-
-_H, _D = geometry_from_range(0.060, 0.185, 65.0 * np.pi / 180.0)
-#: Assumed configuration: d = 60 mm, h = 250 mm (rounded from geometry_from_range(0.060, 0.185,
-#: 65 deg) = (0.2497, 0.060)): the 60-185 mm knee moment-arm range of Sec. II.
-PREHYDRA_KNEE = KneeGeometryParams(h_knee=0.250, d_knee=0.060)
 
 
 def moment_arm(params: KneeGeometryParams, theta):
@@ -157,7 +138,7 @@ def gravity_torque(pendulum: PendulumParams, theta):
 @component("KneeLinkage_", scope=sys.modules[__name__], params=KneeGeometryParams)
 def KneeLinkage_(T):
     class Impl(LeafSystem_[T]):
-        def _construct(self, params: KneeGeometryParams = PREHYDRA_KNEE, converter=None):
+        def _construct(self, params: KneeGeometryParams, converter=None):
             self._q = self.DeclareVectorInputPort("angle", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             self._f = self.DeclareVectorInputPort("force", 1)

@@ -46,10 +46,7 @@ from drake_actuators.scalar import maximum, where
 _MODULE_DOC = __doc__
 
 __all__ = ["ReturnElementParams", "ReturnElement", "ReturnElement_", "cord_spring_force",
-           "return_force", "PREHYDRA_RETURN_ELEMENT", "KNEE_SWING_RETURN_FORCE_REQUIREMENT"]
-
-#: Table I, knee swing minimum actuator force, -337 N: the return force the element must supply.
-KNEE_SWING_RETURN_FORCE_REQUIREMENT = 337.0
+           "return_force"]
 
 
 @parameters
@@ -70,13 +67,6 @@ class ReturnElementParams(Params):
         return -self.pretension / self.full_stroke_stiffness
 
 
-#: Sec. III-A and Table II: k_1 = 1 kN/m (the 0.5 kN/m T32890 cut in half), k_2 = 7.76 kN/m engaged
-#: beyond 110 mm. Assumed: pretension 80 N, enough to retract against the pendulum's 57.2 N weight on
-#: the actuator at -43.8 deg (Sec. VI-A) plus the break-away friction of both cylinders (2 x 10 N).
-PREHYDRA_RETURN_ELEMENT = ReturnElementParams(full_stroke_stiffness=1.0e3, pretension=80.0,
-                                              end_stroke_stiffness=7.76e3, engagement=0.110)
-
-
 def cord_spring_force(stiffness, slack_position, x):
     """Tension-only spring on a cord: ``k max(x - x_s, 0)`` (scalar-generic; >= 0, never pushes)."""
     return stiffness * maximum(x - slack_position, 0.0 * x)
@@ -93,8 +83,7 @@ def return_force(params: ReturnElementParams, x):
 @component("ReturnElement_", scope=sys.modules[__name__], params=ReturnElementParams)
 def ReturnElement_(T):
     class Impl(LeafSystem_[T]):
-        def _construct(self, params: ReturnElementParams = PREHYDRA_RETURN_ELEMENT,
-                       converter=None):
+        def _construct(self, params: ReturnElementParams, converter=None):
             self._x = self.DeclareVectorInputPort("position", 1)
             self._v = self.DeclareVectorInputPort("velocity", 1)
             law_outputs(self, self.law, ["force", "return_force", "end_spring_engaged",

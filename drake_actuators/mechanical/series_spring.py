@@ -52,7 +52,7 @@ from drake_actuators.params import param, parameters, Params
 _MODULE_DOC = __doc__
 
 __all__ = ["SeriesSpringParams", "SeriesSpringWithStops", "SeriesSpringWithStops_",
-           "LinearEndStopParams", "LinearEndStops", "LinearEndStops_", "PREHYDRA_SERIES_SPRING"]
+           "LinearEndStopParams", "LinearEndStops", "LinearEndStops_"]
 
 
 @parameters
@@ -72,16 +72,10 @@ class SeriesSpringParams(Params):
         return self.stiffness * self.stroke
 
 
-#: Sec. III-B: 58 kN/m, +-8 mm (464 N). Assumed: stops 100x stiffer (5.8 MN/m, a steel housing
-#: shoulder), 200 N s/m stop damping, no spring damping.
-PREHYDRA_SERIES_SPRING = SeriesSpringParams(stiffness=58.0e3, stroke=0.008, stop_stiffness=5.8e6,
-                                            stop_damping=200.0)
-
-
 @component("SeriesSpringWithStops_", scope=sys.modules[__name__], params=SeriesSpringParams)
 def SeriesSpringWithStops_(T):
     class Impl(LeafSystem_[T]):
-        def _construct(self, params: SeriesSpringParams = PREHYDRA_SERIES_SPRING, converter=None):
+        def _construct(self, params: SeriesSpringParams, converter=None):
             self._stop = ContactParams(stiffness=params.stop_stiffness, damping=params.stop_damping)
             self._xa = self.DeclareVectorInputPort("position_a", 1)
             self._va = self.DeclareVectorInputPort("velocity_a", 1)

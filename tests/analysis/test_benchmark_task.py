@@ -80,7 +80,7 @@ def test_prehydra_task_runs_its_nonlinear_model(task):
     # task. Output locked and back at rest after the pulse: the motor's energy is dissipated
     # (seals, stops, return element) up to the stored-energy change, and the balance closes on
     # the per-step log (the buzz on the housing stop is resolved, not aliased)
-    from drake_actuators.mechanical.series_spring import PREHYDRA_SERIES_SPRING as S
+    from diagrams.cases.prehydra import PREHYDRA_SERIES_SPRING as S
     r = task["prehydra"]
     assert r["notes"] == []
     assert r["task_amplitude"] == 550.0

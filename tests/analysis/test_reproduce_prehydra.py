@@ -8,6 +8,7 @@ import pytest
 
 from analysis.reproduce import prehydra as m
 from analysis.reproduce import registry
+from diagrams.cases import prehydra as case
 
 CLAIMS = {c.id: c for c in registry.REGISTRY if c.paper == m.PAPER}
 
@@ -28,6 +29,8 @@ def test_the_issue_claims_are_registered():
         assert f"prehydra_fig16_ref_velocity_{ts}s" in CLAIMS
         assert f"prehydra_fig16_actuator_velocity_{ts}s" in CLAIMS
     assert all(c.how for c in CLAIMS.values())
+    # the published values are the case's stated numbers, one definition each
+    assert {c.id: c.published for c in CLAIMS.values()} == case.STATED
 
 
 def test_antiresonance_is_the_gravity_pendulum_and_differs_explained(ws):
@@ -101,7 +104,7 @@ def test_pressure_dip_is_the_piston_force_balance(ws):
     pretension a few N below the assumed 80 N."""
     row = registry.evaluate(CLAIMS["prehydra_fig16_min_pressure_0p35s"], ws)
     d = row.outcome.details
-    area = m.ph.PREHYDRA.hydraulics.area_b
+    area = case.PREHYDRA.hydraulics.area_b
     assert d["bar_per_newton"] == pytest.approx(1e-5 / area, rel=0.02)
     assert d["min_pressure_at_pretension_tried"] < 0.5 < row.outcome.value
     assert 70.0 < d["pretension_needed"] < 80.0
@@ -109,9 +112,12 @@ def test_pressure_dip_is_the_piston_force_balance(ws):
     over = registry.evaluate(CLAIMS["prehydra_fig16_overshoot_0p35s"], ws)
     assert over.outcome.details["paper_swing_overshoot_deg"] == pytest.approx(16.1, abs=0.1)
     assert 5.0 < over.outcome.value < over.outcome.details["paper_swing_overshoot_deg"]
+    # the pretension tried is one more unstated value of the same run (one spelling)
+    tried = ws.motion_run(case.FASTEST_STEP, (("return_pretension", case.PRETENSION_TRIED),))
+    assert tried["min_pressure"] / 1e5 == d["min_pressure_at_pretension_tried"]
 
 
-_DOC = {n: u["documented"] for n, u in m.UNSTATED.items()}
+_DOC = {n: u["documented"] for n, u in case.UNSTATED.items()}
 
 
 @pytest.mark.parametrize("cid", ["prehydra_fig3_return_force", "prehydra_fig8_antiresonance",
@@ -133,9 +139,9 @@ def test_joint_readings_move_the_force_loop_and_pull_against_the_resonance(ws):
     # a slower drive velocity loop alone gives the paper's 30 Hz crossover (26.4 Hz), below the
     # 3 x 30 Hz of the cascade rule the documented 100 Hz follows
     fv, seen = value_needed(lambda v: {t.id: m.reading_output(ws, t.id, v)}, t,
-                            "velocity_bandwidth", m.unstated_bounds("velocity_bandwidth"),
+                            "velocity_bandwidth", case.unstated_bounds("velocity_bandwidth"),
                             base=_DOC, rtol=0.02, max_evals=8)
-    assert 24.0 < fv < 29.0 < m.CASCADE_FACTOR * c.published
+    assert 24.0 < fv < 29.0 < case.CASCADE_FACTOR * c.published
     at = dict(_DOC, velocity_bandwidth=fv)
     assert m.reading_output(ws, t.id, at) == pytest.approx(c.published, rel=0.02)
     assert 55.0 < m.reading_output(ws, "prehydra_force_phase_margin", at) < 92.0
@@ -150,14 +156,14 @@ def test_joint_readings_move_the_force_loop_and_pull_against_the_resonance(ws):
     assert m.reading_output(ws, "prehydra_fig8_antiresonance", soft) == pytest.approx(
         m.reading_output(ws, "prehydra_fig8_antiresonance", _DOC), rel=1e-6)
     with pytest.raises(ValueError, match="unknown unstated value"):
-        m._variant(m.ph.PREHYDRA, (("seal_mass", 1.0),))
+        case.variant(case.PREHYDRA, (("seal_mass", 1.0),))
 
 
 def test_joint_reading_pretension_lowers_the_dip(ws):
     # the pretension the min-pressure row computes (73.7 N) puts the simulated dip on the bound
     need = registry.evaluate(CLAIMS["prehydra_fig16_min_pressure_0p35s"], ws).outcome.details[
         "pretension_needed"]
-    lo, hi = m.unstated_bounds("return_pretension")
+    lo, hi = case.unstated_bounds("return_pretension")
     assert lo == pytest.approx(57.2) and lo < need < _DOC["return_pretension"] < hi
     p = m.reading_output(ws, "prehydra_fig16_min_pressure_0p35s", dict(_DOC, return_pretension=need))
     assert p == pytest.approx(0.5, abs=0.01)

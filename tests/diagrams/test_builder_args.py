@@ -12,6 +12,7 @@ from diagrams.cpea import build_cpea, build_cpea_locked
 from diagrams.esea import build_esea
 from diagrams.hsea import build_hsea
 from diagrams.multibody import build_sea_on_multibody
+from diagrams.cases.prehydra import PREHYDRA
 from diagrams.prehydra import build_prehydra
 from diagrams.sel import build_sel
 
@@ -69,7 +70,7 @@ def test_sea_builders_refuse_what_the_mode_ignores(build):
                                        ("moment_arm", 0.0), ("moment_arm", "0.06")])
 def test_prehydra_numbers(name, bad):
     with pytest.raises(ValueError, match=f"build_prehydra: {name} = "):
-        build_prehydra(**{name: bad})
+        build_prehydra(PREHYDRA, **{name: bad})
 
 
 @pytest.mark.parametrize("kw, match", [

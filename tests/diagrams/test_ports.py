@@ -36,7 +36,8 @@ def test_sea_port_table_matches_every_mode():
 
 def test_sel_cpea_prehydra_port_tables_match():
     from diagrams.cpea import build_cpea
-    from diagrams.prehydra import PREHYDRA_LINEAR, build_prehydra
+    from diagrams.cases.prehydra import PREHYDRA_DESIGN_ANGLE, PREHYDRA_LINEAR
+    from diagrams.prehydra import build_prehydra
     from diagrams.sel import CALANCA_SEA, CALANCA_SEL, build_sel
     for p, controller, form in itertools.product((CALANCA_SEL, CALANCA_SEA),
                                                  ("force", "impedance", "open_loop"),
@@ -51,7 +52,8 @@ def test_sel_cpea_prehydra_port_tables_match():
                                 external_torque=ext), CPEA_PORTS)
     for controller, load in itertools.product(("force", "motion", "open_loop"),
                                               ("pendulum", "fixed", "imposed")):
-        _check_table(build_prehydra(PREHYDRA_LINEAR, controller=controller, load=load),
+        _check_table(build_prehydra(PREHYDRA_LINEAR, controller=controller, load=load,
+                                    fixed_angle=PREHYDRA_DESIGN_ANGLE),
                      PREHYDRA_PORTS)
 
 

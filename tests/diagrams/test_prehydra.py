@@ -6,11 +6,11 @@ import pytest
 from analysis.linearize import linearize
 from analysis.simulate import simulate
 from analysis import frequency as fr
-from diagrams.prehydra import (ASSUMPTIONS, PREHYDRA, PREHYDRA_LINEAR, build_prehydra,
-                               equilibrium_state, rest_angle, state_vector)
-from drake_actuators.mechanical.linkage import PREHYDRA_PENDULUM
+from diagrams.cases.prehydra import (ASSUMPTIONS, PREHYDRA, PREHYDRA_DESIGN_ANGLE,
+                                     PREHYDRA_FINAL_ANGLE, PREHYDRA_LINEAR, PREHYDRA_PENDULUM)
+from diagrams.prehydra import build_prehydra, equilibrium_state, rest_angle, state_vector
 
-TH = -16 * np.pi / 180
+TH = PREHYDRA_DESIGN_ANGLE
 OUTS = ["force", "velocity_command", "pendulum_angle", "pendulum_angular_velocity",
         "input_position", "input_velocity", "output_position", "output_velocity",
         "input_pressure", "output_pressure", "return_force", "spring_deflection", "moment_arm",
@@ -25,18 +25,20 @@ def _names(d, inputs=True):
 
 
 def test_ports_of_every_variant():
-    assert _names(build_prehydra(controller="force")) == ["force_reference"]
-    assert _names(build_prehydra(controller="open_loop")) == ["velocity_command"]
-    d = build_prehydra(controller="motion", form="sampled")
+    assert _names(build_prehydra(PREHYDRA, controller="force")) == ["force_reference"]
+    assert _names(build_prehydra(PREHYDRA, controller="open_loop")) == ["velocity_command"]
+    d = build_prehydra(PREHYDRA, controller="motion", form="sampled")
     assert _names(d) == ["angle_reference"]
     assert _names(d, False) == OUTS + ["force_reference", "feedforward"]
-    assert _names(build_prehydra(controller="force", load="imposed")) == \
+    assert _names(build_prehydra(PREHYDRA, controller="force", load="imposed")) == \
         ["force_reference", "pendulum_angular_velocity"]
-    assert _names(build_prehydra(controller="open_loop", load="fixed"), False) == OUTS
+    assert _names(build_prehydra(PREHYDRA, controller="open_loop", load="fixed", fixed_angle=TH), False) == OUTS
     with pytest.raises(ValueError, match="controller"):
-        build_prehydra(controller="pd")
+        build_prehydra(PREHYDRA, controller="pd")
     with pytest.raises(ValueError, match="load"):
-        build_prehydra(load="wall")
+        build_prehydra(PREHYDRA, load="wall")
+    with pytest.raises(ValueError, match="fixed_angle"):
+        build_prehydra(PREHYDRA, controller="open_loop", load="fixed")
     assert "velocity_loop" in ASSUMPTIONS and all("reason" in v for v in ASSUMPTIONS.values())
 
 
@@ -121,7 +123,7 @@ def test_the_fluid_column_never_pulls_in_a_fast_swing():
     d = build_prehydra(P, controller="motion", form="sampled")
     q0 = rest_angle(P)
     eq = equilibrium_state(P, q0)
-    r = simulate(d, 0.5, inputs={"angle_reference": lambda t: np.array([skewed_sine(t - 0.05, 0.35, q0)])},
+    r = simulate(d, 0.5, inputs={"angle_reference": lambda t: np.array([skewed_sine(t - 0.05, 0.35, q0, PREHYDRA_FINAL_ANGLE)])},
                  initial_state={k: eq[k] for k in ("drive", "hydraulics", "output_piston", "pendulum")},
                  log=["output_pressure", "input_pressure", "return_force", "pendulum_angle", "cavity_volume"],
                  integrator="runge_kutta2", max_step=1e-4, log_period=1e-3)
@@ -144,8 +146,8 @@ def test_multibody_pendulum_equals_the_leaf_pendulum():
     from diagrams import prehydra as ph
     from drake_actuators.mechanical.pendulum import PendulumParams
     with pytest.raises(ValueError, match="below m l"):
-        ph.build_prehydra(ph.PREHYDRA, load="multibody")
-    P = dataclasses.replace(ph.PREHYDRA_LINEAR,
+        ph.build_prehydra(PREHYDRA, load="multibody")
+    P = dataclasses.replace(PREHYDRA_LINEAR,
                             pendulum=PendulumParams(mass=4.0, length=0.4, g=9.81))
     angle = -16 * np.pi / 180
     traces, freq = {}, {}

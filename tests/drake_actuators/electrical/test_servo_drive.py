@@ -6,7 +6,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_actuators.electrical.servo_drive import PREHYDRA_SERVO_DRIVE, ServoDrive
+from diagrams.cases.prehydra import PREHYDRA_SERVO_DRIVE
+from drake_actuators.electrical.servo_drive import ServoDrive
 from tests.conformity import (check_feedthrough, check_linearization_fd, check_scalar_conversion,
                               fix_inputs)
 

@@ -8,10 +8,11 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_actuators.hydraulic.hydrostatic import (CLIPPARD_H9C_6D_AREA, PREHYDRA_HYDROSTATIC,
-                                                   PREHYDRA_SEAL_FRICTION, HydrostaticTransmission,
-                                                   PRESSURE_STATE_UNIT, SealFriction,
-                                                   SealFrictionParams, hydrostatic_state)
+from diagrams.cases.prehydra import (CLIPPARD_H9C_6D_AREA, PREHYDRA_HYDROSTATIC,
+                                     PREHYDRA_SEAL_FRICTION)
+from drake_actuators.hydraulic.hydrostatic import (HydrostaticTransmission, PRESSURE_STATE_UNIT,
+                                                   SealFriction, SealFrictionParams,
+                                                   hydrostatic_state)
 from drake_actuators.hydraulic.servo_valve import ATMOSPHERIC_PRESSURE
 from tests.conformity import (check_feedthrough, check_linearization_fd, check_scalar_conversion,
                               fix_inputs)

@@ -5,8 +5,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from drake_actuators.mechanical.linkage import (KNEE_OFFSET, PREHYDRA_INITIAL_ANGLE, PREHYDRA_KNEE,
-                                                PREHYDRA_PENDULUM, KneeLinkage, actuator_extension,
+from diagrams.cases.prehydra import (KNEE_OFFSET, PREHYDRA_INITIAL_ANGLE, PREHYDRA_KNEE,
+                                     PREHYDRA_PENDULUM)
+from drake_actuators.mechanical.linkage import (KneeLinkage, actuator_extension,
                                                 angle_from_extension, geometry_from_range,
                                                 gravity_torque, moment_arm)
 from tests.conformity import (check_feedthrough, check_linearization_fd, check_scalar_conversion,

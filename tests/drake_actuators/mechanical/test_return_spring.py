@@ -7,10 +7,9 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
+from diagrams.cases.prehydra import KNEE_SWING_RETURN_FORCE_REQUIREMENT, PREHYDRA_RETURN_ELEMENT
 from drake_actuators.mechanical.mass import Mass, MassParams
-from drake_actuators.mechanical.return_spring import (KNEE_SWING_RETURN_FORCE_REQUIREMENT,
-                                                      PREHYDRA_RETURN_ELEMENT, ReturnElement,
-                                                      return_force)
+from drake_actuators.mechanical.return_spring import ReturnElement, return_force
 from tests.conformity import (check_feedthrough, check_linearization_fd, check_scalar_conversion,
                               fix_inputs)
 

@@ -4,8 +4,9 @@ import dataclasses
 
 import pytest
 
-from drake_actuators.mechanical.series_spring import (PREHYDRA_SERIES_SPRING, LinearEndStopParams,
-                                                      LinearEndStops, SeriesSpringWithStops)
+from diagrams.cases.prehydra import PREHYDRA_SERIES_SPRING
+from drake_actuators.mechanical.series_spring import (LinearEndStopParams, LinearEndStops,
+                                                      SeriesSpringWithStops)
 from tests.conformity import (check_feedthrough, check_linearization_fd, check_scalar_conversion,
                               fix_inputs)
 
