@@ -55,7 +55,8 @@ from analysis.linearize import linearize
 from analysis.protocols import arm_run_options
 from analysis.reproduce.leal_junior_2016 import Workspace as LealWorkspace
 from analysis.sweep import sweep
-from diagrams import esea, sel
+from diagrams import esea
+from diagrams.cases import calanca_sel as calanca
 from diagrams.arm_safety import ARM_SAFETY
 from drake_actuators.control.pid import pid_transfer_function
 from drake_actuators.human.head import CoveringParams
@@ -70,12 +71,13 @@ __all__ = ["CHOSEN_STIFFNESS", "DESIGNS", "tradeoff_point", "stiffness_tradeoff"
 COVERING_MIN_RATIO = 0.25
 
 #: The papers' chosen stiffnesses [N m/rad or N/m].
-CHOSEN_STIFFNESS = {"calanca_sea": 78.0, "calanca_sel": 102.0, "esea": 3.336e6}
+CHOSEN_STIFFNESS = {"calanca_sea": calanca.CALANCA_SEL_TABLE_I.k_sea,
+                    "calanca_sel": calanca.CALANCA_SEL_TABLE_I.k_eq, "esea": 3.336e6}
 DESIGNS = tuple(CHOSEN_STIFFNESS)
 
 
 def _calanca_point(design, k):
-    p = sel.CALANCA_SEA if design == "calanca_sea" else sel.CALANCA_SEL
+    p = calanca.CALANCA_SEA if design == "calanca_sea" else calanca.CALANCA_SEL
     vals = cf.sel_parameter_values(p)
     vals[cf.SYMBOLS["k"]] = k
     if design == "calanca_sea":

@@ -58,22 +58,14 @@ of eq. (10), ``D k`` [N m s/rad] of added damping, that stabilizes the real loop
 ``D k = 0.82 >> d_m``; pass ``D`` to :func:`sampled_closed_loop_eigenvalues` with
 ``control='PD_on_tau_e'``).
 
-Assumed value: ``d_m`` is not in Table I. :data:`ASSUMED_MOTOR_VISCOUS_DAMPING` = 0.05 N m s/rad is
-an order-of-magnitude estimate for a current-driven geared DC motor (current control removes the
-back-EMF damping): J_m = 20.6e-3 kg m^2 reflected from a rotor of ~2e-6 kg m^2 means a reduction
-of ~100; a small DC motor's no-load friction (~1.5 mN m at ~800 rad/s, i.e. ~2e-6 N m s/rad at the
-rotor) reflects to ~0.02 N m s/rad, plus the gearbox's speed-dependent losses: 0.02-0.1, take 0.05.
-Every function takes ``d_m`` as an argument.
+Every function takes ``d_m`` as an argument. The paper's values (Table I, the control period) and
+the assumed ``d_m`` (not in Table I) are in :mod:`diagrams.cases.calanca_sel`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import control
-
-from diagrams.sel import ASSUMPTIONS as _SEL_ASSUMPTIONS
-from drake_actuators.control.force_control import CALANCA_CONTROL_PERIOD as _FC_PERIOD
-from drake_actuators.mechanical.elastic_link import CALANCA_SEL_TABLE_I
 
 from typing import TYPE_CHECKING
 
@@ -82,24 +74,12 @@ if TYPE_CHECKING:
 
     from numpy.typing import ArrayLike
 
-__all__ = ["CALANCA_MOTOR_INERTIA", "CALANCA_SEL_STIFFNESS", "CALANCA_SEA_STIFFNESS",
-           "CALANCA_CONTROL_PERIOD", "ASSUMED_MOTOR_VISCOUS_DAMPING", "series_stiffness",
+__all__ = ["series_stiffness",
            "whitney_condition", "electromagnetic_condition", "series_compliance_condition",
            "proposition3_bound", "forward_euler_polynomial", "forward_euler_roots", "jury_stable",
            "continuous_closed_loop_poles", "sampled_closed_loop_matrix",
            "sampled_closed_loop_eigenvalues", "is_stable_sampled", "max_stable_gain",
            "stability_grid"]
-
-CALANCA_MOTOR_INERTIA = CALANCA_SEL_TABLE_I["J_m"]
-"""J_m [kg m^2], motor and drive-train inertia (Table I of the series-elastic-link paper)."""
-CALANCA_SEL_STIFFNESS = CALANCA_SEL_TABLE_I["k_eq"]
-"""k_eq [N m/rad], series elastic link (Table I)."""
-CALANCA_SEA_STIFFNESS = CALANCA_SEL_TABLE_I["k_sea"]
-"""k [N m/rad], SEA spring (Table I)."""
-CALANCA_CONTROL_PERIOD = _FC_PERIOD
-"""T [s], the 3 kHz control/EtherCAT loop (Sec. IV)."""
-ASSUMED_MOTOR_VISCOUS_DAMPING = _SEL_ASSUMPTIONS["motor_viscous_damping"]["value"]
-"""d_m [N m s/rad] -- assumed (not in Table I); the one value lives in ``diagrams.sel.ASSUMPTIONS``."""
 
 _CONTROLS = ("P_on_tau_e", "PD_on_tau_e")
 

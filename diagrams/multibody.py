@@ -23,9 +23,10 @@ must therefore be connected in one call to :func:`add_joint_actuators`.
 Scalar conversion: MultibodyPlant (continuous, ``time_step=0``), Multiplexer and MatrixGain convert
 to AutoDiffXd and Expression, so the combined diagram clones (``analysis.simulate``) and linearizes
 (``analysis.linearize``) whenever the actuators do. :func:`build_sea_on_multibody` builds the SEA of
-Calanca et al., "Introducing Series Elastic Links for Affordable Torque-Controlled Robots", IEEE
-Robotics and Automation Letters, on the one-joint model
-``models/sea_link.sdf`` (Table I's J_RLFS about a vertical axis).
+``diagrams.sel`` on a plant's joint; the SEA of Calanca et al., "Introducing Series Elastic Links
+for Affordable Torque-Controlled Robots", IEEE Robotics and Automation Letters, on the one-joint
+model ``models/sea_link.sdf`` (Table I's J_RLFS about a vertical axis) is
+:func:`diagrams.cases.calanca_sel.sea_on_multibody`.
 """
 
 from __future__ import annotations
@@ -298,12 +299,13 @@ def load_plant(builder: DiagramBuilder, model: str, gravity: ArrayLike | None = 
     return plant, instances
 
 
-def build_sea_on_multibody(params: SELParams | None = None, controller: str = "force",
-                           form: str = "continuous",
-                           feedforward: bool = False, model: str = SEA_LINK_SDF,
+def build_sea_on_multibody(params: SELParams, controller: str = "force",
+                           form: str = "continuous", feedforward: bool = False, *, model: str,
                            joint_name: str = "link_joint") -> Diagram:
-    """The SEA of ``diagrams.sel`` driving the joint of a MultibodyPlant instead of its
-    LeafSystem link (free link: no surface, no perturbation).
+    """The SEA of ``diagrams.sel`` (``params``, ``config="sea"``) driving the joint ``joint_name``
+    of the MultibodyPlant loaded from ``model`` (a URDF/SDFormat path) instead of its LeafSystem
+    link (free link: no surface, no perturbation). The paper's set-up (its SEA on
+    :data:`SEA_LINK_SDF`) is :func:`diagrams.cases.calanca_sel.sea_on_multibody`.
 
     Exported ports: the controller input (``torque_reference``, ``equilibrium_angle`` or
     ``motor_torque``); outputs ``link_torque``, ``link_torque_rate``, ``motor_torque``,
@@ -313,15 +315,14 @@ def build_sea_on_multibody(params: SELParams | None = None, controller: str = "f
     """
     from drake_actuators.params import check_flag, check_instance
     from diagrams.sel import SELParams
-    check_instance("build_sea_on_multibody", "params", params, SELParams, allow_none=True)
+    check_instance("build_sea_on_multibody", "params", params, SELParams)
     check_flag("build_sea_on_multibody", "feedforward", feedforward)
     for name, value in (("model", model), ("joint_name", joint_name)):
         if not isinstance(value, (str, os.PathLike)) or not str(value):
             raise TypeError(f"build_sea_on_multibody: {name} = {value!r} is not allowed: must be "
                             "a non-empty string" + (" (a URDF/SDFormat file path)"
                                                     if name == "model" else ""))
-    from diagrams.sel import CALANCA_SEA, build_sel
-    params = CALANCA_SEA if params is None else params
+    from diagrams.sel import build_sel
     b = DiagramBuilder()
     plant, _ = load_plant(b, model)
     sea = b.AddNamedSystem("sea", build_sel(params, controller, form, feedforward,

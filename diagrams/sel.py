@@ -34,7 +34,8 @@ joint's q, q'), then the controller input; outputs ``link_torque``, ``link_torqu
 spring's torque on the link, +q; direct feedthrough from ``link_angle``), ``stored_energy`` and
 ``loss_power`` (motor and spring only: the link's kinetic energy is the plant's).
 
-Everything the paper leaves out is in :data:`ASSUMPTIONS`.
+The paper's values (Table I), everything it leaves out (``ASSUMPTIONS``) and the presets are in
+:mod:`diagrams.cases.calanca_sel`.
 """
 
 from __future__ import annotations
@@ -47,55 +48,19 @@ from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer, PassThrou
 
 from diagrams.ports import SEL_JOINT_DRIVE, SEL_PORTS, annotate
 from drake_actuators.params import Params
-from drake_actuators.control.force_control import (CALANCA_CONTROL_PERIOD,
-                                                   CALANCA_IMPEDANCE_INNER_GAINS,
-                                                   CALANCA_IMPEDANCE_STIFFNESS, PDForceGains,
-                                                   make_impedance_controller,
+from drake_actuators.control.force_control import (PDForceGains, make_impedance_controller,
                                                    make_pd_force_controller)
-from drake_actuators.mechanical.contact import ContactParams, RotaryContact
-from drake_actuators.mechanical.elastic_link import (CALANCA_SEL_TABLE_I, SeriesElasticLink,
-                                                     SeriesElasticLinkParams)
+from drake_actuators.mechanical.contact import RotaryContact
+from drake_actuators.mechanical.elastic_link import SeriesElasticLink, SeriesElasticLinkParams
 from drake_actuators.mechanical.rotary import (RotaryInertia, RotaryInertiaParams, TorsionalSpringDamper,
                                                TorsionalSpringDamperParams)
 from diagrams.sea_common import export_sum
 
-__all__ = ["SELParams", "build_sel", "ASSUMPTIONS", "CALANCA_SEL", "CALANCA_SEA", "CONFIGS",
-           "CONTROLLERS", "LINKS"]
+__all__ = ["SELParams", "build_sel", "CONFIGS", "CONTROLLERS", "LINKS"]
 
 CONFIGS = ("sel", "sea")
 CONTROLLERS = ("force", "impedance", "open_loop")
 LINKS = ("internal", "multibody")
-
-_T = CALANCA_SEL_TABLE_I
-
-#: The values the paper leaves out, and what we use (one place).
-ASSUMPTIONS = {
-    "motor_viscous_damping": dict(value=0.05, reason=(
-        "d_m of eq. (15) is not in Table I; 0.05 N m s/rad, a geared motor's viscous loss "
-        "(J_m/d_m = 0.4 s mechanical time constant). It sets the Proposition 3 bound d_m/(k T).")),
-    "link_damping": dict(value=0.01, reason=(
-        "plastic-link internal damping d_l (the paper notes 'the inherent damping of plastic "
-        "materials' but gives no value): d_l/k_eq = 0.1 ms, below the 0.33 ms control period; it "
-        "makes the massless tip well posed")),
-    "sea_spring_damping": dict(value=0.0, reason="Table I gives none; the SEA spring is ideal"),
-    "surface_stiffness": dict(value=1.2e5, reason=(
-        "the 'stiff environment' / 'metal surface' is not characterised: a 1e6 N/m contact at the "
-        "0.35 m link tip, 1e6 x 0.35^2 = 1.2e5 N m/rad")),
-    "surface_damping": dict(value=5.0, reason=(
-        "contact damping ratio about 0.1 against the SEA link inertia: 2 x 0.1 x sqrt(1.2e5 x "
-        "10.6e-3) = 7 N m s/rad, rounded to 5")),
-    "control_period": dict(value=CALANCA_CONTROL_PERIOD,
-                           reason="'The control process runs ... at 3 kHz'"),
-    "delay_steps": dict(value=1, reason=(
-        "one sample of computation/communication delay (EtherCAT at the control rate)")),
-    "gravity": dict(value=0.0, reason="g(q) of eq. (11): the set-up is taken as horizontal"),
-    "derivative_gain_unit": dict(value=1e-3, table="D = 8 (no unit)", reason=(
-        "eq. (10) needs D in seconds; D = 8 s gives zeta = 126 and a 3.6 s rise on the locked "
-        "SEL and is unstable when sampled at 3 kHz (D k T / J = 13 > 2); D = 8 ms gives a 25 Hz, "
-        "zeta = 0.13 loop with an ~8 ms rise: D is read in ms (helper analysis in "
-        "drake_actuators.control.force_control)")),
-    "free_surface_angle": dict(value=10.0, reason="a surface at 10 rad is never reached: free link"),
-}
 
 
 @dataclass(frozen=True)
@@ -110,7 +75,7 @@ class SELParams(Params):
     link : SeriesElasticLinkParams
         The elastic link (SEL) with its contact law; for the SEA its ``contact`` is the surface.
     sea_spring : TorsionalSpringDamperParams
-        The SEA's spring (k = 78 N m/rad).
+        The SEA's spring (the paper's k = 78 N m/rad).
     sea_link : RotaryInertiaParams
         The SEA's rigid link (J_RLFS with the force-sensor support, or J_RL).
     gains : PDForceGains
@@ -118,9 +83,9 @@ class SELParams(Params):
     impedance_stiffness : float
         k_des [N m/rad] of eq. (11).
     impedance_inner_gains : PDForceGains
-        The inner force loop of Experiment 2 (P = 2, D = 0).
+        The inner force loop of eq. (11) (the paper's Experiment 2: P = 2, D = 0).
     control_period : float
-        [s] sampled form period (3 kHz).
+        [s] sampled form period (the paper's 3 kHz).
     delay_steps : int
         Samples of delay in the sampled form.
     """
@@ -131,10 +96,10 @@ class SELParams(Params):
     sea_spring: TorsionalSpringDamperParams
     sea_link: RotaryInertiaParams
     gains: PDForceGains
-    impedance_stiffness: float = CALANCA_IMPEDANCE_STIFFNESS
-    impedance_inner_gains: PDForceGains = CALANCA_IMPEDANCE_INNER_GAINS
-    control_period: float = ASSUMPTIONS["control_period"]["value"]
-    delay_steps: int = ASSUMPTIONS["delay_steps"]["value"]
+    impedance_stiffness: float
+    impedance_inner_gains: PDForceGains
+    control_period: float
+    delay_steps: int
 
     def __post_init__(self):
         if self.config not in CONFIGS:
@@ -158,35 +123,14 @@ class SELParams(Params):
         return self.link.stiffness if self.config == "sel" else self.sea_spring.stiffness
 
 
-_CONTACT = ContactParams(stiffness=ASSUMPTIONS["surface_stiffness"]["value"],
-                         damping=ASSUMPTIONS["surface_damping"]["value"])
-
-#: Table I, SEL configuration.
-CALANCA_SEL = SELParams(
-    config="sel",
-    motor=RotaryInertiaParams(inertia=_T["J_m"] + _T["J_DT"],
-                              viscous_damping=ASSUMPTIONS["motor_viscous_damping"]["value"]),
-    link=SeriesElasticLinkParams(stiffness=_T["k_eq"],
-                                 link_damping=ASSUMPTIONS["link_damping"]["value"],
-                                 contact=_CONTACT),
-    sea_spring=TorsionalSpringDamperParams(stiffness=_T["k_sea"],
-                                           damping=ASSUMPTIONS["sea_spring_damping"]["value"]),
-    sea_link=RotaryInertiaParams(inertia=_T["J_RLFS"]),
-    gains=PDForceGains(_T["P"], _T["D"] * ASSUMPTIONS["derivative_gain_unit"]["value"]),
-)
-
-#: Table I, SEA configuration (rigid link with the force-sensor support, J_RLFS).
-CALANCA_SEA = CALANCA_SEL.replace(config="sea")
-
-
-def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: str = "sampled",
+def build_sel(params: SELParams, controller: str = "force", form: str = "sampled",
               feedforward: bool = False, link: str = "internal") -> Diagram:
     """Build the SEL or SEA joint.
 
     Parameters
     ----------
     params : SELParams
-        :data:`CALANCA_SEL` or :data:`CALANCA_SEA` (or a variant).
+        E.g. :data:`diagrams.cases.calanca_sel.CALANCA_SEL` or ``CALANCA_SEA`` (or a variant).
     controller : {"force", "impedance", "open_loop"}
         PD torque control (eq. 10), impedance control (eq. 11 over an inner PD loop) or none.
     form : {"continuous", "sampled"}
@@ -222,10 +166,7 @@ def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: 
         return _build_sea_multibody(params, controller, form, feedforward)
     b = DiagramBuilder()
     motor, motor_sum = _add_motor(b, params)
-    surface = b.AddNamedSystem("surface_angle", PassThrough(1))
-    perturb = b.AddNamedSystem("perturbation_torque", PassThrough(1))
-    b.ExportInput(surface.get_input_port(), "surface_angle")
-    b.ExportInput(perturb.get_input_port(), "perturbation_torque")
+    surface, perturb = _export_inputs(b, "surface_angle", "perturbation_torque")
     rate, rate_mux = _add_torque_rate(b, params, motor)
     stores = [motor.GetOutputPort("stored_energy")]
     losses = [motor.GetOutputPort("loss_power")]
@@ -234,8 +175,8 @@ def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: 
         link = b.AddNamedSystem("elastic_link", SeriesElasticLink(params.link))
         b.Connect(motor.GetOutputPort("angle"), link.GetInputPort("angle"))
         b.Connect(motor.GetOutputPort("angular_velocity"), link.GetInputPort("angular_velocity"))
-        b.Connect(surface.get_output_port(), link.GetInputPort("surface_angle"))
-        b.Connect(perturb.get_output_port(), link.GetInputPort("perturbation_torque"))
+        b.Connect(surface, link.GetInputPort("surface_angle"))
+        b.Connect(perturb, link.GetInputPort("perturbation_torque"))
         tau_s = link.GetOutputPort("link_torque")
         tau_e = link.GetOutputPort("environment_torque")
         q, qd = link.GetOutputPort("tip_angle"), link.GetOutputPort("tip_angular_velocity")
@@ -253,10 +194,10 @@ def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: 
         b.Connect(rlink.GetOutputPort("angular_velocity"), spring.GetInputPort("angular_velocity_b"))
         b.Connect(rlink.GetOutputPort("angle"), contact.GetInputPort("angle"))
         b.Connect(rlink.GetOutputPort("angular_velocity"), contact.GetInputPort("angular_velocity"))
-        b.Connect(surface.get_output_port(), contact.GetInputPort("surface_angle"))
+        b.Connect(surface, contact.GetInputPort("surface_angle"))
         b.Connect(spring.GetOutputPort("torque_b"), link_sum.get_input_port(0))
         b.Connect(contact.GetOutputPort("torque"), link_sum.get_input_port(1))
-        b.Connect(perturb.get_output_port(), link_sum.get_input_port(2))
+        b.Connect(perturb, link_sum.get_input_port(2))
         b.Connect(link_sum.get_output_port(), rlink.GetInputPort("torque"))
         tau_s = spring.GetOutputPort("torque_b")
         tau_e = contact.GetOutputPort("environment_torque")
@@ -289,6 +230,16 @@ def build_sel(params: SELParams = CALANCA_SEL, controller: str = "force", form: 
 
 def _sel_options(params, controller, form, link):
     return {"controller": controller, "form": form, "link": link, "params.config": params.config}
+
+
+def _export_inputs(b: DiagramBuilder, *names: str) -> list:
+    """A PassThrough named and exported as each input of ``names`` (in order); their outputs."""
+    outs = []
+    for name in names:
+        s = b.AddNamedSystem(name, PassThrough(1))
+        b.ExportInput(s.get_input_port(), name)
+        outs.append(s.get_output_port())
+    return outs
 
 
 def _add_motor(b: DiagramBuilder, params: SELParams):
@@ -348,11 +299,7 @@ def _build_sea_multibody(params: SELParams, controller: str, form: str,
     """The SEA of :func:`build_sel` without its rigid link and surface (``link="multibody"``)."""
     b = DiagramBuilder()
     motor, motor_sum = _add_motor(b, params)
-    q_in = b.AddNamedSystem("link_angle", PassThrough(1))
-    qd_in = b.AddNamedSystem("link_angular_velocity", PassThrough(1))
-    b.ExportInput(q_in.get_input_port(), "link_angle")
-    b.ExportInput(qd_in.get_input_port(), "link_angular_velocity")
-    q, qd = q_in.get_output_port(), qd_in.get_output_port()
+    q, qd = _export_inputs(b, "link_angle", "link_angular_velocity")
     rate, rate_mux = _add_torque_rate(b, params, motor)
     b.Connect(qd, rate_mux.get_input_port(1))
     spring = b.AddNamedSystem("spring", TorsionalSpringDamper(params.sea_spring))

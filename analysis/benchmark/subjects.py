@@ -50,6 +50,7 @@ from analysis.reproduce.leal_junior_2016 import Workspace as LealWorkspace
 from analysis.reproduce.prehydra import Workspace as PrehydraWorkspace
 from analysis.simulate import simulate
 from diagrams import cpea, sel
+from diagrams.cases import calanca_sel as calanca
 from diagrams import esea as esea_mod
 from diagrams import hsea as hsea_mod
 from diagrams import prehydra as ph
@@ -61,7 +62,7 @@ __all__ = ["builtin_subjects", "COMMON_MOMENT_ARM", "CALANCA_TASK_TORQUE", "PREH
 
 #: [N m] task amplitude of the Calanca joints: the paper states no peak torque; its force-tracking
 #: experiment (Experiment 1) steps the reference to 1 N m against the surface.
-CALANCA_TASK_TORQUE = 1.0
+CALANCA_TASK_TORQUE = calanca.PROTOCOL["exp1_step"]
 
 #: [N] the PREHydrA's stated actuator force range is -400 ... 1100 N (abstract); the task's
 #: fraction of 1100 N.
@@ -151,7 +152,7 @@ HSEA_TASK_SKIP = ("nonlinear run not made: the physical HSEA's valve and chamber
 
 @functools.lru_cache(maxsize=None)
 def _sel_force_loop(config):
-    p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
+    p = calanca.preset(config)
     d = sel.build_sel(p, "force", "continuous")
     # pressed on the surface at 1 N m: tau_s = P/(1+P) = 0.8 N m; the PD law's unused integrator
     # drifts, so a Taylor linearization at this static point (its A, B, C, D)
@@ -168,15 +169,16 @@ def _sel_force_loop(config):
 
 @functools.lru_cache(maxsize=None)
 def _sel_impedance(config):
-    p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
+    p = calanca.preset(config)
     d = sel.build_sel(p, "force", "continuous")
     Y = linearize(d, "perturbation_torque", "link_angle",
-                  at={"inputs": {"torque_reference": 0.0, "surface_angle": 10.0}})
+                  at={"inputs": {"torque_reference": 0.0, "surface_angle":
+                                 calanca.ASSUMPTIONS["free_surface_angle"]["value"]}})
     return _invert_siso(Y)
 
 
 def _sel_loop_gain(config):
-    p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
+    p = calanca.preset(config)
     d = sel.build_sel(p, "open_loop", "continuous")
     T = _sel_force_loop(config)
     x0 = T.operating_point["state"]
@@ -187,7 +189,7 @@ def _sel_loop_gain(config):
 
 
 def _sel_task(config, reference, t_final):
-    p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
+    p = calanca.preset(config)
     d = sel.build_sel(p, "force", "continuous")
     res = simulate(d, t_final, inputs={"torque_reference": reference, "surface_angle": 0.0,
                                        "perturbation_torque": 0.0},
@@ -201,7 +203,7 @@ def _sel_task(config, reference, t_final):
 def _sel_subjects():
     for config, label in (("sel", "Series elastic link (Calanca)"),
                           ("sea", "Rotary SEA, 78 N m/rad (Calanca)")):
-        p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
+        p = calanca.preset(config)
         register_subject(Subject(
             key=f"calanca_{config}", label=label,
             source=('Calanca et al., "Introducing Series Elastic Links for Affordable '

@@ -1,11 +1,13 @@
 """Claims of Calanca et al., "Introducing Series Elastic Links for Affordable Torque-Controlled
 Robots" (IEEE Robotics and Automation Letters), and how we compute each.
 
-Models: :mod:`diagrams.sel` (SEL: motor on a massless elastic link; SEA: motor, 78 N m/rad spring,
+Models: :mod:`diagrams.sel` built on :mod:`diagrams.cases.calanca_sel` (SEL: motor on a massless elastic link; SEA: motor, 78 N m/rad spring,
 rigid link J_RLFS), Table I, eq. (10) PD torque control and eq. (11) impedance control sampled at
 3 kHz with one sample of delay. The paper gives the experiments' protocols only qualitatively;
-the protocols used here (step size, impedance trajectory, perturbation) are in :data:`PROTOCOL`
-(one place) and none was tuned to a published number.
+the protocols used here (step size, impedance trajectory, perturbation) are in
+:data:`diagrams.cases.calanca_sel.PROTOCOL` (one place, with Table I, the presets and the
+assumptions) and none was tuned to a published number. The figures are drawn by
+:mod:`analysis.reproduce.calanca_sel_figures`.
 """
 
 from __future__ import annotations
@@ -15,47 +17,20 @@ import functools
 
 import numpy as np
 
+from analysis.reproduce.calanca_sel_figures import write_figures
 from analysis.reproduce.registry import (Claim, Outcome, assumptions_section, claim, published,
                                          register)
 from analysis.simulate import simulate
 from analysis.stability import (max_stable_gain, proposition3_bound,
                                 stability_grid)
 from analysis.time_response import step_metrics
-from diagrams import sel as sel_mod
-from drake_actuators.mechanical.elastic_link import CALANCA_SEL_TABLE_I, CALANCA_SEL_TUBE
+from diagrams.cases import calanca_sel as cal
+from diagrams.cases.calanca_sel import CALANCA_SEL_TUBE, PROTOCOL
+from diagrams.sel import build_sel
 
-PAPER = "calanca_sel"
+PAPER = cal.PAPER
 
-T1 = CALANCA_SEL_TABLE_I
-
-#: Experiment protocols (the paper describes them qualitatively; assumed here, not tuned).
-PROTOCOL = dict(
-    exp1_step=1.0,            # N m torque reference step, link resting on the surface (angle 0)
-    exp1_t_step=0.05,         # s
-    exp1_t_final=0.8,         # s (settled: the contact loop is ~25 Hz, zeta ~0.13)
-    exp1_rise_window=0.15,    # s after the step of the stiffness variants of the rise time
-    # variants of the Experiment 1 step, each run by the report (Workspace.exp1_rise): samples
-    # of delay and surface stiffnesses [N m/rad] instead of the assumed 1 and 1.2e5
-    exp1_delays=(0, 2, 3),
-    exp1_surfaces=(300.0, 1000.0, 3000.0),
-    # the motor damping d_m's range read jointly (ASSUMPTIONS: 0.05 N m s/rad assumed): a
-    # tenth to ten times it
-    reading_motor_damping=(0.005, 0.5),
-    exp2_surface=0.05,        # rad, surface position
-    exp2_amplitude=0.25,      # rad, amplitude of the sinusoidal equilibrium angle q_ref
-    exp2_frequency=0.5,       # Hz
-    exp2_t_final=1.2,         # s (one impact and the release)
-    exp3_amplitude=0.05,      # N m, smooth "manual" perturbation: sum of sines
-    exp3_frequencies=(1.5, 2.7, 4.1),  # Hz
-    exp3_t_final=2.0,         # s
-    grid_P=(0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0),
-    grid_T=(1.0 / 1000.0, 1.0 / 3000.0, 1.0 / 10000.0),
-    grid_h=tuple(np.logspace(0, 6, 13)),
-)
-
-
-def _p(config):
-    return sel_mod.CALANCA_SEL if config == "sel" else sel_mod.CALANCA_SEA
+T1 = cal.CALANCA_SEL_TABLE_I
 
 
 class Workspace:
@@ -64,7 +39,7 @@ class Workspace:
 
     @functools.lru_cache(maxsize=None)
     def exp1(self, config, feedforward=False):
-        d = sel_mod.build_sel(_p(config), "force", "sampled", feedforward=feedforward)
+        d = build_sel(cal.preset(config), "force", "sampled", feedforward=feedforward)
         step, ts = PROTOCOL["exp1_step"], PROTOCOL["exp1_t_step"]
         r = simulate(d, PROTOCOL["exp1_t_final"],
                      inputs={"torque_reference": lambda t: np.array([step if t >= ts else 0.0]),
@@ -88,23 +63,9 @@ class Workspace:
         unchanged). A short run (PROTOCOL["exp1_rise_window"]), the levels taken
         from the static value P/(P+1) of eq. (10) that the full run settles to (none of these
         values enters it)."""
-        import dataclasses as dc
-        p = _p(config)
-        if stiffness is not None:
-            p = (p.replace(link=dc.replace(p.link, stiffness=float(stiffness))) if config == "sel"
-                 else p.replace(sea_spring=dc.replace(p.sea_spring, stiffness=float(stiffness))))
-        if delay_steps is not None:
-            p = p.replace(delay_steps=int(delay_steps))
-        if surface_stiffness is not None:
-            p = p.replace(link=dc.replace(p.link, contact=dc.replace(
-                p.link.contact, stiffness=float(surface_stiffness))))
-        if motor_damping is not None:
-            p = p.replace(motor=dc.replace(p.motor, viscous_damping=float(motor_damping)))
-        if link_inertia is not None:
-            if config != "sea":
-                raise ValueError(f"link_inertia is the SEA's rigid link; config = {config!r}")
-            p = p.replace(sea_link=dc.replace(p.sea_link, inertia=float(link_inertia)))
-        d = sel_mod.build_sel(p, "force", "sampled")
+        p = cal.variant(config, stiffness, delay_steps, surface_stiffness, link_inertia,
+                        motor_damping)
+        d = build_sel(p, "force", "sampled")
         step, ts = PROTOCOL["exp1_step"], PROTOCOL["exp1_t_step"]
         r = simulate(d, ts + PROTOCOL["exp1_rise_window"],
                      inputs={"torque_reference": lambda t: np.array([step if t >= ts else 0.0]),
@@ -124,7 +85,7 @@ class Workspace:
 
     @functools.lru_cache(maxsize=None)
     def exp2(self, config):
-        d = sel_mod.build_sel(_p(config), "impedance", "sampled")
+        d = build_sel(cal.preset(config), "impedance", "sampled")
         a, f = PROTOCOL["exp2_amplitude"], PROTOCOL["exp2_frequency"]
         r = simulate(d, PROTOCOL["exp2_t_final"],
                      inputs={"equilibrium_angle": lambda t: np.array([a * np.sin(2 * np.pi * f * t)]),
@@ -138,7 +99,7 @@ class Workspace:
 
     @functools.lru_cache(maxsize=None)
     def exp3(self, config):
-        d = sel_mod.build_sel(_p(config), "force", "sampled")
+        d = build_sel(cal.preset(config), "force", "sampled")
         amp, fr = PROTOCOL["exp3_amplitude"], PROTOCOL["exp3_frequencies"]
 
         def tau_p(t):
@@ -146,7 +107,7 @@ class Workspace:
             return np.array([ramp * amp * sum(np.sin(2 * np.pi * f * t + i) for i, f in enumerate(fr))])
         r = simulate(d, PROTOCOL["exp3_t_final"],
                      inputs={"torque_reference": 0.0, "surface_angle":
-                             sel_mod.ASSUMPTIONS["free_surface_angle"]["value"],
+                             cal.ASSUMPTIONS["free_surface_angle"]["value"],
                              "perturbation_torque": tau_p},
                      log=["link_angle", "link_angular_velocity", "environment_torque"],
                      log_period=1e-4, max_step=1e-4, compiled=True)
@@ -163,14 +124,14 @@ class Workspace:
 
     @functools.lru_cache(maxsize=None)
     def grid(self):
-        a = sel_mod.ASSUMPTIONS
+        a = cal.ASSUMPTIONS
         return stability_grid(np.array(PROTOCOL["grid_P"]), np.array(PROTOCOL["grid_T"]),
                               np.array(PROTOCOL["grid_h"]), T1["J_m"] + T1["J_DT"],
                               a["motor_viscous_damping"]["value"], k=None, delay_steps=1)
 
     @functools.lru_cache(maxsize=None)
     def prop3(self, delay_steps):
-        a = sel_mod.ASSUMPTIONS
+        a = cal.ASSUMPTIONS
         T, dm = a["control_period"]["value"], a["motor_viscous_damping"]["value"]
         k = T1["k_eq"]
         pstar = max_stable_gain(T, 1e9, T1["J_m"] + T1["J_DT"], dm, k=k, delay_steps=delay_steps)
@@ -204,7 +165,7 @@ def _stiffness(ws):
 
 
 _reg("sel_stiffness_range", "Sec. IV, eq. (6)", "SEL equivalent stiffness 'in the range of 100'",
-     100.0, "N m/rad", _stiffness, tolerance=0.10, how="eq. (6), hollow PVC tube of Sec. IV")
+     cal.STATED["k_eq_range"], "N m/rad", _stiffness, tolerance=0.10, how="eq. (6), hollow PVC tube of Sec. IV")
 _reg("sel_stiffness_identified", "Table I", "SEL identified stiffness k_eq", T1["k_eq"], "N m/rad",
      _stiffness, tolerance=0.10, how="eq. (6), hollow PVC tube of Sec. IV")
 
@@ -234,7 +195,7 @@ def _rise(config):
         text = (
             f"10-90 % rise of tau_s after a {PROTOCOL['exp1_step']} N m step against the surface "
             f"(sampled 3 kHz, 1-sample delay, D read in ms, d_m = "
-            f"{sel_mod.ASSUMPTIONS['motor_viscous_damping']['value']} assumed): {1000 * v:.1f} ms, "
+            f"{cal.ASSUMPTIONS['motor_viscous_damping']['value']} assumed): {1000 * v:.1f} ms, "
             f"overshoot {e['info']['Overshoot']:.0f} %. With the link held by the surface both "
             f"set-ups are the locked loop J theta'' + (d_m + D k) theta' + (P + 1) k theta = P "
             "tau_ref with the same motor and tuning (Table I), and differ in the series stiffness "
@@ -284,7 +245,7 @@ def _rise(config):
             hi = PROTOCOL["reading_motor_damping"][1]
             d0, dm_hi = ws.exp1_rise("sea", delay_steps=0), ws.exp1_rise("sea", motor_damping=hi)
             text += (f"; no delay ({1000 * d0:.1f} ms) or d_m = {hi:g} N m s/rad, "
-                     f"{hi / sel_mod.ASSUMPTIONS['motor_viscous_damping']['value']:g} x the "
+                     f"{hi / cal.ASSUMPTIONS['motor_viscous_damping']['value']:g} x the "
                      f"assumed ({1000 * dm_hi:.1f} ms), come inside the tolerance but not to "
                      f"{1000 * pub['sea']:g} ms, and keep the SEL at "
                      f"{1000 * ws.exp1_rise('sel', delay_steps=0):.1f} / "
@@ -301,7 +262,7 @@ def _static(config):
         pub = published(f"exp1_{config}_static_error")
         e = ws.exp1(config)
         ff = ws.exp1(config, feedforward=True)
-        P = _p(config).gains.p
+        P = cal.preset(config).gains.p
         return Outcome(value=100 * e["static_error"], explained=True, explanation=(
             f"with eq. (10) as printed, tau_m = -P (tau_s - tau_ref) - D tau_s', the motor at rest "
             f"balances tau_m = tau_s, so tau_s = P/(P+1) tau_ref: a static error of 1/(P+1) = "
@@ -314,17 +275,17 @@ def _static(config):
     return compute
 
 
-_reg("exp1_sel_rise_time", "Sec. V-A, Fig. 5", "SEL torque-step rise time", 0.010, "s",
-     _rise("sel"), tolerance=0.10, how="simulated torque step against the stiff surface")
-_reg("exp1_sea_rise_time", "Sec. V-A, Fig. 5", "SEA torque-step rise time", 0.009, "s",
-     _rise("sea"), tolerance=0.10, how="simulated torque step against the stiff surface")
-_reg("exp1_sel_static_error", "Sec. V-A, Fig. 5", "SEL static torque error", 3.5, "%",
-     _static("sel"), tolerance=0.10, how="|tau_ref - tau_s| / tau_ref after settling")
-_reg("exp1_sea_static_error", "Sec. V-A, Fig. 5", "SEA static torque error", 5.0, "%",
-     _static("sea"), tolerance=0.10, how="|tau_ref - tau_s| / tau_ref after settling")
+for _c in ("sel", "sea"):
+    _reg(f"exp1_{_c}_rise_time", "Sec. V-A, Fig. 5", f"{_c.upper()} torque-step rise time",
+         cal.STATED["exp1_rise_time"][_c], "s", _rise(_c), tolerance=0.10,
+         how="simulated torque step against the stiff surface")
+for _c in ("sel", "sea"):
+    _reg(f"exp1_{_c}_static_error", "Sec. V-A, Fig. 5", f"{_c.upper()} static torque error",
+         cal.STATED["exp1_static_error"][_c], "%", _static(_c), tolerance=0.10,
+         how="|tau_ref - tau_s| / tau_ref after settling")
 
 
-_IMP = sel_mod.CALANCA_SEL        # its impedance control (Sec. V-B): k_des and the inner PD
+_IMP = cal.CALANCA_SEL        # its impedance control (Sec. V-B): k_des and the inner PD
 
 
 def _peak_ratio(ws):
@@ -369,10 +330,10 @@ def _ja(config):
 def _ja_linear(config):
     def compute(ws):
         from analysis.linearize import linearize
-        d = sel_mod.build_sel(_p(config), "force", "continuous")
+        d = build_sel(cal.preset(config), "force", "continuous")
         Y = linearize(d, "perturbation_torque", "link_angle", at={"inputs": {
             "torque_reference": 0.0, "surface_angle":
-            sel_mod.ASSUMPTIONS["free_surface_angle"]["value"]}})
+            cal.ASSUMPTIONS["free_surface_angle"]["value"]}})
         f = np.array([1.0, 2.0, 5.0])
         w = 2 * np.pi * f
         Z = 1.0 / np.array([complex(Y(1j * x)) for x in w])
@@ -386,15 +347,15 @@ def _ja_linear(config):
 
 
 _reg("exp3_sel_inertia_linear", "Sec. III eq. (8), Sec. V-C", "SEL apparent inertia, linearized",
-     4.16e-3, "kg m^2", _ja_linear("sel"), tolerance=0.05,
+     cal.STATED["exp3_apparent_inertia_model"]["sel"], "kg m^2", _ja_linear("sel"), tolerance=0.05,
      how="-Re Z(j w)/w^2 at 2 Hz, Z = perturbation torque / link angle, continuous loop")
 _reg("exp3_sea_inertia_linear", "Sec. III eqs. (8)-(9), Sec. V-C", "SEA apparent inertia, linearized",
-     14.8e-3, "kg m^2", _ja_linear("sea"), tolerance=0.05,
+     cal.STATED["exp3_apparent_inertia_model"]["sea"], "kg m^2", _ja_linear("sea"), tolerance=0.05,
      how="-Re Z(j w)/w^2 at 2 Hz, Z = perturbation torque / link angle, continuous loop")
 _reg("exp3_sel_apparent_inertia", "Sec. V-C, Fig. 7", "SEL apparent inertia (zero-force mode)",
-     4.13e-3, "kg m^2", _ja("sel"), tolerance=0.10, how="simulated perturbation, fit of eq. (12)")
+     cal.STATED["exp3_apparent_inertia"]["sel"], "kg m^2", _ja("sel"), tolerance=0.10, how="simulated perturbation, fit of eq. (12)")
 _reg("exp3_sea_apparent_inertia", "Sec. V-C, Fig. 7", "SEA apparent inertia (zero-force mode)",
-     14.4e-3, "kg m^2", _ja("sea"), tolerance=0.10, how="simulated perturbation, fit of eq. (12)")
+     cal.STATED["exp3_apparent_inertia"]["sea"], "kg m^2", _ja("sea"), tolerance=0.10, how="simulated perturbation, fit of eq. (12)")
 
 
 def _agreement(ws):
@@ -448,7 +409,7 @@ def _joint_readings(ws):
     from analysis.calibrate import Target, compare_readings
     targets = [Target(c.id, c.published, tolerance=c.tolerance, check=c.check)
                for c in map(claim, READING_TARGETS)]
-    a = sel_mod.ASSUMPTIONS
+    a = cal.ASSUMPTIONS
     doc = dict(k_eq=float(T1["k_eq"]), k=float(T1["k_sea"]),
                d_m=float(a["motor_viscous_damping"]["value"]), delay=int(a["delay_steps"]["value"]))
     need = {c: ws.exp1_stiffness_for(c, published(f"exp1_{c}_rise_time")) for c in ("sel", "sea")}
@@ -481,7 +442,7 @@ def joint_readings(ws) -> dict:
     """The values Experiment 1's rise times depend on, read jointly: the series stiffnesses
     (Table I's k_eq against eq. (6)'s for the stated tube, and the k_eq and k each published rise
     needs, :meth:`Workspace.exp1_stiffness_for`), the assumed delay and motor damping d_m
-    (``diagrams.sel.ASSUMPTIONS``), against :data:`READING_TARGETS`
+    (``diagrams.cases.calanca_sel.ASSUMPTIONS``), against :data:`READING_TARGETS`
     (:func:`analysis.calibrate.compare_readings`). Returns ``targets``, ``rows`` (one
     ReadingResult per reading, its ``values`` k_eq, k, d_m, delay), ``documented`` and
     ``stiffness_needed``. The main verdicts stay on the documented set."""
@@ -518,7 +479,8 @@ def _readings_section(ws):
         "Experiment 1's rise times depend on the series stiffness of each set-up (the paper "
         f"states the SEL's twice: Table I's identified k_eq = {k_t.published:g} N m/rad and eq. "
         f"(6) for the stated tube, {d['eq6_stiffness']:.1f}) and on values it leaves out: the "
-        "delay and the motor damping d_m (assumed, `diagrams.sel.ASSUMPTIONS`). Read jointly "
+        "delay and the motor damping d_m (assumed, `diagrams.cases.calanca_sel.ASSUMPTIONS`). Read "
+        "jointly "
         "(`analysis.calibrate.compare_readings`): the values the SEL and SEA share (the delay, "
         f"d_m over {PROTOCOL['reading_motor_damping'][0]:g}-{PROTOCOL['reading_motor_damping'][1]:g}"
         f" N m s/rad) move both rises together, SEL {min(sel_range):.1f}-{max(sel_range):.1f} ms "
@@ -550,91 +512,10 @@ def _readings_section(ws):
 
 # --------------------------------------------------------------------------- figures
 def write_figures_and_tables(ws, out_dir):
-    import os
-    from matplotlib.figure import Figure
-    figs = {}
-
-    def save(fig, name):
-        path = os.path.join(out_dir, name)
-        fig.savefig(path, dpi=110, bbox_inches="tight")
-        figs[name] = path
-
-    step, ts = PROTOCOL["exp1_step"], PROTOCOL["exp1_t_step"]
-    fig = Figure(figsize=(9, 3.6))
-    for i, c in enumerate(("sel", "sea")):
-        ax = fig.add_subplot(1, 2, i + 1)
-        r = ws.exp1(c)["result"]
-        ax.plot(r.time, r["link_torque"], label="tau_s (ours)")
-        ax.plot(r.time, r["environment_torque"], "--", label="tau_e (ours)")
-        ax.step([0, ts, r.time[-1]], [0, step, step], where="post", color="k", lw=0.8,
-                label="tau_ref")
-        # the paper's numbers: the settled level of its static error, and its 10-90 % rise
-        # (drawn from the step instant, where it starts at the earliest)
-        e_pub, t_rise = published(f"exp1_{c}_static_error"), published(f"exp1_{c}_rise_time")
-        ax.axhline(step * (1 - e_pub / 100), color="r", ls=":", lw=1,
-                   label=f"paper: static error {e_pub:g} %")
-        ax.axvspan(ts, ts + t_rise, color="r", alpha=0.1,
-                   label=f"paper: 10-90 % rise {1000 * t_rise:g} ms")
-        ax.set(title=f"Fig. 5: {c.upper()} torque step", xlabel="Time [s]", ylabel="Torque [N m]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize="small")
-    save(fig, "calanca_fig5_steps.png")
-
-    fig = Figure(figsize=(9, 3.6))
-    for i, c in enumerate(("sel", "sea")):
-        ax = fig.add_subplot(1, 2, i + 1)
-        r = ws.exp2(c)["result"]
-        ax.plot(r.time, r["environment_torque"], label="tau_e (ours)")
-        ax.plot(r.time, r["link_torque"], "--", label="tau_s (ours)")
-        # Prop. 1: |tau_s - tau_e| below (SEL) / above (SEA) the paper's bound x the peak
-        bound = published("exp2_sel_tau_match" if c == "sel" else "exp2_sea_tau_mismatch")
-        peak = float(np.max(np.abs(r["environment_torque"])))
-        ax.fill_between(r.time, r["environment_torque"] - bound * peak,
-                        r["environment_torque"] + bound * peak, color="r", alpha=0.12,
-                        label=f"tau_e +- {bound:g} x peak (paper: tau_s "
-                              + ("inside)" if c == "sel" else "leaves it)"))
-        ax.set(title=f"Fig. 6: {c.upper()} impacts", xlabel="Time [s]", ylabel="Torque [N m]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize="small")
-    save(fig, "calanca_fig6_impacts.png")
-
-    fig = Figure(figsize=(9, 3.6))
-    for i, c in enumerate(("sel", "sea")):
-        pub = published(f"exp3_{c}_apparent_inertia")
-        ax = fig.add_subplot(1, 2, i + 1)
-        e = ws.exp3(c)
-        k = e["result"].time > 0.6
-        ax.plot(e["qdd"][k], e["tau_p"][k], ".", ms=1, label="simulated")
-        x = np.linspace(e["qdd"][k].min(), e["qdd"][k].max(), 2)
-        ax.plot(x, e["J_a_pure"] * x, label=f"fit J_a = {e['J_a_pure'] * 1e3:.2f}e-3")
-        ax.plot(x, pub * x, "k:", label=f"paper J_a = {pub * 1e3:.2f}e-3")
-        ax.set(title=f"Fig. 7: {c.upper()} zero-force mode", xlabel="q'' [rad/s^2]",
-               ylabel="perturbation torque [N m]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize="small")
-    save(fig, "calanca_fig7_inertia.png")
-
-    g = ws.grid()
-    fig = Figure(figsize=(6, 4))
-    ax = fig.add_subplot(1, 1, 1)
-    P, h = np.array(PROTOCOL["grid_P"]), np.array(PROTOCOL["grid_h"])
-    it = int(np.argmin(np.abs(np.array(PROTOCOL["grid_T"])
-                              - sel_mod.ASSUMPTIONS["control_period"]["value"])))
-    ex = g["exact"][:, it, :]
-    em = g["electromagnetic"][:, it, :]
-    for i, p in enumerate(P):
-        ax.scatter(h, np.full(h.size, p), c=["tab:green" if s else "tab:red" for s in ex[i]],
-                   marker="o", s=40)
-        ax.scatter(h, np.full(h.size, p), c=["k" if s else "none" for s in em[i]], marker=".", s=8)
-    ax.set(xscale="log", yscale="log", xlabel="environment stiffness h [N m/rad]",
-           ylabel="proportional gain P [-]",
-           title="Appendix, T = 1/3000 s: exact stable (green) / unstable (red);\n"
-                 "eq. (18) stable (black dot)")
-    ax.grid(alpha=0.3)
-    save(fig, "calanca_appendix_stability.png")
+    figs = write_figures(ws, out_dir)
     return dict(intro=("Experiment protocols (the paper gives them qualitatively) are in "
-                       "`analysis.reproduce.calanca_sel.PROTOCOL`; model assumptions in "
-                       "`diagrams.sel.ASSUMPTIONS`."),
+                       "`diagrams.cases.calanca_sel.PROTOCOL`; model assumptions in "
+                       "`diagrams.cases.calanca_sel.ASSUMPTIONS`."),
                 sections=["#### Figures\n\n" + "\n".join(f"![{n}]({n})" for n in figs),
-                          _readings_section(ws), assumptions_section(sel_mod)],
+                          _readings_section(ws), assumptions_section(cal)],
                 json=dict(figures=list(figs)))

@@ -57,27 +57,8 @@ uncontrollable/unobservable eigenvalue at 0 -- judge stability on ``control.minr
 "Zero-lapped valves leave a neutral mode"). The sampled form therefore mixes continuous and discrete
 state and is for simulation only (``analysis.linearize`` refuses it).
 
-The gain D of Table I
----------------------
-Table I prints ``P = 4, D = 8`` without units. Eq. (10) needs ``D`` in seconds. Read as
-``D = 8 s`` it is not a usable gain on the paper's hardware (J_m = 20.6e-3 kg m^2, k = 102 N m/rad,
-locked link, ``J_m s^2 + D k s + (P + 1) k``):
-
-* continuous closed loop: poles -0.625 and -3.96e4 rad/s (damping ratio 126): a dominant time
-  constant of 1.6 s, i.e. a 10-90 % rise time of about 3.5 s;
-* sampled at 3 kHz, even without delay, the derivative loop has the per-sample gain
-  ``D k T / J_m = 13.2 > 2``: the exact sampled closed loop is unstable (eigenvalue near -12).
-
-Read as ``D = 8 ms = 8e-3 s`` the same loop has poles -19.8 +- 156j rad/s (25 Hz, damping ratio
-0.126), and the sampled 3 kHz loop is stable with 0 or 1 sample of delay; ``D k = 0.82 N m s/rad``
-is then the dominant damping of the loop (the motor's own viscous friction is ~0.05 N m s/rad,
-:data:`analysis.stability.ASSUMED_MOTOR_VISCOUS_DAMPING`), which is what makes ``P = 4`` stable at
-3 kHz at all (Proposition 3 with ``d_m`` alone would allow ``P < 1.5``, see :mod:`analysis.stability`).
-A third reading, ``D`` per sample of a backward difference (``D_s = 8 T = 2.7e-3 s``), is also
-dimensionally possible; it gives damping ratio 0.04. We therefore keep :data:`CALANCA_SEL_GAINS`
-as published (D = 8, taken as seconds by the code) and provide :data:`CALANCA_SEL_GAINS_D_MS`
-(D = 8e-3 s) as the physically intended reading -- chosen on units, closed-loop stability of the
-sampled loop and damping, not on the paper's plots.
+The paper's gains (Table I prints ``P = 4, D = 8`` without a unit: the readings of D), its control
+rate and its Experiment 2 impedance values are in :mod:`diagrams.cases.calanca_sel`.
 """
 
 from __future__ import annotations
@@ -94,9 +75,7 @@ from drake_actuators.control.pid import _check_common, _saturate
 from drake_actuators.kernel import component
 from drake_actuators.params import check_finite, param, parameters, Params
 
-__all__ = ["PDForceGains", "CALANCA_SEL_GAINS", "CALANCA_SEL_GAINS_D_MS",
-           "CALANCA_IMPEDANCE_INNER_GAINS", "CALANCA_IMPEDANCE_STIFFNESS", "CALANCA_CONTROL_PERIOD",
-           "ImpedanceParams", "GravityTorqueParams", "GravityTorque", "GravityTorque_",
+__all__ = ["PDForceGains", "ImpedanceParams", "GravityTorqueParams", "GravityTorque", "GravityTorque_",
            "add_pd_force_controller", "make_pd_force_controller", "make_impedance_controller"]
 
 
@@ -106,25 +85,6 @@ class PDForceGains(Params):
 
     p: float = param("-", ">= 0", "Proportional gain P (torque per torque).")
     d: float = param("s", ">= 0", "Derivative gain D (torque per torque rate).", default=0.0)
-
-
-CALANCA_SEL_GAINS = PDForceGains(p=4.0, d=8.0)
-"""Table I of Calanca et al. as printed: P = 4, D = 8 (no unit given; used as seconds).
-As seconds this D is not usable (see the module docstring); prefer :data:`CALANCA_SEL_GAINS_D_MS`."""
-
-CALANCA_SEL_GAINS_D_MS = PDForceGains(p=4.0, d=8.0e-3)
-"""Table I with D read in milliseconds (D = 8 ms = 8e-3 s): the dimensionally and dynamically
-plausible reading (damping ratio 0.126 at 25 Hz on the locked SEL, stable at 3 kHz with one sample
-of delay). Assumed interpretation, argued in the module docstring."""
-
-CALANCA_IMPEDANCE_INNER_GAINS = PDForceGains(p=2.0, d=0.0)
-"""Inner force loop of Experiment 2 (Calanca et al., Sec. V-B): P = 2, D = 0."""
-
-CALANCA_IMPEDANCE_STIFFNESS = 2.0
-"""k_des [N m/rad] of Experiment 2 (Calanca et al., Sec. V-B)."""
-
-CALANCA_CONTROL_PERIOD = 1.0 / 3000.0
-"""Control period [s]: the 3 kHz PC/EtherCAT loop (Calanca et al., Sec. IV)."""
 
 
 @parameters
@@ -268,7 +228,8 @@ def make_pd_force_controller(gains: PDForceGains, form: str = "continuous",
         Continuous ideal law (direct feedthrough) or the sampled loop (holds on the inputs, no
         direct feedthrough).
     period : float or None
-        Sample period T [s] (sampled form only), e.g. :data:`CALANCA_CONTROL_PERIOD`.
+        Sample period T [s] (sampled form only), e.g. the paper's 1/3000 s
+        (:data:`diagrams.cases.calanca_sel.CALANCA_CONTROL_PERIOD`).
     delay_steps : int
         N >= 0 sample periods of delay (sampled form only): the torque applied on ``[kT, (k+1)T)``
         is computed from the samples of ``(k - N) T``.
@@ -328,9 +289,11 @@ def make_impedance_controller(k_des: float, inner: PDForceGains,
     Parameters
     ----------
     k_des : float
-        Desired stiffness [N m/rad], >= 0 (Experiment 2: :data:`CALANCA_IMPEDANCE_STIFFNESS` = 2).
+        Desired stiffness [N m/rad], >= 0 (Experiment 2 of the paper: 2,
+        :data:`diagrams.cases.calanca_sel.CALANCA_IMPEDANCE_STIFFNESS`).
     inner : PDForceGains
-        Inner force-loop gains (Experiment 2: :data:`CALANCA_IMPEDANCE_INNER_GAINS`, P = 2, D = 0).
+        Inner force-loop gains (Experiment 2 of the paper: P = 2, D = 0,
+        :data:`diagrams.cases.calanca_sel.CALANCA_IMPEDANCE_INNER_GAINS`).
     stiffness_for_q_estimate : float or None
         k [N m/rad] > 0 to estimate q from the motor angle; ``None``: q is an input.
     gravity : float or None

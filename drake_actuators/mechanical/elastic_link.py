@@ -11,18 +11,8 @@ force ``F_e`` (eq. (5)) by ``dx = -L^3 F_e / (3 I E)``; with ``dx = L (theta - q
 
     tau_e = (3 I E / L) (theta - q) = k_eq (theta - q),     I = pi (R^4 - r^4) / 4   (Section IV)
 
-**The paper's tube** (Section IV: PVC, ``D = 20 mm``, ``d = 19 mm``, ``L = 350 mm``, E "about
-3 GPa"; :data:`CALANCA_SEL_TUBE`). Reported as computed, not adjusted:
-
-* with ``R = D/2 = 10 mm``, ``r = d/2 = 9.5 mm`` (radii): ``I = 1.457e-9 m^4`` and eq. (6) gives
-  ``k_eq = 37.5 N m/rad`` -- 0.37 x the paper's "range of 100 Nm/rad" and the identified
-  ``k_eq = 102 N m/rad`` of Table I (E would have to be 8.2 GPa to give 102);
-* reading the printed diameters ``D, d`` as the radii ``R, r`` (``R = 20 mm``, ``r = 19 mm``):
-  ``I = 2.331e-8 m^4`` and ``k_eq = 599 N m/rad`` (5.9 x 102).
-
-Neither reading reproduces 102 N m/rad; the model takes ``k_eq`` from Table I. With the assumed
-PVC density 1380 kg/m^3 the tube weighs 14.8 g and its inertia about the root, ``m L^2/3``, is
-``6.04e-4 kg m^2`` -- 2.0 x the identified plastic-link inertia ``J_PL = 0.295e-3 kg m^2``.
+The paper's tube (Section IV) and what eq. (6) gives for it are in
+:mod:`diagrams.cases.calanca_sel` (``CALANCA_SEL_TUBE``).
 
 SeriesElasticLink (Fig. 1(a) / Fig. 2(b), eqs. (1)-(2))
 -------------------------------------------------------
@@ -80,7 +70,6 @@ viscous internal damping instead of hysteresis, one bending mode, no gravity.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, fields
 from typing import Optional
 
 import numpy as np
@@ -91,9 +80,8 @@ from drake_actuators.mechanical.contact import ContactParams
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import maximum, where
 
-__all__ = ["HollowTubeLinkParams", "CALANCA_SEL_TUBE", "CalancaTableI", "CALANCA_SEL_TABLE_I",
-           "SeriesElasticLinkParams", "SeriesElasticLink", "SeriesElasticLink_",
-           "DEFAULT_LINK_DAMPING"]
+__all__ = ["HollowTubeLinkParams", "SeriesElasticLinkParams", "SeriesElasticLink",
+           "SeriesElasticLink_"]
 
 _MODULE_DOC = __doc__
 
@@ -161,79 +149,12 @@ class HollowTubeLinkParams(Params):
         return self.mass * self.length ** 2 / 3.0
 
 
-#: Section IV: PVC tube D = 20 mm, d = 19 mm, L = 350 mm, E "about 3 GPa". The density
-#: 1380 kg/m^3 (rigid PVC) is **assumed** (the paper gives none). Eq. (6) gives
-#: k_eq = 37.5 N m/rad for it (not the identified 102; see the module docstring).
-CALANCA_SEL_TUBE = HollowTubeLinkParams(outer_diameter=0.020, inner_diameter=0.019, length=0.350,
-                                        youngs_modulus=3.0e9, density=1380.0)
-
-
-@dataclass(frozen=True)
-class CalancaTableI:
-    """Table I ("Parameters") of the paper; also readable as ``CALANCA_SEL_TABLE_I["k_eq"]``.
-
-    Attributes
-    ----------
-    J_m : float
-        Motor and drive-train inertia [kg m^2].
-    J_DT : float
-        Drive-train inertia [kg m^2].
-    J_RL : float
-        Rigid link (RL) inertia [kg m^2].
-    J_RLFS : float
-        RL with force-sensor support [kg m^2].
-    J_PL : float
-        Plastic link inertia [kg m^2].
-    k_eq : float
-        SEL stiffness [N m/rad].
-    k_sea : float
-        SEA stiffness k [N m/rad] (Table I "SEA stiffness").
-    P : float
-        Proportional gain of eq. (10) [-] (torque in, torque out).
-    D : float
-        Derivative gain of eq. (10): multiplies d(tau_s)/dt, so [N m / (N m/s)] = [s]. The paper
-        prints no unit for either gain.
-    """
-
-    J_m: float = 20.6e-3
-    J_DT: float = 0.26e-3
-    J_RL: float = 4.4e-3
-    J_RLFS: float = 10.6e-3
-    J_PL: float = 0.295e-3
-    k_eq: float = 102.0
-    k_sea: float = 78.0
-    P: float = 4.0
-    D: float = 8.0
-
-    def __getitem__(self, key: str) -> float:
-        if key not in self.keys():
-            raise KeyError(f"CalancaTableI has no entry {key!r}; entries: {self.keys()}")
-        return getattr(self, key)
-
-    def keys(self):
-        return [f.name for f in fields(self)]
-
-
-#: Table I of the paper.
-CALANCA_SEL_TABLE_I = CalancaTableI()
-
-#: Assumed plastic-link internal damping d_l [N m s/rad] (the paper gives none; it mentions "the
-#: inherent damping of plastic materials"). As a structural loss factor, d_l = eta k / omega:
-#: eta ~ 0.02 (rigid PVC, 0.01-0.05) at omega = 2 pi 32 Hz (the ~10 ms rise time of Experiment 1)
-#: with k = 102 N m/rad gives 0.01. Its time constant d_l/k_eq = 0.098 ms is 3.4 x shorter than the
-#: 0.33 ms control period (3 kHz) and about that of the 1.5 kHz strain-gauge filter (0.11 ms), so
-#: the controller cannot see it; it only makes the massless tip well posed.
-DEFAULT_LINK_DAMPING = 0.01
-
-
 @parameters
 class SeriesElasticLinkParams(Params):
     """Parameters of :class:`SeriesElasticLink`."""
 
-    stiffness: float = param("N m/rad", "> 0", "k: the equivalent torsional stiffness k_eq (eq. "
-                             "(6), Table I: 102).")
-    link_damping: float = param("N m s/rad", "> 0", "d_l (:data:`DEFAULT_LINK_DAMPING`, assumed).",
-                                default=DEFAULT_LINK_DAMPING)
+    stiffness: float = param("N m/rad", "> 0", "k: equivalent torsional stiffness k_eq, eq. (6).")
+    link_damping: float = param("N m s/rad", "> 0", "d_l: internal (hysteresis) damping, viscous.")
     contact: Optional[ContactParams] = param("", None, "The surface at the tip (h [N m/rad], c "
                                              "[N m s/rad]); None: a free link (the "
                                              "``surface_angle`` input is then ignored).",

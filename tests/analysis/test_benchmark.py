@@ -8,7 +8,7 @@ from analysis import benchmark as bm
 from analysis import closed_form as cf
 from analysis.benchmark.tables import _COLUMNS
 from analysis.frequency import bandwidth, frequency_response
-from diagrams import sel
+from diagrams.cases import calanca_sel as calanca
 
 # the report-section test reads the task rows from conftest's session cache, which
 # test_benchmark_task.py fills: keep both modules in one xdist worker
@@ -27,13 +27,13 @@ def rows(benchmark_rows):
 
 def test_sel_bandwidth_equals_the_closed_form(rows):
     tf = cf.transfer_function(cf.ideal_sel(), "tau_ref", "tau_s").evaluate(
-        cf.sel_parameter_values(sel.CALANCA_SEL))
+        cf.sel_parameter_values(calanca.CALANCA_SEL))
     assert rows["calanca_sel"]["bandwidth_hz"] == pytest.approx(bandwidth(tf), rel=1e-6)
 
 
 def test_sea_impedance_equals_the_closed_form(rows):
     y = cf.transfer_function(cf.ideal_sea(), "tau_p", "q").evaluate(
-        cf.sel_parameter_values(sel.CALANCA_SEA))
+        cf.sel_parameter_values(calanca.CALANCA_SEA))
     for f, key in ((1.0, "z_1hz"), (10.0, "z_10hz")):
         z = 1.0 / abs(complex(control.evalfr(y, 2j * np.pi * f)))
         assert rows["calanca_sea"][key] == pytest.approx(z, rel=1e-8)
@@ -41,7 +41,7 @@ def test_sea_impedance_equals_the_closed_form(rows):
 
 def test_zero_force_inertia_is_the_masked_motor_plus_the_link(rows):
     # PD torque control masks the motor-side inertia by (P + 1) (Calanca, Experiment 3)
-    p = sel.CALANCA_SEA
+    p = calanca.CALANCA_SEA
     expect = p.sea_link.inertia + p.motor.inertia / (1.0 + p.gains.p)
     assert rows["calanca_sea"]["apparent_inertia"] == pytest.approx(expect, rel=0.02)
     assert rows["calanca_sel"]["apparent_inertia"] == pytest.approx(

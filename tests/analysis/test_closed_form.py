@@ -8,6 +8,7 @@ from pydrake.symbolic import Variable
 from analysis import closed_form as cf
 from analysis.linearize import linearize
 from diagrams import sel
+from diagrams.cases import calanca_sel as calanca
 
 F_HZ = np.logspace(-1, 3.5, 25)
 
@@ -43,7 +44,7 @@ def test_sea_force_loop_has_the_textbook_denominator():
     ("tau_ref", "q", "torque_reference", "link_angle"),
 ])
 def test_sea_closed_form_equals_the_diagrams_linearization(inp, out, dinp, dout):
-    p = sel.CALANCA_SEA
+    p = calanca.CALANCA_SEA
     tf = cf.transfer_function(cf.ideal_sea(), inp, out).evaluate(cf.sel_parameter_values(p))
     d = sel.build_sel(p, "force", "continuous")
     lin = linearize(d, dinp, dout, at={"inputs": {"surface_angle": 10.0}})  # free link
@@ -51,7 +52,7 @@ def test_sea_closed_form_equals_the_diagrams_linearization(inp, out, dinp, dout)
 
 
 def test_sea_open_loop_closed_form_equals_the_diagram():
-    p = sel.CALANCA_SEA
+    p = calanca.CALANCA_SEA
     tf = cf.transfer_function(cf.ideal_sea(controller=False), "tau_m", "tau_s").evaluate(
         cf.sel_parameter_values(p))
     d = sel.build_sel(p, "open_loop", "continuous")
@@ -64,7 +65,7 @@ def test_sea_open_loop_closed_form_equals_the_diagram():
     ("tau_p", "q", "perturbation_torque", "link_angle"),
 ])
 def test_sel_in_contact_closed_form_equals_the_diagram(inp, out, dinp, dout):
-    p = sel.CALANCA_SEL
+    p = calanca.CALANCA_SEL
     d = sel.build_sel(p, "force", "continuous")
     inputs = {"torque_reference": 1.0, "surface_angle": 0.0}
     # pressed on the surface: tau_s = P/(1+P) tau_ref = 0.8 N m, the tip penetrates 0.8/h; the
@@ -83,7 +84,7 @@ def test_sel_in_contact_closed_form_equals_the_diagram(inp, out, dinp, dout):
 
 
 def test_impedance_is_the_inverse_of_s_times_the_admittance():
-    vals = cf.sel_parameter_values(sel.CALANCA_SEA)
+    vals = cf.sel_parameter_values(calanca.CALANCA_SEA)
     y = cf.transfer_function(cf.ideal_sea(), "tau_p", "q")      # q / tau_p
     z = y.times_s(1).inverse()                                   # tau_p / (s q)
     for f in (0.5, 5.0, 50.0):
@@ -106,9 +107,9 @@ def test_errors():
 def test_locked_sea_is_the_stiff_surface_limit():
     # pressed on a surface h -> inf the SEL/SEA loop tends to the locked one; closed form:
     # tau_s/tau_ref = P k / (J_m s^2 + (d_m + D k) s + (1 + P) k)  (c = 0)
-    vals = cf.sel_parameter_values(sel.CALANCA_SEA)
+    vals = cf.sel_parameter_values(calanca.CALANCA_SEA)
     tf = cf.transfer_function(cf.ideal_sea_locked(), "tau_ref", "tau_s").evaluate(vals)
-    p = sel.CALANCA_SEA
+    p = calanca.CALANCA_SEA
     J, dm, k, P, D = p.motor.inertia, p.motor.viscous_damping, p.sea_spring.stiffness, \
         p.gains.p, p.gains.d
     ref = control.tf([P * k], [J, dm + D * k, (1 + P) * k])

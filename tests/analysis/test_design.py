@@ -21,10 +21,10 @@ def test_calanca_sea_tradeoff(tmp_path):
     w = 2 * np.pi * 10.0
     assert z[-1] == pytest.approx(r[-1]["apparent_inertia"] * w * w, rel=0.02)
     # closed form of the locked loop at the chosen stiffness: wn^2 = (1+P) k / J_m
-    from diagrams import sel
+    from diagrams.cases import calanca_sel as calanca
     from analysis import closed_form as cf
     from analysis.frequency import bandwidth
-    vals = cf.sel_parameter_values(sel.CALANCA_SEA)
+    vals = cf.sel_parameter_values(calanca.CALANCA_SEA)
     T = cf.transfer_function(cf.ideal_sea_locked(), "tau_ref", "tau_s").evaluate(vals)
     assert r[1]["bandwidth_hz"] == pytest.approx(bandwidth(T), rel=1e-9)
     lines = (tmp_path / "t.jsonl").read_text().splitlines()

@@ -190,9 +190,10 @@ def test_sel_linearization_agrees_with_the_nonlinear_model_on_the_surface():
     # response is the Taylor linearization's, through the lightly damped 23 Hz resonance
     from analysis.benchmark import subjects as bs
     from diagrams import sel
+    from diagrams.cases.calanca_sel import CALANCA_SEL
     T = control.minreal(control.tf(bs._sel_force_loop("sel")), verbose=False)
     bw = bandwidth(T, f_min=0.01, f_max=2e4, n=4000)          # 38 Hz
-    d = sel.build_sel(sel.CALANCA_SEL, "force", "continuous")
+    d = sel.build_sel(CALANCA_SEL, "force", "continuous")
     r = simulated_frequency_response(
         d, "torque_reference", "link_torque", np.array([0.1, 0.6, 0.9]) * bw, 0.1,
         at={"inputs": {"torque_reference": 1.0, "surface_angle": 0.0,

@@ -8,7 +8,7 @@ from pydrake.symbolic import Variable, sin
 from analysis import closed_form as cf
 from analysis import sensitivity as se
 from analysis.frequency import bandwidth
-from diagrams import sel
+from diagrams.cases import calanca_sel as calanca
 
 S = cf.SYMBOLS
 
@@ -36,7 +36,7 @@ def _fd(metric, vals, name, rel=1e-6):
 
 def test_sel_bandwidth_sensitivity_matches_finite_differences():
     tf = cf.transfer_function(cf.ideal_sel(), "tau_ref", "tau_s")
-    vals = cf.sel_parameter_values(sel.CALANCA_SEL)
+    vals = cf.sel_parameter_values(calanca.CALANCA_SEL)
     names = ["k", "D", "P", "J_m"]
     fb, grad = se.bandwidth_sensitivity(tf, vals, [S[n] for n in names])
     assert fb == pytest.approx(bandwidth(tf.evaluate(vals)), rel=1e-9)
@@ -49,7 +49,7 @@ def test_sel_bandwidth_sensitivity_matches_finite_differences():
 
 def test_sea_impedance_sensitivity_at_10_hz_matches_finite_differences():
     z = cf.transfer_function(cf.ideal_sea(), "tau_p", "q").times_s(1).inverse()  # tau_p / q'
-    vals = cf.sel_parameter_values(sel.CALANCA_SEA)
+    vals = cf.sel_parameter_values(calanca.CALANCA_SEA)
     names = ["k", "P", "J_l"]
     mag, grad = se.magnitude_sensitivity(z, vals, [S[n] for n in names], 10.0)
     assert mag == pytest.approx(abs(complex(z.evaluate(vals)(2j * np.pi * 10.0))), rel=1e-12)
@@ -60,7 +60,7 @@ def test_sea_impedance_sensitivity_at_10_hz_matches_finite_differences():
 
 def test_errors():
     tf = cf.transfer_function(cf.ideal_sea(), "tau_ref", "tau_s")   # free link: zero DC gain
-    vals = cf.sel_parameter_values(sel.CALANCA_SEA)
+    vals = cf.sel_parameter_values(calanca.CALANCA_SEA)
     with pytest.raises(ValueError):
         se.bandwidth_sensitivity(tf, vals, [S["k"]])
     with pytest.raises(ValueError, match="no value"):

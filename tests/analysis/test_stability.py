@@ -16,17 +16,17 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from analysis.stability import (ASSUMED_MOTOR_VISCOUS_DAMPING, CALANCA_CONTROL_PERIOD,
-                                CALANCA_MOTOR_INERTIA, CALANCA_SEL_STIFFNESS,
-                                continuous_closed_loop_poles, electromagnetic_condition,
+from analysis.stability import (continuous_closed_loop_poles, electromagnetic_condition,
                                 forward_euler_polynomial, forward_euler_roots, is_stable_sampled,
                                 jury_stable, max_stable_gain, proposition3_bound,
                                 sampled_closed_loop_eigenvalues, sampled_closed_loop_matrix,
                                 series_compliance_condition, series_stiffness, stability_grid,
                                 whitney_condition)
+from diagrams.cases import calanca_sel as calanca
 
-J, D_M, K, T = (CALANCA_MOTOR_INERTIA, ASSUMED_MOTOR_VISCOUS_DAMPING, CALANCA_SEL_STIFFNESS,
-                CALANCA_CONTROL_PERIOD)
+J, D_M, K, T = (calanca.CALANCA_SEL_TABLE_I.J_m,
+                calanca.ASSUMPTIONS["motor_viscous_damping"]["value"],
+                calanca.CALANCA_SEL_TABLE_I.k_eq, calanca.CALANCA_CONTROL_PERIOD)
 RNG = np.random.default_rng(20190101)
 
 

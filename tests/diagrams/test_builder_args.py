@@ -2,6 +2,7 @@
 ignore: a parameter set of the wrong kind, a string or number where a flag is expected, a
 non-finite or string number, an argument the chosen mode ignores (issue 16)."""
 
+import functools
 import math
 
 import pytest
@@ -11,14 +12,15 @@ from diagrams.arm_safety import ARM_SAFETY, build_arm_collision
 from diagrams.cpea import build_cpea, build_cpea_locked
 from diagrams.esea import build_esea
 from diagrams.hsea import build_hsea
-from diagrams.multibody import build_sea_on_multibody
+from diagrams.cases.calanca_sel import CALANCA_SEA, CALANCA_SEL
+from diagrams.multibody import SEA_LINK_SDF, build_sea_on_multibody
 from diagrams.prehydra import build_prehydra
 from diagrams.sel import build_sel
 
 
 @pytest.mark.parametrize("build, kw", [
     (build_esea, {}), (build_hsea, {}), (build_sel, {}), (build_prehydra, {}),
-    (build_cpea, {}), (build_arm_collision, {})])
+    (build_cpea, {}), (build_arm_collision, {}), (build_sea_on_multibody, {"model": SEA_LINK_SDF})])
 @pytest.mark.parametrize("bad", ["bogus", 1.0, None])
 def test_params_of_the_wrong_kind(build, kw, bad):
     with pytest.raises(TypeError, match=r"params = .* is not allowed: must be a \w+Params"):
@@ -27,14 +29,15 @@ def test_params_of_the_wrong_kind(build, kw, bad):
 
 @pytest.mark.parametrize("bad", ["bogus", 1.0, True])
 def test_optional_params_of_the_wrong_kind(bad):
-    for build in (build_cpea_locked, build_sea_on_multibody):
+    for build in (build_cpea_locked,):
         with pytest.raises(TypeError, match="params = .* must be a .*Params or None"):
             build(params=bad)
 
 
 @pytest.mark.parametrize("build, name", [
-    (build_sel, "feedforward"), (build_cpea, "end_stops"), (build_cpea, "external_torque"),
-    (build_sea_on_multibody, "feedforward")])
+    (functools.partial(build_sel, CALANCA_SEL), "feedforward"), (build_cpea, "end_stops"),
+    (build_cpea, "external_torque"),
+    (functools.partial(build_sea_on_multibody, CALANCA_SEA, model=SEA_LINK_SDF), "feedforward")])
 @pytest.mark.parametrize("bad", ["no", 1, None, 0.5])
 def test_flags_must_be_booleans(build, name, bad):
     with pytest.raises(TypeError, match=f"{name} = .* must be True or False"):
@@ -86,4 +89,4 @@ def test_arm_builders_numbers(kw, match):
 def test_multibody_model_and_joint_names():
     for name, bad in (("model", 3), ("model", None), ("joint_name", 3), ("joint_name", "")):
         with pytest.raises(TypeError, match=f"build_sea_on_multibody: {name} = "):
-            build_sea_on_multibody(**{name: bad})
+            build_sea_on_multibody(CALANCA_SEA, **{"model": SEA_LINK_SDF, name: bad})

@@ -20,7 +20,8 @@ from analysis.linearize import linearize
 from analysis.simulate import simulate, vector_input_names, vector_output_names
 from diagrams.multibody import (SEA_LINK_SDF, JointDrive, add_joint_actuators,
                                 build_sea_on_multibody, connect_actuator_to_joint, load_plant)
-from diagrams.sel import ASSUMPTIONS, CALANCA_SEA, CALANCA_SEL, build_sel
+from diagrams.cases.calanca_sel import ASSUMPTIONS, CALANCA_SEA, CALANCA_SEL, sea_on_multibody
+from diagrams.sel import build_sel
 from drake_actuators.mechanical.rotary import TorsionalSpringDamper, TorsionalSpringDamperParams
 from drake_actuators.mechanical.spring_damper import SpringDamper, SpringDamperParams
 import os
@@ -82,7 +83,7 @@ def _sine(t):
                                              ("force", "sampled"), ("impedance", "continuous")])
 def test_leaf_link_and_multibody_joint_simulate_the_same(controller, form):
     leaf = build_sel(CALANCA_SEA, controller, form)
-    mb = build_sea_on_multibody(CALANCA_SEA, controller, form)
+    mb = build_sea_on_multibody(CALANCA_SEA, controller, form, model=SEA_LINK_SDF)
     u = (lambda t: 0.3 * np.sin(2 * np.pi * 2.0 * t)) if controller == "impedance" else _sine
     kw = dict(log=["link_angle", "link_torque", "motor_angle"], log_period=1e-3,
               integrator="runge_kutta5", accuracy=1e-10, max_step=1e-3)
@@ -98,7 +99,7 @@ def test_leaf_link_and_multibody_joint_simulate_the_same(controller, form):
 @pytest.mark.parametrize("controller", ["open_loop", "force", "impedance"])
 def test_leaf_link_and_multibody_joint_linearize_the_same(controller):
     leaf = build_sel(CALANCA_SEA, controller, "continuous")
-    mb = build_sea_on_multibody(CALANCA_SEA, controller, "continuous")
+    mb = build_sea_on_multibody(CALANCA_SEA, controller, "continuous", model=SEA_LINK_SDF)
     outs = ["link_angle", "link_torque"]
     s1 = linearize(leaf, FIRST[controller], outs, at={"inputs": {"surface_angle": FAR}})
     s2 = linearize(mb, FIRST[controller], outs)
@@ -116,7 +117,7 @@ def test_leaf_link_and_multibody_joint_linearize_the_same(controller):
 
 
 def test_plant_and_combined_diagram_convert_to_autodiff_and_symbolic():
-    mb = build_sea_on_multibody(CALANCA_SEA, "force", "continuous")
+    mb = sea_on_multibody("force", "continuous")        # the case's set-up
     ad = mb.ToAutoDiffXd()
     assert ad.num_input_ports() == mb.num_input_ports()
     assert mb.ToSymbolic() is not None
@@ -239,7 +240,7 @@ def test_joint_without_actuator_equals_joint_with_actuator():
     d = b.Build()
     kw = dict(inputs={"motor_torque": _sine}, log=["link_angle"], log_period=1e-3,
               integrator="runge_kutta5", accuracy=1e-10, max_step=1e-3)
-    r1 = simulate(build_sea_on_multibody(CALANCA_SEA, "open_loop"), 0.3, **kw)
+    r1 = simulate(sea_on_multibody("open_loop"), 0.3, **kw)
     r2 = simulate(d, 0.3, **kw)
     np.testing.assert_allclose(r2["link_angle"], r1["link_angle"], rtol=0, atol=1e-10)
 

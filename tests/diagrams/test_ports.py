@@ -37,7 +37,8 @@ def test_sea_port_table_matches_every_mode():
 def test_sel_cpea_prehydra_port_tables_match():
     from diagrams.cpea import build_cpea
     from diagrams.prehydra import PREHYDRA_LINEAR, build_prehydra
-    from diagrams.sel import CALANCA_SEA, CALANCA_SEL, build_sel
+    from diagrams.cases.calanca_sel import CALANCA_SEA, CALANCA_SEL
+    from diagrams.sel import build_sel
     for p, controller, form in itertools.product((CALANCA_SEL, CALANCA_SEA),
                                                  ("force", "impedance", "open_loop"),
                                                  ("continuous", "sampled")):
@@ -66,7 +67,8 @@ def test_linearize_names_the_mode_that_has_the_port():
     with pytest.raises(ValueError, match=r"Input 'force_reference' is exported with controller "
                                          r"in \('continuous', 'sampled'\)"):
         linearize(build_esea(controller="open_loop"), "force_reference", "force")
-    from diagrams.sel import CALANCA_SEL, build_sel
+    from diagrams.cases.calanca_sel import CALANCA_SEL
+    from diagrams.sel import build_sel
     with pytest.raises(ValueError, match=r"Input 'link_angle' is exported with link='multibody' "
                                          r"and params.config='sea': build_sel\(params.replace\("
                                          r"config='sea'\), link='multibody'\)"):

@@ -30,8 +30,8 @@ from analysis.frequency import minimal_poles
 from analysis.linearize import linearize
 from analysis.simulate import (set_initial_state, simulate, vector_input_names,
                                vector_output_names)
-from diagrams.sel import (ASSUMPTIONS, CALANCA_SEA, CALANCA_SEL, CONFIGS, CONTROLLERS, SELParams,
-                          build_sel)
+from diagrams.cases.calanca_sel import ASSUMPTIONS, CALANCA_SEA, CALANCA_SEL
+from diagrams.sel import CONFIGS, CONTROLLERS, SELParams, build_sel
 from drake_actuators.control.force_control import PDForceGains
 from tests.conformity import numeric_jacobians
 

@@ -187,7 +187,8 @@ def _leaves(params, prefix=""):
 def _builders():
     from diagrams.esea import LEAL_JUNIOR_2016_ESEA, build_esea
     from diagrams.hsea import LEAL_JUNIOR_2016_HSEA, build_hsea
-    from diagrams.sel import CALANCA_SEL, build_sel
+    from diagrams.cases.calanca_sel import CALANCA_SEL
+    from diagrams.sel import build_sel
     return {"esea": (build_esea, LEAL_JUNIOR_2016_ESEA),
             "hsea": (build_hsea, LEAL_JUNIOR_2016_HSEA),
             "sel": (build_sel, CALANCA_SEL)}

@@ -8,18 +8,20 @@ from pydrake.systems.primitives import (ConstantVectorSource, Demultiplexer, Lin
                                         Linearize, TrajectorySource)
 from pydrake.trajectories import PiecewisePolynomial
 
-from analysis.stability import ASSUMED_MOTOR_VISCOUS_DAMPING, sampled_closed_loop_matrix
-from drake_actuators.control.force_control import (CALANCA_CONTROL_PERIOD,
-                                                   CALANCA_IMPEDANCE_INNER_GAINS,
-                                                   CALANCA_IMPEDANCE_STIFFNESS, CALANCA_SEL_GAINS,
-                                                   CALANCA_SEL_GAINS_D_MS, GravityTorque,
-                                                   GravityTorqueParams, ImpedanceParams,
-                                                   PDForceGains, make_impedance_controller,
+from analysis.stability import sampled_closed_loop_matrix
+from diagrams.cases.calanca_sel import (ASSUMPTIONS, CALANCA_CONTROL_PERIOD,
+                                        CALANCA_IMPEDANCE_INNER_GAINS, CALANCA_IMPEDANCE_STIFFNESS,
+                                        CALANCA_SEL_GAINS, READINGS)
+from drake_actuators.control.force_control import (GravityTorque, GravityTorqueParams,
+                                                   ImpedanceParams, PDForceGains,
+                                                   make_impedance_controller,
                                                    make_pd_force_controller)
 from tests.conformity import check_feedthrough, check_scalar_conversion
 
 J_M, K_SEL = 20.6e-3, 102.0          # Table I
-GAINS = CALANCA_SEL_GAINS_D_MS        # P = 4, D = 8 ms
+GAINS = CALANCA_SEL_GAINS             # P = 4, D = 8 ms (the adopted reading of Table I's D = 8)
+#: Table I's D = 8 read in seconds (an alternative reading, unusable: see the case's READINGS)
+GAINS_D_SECONDS = PDForceGains(CALANCA_SEL_GAINS.p, READINGS["D"]["alternatives"]["seconds"])
 
 
 def _law(g, ref, tau, rate, ff=False):
@@ -36,7 +38,7 @@ def _eval(diagram, **inputs):
 # ----------------------------------------------------------------------------- constants, params
 
 def test_published_constants():
-    assert (CALANCA_SEL_GAINS.p, CALANCA_SEL_GAINS.d) == (4.0, 8.0)
+    assert (GAINS_D_SECONDS.p, GAINS_D_SECONDS.d) == (4.0, 8.0)
     assert (GAINS.p, GAINS.d) == (4.0, 8.0e-3)
     assert (CALANCA_IMPEDANCE_INNER_GAINS.p, CALANCA_IMPEDANCE_INNER_GAINS.d) == (2.0, 0.0)
     assert CALANCA_IMPEDANCE_STIFFNESS == 2.0
@@ -91,7 +93,7 @@ def test_ports_and_feedthrough():
 @pytest.mark.parametrize("ff", [False, True])
 @pytest.mark.parametrize("ref, tau, rate", [(1.0, 0.3, 10.0), (-2.0, 0.5, -40.0), (0.0, 0.0, 0.0)])
 def test_continuous_output_equals_law(ref, tau, rate, ff):
-    for g in (GAINS, CALANCA_SEL_GAINS, PDForceGains(0.0, 0.0)):
+    for g in (GAINS, GAINS_D_SECONDS, PDForceGains(0.0, 0.0)):
         c = make_pd_force_controller(g, feedforward=ff)
         got = _eval(c, torque_reference=ref, torque_measured=tau, torque_rate_measured=rate)
         assert got == pytest.approx(_law(g, ref, tau, rate, ff), rel=1e-14, abs=1e-14)
@@ -161,7 +163,7 @@ def _closed_loop(ctrl, d_m=0.0):
     return b.Build(), plant
 
 
-@pytest.mark.parametrize("g", [CALANCA_SEL_GAINS, CALANCA_SEL_GAINS_D_MS])
+@pytest.mark.parametrize("g", [GAINS_D_SECONDS, GAINS])
 def test_locked_sel_poles(g):
     """Linearized closed loop = J s^2 + D k s + (P + 1) k, plus the PidController's unobservable
     integral state at 0 (ki = 0). D = 8 s: poles -0.625 and -3.96e4 (1.6 s time constant);
@@ -243,7 +245,7 @@ def test_sampled_saturation_and_feedforward():
 def test_sampled_drake_loop_matches_exact_discrete_model():
     """Drake's sampled controller (3 kHz, 1 sample of delay) on the locked SEL reproduces the exact
     ZOH sampled-data model of :func:`analysis.stability.sampled_closed_loop_matrix` (PD on tau_e)."""
-    T, d_m, N = CALANCA_CONTROL_PERIOD, ASSUMED_MOTOR_VISCOUS_DAMPING, 1
+    T, d_m, N = CALANCA_CONTROL_PERIOD, ASSUMPTIONS["motor_viscous_damping"]["value"], 1
     ctrl = make_pd_force_controller(GAINS, form="sampled", period=T, delay_steps=N)
     cl, plant = _closed_loop(ctrl, d_m)
     ctx = cl.CreateDefaultContext()

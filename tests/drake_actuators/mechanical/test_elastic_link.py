@@ -7,9 +7,9 @@ from pydrake.systems.primitives import (ConstantVectorSource, Demultiplexer, Log
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_actuators.mechanical.contact import ContactParams
-from drake_actuators.mechanical.elastic_link import (CALANCA_SEL_TABLE_I, CALANCA_SEL_TUBE,
-                                                     DEFAULT_LINK_DAMPING, HollowTubeLinkParams,
-                                                     SeriesElasticLink, SeriesElasticLinkParams)
+from diagrams.cases.calanca_sel import CALANCA_SEL_TABLE_I, CALANCA_SEL_TUBE
+from drake_actuators.mechanical.elastic_link import (HollowTubeLinkParams, SeriesElasticLink,
+                                                     SeriesElasticLinkParams)
 from tests.conformity import (check_feedthrough, check_linearization_fd,
                               check_scalar_conversion, fix_inputs)
 
@@ -102,7 +102,8 @@ def test_ports_in_order():
     assert [s.get_input_port(i).get_name() for i in range(s.num_input_ports())] == IN
     assert [s.get_output_port(i).get_name() for i in range(s.num_output_ports())] == OUT
     assert s.CreateDefaultContext().num_continuous_states() == 1
-    assert SeriesElasticLinkParams(stiffness=102.0).link_damping == DEFAULT_LINK_DAMPING
+    with pytest.raises(TypeError, match="link_damping"):   # no default: the value is the user's
+        SeriesElasticLinkParams(stiffness=102.0)
 
 
 def test_free_branch_closed_form():
@@ -319,7 +320,7 @@ def test_wrong_params_type():
     with pytest.raises(TypeError, match="SeriesElasticLinkParams"):
         SeriesElasticLink(CONTACT)
     with pytest.raises(TypeError, match="contact"):
-        SeriesElasticLinkParams(stiffness=1.0, contact=(1e4, 1.0))
+        SeriesElasticLinkParams(stiffness=1.0, link_damping=0.01, contact=(1e4, 1.0))
 
 
 @pytest.mark.parametrize("field,value", [("stiffness", 0.0), ("stiffness", -1.0),
