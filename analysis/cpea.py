@@ -12,13 +12,12 @@ import control
 
 from analysis.frequency import margins
 from analysis.linearize import linearize
-from diagrams.cpea import PENZLIN_2019_CPEA, CPEAParams, build_cpea, rest_point
+from diagrams.cpea import CPEAParams, build_cpea, rest_point
 
 __all__ = ["loop_transfer_functions"]
 
 
-def loop_transfer_functions(config: str = "rigid", params: CPEAParams = PENZLIN_2019_CPEA,
-                            angle: float = None):
+def loop_transfer_functions(config: str = "rigid", *, params: CPEAParams, angle: float = None):
     """Linearized open loops of the cascade (python-control), at rest at ``angle``.
 
     Returns a dict with ``plant_speed`` (current_command -> motor speed, the drive's current
@@ -28,9 +27,10 @@ def loop_transfer_functions(config: str = "rigid", params: CPEAParams = PENZLIN_
     ``position_closed`` (angle_reference -> angle of the continuous diagram), ``margins_speed``
     and ``margins_position`` (gain margin [-], phase margin [deg], crossovers [Hz]).
 
-    The operating point is the equilibrium at ``angle`` [rad] (default: the spring's
-    equilibrium 0.35 rad for ``engaged``, the same for the others so they compare at one
-    point) with the holding current.
+    ``params`` (keyword-only, required): the paper's set is
+    :data:`diagrams.cases.penzlin_2019.PENZLIN_2019_CPEA`. The operating point is the equilibrium
+    at ``angle`` [rad] (default: the spring's fixed equilibrium for ``engaged``, the same for the
+    others so they compare at one point) with the holding current.
     """
     phi0 = params.spring.fixed_equilibrium if angle is None else angle
     g = params.gains

@@ -32,7 +32,8 @@ loop, 2 kHz, is fast enough to count as 1). The PI puts the crossover at ``w_c =
 P position loop (a speed-loop-closed plant ``~ 1/(r_g s)``) crosses over at ``w_c /
 position_ratio``: ``kp_pos = w_c / position_ratio`` [1/s]. The same gains serve the engaged and the
 rigid configuration, as the paper requires for comparability (Sec. 3, abstract). The values of
-``f_speed``, ``zero_ratio`` and ``position_ratio`` are not in the paper: see :data:`ASSUMPTIONS`.
+``f_speed``, ``zero_ratio`` and ``position_ratio`` are not in the paper: see
+:data:`diagrams.cases.penzlin_2019.ASSUMPTIONS`.
 
 Configurations: ``engaged`` (clutch engaged, equilibrium 0.35 rad = 20 deg, K = 30 N m/rad, Table
 3), ``free`` (spring present, clutch released: no spring torque), ``rigid`` (spring removed). In the
@@ -69,18 +70,13 @@ from pydrake.systems.primitives import Adder, AffineSystem, ConstantVectorSource
 
 from drake_actuators.control.cascade import CascadeController, CascadeGains, continuous_cascade
 from drake_actuators.control.ilc import ILCParams, IterativeLearningController
-from drake_actuators.electrical.current_drive import (DEFAULT_CURRENT_BANDWIDTH_HZ,
-                                                      DEFAULT_SUPPLY_VOLTAGE,
-                                                      CurrentControlledDrive, CurrentDriveParams,
-                                                      PENZLIN_2019_DRIVE)
+from drake_actuators.electrical.current_drive import CurrentControlledDrive, CurrentDriveParams
 from drake_actuators.mechanical.clutched_spring import (ClutchedParallelSpring,
                                                         ClutchedSpringParams, EndStopParams,
-                                                        EndStops, PENZLIN_2019_PE)
+                                                        EndStops)
 from drake_actuators.mechanical.gear_torque import GearJointTorque, LockedGearTorque
-from drake_actuators.mechanical.harmonic_drive import (GearedDrive, HarmonicDriveParams,
-                                                       PENZLIN_2019_HARMONIC_DRIVE, efficiency)
-from drake_actuators.mechanical.pendulum import (PENZLIN_2019_PENDULUM, PendulumGravity,
-                                                 PendulumParams)
+from drake_actuators.mechanical.harmonic_drive import GearedDrive, HarmonicDriveParams, efficiency
+from drake_actuators.mechanical.pendulum import PendulumGravity, PendulumParams
 from diagrams.ports import CPEA_PORTS, annotate
 from drake_actuators.introspection import state_owners
 from drake_actuators.params import check_positive, Params
@@ -95,53 +91,13 @@ if TYPE_CHECKING:
 # drake_actuators.control.cascade and drake_actuators.mechanical.gear_torque
 __all__ = ["CPEAParams", "CascadeGains", "LockedGearTorque", "build_cpea_locked",
            "design_cascade_gains", "build_cpea", "speed_loop_plant", "holding_current",
-           "rest_point", "PENZLIN_2019_CPEA", "ASSUMPTIONS",
-           "CONFIGS", "CONTROLLERS", "LOADS", "CPEA_PENDULUM_SDF"]
+           "rest_point", "CONFIGS", "CONTROLLERS", "LOADS", "CPEA_PENDULUM_SDF"]
 
 CONFIGS = ("engaged", "free", "rigid")
 CONTROLLERS = ("sampled", "continuous", "open_loop", "ilc")
 LOADS = ("leaf", "multibody", "none")
 CPEA_PENDULUM_SDF = os.path.join(os.path.dirname(os.path.abspath(__file__)), "models",
                                  "cpea_pendulum.sdf")
-
-#: Every value the paper leaves out, what we use and why (the one place for them).
-ASSUMPTIONS = {
-    # the two assumed values PENZLIN_2019_DRIVE is designed with (drake_actuators), documented here
-    "current_loop_bandwidth_hz": dict(value=DEFAULT_CURRENT_BANDWIDTH_HZ, reason=(
-        "not in the paper; PI on the ESCON 50/8 at 53.6 kHz, pole-zero cancellation "
-        "(drake_actuators.electrical.current_drive.PENZLIN_2019_DRIVE)")),
-    "supply_voltage_v": dict(value=DEFAULT_SUPPLY_VOLTAGE,
-                             reason="not in the paper; ESCON 50/8 is a 10-50 V drive"),
-    "speed_crossover_hz": dict(value=10.0, reason=(
-        "not in the paper; the speed is estimated from an encoder with a 0.11 deg resolution "
-        "(Sec. 5), which at 10 kHz needs ms-scale filtering, so the speed loop is kept two "
-        "decades below the 2 kHz current loop")),
-    "speed_pi_zero_ratio": dict(value=4.0, reason=(
-        "not in the paper; PI zero a factor 4 below the crossover (symmetric-optimum style: "
-        "76 deg of PI phase left at the crossover)")),
-    "position_ratio": dict(value=5.0, reason=(
-        "not in the paper; usual cascade separation: the P position loop crosses over 5x below "
-        "the speed loop (2 Hz)")),
-    "design_efficiency_point": dict(value="w_m = 0, tau_out = tau_N", reason=(
-        "the speed-loop plant gain uses f0 = f(0, tau_N) = 0.874 (Table 3 coefficients), the "
-        "efficiency at rated torque; f at 0 torque is 0.15")),
-    "sample_period_s": dict(value=1e-4, reason="10 kHz on the MicroLabBox (Sec. 3.2)"),
-    "clutch_update_period_s": dict(value=1e-2, reason=(
-        "the clutch is not switched during an experiment; a 100 Hz clutch update costs fewer "
-        "simulation events than 10 kHz and gives the same trajectories")),
-    "end_stops_rad": dict(value=(np.radians(-40.0), np.radians(80.0)), reason=(
-        "120 deg swivel range of the exoskeleton version (Sec. 2.2), placed around the 20 deg "
-        "mean of the hip reference (Table 4 spans -8.5..57.6 deg)")),
-    "end_stop_stiffness": dict(value=1.0e4, reason="stiff stop [N m/rad], not in the paper"),
-    "end_stop_damping": dict(value=50.0, reason="[N m s/rad], not in the paper"),
-    "ilc": dict(value=dict(l0=0.5, l1=0.5, gamma=0.0, sample_period="T_gait/N ~ 1 ms"), reason=(
-        "the paper gives the form of L(q) = l0 + l1 q and of the forgetting factor but no "
-        "values; l0 + l1 = 1 inverts the cascade's unit DC gain, gamma = 0 (the paper's Q "
-        "filter is neglected too); learning at ~1 kHz (the learned input is smooth)")),
-    "motor_damping_unit": dict(value="N m s/rad", reason=(
-        "Table 3 prints 'Nm/rad'; eq. (1) multiplies d by the motor speed")),
-}
-
 
 @dataclass(frozen=True)
 class CPEAParams(Params):
@@ -152,14 +108,16 @@ class CPEAParams(Params):
     drive : CurrentDriveParams
     gear : HarmonicDriveParams
     spring : ClutchedSpringParams
-        K_PE and the fixed equilibrium (Table 3: 30 N m/rad, 0.35 rad).
+        K_PE and the fixed equilibrium.
     pendulum : PendulumParams
     end_stops : EndStopParams or None
     gains : CascadeGains
-    ilc : ILCParams or None
-        None: built for the gait period of the harmonic Table 4 reference when needed.
     sample_period : float
-        [s] > 0, the cascade's rate (1e-4).
+        [s] > 0, the cascade's rate.
+    ilc : ILCParams or None
+        The learning controller of ``controller="ilc"`` (needed there; None otherwise).
+
+    The paper's set is :data:`diagrams.cases.penzlin_2019.PENZLIN_2019_CPEA`.
     """
 
     drive: CurrentDriveParams
@@ -168,8 +126,8 @@ class CPEAParams(Params):
     pendulum: PendulumParams
     end_stops: EndStopParams | None
     gains: CascadeGains
+    sample_period: float
     ilc: ILCParams | None = None
-    sample_period: float = ASSUMPTIONS["sample_period_s"]["value"]
 
     def __post_init__(self):
         check_positive(self, "sample_period", "s")
@@ -181,9 +139,8 @@ class CPEAParams(Params):
         return self.pendulum.effective_inertia
 
 
-def speed_loop_plant(gear: HarmonicDriveParams = PENZLIN_2019_HARMONIC_DRIVE,
-                     drive: CurrentDriveParams = PENZLIN_2019_DRIVE,
-                     load_inertia: float = 0.8, f0: float | None = None) -> float:
+def speed_loop_plant(gear: HarmonicDriveParams, drive: CurrentDriveParams, load_inertia: float,
+                     f0: float | None = None) -> float:
     """b [rad/s^2 per A]: current command -> motor acceleration of the rigid geared load.
 
     ``b = r_g^2 C_tau f0 / (J_load + J_g + r_g^2 J_m f0)``, the forward branch of
@@ -198,13 +155,9 @@ def speed_loop_plant(gear: HarmonicDriveParams = PENZLIN_2019_HARMONIC_DRIVE,
     return r * r * drive.torque_constant * f0 / (J + rho * f0)
 
 
-def design_cascade_gains(gear: HarmonicDriveParams = PENZLIN_2019_HARMONIC_DRIVE,
-                         drive: CurrentDriveParams = PENZLIN_2019_DRIVE,
-                         load_inertia: float = 0.8,
-                         speed_crossover_hz: float = ASSUMPTIONS["speed_crossover_hz"]["value"],
-                         zero_ratio: float = ASSUMPTIONS["speed_pi_zero_ratio"]["value"],
-                         position_ratio: float = ASSUMPTIONS["position_ratio"]["value"],
-                         f0: float | None = None) -> CascadeGains:
+def design_cascade_gains(gear: HarmonicDriveParams, drive: CurrentDriveParams,
+                         load_inertia: float, speed_crossover_hz: float, zero_ratio: float,
+                         position_ratio: float, f0: float | None = None) -> CascadeGains:
     """Gains of the cascade by crossover placement on the rigid model (module docstring).
 
     ``kp_speed = w_c / b``, ``ki_speed = kp_speed w_c / zero_ratio``,
@@ -220,7 +173,7 @@ def design_cascade_gains(gear: HarmonicDriveParams = PENZLIN_2019_HARMONIC_DRIVE
     return CascadeGains(kp_position=wc / position_ratio, kp_speed=kp, ki_speed=kp * wc / zero_ratio)
 
 
-def build_cpea_locked(params: "CPEAParams | None" = None) -> Diagram:
+def build_cpea_locked(params: CPEAParams) -> Diagram:
     """The CPEA in torque mode with its output locked (the benchmark's force-loop test).
 
     The motor drive's current loop (:class:`CurrentControlledDrive`) with the rotor at rest
@@ -236,8 +189,7 @@ def build_cpea_locked(params: "CPEAParams | None" = None) -> Diagram:
     ``stored_energy`` [J] (``L i^2 / 2``).
     """
     from drake_actuators.params import check_instance
-    check_instance("build_cpea_locked", "params", params, CPEAParams, allow_none=True)
-    params = PENZLIN_2019_CPEA if params is None else params
+    check_instance("build_cpea_locked", "params", params, CPEAParams)
     b = DiagramBuilder()
     drive = b.AddNamedSystem("drive", CurrentControlledDrive(params.drive))
     still = b.AddNamedSystem("locked_rotor", ConstantVectorSource(np.zeros(1)))
@@ -254,36 +206,6 @@ def build_cpea_locked(params: "CPEAParams | None" = None) -> Diagram:
     d = b.Build()
     d.set_name("cpea_locked_torque_mode")
     return d
-
-
-def _default_params() -> CPEAParams:
-    lo, hi = ASSUMPTIONS["end_stops_rad"]["value"]
-    return CPEAParams(
-        drive=PENZLIN_2019_DRIVE,
-        gear=PENZLIN_2019_HARMONIC_DRIVE,
-        spring=dataclasses.replace(PENZLIN_2019_PE, initially_engaged=True,
-                                   update_period=ASSUMPTIONS["clutch_update_period_s"]["value"]),
-        pendulum=PENZLIN_2019_PENDULUM,
-        end_stops=EndStopParams(lower=lo, upper=hi,
-                                stiffness=ASSUMPTIONS["end_stop_stiffness"]["value"],
-                                damping=ASSUMPTIONS["end_stop_damping"]["value"]),
-        gains=design_cascade_gains(load_inertia=PENZLIN_2019_PENDULUM.effective_inertia),
-        ilc=None,
-        sample_period=ASSUMPTIONS["sample_period_s"]["value"])
-
-
-#: Table 3 + Sec. 4 with :data:`ASSUMPTIONS`; gains from :func:`design_cascade_gains`.
-PENZLIN_2019_CPEA = _default_params()
-
-
-def _default_ilc(params: CPEAParams) -> ILCParams:
-    from drake_actuators.control.reference import PENZLIN_2019_HIP_FOURIER, gait_period, \
-        harmonic_fourier_table
-    T = gait_period(harmonic_fourier_table(PENZLIN_2019_HIP_FOURIER))
-    a = ASSUMPTIONS["ilc"]["value"]
-    n = int(round(T / 1e-3))
-    return ILCParams(samples_per_cycle=n, sample_period=T / n, l0=a["l0"], l1=a["l1"],
-                     gamma=a["gamma"])
 
 
 def _add_spring(b, params: CPEAParams, config: str, controller: str):
@@ -309,8 +231,8 @@ def _add_spring(b, params: CPEAParams, config: str, controller: str):
     return s, s.GetOutputPort("torque")
 
 
-def build_cpea(config: str = "engaged", controller: str = "sampled", load: str = "leaf",
-               params: CPEAParams = PENZLIN_2019_CPEA, end_stops: bool = True,
+def build_cpea(config: str = "engaged", controller: str = "sampled", load: str = "leaf", *,
+               params: CPEAParams, end_stops: bool = True,
                open_loop_form: str = "sampled", external_torque: bool = False) -> Diagram:
     """Build the CPEA test bench of Figs. 4-7.
 
@@ -323,7 +245,7 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
         the same gains as a continuous LinearSystem, spring as an AffineSystem (linearization);
         ``open_loop``: no position/speed loop, the exported input is ``current_command`` [A]
         (the drive's current loop stays); ``ilc``: the sampled cascade with the serial ILC of
-        Fig. 7 (``params.ilc``, default :data:`ASSUMPTIONS` ``ilc`` on the gait period).
+        Fig. 7 (``params.ilc``, required there).
     load : {"leaf", "multibody", "none"}
         ``none``: the actuator alone (rotor, gear, spring; no pendulum inertia or gravity), for
         the actuator's own output impedance (with ``external_torque``). ``leaf``: the pendulum inertia is lumped into :class:`GearedDrive` and its gravity is a
@@ -336,6 +258,8 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
         inertia terms. Identical to ``leaf`` for a lossless gear (tested to 1e-12);
         with the Table 3 map the leaf model also weighs the rotor's inertial torque by f.
     params : CPEAParams
+        Keyword-only, required (the paper's set:
+        :data:`diagrams.cases.penzlin_2019.PENZLIN_2019_CPEA`).
     end_stops : bool
         Include the end stops (no effect inside their range; off saves evaluations).
     open_loop_form : {"sampled", "continuous"}
@@ -364,6 +288,8 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
     if open_loop_form not in ("sampled", "continuous"):
         raise ValueError(f"open_loop_form = {open_loop_form!r} is not allowed: must be "
                          "'sampled' or 'continuous'")
+    if controller == "ilc" and params.ilc is None:
+        raise ValueError("controller = 'ilc' needs params.ilc (an ILCParams), got None")
     b = DiagramBuilder()
     drive = b.AddNamedSystem("drive", CurrentControlledDrive(params.drive))
     plant = None
@@ -418,8 +344,7 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
         ref = b.AddNamedSystem("angle_reference", PassThrough(1))
         b.ExportInput(ref.get_input_port(), "angle_reference")
         if controller == "ilc":
-            ilc_p = params.ilc if params.ilc is not None else _default_ilc(params)
-            ilc = b.AddNamedSystem("ilc", IterativeLearningController(ilc_p))
+            ilc = b.AddNamedSystem("ilc", IterativeLearningController(params.ilc))
             b.Connect(ref.get_output_port(), ilc.GetInputPort("reference"))
             b.Connect(q_port, ilc.GetInputPort("measurement"))
             phi_cmd = b.AddNamedSystem("angle_command", Adder(2, 1))

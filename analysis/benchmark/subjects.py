@@ -50,6 +50,7 @@ from analysis.reproduce.leal_junior_2016 import Workspace as LealWorkspace
 from analysis.reproduce.prehydra import Workspace as PrehydraWorkspace
 from analysis.simulate import simulate
 from diagrams import cpea, sel
+from diagrams.cases import penzlin_2019 as penzlin
 from diagrams import esea as esea_mod
 from diagrams import hsea as hsea_mod
 from diagrams import prehydra as ph
@@ -290,7 +291,7 @@ def _prehydra_subject():
 
 @functools.lru_cache(maxsize=None)
 def _cpea_force_loop():
-    P = cpea.PENZLIN_2019_CPEA
+    P = penzlin.PENZLIN_2019_CPEA
     i0 = 0.5 * P.drive.current_limit
     d = cpea.build_cpea_locked(P)
     return linearize(d, "current_command", "joint_torque",
@@ -299,7 +300,7 @@ def _cpea_force_loop():
 
 
 def _cpea_loop_gain():
-    dp = cpea.PENZLIN_2019_CPEA.drive
+    dp = penzlin.PENZLIN_2019_CPEA.drive
     # PI current law on the R-L armature, rotor locked (no back-EMF): kp (s + ki/kp)/s / (L s + R)
     return control.tf([dp.kp, dp.ki], [1.0, 0.0]) * control.tf([1.0], [dp.inductance,
                                                                      dp.resistance])
@@ -307,9 +308,9 @@ def _cpea_loop_gain():
 
 @functools.lru_cache(maxsize=None)
 def _cpea_impedance(config):
-    P = cpea.PENZLIN_2019_CPEA
+    P = penzlin.PENZLIN_2019_CPEA
     d = cpea.build_cpea(config, "open_loop", load="none", open_loop_form="continuous",
-                        external_torque=True)
+                        external_torque=True, params=P)
     Y = linearize(d, "external_torque", "angle",
                   at={"inputs": {"current_command": 0.0, "external_torque": 0.0},
                       "state": {"geared_drive": [P.spring.fixed_equilibrium, 0.0]}})
@@ -317,14 +318,14 @@ def _cpea_impedance(config):
 
 
 def _cpea_position_loop(config):
-    return loop_transfer_functions(config)["position_closed"]
+    return loop_transfer_functions(config, params=penzlin.PENZLIN_2019_CPEA)["position_closed"]
 
 
 _CPEA_TASK_RUNS: dict = {}
 
 
 def _cpea_task(reference, t_final):
-    P = cpea.PENZLIN_2019_CPEA
+    P = penzlin.PENZLIN_2019_CPEA
     k = P.gear.ratio * P.drive.torque_constant
     # the three configurations run the same locked-output task: simulate it once per reference
     key = (float(t_final), np.round([reference(t) for t in np.arange(0.0, t_final, 1e-3)],
@@ -343,7 +344,7 @@ def _cpea_task(reference, t_final):
 
 
 def _cpea_subjects():
-    P = cpea.PENZLIN_2019_CPEA
+    P = penzlin.PENZLIN_2019_CPEA
     src = '"Design and Analysis of a Clutched Parallel Elastic Actuator", Actuators 2019'
     peak = P.drive.current_limit * P.drive.torque_constant * P.gear.ratio
     f0 = float(cpea.efficiency(P.gear, 0.0, 0.0))

@@ -4,8 +4,10 @@ Actuators (2019), and how we compute each.
 Model: :mod:`diagrams.cpea` (Table 3 parameters, the cascade of Fig. 6 at 10 kHz with gains
 designed from the model, the serial ILC of Fig. 7), the hip reference of eq. (12) / Table 4 made
 exactly periodic (:func:`~drake_actuators.control.reference.harmonic_fourier_table`, T = 2.107 s).
-Values the paper leaves out are in ``diagrams.cpea.ASSUMPTIONS``; the protocol choices it leaves
-open are in :data:`PROTOCOL`. Nothing was tuned to a published number.
+Values the paper leaves out are in ``diagrams.cases.penzlin_2019.ASSUMPTIONS``; the protocol
+choices it leaves open, the set-ups and the stated values are in the same case module
+(``PROTOCOL``, ``gait_diagram``..., ``STATED``). Nothing was tuned to a published number. The
+figures are drawn by :mod:`analysis.reproduce.penzlin_2019_figures`.
 
 Which power each figure uses: the paper calls Fig. 14 "motor power" and speaks of "power
 consumption"; we read it as the **electrical input power** of the drive (``v i``, supply side,
@@ -24,56 +26,20 @@ import numpy as np
 from analysis.reproduce.registry import Claim, Outcome, assumptions_section, published, register
 from analysis.simulate import simulate
 from analysis.time_response import step_metrics
-from drake_actuators.control.reference import (PENZLIN_2019_HIP_FOURIER, fit_parallel_spring,
-                                               fourier_angle, fourier_derivatives, gait_period,
-                                               harmonic_fourier_table, model_hip_torque)
+from diagrams.cases import penzlin_2019 as case
+from drake_actuators.control.reference import (fit_parallel_spring, fourier_angle,
+                                               fourier_derivatives, model_hip_torque)
 
 PAPER = "penzlin_2019"
 
-TABLE = harmonic_fourier_table(PENZLIN_2019_HIP_FOURIER)
-T_GAIT = gait_period(TABLE)
 FAST = bool(os.environ.get("DRAKE_ACTUATORS_FAST"))
 
-#: Protocol choices the paper leaves open (fixed before computing; none tuned).
-PROTOCOL = dict(
-    step_deg=20.0,               # Fig. 12: 20 deg step from rest hanging (0 deg), no spring
-    step_t_final=1.0,            # s
-    settle_band=0.02,            # "reached the set point": inside +-2 % of the step for good
-    cycles=7,                    # Table 5: 7 ILC iterations = 7 gait cycles
-    evaluation_cycle=7,          # Figs. 13-15 compared on the last (learned) cycle
-    energy="positive part of the electrical power (no recuperation into the supply)",
-    start="on the reference at t = 0 (its angle and speed), speed integral and ILC input 0",
-    log_period=1e-3,             # s
-    integrator=("runge_kutta2, fixed 1e-4 s step (the 10 kHz controller sample); vs runge_kutta3 "
-                "at accuracy 1e-8 on a 20 deg step: angle within 1.3e-5 rad, current 0.07 A, "
-                "electrical power 1.1 W (transients), at 1/40 of the cost"),
-    reference_input="cubic Hermite of eq. (12) at 0.5 ms (C++ TrajectorySource, error < 1e-9 rad)",
-    end_stops="left out of the gait runs for speed; the run checks the angle stays inside them",
-    # Table 5 needs the unstated learning function L(q): the rows are also computed with the
-    # documented L scaled by the one of these scales whose iterations came closest to Table 5
-    # (7-cycle rigid runs, RMSE per cycle [deg]: 0.5: 6.27 4.11 2.44 1.51 0.98 0.66 0.46;
-    # 0.7: 6.27 3.38 1.62 0.91 0.56 0.36 0.26; 0.8: 6.27 3.10 1.42 0.80 0.47 0.32 0.25;
-    # 1: 6.27 2.81 1.43 0.73 0.42 0.33 0.26; Table 5: 6.48 2.49 1.65 1.01 0.53 0.38 0.26)
-    ilc_scales_tried=(0.5, 0.7, 0.8, 1.0),
-    # iteration 2 with other learning functions (l0, l1) of L(q) = l0 + l1 q (2-cycle rigid
-    # runs, Workspace.first_learning_steps; the first update u_1 = L e_0 does not see gamma):
-    # the documented (0.5, 0.5) scaled by 1.2, each term alone, and l1 alone raised
-    ilc_first_step_variants=((0.6, 0.6), (0.0, 1.0), (1.0, 0.0), (0.0, 1.3)),
-    ilc_trial_scale=0.7,
-)
+_P = case.PENZLIN_2019_CPEA
 
-from diagrams.cpea import ASSUMPTIONS as _CPEA_ASSUMPTIONS  # noqa: E402
-from diagrams.cpea import PENZLIN_2019_CPEA as _P  # noqa: E402
-
-ASSUMPTIONS_STOPS = _CPEA_ASSUMPTIONS["end_stops_rad"]["value"]
-
-#: The cascade's assumed crossovers [Hz] (``diagrams.cpea.ASSUMPTIONS``), as the texts quote them.
-_SPEED_HZ = _CPEA_ASSUMPTIONS["speed_crossover_hz"]["value"]
-_POSITION_HZ = _SPEED_HZ / _CPEA_ASSUMPTIONS["position_ratio"]["value"]
-_CURRENT_HZ = _CPEA_ASSUMPTIONS["current_loop_bandwidth_hz"]["value"]
-#: R^2 of the paper's eq. (13) fit on its (unpublished) motion-lab hip torques: stated, not a
-#: claim (the data are not available to fit).
-EQ13_PAPER_R2 = 0.606
+#: The cascade's assumed crossovers [Hz] (the case's ASSUMPTIONS), as the texts quote them.
+_SPEED_HZ = case.ASSUMPTIONS["speed_crossover_hz"]["value"]
+_POSITION_HZ = _SPEED_HZ / case.ASSUMPTIONS["position_ratio"]["value"]
+_CURRENT_HZ = case.ASSUMPTIONS["current_loop_bandwidth_hz"]["value"]
 
 POWERS = ("electrical_power", "motor_mechanical_power", "joint_power")
 LOG = ["angle", "motor_current", "current_command", "electrical_power",
@@ -82,46 +48,30 @@ LOG = ["angle", "motor_current", "current_command", "electrical_power",
 
 
 def reference(t):
-    return fourier_angle(t, TABLE)
+    return fourier_angle(t, case.GAIT_TABLE)
 
 
 def _ref_vec(t):
-    return np.array([fourier_angle(t, TABLE)])
+    return np.array([fourier_angle(t, case.GAIT_TABLE)])
 
 
 def run_gait(config: str, cycles: int, learning_scale: float = 1.0, learning=None) -> dict:
     """ILC-controlled gait cycles of ``config`` ("rigid"/"engaged"); per-cycle metrics.
-    ``learning_scale`` multiplies the learning function L(q) of :data:`diagrams.cpea.ASSUMPTIONS`
+    ``learning_scale`` multiplies the learning function L(q) of :data:`diagrams.cases.penzlin_2019.ASSUMPTIONS`
     (1: the documented L); ``learning = (l0, l1)`` replaces it by L(q) = l0 + l1 q (then
     ``learning_scale`` must be 1)."""
-    import dataclasses as _dc
-
-    from diagrams.cpea import PENZLIN_2019_CPEA, _default_ilc, build_cpea
-    from pydrake.trajectories import PiecewisePolynomial
-    kw = {}
-    if learning is not None and learning_scale != 1.0:
-        raise ValueError(f"run_gait: learning = {learning!r} and learning_scale = "
-                         f"{learning_scale!r} given together; give one")
-    if learning_scale != 1.0 or learning is not None:
-        ilc = _default_ilc(PENZLIN_2019_CPEA)
-        l0, l1 = ((learning_scale * ilc.l0, learning_scale * ilc.l1) if learning is None
-                  else (float(learning[0]), float(learning[1])))
-        kw["params"] = PENZLIN_2019_CPEA.replace(ilc=_dc.replace(ilc, l0=l0, l1=l1))
-    d = build_cpea(config, "ilc", end_stops=False, **kw)
-    phi0, w0 = fourier_angle(0.0, TABLE), fourier_derivatives(0.0, TABLE, 1)
-    t_end = cycles * T_GAIT + 2e-3
-    tk = np.arange(0.0, t_end + 2e-3, 5e-4)
-    traj = PiecewisePolynomial.CubicHermite(tk, reference(tk)[None, :],
-                                            fourier_derivatives(tk, TABLE, 1)[None, :])
+    d = case.gait_diagram(config, learning_scale, learning)
+    t_end = cycles * case.T_GAIT + 2e-3
+    traj = case.gait_reference(t_end)
     r = simulate(d, t_end, inputs={"angle_reference": traj},
-                 initial_state={"geared_drive": [phi0, w0]}, log=LOG,
-                 log_period=PROTOCOL["log_period"], integrator="runge_kutta2", max_step=1e-4)
+                 initial_state=case.gait_initial_state(), log=LOG,
+                 log_period=case.PROTOCOL["log_period"], integrator="runge_kutta2", max_step=1e-4)
     t = r.time
     ref = reference(t)
     sig = {k: np.asarray(r[k]) for k in LOG}
     per = []
     for j in range(cycles):
-        k = (t >= j * T_GAIT - 1e-9) & (t < (j + 1) * T_GAIT - 1e-9)
+        k = (t >= j * case.T_GAIT - 1e-9) & (t < (j + 1) * case.T_GAIT - 1e-9)
         row = dict(rmse_deg=float(np.degrees(np.sqrt(np.mean((ref[k] - sig["angle"][k]) ** 2)))),
                    peak_current=float(np.max(np.abs(sig["motor_current"][k]))))
         for p in POWERS:
@@ -130,11 +80,12 @@ def run_gait(config: str, cycles: int, learning_scale: float = 1.0, learning=Non
                           energy=float(np.trapezoid(np.maximum(x, 0.0), tk)),
                           net_energy=float(np.trapezoid(x, tk)))
         per.append(row)
-    lo, hi = ASSUMPTIONS_STOPS
+    lo, hi = case.ASSUMPTIONS["end_stops_rad"]["value"]
     angle_range = (float(np.min(sig["angle"])), float(np.max(sig["angle"])))
     if not (lo < angle_range[0] and angle_range[1] < hi):
         raise RuntimeError(f"the gait run reached the end stops ({np.degrees(angle_range)} deg); "
-                           "they were left out of it for speed (PROTOCOL['end_stops'])")
+                           "they were left out of it for speed (PROTOCOL['end_stops'] of "
+                           "diagrams.cases.penzlin_2019)")
     return dict(time=t, reference=ref, signals=sig, cycles=per, wall_time=r.wall_time,
                 angle_range=angle_range)
 
@@ -160,25 +111,24 @@ class Workspace:
 
     def __init__(self, out_dir=None, full=False, cycles=None, parallel=True):
         self.out_dir, self.full = out_dir, full
-        self.cycles = cycles if cycles is not None else (3 if FAST else PROTOCOL["cycles"])
+        self.cycles = cycles if cycles is not None else (3 if FAST else case.PROTOCOL["cycles"])
         self.parallel = parallel
 
     @functools.lru_cache(maxsize=None)
     def step(self):
-        from diagrams.cpea import build_cpea
-        amp = np.radians(PROTOCOL["step_deg"])
-        d = build_cpea("rigid", "sampled")
-        r = simulate(d, PROTOCOL["step_t_final"], inputs={"angle_reference": amp},
+        amp = np.radians(case.PROTOCOL["step_deg"])
+        d = case.step_diagram()
+        r = simulate(d, case.PROTOCOL["step_t_final"], inputs={"angle_reference": amp},
                      log=["angle", "motor_current", "current_command", "electrical_power"],
                      log_period=1e-3, integrator="runge_kutta2", max_step=1e-4)
         info = step_metrics(r.time, r["angle"], final_value=amp,
-                            settling_threshold=PROTOCOL["settle_band"])
+                            settling_threshold=case.PROTOCOL["settle_band"])
         return dict(result=r, info=info, peak_current=float(np.max(np.abs(r["motor_current"]))))
 
     #: The runs :meth:`gait` starts together: both configurations with the documented
-    #: learning function, and the rigid one with L scaled by PROTOCOL["ilc_trial_scale"].
+    #: learning function, and the rigid one with L scaled by case.PROTOCOL["ilc_trial_scale"].
     def _gait_keys(self):
-        return [("rigid", 1.0), ("engaged", 1.0), ("rigid", PROTOCOL["ilc_trial_scale"])]
+        return [("rigid", 1.0), ("engaged", 1.0), ("rigid", case.PROTOCOL["ilc_trial_scale"])]
 
     def gait(self, config, learning_scale=1.0):
         """The ILC gait run of ``config`` (with the learning function scaled by
@@ -196,32 +146,32 @@ class Workspace:
 
     def first_learning_steps(self):
         """Iteration 2's RMSE [deg] (rigid) with each learning function (l0, l1) of
-        PROTOCOL["ilc_first_step_variants"]: 2-cycle runs (in a process pool with
+        case.PROTOCOL["ilc_first_step_variants"]: 2-cycle runs (in a process pool with
         ``parallel``); a list of ((l0, l1), rmse)."""
         if not hasattr(self, "_first_steps"):
-            todo = [("rigid", 2, 1.0, tuple(v)) for v in PROTOCOL["ilc_first_step_variants"]]
+            todo = [("rigid", 2, 1.0, tuple(v)) for v in case.PROTOCOL["ilc_first_step_variants"]]
             res = _run_gaits(todo, self.parallel, min(len(todo), 2))
             self._first_steps = [(a[3], r["cycles"][1]["rmse_deg"]) for a, r in zip(todo, res)]
         return self._first_steps
 
     def eval_cycle(self, config):
-        j = min(PROTOCOL["evaluation_cycle"], self.cycles)
+        j = min(case.PROTOCOL["evaluation_cycle"], self.cycles)
         return self.gait(config)["cycles"][j - 1]
 
     @functools.lru_cache(maxsize=None)
     def torque_demand(self):
         """Torque the gear must supply on the reference (rigid body J_load + J_g + r^2 J_m
         with efficiency 1), without and with the 30 N m/rad spring; and the eq. (13) fits."""
-        from diagrams.cpea import PENZLIN_2019_CPEA as P
-        t = np.linspace(0.0, T_GAIT, 4001)[:-1]
+        P = _P
+        t = np.linspace(0.0, case.T_GAIT, 4001)[:-1]
         phi = reference(t)
-        acc = fourier_derivatives(t, TABLE, 2)
+        acc = fourier_derivatives(t, case.GAIT_TABLE, 2)
         mgl = P.pendulum.gravity_gain
         J_total = P.load_inertia + P.gear.gearbox_inertia + P.gear.ratio ** 2 * P.gear.rotor_inertia
         tau_rigid = J_total * acc + mgl * np.sin(phi)
         spring = P.spring.stiffness * (P.spring.fixed_equilibrium - phi)
         tau_spring = tau_rigid - spring
-        pend = model_hip_torque(t, TABLE, P.load_inertia, P.pendulum.mass, P.pendulum.length,
+        pend = model_hip_torque(t, case.GAIT_TABLE, P.load_inertia, P.pendulum.mass, P.pendulum.length,
                                 P.pendulum.g)
         out_rigid = P.load_inertia * acc + mgl * np.sin(phi)
         out_spring = out_rigid - spring
@@ -237,12 +187,12 @@ class Workspace:
                     f_natural_rigid=float(np.sqrt(mgl / J_total) / (2 * np.pi)),
                     f_natural_spring=float(np.sqrt((mgl + P.spring.stiffness) / J_total)
                                            / (2 * np.pi)),
-                    f_gait=1.0 / T_GAIT)
+                    f_gait=1.0 / case.T_GAIT)
 
     @functools.lru_cache(maxsize=None)
     def loops(self):
         from analysis.cpea import loop_transfer_functions
-        return {c: loop_transfer_functions(c) for c in ("rigid", "engaged")}
+        return {c: loop_transfer_functions(c, params=_P) for c in ("rigid", "engaged")}
 
 
 #: Relative tolerance of every approx row: the project's default (10 %), fixed before comparing.
@@ -255,9 +205,6 @@ def _reg(id, where, quantity, published, unit, compute, tolerance=TOLERANCE, che
 
 
 # ---------------------------------------------------------------------------------- Fig. 12
-
-#: Sec. 5: "the angle discretization during the experiment was 0.11 deg" (one encoder count).
-ANGLE_RESOLUTION_DEG = 0.11
 
 
 def _band_entry(t, y, target, half_width):
@@ -274,8 +221,8 @@ def _settle(ws):
     rise = float(s["info"]["RiseTime"])
     r = s["result"]
     y = np.degrees(np.asarray(r["angle"]))
-    amp = PROTOCOL["step_deg"]
-    q = ANGLE_RESOLUTION_DEG
+    amp = case.PROTOCOL["step_deg"]
+    q = case.STATED['angle_resolution_deg']
     one_count = _band_entry(r.time, y, amp, q)          # the encoder reads 20 deg (truncating)
     half_count = _band_entry(r.time, y, amp, q / 2)     # (rounding)
     t_pub = published("fig12_settling_time")
@@ -302,20 +249,18 @@ def _settle(ws):
 def _step_current(ws):
     s = ws.step()
     return Outcome(s["peak_current"], explanation=f"peak motor current during the "
-                   f"{PROTOCOL['step_deg']:g} deg step",
+                   f"{case.PROTOCOL['step_deg']:g} deg step",
                    details=dict(peak_current=s["peak_current"]))
 
 
 _reg("fig12_settling_time", "Fig. 12 / Sec. 5", "20 deg step without spring: time to reach the "
-     "set point", 0.6, "s", _settle, tolerance=TOLERANCE,
+     "set point", case.STATED["fig12_settling_time"], "s", _settle, tolerance=TOLERANCE,
      how="sampled cascade, rigid, 20 deg step from 0; settling time into +-2 % (step_metrics)")
 _reg("fig12_current_limit", "Fig. 12 / Sec. 5", "20 deg step: peak motor current (limited)",
-     8.0, "A", _step_current, tolerance=0.05,
+     case.STATED["fig12_current_limit"], "A", _step_current, tolerance=0.05,
      how=f"max |i| of the drive (its current command is clamped at {_P.drive.current_limit:g} A)")
 
 # ---------------------------------------------------------------------------------- Table 5
-
-TABLE5 = (6.48, 2.49, 1.65, 1.01, 0.53, 0.38, 0.26)
 
 
 def _rmse(j):
@@ -326,25 +271,25 @@ def _rmse(j):
         v = g[j - 1]["rmse_deg"]
         ge = ws.gait("engaged") if ws.parallel else ws._gaits.get(("engaged", 1.0))
         ve = ge["cycles"][j - 1]["rmse_deg"] if ge is not None else float("nan")
-        a = _CPEA_ASSUMPTIONS["ilc"]["value"]
+        a = case.ASSUMPTIONS["ilc"]["value"]
         text = (f"eq. (14) over cycle {j}, rigid actuator (with spring: {ve:.3f} deg); "
                 f"L(q) = {a['l0']:g} + {a['l1']:g} q, gamma = {a['gamma']:g} assumed (the paper "
                 "gives no values)")
         details = dict(rigid=v, engaged=ve)
-        pub = TABLE5[j - 1]
+        pub = case.TABLE5[j - 1]
         if abs(v / pub - 1) <= TOLERANCE:
             return Outcome(v, explanation=text, details=details)
         # the rate of learning is set by the unstated L: the same run with L scaled
-        s = PROTOCOL["ilc_trial_scale"]
+        s = case.PROTOCOL["ilc_trial_scale"]
         trial = [c["rmse_deg"] for c in ws.gait("rigid", s)["cycles"]]
-        ok = [abs(x / p - 1) <= TOLERANCE for x, p in zip(trial, TABLE5)]
+        ok = [abs(x / p - 1) <= TOLERANCE for x, p in zip(trial, case.TABLE5)]
         details.update(trial_scale=s, trial_rmse=trial)
         text += (f". The paper's L(q) sets how fast the error falls; with the documented L scaled "
                  f"by {s:g} (L(q) = {s * a['l0']:g} + {s * a['l1']:g} q: of the scales tried, "
-                 + ", ".join(f"{x:g}" for x in PROTOCOL["ilc_scales_tried"])
+                 + ", ".join(f"{x:g}" for x in case.PROTOCOL["ilc_scales_tried"])
                  + ", the one closest to Table 5, a coarse fit) the iterations give "
                  + ", ".join(f"{x:.2f}" for x in trial) + " deg (paper: "
-                 + ", ".join(f"{p:g}" for p in TABLE5[:len(trial)]) + f"), {sum(ok)} of "
+                 + ", ".join(f"{p:g}" for p in case.TABLE5[:len(trial)]) + f"), {sum(ok)} of "
                  f"{len(trial)} within the tolerance, this one {trial[j - 1]:.3f} deg")
         if ok[j - 1]:
             text += ": the unstated learning gain accounts for the difference"
@@ -367,7 +312,7 @@ def _rmse(j):
     return compute
 
 
-for _j, _v in enumerate(TABLE5, start=1):
+for _j, _v in enumerate(case.TABLE5, start=1):
     _reg(f"table5_rmse_iteration_{_j}", "Table 5", f"ILC RMSE, iteration {_j}", _v, "deg",
          _rmse(_j), tolerance=TOLERANCE,
          how="serial ILC + 10 kHz cascade on the Table 4 hip reference, RMSE of eq. (14) per "
@@ -385,7 +330,7 @@ def _equal_tracking(ws):
 
 
 _reg("fig13_equal_tracking", "Fig. 13 / Sec. 5", "RMSE with spring / without spring from the 2nd "
-     "cycle on (worst cycle)", 1.0, "-", _equal_tracking, tolerance=TOLERANCE,
+     "cycle on (worst cycle)", case.STATED["fig13_equal_tracking"], "-", _equal_tracking, tolerance=TOLERANCE,
      how="ratio of eq. (14) per cycle, engaged vs rigid, cycles 2..7")
 
 # ---------------------------------------------------------------------------- Figs. 13-15
@@ -432,7 +377,7 @@ def _rigid_effort_note(ws):
             f"cycle gives {peak:g} W; {peak:g} W at the paper's {i_pub:g} A peak current needs "
             f"(P - R i^2)/(C_tau i) = {w_need:.0f} rad/s at the motor at that instant ("
             f"{w_need / _P.gear.ratio:.2f} rad/s at the joint; the reference reaches "
-            f"{np.max(np.abs(fourier_derivatives(np.linspace(0, T_GAIT, 2001), TABLE, 1))):.2f}), "
+            f"{np.max(np.abs(fourier_derivatives(np.linspace(0, case.T_GAIT, 2001), case.GAIT_TABLE, 1))):.2f}), "
             "within the reference's speeds, so the paper's peak is not inconsistent with its "
             "current, only with our cascade's timing of current and speed. "
             f"The RMS electrical power agrees (ours {e['rms']:.1f} W, paper "
@@ -478,7 +423,7 @@ def _metric(config, key, power=None, published=None):
         c = ws.eval_cycle(config)
         v = c[key] if power is None else c[power][key]
         other = {p: ws.eval_cycle(config)[p] for p in POWERS} if power else {}
-        expl = f"cycle {min(PROTOCOL['evaluation_cycle'], ws.cycles)} of the ILC run, {config}"
+        expl = f"cycle {min(case.PROTOCOL['evaluation_cycle'], ws.cycles)} of the ILC run, {config}"
         if other:
             expl += "; " + "; ".join(f"{p}: peak {o['peak']:.1f} W, RMS {o['rms']:.1f} W, "
                                      f"E+ {o['energy']:.1f} Ws, net {o['net_energy']:.1f} Ws"
@@ -520,9 +465,9 @@ def _reduction(key, power, published_pct):
 
 
 _HOW = ("ILC-controlled hip reference, last cycle; electrical power = v i of the drive; energy = "
-        f"integral of its positive part over one gait cycle (T = {T_GAIT:.3f} s)")
-for cfg, tag, pub in (("rigid", "rigid", dict(cur=7.0, peak=94.7, rms=26.9, en=18.4)),
-                      ("engaged", "spring", dict(cur=5.2, peak=71.1, rms=19.1, en=14.9))):
+        f"integral of its positive part over one gait cycle (T = {case.T_GAIT:.3f} s)")
+for cfg, tag in (("rigid", "rigid"), ("engaged", "spring")):
+    pub = case.STATED["fig13_15"][cfg]
     _reg(f"fig13_peak_current_{tag}", "Fig. 13 / Sec. 5", f"peak motor current, {tag}",
          pub["cur"], "A", _metric(cfg, "peak_current", published=pub["cur"]), tolerance=TOLERANCE,
          how=_HOW)
@@ -535,10 +480,11 @@ for cfg, tag, pub in (("rigid", "rigid", dict(cur=7.0, peak=94.7, rms=26.9, en=1
     _reg(f"fig15_energy_{tag}", "Fig. 15 / Sec. 5", f"electrical energy per gait cycle, {tag}",
          pub["en"], "Ws", _metric(cfg, "energy", "electrical_power", pub["en"]), tolerance=TOLERANCE,
          how=_HOW)
-for key, power, pct, name in (("peak_current", None, 25.7, "peak current"),
-                              ("peak", "electrical_power", 24.0, "peak power"),
-                              ("rms", "electrical_power", 29.0, "RMS power"),
-                              ("energy", "electrical_power", 19.0, "energy per cycle")):
+for key, power, name in (("peak_current", None, "peak current"),
+                         ("peak", "electrical_power", "peak power"),
+                         ("rms", "electrical_power", "RMS power"),
+                         ("energy", "electrical_power", "energy per cycle")):
+    pct = case.STATED["fig15_reduction"][key]
     _reg(f"fig15_reduction_{key}", "Fig. 15", f"reduction of the {name} by the spring", pct, "%",
          _reduction(key, power, pct), tolerance=TOLERANCE, how=_HOW)
 
@@ -551,8 +497,8 @@ def _fit_K(ws):
         f"eq. (13) least squares on the pendulum torque J_load phi'' + m g l sin(phi) along the "
         f"Table 4 reference: K = {f.stiffness:.2f} N m/rad, phi_eq = "
         f"{np.degrees(f.equilibrium_angle):.1f} deg, R^2 = {f.r_squared:.3f} (paper: R^2 = "
-        f"{EQ13_PAPER_R2:g} on motion-lab hip torques of a 75 kg subject, not published). The "
-        f"inertial torque ({_P.load_inertia:g} kg m^2 x up to {np.max(np.abs(fourier_derivatives(d['t'], TABLE, 2))):.0f} "
+        f"{case.STATED['eq13_r2']:g} on motion-lab hip torques of a 75 kg subject, not published). The "
+        f"inertial torque ({_P.load_inertia:g} kg m^2 x up to {np.max(np.abs(fourier_derivatives(d['t'], case.GAIT_TABLE, 2))):.0f} "
         "rad/s^2) is out of phase with the angle's gravity-like part, so the fit is flat; with "
         f"the geared inertia J_total the fit gives K = {d['fit_geared'].stiffness:.1f} N m/rad"),
         explained=True, details=dict(K=f.stiffness, phi_eq_deg=np.degrees(f.equilibrium_angle),
@@ -566,9 +512,11 @@ def _fit_eq(ws):
         "paper's data are human gait torques, not this pendulum"), explained=True)
 
 
-_reg("eq13_spring_rate", "Eq. (13) / Fig. 8", "fitted spring rate K", 30.0, "N m/rad", _fit_K,
+_reg("eq13_spring_rate", "Eq. (13) / Fig. 8", "fitted spring rate K",
+     case.STATED["eq13_spring_rate"], "N m/rad", _fit_K,
      tolerance=TOLERANCE, how="fit_parallel_spring on the model torque of the pendulum along eq. (12)")
-_reg("eq13_equilibrium", "Eq. (13) / Fig. 8", "fitted preload angle phi_eq", 20.0, "deg", _fit_eq,
+_reg("eq13_equilibrium", "Eq. (13) / Fig. 8", "fitted preload angle phi_eq",
+     case.STATED["eq13_equilibrium"], "deg", _fit_eq,
      tolerance=TOLERANCE, how="the same fit")
 
 
@@ -576,14 +524,14 @@ _reg("eq13_equilibrium", "Eq. (13) / Fig. 8", "fitted preload angle phi_eq", 20.
 
 #: The unstated values the report's runs can be read under without another simulation, each
 #: with its alternatives, the documented one first: the scale of the learning function L (the
-#: documented one and PROTOCOL["ilc_trial_scale"]; the spring run is made with the documented L
-#: only), the learned cycle Figs. 13-15 are read on (PROTOCOL["evaluation_cycle"], or any other
+#: documented one and case.PROTOCOL["ilc_trial_scale"]; the spring run is made with the documented L
+#: only), the learned cycle Figs. 13-15 are read on (case.PROTOCOL["evaluation_cycle"], or any other
 #: learned cycle), the energy of Fig. 15 (the positive part of the electrical power,
-#: PROTOCOL["energy"], or the net energy with the regenerated part returned to the supply) and
+#: case.PROTOCOL["energy"], or the net energy with the regenerated part returned to the supply) and
 #: how close "the set point was reached" in Fig. 12 is (the +-2 % band, or one encoder count).
 def _reading_choices(ws) -> dict:
-    j = min(PROTOCOL["evaluation_cycle"], ws.cycles)
-    return dict(L=(1.0, float(PROTOCOL["ilc_trial_scale"])),
+    j = min(case.PROTOCOL["evaluation_cycle"], ws.cycles)
+    return dict(L=(1.0, float(case.PROTOCOL["ilc_trial_scale"])),
                 cycle=(j,) + tuple(k for k in range(ws.cycles, 1, -1) if k != j),
                 energy=("positive", "net"), band=("2 %", "one count"))
 
@@ -617,7 +565,7 @@ def _reading_targets(ws) -> list:
     from analysis.calibrate import Target
     from analysis.reproduce.registry import claim
     ids = (["fig12_settling_time"]
-           + [f"table5_rmse_iteration_{j}" for j in range(1, min(ws.cycles, len(TABLE5)) + 1)]
+           + [f"table5_rmse_iteration_{j}" for j in range(1, min(ws.cycles, len(case.TABLE5)) + 1)]
            + [f"{m}_{tag}" for tag in ("rigid", "spring") for m, _ in _READING_METRICS]
            + list(_READING_REDUCTIONS))
     out = []
@@ -639,7 +587,7 @@ def _reading_outputs(ws, v, settle=None) -> dict:
     out = dict(fig12_settling_time=settle["settling_time"] if v["band"] == "2 %"
                else settle["one_count_time"])
     rigid = ws.gait("rigid", v["L"])["cycles"]
-    for j in range(1, min(ws.cycles, len(TABLE5)) + 1):
+    for j in range(1, min(ws.cycles, len(case.TABLE5)) + 1):
         out[f"table5_rmse_iteration_{j}"] = rigid[j - 1]["rmse_deg"]
     runs = dict(rigid=rigid)
     if v["L"] == 1.0:
@@ -687,7 +635,7 @@ def joint_readings(ws) -> dict:
     same one), ``apart`` (pairs never reproduced together where one is reproduced only under
     readings that give the other no value), ``best`` (of the readings that give every claim a
     value, the one that reproduces most) and ``best_part`` (the same among the others). The main
-    verdicts stay on the documented set (``diagrams.cpea.ASSUMPTIONS``, :data:`PROTOCOL`)."""
+    verdicts stay on the documented set (``ASSUMPTIONS``, ``PROTOCOL`` of the case)."""
     import itertools
     d = dict(_readings_cached(ws))
     rows, targets = d["rows"], d["targets"]
@@ -788,7 +736,7 @@ def _readings_section(ws):
            + ", ".join(map(str, sorted(choices["cycle"][1:])))
            + "), the energy of Fig. 15 (the positive part of the electrical power, "
            "PROTOCOL['energy'], or the net energy with the regenerated part returned) and the "
-           f"Fig. 12 settling band (+-2 %, or one {ANGLE_RESOLUTION_DEG:g} deg encoder count): "
+           f"Fig. 12 settling band (+-2 %, or one {case.STATED['angle_resolution_deg']:g} deg encoder count): "
            + " x ".join(str(len(v)) for v in choices.values()) + f" = {n_read} readings. "
            f"The spring run is made with the documented L only, so under L x {L_alt:g} the "
            "spring rows and the reductions have no value (--); a continuous fit of L, or of "
@@ -831,134 +779,17 @@ def _readings_section(ws):
 # ---------------------------------------------------------------------------------- figures
 
 def write_figures_and_tables(ws, out_dir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    os.makedirs(out_dir, exist_ok=True)
-    figs = []
-
-    def save(fig, name):
-        fig.savefig(os.path.join(out_dir, name), dpi=110, bbox_inches="tight")
-        plt.close(fig)
-        figs.append(name)
-
-    # Fig. 12 step
-    s = ws.step()
-    r = s["result"]
-    fig, ax = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
-    ax[0].plot(r.time, np.degrees(r["angle"]), label="load angle (ours)")
-    t_pub = published("fig12_settling_time")
-    ax[0].axhline(PROTOCOL["step_deg"], color="k", ls=":",
-                  label=f"set point {PROTOCOL['step_deg']:g} deg")
-    ax[0].axvline(t_pub, color="r", ls="--", label=f"paper: set point reached ~{t_pub:g} s")
-    ax[0].axvline(s["info"]["SettlingTime"], color="C0", ls="--", label="ours: 2 % settling")
-    ax[0].set_ylabel("angle [deg]")
-    ax[0].legend(fontsize=8)
-    ax[0].set_title(f"Fig. 12: {PROTOCOL['step_deg']:g} deg step without spring (rigid), cascade at "
-                    f"{1e-3 / _P.sample_period:g} kHz")
-    ax[1].plot(r.time, r["motor_current"], label="motor current")
-    ax[1].plot(r.time, r["current_command"], "--", label="current command")
-    i_max = published("fig12_current_limit")
-    ax[1].axhline(i_max, color="r", ls=":", label=f"{i_max:g} A limit")
-    ax[1].set_xlabel("time [s]")
-    ax[1].set_ylabel("current [A]")
-    ax[1].legend(fontsize=8)
-    save(fig, "penzlin_fig12_step.png")
-
-    # Table 5 RMSE per iteration
+    from analysis.reproduce.penzlin_2019_figures import draw_figures
+    figs = draw_figures(ws, out_dir, POWERS)
     n = ws.cycles
     g, e = ws.gait("rigid"), ws.gait("engaged")
-    it = np.arange(1, n + 1)
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.semilogy(np.arange(1, 8), TABLE5, "ko-", label="paper, Table 5")
-    ax.semilogy(it, [c["rmse_deg"] for c in g["cycles"]], "s-", label="ours, rigid")
-    ax.semilogy(it, [c["rmse_deg"] for c in e["cycles"]], "^--", label="ours, with spring")
-    ax.set_xlabel("iteration (gait cycle)")
-    ax.set_ylabel("RMSE [deg]")
-    ax.set_title("Table 5: ILC RMSE per iteration")
-    ax.legend()
-    ax.grid(True, which="both", alpha=0.3)
-    save(fig, "penzlin_table5_rmse.png")
-
-    # Fig. 13 angle + current (last cycle and all)
-    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    ax[0].plot(g["time"], np.degrees(g["reference"]), "k:", label="reference (Table 4)")
-    ax[0].plot(g["time"], np.degrees(g["signals"]["angle"]), label="rigid")
-    ax[0].plot(e["time"], np.degrees(e["signals"]["angle"]), "--",
-               label=f"spring {_P.spring.stiffness:g} N m/rad, "
-                     f"{np.degrees(_P.spring.fixed_equilibrium):.0f} deg")
-    ax[0].set_ylabel("load angle [deg]")
-    ax[0].legend(fontsize=8)
-    ax[0].set_title("Fig. 13: hip trajectory with ILC, all cycles")
-    ax[1].plot(g["time"], g["signals"]["motor_current"], label="rigid")
-    ax[1].plot(e["time"], e["signals"]["motor_current"], "--", label="with spring")
-    ax[1].set_xlabel("time [s]")
-    ax[1].set_ylabel("motor current [A]")
-    ax[1].legend(fontsize=8)
-    save(fig, "penzlin_fig13_angle_current.png")
-
-    # Fig. 14 powers, evaluation cycle
-    j = min(PROTOCOL["evaluation_cycle"], n)
-    fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-    for a, p, lab in zip(ax, POWERS, ("electrical input v i [W]", "motor mechanical C i w_m [W]",
-                                      "joint tau_out w_l [W]")):
-        for res, name, ls in ((g, "rigid", "-"), (e, "with spring", "--")):
-            k = (res["time"] >= (j - 1) * T_GAIT) & (res["time"] < j * T_GAIT)
-            a.plot(res["time"][k] - (j - 1) * T_GAIT, res["signals"][p][k], ls, label=name)
-        a.set_ylabel(lab)
-        a.legend(fontsize=8)
-    ax[0].set_title(f"Fig. 14: power in gait cycle {j} (paper: peak "
-                    f"{published('fig14_peak_power_rigid'):g} -> "
-                    f"{published('fig14_peak_power_spring'):g} W, electrical)")
-    ax[-1].set_xlabel("time in cycle [s]")
-    save(fig, "penzlin_fig14_power.png")
-
-    # Fig. 15 characteristic values
-    keys = [(name, f, tuple(published(f"{cid}_{tag}") for tag in ("rigid", "spring")))
-            for name, f, cid in (
-                ("peak current", lambda c: c["peak_current"], "fig13_peak_current"),
-                ("peak power", lambda c: c["electrical_power"]["peak"], "fig14_peak_power"),
-                ("RMS power", lambda c: c["electrical_power"]["rms"], "fig14_rms_power"),
-                ("energy/cycle", lambda c: c["electrical_power"]["energy"], "fig15_energy"))]
-    red_ours = [100 * (f(ws.eval_cycle("rigid")) - f(ws.eval_cycle("engaged")))
-                / f(ws.eval_cycle("rigid")) for _, f, _ in keys]
-    red_pap = [100 * (a - b) / a for _, _, (a, b) in keys]
-    fig, ax = plt.subplots(figsize=(7, 4))
-    x = np.arange(len(keys))
-    ax.bar(x - 0.2, red_pap, 0.4, label="paper")
-    ax.bar(x + 0.2, red_ours, 0.4, label="ours (electrical)")
-    ax.axhline(0, color="k", lw=0.8)
-    ax.set_xticks(x, [k[0] for k in keys])
-    ax.set_ylabel("reduction by the spring [%]")
-    ax.set_title("Fig. 15: reduction of the characteristic values")
-    ax.legend()
-    save(fig, "penzlin_fig15_reduction.png")
-
-    # Bode of the loops
-    import control
+    j = min(case.PROTOCOL["evaluation_cycle"], n)
     L = ws.loops()
-    f = np.logspace(-1, 3, 400)
-    w = 2 * np.pi * f
-    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for c, ls in (("rigid", "-"), ("engaged", "--")):
-        for key, lab in (("speed_loop", "speed open loop"), ("position_loop", "position open loop")):
-            resp = control.frequency_response(L[c][key], w)
-            mag, ph = np.abs(resp.complex).ravel(), np.unwrap(np.angle(resp.complex).ravel())
-            ax[0].semilogx(f, 20 * np.log10(mag), ls, label=f"{lab}, {c}")
-            ax[1].semilogx(f, np.degrees(ph), ls, label=f"{lab}, {c}")
-    ax[0].axhline(0, color="k", lw=0.6)
-    ax[0].set_ylabel("magnitude [dB]")
-    ax[1].set_ylabel("phase [deg]")
-    ax[1].set_xlabel("frequency [Hz]")
-    ax[0].legend(fontsize=7)
-    ax[0].set_title("Linearized cascade loops at rest at 20 deg, with and without spring")
-    save(fig, "penzlin_loops_bode.png")
-
-    _ILC = _CPEA_ASSUMPTIONS["ilc"]["value"]
+    _ILC = case.ASSUMPTIONS["ilc"]["value"]
     d = ws.torque_demand()
     ms = {c: (L[c]["margins_speed"], L[c]["margins_position"]) for c in L}
     rows = "\n".join(
-        f"| {j + 1} | {TABLE5[j] if j < 7 else ''} | {g['cycles'][j]['rmse_deg']:.3f} | "
+        f"| {j + 1} | {case.TABLE5[j] if j < 7 else ''} | {g['cycles'][j]['rmse_deg']:.3f} | "
         f"{e['cycles'][j]['rmse_deg']:.3f} |" for j in range(n))
     pw = "\n".join(
         f"| {p} | " + " | ".join(
@@ -988,12 +819,11 @@ def write_figures_and_tables(ws, out_dir):
         f"Pendulum torque along the reference: K = {d['fit_pendulum'].stiffness:.2f} N m/rad, "
         f"phi_eq = {np.degrees(d['fit_pendulum'].equilibrium_angle):.1f} deg, R^2 = "
         f"{d['fit_pendulum'].r_squared:.3f} (paper: {published('eq13_spring_rate'):g} N m/rad, "
-        f"{published('eq13_equilibrium'):g} deg, R^2 = {EQ13_PAPER_R2:g} on human "
+        f"{published('eq13_equilibrium'):g} deg, R^2 = {case.STATED['eq13_r2']:g} on human "
         "gait data). " + _spring_cause(ws) + ".",
     ]
     readings, readings_json = _readings_section(ws)
     sections.append(readings)
-    from diagrams import cpea as cpea_mod
-    sections.append(assumptions_section(cpea_mod))
+    sections.append(assumptions_section(case))
     return dict(intro=intro, sections=sections,
                 json=dict(figures=figs, joint_readings=readings_json))

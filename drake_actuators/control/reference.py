@@ -26,7 +26,8 @@ torque the paper's pendulum test load (eqs. (7)-(8), Table 3: ``J = m l^2 = 0.8 
 
 Public API
 ----------
-* :class:`FourierReference` (SI: Hz, rad), :data:`PENZLIN_2019_HIP_FOURIER` (Table 4)
+* :class:`FourierReference` (SI: Hz, rad); the paper's Table 4 is
+  :data:`diagrams.cases.penzlin_2019.PENZLIN_2019_HIP_FOURIER`
 * :func:`fourier_angle`, :func:`fourier_derivatives`, :func:`gait_period`,
   :func:`harmonic_fourier_table`
 * :func:`make_hip_reference_source` -> :class:`FourierReferenceSource` (a Drake ``LeafSystem``)
@@ -45,8 +46,7 @@ from pydrake.systems.framework import LeafSystem_
 from drake_actuators.kernel import component
 from drake_actuators.scalar import cos as _cos
 
-__all__ = ["FourierReference", "PENZLIN_2019_HIP_FOURIER", "PENZLIN_2019_LOAD_INERTIA",
-           "PENZLIN_2019_LOAD_MASS", "PENZLIN_2019_LOAD_ARM", "fourier_angle", "fourier_derivatives",
+__all__ = ["FourierReference", "fourier_angle", "fourier_derivatives",
            "gait_period", "harmonic_fourier_table", "FourierReferenceSource",
            "make_hip_reference_source", "SpringFit", "fit_parallel_spring", "model_hip_torque"]
 
@@ -109,35 +109,6 @@ class FourierReference:
                    phases=tuple(np.radians(np.asarray(phases_deg, dtype=float))))
 
 
-PENZLIN_2019_HIP_FOURIER = FourierReference.from_degrees(
-    frequencies_hz=(0.0, 0.47, 0.95, 1.42, 1.90, 2.37, 2.85),
-    magnitudes_deg=(19.77, 24.47, 14.84, 5.53, 0.33, 1.16, 0.80),
-    phases_deg=(0.0, -39.16, -88.16, 88.64, 61.51, 90.33, 29.73),
-)
-"""Hip reference of Penzlin et al., "Design and Analysis of a Clutched Parallel Elastic Actuator",
-Actuators (2019), Table 4 (for eq. (12)), read as follows:
-
-* row "Frequency f_i" in Hz; column i = 0 is printed as "shift" and read as ``f_0 = 0`` (the
-  constant offset term of the sum from ``i = 0``);
-* row "Magnitude m_i" in degrees of hip angle (converted to rad here), m_0 = 19.77 deg offset;
-* row "Phase shift dphi_i" in degrees (converted to rad), added inside the cosine as printed.
-
-The frequencies are the rounded harmonics ``n f_1`` (n = 1..6) of a gait frequency between
-0.4742 and 0.4750 Hz (intersection of ``f_i / n`` +- the 0.005 Hz rounding); as printed they are
-not exact multiples of 0.47 Hz, so this table is only approximately periodic over 1/f_1 = 2.128 s.
-:func:`harmonic_fourier_table` gives the exactly periodic version (f_1 = 0.47451 Hz, T = 2.1074 s).
-With this literal reading the angle spans -7.8 to 57.6 deg over [0, 1/0.47 s] (harmonic
-version: -8.5 to 57.6 deg, mean 19.77 deg) and the angular velocity -2.8 to 2.5 rad/s.
-"""
-
-PENZLIN_2019_LOAD_INERTIA = 0.8
-"""J_Load [kg m^2], Table 3 of Penzlin et al. 2019 (= m l^2 with m = 5 kg, l = 0.4 m)."""
-PENZLIN_2019_LOAD_MASS = 5.0
-"""m [kg], pendulum (dumbbell disc) mass, Table 3 / Section 4 of Penzlin et al. 2019."""
-PENZLIN_2019_LOAD_ARM = 0.4
-"""l [m], pendulum lever arm, Section 4 of Penzlin et al. 2019."""
-
-
 def _check_table(table):
     if not isinstance(table, FourierReference):
         raise ValueError(f"table = {table!r} is not allowed: must be a FourierReference")
@@ -193,7 +164,8 @@ def harmonic_fourier_table(table):
     """The table with each ``f_i`` replaced by ``n_i f_1`` (exactly periodic with period 1/f_1).
 
     ``n_i = round(f_i / f_min)`` and ``f_1 = sum n_i f_i / sum n_i^2`` (least squares). For
-    :data:`PENZLIN_2019_HIP_FOURIER` this gives ``n = 0..6`` and ``f_1 = 0.474505 Hz``.
+    :data:`diagrams.cases.penzlin_2019.PENZLIN_2019_HIP_FOURIER` this gives ``n = 0..6`` and
+    ``f_1 = 0.474505 Hz``.
     """
     _check_table(table)
     f = np.asarray(table.frequencies)
@@ -225,9 +197,8 @@ def FourierReferenceSource_(T):
         only. Converts to AutoDiffXd and Expression, so a diagram that contains it linearizes.
         """
 
-        def _construct(self, table=None, output_units="rad", with_derivatives=True,
+        def _construct(self, table, output_units="rad", with_derivatives=True,
                        converter=None):
-            table = PENZLIN_2019_HIP_FOURIER if table is None else table
             _check_table(table)
             if output_units not in ("rad", "deg"):
                 raise ValueError(f"output_units = {output_units!r} is not allowed: "
@@ -260,9 +231,9 @@ def FourierReferenceSource_(T):
 FourierReferenceSource = FourierReferenceSource_[None]
 
 
-def make_hip_reference_source(table=PENZLIN_2019_HIP_FOURIER, output_units="rad",
-                              with_derivatives=True):
-    """A :class:`FourierReferenceSource` of ``table`` (default: Penzlin et al. 2019, Table 4)."""
+def make_hip_reference_source(table, output_units="rad", with_derivatives=True):
+    """A :class:`FourierReferenceSource` of ``table`` (a :class:`FourierReference`, e.g.
+    :data:`diagrams.cases.penzlin_2019.PENZLIN_2019_HIP_FOURIER`)."""
     return FourierReferenceSource(table, output_units=output_units,
                                   with_derivatives=with_derivatives)
 

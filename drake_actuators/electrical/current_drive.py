@@ -65,19 +65,7 @@ from drake_actuators.kernel import component, continuous_state, law_outputs, sta
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, where
 
-__all__ = ["CurrentDriveParams", "CurrentControlledDrive", "CurrentControlledDrive_",
-           "PENZLIN_2019_DRIVE", "DEFAULT_CURRENT_BANDWIDTH_HZ", "DEFAULT_SUPPLY_VOLTAGE"]
-
-DEFAULT_CURRENT_BANDWIDTH_HZ = 2.0e3
-"""Default closed-loop current bandwidth f_bw [Hz] of :meth:`CurrentDriveParams.designed`.
-
-Assumed: the paper does not state it. A PI current loop sampled at 53.6 kHz (ESCON 50/8)
-typically reaches 1-3 kHz (a decade or more below the sampling rate, so the continuous form holds).
-"""
-
-DEFAULT_SUPPLY_VOLTAGE = 48.0
-"""Default drive supply voltage V_s [V]. Assumed: the paper does not state it; the ESCON 50/8 is
-a 10-50 V drive and 48 V is the usual supply near its upper end."""
+__all__ = ["CurrentDriveParams", "CurrentControlledDrive", "CurrentControlledDrive_"]
 
 
 @parameters
@@ -101,9 +89,8 @@ class CurrentDriveParams(Params):
 
     @classmethod
     def designed(cls, torque_constant: float, speed_constant: float, resistance: float,
-                 inductance: float, current_limit: float,
-                 supply_voltage: float = DEFAULT_SUPPLY_VOLTAGE,
-                 bandwidth_hz: float = DEFAULT_CURRENT_BANDWIDTH_HZ) -> "CurrentDriveParams":
+                 inductance: float, current_limit: float, supply_voltage: float,
+                 bandwidth_hz: float) -> "CurrentDriveParams":
         """Parameters with the PI designed by pole-zero cancellation.
 
         ``kp = 2 pi f_bw L`` and ``ki = kp R / L = 2 pi f_bw R``: the PI zero cancels the
@@ -148,21 +135,6 @@ class CurrentDriveParams(Params):
     def closed_loop_bandwidth_hz(self) -> float:
         """kp / (2 pi L) [Hz]: the closed-loop bandwidth when ``ki/kp = R/L``."""
         return self.kp / (2.0 * np.pi * self.inductance)
-
-
-# Penzlin et al., "Design and Analysis of a Clutched Parallel Elastic Actuator" (2019), Table 3:
-# C_tau = 0.136 N m/A, C_omega = 7.35 rad/(V s), R_m = 0.29 Ohm, L_m = 0.369e-3 H (EC90 flat);
-# Section 4: over-current limited to 8 A (twice nominal) in the step experiment. Assumed (not in
-# the paper): supply 48 V, current-loop bandwidth 2 kHz -> kp = 4.637 V/A, ki = 3644 V/(A s).
-PENZLIN_2019_DRIVE = CurrentDriveParams.designed(
-    torque_constant=0.136,
-    speed_constant=7.35,
-    resistance=0.29,
-    inductance=0.369e-3,
-    current_limit=8.0,
-    supply_voltage=DEFAULT_SUPPLY_VOLTAGE,
-    bandwidth_hz=DEFAULT_CURRENT_BANDWIDTH_HZ,
-)
 
 
 @component("CurrentControlledDrive_", scope=sys.modules[__name__], params=CurrentDriveParams)

@@ -100,27 +100,22 @@ from drake_actuators.scalar import where
 _MODULE_DOC = __doc__
 
 __all__ = ["ClutchedSpringParams", "ClutchedParallelSpring", "ClutchedParallelSpring_",
-           "PENZLIN_2019_PE", "EndStopParams", "EndStops", "EndStops_"]
+           "EndStopParams", "EndStops", "EndStops_"]
 
 
 @parameters
 class ClutchedSpringParams(Params):
     """Parameters of :class:`ClutchedParallelSpring`."""
 
-    stiffness: float = param("N m/rad", "> 0", "K_PE (Table 3: 30).")
-    update_period: float = param("s", "> 0", "Period of the clutch update (default: the 10 kHz "
-                                 "controller rate).", default=1e-4)
+    stiffness: float = param("N m/rad", "> 0", "K_PE.")
+    update_period: float = param("s", "> 0", "Period of the clutch update (e.g. the "
+                                 "controller's rate).")
+    initial_equilibrium: float = param("rad", None, "phi_eq at t = 0; used if "
+                                       "``initially_engaged``.")
     fixed_equilibrium: Optional[float] = param(
         "rad", None, "None (default): engaging latches the current angle (unloaded engagement). "
-        "A number: engaging always latches this equilibrium (the paper's 0.35 rad).", default=None)
+        "A number: engaging always latches this equilibrium.", default=None)
     initially_engaged: bool = param("", None, "Clutch state at t = 0.", default=False)
-    initial_equilibrium: float = param("rad", None, "phi_eq at t = 0 (Table 3); used if "
-                                       "``initially_engaged``.", default=0.35)
-
-
-#: Table 3 of Penzlin et al. (2019): K_PE = 30 N m/rad, phi_eq = 0.35 rad (fixed-equilibrium mode).
-PENZLIN_2019_PE = ClutchedSpringParams(stiffness=30.0, fixed_equilibrium=0.35,
-                                       initial_equilibrium=0.35)
 
 
 @parameters

@@ -2,7 +2,8 @@
 
 Model of Penzlin, Fincan, Li, Ji, Leonhardt, Ngo, "Design and Analysis
 of a Clutched Parallel Elastic Actuator", Actuators (2019),
-Section 3.1, eqs. (1)-(5) and (7), Table 3::
+Section 3.1, eqs. (1)-(5) and (7); the Table 3 parameter set is
+:data:`diagrams.cases.penzlin_2019.PENZLIN_2019_HARMONIC_DRIVE`::
 
     tau_in  = C_tau i_m - d w_m - J_m w_m'                       (1) motor-side gear torque
     V       = |tau_out| / tau_N                                  (3) torque factor
@@ -118,7 +119,7 @@ from drake_actuators.kernel import component, continuous_state, keyed_output, st
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, is_symbolic, where
 
-__all__ = ["HarmonicDriveParams", "PENZLIN_2019_HARMONIC_DRIVE", "EFFICIENCY_FLOOR",
+__all__ = ["HarmonicDriveParams", "EFFICIENCY_FLOOR",
            "NEWTON_ITERATIONS", "torque_efficiency", "speed_efficiency", "efficiency",
            "solve_output_torque", "GearedDrive", "GearedDrive_"]
 
@@ -166,16 +167,6 @@ class HarmonicDriveParams(Params):
     rotor_inertia: float = param("kg m^2", ">= 0", "J_m, motor rotor.", default=0.0)
     motor_damping: float = param("N m s/rad", ">= 0", "d, motor viscous friction (a torque per "
                                  "motor speed).", default=0.0)
-
-
-# Penzlin et al., "Design and Analysis of a Clutched Parallel Elastic Actuator" (2019), Table 3. The table gives the motor damping
-# constant d = 1.5e-5 in "Nm/rad", but eq. (1) multiplies it by the motor speed, so its unit is
-# N m s/rad. J_g = 1.93e-5 kg m^2 is applied on the output side as in the paper.
-PENZLIN_2019_HARMONIC_DRIVE = HarmonicDriveParams(
-    ratio=50.0, rated_torque=25.0,
-    k0=1.019, k1=-0.00765, k2=-0.849, k3=1.758,
-    a0=0.8776, a1=-0.0008136, a2=1.933e-6, a3=-2.289e-9,
-    gearbox_inertia=1.93e-5, rotor_inertia=5.300e-4, motor_damping=1.5e-5)
 
 
 def _K_and_slope(p: HarmonicDriveParams, V):

@@ -8,7 +8,8 @@ mass ``m`` at a lever ``l``::
 
 ``phi = 0`` is the pendulum hanging straight down (stable), ``+phi`` the direction of the load's
 positive torque. Table 3: ``m = 5 kg``, ``l = 0.4 m`` (Sec. 4), ``g = 9.81 m/s^2`` and
-``J_Load = 0.8 kg m^2 = m l^2`` (a point mass; :data:`PENZLIN_2019_PENDULUM`).
+``J_Load = 0.8 kg m^2 = m l^2`` (a point mass; the set is
+:data:`diagrams.cases.penzlin_2019.PENZLIN_2019_PENDULUM`).
 
 PendulumGravity
 ---------------
@@ -60,7 +61,7 @@ from drake_actuators.scalar import sin as _sin, cos as _cos
 
 _MODULE_DOC = __doc__
 
-__all__ = ["PendulumParams", "PENZLIN_2019_PENDULUM", "PendulumGravity", "PendulumGravity_",
+__all__ = ["PendulumParams", "PendulumGravity", "PendulumGravity_",
            "Pendulum", "Pendulum_"]
 
 
@@ -68,9 +69,10 @@ __all__ = ["PendulumParams", "PENZLIN_2019_PENDULUM", "PendulumGravity", "Pendul
 class PendulumParams(Params):
     """Parameters of :class:`PendulumGravity` and :class:`Pendulum`."""
 
-    mass: float = param("kg", "> 0", "m (Sec. 4).", default=5.0)
-    length: float = param("m", "> 0", "l: distance of the mass from the axis.", default=0.4)
-    g: float = param("m/s^2", "> 0", "Gravitational acceleration.", default=9.81)
+    mass: float = param("kg", "> 0", "m.")
+    length: float = param("m", "> 0", "l: distance of the mass from the axis.")
+    g: float = param("m/s^2", "> 0", "Gravitational acceleration (default: the standard 9.81, "
+                     "a generic value).", default=9.81)
     inertia: Optional[float] = param(
         "kg m^2", "> 0", "J, about the axis; None (default) means the point mass ``m l^2``. Use "
         ":attr:`effective_inertia` for the value in use.", default=None)
@@ -86,14 +88,10 @@ class PendulumParams(Params):
         return self.mass * self.g * self.length
 
 
-#: Table 3 / Sec. 4 of Penzlin et al. (2019): m = 5 kg, l = 0.4 m, g = 9.81, J_Load = 0.8 kg m^2.
-PENZLIN_2019_PENDULUM = PendulumParams(mass=5.0, length=0.4, g=9.81)
-
-
 @component("PendulumGravity_", scope=sys.modules[__name__], params=PendulumParams)
 def PendulumGravity_(T):
     class Impl(LeafSystem_[T]):
-        def _construct(self, params: PendulumParams = PENZLIN_2019_PENDULUM, converter=None):
+        def _construct(self, params: PendulumParams, converter=None):
             self._q = self.DeclareVectorInputPort("angle", 1)
             law_outputs(self, self._law, ["torque", "potential_energy"], depends=None)
 
@@ -112,7 +110,7 @@ PendulumGravity = PendulumGravity_[None]
 @component("Pendulum_", scope=sys.modules[__name__], params=PendulumParams)
 def Pendulum_(T):
     class Impl(LeafSystem_[T]):
-        def _construct(self, params: PendulumParams = PENZLIN_2019_PENDULUM, converter=None):
+        def _construct(self, params: PendulumParams, converter=None):
             self._J = params.effective_inertia
             self._mgl = params.gravity_gain
             self.DeclareContinuousState(2)  # [angle, angular_velocity]

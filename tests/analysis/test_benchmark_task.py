@@ -7,9 +7,10 @@ import pytest
 from analysis import benchmark as bm
 from analysis.frequency import bandwidth
 from diagrams import cpea
+from diagrams.cases import penzlin_2019 as penzlin
 from drake_actuators.mechanical.harmonic_drive import efficiency, solve_output_torque
 
-P = cpea.PENZLIN_2019_CPEA
+P = penzlin.PENZLIN_2019_CPEA
 
 # the task rows come from conftest's session cache, shared with test_benchmark.py's report test
 pytestmark = pytest.mark.xdist_group("benchmark_task")
@@ -132,16 +133,16 @@ def test_cpea_linear_metrics_against_closed_forms(subjects):
                                                           rel=1e-3)
     assert rows["cpea_free"]["apparent_inertia"] == pytest.approx(J, rel=1e-3)
     from analysis.cpea import loop_transfer_functions
-    pos = loop_transfer_functions("engaged")["position_closed"]
+    pos = loop_transfer_functions("engaged", params=P)["position_closed"]
     assert rows["cpea_engaged"]["position_bandwidth_hz"] == pytest.approx(
         bandwidth(pos, f_min=0.01, f_max=2e4, n=4000), rel=1e-9)
 
 
 def test_cpea_external_torque_port_and_errors():
-    d = cpea.build_cpea("free", "open_loop", load="none", external_torque=True)
+    d = cpea.build_cpea("free", "open_loop", load="none", external_torque=True, params=P)
     assert d.HasInputPort("external_torque")
     with pytest.raises(ValueError, match="external_torque"):
-        cpea.build_cpea("free", "open_loop", load="multibody", external_torque=True)
+        cpea.build_cpea("free", "open_loop", load="multibody", external_torque=True, params=P)
     with pytest.raises(ValueError, match="task_amplitude"):
         bm.task_metrics(bm.Subject("x", "x", "x", "rotary", force_loop=None,
                                    task=lambda r, t: None, task_amplitude=-1.0))

@@ -8,6 +8,7 @@ import pytest
 
 from analysis.arm_collision import simulate_arm_collision
 from diagrams.arm_safety import ARM_SAFETY, build_arm_collision
+from diagrams.cases.penzlin_2019 import PENZLIN_2019_CPEA
 from diagrams.cpea import build_cpea, build_cpea_locked
 from diagrams.esea import build_esea
 from diagrams.hsea import build_hsea
@@ -18,7 +19,7 @@ from diagrams.sel import build_sel
 
 @pytest.mark.parametrize("build, kw", [
     (build_esea, {}), (build_hsea, {}), (build_sel, {}), (build_prehydra, {}),
-    (build_cpea, {}), (build_arm_collision, {})])
+    (build_cpea, {}), (build_cpea_locked, {}), (build_arm_collision, {})])
 @pytest.mark.parametrize("bad", ["bogus", 1.0, None])
 def test_params_of_the_wrong_kind(build, kw, bad):
     with pytest.raises(TypeError, match=r"params = .* is not allowed: must be a \w+Params"):
@@ -27,7 +28,7 @@ def test_params_of_the_wrong_kind(build, kw, bad):
 
 @pytest.mark.parametrize("bad", ["bogus", 1.0, True])
 def test_optional_params_of_the_wrong_kind(bad):
-    for build in (build_cpea_locked, build_sea_on_multibody):
+    for build in (build_sea_on_multibody,):
         with pytest.raises(TypeError, match="params = .* must be a .*Params or None"):
             build(params=bad)
 
@@ -37,8 +38,9 @@ def test_optional_params_of_the_wrong_kind(bad):
     (build_sea_on_multibody, "feedforward")])
 @pytest.mark.parametrize("bad", ["no", 1, None, 0.5])
 def test_flags_must_be_booleans(build, name, bad):
+    required = dict(params=PENZLIN_2019_CPEA) if build is build_cpea else {}
     with pytest.raises(TypeError, match=f"{name} = .* must be True or False"):
-        build(**{name: bad})
+        build(**{name: bad}, **required)
 
 
 @pytest.mark.parametrize("build", [build_esea, build_hsea])

@@ -8,11 +8,14 @@ import pytest
 from analysis.linearize import linearize
 from analysis.simulate import simulate, vector_input_names, vector_output_names
 from analysis.cpea import loop_transfer_functions
-from diagrams.cpea import (ASSUMPTIONS, PENZLIN_2019_CPEA, build_cpea, design_cascade_gains,
-                           holding_current, speed_loop_plant)
+from diagrams.cases.penzlin_2019 import ASSUMPTIONS, PENZLIN_2019_CPEA
+from diagrams.cpea import build_cpea, design_cascade_gains, holding_current, speed_loop_plant
 from drake_actuators.mechanical.harmonic_drive import efficiency
 
 P = PENZLIN_2019_CPEA
+DESIGN = dict(speed_crossover_hz=ASSUMPTIONS["speed_crossover_hz"]["value"],
+              zero_ratio=ASSUMPTIONS["speed_pi_zero_ratio"]["value"],
+              position_ratio=ASSUMPTIONS["position_ratio"]["value"])
 OUTPUTS = ["angle", "angular_velocity", "motor_angular_velocity", "motor_current",
            "current_command", "motor_voltage", "electrical_power", "copper_loss_power",
            "motor_mechanical_power", "gear_output_torque", "joint_power", "spring_torque"]
@@ -22,27 +25,30 @@ def test_speed_plant_gain_and_gain_design_closed_form():
     f0 = float(efficiency(P.gear, 0.0, 25.0))
     assert f0 == pytest.approx(0.8776 * (1.019 - 0.00765 - 0.849 * 10 ** -1.758), rel=1e-12)
     b = 50 ** 2 * 0.136 * f0 / (0.8 + 1.93e-5 + 50 ** 2 * 5.3e-4 * f0)
-    assert speed_loop_plant() == pytest.approx(b, rel=1e-12)
-    g = design_cascade_gains()
+    assert speed_loop_plant(P.gear, P.drive, P.load_inertia) == pytest.approx(b, rel=1e-12)
+    g = design_cascade_gains(P.gear, P.drive, P.load_inertia, **DESIGN)
     wc = 2 * np.pi * ASSUMPTIONS["speed_crossover_hz"]["value"]
     assert g.kp_speed == pytest.approx(wc / b)
     assert g.ki_speed == pytest.approx(g.kp_speed * wc / ASSUMPTIONS["speed_pi_zero_ratio"]["value"])
     assert g.kp_position == pytest.approx(wc / ASSUMPTIONS["position_ratio"]["value"])
     assert P.gains == g
     with pytest.raises(ValueError, match="speed_crossover_hz"):
-        design_cascade_gains(speed_crossover_hz=-1.0)
+        design_cascade_gains(P.gear, P.drive, P.load_inertia,
+                             **dict(DESIGN, speed_crossover_hz=-1.0))
 
 
 def test_ports_in_order():
-    d = build_cpea("engaged", "sampled")
+    d = build_cpea("engaged", "sampled", params=P)
     assert vector_input_names(d) == ["angle_reference"]
     assert vector_output_names(d) == OUTPUTS
-    assert vector_input_names(build_cpea("rigid", "open_loop")) == ["current_command"]
-    ilc = build_cpea("rigid", "ilc")
+    assert vector_input_names(build_cpea("rigid", "open_loop", params=P)) == ["current_command"]
+    ilc = build_cpea("rigid", "ilc", params=P)
     assert vector_output_names(ilc) == OUTPUTS + ["learned_input", "angle_command",
                                                    "ilc_last_rmse"]
     with pytest.raises(ValueError, match="config"):
-        build_cpea("stiff")
+        build_cpea("stiff", params=P)
+    with pytest.raises(ValueError, match="needs params.ilc"):
+        build_cpea("rigid", "ilc", params=P.replace(ilc=None))
 
 
 @pytest.mark.parametrize("config", ["rigid", "engaged"])
@@ -50,7 +56,7 @@ def test_continuous_closed_loop_rests_at_the_holding_point(config):
     """At phi = 0.35 rad with the holding current the continuous cascade is an equilibrium."""
     phi0 = 0.35
     i0 = holding_current(P, config, phi0)
-    d = build_cpea(config, "continuous", end_stops=False)
+    d = build_cpea(config, "continuous", end_stops=False, params=P)
     at = dict(inputs={"angle_reference": phi0},
               state={"drive": [i0, P.drive.resistance * i0 / P.drive.ki],
                      "geared_drive": [phi0, 0.0], "cascade": [i0 / P.gains.ki_speed]})
@@ -67,7 +73,7 @@ def test_continuous_closed_loop_rests_at_the_holding_point(config):
 
 
 def test_linearized_loops_margins_with_and_without_spring():
-    res = {c: loop_transfer_functions(c) for c in ("rigid", "engaged")}
+    res = {c: loop_transfer_functions(c, params=P) for c in ("rigid", "engaged")}
     for c, r in res.items():
         ms, mp = r["margins_speed"], r["margins_position"]
         # design: speed crossover 10 Hz at f0; at rest the efficiency differs a little
@@ -86,7 +92,7 @@ def test_linearized_loops_margins_with_and_without_spring():
 
 
 def _step(config, amp_deg=20.0, t_final=0.8):
-    d = build_cpea(config, "sampled")
+    d = build_cpea(config, "sampled", params=P)
     return simulate(d, t_final, inputs={"angle_reference": np.radians(amp_deg)},
                     log=OUTPUTS, log_period=1e-3, integrator="runge_kutta2", max_step=1e-4)
 
@@ -126,10 +132,10 @@ def test_free_clutch_equals_rigid_and_engaged_spring_law():
 def test_sampled_matches_continuous_in_the_linear_range():
     """A 1 deg step (no saturation): 10 kHz ZOH cascade vs the continuous form."""
     amp = np.radians(1.0)
-    s = simulate(build_cpea("rigid", "sampled", end_stops=False), 0.5,
+    s = simulate(build_cpea("rigid", "sampled", end_stops=False, params=P), 0.5,
                  inputs={"angle_reference": amp}, log=["angle", "motor_current"],
                  log_period=1e-3, integrator="runge_kutta2", max_step=1e-4)
-    c = simulate(build_cpea("rigid", "continuous", end_stops=False), 0.5,
+    c = simulate(build_cpea("rigid", "continuous", end_stops=False, params=P), 0.5,
                  inputs={"angle_reference": amp}, log=["angle", "motor_current"],
                  log_period=1e-3, integrator="runge_kutta2", max_step=1e-4)
     assert np.max(np.abs(s["motor_current"])) < 8.0

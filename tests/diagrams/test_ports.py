@@ -35,6 +35,7 @@ def test_sea_port_table_matches_every_mode():
 
 
 def test_sel_cpea_prehydra_port_tables_match():
+    from diagrams.cases.penzlin_2019 import PENZLIN_2019_CPEA
     from diagrams.cpea import build_cpea
     from diagrams.prehydra import PREHYDRA_LINEAR, build_prehydra
     from diagrams.sel import CALANCA_SEA, CALANCA_SEL, build_sel
@@ -48,7 +49,7 @@ def test_sel_cpea_prehydra_port_tables_match():
     for controller, load, ext in (("continuous", "leaf", True), ("open_loop", "none", False),
                                   ("sampled", "leaf", False), ("open_loop", "leaf", True)):
         _check_table(build_cpea("engaged", controller=controller, load=load,
-                                external_torque=ext), CPEA_PORTS)
+                                external_torque=ext, params=PENZLIN_2019_CPEA), CPEA_PORTS)
     for controller, load in itertools.product(("force", "motion", "open_loop"),
                                               ("pendulum", "fixed", "imposed")):
         _check_table(build_prehydra(PREHYDRA_LINEAR, controller=controller, load=load),

@@ -4,9 +4,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
-from drake_actuators.control.reference import (PENZLIN_2019_HIP_FOURIER, PENZLIN_2019_LOAD_ARM,
-                                               PENZLIN_2019_LOAD_INERTIA, PENZLIN_2019_LOAD_MASS,
-                                               FourierReference, fit_parallel_spring,
+from diagrams.cases.penzlin_2019 import (PENZLIN_2019_HIP_FOURIER, PENZLIN_2019_LOAD_ARM,
+                                         PENZLIN_2019_LOAD_INERTIA, PENZLIN_2019_LOAD_MASS)
+from drake_actuators.control.reference import (FourierReference, fit_parallel_spring,
                                                fourier_angle, fourier_derivatives, gait_period,
                                                harmonic_fourier_table, make_hip_reference_source,
                                                model_hip_torque)
@@ -178,9 +178,7 @@ def test_bad_inputs_raise():
 def test_source_converts_to_autodiff_and_symbolic():
     """The source is scalar-generic: AutoDiffXd and Expression copies give the float values."""
     from pydrake.symbolic import Variable
-    from drake_actuators.control.reference import (PENZLIN_2019_HIP_FOURIER, fourier_derivatives,
-                                                   make_hip_reference_source)
-    src = make_hip_reference_source()
+    src = make_hip_reference_source(TAB)
     ad, sym = src.ToAutoDiffXd(), src.ToSymbolic()
     t = 0.37
     ctx = ad.CreateDefaultContext()

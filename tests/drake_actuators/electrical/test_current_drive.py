@@ -5,15 +5,15 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Integrator
 
-from drake_actuators.electrical.current_drive import (DEFAULT_CURRENT_BANDWIDTH_HZ,
-                                                      DEFAULT_SUPPLY_VOLTAGE, PENZLIN_2019_DRIVE,
-                                                      CurrentControlledDrive, CurrentDriveParams)
+from diagrams.cases.penzlin_2019 import ASSUMPTIONS, PENZLIN_2019_DRIVE
+from drake_actuators.electrical.current_drive import CurrentControlledDrive, CurrentDriveParams
 from tests.conformity import (check_feedthrough, check_linearization_fd,
                               check_scalar_conversion, fix_inputs)
 
 P = PENZLIN_2019_DRIVE
 OUTPUTS = ["current", "torque", "voltage", "electrical_power", "loss_power", "stored_energy"]
-TAU = 1.0 / (2.0 * np.pi * DEFAULT_CURRENT_BANDWIDTH_HZ)  # 79.6 us
+BANDWIDTH_HZ = ASSUMPTIONS["current_loop_bandwidth_hz"]["value"]    # assumed: 2 kHz
+TAU = 1.0 / (2.0 * np.pi * BANDWIDTH_HZ)  # 79.6 us
 
 
 def _sim(command, w, t_final, x0=(0.0, 0.0), params=P, max_step=2e-6, accuracy=1e-9):
@@ -36,7 +36,7 @@ def _sim(command, w, t_final, x0=(0.0, 0.0), params=P, max_step=2e-6, accuracy=1
 def test_table3_constants_and_design():
     assert (P.torque_constant, P.speed_constant, P.resistance, P.inductance) == \
         (0.136, 7.35, 0.29, 0.369e-3)
-    assert P.current_limit == 8.0 and P.supply_voltage == DEFAULT_SUPPLY_VOLTAGE == 48.0
+    assert P.current_limit == 8.0 and P.supply_voltage == ASSUMPTIONS["supply_voltage_v"]["value"] == 48.0
     # pole-zero cancellation: ki/kp = R/L, kp = 2 pi f_bw L
     assert P.kp == pytest.approx(2 * np.pi * 2000.0 * 0.369e-3, rel=1e-14)  # 4.637 V/A
     assert P.ki / P.kp == pytest.approx(0.29 / 0.369e-3, rel=1e-14)         # 785.9 1/s
@@ -255,14 +255,14 @@ def test_param_errors(field, value):
 
 def test_designed_errors_and_other_bandwidth():
     base = dict(torque_constant=0.136, speed_constant=7.35, resistance=0.29, inductance=0.369e-3,
-                current_limit=8.0)
+                current_limit=8.0, supply_voltage=48.0)
     for bw in [0.0, -1.0, float("inf"), float("nan"), "2k"]:
         with pytest.raises(ValueError, match="bandwidth_hz"):
             CurrentDriveParams.designed(**base, bandwidth_hz=bw)
     with pytest.raises(ValueError, match="inductance"):
-        CurrentDriveParams.designed(**{**base, "inductance": 0.0})
+        CurrentDriveParams.designed(**{**base, "inductance": 0.0}, bandwidth_hz=1000.0)
     with pytest.raises(ValueError, match="current_limit"):
-        CurrentDriveParams.designed(**{**base, "current_limit": -8.0})
+        CurrentDriveParams.designed(**{**base, "current_limit": -8.0}, bandwidth_hz=1000.0)
     p = CurrentDriveParams.designed(**base, bandwidth_hz=1000.0)
     assert p.closed_loop_bandwidth_hz == pytest.approx(1000.0, rel=1e-14)
     assert p.ki / p.kp == pytest.approx(0.29 / 0.369e-3, rel=1e-14)

@@ -5,15 +5,22 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, LogVectorOutput
 
-from drake_actuators.mechanical.clutched_spring import (PENZLIN_2019_PE, ClutchedParallelSpring,
+from diagrams.cases.penzlin_2019 import PENZLIN_2019_PE, PENZLIN_2019_PENDULUM
+from drake_actuators.mechanical.clutched_spring import (ClutchedParallelSpring,
                                                         ClutchedSpringParams, EndStopParams,
                                                         EndStops)
 from drake_actuators.mechanical.contact import ContactParams, contact_law
-from drake_actuators.mechanical.pendulum import PENZLIN_2019_PENDULUM, Pendulum
+from drake_actuators.mechanical.pendulum import Pendulum
 from tests.conformity import (check_feedthrough, check_linearization_fd, check_scalar_conversion,
                               fix_inputs)
 
 K = 30.0
+#: the required fields the tests do not vary: the 10 kHz update, phi_eq = 0.35 rad at t = 0
+BASE = dict(stiffness=K, update_period=1e-4, initial_equilibrium=0.35)
+
+
+def _sp(**kw):
+    return ClutchedSpringParams(**{**BASE, **kw})
 SP_OUT = ["torque", "engaged", "equilibrium_angle", "stored_energy", "released_energy"]
 
 
@@ -36,7 +43,7 @@ def _step(s, ctx):
 
 
 def test_ports_and_defaults():
-    s = ClutchedParallelSpring(ClutchedSpringParams(stiffness=K))
+    s = ClutchedParallelSpring(_sp())
     assert [s.get_input_port(i).get_name() for i in range(3)] == \
         ["angle", "angular_velocity", "clutch_command"]
     assert [s.get_output_port(i).get_name() for i in range(s.num_output_ports())] == SP_OUT
@@ -44,8 +51,9 @@ def test_ports_and_defaults():
     assert ctx.num_continuous_states() == 0
     np.testing.assert_array_equal(ctx.get_discrete_state_vector().CopyToVector(), [0.0, 0.35, 0.0])
     assert PENZLIN_2019_PE.stiffness == 30.0 and PENZLIN_2019_PE.fixed_equilibrium == 0.35
-    assert ClutchedSpringParams(K).update_period == 1e-4
-    s2 = ClutchedParallelSpring(ClutchedSpringParams(K, initially_engaged=True,
+    with pytest.raises(TypeError):      # the update period and phi_eq(0) have no default
+        ClutchedSpringParams(K)
+    s2 = ClutchedParallelSpring(_sp(initially_engaged=True,
                                                      initial_equilibrium=0.1))
     fix_inputs(s2, c2 := s2.CreateDefaultContext(),
                {"angle": 0.3, "angular_velocity": 0.0, "clutch_command": 1.0})
@@ -53,13 +61,13 @@ def test_ports_and_defaults():
 
 
 def test_periodic_event_period():
-    s = ClutchedParallelSpring(ClutchedSpringParams(K, update_period=2.5e-3))
+    s = ClutchedParallelSpring(_sp(update_period=2.5e-3))
     attr = s.GetUniquePeriodicDiscreteUpdateAttribute()
     assert attr.period_sec() == 2.5e-3 and attr.offset_sec() == 0.0
 
 
 def test_latch_at_current_angle_stores_zero_then_holds_law():
-    s, ctx = _spring_ctx(ClutchedSpringParams(K), q=0.2, cmd=0.0)
+    s, ctx = _spring_ctx(_sp(), q=0.2, cmd=0.0)
     y = _outputs(s, ctx)
     assert y["torque"] == 0.0 and y["engaged"] == 0.0 and y["stored_energy"] == 0.0
     _step(s, ctx)                          # command release: nothing changes
@@ -98,7 +106,7 @@ def test_fixed_equilibrium_mode():
 
 
 def test_release_moves_energy_to_released():
-    s, ctx = _spring_ctx(ClutchedSpringParams(K), q=0.6, cmd=0.0, x=[1.0, 0.1, 0.25])
+    s, ctx = _spring_ctx(_sp(), q=0.6, cmd=0.0, x=[1.0, 0.1, 0.25])
     y0 = _outputs(s, ctx)
     E = 0.5 * K * 0.5 ** 2
     assert y0["stored_energy"] == pytest.approx(E, rel=1e-12)
@@ -151,7 +159,7 @@ def _simulator(d, q0, w0=0.0, cmd=1.0, tau=0.0, accuracy=1e-9):
 
 
 def test_engaged_spring_with_pendulum_oscillates_at_closed_form():
-    sp = ClutchedSpringParams(K, update_period=1e-3, initially_engaged=True,
+    sp = _sp(update_period=1e-3, initially_engaged=True,
                               initial_equilibrium=0.0)
     d, p, s, log = _pendulum_spring_diagram(sp)
     sim = _simulator(d, q0=0.01)
@@ -170,7 +178,7 @@ def test_engaged_spring_with_pendulum_oscillates_at_closed_form():
 def test_latch_release_energy_bookkeeping_in_simulation():
     """load energy + stored + released is conserved through an engage (at the current angle),
     a swing against the spring and a release."""
-    d, p, s, _ = _pendulum_spring_diagram(ClutchedSpringParams(K, update_period=1e-3))
+    d, p, s, _ = _pendulum_spring_diagram(_sp(update_period=1e-3))
     sim = _simulator(d, q0=0.3, w0=1.0, cmd=0.0)
     ctx = sim.get_mutable_context()
     pc, sc = p.GetMyContextFromRoot(ctx), s.GetMyContextFromRoot(ctx)
@@ -203,7 +211,7 @@ def test_latch_release_energy_bookkeeping_in_simulation():
 
 
 def test_autodiff_latch_carries_derivative_and_conversion():
-    params = ClutchedSpringParams(K)
+    params = _sp()
     s = ClutchedParallelSpring(params)
     inputs = {"angle": 0.2, "angular_velocity": 0.3, "clutch_command": 1.0}
     for x in ([0.0, 0.35, 0.0], [1.0, 0.1, 0.5]):
@@ -228,7 +236,7 @@ def test_autodiff_latch_carries_derivative_and_conversion():
 
 
 def test_feedthrough_and_linearization():
-    s = ClutchedParallelSpring(ClutchedSpringParams(K, initially_engaged=True))
+    s = ClutchedParallelSpring(_sp(initially_engaged=True))
     check_feedthrough(s, {("angle", "torque"): True, ("angle", "stored_energy"): True,
                           ("angle", "engaged"): False, ("angle", "equilibrium_angle"): False,
                           ("angle", "released_energy"): False,
@@ -248,14 +256,14 @@ def test_feedthrough_and_linearization():
     (dict(stiffness=K, initially_engaged=2), "initially_engaged")])
 def test_spring_param_errors(kw, field):
     with pytest.raises(ValueError, match=field):
-        ClutchedSpringParams(**kw)
+        ClutchedSpringParams(**{**BASE, **kw})
 
 
 def test_type_errors():
     with pytest.raises(TypeError):
         ClutchedParallelSpring(EndStopParams(-1.0, 1.0, 1e3))
     with pytest.raises(TypeError):
-        EndStops(ClutchedSpringParams(K))
+        EndStops(_sp())
 
 
 # ---------------------------------------------------------------- end stops
@@ -297,7 +305,7 @@ def test_end_stop_holds_driven_pendulum():
     tau = 40.0
     h = 1e6
     stops = EndStopParams(lower=-0.5, upper=0.5, stiffness=h, damping=200.0)
-    d, p, s, log = _pendulum_spring_diagram(ClutchedSpringParams(K, update_period=1e-3),
+    d, p, s, log = _pendulum_spring_diagram(_sp(update_period=1e-3),
                                             stops=stops)
     sim = _simulator(d, q0=0.0, cmd=0.0, tau=tau, accuracy=1e-6)
     sim.AdvanceTo(2.0)

@@ -4,8 +4,8 @@ import pytest
 from pydrake.autodiffutils import AutoDiffXd
 
 from drake_actuators.mechanical.gear_torque import GearJointTorque, LockedGearTorque
-from drake_actuators.mechanical.harmonic_drive import (PENZLIN_2019_HARMONIC_DRIVE as P,
-                                                       efficiency)
+from diagrams.cases.penzlin_2019 import PENZLIN_2019_HARMONIC_DRIVE as P
+from drake_actuators.mechanical.harmonic_drive import efficiency
 from tests.conformity import fix_inputs
 
 UNIT = dataclasses.replace(P, k0=1.0, k1=0.0, k2=0.0, a0=1.0, a1=0.0, a2=0.0, a3=0.0)

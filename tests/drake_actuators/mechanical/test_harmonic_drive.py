@@ -7,8 +7,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Integrator
 
 from drake_actuators.mechanical import harmonic_drive as hd
-from drake_actuators.mechanical.harmonic_drive import (PENZLIN_2019_HARMONIC_DRIVE as P,
-                                                       GearedDrive, HarmonicDriveParams)
+from diagrams.cases.penzlin_2019 import PENZLIN_2019_HARMONIC_DRIVE as P
+from drake_actuators.mechanical.harmonic_drive import GearedDrive, HarmonicDriveParams
 from tests.conformity import (check_feedthrough, check_linearization_fd,
                               check_scalar_conversion, fix_inputs)
 
@@ -260,7 +260,7 @@ def test_float_fast_path_equals_the_generic_solve():
     """The float fast path of the implicit eq. (5) solve gives the AutoDiffXd values exactly."""
     from pydrake.autodiffutils import AutoDiffXd
     from drake_actuators.mechanical import harmonic_drive as hd
-    p = hd.PENZLIN_2019_HARMONIC_DRIVE
+    p = P
     for B in np.linspace(-80.0, 80.0, 17):
         for w in np.linspace(-200.0, 200.0, 9):
             fa, ta, f_a = hd._solve_branches(p, float(B), float(w), 0.8, 1.325, 6)

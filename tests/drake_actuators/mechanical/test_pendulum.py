@@ -4,8 +4,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Linearize, LogVectorOutput
 
-from drake_actuators.mechanical.pendulum import (PENZLIN_2019_PENDULUM, Pendulum,
-                                                 PendulumGravity, PendulumParams)
+from diagrams.cases.penzlin_2019 import PENZLIN_2019_PENDULUM
+from drake_actuators.mechanical.pendulum import Pendulum, PendulumGravity, PendulumParams
 from tests.conformity import (check_feedthrough, check_linearization_fd, check_scalar_conversion,
                               fix_inputs)
 
@@ -17,8 +17,10 @@ def test_table3_constant():
     assert (P.mass, P.length, P.g, P.inertia) == (5.0, 0.4, 9.81, None)
     assert P.effective_inertia == pytest.approx(0.8, rel=1e-12)     # J_Load of Table 3
     assert P.gravity_gain == pytest.approx(MGL, rel=1e-12)
-    assert PendulumParams(inertia=1.1).effective_inertia == 1.1
-    assert PendulumParams() == P
+    assert PendulumParams(mass=5.0, length=0.4, inertia=1.1).effective_inertia == 1.1
+    assert PendulumParams(mass=5.0, length=0.4) == P           # g: the generic 9.81 by default
+    with pytest.raises(TypeError):
+        PendulumParams()                                        # m and l have no default
 
 
 @pytest.mark.parametrize("q", [0.0, 0.3, -1.2, np.pi / 2, 3.0])
@@ -38,11 +40,11 @@ def test_gravity_closed_form(q):
 
 
 def test_ports():
-    g = PendulumGravity()
+    g = PendulumGravity(P)
     assert [g.get_input_port(i).get_name() for i in range(g.num_input_ports())] == ["angle"]
     assert [g.get_output_port(i).get_name() for i in range(2)] == ["torque", "potential_energy"]
     assert g.CreateDefaultContext().num_total_states() == 0
-    p = Pendulum()
+    p = Pendulum(P)
     assert [p.get_input_port(i).get_name() for i in range(p.num_input_ports())] == ["torque"]
     assert [p.get_output_port(i).get_name() for i in range(p.num_output_ports())] == \
         ["angle", "angular_velocity", "stored_energy"]
@@ -140,7 +142,7 @@ def test_conformity():
                                       (dict(mass=float("nan")), "mass")])
 def test_param_errors(kw, field):
     with pytest.raises(ValueError, match=f"PendulumParams.{field}"):
-        PendulumParams(**kw)
+        PendulumParams(**{"mass": 5.0, "length": 0.4, **kw})
 
 
 def test_type_errors():
