@@ -54,14 +54,14 @@ electromagnetic power on the rotor), ``gear_output_torque`` [N m], ``joint_power
 ``free``/``rigid``); with ``controller="ilc"`` also ``learned_input`` [rad], ``angle_command``
 [rad] (reference + learned input) and ``ilc_last_rmse`` [rad].
 
-load="multibody": the pendulum (link, inertia, gravity) is the joint of the SDFormat model
-``models/cpea_pendulum.sdf`` in a MultibodyPlant; see :func:`build_cpea`.
+load="multibody": the pendulum (link, inertia, gravity) of ``params.pendulum`` is the joint
+``hip_joint`` of an SDFormat model (:func:`diagrams.multibody.pendulum_sdf`) in a
+MultibodyPlant; see :func:`build_cpea`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -91,13 +91,11 @@ if TYPE_CHECKING:
 # drake_actuators.control.cascade and drake_actuators.mechanical.gear_torque
 __all__ = ["CPEAParams", "CascadeGains", "LockedGearTorque", "build_cpea_locked",
            "design_cascade_gains", "build_cpea", "speed_loop_plant", "holding_current",
-           "rest_point", "CONFIGS", "CONTROLLERS", "LOADS", "CPEA_PENDULUM_SDF"]
+           "rest_point", "CONFIGS", "CONTROLLERS", "LOADS"]
 
 CONFIGS = ("engaged", "free", "rigid")
 CONTROLLERS = ("sampled", "continuous", "open_loop", "ilc")
 LOADS = ("leaf", "multibody", "none")
-CPEA_PENDULUM_SDF = os.path.join(os.path.dirname(os.path.abspath(__file__)), "models",
-                                 "cpea_pendulum.sdf")
 
 @dataclass(frozen=True)
 class CPEAParams(Params):
@@ -250,7 +248,8 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
         ``none``: the actuator alone (rotor, gear, spring; no pendulum inertia or gravity), for
         the actuator's own output impedance (with ``external_torque``). ``leaf``: the pendulum inertia is lumped into :class:`GearedDrive` and its gravity is a
         :class:`PendulumGravity`; ``multibody``: the pendulum (inertia and gravity) is the
-        revolute joint ``hip_joint`` of ``models/cpea_pendulum.sdf`` in a MultibodyPlant,
+        revolute joint ``hip_joint`` of :func:`diagrams.multibody.pendulum_sdf` of
+        ``params.pendulum`` in a MultibodyPlant,
         connected with :func:`diagrams.multibody.add_joint_actuators`. A rigid gear couples the
         rotor to the joint, so the rotor and gearbox inertias go into the plant as the joint
         actuator's reflected rotor inertia and
@@ -401,7 +400,8 @@ def build_cpea(config: str = "engaged", controller: str = "sampled", load: str =
 
 
 def _add_multibody_load(b, params: CPEAParams):
-    """The pendulum as the joint of ``models/cpea_pendulum.sdf``, wrapped in a sub-Diagram
+    """The pendulum ``params.pendulum`` as the joint ``hip_joint`` of
+    :func:`diagrams.multibody.pendulum_sdf`, wrapped in a sub-Diagram
     ``geared_drive`` with GearedDrive's port names (inputs ``motor_torque``, ``load_torque``;
     outputs ``angle``, ``angular_velocity``, ``motor_angular_velocity``, ``output_torque``,
     ``mechanical_power_in``), connected through :func:`diagrams.multibody.add_joint_actuators`.
@@ -409,11 +409,12 @@ def _add_multibody_load(b, params: CPEAParams):
     gear ratio ``r_g``); gravity is the plant's. Returns ``(wrapper, plant, angle, velocity)``."""
     from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import MultibodyPlant
-    from diagrams.multibody import JointDrive, add_joint_actuators
+    from diagrams.multibody import JointDrive, add_joint_actuators, pendulum_sdf
     p = params.gear
     ib = DiagramBuilder()
     plant = MultibodyPlant(time_step=0.0)
-    Parser(plant).AddModels(CPEA_PENDULUM_SDF)
+    Parser(plant).AddModelsFromString(
+        pendulum_sdf(params.pendulum, name="pendulum", joint_name="hip_joint"), "sdf")
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -params.pendulum.g])
     plant.Finalize()
     plant.set_name("plant")

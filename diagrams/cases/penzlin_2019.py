@@ -109,8 +109,16 @@ PENZLIN_2019_DRIVE = CurrentDriveParams.designed(
 PENZLIN_2019_PE = ClutchedSpringParams(stiffness=30.0, update_period=1e-4,
                                        fixed_equilibrium=0.35, initial_equilibrium=0.35)
 
+PENZLIN_2019_LOAD_INERTIA = 0.8
+"""J_Load [kg m^2], Table 3 of Penzlin et al. 2019 (= m l^2 with m = 5 kg, l = 0.4 m)."""
+PENZLIN_2019_LOAD_MASS = 5.0
+"""m [kg], pendulum (dumbbell disc) mass, Table 3 / Section 4 of Penzlin et al. 2019."""
+PENZLIN_2019_LOAD_ARM = 0.4
+"""l [m], pendulum lever arm, Section 4 of Penzlin et al. 2019."""
+
 #: Table 3 / Sec. 4: m = 5 kg, l = 0.4 m, g = 9.81, J_Load = 0.8 kg m^2 (= m l^2, a point mass).
-PENZLIN_2019_PENDULUM = PendulumParams(mass=5.0, length=0.4, g=9.81)
+PENZLIN_2019_PENDULUM = PendulumParams(mass=PENZLIN_2019_LOAD_MASS, length=PENZLIN_2019_LOAD_ARM,
+                                       g=9.81)
 
 # ---------------------------------------------------------------------------------- Table 4
 
@@ -134,13 +142,6 @@ not exact multiples of 0.47 Hz, so this table is only approximately periodic ove
 With this literal reading the angle spans -7.8 to 57.6 deg over [0, 1/0.47 s] (harmonic
 version: -8.5 to 57.6 deg, mean 19.77 deg) and the angular velocity -2.8 to 2.5 rad/s.
 """
-
-PENZLIN_2019_LOAD_INERTIA = 0.8
-"""J_Load [kg m^2], Table 3 of Penzlin et al. 2019 (= m l^2 with m = 5 kg, l = 0.4 m)."""
-PENZLIN_2019_LOAD_MASS = 5.0
-"""m [kg], pendulum (dumbbell disc) mass, Table 3 / Section 4 of Penzlin et al. 2019."""
-PENZLIN_2019_LOAD_ARM = 0.4
-"""l [m], pendulum lever arm, Section 4 of Penzlin et al. 2019."""
 
 #: The hip reference the runs use: Table 4 made exactly periodic
 #: (:func:`~drake_actuators.control.reference.harmonic_fourier_table`, T = 2.107 s).
@@ -196,7 +197,8 @@ TABLE5 = (6.48, 2.49, 1.65, 1.01, 0.53, 0.38, 0.26)
 #: The values the paper states that the report compares with (or quotes).
 STATED = dict(
     fig12_settling_time=0.6,         # s, Fig. 12 / Sec. 5: the 20 deg step reaches the set point
-    fig12_current_limit=8.0,         # A, Fig. 12 / Sec. 5: the peak current, at the limit
+    # A, Fig. 12 / Sec. 5: the peak current, at the 8 A limit (the drive's, Sec. 4)
+    fig12_current_limit=PENZLIN_2019_DRIVE.current_limit,
     table5_rmse=TABLE5,              # deg, Table 5
     fig13_equal_tracking=1.0,        # -, Fig. 13 / Sec. 5: the same RMSE with and without spring
     # Figs. 13-15 / Sec. 5, per configuration: peak current [A], peak and RMS electrical power
@@ -205,7 +207,8 @@ STATED = dict(
                   engaged=dict(cur=5.2, peak=71.1, rms=19.1, en=14.9)),
     # Fig. 15: reduction by the spring [%]
     fig15_reduction=dict(peak_current=25.7, peak=24.0, rms=29.0, energy=19.0),
-    eq13_spring_rate=30.0,           # N m/rad, eq. (13) / Fig. 8
+    # N m/rad, eq. (13) / Fig. 8: the fit gave the spring chosen, K_PE of Table 3
+    eq13_spring_rate=PENZLIN_2019_PE.stiffness,
     eq13_equilibrium=20.0,           # deg, eq. (13) / Fig. 8
     # R^2 of the paper's eq. (13) fit on its (unpublished) motion-lab hip torques: stated, not a
     # claim (the data are not available to fit)

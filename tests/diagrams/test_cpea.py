@@ -11,6 +11,7 @@ from analysis.cpea import loop_transfer_functions
 from diagrams.cases.penzlin_2019 import ASSUMPTIONS, PENZLIN_2019_CPEA
 from diagrams.cpea import build_cpea, design_cascade_gains, holding_current, speed_loop_plant
 from drake_actuators.mechanical.harmonic_drive import efficiency
+from drake_actuators.mechanical.pendulum import PendulumParams
 
 P = PENZLIN_2019_CPEA
 DESIGN = dict(speed_crossover_hz=ASSUMPTIONS["speed_crossover_hz"]["value"],
@@ -155,11 +156,8 @@ def _ideal_gear_params():
 
 
 def test_multibody_pendulum_equals_leaf_load():
-    """models/cpea_pendulum.sdf on a MultibodyPlant joint vs the LeafSystem load: with a lossless
-    gear (f = 1) the two are the same equations; sampled step and linearization agree."""
-    import os
-    from diagrams.cpea import CPEA_PENDULUM_SDF
-    assert os.path.exists(CPEA_PENDULUM_SDF)
+    """The pendulum on a MultibodyPlant joint vs the LeafSystem load: with a lossless gear
+    (f = 1) the two are the same equations; sampled step and linearization agree."""
     p = _ideal_gear_params()
     res = {}
     for load in ("leaf", "multibody"):
@@ -173,9 +171,13 @@ def test_multibody_pendulum_equals_leaf_load():
                                atol=1e-9)
     assert np.max(np.abs(res["leaf"]["angle"])) > 1e-3        # it moved
     f = np.array([0.1, 1.0, 10.0, 100.0])
-    H = {}
-    for load in ("leaf", "multibody"):
-        d = build_cpea("rigid", "continuous", load=load, params=p, end_stops=False)
-        sys = linearize(d, "angle_reference", "angle", at=dict(inputs={"angle_reference": 0.0}))
-        H[load] = np.array([complex(sys(2j * np.pi * x)) for x in f])
-    np.testing.assert_allclose(H["multibody"], H["leaf"], rtol=1e-9)
+    # the multibody pendulum is built from params.pendulum: another pendulum agrees as well
+    other = p.replace(pendulum=PendulumParams(mass=3.0, length=0.5))
+    for q in (p, other):
+        H = {}
+        for load in ("leaf", "multibody"):
+            d = build_cpea("rigid", "continuous", load=load, params=q, end_stops=False)
+            sys = linearize(d, "angle_reference", "angle",
+                            at=dict(inputs={"angle_reference": 0.0}))
+            H[load] = np.array([complex(sys(2j * np.pi * x)) for x in f])
+        np.testing.assert_allclose(H["multibody"], H["leaf"], rtol=1e-9)
