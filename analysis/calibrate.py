@@ -28,7 +28,8 @@ from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
-import scipy.optimize
+
+from analysis.fitting import solve
 
 __all__ = ["Target", "ReadingResult", "FitResult", "residual", "within", "compare_readings",
            "fit", "value_needed"]
@@ -206,8 +207,7 @@ def fit(evaluate: Callable[[dict], Mapping[str, float]], targets: Sequence[Targe
         return w * np.array([residual(got[t.id], t) for t in targets])
 
     z0 = np.clip(np.log([x0[n] for n in names]), lo, hi)
-    sol = scipy.optimize.least_squares(res, z0, bounds=(lo, hi), method="trf",
-                                       diff_step=diff_step, max_nfev=max_nfev, x_scale=1.0)
+    sol = solve(res, z0, lo, hi, diff_step=diff_step, max_nfev=max_nfev, x_scale=1.0)
     z = sol.x
     got = outputs_at(z)
     # sensitivity of each residual to each log parameter at the fit (one-sided, inward)
