@@ -24,7 +24,8 @@ if TYPE_CHECKING:
     from analysis.frequency import FrequencyData
     from analysis.sweep import SweepResult
 
-__all__ = ["bode_plot", "step_plot", "impedance_plot", "sweep_plot"]
+__all__ = ["bode_plot", "step_plot", "impedance_plot", "sweep_plot", "fit_time_plot",
+           "fit_bode_plot"]
 
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
 
@@ -302,3 +303,70 @@ def sweep_plot(data: SweepResult | pd.DataFrame, metric: str, x: str, by: str | 
     if title:
         ax.set_title(title)
     return fig
+
+
+# --- identification (analysis.identify): data against the fitted model ----------------------
+
+def fit_time_plot(record, models: Sequence[tuple[str, dict]], title: str | None = None,
+                  figsize: tuple[float, float] | None = None) -> Figure:
+    """A time record's measured outputs against model responses, one axis per signal, and the
+    residual of the first model beneath each.
+
+    Parameters
+    ----------
+    record : analysis.identify.TimeRecord
+    models : list of (label, {signal: (N, k) array})
+        E.g. ``[("fitted", result.predict(record)), ("start", ...)]`` (the responses at the
+        record's times).
+    title : str, optional
+    figsize : (float, float), optional
+        Default 7 x 2.6 per signal [in].
+    """
+    from analysis.identify.records import port_unit
+    models = _check_curves(models, 2)
+    names = list(record.outputs)
+    fig, axes = _new_figure(2 * len(names), figsize or (7.0, 2.6 * len(names)))
+    for k, name in enumerate(names):
+        ax, axr = axes[2 * k], axes[2 * k + 1]
+        unit = record.units.get(name) or port_unit(name) or "-"
+        m = record.mask[name]
+        y = record.outputs[name][:, 0]
+        ax.plot(record.time[m], y[m], ".", markersize=2.5, color="0.55", label="measured")
+        for i, (label, resp) in enumerate(models):
+            ym = np.asarray(resp[name])[:, 0]
+            ax.plot(record.time, ym, linestyle="-" if i == 0 else "--", label=label)
+            if i == 0:
+                axr.plot(record.time[m], (ym - y)[m], ".", markersize=2.5,
+                         label=f"{label} - measured")
+        ax.set_ylabel(f"{name} [{unit}]")
+        axr.set_ylabel(f"residual [{unit}]")
+        for a in (ax, axr):
+            a.grid(True, alpha=0.3)
+            a.legend(loc="best", fontsize="small")
+    axes[-1].set_xlabel("Time [s]")
+    fig.suptitle(title or f"record {record.name!r}: measured and model")
+    return fig
+
+
+def fit_bode_plot(record, models: Sequence[tuple[str, ArrayLike]], title: str | None = None,
+                  mag_label: str | None = None, mag_unit: str = "dB",
+                  figsize: tuple[float, float] = (7.0, 5.5)) -> Figure:
+    """A frequency record's measured response (markers) against model responses (lines).
+
+    Parameters
+    ----------
+    record : analysis.identify.FrequencyRecord
+    models : list of (label, complex array at ``record.f_hz``)
+        E.g. ``[("fitted", result.predict(record))]``.
+    """
+    from analysis.frequency import FrequencyData
+    models = _check_curves(models, 2)
+    curves = [(label, FrequencyData.from_samples(record.f_hz, np.asarray(G, complex)))
+              for label, G in models]
+    data = FrequencyData.from_samples(record.f_hz[record.mask], record.response[record.mask])
+    published = [{"label": "measured", "f_hz": data.f_hz, "mag_db": data.mag_db,
+                  "phase_deg": data.phase_deg, "marker": "o", "color": "0.3"}]
+    return bode_plot(curves, title=title or f"record {record.name!r}: measured and model",
+                     published=published,
+                     mag_label=mag_label or f"|{record.output}/{record.input}|",
+                     mag_unit=mag_unit, figsize=figsize)

@@ -198,9 +198,10 @@ def _check_fit_spec(base, fit, start):
                 raise IdentificationError(f"identify(): bounds of parameter {p!r} = {b!r}: the "
                                           "lower bound must be below the upper one")
             if lo < dlo or hi > dhi:
+                u = f" [{unit}]" if unit else ""
                 raise IdentificationError(
-                    f"identify(): bounds of parameter {p!r} = ({lo!r}, {hi!r}) [{unit}] are "
-                    f"outside its declared bound {text!r} ({dlo!r}, {dhi!r})")
+                    f"identify(): bounds of parameter {p!r} = ({lo!r}, {hi!r}){u} are outside "
+                    f"its declared bound {text!r} ({dlo!r}, {dhi!r})")
         x0 = float((start or {}).get(p, get_value(base, p)))
         if not (math.isfinite(x0) and lo <= x0 <= hi):
             raise IdentificationError(f"identify(): the start value of parameter {p!r} = {x0!r} "
@@ -382,7 +383,8 @@ def identify(builder: Callable, params, fit, records, *, start: Mapping | None =
         raise IdentificationError(f"identify(): the records have {m} used samples, fewer than "
                                   f"the {len(names)} fitted unknowns {names}")
     lo, hi, z0 = np.array(lo), np.array(hi), np.clip(np.array(z0), lo, hi)
-    options = dict(compiled=compiled, integrator=integrator, substeps=substeps, jobs=jobs,
+    options = dict(bounds={p: bounds[p][:2] for p in paths}, compiled=compiled,
+                   integrator=integrator, substeps=substeps, jobs=jobs,
                    fd_step=fd_step, gradient=gradient, max_nfev=max_nfev, rank_rtol=rank_rtol,
                    corr_limit=corr_limit)
     prob = _Problem(builder, params, names, paths, transforms, lo, hi, records, x0_slots,
@@ -429,8 +431,20 @@ def identify(builder: Callable, params, fit, records, *, start: Mapping | None =
         cols = []
         for i, (rec, r0) in enumerate(zip(records, r_parts)):
             if grad_used[rec.name] == "autodiff":
+                n_float = prob.counters["simulations"]
+                t0 = _time.perf_counter()
                 _r, J = _residual_time(prob, rec, z, autodiff=True)
                 cols.append(J)
+                if gradient == "auto" and n_float:
+                    # one AutoDiffXd run against len(names) float runs: keep the cheaper
+                    t_ad = _time.perf_counter() - t0
+                    t_fd = len(names) * prob.counters["seconds"] / n_float
+                    if t_fd < t_ad:
+                        grad_used[rec.name] = "finite_differences"
+                        why[rec.name] = (f"AutoDiffXd converts, but one AutoDiffXd run took "
+                                         f"{t_ad:.3g} s against {t_fd:.3g} s for the "
+                                         f"{len(names)} float runs of a forward-difference "
+                                         "Jacobian: finite differences after the first Jacobian")
             else:
                 cols.append(_fd_columns(prob, i, z, r0, fd_step))
         return np.concatenate(cols, axis=0)
@@ -559,9 +573,9 @@ class IdentificationResult:
                             for s in rec.outputs} for rec in prob.records
                  if isinstance(rec, TimeRecord)}
         spec = dict(builder=_builder_ref(prob.builder), base=params_to_dict(prob.base),
-                    fit={p: [float(v) for v in _bounds_of(prob, p)] for p in prob.paths},
+                    fit={p: [float(v) for v in prob.options["bounds"][p]] for p in prob.paths},
                     start={p: prob.transforms[k].to_x(z0[k]) for k, p in enumerate(prob.paths)},
-                    options={k: v for k, v in prob.options.items()})
+                    options={k: v for k, v in prob.options.items() if k != "bounds"})
         return cls(names=list(names), estimates=est,
                    start={n: prob.transforms[k].to_x(z0[k]) for k, n in enumerate(names)},
                    bounds={n: (prob.transforms[k].to_x(prob.lo[k]) if np.isfinite(prob.lo[k])
@@ -693,14 +707,6 @@ class IdentificationResult:
 def _initial_for_predict(result, record):
     names = [n for n in result.names if n.startswith(f"{record.name}.x0[")]
     return np.array([result.estimates[n] for n in names]) if names else None
-
-
-def _bounds_of(prob, p):
-    k = prob.names.index(p)
-    tr = prob.transforms[k]
-    return (tr.to_x(prob.lo[k]) if np.isfinite(prob.lo[k]) else (0.0 if tr.kind == "log"
-                                                                  else -math.inf),
-            tr.to_x(prob.hi[k]) if np.isfinite(prob.hi[k]) else math.inf)
 
 
 def _builder_ref(builder):

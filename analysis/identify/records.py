@@ -170,7 +170,7 @@ class TimeRecord:
                 bad = np.argwhere(~np.isfinite(ins[k][1]))
                 if bad.size:
                     raise RecordError(f"record {n!r}: input {k!r} sample {int(bad[0][0])} is "
-                                      f"{ins[k][1][tuple(bad[0])]!r}: inputs must be finite "
+                                      f"{float(ins[k][1][tuple(bad[0])])!r}: inputs must be finite "
                                       "(an input cannot be masked)")
         self.inputs = ins
         self.mask = self._masks()
@@ -179,7 +179,7 @@ class TimeRecord:
             if bad.size:
                 i = int(bad[0][0])
                 raise RecordError(f"record {n!r}: signal {k!r} sample {i} (t = {self.time[i]:g} "
-                                  f"s) is {y[tuple(bad[0])]!r}: mask it (mask={{{k!r}: ...}}) "
+                                  f"s) is {float(y[tuple(bad[0])])!r}: mask it (mask={{{k!r}: ...}}) "
                                   "or remove it")
             if not self.mask[k].any():
                 raise RecordError(f"record {n!r}: signal {k!r} has every sample masked")
@@ -433,7 +433,7 @@ class FrequencyRecord:
         bad = np.flatnonzero(~np.isfinite(self.response) & m)
         if bad.size:
             raise RecordError(f"record {n!r}: response sample {bad[0]} (at {omega[bad[0]]:g} "
-                              f"rad/s) is {self.response[bad[0]]!r}: mask it or remove it")
+                              f"rad/s) is {complex(self.response[bad[0]])!r}: mask it or remove it")
         bad = np.flatnonzero((self.response == 0) & m)
         if bad.size:
             raise RecordError(f"record {n!r}: response sample {bad[0]} is 0: the residual is a "
