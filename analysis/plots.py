@@ -330,19 +330,23 @@ def fit_time_plot(record, models: Sequence[tuple[str, dict]], title: str | None 
         ax, axr = axes[2 * k], axes[2 * k + 1]
         unit = record.units.get(name) or port_unit(name) or "-"
         m = record.mask[name]
-        y = record.outputs[name][:, 0]
-        ax.plot(record.time[m], y[m], ".", markersize=2.5, color="0.55", label="measured")
-        for i, (label, resp) in enumerate(models):
-            ym = np.asarray(resp[name])[:, 0]
-            ax.plot(record.time, ym, linestyle="-" if i == 0 else "--", label=label)
-            if i == 0:
-                axr.plot(record.time[m], (ym - y)[m], ".", markersize=2.5,
-                         label=f"{label} - measured")
+        y = record.outputs[name]
+        for j in range(y.shape[1]):
+            tag = f"[{j}]" if y.shape[1] > 1 else ""
+            ax.plot(record.time[m], y[m, j], ".", markersize=2.5, color="0.55",
+                    label=f"measured{tag}")
+            for i, (label, resp) in enumerate(models):
+                ym = np.asarray(resp[name])[:, j]
+                line, = ax.plot(record.time, ym, linestyle="-" if i == 0 else "--",
+                                label=f"{label}{tag}")
+                if i == 0:
+                    axr.plot(record.time[m], (ym - y[:, j])[m], ".", markersize=2.5,
+                             color=line.get_color(), label=f"{label} - measured{tag}")
         ax.set_ylabel(f"{name} [{unit}]")
         axr.set_ylabel(f"residual [{unit}]")
         for a in (ax, axr):
             a.grid(True, alpha=0.3)
-            a.legend(loc="best", fontsize="small")
+            a.legend(loc="best", fontsize="x-small", ncol=2 if y.shape[1] > 1 else 1)
     axes[-1].set_xlabel("Time [s]")
     fig.suptitle(title or f"record {record.name!r}: measured and model")
     return fig
@@ -356,12 +360,14 @@ def fit_bode_plot(record, models: Sequence[tuple[str, ArrayLike]], title: str | 
     Parameters
     ----------
     record : analysis.identify.FrequencyRecord
-    models : list of (label, complex array at ``record.f_hz``)
-        E.g. ``[("fitted", result.predict(record))]``.
+    models : list of (label, complex array at ``record.f_hz`` or FrequencyData)
+        E.g. ``[("fitted", result.predict(record))]``, or a model's response on a finer grid
+        (:func:`analysis.frequency.frequency_response`).
     """
     from analysis.frequency import FrequencyData
     models = _check_curves(models, 2)
-    curves = [(label, FrequencyData.from_samples(record.f_hz, np.asarray(G, complex)))
+    curves = [(label, G if isinstance(G, FrequencyData) else
+               FrequencyData.from_samples(record.f_hz, np.asarray(G, complex)))
               for label, G in models]
     data = FrequencyData.from_samples(record.f_hz[record.mask], record.response[record.mask])
     published = [{"label": "measured", "f_hz": data.f_hz, "mag_db": data.mag_db,

@@ -162,10 +162,10 @@ def _fd_columns(prob, rec_index, z, r0, step):
                                     for k, (zz, _h) in enumerate(zs)],
                         os.path.join(tmp, "fd.jsonl"), max_workers=jobs, progress=False)
         rows = []
-        for item in res:
-            if item.get("error"):
-                raise RuntimeError(f"finite-difference run failed: {item['error']}")
-            rows.append(np.asarray(item["result"]["r"]))
+        for item, err in zip(res, res.errors):
+            if err or item is None:
+                raise RuntimeError(f"finite-difference run of record {rec.name!r} failed: {err}")
+            rows.append(np.asarray(item["r"]))
         prob.counters["simulations" if isinstance(rec, TimeRecord) else "linearizations"] += len(zs)
     else:
         rows = [_residual_record(prob, rec, zz) for zz, _h in zs]

@@ -9,64 +9,22 @@ and exhausting a chamber: sonic/subsonic orifice flow) on 80-sample time records
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
-from functools import partial
 
 import control
 import numpy as np
 import pytest
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
 
 import analysis.identify.fit as fit_mod
 from analysis.calibrate import Target
 from analysis.identify import (FrequencyRecord, IdentificationError, IdentificationResult,
                                RecordError, TargetRecord, TimeRecord, identify, port_unit)
+from analysis.identify.examples import (ESEA_EXAMPLE as ESEA, ESEA_PATHS, VALVE_CHAMBER_EXAMPLE
+                                        as VC, VALVE_CHAMBER_PATHS as VC_PATHS,
+                                        ValveChamberParams, build_esea_open_loop as BUILD_ESEA,
+                                        build_valve_chamber)
 from analysis.identify.model import frequency_model, get_value, run_time_record
-from diagrams.esea import LEAL_JUNIOR_2016_ESEA, build_esea
-from drake_actuators.params import Params
-from drake_actuators.pneumatic.chamber import ChamberGroup, ChamberGroupParams
-from drake_actuators.pneumatic.valve import ARM_SAFETY_VALVE, ProportionalValve, \
-    ProportionalValveParams
 
-#: A generic electric SEA (the paper's motor, screw and spring, a better damped and more
-#: lossy spring and motor, the arm on a soft load interface): its modes lie in the recorded
-#: band with damping ratios ~0.06, so four parameters are determined by a 24-point
-#: frequency response. (With the paper's values the arm resonance at 259 Hz has a damping
-#: ratio of 0.002 and the motor's viscous friction is 1/450 of its back-EMF damping: a test
-#: of the optimiser more than of the intervals.)
-ESEA = LEAL_JUNIOR_2016_ESEA.replace(motor__viscous_friction=2e-3, spring__damping=20.0,
-                                     arm__ground_stiffness=2e3, arm__ground_damping=5.0)
-BUILD_ESEA = partial(build_esea, controller="open_loop")
-ESEA_PATHS = ["motor__viscous_friction", "spring__stiffness", "spring__damping", "arm__mass"]
 SEEDS = range(20)
-
-
-@dataclass(frozen=True)
-class ValveChamberParams(Params):
-    valve: ProportionalValveParams
-    chamber: ChamberGroupParams
-
-
-def build_valve_chamber(p: ValveChamberParams):
-    """A proportional valve filling/exhausting one chamber of fixed volume: input ``voltage``
-    [V], output ``pressure`` [Pa]."""
-    b = DiagramBuilder()
-    v = b.AddNamedSystem("valve", ProportionalValve(p.valve))
-    c = b.AddNamedSystem("chamber", ChamberGroup(p.chamber))
-    rest = b.AddNamedSystem("rest", ConstantVectorSource([0.0]))
-    b.Connect(v.GetOutputPort("mass_flow"), c.GetInputPort("mass_flow"))
-    b.Connect(c.GetOutputPort("pressure"), v.GetInputPort("pressure"))
-    b.Connect(rest.get_output_port(), c.GetInputPort("position"))
-    b.Connect(rest.get_output_port(), c.GetInputPort("velocity"))
-    b.ExportInput(v.GetInputPort("voltage"), "voltage")
-    b.ExportOutput(c.GetOutputPort("pressure"), "pressure")
-    return b.Build()
-
-
-VC = ValveChamberParams(ARM_SAFETY_VALVE, ChamberGroupParams(piston_area=1e-3,
-                                                             volume_at_zero=5e-5))
-VC_PATHS = ["valve__discharge_coefficient", "valve__supply_pressure"]
 VC_NOISE = 400.0     # Pa
 
 
