@@ -25,9 +25,10 @@ from analysis.identify import TimeRecord, identify
 from analysis.identify.examples import ESEA_EXAMPLE, ESEA_PATHS as PATHS, \
     build_esea_open_loop as BUILD
 from analysis.identify.model import get_value, run_time_record
-from drake_actuators.sensors.encoder import QR12_ENCODER, quantize_angle
+from drake_actuators.sensors.encoder import EncoderParams, quantize_angle
 
 FORCE_NOISE = 0.2   # N
+ENCODER = EncoderParams(counts_per_revolution=80_000)
 
 
 def make_record(seed: int = 0) -> tuple[TimeRecord, dict]:
@@ -37,8 +38,8 @@ def make_record(seed: int = 0) -> tuple[TimeRecord, dict]:
                        outputs={"force": t, "motor_angle": t})
     y, _ = run_time_record(BUILD, ESEA_EXAMPLE, probe, ["force", "motor_angle"])
     rng = np.random.default_rng(seed)
-    q = QR12_ENCODER.resolution
-    angle = np.array([quantize_angle(a, QR12_ENCODER.counts_per_revolution)
+    q = ENCODER.resolution
+    angle = np.array([quantize_angle(a, ENCODER.counts_per_revolution)
                       for a in y["motor_angle"][:, 0]])
     force = y["force"][:, 0] + FORCE_NOISE * rng.standard_normal(t.size)
     rec = TimeRecord("square_wave", t, inputs={"voltage": u},
@@ -68,9 +69,10 @@ def main(argv=None) -> None:
     c = res.counts
     print(f"gradient: {res.gradient['square_wave']} ({res.gradient_reason['square_wave']}); "
           f"jobs: {args.jobs}")
-    print(f"simulations: {c['simulations']} float"
-          + (f" ({c['seconds'] / c['simulations'] * 1e3:.1f} ms each in this process)"
-             if c["simulations"] and c["seconds"] else "")
+    print(f"simulations: {c['simulations'] + c['pool_runs']} float"
+          + (f" ({c['pool_runs']} of them in the pool)" if c["pool_runs"] else "")
+          + (f" ({c['seconds'] / c['simulations'] * 1e3:.1f} ms each, build + compile + run, "
+             "in this process)" if c["simulations"] else "")
           + f", {c['autodiff_simulations']} AutoDiffXd"
           + (f" ({c['autodiff_seconds'] / c['autodiff_simulations']:.2f} s each)"
              if c["autodiff_simulations"] else ""))

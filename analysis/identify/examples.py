@@ -62,21 +62,33 @@ class ValveChamberParams(Params):
     chamber: ChamberGroupParams
 
 
+def _assemble(name, systems, connections, inputs, outputs):
+    """A diagram from tables: ``systems`` {name: system}, ``connections`` [(system, output
+    port, system, input port)], ``inputs``/``outputs`` {exported name: (system, port)}."""
+    b = DiagramBuilder()
+    s = {k: b.AddNamedSystem(k, v) for k, v in systems.items()}
+    for src, out, dst, inp in connections:
+        b.Connect(s[src].GetOutputPort(out) if isinstance(out, str) else s[src].get_output_port(),
+                  s[dst].GetInputPort(inp))
+    for exported, (k, port) in inputs.items():
+        b.ExportInput(s[k].GetInputPort(port), exported)
+    for exported, (k, port) in outputs.items():
+        b.ExportOutput(s[k].GetOutputPort(port), exported)
+    d = b.Build()
+    d.set_name(name)
+    return d
+
+
 def build_valve_chamber(params: ValveChamberParams):
     """The valve filling/exhausting a chamber at rest: ``voltage`` [V] -> ``pressure`` [Pa]."""
-    b = DiagramBuilder()
-    v = b.AddNamedSystem("valve", ProportionalValve(params.valve))
-    c = b.AddNamedSystem("chamber", ChamberGroup(params.chamber))
-    rest = b.AddNamedSystem("rest", ConstantVectorSource([0.0]))
-    b.Connect(v.GetOutputPort("mass_flow"), c.GetInputPort("mass_flow"))
-    b.Connect(c.GetOutputPort("pressure"), v.GetInputPort("pressure"))
-    b.Connect(rest.get_output_port(), c.GetInputPort("position"))
-    b.Connect(rest.get_output_port(), c.GetInputPort("velocity"))
-    b.ExportInput(v.GetInputPort("voltage"), "voltage")
-    b.ExportOutput(c.GetOutputPort("pressure"), "pressure")
-    d = b.Build()
-    d.set_name("valve_chamber")
-    return d
+    return _assemble(
+        "valve_chamber",
+        {"valve": ProportionalValve(params.valve), "chamber": ChamberGroup(params.chamber),
+         "rest": ConstantVectorSource([0.0])},
+        [("valve", "mass_flow", "chamber", "mass_flow"), ("chamber", "pressure", "valve",
+                                                          "pressure"),
+         ("rest", None, "chamber", "position"), ("rest", None, "chamber", "velocity")],
+        {"voltage": ("valve", "voltage")}, {"pressure": ("chamber", "pressure")})
 
 
 #: The arm-safety study's valve on a 50 cm^3 chamber (assumed volume, generic).
@@ -91,7 +103,7 @@ class PneumaticJointParams(Params):
 
     actuator: PneumaticActuatorParams
     load: RotaryInertiaParams
-    encoder: EncoderParams = EncoderParams()
+    encoder: EncoderParams = EncoderParams(counts_per_revolution=80_000)
     pressure_sensor: PressureSensorParams = PressureSensorParams(relative_noise=1e-3,
                                                                  sample_period=1e-3)
 
@@ -99,27 +111,21 @@ class PneumaticJointParams(Params):
 def build_pneumatic_joint(params: PneumaticJointParams, sensors: bool = False):
     """The pneumatic joint (module docstring); ``sensors=True`` adds ``measured_angle`` and
     ``measured_pressure``."""
-    b = DiagramBuilder()
-    act = b.AddNamedSystem("actuator", PneumaticRotaryActuator(params.actuator))
-    load = b.AddNamedSystem("load", RotaryInertia(params.load))
-    b.Connect(act.GetOutputPort("torque"), load.GetInputPort("torque"))
-    b.Connect(load.GetOutputPort("angle"), act.GetInputPort("angle"))
-    b.Connect(load.GetOutputPort("angular_velocity"), act.GetInputPort("angular_velocity"))
-    b.ExportInput(act.GetInputPort("voltage"), "voltage")
-    b.ExportOutput(load.GetOutputPort("angle"), "angle")
-    b.ExportOutput(load.GetOutputPort("angular_velocity"), "angular_velocity")
-    b.ExportOutput(act.GetOutputPort("pressure"), "pressure")
-    b.ExportOutput(act.GetOutputPort("torque"), "torque")
+    systems = {"actuator": PneumaticRotaryActuator(params.actuator),
+               "load": RotaryInertia(params.load)}
+    wires = [("actuator", "torque", "load", "torque"), ("load", "angle", "actuator", "angle"),
+             ("load", "angular_velocity", "actuator", "angular_velocity")]
+    outputs = {"angle": ("load", "angle"), "angular_velocity": ("load", "angular_velocity"),
+               "pressure": ("actuator", "pressure"), "torque": ("actuator", "torque")}
     if sensors:
-        enc = b.AddNamedSystem("encoder", QuantizingEncoder(params.encoder))
-        ps = b.AddNamedSystem("pressure_sensor", PressureSensor(params.pressure_sensor))
-        b.Connect(load.GetOutputPort("angle"), enc.GetInputPort("angle"))
-        b.Connect(act.GetOutputPort("pressure"), ps.GetInputPort("pressure"))
-        b.ExportOutput(enc.GetOutputPort("measured_angle"), "measured_angle")
-        b.ExportOutput(ps.GetOutputPort("pressure"), "measured_pressure")
-    d = b.Build()
-    d.set_name("pneumatic_joint")
-    return d
+        systems.update(encoder=QuantizingEncoder(params.encoder),
+                       pressure_sensor=PressureSensor(params.pressure_sensor))
+        wires += [("load", "angle", "encoder", "angle"),
+                  ("actuator", "pressure", "pressure_sensor", "pressure")]
+        outputs.update(measured_angle=("encoder", "measured_angle"),
+                       measured_pressure=("pressure_sensor", "pressure"))
+    return _assemble("pneumatic_joint", systems, wires, {"voltage": ("actuator", "voltage")},
+                     outputs)
 
 
 #: Generic: the arm-safety study's valve and cylinder sizes (two 40 mm bores on a 31.5 mm

@@ -9,7 +9,7 @@ import tempfile
 import time as _time
 import warnings
 from dataclasses import dataclass, field
-from typing import Callable, Mapping, Sequence
+from typing import Callable, Mapping
 
 import numpy as np
 
@@ -18,7 +18,7 @@ from analysis.identify.model import (check_autodiff, declared_bounds, exported_p
                                      frequency_model, get_value, params_from_dict,
                                      params_to_dict, parameter_paths, reference, resolve,
                                      run_time_record, unit_of)
-from analysis.identify.records import (FrequencyRecord, RecordError, TargetRecord, TimeRecord,
+from analysis.identify.records import (FrequencyRecord, TargetRecord, TimeRecord,
                                        port_unit, record_from_dict, same_unit)
 
 __all__ = ["identify", "IdentificationResult", "IdentificationError", "GRADIENTS"]
@@ -47,7 +47,7 @@ class _Problem:
     options: dict
     counters: dict = field(default_factory=lambda: {"simulations": 0, "autodiff_simulations": 0,
                                                     "linearizations": 0, "seconds": 0.0,
-                                                    "autodiff_seconds": 0.0})
+                                                    "autodiff_seconds": 0.0, "pool_runs": 0})
 
     def values(self, z):
         return [tr.to_x(v) for tr, v in zip(self.transforms, z)]
@@ -92,14 +92,12 @@ def _residual_time(prob, rec, z, autodiff=False):
         if autodiff:
             g = grads[k][m] / rec.noise[k]          # (used N, size, n_p + n_x) in physical units
             jac = np.zeros(g.shape[:2] + (len(prob.names),))
-            x = prob.values(z)
-            for j, p in enumerate(prob.paths):
+            for j in range(len(prob.paths)):
                 jac[..., j] = g[..., j] * prob.transforms[j].dx_dz(z[j])
             sl = prob.x0_slots.get(rec.name)
             if sl is not None:
                 for c, j in enumerate(range(sl.start, sl.stop)):
                     jac[..., j] = g[..., len(prob.paths) + c] * prob.transforms[j].dx_dz(z[j])
-            del x
             jparts.append(jac.reshape(-1, len(prob.names)))
     r = np.concatenate(parts)
     return (r, np.concatenate(jparts)) if autodiff else r
@@ -166,7 +164,7 @@ def _fd_columns(prob, rec_index, z, r0, step):
             if err or item is None:
                 raise RuntimeError(f"finite-difference run of record {rec.name!r} failed: {err}")
             rows.append(np.asarray(item["r"]))
-        prob.counters["simulations" if isinstance(rec, TimeRecord) else "linearizations"] += len(zs)
+        prob.counters["pool_runs"] += len(zs)
     else:
         rows = [_residual_record(prob, rec, zz) for zz, _h in zs]
     return np.stack([(row - r0) / h for row, (_zz, h) in zip(rows, zs)], axis=1)
@@ -271,9 +269,7 @@ def _check_records(records, diagram, port_units):
                     raise IdentificationError(f"record {rec.name!r}: signal {k!r} is in {u!r}, "
                                               f"the port's unit is {expected!r}")
             if isinstance(rec.initial_state, np.ndarray):
-                ctx = diagram.CreateDefaultContext()
-                n = ctx.num_continuous_states() + ctx.num_total_states() - \
-                    ctx.num_continuous_states()
+                n = diagram.CreateDefaultContext().num_total_states()
                 if rec.initial_state.size != n:
                     raise IdentificationError(f"record {rec.name!r}: initial_state has "
                                               f"{rec.initial_state.size} entries, the diagram's "
@@ -472,8 +468,9 @@ class IdentificationResult:
     ``rms`` {record: {signal: RMS of model - data in the signal's unit}}, ``warnings`` (the
     parameter combinations the data cannot separate, bounds hit, no convergence),
     ``unidentifiable`` (the combinations as {name: coefficient} in the fitted coordinates),
-    ``converged``, ``at_bound``, ``message``, ``nfev``/``njev``, ``counts`` (simulations,
-    AutoDiffXd simulations, linearizations and their seconds), ``gradient`` {record: method}
+    ``converged``, ``at_bound``, ``message``, ``nfev``/``njev``, ``counts`` (in this process:
+    float simulations, AutoDiffXd simulations, linearizations and the seconds of the
+    simulations; ``pool_runs``: the finite-difference runs of the process pool), ``gradient`` {record: method}
     and ``gradient_reason``, ``initial_state`` {record: how}, ``params`` (the fitted parameter
     object), ``wall_time``/``cpu_time`` [s], and ``spec`` (what reruns it)."""
 
