@@ -223,7 +223,7 @@ def _check_records(records, diagram, port_units):
     if dup:
         raise IdentificationError(f"identify(): record names {dup} are used twice: each record "
                                   "needs its own name")
-    ins, outs = exported_ports(diagram)
+    ins, outs = exported_ports(diagram) if diagram is not None else ([], [])
     unchecked = []
 
     def unit_for(port):
@@ -304,7 +304,8 @@ def identify(builder: Callable, params, fit, records, *, start: Mapping | None =
     ----------
     builder : callable
         ``params -> Diagram`` (a builder of :mod:`diagrams`, or ``functools.partial`` of one
-        with its options, e.g. ``partial(build_esea, controller="open_loop")``).
+        with its options, e.g. ``partial(build_esea, controller="open_loop")``); not called
+        when every record is a :class:`TargetRecord` (then it may be None).
     params : Params
         The base parameter set; fields not fitted keep its values.
     fit : list of str or dict
@@ -350,8 +351,14 @@ def identify(builder: Callable, params, fit, records, *, start: Mapping | None =
             raise IdentificationError(f"identify(): {name} = {v!r} is not allowed: must be an "
                                       f"integer >= {lo}")
     bounds = _check_fit_spec(params, fit, start)
-    diagram = builder(params)
-    records, unchecked = _check_records(records, diagram, port_units)
+    recs = [records] if isinstance(records, (TimeRecord, FrequencyRecord, TargetRecord)) \
+        else list(records)
+    if recs and all(isinstance(r, TargetRecord) for r in recs):
+        diagram = None        # published numbers only: the model is evaluate(), no diagram
+        records, unchecked = _check_records(recs, None, port_units)
+    else:
+        diagram = builder(params)
+        records, unchecked = _check_records(recs, diagram, port_units)
     paths = list(bounds)
     names, transforms, lo, hi, z0 = [], [], [], [], []
     for p in paths:
@@ -369,11 +376,12 @@ def identify(builder: Callable, params, fit, records, *, start: Mapping | None =
             xc = diagram.CreateDefaultContext().get_continuous_state_vector().CopyToVector()
             x0_slots[rec.name] = slice(len(names), len(names) + xc.size)
             for k, v in enumerate(xc):
+                tr = Transform("linear", max(abs(float(v)), 1.0))   # scaled by its default
                 names.append(f"{rec.name}.x0[{k}]")
-                transforms.append(Transform("linear", 1.0))
+                transforms.append(tr)
                 lo.append(-np.inf)
                 hi.append(np.inf)
-                z0.append(float(v))
+                z0.append(float(v) / tr.scale)
     m = sum(r.n_samples for r in records)
     if m < len(names):
         raise IdentificationError(f"identify(): the records have {m} used samples, fewer than "

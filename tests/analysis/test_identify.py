@@ -307,3 +307,28 @@ def test_bad_fits_refused_before_any_simulation(no_simulation, kwargs, records, 
     recs = records() if records else _rec()
     with pytest.raises(IdentificationError, match=match):
         identify(build_valve_chamber, VC, args.pop("fit"), recs, **args)
+
+
+def test_initial_state_fitted_with_the_parameters():
+    t = np.arange(0, 0.04, 1e-3)
+    u = np.where(t < 0.02, 2.0, -2.0)
+    x0 = np.array([2.0e5])            # the chamber starts at 2 bar, not the default 1 atm
+    probe = TimeRecord("v", t, inputs={"voltage": u}, outputs={"pressure": t})
+    y, _ = run_time_record(build_valve_chamber, VC, probe, ["pressure"], initial_state=x0)
+    rng = np.random.default_rng(0)
+    rec = TimeRecord("v", t, inputs={"voltage": u},
+                     outputs={"pressure": y["pressure"][:, 0] + 300 * rng.standard_normal(t.size)},
+                     noise={"pressure": 300}, initial_state="fit")
+    res = identify(build_valve_chamber, VC, ["valve__discharge_coefficient"], rec,
+                   start={"valve__discharge_coefficient": 0.45})
+    assert res.names == ["valve__discharge_coefficient", "v.x0[0]"]
+    assert res.initial_state == {"v": "fitted"}
+    assert res.contains({"valve__discharge_coefficient": 0.539, "v.x0[0]": 2.0e5}) == {
+        "valve__discharge_coefficient": True, "v.x0[0]": True}
+
+
+def test_published_numbers_alone_need_no_diagram():
+    rec = TargetRecord("published", [Target("flow", 0.6, 0.01)],
+                       lambda p: {"flow": p.valve.discharge_coefficient * 1.1})
+    res = identify(None, VC, ["valve__discharge_coefficient"], rec)
+    assert res.estimates["valve__discharge_coefficient"] == pytest.approx(0.6 / 1.1, rel=1e-9)
