@@ -21,9 +21,9 @@ from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from analysis.iso15066 import BODY_REGIONS, effective_mass_of_joint
-from diagrams.arm_actuator import ArmContext
-from diagrams.arm_safety import (ARM_SAFETY, ArmSafetyParams, build_logged_arm_collision,
+from diagrams.arm_safety import (ArmSafetyParams, arm_context, build_logged_arm_collision,
                                  make_actuator)
+from diagrams.cases.arm_safety import ARM_SAFETY
 from drake_actuators.compiled import compile_diagram
 from drake_actuators.params import check_number
 from drake_actuators.simstats import SimulationError, StepTracker, drake_aborted
@@ -239,6 +239,5 @@ def arm_effective_mass(actuator) -> float:
     ArmActuator): the link, payload and the actuator's own inertia (eq. 7) at the EE
     (:func:`analysis.iso15066.effective_mass_of_joint`)."""
     p = ARM_SAFETY
-    inertia = make_actuator(actuator).add_to(
-        DiagramBuilder(), ArmContext(link_inertia=p.arm_inertia)).inertia
+    inertia = make_actuator(actuator, p).add_to(DiagramBuilder(), arm_context(p)).inertia
     return effective_mass_of_joint(p.arm_inertia + inertia, p.length)

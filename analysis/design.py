@@ -56,7 +56,7 @@ from analysis.protocols import arm_run_options
 from analysis.reproduce.leal_junior_2016 import Workspace as LealWorkspace
 from analysis.sweep import sweep
 from diagrams import esea, sel
-from diagrams.arm_safety import ARM_SAFETY
+from diagrams.cases.arm_safety import ARM_SAFETY
 from drake_actuators.control.pid import pid_transfer_function
 from drake_actuators.human.head import CoveringParams
 
@@ -64,10 +64,10 @@ __all__ = ["CHOSEN_STIFFNESS", "DESIGNS", "tradeoff_point", "stiffness_tradeoff"
            "plot_tradeoff", "impact_point", "arm_sea_tradeoff", "covering_tradeoff",
            "covering_optimum", "COVERING_MIN_RATIO", "plot_covering_tradeoff"]
 
-#: d_min / d_foam of a covering of any thickness: the paper's 2.5 mm of 10 mm (Sec. 6.1 item 6).
-#: Assumed: the paper gives one foam; a thicker sheet of the same foam compresses to the same
-#: fraction.
-COVERING_MIN_RATIO = 0.25
+#: d_min / d_foam of a covering of any thickness: the arm-safety paper's 2.5 mm of 10 mm (Sec. 6.1
+#: item 6, :data:`diagrams.cases.arm_safety.COVERING`). Assumed: the paper gives one foam; a
+#: thicker sheet of the same foam compresses to the same fraction.
+COVERING_MIN_RATIO = ARM_SAFETY.covering.min_thickness / ARM_SAFETY.covering.thickness
 
 #: The papers' chosen stiffnesses [N m/rad or N/m].
 CHOSEN_STIFFNESS = {"calanca_sea": 78.0, "calanca_sel": 102.0, "esea": 3.336e6}
@@ -189,7 +189,7 @@ def impact_point(point: dict) -> dict:
 
 
 #: The arm SEA's spring in the paper [N m/rad] (Sec. 6.1 item 2).
-ARM_SEA_STIFFNESS = 20e3
+ARM_SEA_STIFFNESS = ARM_SAFETY.motor.spring_stiffness
 
 
 def arm_sea_tradeoff(stiffnesses, out_path: str, executor=None, progress: bool = False) -> list:

@@ -32,7 +32,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from analysis.arm_collision import simulate_arm_collision  # noqa
-from diagrams.arm_safety import ARM_SAFETY, head_position_for  # noqa
+from diagrams.arm_safety import head_position_for, reference_spec  # noqa
+from diagrams.cases.arm_safety import ARM_SAFETY  # noqa
 from drake_actuators.compiled import _CHECKED  # noqa
 from drake_actuators.control.joint_control import cea_gains, lowpass_alpha, quintic_reference  # noqa
 
@@ -44,6 +45,7 @@ def numpy_verlet(dt=1e-5, t_final=3.0, p=ARM_SAFETY):
     I = p.arm_inertia + m.reflected_inertia
     L, kh = p.length, p.head.stiffness
     xh = head_position_for(p, None)
+    spec = reference_spec(p)
     g = cea_gains(p.bandwidth_hz, p.zeta)
     kp, kd = g.kp, g.kd
     T = p.sample_period
@@ -78,7 +80,7 @@ def numpy_verlet(dt=1e-5, t_final=3.0, p=ARM_SAFETY):
         if k % n_per == 0:                       # 1 kHz controller sample at t = k dt
             t = k * dt
             thq = q * np.floor(abs(th) / q + 0.5) * (1 if th >= 0 else -1)
-            qd, vd, ad, _ = quintic_reference(t)
+            qd, vd, ad, _ = quintic_reference(t, spec)
             vhat = vhat + al * ((thq - th_prev) / T - vhat)
             th_prev = thq
             tn = I / R * (ad + kp * (qd - thq) + kd * (vd - vhat))

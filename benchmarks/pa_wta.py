@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from arm_collision import numpy_verlet  # noqa: E402
 from analysis.arm_collision import simulate_arm_collision  # noqa: E402
-from diagrams.arm_safety import ARM_SAFETY  # noqa: E402
+from diagrams.cases.arm_safety import ARM_SAFETY  # noqa: E402
 
 
 def main(argv=None):

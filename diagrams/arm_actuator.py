@@ -63,16 +63,18 @@ class ArmContext:
     ``friction_estimate_factor`` the controllers' friction estimates relative to the plant's
     (0.75 in Sec. 6.2); ``initial_angle`` theta_1(0) [rad] at rest, so the actuator can set its
     own default initial state consistent with it (SEA motor angle R_g1 theta_1(0), chamber
-    pressures in equilibrium); ``prefix`` to prepend to the names of the added systems.
+    pressures in equilibrium); ``prefix`` to prepend to the names of the added systems. The
+    paper's values are those of :data:`diagrams.cases.arm_safety.ARM_SAFETY`
+    (:func:`diagrams.arm_safety.arm_context` makes the context of a set-up).
     """
 
     link_inertia: float
-    initial_angle: float = 1.257
-    sample_period: float = 1e-3
-    bandwidth_hz: float = 3.0
-    damping_ratio: float = 0.7
+    initial_angle: float
+    sample_period: float
+    bandwidth_hz: float
+    damping_ratio: float
+    friction_estimate_factor: float
     seed: int = 0
-    friction_estimate_factor: float = 0.75
     prefix: str = ""
 
 

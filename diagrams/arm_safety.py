@@ -26,13 +26,15 @@ Exported outputs: ``angle``, ``angular_velocity``, ``end_effector_position``,
 ``head_position``.
 
 The head is placed so that, on the reference trajectory, the first contact (covering surface,
-or the head itself without covering) happens at ``ARM_SAFETY.contact_time`` = 2.05 s, i.e. after
-the demanding first 2 s, while the EE moves at the constant 0.25 m/s (assumed; the paper says
-only "such that the collision happened after 2 s").
+or the head itself without covering) happens at ``params.contact_time`` (the paper's case: 2.05 s,
+i.e. after the demanding first 2 s, while the EE moves at the constant 0.25 m/s; assumed, the
+paper says only "such that the collision happened after 2 s").
 
-Values the paper omits are in :data:`ASSUMPTIONS` (one place); :func:`mif_sensitivity` in
-``analysis.reproduce.arm_safety`` reports the headline MIFs' sensitivity to each. This module
-builds the diagram only; the runner and its metrics (MIF, RMSE) are ``analysis.arm_collision``.
+The paper's values, and those it omits (:data:`~diagrams.cases.arm_safety.ASSUMPTIONS`), are in
+its case module :mod:`diagrams.cases.arm_safety` (:data:`~diagrams.cases.arm_safety.ARM_SAFETY`);
+the report's sensitivity table (``analysis.reproduce.arm_safety``) gives the headline MIFs'
+sensitivity to each. This module builds the diagram only; the runner and its metrics (MIF, RMSE)
+are ``analysis.arm_collision``.
 """
 
 from __future__ import annotations
@@ -48,7 +50,7 @@ from diagrams.arm_actuator import REACTIONS, ArmActuatorPorts, ArmContext
 from drake_actuators.control.joint_control import (CEAControllerParams, CEAController,
                                                    CollisionDetector, QuinticReference,
                                                    SEAController, SEAControllerParams,
-                                                   quintic_reference, trajectory_sec61)
+                                                   TrajectorySpec, quintic_reference)
 from drake_actuators.human.head import (ConstrainedHead, CoveringParams, HeadParams,
                                         UnconstrainedHead)
 from drake_actuators.mechanical.arm_joint import (ArmJoint, ArmJointParams, CEADrive,
@@ -64,79 +66,53 @@ if TYPE_CHECKING:
 
     from diagrams.arm_actuator import ArmActuator
 
-__all__ = ["ArmSafetyParams", "ARM_SAFETY", "ASSUMPTIONS", "CEAActuator", "SEAActuator",
-           "make_actuator", "build_arm_collision", "build_logged_arm_collision",
-           "head_position_for"]
-
-
-#: Values the paper leaves out: value, unit, reason. (Referenced by the reproduction report.)
-ASSUMPTIONS = {
-    "motor_inertia": dict(value=1.0e-4, unit="kg m^2", reason=(
-        "J_1 (CEA eq. 4, SEA eq. 9) is not given. 1e-4 kg m^2 is the rotor inertia of a "
-        "~200-400 W servo motor of the size driving a UR5 base joint, and it keeps the Sec. 6.1 "
-        "trajectory within tau_max1 = 1.5 N m for the CEA (peak need 1.41 N m incl. friction; "
-        "J_1 = 1e-3 would need 2.09 N m). Conflict in the paper: with it, eq. (48) gives a "
-        "negative K_tau_p1 = -0.0088 for the SEA (K_tau_p1 >= 0 needs J_1 >= K_s1/(R_g1^2 "
-        "w_in^2) = 8.3e-4 kg m^2), see the sensitivity table.")),
-    "velocity_cutoff_hz": dict(value=50.0, unit="Hz", reason=(
-        "cutoff of the first-order low-pass after backward differencing (Secs. 5.1-5.2); not "
-        "given. 50 Hz is ~17x the 3 Hz bandwidth (little phase lag at the loop's crossover) and "
-        "attenuates the 0.079 rad/s velocity quantum of the 1 kHz difference of 80,000-count "
-        "encoder readings.")),
-    "contact_time": dict(value=2.05, unit="s", reason=(
-        "the head is placed 'such that the collision happened after 2 s'; first contact on the "
-        "reference trajectory at 2.05 s, 12.5 mm after the 2 s EE position.")),
-    "plant_stick_velocity": dict(value=1e-3, unit="rad/s (motor)", reason=(
-        "Karnopp stick band of eq. (5) for the continuous integrator (1e-5 rad/s at the joint).")),
-    "controller_stick_velocity": dict(value=1e-3, unit="rad/s (motor)", reason=(
-        "band in which eq. (31) treats the estimated motor velocity as zero.")),
-    "sea_motor_encoder": dict(value="ideal", unit="-", reason=(
-        "the SEA's torque tau_A1 (eq. 39) needs the spring deflection; the motor angle is taken "
-        "as measured exactly (the paper quantizes only the joint encoder).")),
-    "sea_friction_driving_torque": dict(value="tau_M1 - tau_A1/R_g1", unit="-", reason=(
-        "eq. (5) names tau_M1; for the elastically loaded SEA motor the stuck test uses the net "
-        "non-friction torque.")),
-    "detection": dict(value="first 1 kHz sample touching the covering surface", unit="-",
-                      reason=(
-        "the paper gives only the delay DRD from first contact to reaction; contact is the "
-        "covering's surface (Sec. 6.3.2, zero-stiffness case: proximity sensing).")),
-}
-
-#: J_1 and the plant's stick band of :data:`ASSUMPTIONS`, with the Sec. 6.1 item 2 values.
-ASSUMED_MOTOR = GearedMotorParams(motor_inertia=ASSUMPTIONS["motor_inertia"]["value"],
-                                  stick_velocity=ASSUMPTIONS["plant_stick_velocity"]["value"])
+__all__ = ["ArmSafetyParams", "CEAActuator", "SEAActuator", "make_actuator",
+           "build_arm_collision", "build_logged_arm_collision", "head_position_for",
+           "reference_spec", "arm_context"]
 
 
 @dataclass(frozen=True)
 class ArmSafetyParams:
-    """All values of Sec. 6.1/6.2 (and the assumed ones, see :data:`ASSUMPTIONS`).
+    """Every value of the collision set-up (the paper's, Sec. 6.1/6.2 and the assumed ones, are
+    :data:`diagrams.cases.arm_safety.ARM_SAFETY`, their reasons
+    :data:`diagrams.cases.arm_safety.ASSUMPTIONS`).
 
     Robot (item 1): ``length`` L_1 [m], ``link_inertia`` I_1 [kg m^2], ``payload_mass`` [kg].
     CEA/SEA (item 2): ``motor`` (R_g1, J_1, tau_C1, C_v1, tau_max1, K_s1).
     Controller (item 4): ``bandwidth_hz``, ``zeta``, ``sample_period`` [s]; ``friction_factor``
-    0.75 (Sec. 6.2); ``velocity_cutoff_hz`` (assumed); ``controller_stick_velocity`` [rad/s]
-    (assumed). Head (item 5) and covering (items 6-7). Encoder (Sec. 6.2).
-    ``contact_time`` [s] (assumed), ``initial_angle`` [rad], ``contact_speed`` [m/s]: the EE
-    speed of the reference after 2 s (0.25 m/s in the paper; other values for speed studies such
-    as the ISO/TS 15066 check of ``analysis.benchmark.iso_speed_check``).
+    (the controllers' friction estimates relative to the plant's); ``velocity_cutoff_hz``;
+    ``controller_stick_velocity`` [rad/s]. Head (item 5) and covering (items 6-7). Encoder.
+    ``contact_time`` [s]: first contact on the reference; ``initial_angle`` [rad];
+    ``contact_speed`` [m/s]: the EE speed of the reference after its last via point (other values
+    for speed studies such as the ISO/TS 15066 check of ``analysis.benchmark.iso_speed_check``).
+    The reference (:func:`reference_spec`): quintic through the via points ``via_times`` [s],
+    ``via_angles`` [rad] with the EE speeds ``via_speeds`` [m/s] at all but the last (whose speed
+    is ``contact_speed``), zero accelerations there. ``pa``, ``hpea``: the
+    :class:`~diagrams.arm_pneumatic.PneumaticArmParams` that :func:`make_actuator` uses for
+    ``"pa"``/``"hpea"`` (None: not configured).
     """
 
-    length: float = 0.85
-    link_inertia: float = 4.75
-    payload_mass: float = 3.0
-    motor: GearedMotorParams = ASSUMED_MOTOR
-    bandwidth_hz: float = 3.0
-    zeta: float = 0.7
-    sample_period: float = 1e-3
-    friction_factor: float = 0.75
-    velocity_cutoff_hz: float = ASSUMPTIONS["velocity_cutoff_hz"]["value"]
-    controller_stick_velocity: float = ASSUMPTIONS["controller_stick_velocity"]["value"]
-    head: HeadParams = HeadParams()
-    covering: CoveringParams = CoveringParams()
-    encoder: EncoderParams = EncoderParams()
-    contact_time: float = ASSUMPTIONS["contact_time"]["value"]
-    initial_angle: float = 1.257
-    contact_speed: float = 0.25
+    length: float
+    link_inertia: float
+    payload_mass: float
+    motor: GearedMotorParams
+    bandwidth_hz: float
+    zeta: float
+    sample_period: float
+    friction_factor: float
+    velocity_cutoff_hz: float
+    controller_stick_velocity: float
+    head: HeadParams
+    covering: CoveringParams
+    encoder: EncoderParams
+    contact_time: float
+    initial_angle: float
+    contact_speed: float
+    via_times: tuple
+    via_angles: tuple
+    via_speeds: tuple
+    pa: object = None
+    hpea: object = None
 
     def __post_init__(self):
         from drake_actuators.params import validate
@@ -144,6 +120,10 @@ class ArmSafetyParams:
                                  "sample_period", "friction_factor", "velocity_cutoff_hz",
                                  "controller_stick_velocity", "contact_time", "contact_speed"),
                  nonnegative=("payload_mass",), finite=("initial_angle",))
+        if not len(self.via_times) == len(self.via_angles) == len(self.via_speeds) + 1:
+            raise ValueError("ArmSafetyParams: via_times and via_angles must have one entry more "
+                             f"than via_speeds, got {len(self.via_times)}, "
+                             f"{len(self.via_angles)}, {len(self.via_speeds)}")
 
     @property
     def arm_inertia(self) -> float:
@@ -154,8 +134,23 @@ class ArmSafetyParams:
         return dataclasses.replace(self, **kw)
 
 
-#: The values of Sec. 6.1/6.2 of the paper (+ the assumed ones).
-ARM_SAFETY = ArmSafetyParams()
+def reference_spec(params: ArmSafetyParams) -> TrajectorySpec:
+    """The joint reference of ``params``: its via points, the EE speeds over L_1 as joint
+    velocities, ``contact_speed / L_1`` at the last, zero accelerations."""
+    L = params.length
+    return TrajectorySpec(times=tuple(params.via_times), angles=tuple(params.via_angles),
+                          velocities=tuple(v / L for v in params.via_speeds)
+                          + (params.contact_speed / L,),
+                          accelerations=(0.0,) * len(params.via_times))
+
+
+def arm_context(params: ArmSafetyParams, seed: int = 0, prefix: str = "") -> ArmContext:
+    """The :class:`~diagrams.arm_actuator.ArmContext` an actuator is built for under
+    ``params``."""
+    return ArmContext(link_inertia=params.arm_inertia, initial_angle=params.initial_angle,
+                      sample_period=params.sample_period, bandwidth_hz=params.bandwidth_hz,
+                      damping_ratio=params.zeta, seed=seed,
+                      friction_estimate_factor=params.friction_factor, prefix=prefix)
 
 
 # --------------------------------------------------------------------------- actuators
@@ -174,10 +169,8 @@ class CEAActuator:
 
     name = "cea"
 
-    def __init__(self, motor: GearedMotorParams = ASSUMED_MOTOR,
-                 velocity_cutoff_hz: float = ASSUMPTIONS["velocity_cutoff_hz"]["value"],
-                 controller_stick_velocity: float =
-                 ASSUMPTIONS["controller_stick_velocity"]["value"]):
+    def __init__(self, motor: GearedMotorParams, velocity_cutoff_hz: float,
+                 controller_stick_velocity: float):
         self.motor = motor
         self.velocity_cutoff_hz = velocity_cutoff_hz
         self.controller_stick_velocity = controller_stick_velocity
@@ -217,10 +210,8 @@ class SEAActuator:
 
     name = "sea"
 
-    def __init__(self, motor: GearedMotorParams = ASSUMED_MOTOR,
-                 velocity_cutoff_hz: float = ASSUMPTIONS["velocity_cutoff_hz"]["value"],
-                 controller_stick_velocity: float =
-                 ASSUMPTIONS["controller_stick_velocity"]["value"]):
+    def __init__(self, motor: GearedMotorParams, velocity_cutoff_hz: float,
+                 controller_stick_velocity: float):
         self.motor = motor
         self.velocity_cutoff_hz = velocity_cutoff_hz
         self.controller_stick_velocity = controller_stick_velocity
@@ -255,10 +246,10 @@ class SEAActuator:
                      "motor_angle": drive.GetOutputPort("motor_angle")})
 
 
-def make_actuator(actuator: ArmActuator | str,
-                  params: ArmSafetyParams = ARM_SAFETY) -> ArmActuator:
+def make_actuator(actuator: ArmActuator | str, params: ArmSafetyParams) -> ArmActuator:
     """An :class:`ArmActuator` from an instance or a name ``"cea"``, ``"sea"``, ``"pa"``,
-    ``"hpea"`` (the last two imported lazily from ``diagrams.arm_pneumatic``)."""
+    ``"hpea"`` (the last two imported lazily from ``diagrams.arm_pneumatic``, with
+    ``params.pa`` / ``params.hpea``)."""
     if not isinstance(actuator, str):
         if not hasattr(actuator, "add_to"):
             raise TypeError(f"actuator must be an ArmActuator or a name, got {actuator!r}")
@@ -272,16 +263,18 @@ def make_actuator(actuator: ArmActuator | str,
                            params.controller_stick_velocity)
     if key in ("pa", "hpea"):
         from diagrams.arm_pneumatic import PneumaticArmActuator
-        return PneumaticArmActuator(hybrid=(key == "hpea"))
+        pneumatic = params.hpea if key == "hpea" else params.pa
+        if pneumatic is None:
+            raise ValueError(f"actuator = {actuator!r}: params.{key} is None (no pneumatic "
+                             "actuator configured in these ArmSafetyParams)")
+        return PneumaticArmActuator(hybrid=(key == "hpea"), params=pneumatic)
     raise ValueError(f"actuator = {actuator!r} is not allowed: must be 'cea', 'sea', 'pa', "
                      "'hpea' or an ArmActuator instance")
 
 
-def head_position_for(params: ArmSafetyParams = ARM_SAFETY,
-                      covering: CoveringParams | None = None) -> float:
+def head_position_for(params: ArmSafetyParams, covering: CoveringParams | None = None) -> float:
     """x_head [m] so that first contact on the reference happens at ``params.contact_time``."""
-    spec = trajectory_sec61(params.length, params.contact_speed)
-    q = quintic_reference(params.contact_time, spec)[0]
+    q = quintic_reference(params.contact_time, reference_spec(params))[0]
     d = 0.0 if covering is None else covering.thickness
     return params.length * np.cos(q) - d
 
@@ -291,7 +284,7 @@ ARMS = ("leaf", "multibody")
 CONTACT_LEVERS = ("small_angle", "exact")
 
 
-def safety_arm_urdf(params: ArmSafetyParams = ARM_SAFETY) -> str:
+def safety_arm_urdf(params: ArmSafetyParams) -> str:
     """Joint 1 of the arm as URDF text for ``params`` (the layout of
     ``diagrams/models/safety_arm.urdf``: links I_1 on the vertical axis, the payload a point mass
     at L_1, an ``end_effector`` frame there, one actuator)."""
@@ -364,10 +357,7 @@ def _build(actuator, head, covering, reaction, drd, params, seed, log, arm="leaf
     p = params
     act = make_actuator(actuator, p)
     b = DiagramBuilder()
-    ctx = ArmContext(link_inertia=p.arm_inertia, initial_angle=p.initial_angle,
-                     sample_period=p.sample_period, bandwidth_hz=p.bandwidth_hz,
-                     damping_ratio=p.zeta, seed=seed, friction_estimate_factor=p.friction_factor)
-    ports = act.add_to(b, ctx)
+    ports = act.add_to(b, arm_context(p, seed))
     from pydrake.systems.primitives import Demultiplexer
     if arm == "leaf":
         joint = b.AddNamedSystem("joint", ArmJoint(ArmJointParams(
@@ -389,7 +379,7 @@ def _build(actuator, head, covering, reaction, drd, params, seed, log, arm="leaf
         ee_port = None
     enc = b.AddNamedSystem("encoder", QuantizingEncoder(p.encoder))
     ref = b.AddNamedSystem("reference",
-                           QuinticReference(trajectory_sec61(p.length, p.contact_speed)))
+                           QuinticReference(reference_spec(p)))
     b.Connect(ports.torque, torque_in)
     if ports.angle is not None:
         b.Connect(angle_port, ports.angle)
@@ -498,7 +488,7 @@ def _build(actuator, head, covering, reaction, drd, params, seed, log, arm="leaf
 
 def build_arm_collision(actuator: ArmActuator | str = "cea", head: str = "constrained",
                         covering: CoveringParams | None = None, reaction: str = "none",
-                        drd: float = 0.025, params: ArmSafetyParams = ARM_SAFETY, seed: int = 0,
+                        drd: float = 0.025, params: ArmSafetyParams | None = None, seed: int = 0,
                         arm: str = "leaf", contact_lever: str = "small_angle") -> Diagram:
     """The collision diagram (see the module docstring); returns a pydrake ``Diagram``.
 
@@ -507,11 +497,14 @@ def build_arm_collision(actuator: ArmActuator | str = "cea", head: str = "constr
     actuator : ArmActuator or {"cea", "sea", "pa", "hpea"}
     head : {"constrained", "unconstrained", "none"}
     covering : CoveringParams or None
-        The foam covering (``ARM_SAFETY.covering`` is the 1 cm, 15 kN/m one of Figs. 13-14).
+        The foam covering (``diagrams.cases.arm_safety.COVERING`` is the 1 cm, 15 kN/m one of
+        Figs. 13-14).
     reaction : {"none", "tao", "wta"}
     drd : float
         Detection-and-reaction delay [s].
     params : ArmSafetyParams
+        Required (None raises): the set-up's values, e.g. the paper's
+        ``diagrams.cases.arm_safety.ARM_SAFETY``.
     seed : int
         Seed for the actuator's noise sources (pressure sensors of the PA/HPEA).
     arm : {"leaf", "multibody"}
@@ -530,7 +523,7 @@ def build_arm_collision(actuator: ArmActuator | str = "cea", head: str = "constr
 
 def build_logged_arm_collision(actuator: ArmActuator | str = "cea", head: str = "constrained",
                                covering: CoveringParams | None = None, reaction: str = "none",
-                               drd: float = 0.025, params: ArmSafetyParams = ARM_SAFETY,
+                               drd: float = 0.025, params: ArmSafetyParams | None = None,
                                seed: int = 0, log: Iterable[str] = (), arm: str = "leaf",
                                contact_lever: str = "small_angle",
                                caller: str = "build_logged_arm_collision",

@@ -10,7 +10,7 @@ same lines: a ``_construct_copy`` that replays the constructor for scalar conver
     @component("ArmJoint_", scope=sys.modules[__name__], params=ArmJointParams)
     def ArmJoint_(T):
         class Impl(LeafSystem_[T]):
-            def _construct(self, params=UR5_JOINT1, converter=None):
+            def _construct(self, params: ArmJointParams, converter=None):
                 ...                     # state, ports, the law: self.params is set
         return Impl
 

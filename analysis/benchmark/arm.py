@@ -35,8 +35,8 @@ from analysis.excitation import (ExcitationResponse, sampled_bandwidth,
                                  simulated_frequency_response)
 from analysis.protocols import arm_run_options
 from analysis.sweep import sweep
-from diagrams.arm_actuator import ArmContext
-from diagrams.arm_safety import ARM_SAFETY, make_actuator
+from diagrams.arm_safety import arm_context, make_actuator
+from diagrams.cases.arm_safety import ARM_SAFETY
 from drake_actuators.mechanical.arm_joint import ArmJoint, ArmJointParams
 from drake_actuators.sensors.encoder import QuantizingEncoder
 
@@ -155,10 +155,7 @@ def build_arm_joint_test(actuator, params=None):
     p = ARM_SAFETY if params is None else params
     act = make_actuator(actuator, p)
     b = DiagramBuilder()
-    ports = act.add_to(b, ArmContext(
-        link_inertia=p.arm_inertia, initial_angle=p.initial_angle, sample_period=p.sample_period,
-        bandwidth_hz=p.bandwidth_hz, damping_ratio=p.zeta, seed=0,
-        friction_estimate_factor=p.friction_factor))
+    ports = act.add_to(b, arm_context(p))
     joint = b.AddNamedSystem("joint", ArmJoint(ArmJointParams(
         link_inertia=p.link_inertia, payload_mass=p.payload_mass, length=p.length,
         actuator_inertia=ports.inertia, initial_angle=p.initial_angle)))

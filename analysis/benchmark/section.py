@@ -20,7 +20,7 @@ from analysis.benchmark.subjects import COMMON_MOMENT_ARM
 from analysis.benchmark.tables import (format_cell, write_arm_frequency_table, write_arm_table,
                                        write_table, write_task_table)
 from analysis.benchmark.task import TASK, TASK_METRIC_DEFINITIONS
-from diagrams.arm_safety import ARM_SAFETY
+from diagrams.cases.arm_safety import ARM_SAFETY
 
 __all__ = ["report_section", "DESIGN_GRIDS", "ISO_SPEEDS", "ISO_ACTUATORS", "FAST",
            "FAST_PROTOCOL"]

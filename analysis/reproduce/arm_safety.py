@@ -2,11 +2,13 @@
 Comparison Study" (Secs. 6.3, 7), and how we compute each.
 
 Model: :mod:`diagrams.arm_safety` (joint 1 of a UR5-like arm with a 3 kg payload, the CEA/SEA of
-this module's diagram, the PA/HPEA of ``diagrams.arm_pneumatic`` when present), the Sec. 6.1
-parameters, the Sec. 6.2 encoder quantization and 25 % low friction estimates. Values the paper
-omits are in ``diagrams.arm_safety.ASSUMPTIONS``; protocol choices in :data:`PROTOCOL`. Nothing
-was tuned to a published number; the report's last section gives the headline MIFs'
-sensitivity to each assumed value.
+that module's diagram, the PA/HPEA of ``diagrams.arm_pneumatic``) with the paper's case,
+:mod:`diagrams.cases.arm_safety`: the Sec. 6.1 parameters, the Sec. 6.2 encoder quantization and
+25 % low friction estimates, the values the paper omits (``ASSUMPTIONS``,
+``PNEUMATIC_ASSUMPTIONS``) and the protocol choices (``PROTOCOL``). Nothing was tuned to a
+published number; the report's last section gives the headline MIFs' sensitivity to each assumed
+value. The joint readings are computed in :mod:`analysis.reproduce.arm_safety_readings`, the
+figures drawn in :mod:`analysis.reproduce.arm_safety_figures`.
 """
 
 from __future__ import annotations
@@ -15,59 +17,32 @@ import dataclasses
 import functools
 import importlib.util
 import os
+import types
 
 import numpy as np
 
 from analysis.arm_collision import ISO_HEAD_LIMIT, simulate_arm_collision
-from analysis.protocols import ARM_COLLISION_RUN
+from analysis.reproduce.arm_safety_figures import (_COV, _COVERING, _LIMIT, animation_section,
+                                                   curve as _curve, draw_figures)
+from analysis.reproduce.arm_safety_readings import (_cea_wta_inertia_text, _j474_text,
+                                                    _max_err, _opt_at_j474, _pa_wta5_text,
+                                                    _readings_section, _within_claim,
+                                                    cea_wta_inertia, joint_readings, mif_point,
+                                                    pneumatic_readings, sensitivity)
 from analysis.reproduce.registry import (Claim, Outcome, assumptions_section, claim, published,
                                          register)
-from diagrams import arm_safety as arm
+from diagrams.arm_safety import ArmSafetyParams
+from diagrams.cases import arm_safety as case
+from diagrams.cases.arm_safety import DRD, DRD_LONG, DRD_SHORT, PEAK_EE_SPEED, PROTOCOL
 from drake_actuators.control.joint_control import cea_gains, sea_gains
 
 PAPER = "arm_safety"
+#: K_p1 of the CEA's position loop (eqs. 35-37) at the case's tuning.
+_KP = cea_gains(case.ARM_SAFETY.bandwidth_hz, case.ARM_SAFETY.zeta).kp
 
-#: Protocol choices the paper leaves open (assumed, fixed before computing).
-PROTOCOL = dict(
-    t_final=ARM_COLLISION_RUN["t_final"],     # s: the figures show 0-3 s (impact after 2 s)
-    t_final_limit_cycle=6.0,     # s: SEA + covering, constrained ("not shown" limit cycle)
-    rmse_window=2.0,             # s: Sec. 6.3.1 "only the first 2 s"
-    # the runs' integration, shared with the benchmark (analysis.protocols)
-    integrator=ARM_COLLISION_RUN["integrator"], accuracy=ARM_COLLISION_RUN["accuracy"],
-    sensitivity_factors=(0.5, 2.0),    # each assumed numeric value x0.5 and x2
-    # Figs. 15-16 sweeps (constrained head, 1 cm covering of varying stiffness); reduced
-    # resolution by default, the full one with Workspace(full=True)
-    sweep_stiffness=(0.0, 2.5e3, 7.5e3, 15e3, 25e3, 50e3),       # N/m
-    sweep_stiffness_full=(0.0, 1e3, 2.5e3, 5e3, 7.5e3, 10e3, 12.5e3, 15e3, 17.5e3, 20e3,
-                          25e3, 30e3, 40e3, 50e3, 75e3, 100e3),
-    sweep_actuators=("cea", "sea", "pa", "hpea"),   # PA/HPEA WTA runs: ~17k RK3 steps, ~10 s
-                                                    # CPU each since their chambers stop at the
-                                                    # end of the stroke (430k steps before)
-    drd_fig15=0.025,                           # s
-    drd_fig16=(0.005, 0.025, 0.05),            # s (+ 0.1 with full=True)
-    little_reduction_ratio=0.8,   # "little or no reduction" (Fig. 16, DRD >= 50 ms): >= this
-    zero_force=1.0,               # N: "reduced to zero" (Fig. 16, CEA, 5 ms, zero stiffness)
-    near_zero_force=ISO_HEAD_LIMIT / 10,   # N: "near zero" (Fig. 16, 5 ms): a tenth of the limit
-    # the PA/HPEA readings of the tracking rows: bounds [Hz] of the velocity-filter cutoff
-    # searched for the value a published RMSE needs (the assumed one is 50 Hz)
-    pneumatic_cutoff_bounds=(4.0, 50.0),
-    # a finer grid [N/m] for the CEA's WTA optimum at other J_1 (CEA points take ~0.15 s)
-    sweep_stiffness_fine_cea=(5e3, 6.25e3, 7.5e3, 8.75e3, 10e3, 11.25e3, 12.5e3, 13.75e3, 15e3,
-                              17.5e3, 20e3, 25e3, 30e3),
-    cea_wta_inertia_bounds=(1e-4, 6.5e-4),     # kg m^2: documented J_1 .. the 474 N's
-)
 
-#: The largest end-effector speed [m/s] of the Sec. 6.1 trajectory (``trajectory_sec61``: -1.8,
-#: then 1.8 m/s), at which the friction rows evaluate the friction left uncompensated.
-PEAK_EE_SPEED = 1.8
-#: The DRDs [s] the rows name: Fig. 15's, and Fig. 16's shortest and longest.
-DRD = PROTOCOL["drd_fig15"]
-DRD_SHORT, DRD_LONG = PROTOCOL["drd_fig16"][0], PROTOCOL["drd_fig16"][-1]
-#: The Figs. 13-14 covering as the texts name it ("1 cm 15 kN/m").
-_COV = arm.ARM_SAFETY.covering
-_COVERING = f"{100 * _COV.thickness:g} cm {_COV.stiffness / 1e3:g} kN/m"
-#: The ISO/TS 15066 head limit as the texts name it ("130 N"), from analysis.iso15066.
-_LIMIT = f"{ISO_HEAD_LIMIT:g} N"
+#: "Near zero" (Fig. 16, 5 ms) [N]: a tenth of the ISO/TS 15066 head limit (PROTOCOL).
+NEAR_ZERO_FORCE = ISO_HEAD_LIMIT / PROTOCOL["near_zero_divisor"]
 
 _PNEUMATIC = importlib.util.find_spec("diagrams.arm_pneumatic") is not None
 
@@ -79,7 +54,7 @@ class Workspace:
         self.out_dir, self.full = out_dir, full
 
     def run(self, actuator, head="constrained", covering=False, t_final=None,
-            params: arm.ArmSafetyParams = arm.ARM_SAFETY):
+            params: ArmSafetyParams = case.ARM_SAFETY):
         # one cache key per simulation, however the arguments are spelled (ws.run("cea") and
         # ws.run("cea", "constrained", False, None, ARM_SAFETY) are the same run)
         return self._run(actuator, head, bool(covering), float(t_final or PROTOCOL["t_final"]),
@@ -100,10 +75,10 @@ class Workspace:
         and eq. (21)'s viscous term read as ``"rack"`` (the documented r_p C_vf r_p theta_dot)
         or ``"joint"`` (r_p C_vf theta_dot: r_p applied to both terms of eq. 21, C_vf per rad/s
         of the joint); see :func:`pneumatic_params`."""
-        cov = arm.ARM_SAFETY.covering if covering else None
+        cov = case.ARM_SAFETY.covering if covering else None
         t_final = float(t_final or PROTOCOL["t_final"])
         return simulate_arm_collision(
-            _pneumatic_actuator(actuator, cutoff_hz, viscous), head=head, covering=cov,
+            case.pneumatic_actuator(actuator, cutoff_hz, viscous), head=head, covering=cov,
             t_final=t_final, integrator=PROTOCOL["integrator"], accuracy=PROTOCOL["accuracy"],
             log=("angle", "desired", "contact_force", "actuator_torque"))
 
@@ -112,7 +87,7 @@ class Workspace:
         """``(stiffness, MIF)`` arrays of one Fig. 15/16 curve on the report's grid with the
         motor values read as in :func:`joint_readings` (the friction's side, J_1)."""
         ks = PROTOCOL["sweep_stiffness_full" if self.full else "sweep_stiffness"]
-        p = _reading_params(side, motor_inertia)
+        p = case.reading_params(side, motor_inertia)
         return np.array(ks, float), np.array([mif_point(dict(
             actuator=actuator, stiffness=k, reaction=reaction, drd=drd), p) for k in ks])
 
@@ -141,40 +116,6 @@ class Workspace:
                 for g, r in zip(grid, res)}
 
 
-def _fig15_reading(ws, actuator, reaction, drd, side, motor_inertia):
-    """``(stiffness, MIF)`` arrays of one Fig. 15/16 curve on the report's grid with the motor
-    values read as in :func:`joint_readings` (the friction's side, J_1)."""
-    return ws.fig15_reading(actuator, reaction, drd, side, float(motor_inertia))
-
-
-def mif_point(point, params: arm.ArmSafetyParams = arm.ARM_SAFETY):
-    """One Fig. 15/16 point (top level, so a process pool can run it): MIF [N]."""
-    cov = dataclasses.replace(params.covering, stiffness=float(point["stiffness"]))
-    r = simulate_arm_collision(point["actuator"], head="constrained", covering=cov,
-                               params=params,
-                               reaction=point["reaction"], drd=float(point["drd"] or DRD),
-                               t_final=PROTOCOL["t_final"],
-                               integrator=PROTOCOL["integrator"],
-                               accuracy=PROTOCOL["accuracy"],
-                               log=("contact_force", "angle", "desired"))
-    return r.mif
-
-
-#: (figure, actuator) -> the claim of the MIF the paper states for that panel (Figs. 11-14).
-_FIG_MIF_CLAIM = {(11, "cea"): "mif_constrained_cea", (11, "pa"): "mif_constrained_pa",
-                  (13, "sea"): "mif_sea_limit_cycle", (14, "pa"): "mif_covering_unconstrained_pa",
-                  (14, "hpea"): "mif_covering_unconstrained_hpea"}
-
-#: (reaction, DRD) of a Fig. 15 curve -> the key of its optimum claim (fig15_<act>_<key>_opt).
-_OPT_KEY = {("none", 0.0): "nr", ("tao", DRD): "tao", ("wta", DRD): "wta"}
-
-
-def _curve(ws, a, reaction, drd):
-    d = ws.fig15_16()
-    ks = sorted(k for (aa, rr, dd, k) in d if aa == a and rr == reaction and dd == drd)
-    return np.array(ks), np.array([d[(a, reaction, drd, k)] for k in ks])
-
-
 def _reg(id, where, quantity, published, unit, compute, tolerance=0.10, check="approx", how=""):
     register(Claim(id=id, paper=PAPER, where=where, quantity=quantity, published=published,
                    unit=unit, compute=compute, tolerance=tolerance, check=check, how=how))
@@ -189,20 +130,21 @@ def _rmse(actuator, published):
         if actuator not in ("cea", "sea"):
             return _pneumatic_tracking(ws, actuator, r, rmse, details)
         exact = ws.run(actuator, "none", False, PROTOCOL["rmse_window"],
-                       arm.ARM_SAFETY.replace(friction_factor=1.0))
-        m = arm.ARM_SAFETY.motor
-        v_peak = PEAK_EE_SPEED / arm.ARM_SAFETY.length
-        dtau = (1 - arm.ARM_SAFETY.friction_factor) * (m.coulomb + m.viscous * m.gear_ratio
+                       case.ARM_SAFETY.replace(friction_factor=1.0))
+        m = case.ARM_SAFETY.motor
+        v_peak = PEAK_EE_SPEED / case.ARM_SAFETY.length
+        dtau = (1 - case.ARM_SAFETY.friction_factor) * (m.coulomb + m.viscous * m.gear_ratio
                                                        * v_peak) * m.gear_ratio
-        I = arm.ARM_SAFETY.arm_inertia + (m.reflected_inertia if actuator == "cea" else 0.0)
-        e_qs = dtau / (I * cea_gains().kp) * 1e3
+        I = case.ARM_SAFETY.arm_inertia + (m.reflected_inertia if actuator == "cea" else 0.0)
+        e_qs = dtau / (I * _KP) * 1e3
         details.update(rmse_exact_friction_mrad=exact.rmse * 1e3,
                        joint_friction_mismatch_Nm=dtau, quasi_static_error_mrad=e_qs)
         explained = exact.rmse * 1e3 <= 1.5 * published
         extra = ""
         if actuator == "sea":
-            g = sea_gains(arm.ARM_SAFETY.arm_inertia, m.motor_inertia, m.gear_ratio,
-                          m.spring_stiffness)
+            a = case.ARM_SAFETY
+            g = sea_gains(a.arm_inertia, m.motor_inertia, m.gear_ratio, m.spring_stiffness,
+                          a.bandwidth_hz, a.zeta, a.zeta)
             static = 1.0 / m.gear_ratio + g.k_tau_p
             details.update(k_tau_p=g.k_tau_p, torque_loop_static_gain=static)
             extra = (f" For the SEA, eq. (48) with the assumed J_1 = {m.motor_inertia:g} kg m^2 "
@@ -217,7 +159,7 @@ def _rmse(actuator, published):
             f"{m.viscous} N m s/rad leaves {dtau:.1f} N m of uncompensated joint friction at the "
             f"peak speed {PEAK_EE_SPEED:g}/L_1 rad/s (R_g1 = {m.gear_ratio:g}); against the PD "
             "stiffness "
-            f"I_r1 K_p1 = {I * cea_gains().kp:.0f} N m/rad that is a quasi-static error of "
+            f"I_r1 K_p1 = {I * _KP:.0f} N m/rad that is a quasi-static error of "
             f"{e_qs:.1f} mrad. With exact friction estimates the RMSE is "
             f"{exact.rmse * 1e3:.2f} mrad" + ("" if explained else
                                               " (still not the published value)") + "." + extra
@@ -225,100 +167,9 @@ def _rmse(actuator, published):
     return compute
 
 
-def _pneumatic_actuator(actuator, cutoff_hz=None, viscous="rack"):
-    """The PA/HPEA plug-in with the velocity-filter cutoff ``cutoff_hz`` [Hz] (None: the
-    assumed one) and eq. (21)'s viscous term read on the ``"rack"`` (documented: tau = r_p C_vf
-    r_p theta_dot, 0.35 N m s/rad) or at the ``"joint"`` (tau = r_p C_vf theta_dot, 11.2 N m s/rad:
-    a rack coefficient C_vf / r_p)."""
-    from diagrams import arm_pneumatic as pn
-    hyb = actuator == "hpea"
-    base = pn.HPEA_PARAMS if hyb else pn.PA_PARAMS
-    a = base.actuator
-    if viscous == "joint":
-        a = dataclasses.replace(a, viscous_friction=a.viscous_friction / a.pinion_radius)
-    elif viscous != "rack":
-        raise ValueError(f"viscous = {viscous!r} is not allowed: must be 'rack' or 'joint'")
-    prm = dataclasses.replace(base, actuator=a, velocity_cutoff_hz=float(
-        cutoff_hz or base.velocity_cutoff_hz))
-    return pn.PneumaticArmActuator(hybrid=hyb, params=prm)
-
-
-def pneumatic_torque_need(viscous="rack"):
-    """``(peak need, capacity PA, capacity HPEA, fraction of 0-2 s above the PA's capacity,
-    peak friction)`` [N m, -]: the torque the Sec. 6.1 trajectory needs, I_r1 theta_d'' + the
-    seal friction of eq. (21) at theta_d' (``viscous`` as in :func:`_pneumatic_actuator`),
-    against (P_s - P_atm) A_g r_p (+ tau_M,HPEA,max)."""
-    from diagrams import arm_pneumatic as pn
-    from drake_actuators.control.joint_control import quintic_reference
-    a = pn.PA_PARAMS.actuator
-    rp, v = a.pinion_radius, a.valve
-    c = a.viscous_friction * rp * (rp if viscous == "rack" else 1.0)
-    t = np.arange(0.0, PROTOCOL["rmse_window"] + 5e-5, 1e-4)
-    q = np.array([quintic_reference(float(x)) for x in t])
-    fr = rp * a.coulomb_friction * np.sign(q[:, 1]) + c * q[:, 1]
-    need = np.abs(arm.ARM_SAFETY.arm_inertia * q[:, 2] + fr)
-    cap = (v.supply_pressure - v.atmospheric_pressure) * a.piston_area * rp
-    cap_h = cap + pn.HPEA_PARAMS.actuator.motor_torque_limit
-    return (float(need.max()), float(cap), float(cap_h), float(np.mean(need > cap)),
-            float(np.abs(fr).max()))
-
-
-def _ptrack(ws, actuator, cutoff_hz=None, viscous="rack"):
-    """``(RMSE, largest error)`` [mrad] of a PA/HPEA tracking run (see Workspace.pneumatic)."""
-    r = ws.pneumatic(actuator, "none", False, PROTOCOL["rmse_window"],
-                     None if cutoff_hz is None else float(cutoff_hz), viscous)
-    return r.rmse * 1e3, _max_err(r) * 1e3
-
-
-def pneumatic_readings(ws) -> dict:
-    """The PA/HPEA tracking rows against the two unstated readings that move them: eq. (21)'s
-    viscous term (rack / joint, :func:`_pneumatic_actuator`) and the velocity-filter cutoff
-    (assumed 50 Hz): the cutoff each published RMSE needs (bisection), the sibling numbers there,
-    and the torque the trajectory needs against the capacity."""
-    return _pneumatic_readings_cached(ws)
-
-
-@functools.lru_cache(maxsize=None)
-def _pneumatic_readings_cached(ws):
-    from analysis.calibrate import Target, value_needed
-    out = dict(torque={}, tracking={}, needed={})
-    for visc in ("rack", "joint"):
-        need, cap, cap_h, frac, fr = pneumatic_torque_need(visc)
-        out["torque"][visc] = dict(peak_need_Nm=need, capacity_pa_Nm=cap, capacity_hpea_Nm=cap_h,
-                                   fraction_above_pa=frac, peak_friction_Nm=fr)
-        for a in ("pa", "hpea"):
-            out["tracking"][(a, visc)] = _ptrack(ws, a, None, visc)
-    lo, hi = PROTOCOL["pneumatic_cutoff_bounds"]
-    for a in ("pa", "hpea"):
-        c = claim(f"rmse_{a}")
-        t = Target(c.id, c.published, tolerance=c.tolerance, check=c.check)
-        for visc in ("rack", "joint"):
-            def ev(v, a=a, visc=visc):
-                return {t.id: _ptrack(ws, a, v["fc"], visc)[0]}
-            fc, seen = value_needed(ev, t, "fc", (lo, hi), rtol=0.02)
-            info = dict(cutoff_hz=fc, evaluated={float(k): float(v) for k, v in seen.items()})
-            if fc is not None:
-                other = "hpea" if a == "pa" else "pa"
-                own, oth = _ptrack(ws, a, fc, visc), _ptrack(ws, other, fc, visc)
-                info.update(rmse=own[0], max_error=own[1], other_rmse=oth[0],
-                            other_max_error=oth[1],
-                            mif_constrained_pa=ws.pneumatic("pa", "constrained", False, None, fc,
-                                                            visc).mif,
-                            mif_constrained_hpea=ws.pneumatic("hpea", "constrained", False, None,
-                                                              fc, visc).mif)
-            out["needed"][(a, visc)] = info
-    # the PA's largest error over its RMSE, over every run made (the paper: 40 / 15.2)
-    ratios = [m / r for (a, _), (r, m) in out["tracking"].items() if a == "pa"]
-    for (a, visc), info in out["needed"].items():
-        ratios += [m / r for r, m in (_ptrack(ws, "pa", f, visc) for f in info["evaluated"])]
-    out["pa_max_over_rmse"] = (min(ratios), max(ratios))
-    return out
-
-
 def _pneumatic_tracking(ws, actuator, r, rmse, details):
     """The PA/HPEA tracking rows: the causes the paper names (seal friction mismatch, not enough
     torque) and the two unstated readings that move the numbers (:func:`pneumatic_readings`)."""
-    from diagrams import arm_pneumatic as pn
     f = _pneumatic_friction_run(actuator)
     m = r.time <= PROTOCOL["rmse_window"]
     d = pneumatic_readings(ws)
@@ -333,11 +184,11 @@ def _pneumatic_tracking(ws, actuator, r, rmse, details):
                    cutoff_needed={f"{a}, {v}": i for (a, v), i in d["needed"].items()},
                    pa_max_error_over_rmse=d["pa_max_over_rmse"])
     pa_j, hp_j = d["tracking"][("pa", "joint")], d["tracking"][("hpea", "joint")]
-    fc0 = pn.PA_PARAMS.velocity_cutoff_hz
-    c_rp = pn.PA_PARAMS.actuator.viscous_friction * pn.PA_PARAMS.actuator.pinion_radius
+    fc0 = case.PA_PARAMS.velocity_cutoff_hz
+    c_rp = case.PA_PARAMS.actuator.viscous_friction * case.PA_PARAMS.actuator.pinion_radius
     friction = (
         f"Eq. (21) prints C_vf theta_dot; read on the rack (ours: r_p^2 C_vf = "
-        f"{c_rp * pn.PA_PARAMS.actuator.pinion_radius:.2f} "
+        f"{c_rp * case.PA_PARAMS.actuator.pinion_radius:.2f} "
         f"N m s/rad) the seal friction peaks at {tq_r['peak_friction_Nm']:.1f} N m on the "
         f"trajectory, and the trajectory needs at most {tq_r['peak_need_Nm']:.1f} N m of the "
         f"PA's (P_s - P_atm) A_g r_p = {tq_r['capacity_pa_Nm']:.1f} N m, so the paper's second "
@@ -427,12 +278,6 @@ def _readings_note(ws, target_id):
     return bool(hits), text
 
 
-def _max_err(r):
-    t = r.time
-    m = t <= PROTOCOL["rmse_window"]
-    return float(np.max(np.abs(r["desired"][0][m] - r["angle"][m])))
-
-
 for _a, _pub, _fig in (("cea", 1.7, "Fig. 7"), ("sea", 2.5, "Fig. 8"), ("pa", 15.2, "Fig. 9"),
                        ("hpea", 2.2, "Fig. 10")):
     if _a in ("pa", "hpea") and not _PNEUMATIC:
@@ -453,7 +298,7 @@ def _contact_speed(r):
     """End-effector speed [m/s] at the first logged contact (L_1 times the joint rate)."""
     t, q, f = r.time, np.ravel(r["angle"]), np.ravel(r["contact_force"])
     i = int(np.argmax(f > 0))
-    return float(arm.ARM_SAFETY.length * np.gradient(q, t)[i])
+    return float(case.ARM_SAFETY.length * np.gradient(q, t)[i])
 
 
 def _covering_constrained(a):
@@ -477,9 +322,8 @@ def _covering_constrained(a):
 def _hpea_motor_note(ws):
     """The HPEA against the PA with the covering: what its electric motor adds here."""
     pa, hp = ws.run("pa", "unconstrained", True), ws.run("hpea", "unconstrained", True)
-    from diagrams import arm_pneumatic as pn
-    tm, tmax = _at_peak(hp, "motor_torque"), pn.HPEA_PARAMS.actuator.motor_torque_limit
-    static = tmax / arm.ARM_SAFETY.length
+    tm, tmax = _at_peak(hp, "motor_torque"), case.HPEA_PARAMS.actuator.motor_torque_limit
+    static = tmax / case.ARM_SAFETY.length
     p_hp = published("mif_covering_unconstrained_hpea")
     p_pa = published("mif_covering_unconstrained_pa")
     return (f"cause not found. The paper's HPEA is less safe than its PA 'due to the torque "
@@ -560,7 +404,7 @@ for _a in _ACTS:
          how="eqs. (24)-(26) covering, constrained head")
 def _mif_cea_j(ws):
     r = ws.run("cea")
-    base = arm.ARM_SAFETY
+    base = case.ARM_SAFETY
     J0 = base.motor.motor_inertia
     hi = ws.run("cea", "constrained", False, None, base.replace(motor=dataclasses.replace(
         base.motor, motor_inertia=10 * J0)))
@@ -600,12 +444,12 @@ def _limit_cycle(ws):
     for side, info in need.items():
         if info["motor_inertia"] is not None:
             rr = ws.run("sea", "constrained", True, T,
-                        _reading_params(side, info["motor_inertia"]))
+                        case.reading_params(side, info["motor_inertia"]))
             parts.append(f"{rr.mif:.0f} N (friction on the {side} side, J_1 = "
                          f"{info['motor_inertia']:.3g})")
     # what sets the amplitude: the motor torque is at its limit throughout the cycle, so the
     # unstated values that shape the loop around the saturation, each x0.5 and x2
-    base, m = arm.ARM_SAFETY, arm.ARM_SAFETY.motor
+    base, m = case.ARM_SAFETY, case.ARM_SAFETY.motor
     tm = np.abs(np.ravel(r["motor_torque"])[r.time > T - 2.0])
     sat = float(np.mean(tm >= m.torque_limit * (1 - 1e-9)))
     sens = {}
@@ -614,7 +458,7 @@ def _limit_cycle(ws):
             m, motor_inertia=m.motor_inertia * f))
         sens[f"velocity cutoff x{f:g}"] = base.replace(
             velocity_cutoff_hz=base.velocity_cutoff_hz * f)
-    sens["friction at the joint"] = _reading_params("joint", m.motor_inertia)
+    sens["friction at the joint"] = case.reading_params("joint", m.motor_inertia)
     mifs = {k: ws.run("sea", "constrained", True, T, p).mif for k, p in sens.items()}
     static = m.torque_limit * m.gear_ratio / base.length
     pub = published("mif_sea_limit_cycle")
@@ -644,12 +488,12 @@ def _uncon_ratio(actuator):
     def compute(ws):
         c = ws.run(actuator, "constrained", False)
         u = ws.run(actuator, "unconstrained", False)
-        c_kn = arm.ARM_SAFETY.head.neck_damping / 1e3      # eq. (27)'s C_neck, kN read as N
+        c_kn = case.ARM_SAFETY.head.neck_damping / 1e3      # eq. (27)'s C_neck, kN read as N
         soft = ws.run(actuator, "unconstrained", False, None,
-                      arm.ARM_SAFETY.replace(head=dataclasses.replace(
-                          arm.ARM_SAFETY.head, neck_damping=c_kn)))
+                      case.ARM_SAFETY.replace(head=dataclasses.replace(
+                          case.ARM_SAFETY.head, neck_damping=c_kn)))
         ratio = u.mif / c.mif
-        h = arm.ARM_SAFETY.head
+        h = case.ARM_SAFETY.head
         return Outcome(ratio, explained=soft.mif < c.mif, details=dict(
             mif_constrained=c.mif, mif_unconstrained=u.mif, mif_unconstrained_c130=soft.mif),
             explanation=(
@@ -694,7 +538,7 @@ def _order(which):
         v = m["cea"] / max(x for a, x in m.items() if a != "cea")
         # the CEA-SEA order within a few N: is it a numerical setting's? The plant's stick band
         # (a numerical regularisation of eq. 5) x0.5 and x2, as in the sensitivity table
-        base = arm.ARM_SAFETY
+        base = case.ARM_SAFETY
         band = {}
         for f in PROTOCOL["sensitivity_factors"]:
             p = base.replace(motor=dataclasses.replace(
@@ -791,23 +635,9 @@ def _opt(a, reaction, drd, claim=None):
     return compute
 
 
-#: The Fig. 15 optimum claims of the actuators whose motor values (J_1, friction) the joint
-#: readings vary: claim id -> (actuator, reaction, DRD).
-_FIG15_MOTOR_OPTIMA = {"fig15_cea_nr_opt": ("cea", "none", 0.0),
-                       "fig15_cea_tao_opt": ("cea", "tao", DRD),
-                       "fig15_cea_wta_opt": ("cea", "wta", DRD),
-                       "fig15_sea_tao_below_limit": ("sea", "tao", DRD)}
-
-
-def _within_claim(claim_id, value):
-    from analysis.calibrate import Target, within
-    c = claim(claim_id)
-    return within(value, Target(c.id, c.published, tolerance=c.tolerance, check=c.check))
-
-
 def _wta5_note(a, k, mif):
     """What stops the arm after a 5 ms WTA detection, at the curve's optimal stiffness."""
-    cov = dataclasses.replace(arm.ARM_SAFETY.covering, stiffness=k)
+    cov = dataclasses.replace(case.ARM_SAFETY.covering, stiffness=k)
     r = simulate_arm_collision(a, head="constrained", covering=cov, reaction="wta",
                                drd=DRD_SHORT, t_final=PROTOCOL["t_final"],
                                integrator=PROTOCOL["integrator"],
@@ -817,187 +647,16 @@ def _wta5_note(a, k, mif):
     i0, ip = int(np.argmax(f > 0)), int(np.argmax(f))
     after = t > t[i0] + 0.005
     i_neg = int(np.argmax(after & (tau < 0)))
-    c = arm.ARM_SAFETY.covering
+    c = case.ARM_SAFETY.covering
     return (f"cause not found. At the optimum ({k / 1e3:g} kN/m) the EE meets the covering at "
             f"{_contact_speed(r):.3f} m/s; the {a.upper()}'s torque turns negative "
             f"{1e3 * (t[i_neg] - t[i0]):.1f} ms after first contact (the 5 ms delay, then the "
             f"reaction) and reaches {tau[after].min():.0f} N m, but the force peaks "
             f"{1e3 * (t[ip] - t[i0]):.0f} ms after contact at {mif:.0f} N, a compression of "
             f"{1e3 * mif / k:.1f} mm of the {1e3 * (c.thickness - c.min_thickness):.1f} mm "
-            f"available: 'near zero' (< {PROTOCOL['near_zero_force']:g} N) needs the arm "
-            f"stopped within {1e3 * PROTOCOL['near_zero_force'] / k:.1f} mm at this stiffness"
+            f"available: 'near zero' (< {NEAR_ZERO_FORCE:g} N) needs the arm "
+            f"stopped within {1e3 * NEAR_ZERO_FORCE / k:.1f} mm at this stiffness"
             + (_pa_wta5_text() if a == "pa" else ""))
-
-
-#: Finer stiffnesses [N/m] for the PA's 5 ms WTA optimum (its report-grid optimum is 7.5 kN/m).
-_PA_WTA5_FINE = (0.0, 1e3, 2e3, 3e3, 3.5e3, 4e3, 4.5e3, 5e3, 6e3, 7e3)
-
-
-def _pa_wta5_point(k, supply_pressure=None):
-    """MIF [N] of the PA's 5 ms WTA at covering stiffness ``k`` (P_s absolute, or the given)."""
-    from diagrams import arm_pneumatic as pn
-    a = pn.PA_PARAMS.actuator
-    if supply_pressure is not None:
-        a = dataclasses.replace(a, valve=dataclasses.replace(a.valve,
-                                                             supply_pressure=supply_pressure))
-    act = pn.PneumaticArmActuator(params=dataclasses.replace(pn.PA_PARAMS, actuator=a))
-    cov = dataclasses.replace(arm.ARM_SAFETY.covering, stiffness=float(k))
-    return simulate_arm_collision(act, head="constrained", covering=cov, reaction="wta",
-                                  drd=DRD_SHORT, t_final=PROTOCOL["t_final"],
-                                  integrator=PROTOCOL["integrator"],
-                                  accuracy=PROTOCOL["accuracy"],
-                                  log=("contact_force", "angle", "desired")).mif
-
-
-def _travel_after_contact(a):
-    """``(travel [mm], time [ms] to 90 % of the reversed torque)`` of the EE after first contact
-    with a zero-stiffness covering, 5 ms WTA: how far the arm goes before it withdraws."""
-    cov = dataclasses.replace(arm.ARM_SAFETY.covering, stiffness=0.0)
-    r = simulate_arm_collision(a, head="constrained", covering=cov, reaction="wta",
-                               drd=DRD_SHORT, t_final=PROTOCOL["t_final"],
-                               integrator=PROTOCOL["integrator"],
-                               accuracy=PROTOCOL["accuracy"],
-                               log=("angle", "desired", "contact_force", "reaction",
-                                    "actuator_torque"))
-    t, q = r.time, np.ravel(r["angle"])
-    t_c = t[int(np.argmax(np.ravel(r["reaction"]) != 0))] - DRD_SHORT
-    after = (t >= t_c) & (t <= t_c + 0.1)     # the stop and the reversal, before the withdrawal
-    x = arm.ARM_SAFETY.length * (np.cos(np.interp(t_c, t, q)) - np.cos(q[after]))
-    tau = np.ravel(r["actuator_torque"])[after]
-    return 1e3 * float(x.max()), 1e3 * float(t[after][np.argmax(tau < 0.9 * tau.min())] - t_c)
-
-
-@functools.lru_cache(maxsize=None)
-def pa_wta5_readings() -> dict:
-    """The PA's 5 ms WTA optimum on a finer grid, with P_s = 6 bar read as gauge, and the EE's
-    travel after contact (PA, HPEA) with a zero-stiffness covering."""
-    from diagrams import arm_pneumatic as pn
-    v = pn.PA_PARAMS.actuator.valve
-    gauge = v.supply_pressure + v.atmospheric_pressure
-    fine = [_pa_wta5_point(k) for k in _PA_WTA5_FINE]
-    g = [_pa_wta5_point(k, gauge) for k in _PA_WTA5_FINE]
-    i, j = int(np.argmin(fine)), int(np.argmin(g))
-    return dict(fine=(fine[i], _PA_WTA5_FINE[i]), gauge=(g[j], _PA_WTA5_FINE[j]),
-                travel={a: _travel_after_contact(a) for a in ("pa", "hpea")},
-                available_mm=1e3 * (arm.ARM_SAFETY.covering.thickness
-                                    - arm.ARM_SAFETY.covering.min_thickness))
-
-
-def _pa_wta5_text():
-    d = pa_wta5_readings()
-    (fm, fk), (gm, gk) = d["fine"], d["gauge"]
-    (tp, rp), (th, _) = d["travel"]["pa"], d["travel"]["hpea"]
-    return (f". On a finer grid ({len(_PA_WTA5_FINE)} stiffnesses to 7 kN/m) the optimum is "
-            f"{fm:.1f} N at {fk / 1e3:g} kN/m; with P_s = 6 bar read as gauge {gm:.1f} N at "
-            f"{gk / 1e3:g} kN/m. With a zero-stiffness covering the PA's EE travels {tp:.2f} mm "
-            f"after contact, more than the {d['available_mm']:.1f} mm the covering allows, its "
-            f"torque reaching 90 % of the reversed value {rp:.0f} ms after contact (the chamber "
-            f"pressures reverse through the valves); the HPEA, whose motor reverses at once, "
-            f"travels {th:.2f} mm and stays inside it. The paper's 'almost zero' needs a PA that "
-            "stops inside the covering, which no reading tried here gives")
-
-
-def _cea_fine_optimum(p, reaction, drd):
-    """``(MIF, stiffness)`` of the CEA's Fig. 15 optimum on PROTOCOL's fine grid, params ``p``."""
-    ks = PROTOCOL["sweep_stiffness_fine_cea"]
-    v = [mif_point(dict(actuator="cea", stiffness=k, reaction=reaction, drd=drd), p) for k in ks]
-    i = int(np.argmin(v))
-    return float(v[i]), float(ks[i])
-
-
-def cea_wta_inertia(ws) -> dict:
-    """The J_1 (friction on the motor, eq. 5 as printed) at which the CEA's WTA optimum (DRD
-    25 ms, fine grid) is the published 82 N, and the CEA's other Fig. 11/15 numbers there
-    against the documented J_1: ``toward`` is True when each of them moves toward the paper."""
-    return _cea_wta_inertia_cached(ws)
-
-
-@functools.lru_cache(maxsize=None)
-def _cea_wta_inertia_cached(ws):
-    from analysis.calibrate import Target, value_needed
-    c = claim("fig15_cea_wta_opt")
-    t = Target(c.id, c.published, tolerance=c.tolerance, check=c.check)
-    j, seen = value_needed(
-        lambda v: {t.id: _cea_fine_optimum(_reading_params("motor", v["J"]), "wta", DRD)[0]},
-        t, "J", PROTOCOL["cea_wta_inertia_bounds"], rtol=0.05)
-    out = dict(motor_inertia=j, evaluated={float(k): float(x) for k, x in seen.items()},
-               toward=False)
-    if j is None:
-        return out
-    others = {}
-    for name, (reaction, d) in (("fig15_cea_nr_opt", ("none", 0.0)),
-                                ("fig15_cea_tao_opt", ("tao", DRD))):
-        others[name] = tuple(_cea_fine_optimum(_reading_params("motor", x), reaction, d)[0]
-                             for x in (arm.ARM_SAFETY.motor.motor_inertia, j))
-    others["mif_constrained_cea"] = tuple(
-        ws.run("cea", "constrained", False, None, _reading_params("motor", x)).mif
-        for x in (arm.ARM_SAFETY.motor.motor_inertia, j))
-    wta_at = _cea_fine_optimum(_reading_params("motor", j), "wta", DRD)
-    zero5 = mif_point(dict(actuator="cea", stiffness=0.0, reaction="wta", drd=DRD_SHORT),
-                      _reading_params("motor", j))
-    toward = all(abs(np.log(b / published(k))) <= abs(np.log(a / published(k)))
-                 for k, (a, b) in others.items())
-    out.update(mif=wta_at[0], optimal_stiffness=wta_at[1], others=others,
-               mif_wta5_zero_stiffness=zero5,
-               toward=bool(toward and zero5 < PROTOCOL["zero_force"]))
-    return out
-
-
-def _cea_wta_inertia_text(d) -> str:
-    if d["motor_inertia"] is None:
-        ev = d["evaluated"]
-        return (f"On the fine grid no J_1 in {min(ev):.2g}-{max(ev):.2g} kg m^2 gives "
-                f"{published('fig15_cea_wta_opt'):g} N (optimum {min(ev.values()):.0f}-"
-                f"{max(ev.values()):.0f} N).")
-    o = d["others"]
-    return (f"On the finer grid of {len(PROTOCOL['sweep_stiffness_fine_cea'])} stiffnesses "
-            f"the published {published('fig15_cea_wta_opt'):g} N needs J_1 = "
-            f"{d['motor_inertia']:.3g} kg m^2 ({d['mif']:.1f} N at "
-            f"{d['optimal_stiffness'] / 1e3:g} kN/m), between the documented "
-            f"{arm.ARM_SAFETY.motor.motor_inertia:g} and the "
-            f"{max(PROTOCOL['cea_wta_inertia_bounds']):.2g} the 474 N needs. There the CEA's "
-            "other numbers move " + ("toward" if d["toward"] else "not all toward")
-            + " the paper but do not reach it (documented J_1 -> this J_1, paper): "
-            + "; ".join(f"{k} {a:.0f} -> {b:.0f} N ({published(k):g})" for k, (a, b) in o.items())
-            + f"; the 5 ms WTA at zero stiffness still gives {d['mif_wta5_zero_stiffness']:.1f} "
-            "N. No one J_1 gives all four CEA numbers: each needs its own (the 474 N "
-            f"{max(PROTOCOL['cea_wta_inertia_bounds']):.2g}). The main verdict stays on the "
-            "documented J_1.")
-
-
-def _opt_at_j474(ws, a, reaction, drd, claim_id, value):
-    """``(explained, text, values)`` for a CEA/SEA Fig. 15 optimum: the optimum again at the
-    J_1 the CEA's published 474 N needs with the friction on either side (the
-    :func:`joint_readings`' inference). Only where the documented set misses the claim."""
-    c = claim(claim_id)
-    need = joint_readings(ws)["j_474"]
-    at, parts, hits = {}, [], []
-    for side, info in need.items():
-        j = info["motor_inertia"]
-        if j is None:
-            continue
-        k, m = _fig15_reading(ws, a, reaction, drd, side, j)
-        i = int(np.argmin(m))
-        at[side] = dict(motor_inertia=j, mif=float(m[i]), optimal_stiffness=float(k[i]))
-        ok = _within_claim(claim_id, float(m[i]))
-        hits += [side] if ok else []
-        parts.append(f"friction on the {side} side, J_1 = {j:.3g} kg m^2: {m[i]:.0f} N at "
-                     f"{k[i] / 1e3:g} kN/m" + (" (within the tolerance)" if ok else ""))
-    sign = {"less": "below ", "greater": "above ", "approx": ""}[c.check]
-    text = (f"the paper omits J_1, which sets the {a.upper()}'s reflected inertia J_1 R_g1^2 "
-            "(eq. 4) and so the energy the covering must absorb; at the J_1 that the paper's "
-            f"own {published('mif_constrained_cea'):g} N (Fig. 11, CEA) needs -- inferred from "
-            "that claim, not fitted to this one "
-            "-- this optimum on the same grid is: " + "; ".join(parts)
-            + f" (paper: {sign}{c.published:g} N; documented J_1 = "
-            f"{arm.ARM_SAFETY.motor.motor_inertia:g}: {value:.0f} N). ")
-    if hits:
-        text += ("The unstated J_1 accounts for the difference. See the joint readings "
-                 "section for which claims each reading reproduces.")
-    else:
-        text += (f"Cause not found: J_1 read from the {published('mif_constrained_cea'):g} N "
-                 "does not reproduce it.")
-    return bool(hits), text, at
 
 
 def _interior(a):
@@ -1069,7 +728,7 @@ for _a in ("pa", "hpea"):
          how=_HOW15)
 for _a in ("sea", "pa", "hpea"):
     _reg(f"fig16_{_a}_wta5_near_zero", "Fig. 16, Sec. 6.3.2", f"{_a.upper()}, WTA, DRD 5 ms: MIF "
-         "at the optimal stiffness (near zero)", PROTOCOL["near_zero_force"], "N",
+         "at the optimal stiffness (near zero)", NEAR_ZERO_FORCE, "N",
          _opt(_a, "wta", DRD_SHORT, f"fig16_{_a}_wta5_near_zero"), check="less",
          how=_HOW15 + f"; near zero = below a tenth of {_LIMIT}")
 _reg("fig16_cea_wta5_zero_stiffness", "Fig. 16a, Sec. 6.3.2", "CEA, WTA, DRD 5 ms, zero "
@@ -1077,338 +736,15 @@ _reg("fig16_cea_wta5_zero_stiffness", "Fig. 16a, Sec. 6.3.2", "CEA, WTA, DRD 5 m
      _zero_stiffness("cea", DRD_SHORT), check="less", how=_HOW15)
 
 
-# --------------------------------------------------------------------------- sensitivity
-def sensitivity(ws, actuators=("cea", "sea"), factors=None):
-    """MIF (constrained, no covering) and CEA RMSE for each assumed numeric value x factors."""
-    factors = factors or PROTOCOL["sensitivity_factors"]
-    base = arm.ARM_SAFETY
-    rows = []
-    variants = {
-        "motor_inertia": lambda f: base.replace(motor=dataclasses.replace(
-            base.motor, motor_inertia=base.motor.motor_inertia * f)),
-        "velocity_cutoff_hz": lambda f: base.replace(velocity_cutoff_hz=base.velocity_cutoff_hz * f),
-        "contact_time": lambda f: base.replace(contact_time=2.0 + (base.contact_time - 2.0) * f),
-        "plant_stick_velocity": lambda f: base.replace(motor=dataclasses.replace(
-            base.motor, stick_velocity=base.motor.stick_velocity * f)),
-    }
-    for a in actuators:
-        m0 = ws.run(a).mif
-        for name, make in variants.items():
-            for f in tuple(factors) + ((10.0,) if name == "motor_inertia" else ()):
-                r = ws.run(a, "constrained", False, None, make(f))
-                rows.append(dict(actuator=a, assumption=name, factor=f, mif=r.mif,
-                                 mif_base=m0, change_pct=100 * (r.mif / m0 - 1)))
-    return rows
-
-
-# --------------------------------------------------------------------------- joint readings
-def _k_tau_p_zero_inertia(p=None) -> float:
-    """The smallest J_1 for which eq. (48) gives K_tau_p1 >= 0: K_s1 / (R_g1^2 w_in^2)."""
-    p = p or arm.ARM_SAFETY
-    m = p.motor
-    g = sea_gains(p.arm_inertia, m.motor_inertia, m.gear_ratio, m.spring_stiffness,
-                  p.bandwidth_hz, p.zeta, p.zeta)
-    return m.spring_stiffness / (m.gear_ratio ** 2 * g.wn_in ** 2)
-
-
-def _reading_params(friction_side: str, motor_inertia: float):
-    """ARM_SAFETY with the joint-1 friction of Sec. 6.1 item 2 read on the ``"motor"`` side (eq. 5
-    as printed: tau_C1, C_v1 act on theta_M1) or the ``"joint"`` side (the same numbers acting
-    on theta_1, i.e. tau_C1 / R_g1 and C_v1 / R_g1^2 on the motor), and the given J_1."""
-    base = arm.ARM_SAFETY
-    m = base.motor.replace(motor_inertia=motor_inertia)
-    if friction_side == "joint":
-        m = m.replace(coulomb=m.coulomb / m.gear_ratio, viscous=m.viscous / m.gear_ratio ** 2)
-    elif friction_side != "motor":
-        raise ValueError(f"friction_side = {friction_side!r} is not allowed: must be 'motor' or "
-                         "'joint'")
-    return base.replace(motor=m)
-
-
-#: The claims whose published numbers the motor values (J_1, the friction's side) act on
-#: (Sec. 6.3); their values, tolerances and checks are read from the claims.
-READING_TARGETS = ("rmse_cea", "max_error_cea", "rmse_sea", "max_error_sea",
-                   "mif_constrained_cea", "fig11_cea_largest")
-
-
-def _reading_outputs(ws, p):
-    """The model's value of every READING_TARGETS entry with the parameters ``p``."""
-    out = {}
-    for a in ("cea", "sea"):
-        r = ws.run(a, "none", False, PROTOCOL["rmse_window"], p)
-        out[f"rmse_{a}"] = r.rmse * 1e3
-        out[f"max_error_{a}"] = _max_err(r) * 1e3
-    mifs = {a: ws.run(a, "constrained", False, None, p).mif for a in ("cea", "sea")}
-    for a in _ACTS[2:]:                   # the PA/HPEA do not use the motor values
-        mifs[a] = ws.run(a).mif
-    out["mif_constrained_cea"] = mifs["cea"]
-    out["fig11_cea_largest"] = mifs["cea"] / max(v for k, v in mifs.items() if k != "cea")
-    out["mif_constrained_sea"] = mifs["sea"]
-    if "pa" in mifs:
-        out["fig11_pa_smallest"] = mifs["pa"] / min(v for k, v in mifs.items() if k != "pa")
-    return out
-
-
-@functools.lru_cache(maxsize=None)
-def _readings_cached(ws):
-    from analysis.calibrate import Target, compare_readings, value_needed
-    targets = [Target(c.id, c.published, tolerance=c.tolerance, check=c.check)
-               for c in map(claim, READING_TARGETS + (("fig11_pa_smallest",) if _PNEUMATIC
-                                                      else ()))]
-    j0, j_k = arm.ARM_SAFETY.motor.motor_inertia, _k_tau_p_zero_inertia()
-    readings = {
-        f"motor side, J_1 = {j0:.2g} (documented set)": ("motor", j0),
-        f"motor side, J_1 = {j_k:.2g} (K_tau_p1 = 0)": ("motor", j_k),
-        f"joint side, J_1 = {j0:.2g}": ("joint", j0),
-        f"joint side, J_1 = {j_k:.2g} (K_tau_p1 = 0)": ("joint", j_k),
-    }
-    extra = {}
-
-    def evaluate(v):
-        o = _reading_outputs(ws, _reading_params(v["side"], v["J"]))
-        extra[(v["side"], v["J"])] = o
-        return o
-    rows = compare_readings(evaluate, targets,
-                            {k: dict(side=s, J=j) for k, (s, j) in readings.items()})
-    # the J_1 at which the CEA's MIF is the published 474 N, for either friction side (CEA
-    # runs only), and whether the CEA then still follows the Sec. 6.1 trajectory within tau_max1
-    mif_t = next(t for t in targets if t.id == "mif_constrained_cea")
-    need = {}
-    for side in ("motor", "joint"):
-        def cea_mif(v, side=side):
-            return {mif_t.id: ws.run("cea", "constrained", False, None,
-                                     _reading_params(side, v["J"])).mif}
-        j, seen = value_needed(cea_mif, mif_t, "J", (j0, 3 * j_k), rtol=0.02)
-        info = dict(motor_inertia=j, evaluated={float(k): float(x) for k, x in seen.items()})
-        if j is not None:
-            r = ws.run("cea", "none", False, PROTOCOL["rmse_window"], _reading_params(side, j))
-            tm = np.abs(r["motor_torque"][r.time <= PROTOCOL["rmse_window"]])
-            info.update(rmse_mrad=r.rmse * 1e3, max_error_mrad=_max_err(r) * 1e3,
-                        saturated_fraction=float(np.mean(
-                            tm >= arm.ARM_SAFETY.motor.torque_limit * (1 - 1e-9))))
-        need[side] = info
-    return dict(targets=targets, rows=rows, outputs=extra, j_k=j_k, j_474=need)
-
-
-def joint_readings(ws) -> dict:
-    """The motor values of Sec. 6.1 item 2 read jointly: each combination of the friction's side
-    (eq. 5 as printed: on the motor; or on the joint) and J_1 (the documented 1e-4 kg m^2, or the
-    smallest J_1 for which eq. (48) gives K_tau_p1 >= 0) against the tracking and CEA-MIF
-    numbers (:data:`READING_TARGETS`), plus the J_1 the 474 N needs with the friction at the
-    joint. The main verdicts stay on the documented set (``diagrams.arm_safety.ASSUMPTIONS``)."""
-    return _readings_cached(ws)
-
-
-def _friction_mismatch(side: str) -> float:
-    """Joint-side friction left uncompensated [N m] by the 25 % low estimate at the peak
-    trajectory speed 1.8/L_1 (:data:`PEAK_EE_SPEED`), with the friction read on ``side``."""
-    p = _reading_params(side, arm.ARM_SAFETY.motor.motor_inertia)
-    m, v = p.motor, PEAK_EE_SPEED / p.length
-    return (1 - p.friction_factor) * (m.coulomb + m.viscous * m.gear_ratio * v) * m.gear_ratio
-
-
-def _j474_text(need) -> str:
-    """What J_1 the CEA's published 474 N needs on each friction side, and what it costs."""
-    parts = []
-    for side, info in need.items():
-        j = info["motor_inertia"]
-        if j is None:
-            ev = info["evaluated"]
-            parts.append(f"with the friction on the {side} side no J_1 between {min(ev):.2g} "
-                         f"and {max(ev):.2g} kg m^2 gives it (MIF {min(ev.values()):.0f}-"
-                         f"{max(ev.values()):.0f} N)")
-        else:
-            parts.append(f"with the friction on the {side} side it needs J_1 = {j:.3g} kg m^2, "
-                         f"at which the CEA tracks at {info['rmse_mrad']:.2f} mrad RMSE "
-                         f"(largest error {info['max_error_mrad']:.2f} mrad) with its motor "
-                         f"torque at tau_max1 for {100 * info['saturated_fraction']:.1f} % of "
-                         "the first 2 s")
-    return f"The CEA's {published('mif_constrained_cea'):g} N: " + "; ".join(parts) + "."
-
-
-def _readings_section(ws):
-    d = joint_readings(ws)
-    ts = d["targets"]
-    sign = {"less": "<", "greater": ">", "approx": ""}
-    head = ("| reading | " + " | ".join(f"{t.id} ({sign[t.check]}{t.published:g})" for t in ts)
-            + " | SEA MIF [N] | reproduced |")
-    tab = [head, "|" + "---|" * (len(ts) + 3)]
-    for r in d["rows"]:
-        o = d["outputs"][(r.values["side"], r.values["J"])]
-        cells = [f"{r.outputs[t.id]:.{2 if r.outputs[t.id] < 100 else 0}f}"
-                 + (" ok" if r.within[t.id] else "") for t in ts]
-        tab.append(f"| {r.name} | " + " | ".join(cells)
-                   + f" | {o['mif_constrained_sea']:.0f} | {r.n_within}/{len(ts)} |")
-    best = max(d["rows"], key=lambda r: (r.n_within, -r.rms))
-    first = d["rows"][0]
-    dm, dj = _friction_mismatch("motor"), _friction_mismatch("joint")
-    m = arm.ARM_SAFETY.motor
-    txt = (f"The friction values of Sec. 6.1 item 2 (tau_C1 = {m.coulomb} N m, C_v1 = "
-           f"{m.viscous} N m s/rad) act on the motor in eq. (5) as printed. Read so, the 25 % low "
-           f"estimate of Sec. 6.2 leaves up to {dm:.1f} N m of joint friction uncompensated at "
-           f"the peak speed {PEAK_EE_SPEED:g}/L_1, which contradicts Sec. 6.3.1: the PA's "
-           "'about 7 N m' "
-           "difference between estimated and actual friction is called much larger than the "
-           "CEA's and SEA's. Read at the joint (the same numbers acting on theta_1) the "
-           f"difference is {dj:.3f} N m. J_1 is not given; {d['j_k']:.2g} kg m^2 is the "
-           "smallest value for which the paper's own tuning (eq. 48) gives a non-negative "
-           "K_tau_p1. "
-           f"The documented set reproduces {first.n_within} of {len(ts)} of these numbers; "
-           f"the reading '{best.name}' reproduces {best.n_within} (log-ratio RMS "
-           f"{best.rms:.3f} against {first.rms:.3f}). "
-           + _j474_text(d["j_474"]) + " "
-           + (f"The reading '{best.name}' reproduces all of them." if best.n_within == len(ts)
-              else "No reading of these two values reproduces all of them: "
-              + "; ".join(f"'{r.name}' misses " + ", ".join(t.id for t in ts if not r.within[t.id])
-                          for r in d["rows"]) + ".")
-           + " The main verdicts stay on the documented set.")
-    # the Fig. 15 optima of the actuators that use the motor values, at the J_1 the 474 N needs
-    need = d["j_474"]
-    lines = []
-    for cid, (a, reaction, drd) in _FIG15_MOTOR_OPTIMA.items():
-        cells = []
-        for side, info in need.items():
-            if info["motor_inertia"] is None:
-                continue
-            k, m = _fig15_reading(ws, a, reaction, drd, side, info["motor_inertia"])
-            ok = _within_claim(cid, float(m.min()))
-            cells.append(f"{m.min():.0f} N{' ok' if ok else ''}")
-        base = min(_curve(ws, a, reaction, drd)[1])
-        lines.append(f"| {cid} ({published(cid):g}) | {base:.0f} N"
-                     f"{' ok' if _within_claim(cid, float(base)) else ''} | "
-                     + " | ".join(cells) + " |")
-    sides = [s for s, i in need.items() if i["motor_inertia"] is not None]
-    fig15 = ("\n\nThe Fig. 15 optima of the CEA and SEA (the actuators that use these motor "
-             f"values; report grid) at the J_1 the {published('mif_constrained_cea'):g} N needs -- "
-             "one value inferred from one "
-             "claim, checked against four others:\n\n"
-             "| claim (paper) | documented set | " + " | ".join(
-                 f"{s} side, J_1 = {need[s]['motor_inertia']:.3g}" for s in sides) + " |\n"
-             + "|---|---|" + "---|" * len(sides) + "\n" + "\n".join(lines))
-    return "### Joint readings of the motor values (J_1, the friction's side)\n\n" + txt + \
-        "\n\n" + "\n".join(tab) + fig15
-
-
-# --------------------------------------------------------------------------- figures
-def _animation_section(ws, out_dir, figs):
-    """The CEA's constrained collision with the covering drawn by Meshcat on the arm's
-    MultibodyPlant, as a static HTML page in the report folder (:mod:`analysis.animation`)."""
-    from analysis.animation import collision_animation
-    name = "arm_safety_collision_cea_covering.html"
-    head = "### See the collision\n\n"
-    try:
-        r = ws.run("cea", "constrained", True)
-        collision_animation(r, os.path.join(out_dir, name), covering=arm.ARM_SAFETY.covering)
-    except Exception as err:           # no free port for Meshcat's server, say: not a row
-        return head + f"The animation could not be drawn ({type(err).__name__}: {err})."
-    figs.append(name)
-    return (head + f"[{name}]({name}): the CEA meeting the constrained head through the "
-            f"{100 * _COV.thickness:g} cm, {_COV.stiffness / 1e3:g} kN/m covering (MIF "
-            f"{r.mif:.0f} N), drawn by Drake's Meshcat on the arm's "
-            "MultibodyPlant from the simulated joint angle, four times slower than real time "
-            "(open the file in a browser; it needs no server).")
-
-
 def write_figures_and_tables(ws, out_dir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    os.makedirs(out_dir, exist_ok=True)
-    figs = []
-    # Figs. 7-8 (and 9-10): motion control
-    for a, fig_no in (("cea", 7), ("sea", 8)) + ((("pa", 9), ("hpea", 10)) if _PNEUMATIC else ()):
-        r = ws.run(a, "none", False, 2.0)
-        t = r.time
-        fig, ax = plt.subplots(4, 1, figsize=(7, 9), sharex=True)
-        ax[0].plot(t, r["desired"][0], label="desired")
-        ax[0].plot(t, r["angle"], "--", label="actual")
-        ax[0].set_ylabel("joint angle [rad]")
-        ax[1].plot(t, r["actuator_torque"], label="actuator torque on the joint")
-        ax[1].set_ylabel("torque [N m]")
-        ax[2].plot(t, 1e3 * (r["desired"][0] - r["angle"]), label=f"RMSE {r.rmse * 1e3:.1f} mrad")
-        e_max = published(f"max_error_{a}", None)
-        if e_max is not None:       # the paper's largest error (a bound, or 'up to' for the PA)
-            for sgn in (1, -1):
-                ax[2].axhline(sgn * e_max, color="r", ls=":", lw=0.8,
-                              label=f"paper: |error| < {e_max:g} mrad, RMSE "
-                                    f"{published(f'rmse_{a}'):g} mrad" if sgn > 0 else None)
-        ax[2].set_ylabel("position error [mrad]")
-        if "friction_torque" in r.signals and "friction_estimate" in r.signals:
-            R = arm.ARM_SAFETY.motor.gear_ratio if a in ("cea", "sea") else 1.0
-            ax[3].plot(t, R * r["friction_torque"], label="actual")
-            ax[3].plot(t, R * r["friction_estimate"], "--", label="estimated")
-        ax[3].set_ylabel("friction torque (joint side) [N m]")
-        ax[3].set_xlabel("time [s]")
-        for x in ax:
-            if x.get_lines():
-                x.legend(loc="best", fontsize=8)
-            x.grid(True)
-        fig.suptitle(f"Fig. {fig_no}: motion control, {a.upper()}")
-        name = f"arm_safety_fig{fig_no}_{a}.png"
-        fig.tight_layout()
-        fig.savefig(os.path.join(out_dir, name), dpi=90)
-        plt.close(fig)
-        figs.append(name)
-    # Figs. 11-14: impact forces
-    for fig_no, head, cov in ((11, "constrained", False), (12, "unconstrained", False),
-                              (13, "constrained", True), (14, "unconstrained", True)):
-        fig, axs = plt.subplots(1, len(_ACTS), figsize=(3.2 * len(_ACTS), 3), sharey=True)
-        for ax, a in zip(np.atleast_1d(axs), _ACTS):
-            r = ws.run(a, head, cov)
-            m = r.time >= 2.0
-            ax.plot(r.time[m], r["contact_force"][m], label=f"{a.upper()} MIF {r.mif:.0f} N")
-            pub = published(_FIG_MIF_CLAIM.get((fig_no, a), ""), None)
-            if pub is not None:
-                ax.axhline(pub, color="k", ls="--", lw=0.8, label=f"paper MIF {pub:g} N")
-            ax.axhline(ISO_HEAD_LIMIT, color="r", ls=":", label=f"{_LIMIT} limit")
-            ax.set_xlabel("time [s]")
-            ax.legend(fontsize=7)
-            ax.grid(True)
-        np.atleast_1d(axs)[0].set_ylabel("impact force [N]")
-        fig.suptitle(f"Fig. {fig_no}: {head} head, "
-                     f"{_COVERING + ' covering' if cov else 'no covering'}")
-        fig.tight_layout()
-        name = f"arm_safety_fig{fig_no}.png"
-        fig.savefig(os.path.join(out_dir, name), dpi=90)
-        plt.close(fig)
-        figs.append(name)
-    d = ws.fig15_16()
-    acts = sorted({a for (a, _, _, _) in d}, key=["cea", "sea", "pa", "hpea"].index)
-    for fig_no, curves in ((15, [("none", 0.0, "NR"), ("tao", DRD, "TAO"),
-                                 ("wta", DRD, "WTA")]),
-                           (16, [("wta", x, f"WTA, DRD {1e3 * x:g} ms")
-                                 for x in PROTOCOL["drd_fig16"] + ((0.1,) if ws.full else ())])):
-        fig, axs = plt.subplots(1, len(acts), figsize=(3.6 * len(acts), 3), sharey=True)
-        for ax, a in zip(np.atleast_1d(axs), acts):
-            for reaction, drd, label in curves:
-                k, m = _curve(ws, a, reaction, drd)
-                line, = ax.plot(k / 1e3, m, "o-", ms=3, label=label)
-                # the paper's MIF at the optimal stiffness, where it states one (Sec. 6.3.2);
-                # the stiffness of its optimum is not stated: a level across the axis
-                pub = published(f"fig15_{a}_{_OPT_KEY.get((reaction, drd), '')}_opt", None)
-                if fig_no == 15 and pub is not None:
-                    ax.axhline(pub, color=line.get_color(), ls="--", lw=0.8,
-                               label=f"paper {label} optimum {pub:g} N")
-            ax.axhline(ISO_HEAD_LIMIT, color="r", ls=":", label=f"{_LIMIT} limit")
-            ax.set_title(a.upper())
-            ax.set_xlabel("covering stiffness [kN/m]")
-            ax.legend(fontsize=7)
-            ax.grid(True)
-        np.atleast_1d(axs)[0].set_ylabel("MIF [N]")
-        fig.suptitle(f"Fig. {fig_no}: constrained head, {100 * _COV.thickness:g} cm covering" +
-                     (f", DRD {1e3 * DRD:g} ms" if fig_no == 15 else ", WTA"))
-        fig.tight_layout()
-        name = f"arm_safety_fig{fig_no}.png"
-        fig.savefig(os.path.join(out_dir, name), dpi=90)
-        plt.close(fig)
-        figs.append(name)
+    figs = draw_figures(ws, out_dir)
     rows = sensitivity(ws)
     tab = ["| actuator | assumed value | factor | MIF [N] | change |", "|---|---|---|---|---|"]
     for r in rows:
         tab.append(f"| {r['actuator'].upper()} | {r['assumption']} | x{r['factor']:g} | "
                    f"{r['mif']:.1f} | {r['change_pct']:+.1f} % |")
     assumed = "\n".join(f"- `{k}` = {v['value']} {v['unit']}: {v['reason']}"
-                        for k, v in arm.ASSUMPTIONS.items())
+                        for k, v in case.ASSUMPTIONS.items())
     intro = ("Robot-arm collision safety (CEA, SEA" + (", PA, HPEA" if _PNEUMATIC else "") +
              "): motion-control RMSE and maximum impact forces (MIF) against a human head, "
              "computed with `diagrams.arm_safety` on the Sec. 6.1 parameters." +
@@ -1418,13 +754,16 @@ def write_figures_and_tables(ws, out_dir):
              + " at the stiffnesses of PROTOCOL (" + ("full" if ws.full else "reduced")
              + " resolution).")
     sections = ["### Assumed values\n\n" + assumed,
-                _animation_section(ws, out_dir, figs),
+                animation_section(ws, out_dir, figs),
                 "### Sensitivity of the constrained, uncovered MIF to each assumed value\n\n"
                 + "\n".join(tab), _readings_section(ws)]
     if _PNEUMATIC:
-        from diagrams import arm_pneumatic
-        sections.insert(1, assumptions_section(arm_pneumatic,
-                                               title="Assumed values of the PA and HPEA"))
+        # the case's second table of assumed values, printed as assumptions_section prints one
+        pneumatic = types.SimpleNamespace(__name__=case.__name__,
+                                          ASSUMPTIONS=case.PNEUMATIC_ASSUMPTIONS)
+        sections.insert(1, assumptions_section(
+            pneumatic, title="Assumed values of the PA and HPEA").replace(
+                ".ASSUMPTIONS`", ".PNEUMATIC_ASSUMPTIONS`", 1))
     jr = joint_readings(ws)
     readings_json = [dict(name=r.name, side=r.values["side"], motor_inertia=r.values["J"],
                           outputs=jr["outputs"][(r.values["side"], r.values["J"])],

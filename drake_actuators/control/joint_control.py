@@ -4,9 +4,10 @@ and collision detection with a reaction delay (the arm-safety study's joint 1).
 From "Actuators for Improving Robotic Arm Safety While Maintaining Performance: A Comparison
 Study" (Secs. 5.1, 5.2, 5.4, 6.1, 6.2):
 
-* :func:`quintic_reference` / :class:`QuinticReference` -- the quintic-spline trajectory of
-  Sec. 6.1 (via points at t = 0, 0.5, 1, 1.5, 2 s, zero accelerations there; after 2 s constant
-  velocity 0.25/L_1 rad/s), giving ``[theta_d, theta_d', theta_d'', theta_d''']``.
+* :func:`quintic_reference` / :class:`QuinticReference` -- a quintic-spline trajectory through
+  via points (:class:`TrajectorySpec`; the paper's of Sec. 6.1, via points at t = 0, 0.5, 1, 1.5,
+  2 s, is :data:`diagrams.cases.arm_safety.TRAJECTORY`), giving
+  ``[theta_d, theta_d', theta_d'', theta_d''']``.
 * :func:`cea_gains` -- eqs. (35)-(37); :func:`sea_gains` -- eqs. (48)-(53).
 * :class:`CEAController` -- computed torque, eq. (30) with the friction estimate of eq. (31).
 * :class:`SEAController` -- PD + acceleration feedforward position loop, eq. (38), around the PD +
@@ -24,7 +25,7 @@ first-order low-pass filter::
 
 (the exact discretisation of ``1/(tau s + 1)`` for a step input, ``tau = 1/(2 pi f_c)``); the SEA's
 acceleration estimate is the same operation applied to ``v_hat``. The cutoff ``f_c`` is not given
-in the paper (``velocity_cutoff_hz``, assumed 50 Hz in :mod:`diagrams.arm_safety`).
+in the paper (``velocity_cutoff_hz``, assumed 50 Hz in :mod:`diagrams.cases.arm_safety`).
 
 Friction estimates (eq. 31): the controllers use :func:`~drake_actuators.mechanical.friction.
 stick_slip_friction` with the *estimated* motor velocity and the estimated (25 % low, Sec. 6.2)
@@ -58,7 +59,7 @@ from drake_actuators.mechanical.friction import stick_slip_friction
 from drake_actuators.scalar import clamp, where
 from drake_actuators.params import param, parameters, Params
 
-__all__ = ["TRAJECTORY_SEC61", "TrajectorySpec", "quintic_reference", "QuinticReference",
+__all__ = ["TrajectorySpec", "quintic_reference", "QuinticReference",
            "natural_frequency", "cea_gains", "sea_gains", "CEAGains", "SEAGains",
            "CEAControllerParams", "SEAControllerParams", "CEAController", "SEAController",
            "CollisionDetector", "lowpass_alpha", "QuinticReference_", "CEAController_",
@@ -88,20 +89,6 @@ class TrajectorySpec:
             raise ValueError(f"TrajectorySpec.times = {self.times!r} must be increasing")
 
 
-def trajectory_sec61(length=0.85, contact_speed=0.25) -> TrajectorySpec:
-    """The Sec. 6.1 trajectory for an arm of length L_1 (EE speeds -1.8, 1.8 and, from 2 s on,
-    ``contact_speed`` = 0.25 m/s)."""
-    L = length
-    return TrajectorySpec(times=(0.0, 0.5, 1.0, 1.5, 2.0),
-                          angles=(1.257, 0.785, 0.393, 0.785, 1.471),
-                          velocities=(0.0, -1.8 / L, 0.0, 1.8 / L, contact_speed / L),
-                          accelerations=(0.0,) * 5)
-
-
-#: Sec. 6.1 trajectory for L_1 = 0.85 m.
-TRAJECTORY_SEC61 = trajectory_sec61()
-
-
 def _segment_coeffs(h, q0, v0, a0, q1, v1, a1):
     c3 = (20 * (q1 - q0) - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h ** 2) / (2 * h ** 3)
     c4 = (30 * (q0 - q1) + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h ** 2) / (2 * h ** 4)
@@ -112,7 +99,7 @@ def _segment_coeffs(h, q0, v0, a0, q1, v1, a1):
 _COEFF_CACHE: dict = {}
 
 
-def quintic_reference(t, spec: TrajectorySpec = TRAJECTORY_SEC61, order: int = 3):
+def quintic_reference(t, spec: TrajectorySpec, order: int = 3):
     """``[theta, theta', theta'', theta''' (, theta'''')]`` of the quintic spline at time ``t``.
 
     Each segment ``[t_i, t_i+1]`` is the unique quintic matching position, velocity and
@@ -191,7 +178,7 @@ def QuinticReference_(T):
         """Source of ``desired``: theta_d and its first three time derivatives (rad, rad/s,
         rad/s^2, rad/s^3)."""
 
-        def _construct(self, spec: TrajectorySpec = TRAJECTORY_SEC61, converter=None):
+        def _construct(self, spec: TrajectorySpec, converter=None):
             self.spec = spec
             self._float = T is float
             self.DeclareVectorOutputPort("desired", 4, self._calc,
@@ -227,7 +214,7 @@ class CEAGains(Params):
     wn: float = param("rad/s", None, "w_nd.")
 
 
-def cea_gains(bandwidth_hz: float = 3.0, zeta: float = 0.7) -> CEAGains:
+def cea_gains(bandwidth_hz: float, zeta: float) -> CEAGains:
     """Eqs. (35)-(37): K_p1 = w_nd^2, K_d1 = 2 zeta w_nd."""
     wn = natural_frequency(bandwidth_hz, zeta)
     return CEAGains(kp=wn ** 2, kd=2 * zeta * wn, wn=wn)
@@ -245,7 +232,7 @@ class SEAGains(Params):
 
 
 def sea_gains(inertia: float, motor_inertia: float, gear_ratio: float, spring_stiffness: float,
-              bandwidth_hz: float = 3.0, zeta_out: float = 0.7, zeta_in: float = 0.7,
+              bandwidth_hz: float, zeta_out: float, zeta_in: float,
               inner_factor: float = 5.0) -> SEAGains:
     """Eqs. (48)-(53) from the error equations (45) and (47).
 
@@ -274,17 +261,16 @@ class CEAControllerParams(Params):
     """Parameters of :class:`CEAController` (plant-side values are the *estimates*)."""
 
     inertia: float = param("kg m^2", "> 0", "I^_r1.")
-    gear_ratio: float = param("-", "> 0", "R_g1.", default=100.0)
-    torque_limit: float = param("N m", "> 0", "tau_max1.", default=1.5)
-    coulomb: float = param("N m", ">= 0", "tau^_C1.", default=0.75 * 0.165)
-    viscous: float = param("N m s/rad", ">= 0", "C^_v1.", default=0.75 * 0.0040)
+    gear_ratio: float = param("-", "> 0", "R_g1.")
+    torque_limit: float = param("N m", "> 0", "tau_max1.")
+    coulomb: float = param("N m", ">= 0", "tau^_C1.")
+    viscous: float = param("N m s/rad", ">= 0", "C^_v1.")
     stick_velocity: float = param("rad/s", "> 0", "The estimated-motor-velocity band in which "
-                                  "eq. (31) treats the motor as stuck.", default=1e-3)
-    bandwidth_hz: float = param("Hz", "> 0", "Position-loop bandwidth.", default=3.0)
-    zeta: float = param("-", "> 0", "Position-loop damping ratio.", default=0.7)
-    sample_period: float = param("s", "> 0", "T.", default=1e-3)
-    velocity_cutoff_hz: float = param("Hz", "> 0", "f_c of the velocity estimate.",
-                                      default=50.0)
+                                  "eq. (31) treats the motor as stuck.")
+    bandwidth_hz: float = param("Hz", "> 0", "Position-loop bandwidth.")
+    zeta: float = param("-", "> 0", "Position-loop damping ratio.")
+    sample_period: float = param("s", "> 0", "T.")
+    velocity_cutoff_hz: float = param("Hz", "> 0", "f_c of the velocity estimate.")
 
 
 class _SampledJointMixin:
@@ -348,7 +334,7 @@ def CEAController_(T):
         ``theta_hat_prev`` (so the first difference is zero).
         """
 
-        def _construct(self, params: CEAControllerParams, initial_angle: float = 1.257,
+        def _construct(self, params: CEAControllerParams, initial_angle: float,
                        converter=None):
             self.initial_angle = initial_angle
             self.gains = cea_gains(params.bandwidth_hz, params.zeta)
@@ -382,21 +368,20 @@ class SEAControllerParams(Params):
 
     inertia: float = param("kg m^2", "> 0", "I^_r1.")
     motor_inertia: float = param("kg m^2", "> 0", "J^_1.")
-    gear_ratio: float = param("-", "> 0", "R_g1.", default=100.0)
-    spring_stiffness: float = param("N m/rad", "> 0", "K_s1.", default=20e3)
-    torque_limit: float = param("N m", "> 0", "tau_max1.", default=1.5)
-    coulomb: float = param("N m", ">= 0", "tau^_C1.", default=0.75 * 0.165)
-    viscous: float = param("N m s/rad", ">= 0", "C^_v1.", default=0.75 * 0.0040)
-    stick_velocity: float = param("rad/s", "> 0", "Stuck band of the estimated motor velocity.",
-                                  default=1e-3)
-    inertia_compensation: float = param("-", None, "K_b1.", default=1.0)
-    bandwidth_hz: float = param("Hz", "> 0", "Outer-loop bandwidth.", default=3.0)
-    zeta_out: float = param("-", "> 0", "Outer-loop damping ratio.", default=0.7)
-    zeta_in: float = param("-", "> 0", "Inner-loop damping ratio.", default=0.7)
-    inner_factor: float = param("-", "> 0", "w_in / w_out (5, eq. 53).", default=5.0)
-    sample_period: float = param("s", "> 0", "T.", default=1e-3)
-    velocity_cutoff_hz: float = param("Hz", "> 0", "f_c of the velocity estimates.",
-                                      default=50.0)
+    gear_ratio: float = param("-", "> 0", "R_g1.")
+    spring_stiffness: float = param("N m/rad", "> 0", "K_s1.")
+    torque_limit: float = param("N m", "> 0", "tau_max1.")
+    coulomb: float = param("N m", ">= 0", "tau^_C1.")
+    viscous: float = param("N m s/rad", ">= 0", "C^_v1.")
+    stick_velocity: float = param("rad/s", "> 0", "Stuck band of the estimated motor velocity.")
+    bandwidth_hz: float = param("Hz", "> 0", "Outer-loop bandwidth.")
+    zeta_out: float = param("-", "> 0", "Outer-loop damping ratio.")
+    zeta_in: float = param("-", "> 0", "Inner-loop damping ratio.")
+    sample_period: float = param("s", "> 0", "T.")
+    velocity_cutoff_hz: float = param("Hz", "> 0", "f_c of the velocity estimates.")
+    inertia_compensation: float = param("-", None, "K_b1 (default 1: full compensation).",
+                                        default=1.0)
+    inner_factor: float = param("-", "> 0", "w_in / w_out (eq. 53's 5).", default=5.0)
 
 
 @component("SEAController_", scope=sys.modules[__name__], params=SEAControllerParams)
@@ -422,7 +407,7 @@ def SEAController_(T):
         tau_A1d]``.
         """
 
-        def _construct(self, params: SEAControllerParams, initial_angle: float = 1.257,
+        def _construct(self, params: SEAControllerParams, initial_angle: float,
                        converter=None):
             self.initial_angle = initial_angle
             self.gains = sea_gains(params.inertia, params.motor_inertia, params.gear_ratio,
@@ -486,7 +471,7 @@ def CollisionDetector_(T):
                                                     |-> contact_time [s] (-1 before detection)
         """
 
-        def _construct(self, drd: float = 0.025, code: int = 0, sample_period: float = 1e-3,
+        def _construct(self, drd: float, sample_period: float, code: int = 0,
                        threshold: float = 0.0, converter=None):
             if not drd >= 0:
                 raise ValueError(f"CollisionDetector: drd = {drd!r} [s] is not allowed: "

@@ -89,13 +89,7 @@ from drake_actuators.scalar import clamp, maximum, where
 
 __all__ = ["PneumaticControlGains", "pneumatic_gains", "natural_frequency",
            "PneumaticControllerParams", "PneumaticPositionController",
-           "PneumaticPositionController_", "ASSUMED_VELOCITY_CUTOFF_HZ"]
-
-#: Cutoff f_c [Hz] of the first-order low pass on the backward-differenced encoder angle:
-#: *assumed* 50 Hz (the paper gives none). It cuts the 80,000 counts/rev quantization noise
-#: (+-0.079 rad/s per 1 ms difference) to about 0.03 rad/s rms while adding 3.2 ms of lag,
-#: 9 deg of phase at the HPEA motor loop's w_m = 49 rad/s.
-ASSUMED_VELOCITY_CUTOFF_HZ = 50.0
+           "PneumaticPositionController_"]
 
 _N_STATE = 12
 
@@ -121,7 +115,7 @@ class PneumaticControlGains(Params):
     pressure_i: float = param("1/s^2", ">= 0", "K_i1.")
 
 
-def pneumatic_gains(inertia: float, bandwidth_hz: float = 3.0, damping_ratio: float = 0.7,
+def pneumatic_gains(inertia: float, bandwidth_hz: float, damping_ratio: float,
                     motor_damping_ratio: float | None = None,
                     pressure_damping_ratio: float | None = None) -> PneumaticControlGains:
     """Systematic tuning of eqs. (58)-(63) and (74)-(76).
@@ -137,7 +131,7 @@ def pneumatic_gains(inertia: float, bandwidth_hz: float = 3.0, damping_ratio: fl
 
     Examples
     --------
-    >>> g = pneumatic_gains(4.75 + 3 * 0.85 ** 2)
+    >>> g = pneumatic_gains(4.75 + 3 * 0.85 ** 2, 3.0, 0.7)
     >>> round(g.position_p, 1), round(g.pressure_p, 2), round(g.pressure_i, 1)
     (666.3, 68.7, 2407.9)
     """
@@ -165,20 +159,20 @@ class PneumaticControllerParams(Params):
         "before ``friction_estimate_factor``, the motor limit tau_M,HPEA,max).")
     gains: PneumaticControlGains = param("", None, "See :func:`pneumatic_gains`.")
     inertia_estimate: float = param("kg m^2", "> 0", "I_hat_r1.")
+    friction_estimate_factor: float = param("", ">= 0", "F_hat = factor F for F_c, F_s, C_vf "
+                                            "(Sec. 6.2: 0.75).")
+    sample_period: float = param("s", "> 0", "T (Sec. 6.1: 1e-3).")
+    velocity_cutoff_hz: float = param("Hz", "> 0", "f_c of the velocity/acceleration low pass "
+                                      "(the paper's is assumed, "
+                                      ":data:`diagrams.cases.arm_safety.PNEUMATIC_ASSUMPTIONS`).")
+    pressure_rate_feedforward: bool = param("", None, "Include Pdot_jd in eq. (64) (see the "
+                                            "module docstring).")
     hybrid: bool = param("", None, "True for the HPEA (motor loop eq. 57 active), False for the PA "
                          "(tau_M = 0).", default=False)
-    friction_estimate_factor: float = param("", ">= 0", "F_hat = factor F for F_c, F_s, C_vf "
-                                            "(Sec. 6.2: 0.75).", default=0.75)
-    sample_period: float = param("s", "> 0", "T (Sec. 6.1: 1e-3).", default=1e-3)
-    velocity_cutoff_hz: float = param("Hz", "> 0", "f_c (default "
-                                      ":data:`ASSUMED_VELOCITY_CUTOFF_HZ`, assumed).",
-                                      default=ASSUMED_VELOCITY_CUTOFF_HZ)
     initial_angle: float = param("rad", None, "theta_prev of the default state (the arm's rest "
                                  "angle).", default=0.0)
     min_flow_fraction: float = param("", "(0, 1]", "Floor of mu_dj relative to the choked flow "
                                      "function at the supply (1e-3).", default=1e-3)
-    pressure_rate_feedforward: bool = param("", None, "Include Pdot_jd in eq. (64) (see the "
-                                            "module docstring).", default=True)
 
     @property
     def filter_coefficient(self) -> float:

@@ -70,38 +70,32 @@ from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import maximum, minimum
 
 __all__ = ["HeadParams", "CoveringParams", "covering_contact", "ConstrainedHead",
-           "ConstrainedHead_", "UnconstrainedHead", "UnconstrainedHead_", "ARM_SAFETY_HEAD",
-           "ARM_SAFETY_COVERING"]
+           "ConstrainedHead_", "UnconstrainedHead", "UnconstrainedHead_"]
 
 
 @parameters
 class HeadParams(Params):
     """Head (and neck) parameters."""
 
-    stiffness: float = param("N/m", "> 0", "K_head (eq. 22).", default=150e3)
+    stiffness: float = param("N/m", "> 0", "K_head (eq. 22).")
+    mass: float = param("kg", "> 0", "m_head (eq. 27; unused by the constrained head).")
     position: float = param("m", None, "x_head: the head surface (constrained) or its equilibrium "
-                            "x_head0 (unconstrained).", default=0.0)
-    mass: float = param("kg", "> 0", "m_head (eq. 27; unused by the constrained head).",
-                        default=4.4)
-    neck_stiffness: float = param("N/m", ">= 0", "K_neck.", default=5e3)
-    neck_damping: float = param("N s/m", ">= 0", "C_neck.", default=130e3)
+                            "x_head0 (unconstrained); default 0.", default=0.0)
+    neck_stiffness: float = param("N/m", ">= 0", "K_neck (default 0: no neck).", default=0.0)
+    neck_damping: float = param("N s/m", ">= 0", "C_neck (default 0: no neck).", default=0.0)
 
 
 @parameters
 class CoveringParams(Params):
     """Compliant (foam) covering on the robot surface (eqs. 24-26)."""
 
-    stiffness: float = param("N/m", ">= 0", "K_foam (0: an air gap down to ``min_thickness``).",
-                             default=15e3)
-    thickness: float = param("m", "> 0", "d_foam, uncompressed thickness.", default=0.01)
-    min_thickness: float = param("m", "[0, thickness]", "d_min, the fully compressed thickness.",
-                                 default=0.0025)
+    stiffness: float = param("N/m", ">= 0", "K_foam (0: an air gap down to ``min_thickness``).")
+    thickness: float = param("m", "> 0", "d_foam, uncompressed thickness.")
+    min_thickness: float = param("m", "[0, thickness]", "d_min, the fully compressed thickness.")
 
 
-#: Head/neck values of Sec. 6.1 item 5 (the position is set by the collision diagram).
-ARM_SAFETY_HEAD = HeadParams()
-#: The 1 cm, 15 kN/m covering of Sec. 6.1 items 6-7 (Figs. 13-14).
-ARM_SAFETY_COVERING = CoveringParams()
+# the head, neck and covering of the arm-safety paper (Sec. 6.1 items 5-7) are
+# :data:`diagrams.cases.arm_safety.HEAD` and :data:`diagrams.cases.arm_safety.COVERING`
 
 
 def covering_contact(x_robot, x_head, head_stiffness, covering: CoveringParams | None = None):
@@ -148,8 +142,8 @@ def _declare_head(system, head, covering, who):
 @component("ConstrainedHead_", scope=sys.modules[__name__])
 def ConstrainedHead_(T):
     class Impl(LeafSystem_[T]):
-        def _construct(self, head: HeadParams = ARM_SAFETY_HEAD,
-                       covering: CoveringParams | None = None, converter=None):
+        def _construct(self, head: HeadParams, covering: CoveringParams | None = None,
+                       converter=None):
             _declare_head(self, head, covering, "ConstrainedHead")
             self.DeclareVectorOutputPort("force", 1, self._force_calc())
             law_outputs(self, self.contact, {"covering_compression": "compression",
@@ -183,8 +177,8 @@ ConstrainedHead = ConstrainedHead_[None]
 @component("UnconstrainedHead_", scope=sys.modules[__name__])
 def UnconstrainedHead_(T):
     class Impl(LeafSystem_[T]):
-        def _construct(self, head: HeadParams = ARM_SAFETY_HEAD,
-                       covering: CoveringParams | None = None, converter=None):
+        def _construct(self, head: HeadParams, covering: CoveringParams | None = None,
+                       converter=None):
             _declare_head(self, head, covering, "UnconstrainedHead")
             self.DeclareContinuousState(BasicVector_[T]([head.position, 0.0]), 1, 1, 0)
             law_outputs(self, self.contact, ["force"], depends=None)

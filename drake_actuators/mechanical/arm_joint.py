@@ -43,21 +43,21 @@ from drake_actuators.kernel import component, law_outputs, scalar_output, state_
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import cos, sin, where
 
-__all__ = ["ArmJointParams", "ArmJoint", "ArmJoint_", "UR5_JOINT1"]
+__all__ = ["ArmJointParams", "ArmJoint", "ArmJoint_"]
 
 
 @parameters
 class ArmJointParams(Params):
     """Parameters of :class:`ArmJoint`."""
 
-    link_inertia: float = param("kg m^2", "> 0", "I_1: all links (and other joints) about joint 1.",
-                                default=4.75)
-    payload_mass: float = param("kg", ">= 0", "m_payload, at the EE.", default=3.0)
-    length: float = param("m", "> 0", "L_1: joint 1 to EE.", default=0.85)
+    link_inertia: float = param("kg m^2", "> 0", "I_1: all links (and other joints) about joint 1.")
+    payload_mass: float = param("kg", ">= 0", "m_payload, at the EE.")
+    length: float = param("m", "> 0", "L_1: joint 1 to EE.")
     actuator_inertia: float = param("kg m^2", ">= 0", "The actuator's share of I_r1 (J_1 R_g1^2 "
-                                    "for the CEA, eq. 4; 0 else).", default=0.0)
-    initial_angle: float = param("rad", None, "theta_1(0) (the start of the trajectory of Sec. "
-                                 "6.1).", default=1.257)
+                                    "for the CEA, eq. 4; default 0: none).", default=0.0)
+    initial_angle: float = param("rad", None, "theta_1(0) (default 0; the paper's start of the "
+                                 "trajectory of Sec. 6.1 is in :mod:`diagrams.cases.arm_safety`).",
+                                 default=0.0)
 
     @property
     def arm_inertia(self) -> float:
@@ -70,14 +70,14 @@ class ArmJointParams(Params):
         return self.arm_inertia + self.actuator_inertia
 
 
-#: UR5 joint 1 with a 3 kg payload (Sec. 6.1 item 1: L_1 = 0.85 m, I_1 = 4.75 kg m^2).
-UR5_JOINT1 = ArmJointParams()
+# the paper's joint 1 (UR5 with a 3 kg payload, Sec. 6.1 item 1) is
+# :data:`diagrams.cases.arm_safety.JOINT1`
 
 
 @component("ArmJoint_", scope=sys.modules[__name__], params=ArmJointParams)
 def ArmJoint_(T):
     class Impl(LeafSystem_[T]):
-        def _construct(self, params: ArmJointParams = UR5_JOINT1, converter=None):
+        def _construct(self, params: ArmJointParams, converter=None):
             self._inv_inertia = 1.0 / params.total_inertia
             self._ta = self.DeclareVectorInputPort("actuator_torque", 1)
             self._tc = self.DeclareVectorInputPort("contact_torque", 1)
@@ -124,7 +124,7 @@ ArmJoint = ArmJoint_[None]
 @component("ContactLever_", scope=sys.modules[__name__])
 def ContactLever_(T):
     class Impl(LeafSystem_[T]):
-        def _construct(self, length: float = 0.85, converter=None):
+        def _construct(self, length: float, converter=None):
             if not (float(length) > 0 and np.isfinite(length)):
                 raise ValueError(f"ContactLever: length = {length!r} [m] is not allowed: must "
                                  "be > 0")
@@ -158,26 +158,26 @@ __all__ += ["ContactLever", "ContactLever_"]
 # --------------------------------------------------------------------------- drivetrains
 from drake_actuators.mechanical.friction import stick_slip_friction  # noqa: E402
 
-__all__ += ["GearedMotorParams", "UR5_JOINT1_MOTOR", "CEADrive", "CEADrive_", "SEADrive",
+__all__ += ["GearedMotorParams", "CEADrive", "CEADrive_", "SEADrive",
             "SEADrive_"]
 
 
-@parameters
+@parameters(kw_only=True)
 class GearedMotorParams(Params):
-    """Motor + transmission of joint 1 (CEA and SEA, Sec. 6.1 item 2)."""
+    """Motor + transmission of joint 1 (CEA and SEA, Sec. 6.1 item 2); keyword arguments only."""
 
     # unit "" (none in the messages, as before): the units are in the docs
-    gear_ratio: float = param("", "> 0", "R_g1 [-].", default=100.0)
-    motor_inertia: float = param("", "> 0", "J_1 [kg m^2] (the paper omits it; see "
-                                 "``diagrams.arm_safety.ASSUMPTIONS``).", default=1.0e-4)
-    coulomb: float = param("", ">= 0", "tau_C1 [N m], motor side (also the static level, eq. 5).",
-                           default=0.165)
-    viscous: float = param("", ">= 0", "C_v1 [N m s/rad], motor side.", default=0.0040)
-    torque_limit: float = param("", "> 0", "tau_max1 [N m] (applied by the controller).",
-                                default=1.5)
+    gear_ratio: float = param("", "> 0", "R_g1 [-].")
+    motor_inertia: float = param("", "> 0", "J_1 [kg m^2] (the arm-safety paper omits it; see "
+                                 "``diagrams.cases.arm_safety.ASSUMPTIONS``).")
+    torque_limit: float = param("", "> 0", "tau_max1 [N m] (applied by the controller).")
+    spring_stiffness: float | None = param("", "> 0", "K_s1 [N m/rad] (SEA only, eq. 8; default "
+                                           "None: a rigid drive, the CEA's).", default=None)
+    # the friction of eq. (5), on the motor shaft
+    coulomb: float = param("", ">= 0", "tau_C1 [N m], motor side (also the static level, eq. 5).")
+    viscous: float = param("", ">= 0", "C_v1 [N m s/rad], motor side.")
     stick_velocity: float = param("", "> 0", "[rad/s] motor-velocity stick band of the Karnopp "
-                                  "implementation of eq. (5).", default=1e-3)
-    spring_stiffness: float = param("", "> 0", "K_s1 [N m/rad] (SEA only, eq. 8).", default=20e3)
+                                  "implementation of eq. (5).")
 
     @property
     def reflected_inertia(self) -> float:
@@ -185,8 +185,8 @@ class GearedMotorParams(Params):
         return self.motor_inertia * self.gear_ratio ** 2
 
 
-#: UR5 joint 1 values of Sec. 6.1 item 2 (J_1 assumed 1e-4 kg m^2).
-UR5_JOINT1_MOTOR = GearedMotorParams()
+# the paper's motor values (Sec. 6.1 item 2, J_1 assumed) are
+# :data:`diagrams.cases.arm_safety.JOINT1_MOTOR`
 
 
 @component("CEADrive_", scope=sys.modules[__name__], params=GearedMotorParams)
@@ -217,7 +217,7 @@ def CEADrive_(T):
         No state; all outputs have direct feedthrough.
         """
 
-        def _construct(self, params: GearedMotorParams = UR5_JOINT1_MOTOR, converter=None):
+        def _construct(self, params: GearedMotorParams, converter=None):
             self._tm = self.DeclareVectorInputPort("motor_torque", 1)
             self._w = self.DeclareVectorInputPort("angular_velocity", 1)
             self._tl = self.DeclareVectorInputPort("load_torque", 1)
@@ -272,8 +272,11 @@ def SEADrive_(T):
         feedthrough from ``angle`` only.
         """
 
-        def _construct(self, params: GearedMotorParams = UR5_JOINT1_MOTOR,
-                       initial_angle: float = 1.257, converter=None):
+        def _construct(self, params: GearedMotorParams, initial_angle: float,
+                       converter=None):
+            if params.spring_stiffness is None:
+                raise ValueError("SEADrive: params.spring_stiffness = None [N m/rad] is not "
+                                 "allowed: the SEA needs its spring K_s1 > 0")
             self.initial_angle = initial_angle
             self._tm = self.DeclareVectorInputPort("motor_torque", 1)
             self._q = self.DeclareVectorInputPort("angle", 1)

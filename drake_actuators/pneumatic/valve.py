@@ -61,7 +61,7 @@ from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, sqrt_signed, where
 
 __all__ = ["ATMOSPHERIC_PRESSURE", "AIR_GAS_CONSTANT", "AIR_HEAT_CAPACITY_RATIO",
-           "ASSUMED_AIR_TEMPERATURE", "ProportionalValveParams", "ARM_SAFETY_VALVE",
+           "ASSUMED_AIR_TEMPERATURE", "ProportionalValveParams",
            "critical_pressure_ratio", "ideal_gas_coefficients", "flow_function",
            "valve_mass_flow", "ProportionalValve", "ProportionalValve_"]
 
@@ -127,14 +127,8 @@ class ProportionalValveParams(Params):
                      / np.sqrt(self.temperature))
 
 
-#: The Enfield LS-V05s valve of the arm-safety comparison study, Section 6.1 item 3:
-#: A_vgain = 2e-6 m^2/V, C1 = 0.0404, C2 = 0.156, Cf = 0.539, u_valvemax = 10 V, P_s = 6 bar.
-#: *Assumed*: P_s = 6 bar is taken as the absolute pressure used in eqs. (17)-(19) and (67)-(68)
-#: (6e5 Pa; read as gauge it would be 7.01e5 Pa absolute); T = 293.15 K.
-ARM_SAFETY_VALVE = ProportionalValveParams(area_gain=2e-6, sonic_coefficient=0.0404,
-                                           subsonic_coefficient=0.156,
-                                           discharge_coefficient=0.539, supply_pressure=6e5,
-                                           max_voltage=10.0)
+# the Enfield LS-V05s valve of the arm-safety paper (Section 6.1 item 3) is
+# :data:`diagrams.cases.arm_safety.VALVE`
 
 
 def flow_function(p_up, p_down, params: ProportionalValveParams):

@@ -1,7 +1,6 @@
 """Sensor models: encoder quantization (:mod:`.encoder`); pressure-sensor noise (:mod:`.pressure`)."""
 
 from drake_actuators.sensors.encoder import (EncoderParams, QuantizingEncoder, QuantizingEncoder_,
-                                             QR12_ENCODER, quantize_angle)
+                                             quantize_angle)
 
-__all__ = ["EncoderParams", "QuantizingEncoder", "QuantizingEncoder_", "QR12_ENCODER",
-           "quantize_angle"]
+__all__ = ["EncoderParams", "QuantizingEncoder", "QuantizingEncoder_", "quantize_angle"]

@@ -44,7 +44,7 @@ from pydrake.systems.framework import BasicVector_, LeafSystem_
 from drake_actuators.kernel import component
 from drake_actuators.params import param, parameters, Params
 
-__all__ = ["EncoderParams", "QR12_ENCODER", "quantize_angle", "QuantizingEncoder",
+__all__ = ["EncoderParams", "quantize_angle", "QuantizingEncoder",
            "QuantizingEncoder_"]
 
 
@@ -52,7 +52,7 @@ __all__ = ["EncoderParams", "QR12_ENCODER", "quantize_angle", "QuantizingEncoder
 class EncoderParams(Params):
     """Encoder parameters."""
 
-    counts_per_revolution: float = param("counts/rev", "> 0", "N.", default=80_000)
+    counts_per_revolution: float = param("counts/rev", "> 0", "N.")
 
     @property
     def resolution(self) -> float:
@@ -60,11 +60,11 @@ class EncoderParams(Params):
         return 2 * np.pi / self.counts_per_revolution
 
 
-#: Quantum Devices QR-12, 80,000 counts/rev (Sec. 6.2).
-QR12_ENCODER = EncoderParams()
+# the arm-safety paper's Quantum Devices QR-12 (80,000 counts/rev, Sec. 6.2) is
+# :data:`diagrams.cases.arm_safety.ENCODER`
 
 
-def quantize_angle(theta, counts_per_revolution=80_000):
+def quantize_angle(theta, counts_per_revolution):
     """``(2 pi/N) round(N theta / 2 pi)`` with round-half-away-from-zero (float or array)."""
     q = 2 * np.pi / counts_per_revolution
     x = np.asarray(theta, float) / q
@@ -76,7 +76,7 @@ def quantize_angle(theta, counts_per_revolution=80_000):
 @component("QuantizingEncoder_", scope=sys.modules[__name__], params=EncoderParams)
 def QuantizingEncoder_(T):
     class Impl(LeafSystem_[T]):
-        def _construct(self, params: EncoderParams = QR12_ENCODER, sample_period=None,
+        def _construct(self, params: EncoderParams, sample_period=None,
                        initial_angle: float = 0.0, exact_symbolic: bool = False,
                        converter=None):
             if sample_period is not None and not sample_period > 0:

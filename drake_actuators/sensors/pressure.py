@@ -46,7 +46,7 @@ from drake_actuators.kernel import component
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import value_of
 
-__all__ = ["PressureSensorParams", "ARM_SAFETY_PRESSURE_SENSOR", "uniform_hash", "PressureSensor",
+__all__ = ["PressureSensorParams", "uniform_hash", "PressureSensor",
            "PressureSensor_"]
 
 _M64 = (1 << 64) - 1
@@ -70,11 +70,11 @@ def uniform_hash(seed: int, sample: int, channel: int) -> float:
 class PressureSensorParams(Params):
     """Parameters of :class:`PressureSensor`."""
 
-    size: int = param("", None, "Number of channels n, >= 1.", default=2)
+    size: int = param("", None, "Number of channels n, >= 1.")
     relative_noise: float = param("", ">= 0", "a: the noise is uniform in [-a, a] times the "
-                                  "reading (Sec. 6.2: 1e-3).", default=1e-3)
-    sample_period: float = param("s", "> 0", "T: a new noise sample every T (the default is the "
-                                 "controllers' rate).", default=1e-3)
+                                  "reading.")
+    sample_period: float = param("s", "> 0", "T: a new noise sample every T (typically the "
+                                 "controllers' rate).")
     seed: int = param("", None, "Default seed (a numeric parameter of the Context), >= 0.",
                       default=0)
 
@@ -87,8 +87,8 @@ class PressureSensorParams(Params):
                              "an integer in [0, 2^53)")
 
 
-#: The two chamber-group sensors of the PA/HPEA, Sec. 6.2: 0.1 % uniform noise, 1 kHz.
-ARM_SAFETY_PRESSURE_SENSOR = PressureSensorParams(size=2, relative_noise=1e-3, sample_period=1e-3)
+# the PA/HPEA's two sensors of the arm-safety paper (Sec. 6.2) are
+# :data:`diagrams.cases.arm_safety.PRESSURE_SENSOR`
 
 
 @component("PressureSensor_", scope=sys.modules[__name__], params=PressureSensorParams)
@@ -96,8 +96,7 @@ def PressureSensor_(T):
     class Impl(LeafSystem_[T]):
         """See the module docstring of :mod:`drake_actuators.sensors.pressure`."""
 
-        def _construct(self, params: PressureSensorParams = ARM_SAFETY_PRESSURE_SENSOR,
-                       converter=None):
+        def _construct(self, params: PressureSensorParams, converter=None):
             n = params.size
             self._seed_index = self.DeclareNumericParameter(BasicVector_[T]([float(params.seed)]))
             self._xd = self.DeclareDiscreteState(n + 1)

@@ -4,7 +4,7 @@ import pytest
 
 from analysis.animation import collision_animation
 from analysis.arm_collision import simulate_arm_collision
-from diagrams.arm_safety import ARM_SAFETY
+from diagrams.cases.arm_safety import ARM_SAFETY
 
 
 @pytest.fixture(scope="module")

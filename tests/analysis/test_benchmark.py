@@ -167,7 +167,7 @@ def test_report_section_and_figures(tmp_path, monkeypatch, shared_task_metrics, 
     # |Z| = |Kp + j w Kd - I w^2| with Kp = I w_n^2, Kd = 2 zeta w_n I (3 Hz, zeta 0.7, I the
     # link and payload, no actuator inertia, eq. 7); the 1 kHz sampling and the velocity filter
     # move it by a few per cent (measured +7 % PA, -2 % HPEA)
-    from diagrams.arm_safety import ARM_SAFETY as p
+    from diagrams.cases.arm_safety import ARM_SAFETY as p
     wn, w = 2 * np.pi * p.bandwidth_hz, 2 * np.pi * 10.0
     ideal = abs(p.arm_inertia * (wn ** 2 + 2j * p.zeta * wn * w - w ** 2))
     for key in ("arm_pa", "arm_hpea"):

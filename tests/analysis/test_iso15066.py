@@ -8,10 +8,12 @@ from analysis import iso15066 as iso
 
 
 def test_skull_row_matches_the_arm_safety_papers_head():
+    from diagrams.cases.arm_safety import HEAD
     r = iso.BODY_REGIONS["skull_forehead"]
-    # "Actuators for Improving Robotic Arm Safety ...", Sec. 6.1: K_head = 150 kN/m, m_head = 4.4 kg;
-    # its safety limit is 130 N.
+    # "Actuators for Improving Robotic Arm Safety ...", Sec. 6.1: K_head = 150 kN/m, m_head = 4.4 kg
+    # (its case's HEAD); its safety limit is 130 N.
     assert (r.max_force, r.spring_constant, r.effective_mass) == (130.0, 150e3, 4.4)
+    assert (r.spring_constant, r.effective_mass) == (HEAD.stiffness, HEAD.mass)
 
 
 def test_free_head_hand_computed():

@@ -1,4 +1,6 @@
 from analysis.reproduce import arm_safety as m
+from analysis.reproduce import arm_safety_readings as rd
+from diagrams.cases import arm_safety as case
 from analysis.reproduce import registry
 
 
@@ -26,35 +28,35 @@ def test_representative_rows():
 def test_fig16_point_zero_stiffness_wta_5ms_never_touches():
     # contact is detected at the covering surface (proximity), so with a zero-stiffness covering
     # and a 5 ms DRD the withdrawing CEA never compresses it to its limit (Sec. 6.3.2)
-    assert m.mif_point(dict(actuator="cea", stiffness=0.0, reaction="wta", drd=0.005)) == 0.0
-    assert m.mif_point(dict(actuator="cea", stiffness=0.0, reaction="none", drd=0.0)) > 130.0
+    assert rd.mif_point(dict(actuator="cea", stiffness=0.0, reaction="wta", drd=0.005)) == 0.0
+    assert rd.mif_point(dict(actuator="cea", stiffness=0.0, reaction="none", drd=0.0)) > 130.0
 
 
 def test_joint_readings_parameters_in_closed_form():
     """The readings of the motor values: the J_1 at which eq. (48) gives K_tau_p1 = 0, and the
     friction moved to the joint side (tau_C1 / R_g1, C_v1 / R_g1^2 on the motor)."""
     import pytest
-    from diagrams import arm_safety as arm
     from drake_actuators.control.joint_control import natural_frequency, sea_gains
-    p = arm.ARM_SAFETY
+    p = case.ARM_SAFETY
     mo = p.motor
-    j_k = m._k_tau_p_zero_inertia()
+    j_k = rd._k_tau_p_zero_inertia()
     w_in = 5 * natural_frequency(p.bandwidth_hz, p.zeta)
     assert j_k == pytest.approx(mo.spring_stiffness / (mo.gear_ratio ** 2 * w_in ** 2), rel=1e-12)
-    assert sea_gains(p.arm_inertia, j_k, mo.gear_ratio, mo.spring_stiffness).k_tau_p == \
+    assert sea_gains(p.arm_inertia, j_k, mo.gear_ratio, mo.spring_stiffness, p.bandwidth_hz,
+                     p.zeta, p.zeta).k_tau_p == \
         pytest.approx(0.0, abs=1e-12)
-    q = m._reading_params("joint", 2e-4)
+    q = case.reading_params("joint", 2e-4)
     R = mo.gear_ratio
     assert q.motor.motor_inertia == 2e-4
     assert q.motor.coulomb * R == pytest.approx(mo.coulomb)
     assert q.motor.viscous * R ** 2 == pytest.approx(mo.viscous)
-    assert m._reading_params("motor", mo.motor_inertia) == p          # the documented set
+    assert case.reading_params("motor", mo.motor_inertia) == p          # the documented set
     # joint friction left by the 25 % low estimate at 1.8/L_1 rad/s
     v = 1.8 / p.length
-    assert m._friction_mismatch("motor") == pytest.approx(0.25 * (mo.coulomb + mo.viscous * R * v) * R)
-    assert m._friction_mismatch("joint") == pytest.approx(0.25 * (mo.coulomb + mo.viscous * v))
+    assert rd._friction_mismatch("motor") == pytest.approx(0.25 * (mo.coulomb + mo.viscous * R * v) * R)
+    assert rd._friction_mismatch("joint") == pytest.approx(0.25 * (mo.coulomb + mo.viscous * v))
     with pytest.raises(ValueError, match="friction_side"):
-        m._reading_params("gear", 1e-4)
+        case.reading_params("gear", 1e-4)
 
 
 def test_pneumatic_readings_parameters_and_torque_need():
@@ -62,17 +64,16 @@ def test_pneumatic_readings_parameters_and_torque_need():
     (documented, r_p^2 C_vf) or at the joint (r_p C_vf), the cutoff passed through, and the
     trajectory's torque need against (P_s - P_atm) A_g r_p in closed form."""
     import pytest
-    from diagrams import arm_pneumatic as pn
-    a = pn.PA_PARAMS.actuator
+    a = case.PA_PARAMS.actuator
     rp = a.pinion_radius
-    j = m._pneumatic_actuator("pa", 11.0, "joint")
+    j = case.pneumatic_actuator("pa", 11.0, "joint")
     assert not j.hybrid and j.params.velocity_cutoff_hz == 11.0
     assert j.params.actuator.viscous_friction * rp * rp == pytest.approx(a.viscous_friction * rp)
-    assert m._pneumatic_actuator("hpea").params == pn.HPEA_PARAMS        # the documented set
+    assert case.pneumatic_actuator("hpea").params == case.HPEA_PARAMS        # the documented set
     with pytest.raises(ValueError, match="viscous"):
-        m._pneumatic_actuator("pa", None, "gear")
-    need_r, cap, cap_h, frac_r, fr_r = m.pneumatic_torque_need("rack")
-    need_j, _, _, frac_j, fr_j = m.pneumatic_torque_need("joint")
+        case.pneumatic_actuator("pa", None, "gear")
+    need_r, cap, cap_h, frac_r, fr_r = rd.pneumatic_torque_need("rack")
+    need_j, _, _, frac_j, fr_j = rd.pneumatic_torque_need("joint")
     v = a.valve
     assert cap == pytest.approx((v.supply_pressure - v.atmospheric_pressure) * a.piston_area * rp)
     assert cap_h == pytest.approx(cap + 11.6)

@@ -6,8 +6,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
-from diagrams.arm_actuator import ArmContext
-from diagrams.arm_pneumatic import (ASSUMPTIONS, HPEA_PARAMS, PA_PARAMS, PneumaticArmActuator)
+from diagrams.arm_pneumatic import PneumaticArmActuator
+from diagrams.arm_safety import arm_context
+from diagrams.cases.arm_safety import ARM_SAFETY, HPEA_PARAMS, PA_PARAMS
+from diagrams.cases.arm_safety import PNEUMATIC_ASSUMPTIONS as ASSUMPTIONS
 from drake_actuators.pneumatic.actuator import PRESSURE_STATE_UNIT
 
 L1 = 0.85
@@ -72,8 +74,8 @@ class Inertia(LeafSystem):
 
 def _harness(hybrid, seed=0, reaction=None):
     b = DiagramBuilder()
-    act = PneumaticArmActuator(hybrid=hybrid)
-    ports = act.add_to(b, ArmContext(link_inertia=I_R, initial_angle=POS[0], seed=seed))
+    act = PneumaticArmActuator(hybrid=hybrid, params=HPEA_PARAMS if hybrid else PA_PARAMS)
+    ports = act.add_to(b, arm_context(ARM_SAFETY, seed=seed))
     joint = b.AddSystem(Inertia(I_R + ports.inertia, POS[0]))
     ref = b.AddSystem(Reference())
     b.Connect(ports.torque, joint.get_input_port(0))
@@ -112,7 +114,9 @@ def test_reference_matches_the_section_6_1_knots():
 
 
 def test_interface_and_parameters():
-    pa, hpea = PneumaticArmActuator(), PneumaticArmActuator(hybrid=True)
+    pa = PneumaticArmActuator(hybrid=False, params=PA_PARAMS)
+    hpea = PneumaticArmActuator(hybrid=True, params=HPEA_PARAMS)
+    assert arm_context(ARM_SAFETY).link_inertia == I_R and ARM_SAFETY.initial_angle == POS[0]
     assert (pa.name, hpea.name) == ("pa", "hpea")
     assert pa.params is PA_PARAMS and hpea.params is HPEA_PARAMS
     assert HPEA_PARAMS.actuator.motor_torque_limit == 11.6
@@ -190,7 +194,8 @@ def test_plug_in_converts_and_differentiates():
     AutoDiffXd torque sensitivity to the joint velocity is the seal damping r_p^2 C_vf (eq. 21)."""
     from pydrake.autodiffutils import AutoDiffXd
     b = DiagramBuilder()
-    ports = PneumaticArmActuator(hybrid=True).add_to(b, ArmContext(link_inertia=I_R))
+    act = PneumaticArmActuator(hybrid=True, params=HPEA_PARAMS)
+    ports = act.add_to(b, arm_context(ARM_SAFETY))
     for name in ["angle", "angular_velocity", "measured_angle", "desired", "reaction",
                  "load_torque"]:
         b.ExportInput(getattr(ports, name), name)

@@ -3,10 +3,18 @@ import pytest
 
 from diagrams.arm_actuator import ArmActuatorPorts
 from analysis.arm_collision import simulate_arm_collision
-from diagrams.arm_safety import (ARM_SAFETY, ASSUMPTIONS, CEAActuator, SEAActuator,
-                                 build_arm_collision, head_position_for, make_actuator)
-from drake_actuators.control.joint_control import quintic_reference
-from drake_actuators.human.head import CoveringParams
+from diagrams.arm_safety import (CEAActuator, SEAActuator, head_position_for, make_actuator)
+from diagrams.arm_safety import build_arm_collision as _build_arm_collision
+from diagrams.cases.arm_safety import ARM_SAFETY, ASSUMPTIONS, COVERING, TRAJECTORY
+from drake_actuators.control.joint_control import quintic_reference as _quintic
+
+
+def build_arm_collision(actuator, **kw):
+    return _build_arm_collision(actuator, params=ARM_SAFETY, **kw)
+
+
+def quintic_reference(t):
+    return _quintic(t, TRAJECTORY)
 
 
 def test_builder_ports_and_names():
@@ -15,21 +23,27 @@ def test_builder_ports_and_names():
     for n in ("angle", "contact_force", "actuator_torque", "reaction", "motor_torque"):
         assert n in names
     assert d.num_input_ports() == 0
-    d = build_arm_collision(SEAActuator(), head="unconstrained", covering=CoveringParams(),
+    sea = SEAActuator(ARM_SAFETY.motor, ARM_SAFETY.velocity_cutoff_hz,
+                      ARM_SAFETY.controller_stick_velocity)
+    d = build_arm_collision(sea, head="unconstrained", covering=COVERING,
                             reaction="wta")
     assert "head_position" in [d.get_output_port(i).get_name() for i in range(d.num_output_ports())]
     with pytest.raises(ValueError, match="head"):
         build_arm_collision("cea", head="soft")
     with pytest.raises(ValueError, match="actuator"):
-        make_actuator("hydraulic")
-    assert isinstance(make_actuator("cea"), CEAActuator)
+        make_actuator("hydraulic", ARM_SAFETY)
+    assert isinstance(make_actuator("cea", ARM_SAFETY), CEAActuator)
+    with pytest.raises(ValueError, match="params.pa is None"):
+        make_actuator("pa", ARM_SAFETY.replace(pa=None))
+    with pytest.raises(TypeError, match="params"):
+        _build_arm_collision("cea")                   # no preset default: params is required
     assert ASSUMPTIONS["motor_inertia"]["value"] == ARM_SAFETY.motor.motor_inertia
 
 
 def test_head_placement_contact_after_2s():
     xh = head_position_for(ARM_SAFETY)
     assert xh == pytest.approx(0.85 * np.cos(quintic_reference(2.05)[0]))
-    cov = CoveringParams()
+    cov = COVERING
     assert head_position_for(ARM_SAFETY, cov) == pytest.approx(xh - 0.01)
     # at 2 s the EE is still 12.5 mm (0.25 m/s x 0.05 s) short of the head
     gap = 0.85 * np.cos(quintic_reference(2.0)[0]) - xh
@@ -54,7 +68,6 @@ def test_multibody_arm_equals_the_leaf_arm_with_the_exact_lever():
 
 
 def test_arm_option_errors():
-    from diagrams.arm_safety import build_arm_collision
     with pytest.raises(ValueError, match="arm = 'urdf'"):
         build_arm_collision("cea", arm="urdf")
     with pytest.raises(ValueError, match="contact_lever"):

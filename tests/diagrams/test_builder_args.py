@@ -7,7 +7,8 @@ import math
 import pytest
 
 from analysis.arm_collision import simulate_arm_collision
-from diagrams.arm_safety import ARM_SAFETY, build_arm_collision
+from diagrams.arm_safety import build_arm_collision
+from diagrams.cases.arm_safety import ARM_SAFETY
 from diagrams.cpea import build_cpea, build_cpea_locked
 from diagrams.esea import build_esea
 from diagrams.hsea import build_hsea
@@ -79,7 +80,7 @@ def test_prehydra_numbers(name, bad):
 def test_arm_builders_numbers(kw, match):
     for fn in (build_arm_collision, simulate_arm_collision):
         with pytest.raises(ValueError, match=f"{fn.__name__}: {match}"):
-            fn(**kw)
+            fn(params=ARM_SAFETY, **kw)
     assert build_arm_collision(drd=0.0, seed=3, params=ARM_SAFETY).num_output_ports() > 0
 
 

@@ -20,6 +20,7 @@ from analysis.linearize import linearize
 from analysis.simulate import simulate, vector_input_names, vector_output_names
 from diagrams.multibody import (SEA_LINK_SDF, JointDrive, add_joint_actuators,
                                 build_sea_on_multibody, connect_actuator_to_joint, load_plant)
+from diagrams.cases import arm_safety as case
 from diagrams.sel import ASSUMPTIONS, CALANCA_SEA, CALANCA_SEL, build_sel
 from drake_actuators.mechanical.rotary import TorsionalSpringDamper, TorsionalSpringDamperParams
 from drake_actuators.mechanical.spring_damper import SpringDamper, SpringDamperParams
@@ -367,11 +368,11 @@ def test_acrobot_with_sea_and_esea_simulates_and_linearizes():
 
 def _arm_on_head(torque, x_head, covering=None):
     from pydrake.systems.primitives import ConstantVectorSource
-    from drake_actuators.human.head import ConstrainedHead, HeadParams
+    from drake_actuators.human.head import ConstrainedHead
     from diagrams.multibody import SAFETY_ARM_URDF, add_point_contact, load_plant
     b = DiagramBuilder()
     plant, _ = load_plant(b, SAFETY_ARM_URDF)
-    head = ConstrainedHead(HeadParams(position=x_head), covering)
+    head = ConstrainedHead(case.HEAD.replace(position=x_head), covering)
     add_point_contact(b, plant, "end_effector", [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], head)
     src = b.AddSystem(ConstantVectorSource([torque]))
     b.Connect(src.get_output_port(), plant.get_actuation_input_port())
@@ -434,11 +435,11 @@ def test_head_on_a_plant_linearizes_at_a_pressing_equilibrium():
         g = L * np.sin(th) * K * (x_head - L * np.cos(th)) - tau
         dg = L * np.cos(th) * K * (x_head - L * np.cos(th)) + L * np.sin(th) * K * L * np.sin(th)
         th -= g / dg
-    from drake_actuators.human.head import ConstrainedHead, HeadParams
+    from drake_actuators.human.head import ConstrainedHead
     from diagrams.multibody import SAFETY_ARM_URDF, add_point_contact, load_plant
     b = DB()
     plant, _ = load_plant(b, SAFETY_ARM_URDF)
-    head = ConstrainedHead(HeadParams(position=x_head))
+    head = ConstrainedHead(case.HEAD.replace(position=x_head))
     add_point_contact(b, plant, "end_effector", [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], head)
     b.ExportInput(plant.get_actuation_input_port(), "torque")
     b.ExportOutput(plant.get_state_output_port(), "state")
@@ -451,12 +452,12 @@ def test_head_on_a_plant_linearizes_at_a_pressing_equilibrium():
 
 
 def test_point_contact_errors():
-    from drake_actuators.human.head import ConstrainedHead, HeadParams
+    from drake_actuators.human.head import ConstrainedHead
     from diagrams.multibody import SAFETY_ARM_URDF, PointContactAdapter, add_point_contact, load_plant
     b = DiagramBuilder()
     plant, _ = load_plant(b, SAFETY_ARM_URDF)
     with pytest.raises(ValueError, match="body 'hand' is not in the plant"):
-        add_point_contact(b, plant, "hand", [0, 0, 0], [1, 0, 0], ConstrainedHead(HeadParams()))
+        add_point_contact(b, plant, "hand", [0, 0, 0], [1, 0, 0], ConstrainedHead(case.HEAD))
     with pytest.raises(ValueError, match="direction_W"):
         PointContactAdapter(plant.GetBodyByName("links").index(), [0, 0, 0], [0, 0, 0])
 
@@ -465,17 +466,17 @@ def test_leaf_and_multibody_arm_with_head_linearize_alike():
     """Issue 8: joint 1 + constrained head as LeafSystems (ArmJoint, ConstrainedHead, exact
     ContactLever) and as a MultibodyPlant with the head on its end effector: same linearization."""
     from analysis.linearize import linearize
-    from drake_actuators.human.head import ConstrainedHead, HeadParams
-    from drake_actuators.mechanical.arm_joint import ArmJoint, ArmJointParams, ContactLever
+    from drake_actuators.human.head import ConstrainedHead
+    from drake_actuators.mechanical.arm_joint import ArmJoint, ContactLever
     from diagrams.multibody import SAFETY_ARM_URDF, add_point_contact, load_plant
     L, th, tau = 0.85, 1.2, 20.0
     x_head = L * np.cos(th) + 1e-4          # pressing 0.1 mm: a static point with tau balancing
     lins = []
     for kind in ("leaf", "multibody"):
         b = DiagramBuilder()
-        head = b.AddSystem(ConstrainedHead(HeadParams(position=x_head)))
+        head = b.AddSystem(ConstrainedHead(case.HEAD.replace(position=x_head)))
         if kind == "leaf":
-            j = b.AddSystem(ArmJoint(ArmJointParams(initial_angle=th)))
+            j = b.AddSystem(ArmJoint(case.JOINT1.replace(initial_angle=th)))
             lev = b.AddSystem(ContactLever(L))
             b.Connect(j.GetOutputPort("end_effector_position"), head.GetInputPort("position"))
             b.Connect(head.GetOutputPort("force"), lev.GetInputPort("force"))

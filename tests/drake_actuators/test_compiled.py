@@ -11,10 +11,16 @@ from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
-from diagrams.arm_safety import build_arm_collision
+from diagrams.arm_safety import build_arm_collision as _build_arm_collision
+from diagrams.cases import arm_safety as case
 from diagrams.esea import build_esea
 from drake_actuators.compiled import (CompileError, FloatOnlySystem, codegen, compile_diagram,
                                       transfer_state)
+
+
+def build_arm_collision(actuator, **kw):
+    """The collision diagram on the paper's set-up."""
+    return _build_arm_collision(actuator, params=case.ARM_SAFETY, **kw)
 
 
 def _run(diagram, t_final, outputs, inputs=None, step=None, accuracy=None):
@@ -211,7 +217,7 @@ def test_output_of_state_and_input_with_nonzero_default_state():
     deviation z = x - x0, and the output must see x (regression: it once saw x0 twice)."""
     from drake_actuators.mechanical.arm_joint import GearedMotorParams, SEADrive
     b = DiagramBuilder()
-    s = b.AddNamedSystem("sea_drive", SEADrive(GearedMotorParams(), initial_angle=0.5))
+    s = b.AddNamedSystem("sea_drive", SEADrive(case.JOINT1_MOTOR, initial_angle=0.5))
     b.ExportInput(s.GetInputPort("motor_torque"), "motor_torque")
     b.ExportInput(s.GetInputPort("angle"), "angle")
     for name in ("torque", "friction_torque", "stored_energy", "motor_angle"):
@@ -314,7 +320,6 @@ def test_outputs_merged_into_the_dynamics_unless_that_closes_a_loop():
     assert out[0] == pytest.approx([np.exp(-1.0), -np.exp(-1.0)], rel=1e-4)
     assert out[1] == pytest.approx(out[0], rel=1e-12)
     # the arm's CEA has no such feedback: its outputs merge (dynamics + the discrete update)
-    from diagrams.arm_safety import build_arm_collision
     c = compile_diagram(build_arm_collision("cea"))
     assert sum(isinstance(s, SymbolicVectorSystem) for s in c.GetSystems()) == 2
 

@@ -9,7 +9,8 @@ from pydrake.systems.framework import LeafSystem_
 from drake_actuators import compiled
 from drake_actuators.kernel import (component, component_key, continuous_state,
                                     discrete_outputs, keyed_output, law_outputs, scalar_output)
-from drake_actuators.mechanical.arm_joint import ArmJoint, ArmJointParams, UR5_JOINT1
+from diagrams.cases.arm_safety import JOINT1
+from drake_actuators.mechanical.arm_joint import ArmJoint, ArmJointParams
 
 
 @component("_Scaled_", scope=sys.modules[__name__])
@@ -43,9 +44,9 @@ def test_scalar_conversion_replays_the_constructor_arguments():
 
 
 def test_key_equal_for_equal_arguments_and_class():
-    a, b = ArmJoint(UR5_JOINT1), ArmJoint(ArmJointParams())
+    a, b = ArmJoint(JOINT1), ArmJoint(JOINT1.replace())    # equal, not the same object
     assert component_key(a) == component_key(b)            # equal frozen dataclasses
-    c = ArmJoint(UR5_JOINT1.replace(length=0.9))
+    c = ArmJoint(JOINT1.replace(length=0.9))
     assert component_key(a) != component_key(c)
     assert component_key(a) != component_key(a.ToAutoDiffXd())   # the scalar type is in it
     assert component_key(_Scaled(table=np.ones(3))) is None      # unhashable argument
@@ -61,7 +62,8 @@ def test_params_of_the_wrong_class_is_a_type_error_naming_the_component():
 
 
 def test_compiled_path_checks_each_component_once_per_process(monkeypatch):
-    from diagrams.arm_safety import ARM_SAFETY, _build
+    from diagrams.arm_safety import _build
+    from diagrams.cases.arm_safety import ARM_SAFETY
     calls = []
     real = compiled._symbolic_differs
     monkeypatch.setattr(compiled, "_symbolic_differs",
@@ -199,7 +201,7 @@ def test_state_and_law_outputs_declare_ports_with_their_dependencies():
 @component("_OwnOpening_", scope=sys.modules[__name__], params=ArmJointParams, opening=False)
 def _OwnOpening_(T):
     class Impl(LeafSystem_[T]):
-        def _construct(self, params=UR5_JOINT1, scale=2.0, converter=None):
+        def _construct(self, params=JOINT1, scale=2.0, converter=None):
             LeafSystem_[T].__init__(self, converter)          # opening=False: its own
             self.params = params.replace(length=scale * params.length)
             self.DeclareVectorOutputPort("length", 1, scalar_output(lambda c: self.params.length))
@@ -224,11 +226,10 @@ def _Sampled_(T):
 
 
 def test_the_kernel_opens_the_component_unless_told_not_to():
-    leaf = ArmJoint(UR5_JOINT1)                          # its _construct has no opening
-    assert leaf.params is UR5_JOINT1 and leaf.ToSymbolic().params is UR5_JOINT1
-    assert ArmJoint().params is UR5_JOINT1               # the default parameters too
-    own = _OwnOpening_[None](UR5_JOINT1, scale=3.0)
-    assert own.params.length == 3.0 * UR5_JOINT1.length
+    leaf = ArmJoint(JOINT1)                          # its _construct has no opening
+    assert leaf.params is JOINT1 and leaf.ToSymbolic().params is JOINT1
+    own = _OwnOpening_[None](JOINT1, scale=3.0)
+    assert own.params.length == 3.0 * JOINT1.length
     assert own.ToAutoDiffXd().params == own.params       # the copy replays the arguments
     with pytest.raises(TypeError, match="_OwnOpening: params must be ArmJointParams, got float"):
         _OwnOpening_[None](1.0)

@@ -4,7 +4,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_actuators.control.joint_control import (TRAJECTORY_SEC61, CEAController,
+from diagrams.cases.arm_safety import TRAJECTORY
+from drake_actuators.control.joint_control import (CEAController,
                                                    CEAControllerParams, CollisionDetector,
                                                    cea_gains, lowpass_alpha, natural_frequency,
                                                    quintic_reference, sea_gains)
@@ -14,12 +15,13 @@ def test_trajectory_via_points_and_sec61_extremes():
     L = 0.85
     for t, q, v in zip((0, 0.5, 1, 1.5, 2), (1.257, 0.785, 0.393, 0.785, 1.471),
                        (0, -1.8 / L, 0, 1.8 / L, 0.25 / L)):
-        r = quintic_reference(t)
+        r = quintic_reference(t, TRAJECTORY)
         assert r[0] == pytest.approx(q, abs=1e-12) and r[1] == pytest.approx(v, abs=1e-12)
         assert r[2] == pytest.approx(0.0, abs=1e-9)
-    assert quintic_reference(2.6)[:3] == pytest.approx([1.471 + 0.6 * 0.25 / L, 0.25 / L, 0.0])
+    assert quintic_reference(2.6, TRAJECTORY)[:3] == pytest.approx([1.471 + 0.6 * 0.25 / L,
+                                                                     0.25 / L, 0.0])
     tt = np.linspace(0, 2, 4001)
-    R = np.array([quintic_reference(t, order=4) for t in tt])
+    R = np.array([quintic_reference(t, TRAJECTORY, order=4) for t in tt])
     # "minimum and maximum desired EE linear velocities were -1.8 m/s and 1.8 m/s"
     assert L * R[:, 1].min() == pytest.approx(-1.8, abs=1e-6)
     assert L * R[:, 1].max() == pytest.approx(1.8, abs=1e-6)
@@ -29,7 +31,7 @@ def test_trajectory_via_points_and_sec61_extremes():
     for k in range(4):      # the jerk (and the snap) jump at the knots: compare away from them
         fd = np.gradient(R[:, k], h)
         assert np.max(np.abs(fd[away] - R[away, k + 1])) < 1e-5 * (1 + np.abs(R[:, k + 1]).max())
-    assert TRAJECTORY_SEC61.times[-1] == 2.0
+    assert TRAJECTORY.times[-1] == 2.0
 
 
 def test_cea_gains_eq35_37():
@@ -43,7 +45,7 @@ def test_cea_gains_eq35_37():
 
 def test_sea_gains_eq48_53_from_error_equations():
     I, J, R, K = 6.9175, 1e-3, 100.0, 20e3
-    g = sea_gains(I, J, R, K)
+    g = sea_gains(I, J, R, K, 3.0, 0.7, 0.7)
     wo = natural_frequency(3.0, 0.7)
     assert g.wn_in == pytest.approx(5 * wo)
     assert g.k_dp == pytest.approx(I * wo ** 2) and g.k_dd == pytest.approx(2 * I * 0.7 * wo)
@@ -68,8 +70,10 @@ def _cea_step(theta_meas, desired, prev, p):
 
 
 def test_cea_controller_eq30_first_sample():
-    p = CEAControllerParams(inertia=16.9, coulomb=0.0, viscous=0.0, torque_limit=100.0)
-    g = cea_gains()
+    p = CEAControllerParams(inertia=16.9, gear_ratio=100.0, coulomb=0.0, viscous=0.0,
+                            torque_limit=100.0, stick_velocity=1e-3, bandwidth_hz=3.0, zeta=0.7,
+                            sample_period=1e-3, velocity_cutoff_hz=50.0)
+    g = cea_gains(3.0, 0.7)
     x = _cea_step(1.0, [1.01, 0.2, 3.0, 0.0], 1.0, p)
     tau = 16.9 / 100 * (3.0 + g.kp * 0.01 + g.kd * 0.2)
     assert x[0] == pytest.approx(tau)
@@ -83,7 +87,7 @@ def test_cea_controller_eq30_first_sample():
 def test_perfect_model_error_dynamics():
     """Continuous plant I theta'' = R tau_M with the computed-torque law: the error obeys
     e'' + Kd e' + Kp e = 0 (eq. 34), i.e. decays like the closed form from e(0)."""
-    g = cea_gains()
+    g = cea_gains(3.0, 0.7)
     I, e0 = 16.9, 0.01
     dt, n = 1e-5, 100000
     th, w = 0.0, 0.0
@@ -102,7 +106,7 @@ def test_perfect_model_error_dynamics():
 
 def test_collision_detector_latches_and_delays():
     b = DiagramBuilder()
-    det = b.AddSystem(CollisionDetector(drd=0.005, code=2))
+    det = b.AddSystem(CollisionDetector(drd=0.005, sample_period=1e-3, code=2))
     src = b.AddSystem(ConstantVectorSource([10.0]))
     b.Connect(src.get_output_port(), det.get_input_port(0))
     sim = Simulator(b.Build())
@@ -113,4 +117,4 @@ def test_collision_detector_latches_and_delays():
     sim.AdvanceTo(0.0051)
     assert det.GetOutputPort("reaction").Eval(ctx)[0] == 2.0
     with pytest.raises(ValueError, match="drd"):
-        CollisionDetector(drd=-1.0)
+        CollisionDetector(drd=-1.0, sample_period=1e-3)

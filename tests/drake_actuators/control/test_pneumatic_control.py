@@ -10,13 +10,14 @@ from drake_actuators.control.pneumatic_control import (PneumaticControllerParams
                                                        PneumaticPositionController,
                                                        natural_frequency, pneumatic_gains)
 from drake_actuators.pneumatic.actuator import PneumaticActuatorParams, PneumaticRotaryActuator
-from drake_actuators.pneumatic.valve import ARM_SAFETY_VALVE, flow_function
+from diagrams.cases import arm_safety as case
+from drake_actuators.pneumatic.valve import flow_function
 from tests.conformity import check_feedthrough, check_scalar_conversion, fix_inputs
 
 I_R = 4.75 + 3 * 0.85 ** 2
 AG, RP = 0.0044, 0.0315
 V01, V02 = 2e-5, 2e-5 + 0.0044 * 0.075
-ACT = PneumaticActuatorParams(valve=ARM_SAFETY_VALVE, piston_area=AG, pinion_radius=RP,
+ACT = PneumaticActuatorParams(valve=case.VALVE, piston_area=AG, pinion_radius=RP,
                               volume_1_at_zero=V01, volume_2_at_zero=V02, coulomb_friction=104.0,
                               static_friction=144.0, viscous_friction=355.0, stick_velocity=1e-4,
                               motor_torque_limit=11.6)
@@ -27,7 +28,8 @@ RT = 287.0 * 293.15
 
 def _params(**kw):
     base = dict(actuator=ACT, gains=GAINS, inertia_estimate=I_R, hybrid=True,
-                initial_angle=1.257)
+                initial_angle=1.257, friction_estimate_factor=0.75, sample_period=1e-3,
+                velocity_cutoff_hz=50.0, pressure_rate_feedforward=True)
     base.update(kw)
     return PneumaticControllerParams(**base)
 
@@ -44,7 +46,7 @@ def test_gains_closed_forms_eqs_58_to_63_and_74_to_76():
     assert GAINS.pressure_i == pytest.approx(25 * wp ** 2, rel=1e-14)
     assert GAINS.position_p == pytest.approx(666.3, abs=0.05)
     with pytest.raises(ValueError, match="inertia"):
-        pneumatic_gains(0.0)
+        pneumatic_gains(0.0, 3.0, 0.7)
 
 
 def _update(c, x, inputs):
@@ -81,8 +83,8 @@ def test_one_sample_closed_form():
                               (P2, P2d - P2, I2, V2, V2d, -rate)):
         Pt = r + g.pressure_p * e + g.pressure_i * I
         m = (1.4 * P * Vd + Pt * V) / (1.4 * RT)
-        mu = flow_function(6e5, P, ARM_SAFETY_VALVE) if m > 0 else \
-            flow_function(P, 1.01325e5, ARM_SAFETY_VALVE)
+        mu = flow_function(6e5, P, case.VALVE) if m > 0 else \
+            flow_function(P, 1.01325e5, case.VALVE)
         u.append(np.clip(m / (mu * 2e-6), -10, 10))
     tm = np.clip(g.motor_p * (1.001 - th) + g.motor_d * (0.7 - w), -11.6, 11.6)
     np.testing.assert_allclose(y, [th, w, acc, I1, I2, u[0], u[1], tm, P1d, P2d, tau, tf],

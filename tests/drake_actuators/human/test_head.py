@@ -1,11 +1,12 @@
 import numpy as np
 import pytest
 
+from diagrams.cases import arm_safety as case
 from drake_actuators.human.head import (ConstrainedHead, CoveringParams, HeadParams,
                                         UnconstrainedHead, covering_contact)
 from tests.conformity import check_feedthrough, check_scalar_conversion, fix_inputs
 
-H = HeadParams(position=0.1)
+H = case.HEAD.replace(position=0.1)
 C = CoveringParams(stiffness=15e3, thickness=0.01, min_thickness=0.0025)
 
 
@@ -17,7 +18,7 @@ def test_constrained_closed_form_eq22():
 
 
 def test_head_never_pulls():
-    for cov in (None, C, CoveringParams(stiffness=0.0)):
+    for cov in (None, C, C.replace(stiffness=0.0)):
         for x in np.linspace(0.05, 0.2, 301):
             assert covering_contact(x, 0.1, 150e3, cov)["force"] >= 0.0
         assert covering_contact(0.2, 0.1, 150e3, cov)["force"] == 0.0
@@ -60,6 +61,6 @@ def test_unconstrained_eq27_and_energy():
 
 def test_bad_params():
     with pytest.raises(ValueError, match="min_thickness"):
-        CoveringParams(thickness=0.01, min_thickness=0.02)
+        CoveringParams(stiffness=15e3, thickness=0.01, min_thickness=0.02)
     with pytest.raises(ValueError, match="stiffness"):
-        HeadParams(stiffness=0.0)
+        HeadParams(stiffness=0.0, mass=4.4)

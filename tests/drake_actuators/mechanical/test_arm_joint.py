@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from diagrams.cases import arm_safety as case
 from drake_actuators.mechanical.arm_joint import (ArmJoint, ArmJointParams, CEADrive,
                                                   GearedMotorParams, SEADrive)
 from tests.conformity import (check_feedthrough, check_linearization_fd,
@@ -8,7 +9,8 @@ from tests.conformity import (check_feedthrough, check_linearization_fd,
 
 
 def test_inertia_eq4_eq7_and_dynamics_eq1():
-    p = ArmJointParams(actuator_inertia=GearedMotorParams(motor_inertia=1e-4).reflected_inertia)
+    m = case.JOINT1_MOTOR.replace(motor_inertia=1e-4)
+    p = case.JOINT1.replace(actuator_inertia=m.reflected_inertia)
     assert p.arm_inertia == pytest.approx(4.75 + 3 * 0.85 ** 2)
     assert p.total_inertia == pytest.approx(4.75 + 3 * 0.85 ** 2 + 1e-4 * 100 ** 2)
     j = ArmJoint(p)
@@ -26,7 +28,7 @@ def test_inertia_eq4_eq7_and_dynamics_eq1():
 
 
 def test_cea_drive_eq3_eq5():
-    m = GearedMotorParams()
+    m = case.JOINT1_MOTOR
     d = CEADrive(m)
     c = d.CreateDefaultContext()
     fix_inputs(d, c, {"motor_torque": 1.0, "angular_velocity": 2.0})
@@ -45,7 +47,7 @@ def test_cea_drive_holds_against_the_load_torque():
     the reflected load: a joint pressed against a head with 1.5 N m on the motor stays held
     (joint torque = -load) when the net driving torque is below tau_C1, and slips with the
     Coulomb torque against the net torque's direction otherwise."""
-    m = GearedMotorParams()
+    m = case.JOINT1_MOTOR
     d = CEADrive(m)
     c = d.CreateDefaultContext()
     fix_inputs(d, c, {"motor_torque": 1.5, "angular_velocity": 0.0, "load_torque": -140.0})
@@ -62,7 +64,7 @@ def test_cea_drive_holds_against_the_load_torque():
 
 
 def test_sea_drive_eq8_eq9_and_linearization():
-    m = GearedMotorParams()
+    m = case.JOINT1_MOTOR
     s = SEADrive(m, initial_angle=0.5)
     c = s.CreateDefaultContext()
     assert c.get_continuous_state_vector().CopyToVector() == pytest.approx([50.0, 0.0])
@@ -95,7 +97,7 @@ def test_contact_lever_is_r_cross_f():
 
 def test_end_effector_is_mirrored_on_the_far_side_of_the_base():
     # the x-only contact must not meet the head at -theta_head (see the module docstring)
-    j = ArmJoint(ArmJointParams())
+    j = ArmJoint(case.JOINT1)
     c = j.CreateDefaultContext()
     L, w = 0.85, 0.7
 

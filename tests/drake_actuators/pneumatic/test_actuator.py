@@ -5,13 +5,14 @@ import pytest
 
 from drake_actuators.pneumatic.actuator import (PRESSURE_STATE_UNIT, PneumaticActuatorParams,
                                                 PneumaticRotaryActuator)
-from drake_actuators.pneumatic.valve import ARM_SAFETY_VALVE, valve_mass_flow
+from diagrams.cases import arm_safety as case
+from drake_actuators.pneumatic.valve import valve_mass_flow
 from tests.conformity import (check_feedthrough, check_linearization_fd,
                               check_scalar_conversion, fix_inputs)
 
 AG, RP = 0.0044, 0.0315
 V01, V02 = 2e-5, 2e-5 + 0.0044 * 0.075
-P = PneumaticActuatorParams(valve=ARM_SAFETY_VALVE, piston_area=AG, pinion_radius=RP,
+P = PneumaticActuatorParams(valve=case.VALVE, piston_area=AG, pinion_radius=RP,
                             volume_1_at_zero=V01, volume_2_at_zero=V02, coulomb_friction=104.0,
                             static_friction=144.0, viscous_friction=355.0, stick_velocity=1e-4,
                             motor_torque_limit=11.6)
@@ -107,8 +108,8 @@ def test_pressure_derivatives_eqs_14_to_20():
     s = PneumaticRotaryActuator(P)
     ctx = _ctx(s)
     xd = s.EvalTimeDerivatives(ctx).CopyToVector() * U
-    m1 = valve_mass_flow(3.0, X[0], ARM_SAFETY_VALVE)
-    m2 = valve_mass_flow(-2.0, X[1], ARM_SAFETY_VALVE)
+    m1 = valve_mass_flow(3.0, X[0], case.VALVE)
+    m2 = valve_mass_flow(-2.0, X[1], case.VALVE)
     V1, V2 = V01 + AG * RP * 1.0, V02 - AG * RP * 1.0
     V1d, V2d = AG * RP * 0.8, -AG * RP * 0.8
     np.testing.assert_allclose(xd, [(1.4 * RT * m1 - 1.4 * X[0] * V1d) / V1,
@@ -171,7 +172,7 @@ def test_volumes_follow_eq_15_on_the_stroke_and_stop_at_its_ends():
     s = PneumaticRotaryActuator(PS)
     ctx = _ctx(s, {**INPUTS, "angle": -0.4, "angular_velocity": -5.0})
     np.testing.assert_allclose(s.GetOutputPort("volume").Eval(ctx), [V01, V02], rtol=1e-15)
-    m1 = valve_mass_flow(3.0, X[0], ARM_SAFETY_VALVE)
+    m1 = valve_mass_flow(3.0, X[0], case.VALVE)
     assert s.EvalTimeDerivatives(ctx)[0] * U == pytest.approx(KRT * m1 / V01, rel=1e-13)
 
 
@@ -180,7 +181,7 @@ def test_vented_chamber_eigenvalue_at_the_end_of_stroke():
     stroke it is -k R T A_v dmu/dP / V_01; without, V_01 becomes the 1e-7 m^3 floor (200x
     stiffer: the explicit-RK3 step limit 2.51/|lambda| drops from 150 us to 0.76 us)."""
     from pydrake.autodiffutils import AutoDiffXd
-    v = ARM_SAFETY_VALVE
+    v = case.VALVE
     pa = v.atmospheric_pressure
     # slope of eq. (17) at P_u = P_d = P_atm with the signed root x / (x^2 + w^2)^(1/4) (slope
     # 1/sqrt(w) at x = 0): mu ~ C2 Cf P_atm / sqrt(T) x / sqrt(w), x ~ (k-1)/k dP/P_atm

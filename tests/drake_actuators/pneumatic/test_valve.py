@@ -4,14 +4,15 @@ import numpy as np
 import pytest
 from pydrake.autodiffutils import AutoDiffXd
 
-from drake_actuators.pneumatic.valve import (ARM_SAFETY_VALVE, ProportionalValve,
+from diagrams.cases import arm_safety as case
+from drake_actuators.pneumatic.valve import (ProportionalValve,
                                              critical_pressure_ratio,
                                              flow_function, ideal_gas_coefficients,
                                              valve_mass_flow)
 from tests.conformity import (check_feedthrough, check_linearization_fd,
                               check_scalar_conversion, fix_inputs)
 
-P = ARM_SAFETY_VALVE
+P = case.VALVE
 C1_IDEAL, C2_IDEAL = ideal_gas_coefficients(1.4, 287.0)
 IDEAL = dataclasses.replace(P, sonic_coefficient=C1_IDEAL, subsonic_coefficient=C2_IDEAL)
 

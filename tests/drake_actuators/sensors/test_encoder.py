@@ -4,13 +4,22 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_actuators.sensors.encoder import QR12_ENCODER, QuantizingEncoder, quantize_angle
+from diagrams.cases import arm_safety as case
+from drake_actuators.sensors.encoder import QuantizingEncoder
+from drake_actuators.sensors.encoder import quantize_angle as _quantize
+
+E = case.ENCODER
+
+
+def quantize_angle(theta):
+    return _quantize(theta, E.counts_per_revolution)
+
 
 Q = 2 * np.pi / 80000
 
 
 def test_quantization_is_round_not_floor():
-    assert QR12_ENCODER.resolution == pytest.approx(Q)
+    assert E.resolution == pytest.approx(Q)
     assert quantize_angle(0.49 * Q) == 0.0
     assert quantize_angle(0.51 * Q) == pytest.approx(Q)
     assert quantize_angle(-0.51 * Q) == pytest.approx(-Q)
@@ -22,13 +31,13 @@ def test_quantization_is_round_not_floor():
 
 
 def test_stateless_and_held_forms():
-    s = QuantizingEncoder()
+    s = QuantizingEncoder(E)
     c = s.CreateDefaultContext()
     s.get_input_port(0).FixValue(c, [1.257])
     assert s.get_output_port(0).Eval(c)[0] == pytest.approx(quantize_angle(1.257))
     b = DiagramBuilder()
     src = b.AddSystem(ConstantVectorSource([0.3]))
-    e = b.AddSystem(QuantizingEncoder(sample_period=1e-3, initial_angle=0.0))
+    e = b.AddSystem(QuantizingEncoder(E, sample_period=1e-3, initial_angle=0.0))
     b.Connect(src.get_output_port(), e.get_input_port(0))
     d = b.Build()
     sim = Simulator(d)
@@ -38,7 +47,7 @@ def test_stateless_and_held_forms():
     sim.AdvanceTo(0.0005)
     assert e.get_output_port(0).Eval(ec)[0] == pytest.approx(quantize_angle(0.3))
     with pytest.raises(ValueError, match="sample_period"):
-        QuantizingEncoder(sample_period=0.0)
+        QuantizingEncoder(E, sample_period=0.0)
 
 
 def test_scalar_conversion_passes_the_angle_through():
@@ -46,7 +55,7 @@ def test_scalar_conversion_passes_the_angle_through():
     has zero derivative almost everywhere and no symbolic form)."""
     from pydrake.autodiffutils import AutoDiffXd
     from pydrake.symbolic import Expression, Variable
-    s = QuantizingEncoder()
+    s = QuantizingEncoder(E)
     ad = s.ToAutoDiffXd()
     c = ad.CreateDefaultContext()
     ad.get_input_port(0).FixValue(c, [AutoDiffXd(0.3 + 0.4 * Q, np.array([1.0]))])
@@ -63,7 +72,7 @@ def test_scalar_conversion_passes_the_angle_through():
 def test_compiled_form_quantizes_in_its_symbolic_form():
     """compiled_form() (what compile_diagram fuses) gives the float law in Expression form."""
     from pydrake.symbolic import Expression
-    s = QuantizingEncoder()
+    s = QuantizingEncoder(E)
     sym = s.compiled_form().ToSymbolic()
     cs = sym.CreateDefaultContext()
     for theta in (0.3 + 0.4 * Q, 0.3 + 0.6 * Q, -0.3 - 0.4 * Q, -0.3 - 0.6 * Q, 2.5 * Q, -2.5 * Q,
@@ -72,4 +81,4 @@ def test_compiled_form_quantizes_in_its_symbolic_form():
         got = sym.get_output_port(0).Eval(cs)[0].Evaluate()
         assert got == quantize_angle(theta), theta
     with pytest.raises(TypeError, match="exact_symbolic"):
-        QuantizingEncoder(exact_symbolic="yes")
+        QuantizingEncoder(E, exact_symbolic="yes")

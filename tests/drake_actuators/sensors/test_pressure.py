@@ -4,14 +4,14 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
-from drake_actuators.sensors.pressure import (ARM_SAFETY_PRESSURE_SENSOR, PressureSensor,
-                                              PressureSensorParams, uniform_hash)
+from diagrams.cases import arm_safety as case
+from drake_actuators.sensors.pressure import PressureSensor, PressureSensorParams, uniform_hash
 from tests.conformity import check_feedthrough, check_scalar_conversion, fix_inputs
 
 P_TRUE = [3.5e5, 4.2e5]
 
 
-def _run(seed, t_final=0.5, params=ARM_SAFETY_PRESSURE_SENSOR):
+def _run(seed, t_final=0.5, params=case.PRESSURE_SENSOR):
     b = DiagramBuilder()
     src = b.AddSystem(ConstantVectorSource(P_TRUE))
     s = b.AddSystem(PressureSensor(params))
@@ -62,7 +62,7 @@ def test_default_seed_from_params_and_sample_and_hold_timing():
 
 
 def test_conversion_and_feedthrough():
-    s = PressureSensor(ARM_SAFETY_PRESSURE_SENSOR)
+    s = PressureSensor(case.PRESSURE_SENSOR)
     check_scalar_conversion(s, {"pressure": P_TRUE})
     check_feedthrough(s, {("pressure", "pressure"): True, ("pressure", "relative_noise"): False})
 
