@@ -32,9 +32,8 @@ paper says only "such that the collision happened after 2 s").
 
 The paper's values, and those it omits (:data:`~diagrams.cases.arm_safety.ASSUMPTIONS`), are in
 its case module :mod:`diagrams.cases.arm_safety` (:data:`~diagrams.cases.arm_safety.ARM_SAFETY`);
-the report's sensitivity table (``analysis.reproduce.arm_safety``) gives the headline MIFs'
-sensitivity to each. This module builds the diagram only; the runner and its metrics (MIF, RMSE)
-are ``analysis.arm_collision``.
+the reproduction report gives the headline MIFs' sensitivity to each. This module builds the
+diagram only; the runner and its metrics (MIF, RMSE) are ``analysis.arm_collision``.
 """
 
 from __future__ import annotations

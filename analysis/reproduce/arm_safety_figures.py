@@ -20,7 +20,7 @@ _COV = case.ARM_SAFETY.covering
 _COVERING = f"{100 * _COV.thickness:g} cm {_COV.stiffness / 1e3:g} kN/m"
 #: The ISO/TS 15066 head limit as the texts name it ("130 N"), from analysis.iso15066.
 _LIMIT = f"{ISO_HEAD_LIMIT:g} N"
-_PNEUMATIC = True
+#: The four actuators of the comparison, in the figures' order.
 _ACTS = list(case.ACTUATORS)
 
 
@@ -50,7 +50,7 @@ def draw_figures(ws, out_dir) -> list:
     os.makedirs(out_dir, exist_ok=True)
     figs = []
     # Figs. 7-8 (and 9-10): motion control
-    for a, fig_no in (("cea", 7), ("sea", 8)) + ((("pa", 9), ("hpea", 10)) if _PNEUMATIC else ()):
+    for a, fig_no in zip(_ACTS, (7, 8, 9, 10)):
         r = ws.run(a, "none", False, 2.0)
         t = r.time
         fig, ax = plt.subplots(4, 1, figsize=(7, 9), sharex=True)

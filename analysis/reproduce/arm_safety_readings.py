@@ -23,7 +23,6 @@ from drake_actuators.control.joint_control import quintic_reference, sea_gains
 
 #: The actuators of the comparison (the PA/HPEA use none of the motor values).
 _ACTS = list(case.ACTUATORS)
-_PNEUMATIC = True
 
 
 def mif_point(point, params: ArmSafetyParams = case.ARM_SAFETY):
@@ -343,8 +342,7 @@ def _reading_outputs(ws, p):
 def _readings_cached(ws):
     from analysis.calibrate import Target, compare_readings, value_needed
     targets = [Target(c.id, c.published, tolerance=c.tolerance, check=c.check)
-               for c in map(claim, READING_TARGETS + (("fig11_pa_smallest",) if _PNEUMATIC
-                                                      else ()))]
+               for c in map(claim, READING_TARGETS + ("fig11_pa_smallest",))]
     j0, j_k = case.ARM_SAFETY.motor.motor_inertia, _k_tau_p_zero_inertia()
     readings = {
         f"motor side, J_1 = {j0:.2g} (documented set)": ("motor", j0),
