@@ -34,8 +34,8 @@ from drake_actuators.mechanical.rotary import RotaryInertia, RotaryInertiaParams
 from drake_actuators.params import Params
 from drake_actuators.pneumatic.actuator import PneumaticActuatorParams, PneumaticRotaryActuator
 from drake_actuators.pneumatic.chamber import ChamberGroup, ChamberGroupParams
-from drake_actuators.pneumatic.valve import ARM_SAFETY_VALVE, ProportionalValve, \
-    ProportionalValveParams
+from diagrams.cases.arm_safety import VALVE as ARM_SAFETY_VALVE
+from drake_actuators.pneumatic.valve import ProportionalValve, ProportionalValveParams
 from drake_actuators.sensors.encoder import EncoderParams, QuantizingEncoder
 from drake_actuators.sensors.pressure import PressureSensor, PressureSensorParams
 
@@ -104,7 +104,7 @@ class PneumaticJointParams(Params):
     actuator: PneumaticActuatorParams
     load: RotaryInertiaParams
     encoder: EncoderParams = EncoderParams(counts_per_revolution=80_000)
-    pressure_sensor: PressureSensorParams = PressureSensorParams(relative_noise=1e-3,
+    pressure_sensor: PressureSensorParams = PressureSensorParams(size=2, relative_noise=1e-3,
                                                                  sample_period=1e-3)
 
 
