@@ -16,6 +16,8 @@ Faults: ``timeout=`` limits each point's wall time (a point past it is recorded 
 process (a segfault, ``os._exit``) is recorded as ``WorkerDied`` under its own key and a new
 worker takes over; ``<out_path>.lock`` keeps a second sweep off the same file
 (:class:`SweepLockedError` names the holder's pid; a lock left by a dead process is taken over).
+The default pool is :mod:`analysis.pool`'s (:func:`analysis.pool.run_tasks` runs any list of tasks
+on it, without a results file): its workers die with the sweep's process, even by SIGKILL.
 
 Drake Diagrams, Systems, Contexts and Simulators cannot be pickled: ``fn`` must be a top-level
 (importable) function that takes plain parameters and builds its diagram inside the worker, e.g.::
@@ -46,19 +48,17 @@ import errno
 import itertools
 import json
 import math
-import multiprocessing
-import multiprocessing.connection
 import os
-import pickle
 import signal
 import socket
 import threading
 import time
-import traceback
 import warnings
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any, Callable
+
+from analysis.pool import WorkerStartError, _error, _failure, check_picklable, pool_run
 
 __all__ = ["sweep", "grid_product", "load_results", "point_key", "SweepResult", "SweepError",
            "SweepLockedError", "SERIAL"]
@@ -123,13 +123,6 @@ def _canonical_point(index: int, point) -> str:
 # the worker side
 # ----------------------------------------------------------------------------------------------
 
-def _failure(exc: BaseException, t0: float, tb: str | None = None) -> dict:
-    return {"result": None,
-            "error": {"type": type(exc).__name__, "message": str(exc),
-                      "traceback": tb if tb is not None else traceback.format_exc()},
-            "seconds": time.perf_counter() - t0}
-
-
 def _run_point(fn: Callable, point: Mapping) -> dict:
     """Run ``fn(point)`` and return ``{"result", "error", "seconds"}``; never raises an Exception.
 
@@ -149,14 +142,6 @@ def _run_point(fn: Callable, point: Mapping) -> dict:
         err = TypeError(f"fn returned a value that is not JSON serialisable ({exc}): {text}")
         return _failure(err, t0, tb=f"TypeError: {err}\n")
     return {"result": result, "error": None, "seconds": time.perf_counter() - t0}
-
-
-def _error(type_name: str, message: str, seconds: float) -> dict:
-    """A failure recorded by the sweep itself (no traceback in fn: a timeout, a dead worker)."""
-    return {"result": None,
-            "error": {"type": type_name, "message": message,
-                      "traceback": f"{type_name}: {message}\n"},
-            "seconds": seconds}
 
 
 class _PointTimeout(BaseException):
@@ -189,33 +174,6 @@ def _run_point_serial(fn: Callable, point: Mapping, timeout: float | None) -> di
     finally:
         signal.signal(signal.SIGALRM, old)
     return out
-
-
-def _worker_main(conn, fn, inherited=()):
-    """A worker process of the default pool: runs one point at a time, sent by the parent as
-    ``(key, point)``; replies ``("done", key, out)``. The parent alone handles Ctrl-C; SIGTERM
-    (the parent stopping this worker) ends it at once, whatever the parent's handler was.
-    ``inherited``: the parent's ends of the workers' pipes, copied here by fork; closed, so that
-    this worker (and the others) see end-of-file when the parent dies, and exit."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    for c in inherited:
-        c.close()
-    try:
-        conn.send(("ready", os.getpid()))
-        while True:
-            msg = conn.recv()
-            if msg is None:
-                return
-            k, point = msg
-            try:
-                out = _run_point(fn, point)
-            except KeyboardInterrupt:  # raised by fn itself: stop the sweep, as in the parent
-                conn.send(("interrupt", k, None))
-                return
-            conn.send(("done", k, out))
-    except (EOFError, OSError):  # the parent is gone (killed): nothing to report to, exit
-        return
 
 
 # ----------------------------------------------------------------------------------------------
@@ -804,162 +762,37 @@ def _run_serial(fn, unique, todo, log, progress, timeout):
 
 
 def _check_picklable(fn):
-    try:
-        pickle.dumps(fn)
-    except Exception as exc:  # noqa: BLE001 - PicklingError, AttributeError, TypeError
-        raise TypeError(f"fn {fn!r} cannot be pickled for a process pool ({exc}); define it "
-                        f"at the top level of a module, or use executor={SERIAL!r}") from None
-
-
-_STOP_GRACE = 2.0  # s from SIGTERM to SIGKILL when a worker of the default pool is stopped
-
-
-def _exit_text(code) -> str:
-    if code is None:
-        return "it did not exit"
-    if code < 0:
-        try:
-            return f"killed by signal {signal.Signals(-code).name}"
-        except ValueError:
-            return f"killed by signal {-code}"
-    return f"exit code {code}"
-
-
-class _Worker:
-    """One process of the default pool and the point it runs (``key``, ``started``)."""
-
-    def __init__(self, ctx, fn, others=()):
-        self.conn, child = ctx.Pipe(duplex=True)
-        # a forked worker gets copies of the parent's pipe ends (its own and the other
-        # workers'): it closes them, or no worker would see end-of-file when the parent dies
-        inherited = [self.conn, *(w.conn for w in others if not w.conn.closed)] \
-            if ctx.get_start_method() == "fork" else []
-        self.proc = ctx.Process(target=_worker_main, args=(child, fn, inherited),
-                                name="sweep-worker")
-        self.proc.start()
-        child.close()
-        self.ready = False
-        self.key = None
-        self.started = None  # time.monotonic() and time.perf_counter() at the send
-        self.t0 = None
-
-    def send(self, k, point):
-        self.conn.send((k, point))
-        self.key, self.started, self.t0 = k, time.monotonic(), time.perf_counter()
-
-    def receive(self):
-        """``("done", key, out)``, ``("interrupt", key, None)``, ``("dead", None, exit code)``
-        or None (still running)."""
-        while True:
-            try:
-                if not self.conn.poll():
-                    break
-                msg = self.conn.recv()
-            except (EOFError, OSError):
-                return "dead", None, self.exit_code()
-            if msg[0] == "ready":
-                self.ready = True
-                continue
-            return msg
-        if not self.proc.is_alive():
-            return "dead", None, self.exit_code()
-        return None
-
-    def exit_code(self):
-        self.proc.join(timeout=_STOP_GRACE)
-        return self.proc.exitcode
-
-    def stop(self):
-        """SIGTERM, then SIGKILL if it is still there after the grace time."""
-        if self.proc.is_alive():
-            self.proc.terminate()
-            self.proc.join(timeout=_STOP_GRACE)
-            if self.proc.is_alive():
-                self.proc.kill()
-                self.proc.join(timeout=_STOP_GRACE)
-        self.conn.close()
+    check_picklable(fn, f"define it at the top level of a module, or use executor={SERIAL!r}")
 
 
 def _run_own_pool(fn, unique, todo, log, progress, max_workers, timeout):
-    """The default executor: worker processes that run one point each at a time, so that a
-    point that kills its worker, or runs past ``timeout``, is recorded under its own key."""
+    """The default executor: the pool of :mod:`analysis.pool` (worker processes that run one
+    point each at a time, so that a point that kills its worker, or runs past ``timeout``, is
+    recorded under its own key; workers that die with this process)."""
     _check_picklable(fn)
-    ctx = multiprocessing.get_context()
-    n = min(max_workers or os.cpu_count() or 1, len(todo))
-    queue = iter(todo)
-    workers: list[_Worker] = []
-    bar = None
+    bar = count = None
 
-    def assign(w):
-        k = next(queue, None)
-        if k is not None:
-            w.send(k, unique[k][0])
-
-    def finish(w, out):
-        rec = _record(w.key, unique[w.key][1], out)
-        w.key = w.started = w.t0 = None
-        log.append(rec)
-        count.done(rec)
-
-    try:
-        for _ in range(n):  # before tqdm draws anything
-            workers.append(_Worker(ctx, fn, workers))
-            assign(workers[-1])
+    def started():  # after the first fork, before tqdm draws anything
+        nonlocal bar, count
         bar = _progress_bar(log, unique, todo, progress)
         count = _Counter(bar)
-        while True:
-            busy = [w for w in workers if w.key is not None]
-            if not busy:
-                break
-            wait_s = None
-            if timeout is not None:
-                wait_s = max(0.0, min(w.started for w in busy) + timeout - time.monotonic())
-            multiprocessing.connection.wait([w.conn for w in busy] + [w.proc.sentinel
-                                                                      for w in busy], wait_s)
-            for i, w in enumerate(workers):
-                if w.key is None:
-                    continue
-                msg = w.receive()
-                if msg is not None and msg[0] == "done":
-                    finish(w, msg[2])
-                    assign(w)
-                elif msg is not None and msg[0] == "interrupt":
-                    raise KeyboardInterrupt
-                elif msg is not None:  # died
-                    w.stop()
-                    if not w.ready:
-                        raise SweepError(
-                            f"a worker process of the sweep died before it could take a point "
-                            f"({_exit_text(msg[2])}): can fn be unpickled in a new process? "
-                            f"{len(log.records)} points are saved in {log.path}; re-run to resume "
-                            f"(executor={SERIAL!r} runs fn in this process)")
-                    pid = w.proc.pid
-                    finish(w, _error(
-                        "WorkerDied", f"the worker process (pid {pid}) running this point died "
-                        f"without returning a result: {_exit_text(msg[2])} (a crash in native "
-                        "code, os._exit, the out-of-memory killer, ...); run the point with "
-                        f"executor={SERIAL!r} to debug it", time.perf_counter() - w.t0))
-                    workers[i] = _Worker(ctx, fn, workers)
-                    assign(workers[i])
-                elif timeout is not None and time.monotonic() - w.started >= timeout:
-                    seconds = time.perf_counter() - w.t0
-                    w.stop()
-                    finish(w, _error(
-                        "TimeoutError", f"the point ran longer than timeout = {timeout:g} s "
-                        f"(stopped after {seconds:.3g} s; its worker process, pid {w.proc.pid}, "
-                        "was killed)", seconds))
-                    workers[i] = _Worker(ctx, fn, workers)
-                    assign(workers[i])
-        for w in workers:  # normal end: ask them to exit
-            try:
-                w.conn.send(None)
-            except OSError:
-                pass
-        for w in workers:
-            w.proc.join(timeout=_STOP_GRACE)
+
+    run = pool_run(fn, todo, lambda k: unique[k][0], max_workers, timeout, runner=_run_point,
+                   noun="point", debug=f"run the point with executor={SERIAL!r} to debug it",
+                   started=started)
+    try:
+        for k, out in run:
+            rec = _record(k, unique[k][1], out)
+            log.append(rec)
+            count.done(rec)
+    except WorkerStartError as exc:
+        raise SweepError(
+            f"a worker process of the sweep died before it could take a point ({exc.exit}): "
+            f"can fn be unpickled in a new process? {len(log.records)} points are saved in "
+            f"{log.path}; re-run to resume (executor={SERIAL!r} runs fn in this process)") \
+            from None
     finally:
-        for w in workers:  # Ctrl-C or an error: the points running are lost (re-run on resume)
-            w.stop()
+        run.close()  # Ctrl-C or an error: the points running are lost (re-run on resume)
         if bar is not None:
             bar.close()
 

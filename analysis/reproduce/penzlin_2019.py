@@ -17,10 +17,10 @@ from __future__ import annotations
 
 import functools
 import os
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from analysis.pool import PoolError, run_tasks
 from analysis.reproduce.registry import Claim, Outcome, assumptions_section, published, register
 from analysis.simulate import simulate
 from analysis.time_response import step_metrics
@@ -144,13 +144,14 @@ def _run_gait_args(args):
 
 
 def _run_gaits(args, parallel, workers):
-    """:func:`run_gait` for each argument tuple of ``args``: in a process pool of ``workers``
-    if ``parallel``, else (or when no pool can be started) one after the other."""
+    """:func:`run_gait` for each argument tuple of ``args``: on :mod:`analysis.pool` (``workers``
+    processes) if ``parallel``, else (or when no pool can be started) one after the other."""
     if parallel:
-        try:
-            with ProcessPoolExecutor(max_workers=workers) as ex:
-                return list(ex.map(_run_gait_args, args))
-        except Exception:       # no process pool available: run serially
+        try:  # in the order of args; a failed run raises its error
+            done = sorted(run_tasks(_run_gait_args, args, max_workers=workers),
+                          key=lambda r: r.index)
+            return [r.value() for r in done]
+        except (PoolError, OSError):    # no process pool available: run serially
             pass
     return [run_gait(*a) for a in args]
 

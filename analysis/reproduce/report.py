@@ -1,12 +1,15 @@
 """Run the registered claims and write ``report.md``, ``report.json`` and the figures.
 
-``drake-actuators reproduce [paper|all] --out DIR [--jobs N]`` calls :func:`run`. With one job
-the rows run in registry order with a progress bar; with more (the default: one per core) each
-paper -- its claims, then its figures and tables -- and the benchmark section run as separate
-tasks in a process pool, longest first, and the rows are put back in registry order. Each paper's
-claims share one workspace (its cached simulations) either way, so the numbers do not depend on
-the number of jobs. Ctrl-C stops cleanly and the rows done so far are still written (marked
-``interrupted`` in the JSON).
+``drake-actuators reproduce [paper|all] --out DIR [--jobs N]`` calls :func:`run`. The report is
+one list of named tasks, run by one code path: each paper (its claims, then its figures and
+tables) and, for ``all``, the report sections of :data:`SECTIONS` (the benchmark's). With one
+job they run in this process in registry order with a progress bar per claim; with more (the
+default: one per core) on the process pool of :mod:`analysis.pool` (the sweep's: a worker that
+dies is reported under its task, and the workers die with this process, even by SIGKILL),
+longest first, and the rows are put back in registry order. Each paper's claims share one
+workspace (its cached simulations) either way, so the numbers do not depend on the number of
+jobs. Ctrl-C (or SIGTERM through the CLI) stops cleanly and the rows done so far are still
+written (marked ``interrupted`` in the JSON).
 
 Row cache: every finished task (a paper's rows with its figures and tables, or the benchmark
 section) is written at once to ``DIR/.report-cache/<task>.pkl`` (atomically: a temporary file
@@ -24,20 +27,21 @@ from __future__ import annotations
 
 from collections import Counter
 
-import concurrent.futures as cf
+import functools
 import hashlib
 import json
 import math
 import os
 import pickle
 import re
-import signal
 import sys
 import time
 import warnings
 
 import numpy as np
 
+from analysis.benchmark import report_section
+from analysis.pool import run_tasks
 from analysis.reproduce.registry import (PAPERS, VERDICTS, Row, claims_for, evaluate,
                                          paper_modules)
 
@@ -207,39 +211,59 @@ class _RowCache:
                 pass
 
 
-def _task_keys(paper, figures, claims, mods):
+def _benchmark(out_dir, full, figures, on_row=None):
+    """The benchmark section (:func:`analysis.benchmark.report_section`): no claims."""
+    return [], report_section(out_dir)
+
+
+#: The report's sections that are not a paper's claims: name -> task, called as the papers' are
+#: (``task(out_dir, full, figures, on_row) -> (rows, section)``); ``reproduce all`` with figures
+#: runs them after the papers.
+SECTIONS = {"benchmark": _benchmark}
+
+
+def _paper(key, out_dir, full, figures, on_row=None):
+    """One paper's claims, then its figures and tables: ``([(claim id, outcome, verdict,
+    error)], section or None)``; ``on_row(row)`` is called after each claim."""
+    mod = next(m for m in _paper_modules(key) if m.PAPER == key)
+    ws = mod.Workspace(out_dir=out_dir, full=full)
+    rows = []
+    for c in claims_for(key):
+        if c.paper == key:
+            r = evaluate(c, ws)
+            rows.append((c.id, r.outcome, r.verdict, r.error))
+            if on_row is not None:
+                on_row(r)
+    return rows, (mod.write_figures_and_tables(ws, out_dir) if figures else None)
+
+
+def _tasks(paper, figures, claims, mods) -> list:
+    """The report's tasks, by name, in report order: the papers' (a paper module, or a paper
+    with claims), then the sections of :data:`SECTIONS` for ``all`` with figures."""
     keys = [m.PAPER for m in mods]
     keys += [k for k in dict.fromkeys(c.paper for c in claims) if k not in keys]
     if figures and paper == "all":
-        keys.append("benchmark")
+        keys += list(SECTIONS)
     return keys
 
 
-def _paper_task(key, out_dir, full, figures):
-    """One paper's claims and figures (or, for ``key == "benchmark"``, the benchmark section) in
-    a worker process: ``(key, [(claim id, outcome, verdict, error)], extra, seconds)``."""
+def _run_task(key, out_dir, full, figures, on_row=None):
+    """One task of the report (a paper, or a section of :data:`SECTIONS`), here or in a worker
+    process: ``(key, [(claim id, outcome, verdict, error)], section or None, seconds)``."""
     t = time.perf_counter()
-    if key == "benchmark":
-        from analysis.benchmark import report_section
-        return key, [], report_section(out_dir), time.perf_counter() - t
-    mod = next(m for m in _paper_modules(key) if m.PAPER == key)
-    ws = mod.Workspace(out_dir=out_dir, full=full)
-    rows = [evaluate(c, ws) for c in claims_for(key) if c.paper == key]
-    extra = mod.write_figures_and_tables(ws, out_dir) if figures else None
-    return (key, [(r.claim.id, r.outcome, r.verdict, r.error) for r in rows], extra,
-            time.perf_counter() - t)
+    task = SECTIONS.get(key, functools.partial(_paper, key))
+    rows, section = task(out_dir, full, figures, on_row)
+    return key, rows, section, time.perf_counter() - t
+
+
+def _pool_task(args):
+    """:func:`_run_task` of ``(key, out_dir, full, figures)`` (a task of the process pool)."""
+    return _run_task(*args)
 
 
 def sigterm_as_interrupt(signum, frame):
-    """A signal handler: SIGTERM ends a run as Ctrl-C does (the CLI and the report's workers)."""
+    """A signal handler: SIGTERM ends a run as Ctrl-C does (the CLI)."""
     raise KeyboardInterrupt
-
-
-def _worker_signals():
-    """In a report worker: Ctrl-C goes to the parent only; SIGTERM (from the parent stopping
-    the pool) raises KeyboardInterrupt, so a sweep running in the worker stops its own pool."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, sigterm_as_interrupt)
 
 
 def _take(result, by_id, done, extra, by_paper):
@@ -252,59 +276,88 @@ def _take(result, by_id, done, extra, by_paper):
     by_paper[key] = seconds
 
 
-def _run_parallel(paper, out_dir, full, figures, progress, jobs, claims, cache):
-    keys = list(dict.fromkeys(c.paper for c in claims))
-    if figures and paper == "all":
-        keys.append("benchmark")
-    cached = {k: cache.load(k) for k in keys}  # registry order, as the serial run
-    keys.sort(key=lambda k: _TASK_ORDER.index(k) if k in _TASK_ORDER else -1)
+def _bar(progress, **kw):
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover
+        return None
+
+    class Bar(tqdm):
+        monitor_interval = 0  # no monitor thread: the pool forks new workers meanwhile
+
+    return Bar(disable=not progress, **kw)
+
+
+def _ordered(extra, keys):
+    """The sections of ``extra`` in report order."""
+    return {k: extra[k] for k in keys if k in extra}
+
+
+def _run_tasks(keys, out_dir, full, figures, progress, jobs, claims, cache):
+    """Run the report's tasks ``keys`` (report order) with one code path: a task found in the
+    cache (``resume``) is taken from it; the others run in this process one after the other
+    (``jobs == 1`` or a single task: a progress bar per claim) or on the process pool of
+    :mod:`analysis.pool` (longest first, a bar per task). Each finished task goes to the cache
+    at once. Ctrl-C / SIGTERM (KeyboardInterrupt) stops the run: the tasks done so far (and,
+    in this process, the rows of the running task) are kept and the run is marked interrupted,
+    as it is when a worker dies (the other tasks finish).
+    Returns ``(rows, sections, seconds by task, interrupted)``."""
     by_id = {c.id: c for c in claims}
     done, extra, by_paper, interrupted = {}, {}, {}, False
+    cached = {k: cache.load(k) for k in keys}
+    todo = [k for k in keys if cached[k] is None]
+    parallel = jobs > 1 and len(keys) > 1
+    bar = (_bar(progress, total=len(keys), initial=len(keys) - len(todo), desc="papers",
+                unit="task") if parallel
+           else _bar(progress, total=len(claims), desc="claims", unit="row"))
 
-    def take(result):
-        _take(result, by_id, done, extra, by_paper)
+    def tick(n):
+        if bar is not None:
+            bar.update(n)
 
     for k in keys:
         if cached[k] is not None:
-            take(cached[k])
-    keys = [k for k in keys if cached[k] is None]
-    pool = cf.ProcessPoolExecutor(max_workers=max(1, min(jobs, len(keys))),
-                                  initializer=_worker_signals)
+            _take(cached[k], by_id, done, extra, by_paper)
+            tick(0 if parallel else len(cached[k][1]))
+
+    def take(result):
+        cache.save(result)
+        _take(result, by_id, done, extra, by_paper)
+
+    def on_result(r):
+        nonlocal interrupted
+        if r.error is not None and r.exception is None:  # its worker died (or was killed)
+            interrupted = True
+            warnings.warn(f"report: the task {r.item[0]} did not finish: {r.error['type']}: "
+                          f"{r.error['message']}; its rows are missing, the run is marked "
+                          "interrupted", RuntimeWarning, stacklevel=2)
+            return
+        take(r.value())  # a task that raised: its exception, as in this process
+        tick(1)
+
+    def on_row(row):
+        done[row.claim.id] = row
+        tick(1)
+
     try:
-        futures = [pool.submit(_paper_task, k, out_dir, full, figures) for k in keys]
-        try:
-            from tqdm import tqdm
-            bar = tqdm(total=len(cached), initial=len(cached) - len(futures), desc="papers",
-                       unit="task", disable=not progress)
-        except ImportError:  # pragma: no cover
-            bar = None
-        for fut in cf.as_completed(futures):
-            result = fut.result()
-            cache.save(result)
-            take(result)
-            if bar is not None:
-                bar.update(1)
+        if parallel:
+            todo.sort(key=lambda k: _TASK_ORDER.index(k) if k in _TASK_ORDER else -1)
+            run_tasks(_pool_task, [(k, out_dir, full, figures) for k in todo],
+                      max_workers=min(jobs, len(todo)) or 1, on_result=on_result)
+        else:
+            for k in todo:
+                t = time.perf_counter()
+                try:
+                    take(_run_task(k, out_dir, full, figures, on_row))
+                finally:
+                    by_paper.setdefault(k, time.perf_counter() - t)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
         if bar is not None:
             bar.close()
-    except (KeyboardInterrupt, cf.process.BrokenProcessPool):
-        # Ctrl-C / SIGTERM here, or a worker killed (a signal sent to the whole process group,
-        # a crash): the tasks done so far are reported, the run is marked interrupted
-        interrupted = True
-        procs = list((getattr(pool, "_processes", None) or {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        for proc in procs:                # SIGTERM: a worker stops its own sweep pool first
-            proc.terminate()
-        for proc in procs:                # one busy in C++ cannot run its handler: kill it
-            proc.join(timeout=3.0)
-            if proc.is_alive():
-                proc.kill()
-    finally:
-        pool.shutdown(wait=not interrupted, cancel_futures=True)
     rows = [done[c.id] for c in claims if c.id in done]
-    # papers in the order of the registry, then the benchmark
-    extra = {k: extra[k] for k in list(dict.fromkeys(c.paper for c in claims)) + ["benchmark"]
-             if k in extra}
-    return rows, extra, by_paper, interrupted
+    return rows, _ordered(extra, keys), by_paper, interrupted
 
 
 def run(paper: str = "all", out_dir: str = "report", full: bool = False, figures: bool = True,
@@ -333,17 +386,17 @@ def run(paper: str = "all", out_dir: str = "report", full: bool = False, figures
         except FileNotFoundError:
             pass
     mods = _paper_modules(paper)
+    missing = [k for k in dict.fromkeys(c.paper for c in claims)
+               if k not in {m.PAPER for m in mods}]
+    if missing:
+        raise KeyError(f"claims of {missing} but no paper module for them")
     t0 = time.perf_counter()
     cache = _RowCache(out_dir, full, figures, resume, claims)
+    keys = _tasks(paper, figures, claims, mods)
     if not resume:
-        cache.clear(_task_keys(paper, figures, claims, mods))
-    n_tasks = len(mods) + (1 if figures and paper == "all" else 0)
-    if jobs > 1 and n_tasks > 1:
-        rows, extra, by_paper, interrupted = _run_parallel(paper, out_dir, full, figures,
-                                                           progress, jobs, claims, cache)
-    else:
-        rows, extra, by_paper, interrupted = _run_serial(paper, out_dir, full, figures,
-                                                         progress, claims, mods, cache)
+        cache.clear(keys)
+    rows, extra, by_paper, interrupted = _run_tasks(keys, out_dir, full, figures, progress,
+                                                    jobs, claims, cache)
     elapsed = time.perf_counter() - t0
     # the keys whose time is complete: all, or after Ctrl-C those whose figures were written
     # (a paper's figures come after all its claims)
@@ -366,77 +419,6 @@ def _write_atomically(path: str, text: str) -> None:
     with open(tmp, "w") as f:
         f.write(text)
     os.replace(tmp, path)
-
-
-def _run_serial(paper, out_dir, full, figures, progress, claims, mods, cache):
-    """One task after the other in this process: each paper's claims, then its figures and
-    tables (then the benchmark section for ``all``); a finished task goes to the cache."""
-    by_id = {c.id: c for c in claims}
-    done, interrupted = {}, False
-    try:
-        from tqdm import tqdm
-        bar = tqdm(total=len(claims), desc="claims", unit="row", disable=not progress)
-    except ImportError:  # pragma: no cover
-        bar = None
-    extra = {}
-    # Wall time per paper (its claims plus its figures and tables; "benchmark" for the benchmark
-    # section), kept in report.json as ``elapsed_by_paper_s`` for the static claim index.
-    by_paper = {}
-
-    def _timed(key, fn, *args):
-        t = time.perf_counter()
-        try:
-            return fn(*args)
-        finally:
-            by_paper[key] = by_paper.get(key, 0.0) + time.perf_counter() - t
-
-    def take(result):
-        _take(result, by_id, done, extra, by_paper)
-        if bar is not None:
-            bar.update(len(result[1]))
-
-    by_key = {m.PAPER: m for m in mods}
-    missing = [k for k in dict.fromkeys(c.paper for c in claims) if k not in by_key]
-    if missing:
-        raise KeyError(f"claims of {missing} but no paper module for them")
-    try:
-        for m in mods:
-            key = m.PAPER
-            hit = cache.load(key)
-            if hit is not None:
-                take(hit)
-                continue
-            ws = m.Workspace(out_dir=out_dir, full=full)
-            rows = []
-            for c in claims:
-                if c.paper == key:
-                    r = _timed(key, evaluate, c, ws)
-                    done[c.id] = r
-                    rows.append((c.id, r.outcome, r.verdict, r.error))
-                    if bar is not None:
-                        bar.update(1)
-            ex = None
-            if figures:
-                ex = extra[key] = _timed(key, m.write_figures_and_tables, ws, out_dir)
-            cache.save((key, rows, ex, by_paper.get(key, 0.0)))
-        if figures and paper == "all":
-            hit = cache.load("benchmark")
-            if hit is not None:
-                take(hit)
-            else:
-                from analysis.benchmark import report_section
-                extra["benchmark"] = _timed("benchmark", report_section, out_dir)
-                cache.save(("benchmark", [], extra["benchmark"], by_paper["benchmark"]))
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        if bar is not None:
-            bar.close()
-    rows = [done[c.id] for c in claims if c.id in done]
-    # papers in the order of the registry, then the benchmark
-    extra = {k: extra[k] for k in list(dict.fromkeys(c.paper for c in claims)) + ["benchmark"]
-             if k in extra}
-    return rows, extra, by_paper, interrupted
 
 
 def write_markdown(rows, path, extra=None, elapsed=None, interrupted=False, resumed=()):
