@@ -1,3 +1,4 @@
+# Over 800 lines: 272 are docstrings (the sweep API and its faults); the pool is analysis/pool.py.
 """Parameter sweeps: run a function over a grid of points, in parallel, resumable after a crash.
 
 :func:`sweep` calls ``fn(point)`` for every point of a grid (a dict of parameters per point, see

@@ -318,7 +318,8 @@ def _run_tasks(keys, out_dir, full, figures, progress, jobs, claims, cache):
     for k in keys:
         if cached[k] is not None:
             _take(cached[k], by_id, done, extra, by_paper)
-            tick(0 if parallel else len(cached[k][1]))
+            if not parallel:  # (the task bar starts at the cached tasks)
+                tick(len(cached[k][1]))
 
     def take(result):
         cache.save(result)

@@ -1,14 +1,17 @@
-"""Task functions for tests/analysis/test_pool.py: top-level (picklable), no pydrake."""
+"""Task functions for tests/analysis/test_pool.py (top-level: picklable; no pydrake), and the
+process-table helper of the SIGKILL tests (test_pool.py, test_report_kill.py)."""
 
 import os
+import threading
 import time
 
 
 class Unpicklable(Exception):
-    """An exception that cannot be rebuilt from its pickle (its __init__ needs two arguments)."""
+    """An exception that cannot be sent back from a worker (it holds a lock)."""
 
-    def __init__(self, a, b):
-        super().__init__(f"{a} and {b}")
+    def __init__(self, message):
+        super().__init__(message)
+        self.lock = threading.Lock()
 
 
 def task(item):
@@ -19,7 +22,7 @@ def task(item):
     if item == "exit":
         os._exit(3)
     if item == "odd":
-        raise Unpicklable(1, 2)
+        raise Unpicklable("1 and 2")
     if isinstance(item, tuple):
         time.sleep(item[1])
         return item[1]
@@ -31,3 +34,16 @@ def nested(n):
     """A task that starts a pool of its own (its workers are grandchildren of the caller)."""
     from analysis.pool import run_tasks
     return [r.value() for r in run_tasks(task, [("sleep", 60.0)] * n, max_workers=n)]
+
+
+def marked(name, marker):
+    """The live (not zombie) processes whose environment holds ``name=marker`` (psutil)."""
+    import psutil
+    found = []
+    for p in psutil.process_iter():
+        try:
+            if p.environ().get(name) == marker and p.status() != psutil.STATUS_ZOMBIE:
+                found.append(p)
+        except (psutil.NoSuchProcess, psutil.AccessDenied, psutil.ZombieProcess):
+            pass
+    return found

@@ -53,7 +53,7 @@ def test_a_task_that_raises_and_a_worker_that_dies_are_reported_under_their_own_
     assert died.result is None and died.exception is None
     with pytest.raises(TaskError, match="WorkerDied"):
         died.value()
-    odd = done[5]  # raised an exception that cannot be rebuilt here: its error dict is kept
+    odd = done[5]  # raised an exception that cannot be sent back: its error dict is kept
     assert odd.error["type"] == "Unpicklable" and odd.exception is None
     with pytest.raises(TaskError, match="Unpicklable: 1 and 2"):
         odd.value()
@@ -89,16 +89,7 @@ def test_the_sweep_runs_on_the_same_pool():
 
 
 def marked(marker):
-    """The live processes whose environment holds ``POOL_TEST_MARKER=marker``."""
-    found = []
-    for p in psutil.process_iter():
-        try:
-            if p.environ().get("POOL_TEST_MARKER") == marker and \
-                    p.status() != psutil.STATUS_ZOMBIE:
-                found.append(p)
-        except (psutil.NoSuchProcess, psutil.AccessDenied, psutil.ZombieProcess):
-            pass
-    return found
+    return fns.marked("POOL_TEST_MARKER", marker)
 
 
 def wait_for(predicate, seconds, proc=None):

@@ -13,20 +13,13 @@ from pathlib import Path
 import psutil
 import pytest
 
+from tests.analysis._pool_fns import marked
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def _marked(marker):
-    """Live processes whose environment holds ``REPORT_KILL_MARKER=marker``."""
-    found = []
-    for p in psutil.process_iter():
-        try:
-            if p.environ().get("REPORT_KILL_MARKER") == marker and \
-                    p.status() != psutil.STATUS_ZOMBIE:
-                found.append(p)
-        except (psutil.NoSuchProcess, psutil.AccessDenied, psutil.ZombieProcess):
-            pass
-    return found
+    return marked("REPORT_KILL_MARKER", marker)
 
 
 def _snapshot(folder):
