@@ -53,8 +53,8 @@ from analysis.frequency import (apparent_inertia, bandwidth, margins, minimal_po
                                 output_impedance)
 from analysis.linearize import linearize
 from analysis.protocols import arm_run_options
-from analysis.reproduce.leal_junior_2016 import Workspace as LealWorkspace
 from analysis.sweep import sweep
+from analysis.workspaces.leal_junior_2016 import Workspace as LealWorkspace
 from diagrams import esea, sel
 from diagrams.arm_safety import ARM_SAFETY
 from drake_actuators.control.pid import pid_transfer_function

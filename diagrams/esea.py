@@ -29,7 +29,9 @@ outputs: ``force`` [N], ``voltage`` [V], ``motor_angle`` [rad], ``motor_angular_
 ``load_mode="external"`` also ``load_force`` [N] (last: the spring's force on the outside load,
 +x, equal to ``force``), and ``arm_position``/``arm_velocity`` repeat the load inputs.
 
-Interpretations of Table 1 (all in :data:`ASSUMPTIONS`, the one place for them):
+The paper's parameter sets (Tables 1-2, the Section 2 and Section 4 set-ups) and our readings of
+its ambiguous values are in the case :mod:`diagrams.cases.leal_junior_2016`
+(``ESEA_ASSUMPTIONS``, the one place for them); in short:
 
 * gear ratio "n = 0.001" with "p = 0.003 m": read literally, ``n p / 2 pi = 4.8e-7 m/rad`` and the
   stated 13.4 cm/s continuous speed would need 2.8e5 rad/s of a 48 V motor whose no-load speed is
@@ -50,18 +52,17 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from drake_actuators.params import Params
 from drake_actuators.control.pid import PidGains
-from drake_actuators.electrical.dc_motor import DCMotor, DCMotorParams, LEAL_JUNIOR_2016_ESEA_MOTOR
+from drake_actuators.electrical.dc_motor import DCMotor, DCMotorParams
 from drake_actuators.mechanical.mass import MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
 from drake_actuators.mechanical.transmission import RotaryToLinearParams, RotaryToLinearTransmission
 from diagrams.ports import SEA_JOINT_DRIVE, SEA_PORTS, annotate
-from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, add_force_controller,
-                                 check_sea_builder_args, resolve_load_mode,
+from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, SAMPLE_PERIOD,
+                                 add_force_controller, check_sea_builder_args, resolve_load_mode,
                                  add_spring_and_load, export_energy, export_load_force,
                                  export_load_inputs)
 
-__all__ = ["ESEAParams", "build_esea", "add_motor_ball_screw", "LEAL_JUNIOR_2016_ESEA",
-           "LEAL_JUNIOR_2016_ESEA_SEC4", "LEAL_JUNIOR_2016_ESEA_GAINS", "ASSUMPTIONS"]
+__all__ = ["ESEAParams", "build_esea", "add_motor_ball_screw"]
 
 
 @dataclass(frozen=True)
@@ -83,11 +84,11 @@ class ESEAParams(Params):
         ``build_esea(P.replace(arm=None), load_mode="external")`` is allowed).
     gains : PidGains
         Force PID (V per N).
+    supply_voltage : float
+        [V] > 0: the drive saturates the armature voltage at +-supply_voltage in the sampled form.
     load_mode : str
         Default load side: ``"interface"``, ``"fixed"``, ``"imposed"`` or ``"external"`` (see
         :mod:`diagrams.sea_common`).
-    supply_voltage : float
-        [V] > 0: the drive saturates the armature voltage at +-supply_voltage in the sampled form.
     """
 
     motor: DCMotorParams
@@ -95,8 +96,8 @@ class ESEAParams(Params):
     spring: SpringDamperParams
     arm: MassParams | None
     gains: PidGains
+    supply_voltage: float
     load_mode: str = "interface"
-    supply_voltage: float = 48.0
 
     def __post_init__(self):
         if self.load_mode not in LOAD_MODES:
@@ -108,47 +109,6 @@ class ESEAParams(Params):
 
 
 
-#: The values the paper leaves out or states ambiguously, and what we use (one place).
-ASSUMPTIONS = {
-    "gear_ratio": dict(value=1.0, table="0.001", reason=(
-        "Table 1's n = 0.001 with p = 3 mm read literally gives n p/2pi = 4.8e-7 m/rad: the stated "
-        "13.4 cm/s would need 2.8e5 rad/s of a motor with a 327 rad/s no-load speed. n p = 3 mm/rev "
-        "(n = 1) gives 15.6 cm/s no-load, consistent with 13.4 cm/s continuous.")),
-    "motor_viscous_friction_unit": dict(value="N m s/rad", table="N s/m", reason=(
-        "C_T multiplies the motor angular velocity in eq. (2).")),
-    "series_spring_section2": dict(value=3.27e4, reason=(
-        "Table 1 lists 'Spring stiffness K = 3.27e4 N/m' and 'Arm and load stiffness K_H = "
-        "3.336e6 N/m'; K is the series spring; Section 4 uses 3.336e6 for both actuators.")),
-    "spring_damping_section4": dict(value=0.8, reason=(
-        "Section 4 changes only the stiffness; Table 1's spring damping C = 0.8 N s/m is kept.")),
-    "derivative_filter_frequency_hz": dict(value=10e3, reason=(
-        "eq. (8) is an ideal PID; a first-order filter at 10 kHz (>> the 40-200 Hz band "
-        "studied) makes it proper for a state-space model.")),
-    "sample_period_s": dict(value=1e-4, reason=(
-        "the paper's model is continuous; the sampled form runs at 10 kHz, fast enough that it "
-        "does not move the 40 Hz band (the phase lag of a 10 kHz ZOH at 40 Hz is 0.7 deg).")),
-    "supply_voltage_v": dict(value=48.0, reason="'The operating voltage of the ESEA is 48 V' (2.1.4)."),
-}
-
-#: Table 2 (pole placement with 60 deg phase margin, 10 % overshoot, 0.02 s settling).
-LEAL_JUNIOR_2016_ESEA_GAINS = PidGains(kp=2.915, ki=4.129, kd=0.007,
-                                       derivative_filter_frequency=ASSUMPTIONS[
-                                           "derivative_filter_frequency_hz"]["value"])
-
-#: Section 2.3 set-up: Table 1 with the interpretations in :data:`ASSUMPTIONS`, Table 2 gains.
-LEAL_JUNIOR_2016_ESEA = ESEAParams(
-    motor=LEAL_JUNIOR_2016_ESEA_MOTOR,
-    transmission=RotaryToLinearParams(gear_ratio=ASSUMPTIONS["gear_ratio"]["value"], lead=0.003),
-    spring=SpringDamperParams(stiffness=3.27e4, damping=0.8),
-    arm=MassParams(mass=1.261, ground_stiffness=3.303e6, ground_damping=8.08),
-    gains=LEAL_JUNIOR_2016_ESEA_GAINS,
-    load_mode="interface",
-)
-
-#: Section 4 comparison: spring 3.336e3 kN/m, load stiffness and damping left out (output locked
-#: for bandwidth and steps, Fig. 23; imposed motion for impedance, Fig. 24).
-LEAL_JUNIOR_2016_ESEA_SEC4 = LEAL_JUNIOR_2016_ESEA.replace(
-    spring=SpringDamperParams(stiffness=3.336e6, damping=0.8), arm=None, load_mode="fixed")
 
 
 def add_motor_ball_screw(builder: DiagramBuilder, motor: DCMotorParams,
@@ -167,7 +127,7 @@ def add_motor_ball_screw(builder: DiagramBuilder, motor: DCMotorParams,
     return m, t
 
 
-def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "continuous",
+def build_esea(params: ESEAParams, controller: str = "continuous",
                load_mode: str | None = None, sample_period: float | None = None,
                delay_steps: int = 0, anti_windup: str | None = None,
                tracking_time: float | None = None) -> Diagram:
@@ -176,7 +136,8 @@ def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "co
     Parameters
     ----------
     params : ESEAParams
-        Defaults to the Section 2 set-up :data:`LEAL_JUNIOR_2016_ESEA`.
+        The actuator, e.g. the paper's Section 2 set-up
+        :data:`diagrams.cases.leal_junior_2016.LEAL_JUNIOR_2016_ESEA`.
     controller : {"continuous", "sampled", "open_loop"}
         ``continuous``: PID as a continuous LinearSystem (for linearization);
         ``sampled``: zero-order hold at ``sample_period``, discretized PID, optional delay, voltage
@@ -185,11 +146,11 @@ def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "co
     load_mode : {"interface", "fixed", "imposed", "external"}, optional
         Overrides ``params.load_mode``.
     sample_period : float, optional
-        [s], default ``ASSUMPTIONS["sample_period_s"]``.
+        [s], default :data:`diagrams.sea_common.SAMPLE_PERIOD` (10 kHz).
     delay_steps : int
         Extra computation delay in samples (sampled form only).
     anti_windup : {None, "clamping", "back_calculation"}
-        Anti-windup of the sampled PID saturated at +-supply_voltage (48 V). ``None`` (default):
+        Anti-windup of the sampled PID saturated at +-supply_voltage. ``None`` (default):
         none, as in the paper; see :func:`drake_actuators.control.pid.add_pid`.
     tracking_time : float, optional
         T_t [s] of ``"back_calculation"`` (default sqrt(T_i T_d) of the gains).
@@ -208,7 +169,7 @@ def build_esea(params: ESEAParams = LEAL_JUNIOR_2016_ESEA, controller: str = "co
     b.Connect(screw.GetOutputPort("velocity"), spring.GetInputPort("velocity_a"))
     b.Connect(spring.GetOutputPort("force"), screw.GetInputPort("force"))
 
-    period = sample_period if sample_period is not None else ASSUMPTIONS["sample_period_s"]["value"]
+    period = sample_period if sample_period is not None else SAMPLE_PERIOD
     volt = add_force_controller(b, params.gains, controller, spring.GetOutputPort("force_b"),
                                 motor.GetInputPort("voltage"), params.supply_voltage, period,
                                 delay_steps, anti_windup=anti_windup,

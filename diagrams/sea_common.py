@@ -35,11 +35,15 @@ from drake_actuators.control.pid import PidGains, make_pid_diagram
 from drake_actuators.mechanical.mass import Mass, MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamper, SpringDamperParams
 
-__all__ = ["LOAD_MODES", "CONTROLLER_FORMS", "add_spring_and_load", "export_load_inputs",
-           "export_load_force", "add_force_controller", "resolve_load_mode"]
+__all__ = ["LOAD_MODES", "CONTROLLER_FORMS", "SAMPLE_PERIOD", "add_spring_and_load",
+           "export_load_inputs", "export_load_force", "add_force_controller",
+           "resolve_load_mode"]
 
 LOAD_MODES = ("interface", "fixed", "imposed", "external")
 CONTROLLER_FORMS = ("continuous", "sampled", "open_loop")
+#: [s] Default period of the builders' sampled controller form: 10 kHz, a generic choice well
+#: above the force-loop bands of series elastic actuators (tens to hundreds of Hz).
+SAMPLE_PERIOD = 1e-4
 
 
 def resolve_load_mode(params, load_mode: str | None = None) -> str:

@@ -45,14 +45,12 @@ from analysis.benchmark.task import TASK
 from analysis.cpea import loop_transfer_functions
 from analysis.linearize import linearize
 from analysis.protocols import PREHYDRA_DESIGN_ANGLE, prehydra_design_arm
-from analysis.reproduce.leal_junior_2016 import SETUPS, STATED
-from analysis.reproduce.leal_junior_2016 import Workspace as LealWorkspace
 from analysis.reproduce.prehydra import Workspace as PrehydraWorkspace
 from analysis.simulate import simulate
+from analysis.workspaces.leal_junior_2016 import Workspace as LealWorkspace
 from diagrams import cpea, sel
-from diagrams import esea as esea_mod
-from diagrams import hsea as hsea_mod
 from diagrams import prehydra as ph
+from diagrams.cases import leal_junior_2016 as leal
 from drake_actuators.control.lead_lag import force_controller_tf
 from drake_actuators.control.pid import pid_transfer_function
 
@@ -87,11 +85,6 @@ def _leal_loop_gain(key):
     return control.series(pid_transfer_function(p.gains), ws.plant(key))
 
 
-def _hsea_peak_force():
-    a = hsea_mod.ASSUMPTIONS
-    return (a["supply_pressure_pa"]["value"] - a["tank_pressure_pa"]["value"]) * hsea_mod.AREA
-
-
 def _sim_task(d, reference, t_final, input_name, force, power, power_kind, extra_inputs=None,
               initial_state=None, max_step=1e-4, accuracy=1e-6, log_period=1e-3,
               compiled=True):
@@ -108,7 +101,7 @@ def _sim_task(d, reference, t_final, input_name, force, power, power_kind, extra
 
 def _leal_task(key, reference, t_final):
     kind, p, _ = _leal_ws().setup(key)
-    d = (esea_mod.build_esea if kind == "esea" else hsea_mod.build_hsea)(p, controller="sampled")
+    d = leal.build(kind, p, controller="sampled")
     return _sim_task(d, reference, t_final, "force_reference", "force",
                      ["electrical_power" if kind == "esea" else "hydraulic_power"],
                      "electrical v i" if kind == "esea" else
@@ -117,10 +110,10 @@ def _leal_task(key, reference, t_final):
 
 def _esea_subjects():
     for key, label, mass, force, speed in (
-            ("esea_s4", "Electric SEA (Leal Junior 2016, Sec. 4)", STATED["esea_mass"],
-             STATED["esea_max_force"], STATED["esea_continuous_speed"]),
-            ("hsea_s4", "Hydraulic SEA (Leal Junior 2016, Sec. 4)", STATED["hsea_mass"],
-             _hsea_peak_force(), STATED["hsea_speed"])):
+            ("esea_s4", "Electric SEA (Leal Junior 2016, Sec. 4)", leal.STATED["esea_mass"],
+             leal.STATED["esea_max_force"], leal.STATED["esea_continuous_speed"]),
+            ("hsea_s4", "Hydraulic SEA (Leal Junior 2016, Sec. 4)", leal.STATED["hsea_mass"],
+             leal.hsea_max_force(), leal.STATED["hsea_speed"])):
         register_subject(Subject(
             key=key, label=label, source="Leal Junior et al. 2016, DOI 10.5772/63573",
             domain="linear",
@@ -129,7 +122,7 @@ def _esea_subjects():
             loop_gain=functools.partial(_leal_loop_gain, key),
             zero_force_band=(0.05, 0.2), moment_arm=COMMON_MOMENT_ARM, mass=mass,
             peak_force=force, peak_speed=speed,
-            force_resolution=STATED["min_force"],
+            force_resolution=leal.STATED["min_force"],
             # TODO(issue 13): the nonlinear HSEA takes ~1e-7 s steps (666,203 RK3 steps for
             # 0.2 s of a 1 kN step at accuracy 1e-6, radau3 no better: 529,999), so its 2 s task
             # costs ~120 s CPU; find the non-smooth term (the valve's null/regularisation or the
@@ -139,7 +132,7 @@ def _esea_subjects():
             task_amplitude=TASK["fraction"] * force,
             task_linear=True,
             task_basis="half the stated peak force",
-            notes=f"spring {SETUPS[key][1].spring.stiffness:.4g} N/m"))
+            notes=f"spring {leal.SETUPS[key][1].spring.stiffness:.4g} N/m"))
 
 
 #: Why the Sec. 4 HSEA's nonlinear task run is not made (its linearized prediction is).

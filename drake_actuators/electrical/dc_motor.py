@@ -52,7 +52,7 @@ from drake_actuators.kernel import (component, continuous_state, law_outputs, sc
                                     state_outputs)
 from drake_actuators.params import param, parameters, Params
 
-__all__ = ["DCMotorParams", "DCMotor", "DCMotor_", "LEAL_JUNIOR_2016_ESEA_MOTOR"]
+__all__ = ["DCMotorParams", "DCMotor", "DCMotor_"]
 
 
 @parameters
@@ -79,22 +79,6 @@ class DCMotorParams(Params):
         return (self.rotor_inertia * self.armature_resistance
                 / (self.torque_constant * self.back_emf_constant
                    + self.armature_resistance * self.viscous_friction))
-
-
-# Leal Junior, de Andrade, Bento Filho, "Series Elastic Actuator: Design, Analysis and
-# Comparison" (2016, DOI 10.5772/63573), Table 1 ("Parameters value of the entire ESEA system"):
-# La = 8.2e-4 H, Ra = 1.03 Ohm, JT = 9.51e-5 kg m^2 (total inertia at the motor shaft, eq. (3)),
-# CT = 4.594e-5, Kb = 1.469e-1 V s/rad, KT = 1.470e-1 N m/A.
-# The table gives CT in "N s/m", but CT multiplies the motor angular velocity in eq. (2)
-# (J_T theta_m'' + C_T theta_m' = k_t i_a), so it is a rotary coefficient: N m s/rad.
-LEAL_JUNIOR_2016_ESEA_MOTOR = DCMotorParams(
-    armature_inductance=8.2e-4,
-    armature_resistance=1.03,
-    back_emf_constant=1.469e-1,
-    torque_constant=1.470e-1,
-    rotor_inertia=9.51e-5,
-    viscous_friction=4.594e-5,
-)
 
 
 @component("DCMotor_", scope=sys.modules[__name__], params=DCMotorParams)

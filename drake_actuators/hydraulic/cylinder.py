@@ -92,17 +92,12 @@ from __future__ import annotations
 import sys
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.hydraulic.servo_valve import (ATMOSPHERIC_PRESSURE,
-                                                   LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE)
+from drake_actuators.hydraulic.servo_valve import ATMOSPHERIC_PRESSURE
 from drake_actuators.kernel import component, continuous_state, law_outputs
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, maximum
 
-__all__ = ["HydraulicCylinderParams", "HydraulicCylinder", "HydraulicCylinder_",
-           "LEAL_JUNIOR_2016_HSEA_CYLINDER", "LEAL_JUNIOR_2016_HSEA_AREA",
-           "LEAL_JUNIOR_2016_HSEA_BULK_MODULUS", "LEAL_JUNIOR_2016_HSEA_FLUID_VOLUME",
-           "LEAL_JUNIOR_2016_HSEA_LEAKAGE_COEFFICIENT_RAW",
-           "LEAL_JUNIOR_2016_HSEA_LEAKAGE_COEFFICIENT"]
+__all__ = ["HydraulicCylinderParams", "HydraulicCylinder", "HydraulicCylinder_"]
 
 
 @parameters
@@ -224,40 +219,3 @@ def HydraulicCylinder_(T):
 
 
 HydraulicCylinder = HydraulicCylinder_[None]
-
-
-# ------------------------------------------------------------------------------------------------
-# Literature parameters: Leal Junior, de Andrade, Bento Filho, "Series Elastic Actuator: Design,
-# Analysis and Comparison", 2016, DOI 10.5772/63573, Table 3 (HSEA parameters).
-
-#: Area (A) [m^2], Table 3 (a 25 mm bore: pi 0.0125^2 = 4.909e-4).
-LEAL_JUNIOR_2016_HSEA_AREA = 4.91e-4
-#: Bulk modulus (B) [Pa], Table 3.
-LEAL_JUNIOR_2016_HSEA_BULK_MODULUS = 1.23e9
-#: Fluid volume (Vt) [m^3], Table 3 (total of both chambers).
-LEAL_JUNIOR_2016_HSEA_FLUID_VOLUME = 2.60e-5
-#: Leakage coefficient (Cl) as printed in Table 3: "2E-06 (m3s/kPa)" -- the unit is ambiguous
-#: (m^3 s/kPa is not a leakage-coefficient unit).
-LEAL_JUNIOR_2016_HSEA_LEAKAGE_COEFFICIENT_RAW = 2e-6
-#: Interpretation used here: 2e-6 m^3/(s kPa) = 2e-9 m^3/(s Pa). Alternative readings: the number
-#: taken in m^3/(s Pa) (2e-6, 1000x larger), or, if the printed eq. (18) ``4 beta / (V s + Cl)`` was
-#: evaluated literally, ours = 2e-6 / (4 beta) = 4.07e-16 m^3/(s Pa). Note even 2e-9 is large for a
-#: piston seal (0.02 m^3/s at 100 bar; typical 1e-13..1e-11): the leakage pole 4 beta Cl / Vt is
-#: 3.8e5 rad/s with this reading, 0.077 rad/s with the literal eq. (18) reading.
-LEAL_JUNIOR_2016_HSEA_LEAKAGE_COEFFICIENT = LEAL_JUNIOR_2016_HSEA_LEAKAGE_COEFFICIENT_RAW * 1e-3
-
-#: HSEA cylinder of Table 3 with the literal per-kPa leakage reading (``diagrams.hsea`` uses the
-#: per-MPa reading and a 90 % stroke; its ``ASSUMPTIONS`` say why), as a symmetric cylinder
-#: (V_a0 = V_b0 = Vt/2), centred and pressurised
-#: at the symmetric operating point p_a = p_b = (Ps + Pt)/2 (Ps = 101e5 Pa abs, assumed from
-#: "100 bar of working pressure", atmospheric tank). Stroke assumed 0.05 m: the paper's "100 mm of
-#: range" (Section 3.1) exceeds the travel Vt/A = 0.053 m at which a chamber of the Table 3 volume
-#: would vanish (the swept volume of 100 mm, 4.91e-5 m^3, is larger than Vt), so Vt is an effective
-#: linearization volume; 0.05 m leaves a 7.3e-7 m^3 dead volume per chamber at the ends.
-LEAL_JUNIOR_2016_HSEA_CYLINDER = HydraulicCylinderParams.from_load_pressure_model(
-    area=LEAL_JUNIOR_2016_HSEA_AREA,
-    bulk_modulus=LEAL_JUNIOR_2016_HSEA_BULK_MODULUS,
-    total_volume=LEAL_JUNIOR_2016_HSEA_FLUID_VOLUME,
-    total_leakage_coefficient=LEAL_JUNIOR_2016_HSEA_LEAKAGE_COEFFICIENT,
-    stroke=0.05,
-    initial_pressure=0.5 * (LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE + ATMOSPHERIC_PRESSURE))

@@ -69,19 +69,10 @@ from drake_actuators.kernel import component, law_outputs, state_outputs
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, sqrt_signed, where
 
-__all__ = ["ServoValveParams", "ServoValve", "ServoValve_",
-           "LEAL_JUNIOR_2016_HSEA_VALVE_TIME_CONSTANT", "LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE",
-           "ATMOSPHERIC_PRESSURE"]
+__all__ = ["ServoValveParams", "ServoValve", "ServoValve_", "ATMOSPHERIC_PRESSURE"]
 
 #: Standard atmosphere [Pa] (absolute), the default tank pressure.
 ATMOSPHERIC_PRESSURE = 1.01325e5
-
-#: Servo valve time constant tau [s], Leal Junior et al. 2016 (DOI 10.5772/63573), Table 3.
-LEAL_JUNIOR_2016_HSEA_VALVE_TIME_CONSTANT = 0.0015
-
-#: Supply pressure [Pa] absolute. The paper (Section 3.1) states "100 bar of working pressure";
-#: assumed: that is gauge pressure above an atmospheric tank, Ps = 100e5 + 1e5 Pa absolute.
-LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE = 100e5 + 1e5
 
 
 def _edge_flows(xv, p_a, p_b, Kq, Ps, Pt, w):

@@ -36,7 +36,7 @@ import sys
 from drake_actuators.mechanical._two_ended import TRANSLATIONAL, define_inertia
 from drake_actuators.params import param, parameters, Params
 
-__all__ = ["MassParams", "Mass", "Mass_", "LEAL_JUNIOR_2016_ESEA_LOAD"]
+__all__ = ["MassParams", "Mass", "Mass_"]
 
 
 @parameters
@@ -50,11 +50,6 @@ class MassParams(Params):
                                   "eq. (6).", default=0.0)
     ground_position: float = param("m", None, "x0: position at which the ground spring is "
                                    "unloaded.", default=0.0)
-
-
-# Leal Junior et al. (2016, DOI 10.5772/63573), Table 1: movable arm sub-assembly mass M = 1.261 kg,
-# load stiffness KL = 3.303e6 N/m (printed "3.303 +06"), load damping CL = 8.08 N s/m (eq. (6)).
-LEAL_JUNIOR_2016_ESEA_LOAD = MassParams(mass=1.261, ground_stiffness=3.303e6, ground_damping=8.08)
 
 
 #: ``Mass_[T]``: the shared lumped-inertia implementation with the translational port names.

@@ -49,7 +49,7 @@ from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import where
 
 __all__ = ["RotaryToLinearParams", "RotaryToLinearTransmission", "RotaryToLinearTransmission_",
-           "reflected_inertia", "reflected_damping", "LEAL_JUNIOR_2016_ESEA_TRANSMISSION"]
+           "reflected_inertia", "reflected_damping"]
 
 
 @parameters
@@ -65,15 +65,6 @@ class RotaryToLinearParams(Params):
     def ratio(self) -> float:
         """r = n p / (2 pi) [m/rad]: nut travel per motor radian."""
         return self.gear_ratio * self.lead / (2.0 * np.pi)
-
-
-# Leal Junior et al. (2016, DOI 10.5772/63573), Table 1: gear ratio n = 0.001, ball screw pitch
-# p = 0.003 m (Section 2.1: 10 mm diameter, 3 mm pitch rolled steel screw). Efficiency is not
-# given; 1 (lossless), as in the paper's linear model. Note: with these values r = 4.8e-7 m/rad,
-# so the no-load motor speed at 48 V (~327 rad/s) gives ~0.16 mm/s at the nut, far below the
-# 13.4 cm/s continuous speed quoted in Section 2.1 (which needs n ~ 0.86); n is kept as published
-# here, and ``diagrams.esea`` reads n p = 3 mm/rev (n = 1; see its ASSUMPTIONS).
-LEAL_JUNIOR_2016_ESEA_TRANSMISSION = RotaryToLinearParams(gear_ratio=0.001, lead=0.003)
 
 
 def _check_arg(func, name, value, unit, positive):

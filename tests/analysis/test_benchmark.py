@@ -77,11 +77,12 @@ def test_unstable_loops_get_no_frequency_metrics_and_say_why(rows):
     assert r["phase_margin_deg"] == pytest.approx(60.0, abs=0.5)
     # the same plant with the paper's Table 4 gains is unstable: no frequency metrics
     import dataclasses
-    from analysis.reproduce.leal_junior_2016 import _lin
-    from diagrams import hsea
+    from analysis.workspaces.leal_junior_2016 import linearize_setup
+    from diagrams.cases import leal_junior_2016 as leal
     s = dataclasses.replace(bm.SUBJECTS["hsea_s4"], key="hsea_table4", why_not={},
-                            force_loop=lambda: _lin("hsea", hsea.LEAL_JUNIOR_2016_HSEA_SEC4,
-                                                    "force_reference", "force"),
+                            force_loop=lambda: linearize_setup(
+                                "hsea", leal.LEAL_JUNIOR_2016_HSEA_SEC4, "force_reference",
+                                "force"),
                             impedance=None, loop_gain=None)
     u = bm.linear_metrics(s)
     assert u["stable"] is False and u["bandwidth_hz"] is None and u["max_real_pole"] > 0

@@ -1,4 +1,4 @@
-"""The linear step metrics of analysis.reproduce.leal_junior_2016.loop_metrics on loops whose
+"""The linear step metrics of analysis.workspaces.leal_junior_2016.loop_metrics on loops whose
 answers are known in closed form, fast and slow (the window is sized from the slowest pole)."""
 
 import math
@@ -6,7 +6,7 @@ import math
 import control
 import pytest
 
-from analysis.reproduce.leal_junior_2016 import loop_metrics
+from analysis.workspaces.leal_junior_2016 import loop_metrics
 
 
 def test_slow_first_order_loop_settles_at_four_time_constants():

@@ -1,4 +1,4 @@
-"""The ESEA inverse problems of analysis.reproduce.leal_junior_2016: which reading of Table 1 or
+"""The ESEA inverse problems of analysis.reproduce.leal_junior_2016_readings: which reading of Table 1 or
 of the tuning specification makes eqs. (9)-(10) return Table 2, which Table 1 value the Sec. 2.3
 step claims need, and why the Sec. 4 ESEA has no resonance and a slow settling tail."""
 
@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from analysis.reproduce import leal_junior_2016 as lj
+from analysis.reproduce import leal_junior_2016_readings as rd
+from analysis.reproduce.leal_junior_2016_figures import _esea_inverse_section
+from diagrams.cases import leal_junior_2016 as leal
 
 
 # the workspace of the Leal Junior report (conftest.py), whose inverse problems the report's
@@ -23,14 +25,14 @@ def ws(report_and_workspace):
 def test_analytic_plant_is_the_linearized_diagram(ws):
     """esea_plant_ss (eqs. (1)-(6) written out) equals the linearized Drake diagram."""
     for key in ("esea_s2", "esea_s4"):
-        G, Ga = ws.plant(key), lj.esea_plant_ss(lj.SETUPS[key][1])
+        G, Ga = ws.plant(key), rd.esea_plant_ss(leal.SETUPS[key][1])
         for f in (0.1, 1.0, 40.0, 259.0, 5e3):
             s = 2j * math.pi * f
             assert abs(G(s) / Ga(s) - 1) < 1e-9, (key, f)
 
 
 def test_table2_is_the_method_output_only_for_the_spec_it_defines(ws):
-    inv = lj.esea_tuning_inverse(ws)
+    inv = rd.esea_tuning_inverse(ws)
     # eq. (9) with Table 2: the plant value it needs at p1 = -200 + 272.9j, and ours
     assert abs(inv["g_needed"]) == pytest.approx(0.4122, abs=2e-4)
     assert math.degrees(np.angle(inv["g_needed"])) == pytest.approx(128.43, abs=0.02)
@@ -62,7 +64,7 @@ def test_table2_is_the_method_output_only_for_the_spec_it_defines(ws):
 
 
 def test_no_single_table1_value_gives_the_sec2_step(ws):
-    inv = lj.esea_step_inverse(ws)
+    inv = rd.esea_step_inverse(ws)
     ok = []
     for e, d in inv["entries"].items():
         if d is None:
@@ -78,13 +80,13 @@ def test_no_single_table1_value_gives_the_sec2_step(ws):
 
 
 def test_sec4_esea_modes_and_slow_tail(ws):
-    m = lj.esea_s4_modes(ws)
+    m = rd.esea_s4_modes(ws)
     assert m["reflected_mass_kg"] == pytest.approx(9.51e-5 / (0.003 / (2 * math.pi)) ** 2, rel=1e-9)
     assert m["mode_hz"] == pytest.approx(14.2, abs=0.05)
     assert m["mode_zeta"] == pytest.approx(1.24, abs=0.01)
     assert m["max_mass_for_100hz_kg"] == pytest.approx(8.45, abs=0.01)
     assert all(abs(np.imag(p)) == 0 for p in m["plant_poles"])
-    t = lj.esea_s4_slow_tail(ws)
+    t = rd.esea_s4_slow_tail(ws)
     assert t["slow_pole"] == pytest.approx(-15.32, abs=0.01)
     assert t["slow_fraction"] == pytest.approx(0.0665, abs=2e-4)
     assert t["t_2pc"] == pytest.approx(ws.metrics("esea_s4")["linear_settling"], rel=0.01)
@@ -117,9 +119,9 @@ def test_verdicts_of_the_esea_rows(report):
 
 
 def test_report_section_prints_the_inverse_problems(ws):
-    md = lj._esea_inverse_section(ws)
+    md = _esea_inverse_section(ws)
     assert "#### Which reading makes Table 2 the output of eqs. (9)-(10)" in md
     assert "#### The Table 1 value the Sec. 2.3 step claims need" in md
     assert "#### The Sec. 4 ESEA's modes" in md
     rows = [ln for ln in md.splitlines() if ln.startswith("| ") and " x" in ln.split("|")[1]]
-    assert len(rows) == len(lj.esea_tuning_inverse(ws)["pairs"]) == 14
+    assert len(rows) == len(rd.esea_tuning_inverse(ws)["pairs"]) == 14

@@ -233,7 +233,8 @@ def test_output_independent_of_state_and_input_gives_zeros_not_a_crash():
     """Drake 1.51's Linearize reads past the empty AutoDiffXd gradient of an output that depends
     on neither the state nor the linearized input and crashed the process (seen on the locked
     ESEA's arm_position, a ConstantVectorSource); linearize() gives C = 0, D = 0 for it."""
-    from diagrams.esea import LEAL_JUNIOR_2016_ESEA_SEC4, build_esea
+    from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA_SEC4
+    from diagrams.esea import build_esea
     d = build_esea(LEAL_JUNIOR_2016_ESEA_SEC4)                 # load_mode "fixed"
     G = linearize(d, "force_reference", ["arm_position", "force"])
     ref = linearize(d, "force_reference", "force")

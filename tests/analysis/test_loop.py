@@ -12,7 +12,8 @@ import analysis.loop
 from analysis.frequency import margins
 from analysis.linearize import linearize
 from analysis.loop import INJECTION, RETURN, break_loop, loop_transfer
-from diagrams.esea import LEAL_JUNIOR_2016_ESEA, LEAL_JUNIOR_2016_ESEA_SEC4, build_esea
+from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA, LEAL_JUNIOR_2016_ESEA_SEC4
+from diagrams.esea import build_esea
 from drake_actuators.control.pid import pid_transfer_function
 
 F = np.logspace(-2, 4, 25)

@@ -55,8 +55,9 @@ def test_loop_transfer_tolerance_finite_and_positive(bad):
 
 @pytest.fixture(scope="module")
 def esea():
+    from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA
     from diagrams.esea import build_esea
-    return build_esea()
+    return build_esea(LEAL_JUNIOR_2016_ESEA)
 
 
 def test_a_nan_in_the_taylor_point_names_the_entry(esea):

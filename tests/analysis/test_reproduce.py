@@ -139,7 +139,7 @@ def test_hsea_flow_gain_inference(report_and_workspace):
     """With the Table 4 gains no valve flow gain meets any Sec. 3.3 claim: the loop is stable
     only below 7.15e-11 m^3/s/V, where the bandwidth is at most 10.5 Hz (the inference the
     report's HSEA rows and valve flow gain table were written from)."""
-    from analysis.reproduce.leal_junior_2016 import hsea_flow_gain_inference
+    from analysis.reproduce.leal_junior_2016_readings import hsea_flow_gain_inference
     inf = hsea_flow_gain_inference(report_and_workspace[2])
     assert inf["kq_stable_max"] == pytest.approx(7.15e-11, rel=0.01)
     assert max(m["bandwidth_hz"] for _, m in inf["grid"]) == pytest.approx(10.5, rel=0.02)
@@ -234,8 +234,8 @@ def test_power_density_and_dynamic_range_like_with_like():
     """ESEA power density by the paper's own definition (stated force x stated continuous speed
     / mass), the model's peak-speed figure beside it; the HSEA dynamic range notes that the
     paper's stated 4.9 kN and 3 N give 1633, not its 1500."""
-    from analysis.reproduce import leal_junior_2016 as lj
     from analysis.reproduce.registry import claims_for, evaluate
+    from diagrams.cases import leal_junior_2016 as leal
     rows = {c.id: c for c in claims_for("leal_junior_2016")}
     pd = evaluate(rows["esea_power_density"], None)
     assert pd.outcome.value == pytest.approx(450 * 0.134 / 3.7, rel=1e-12)
@@ -243,4 +243,4 @@ def test_power_density_and_dynamic_range_like_with_like():
     assert pd.outcome.details["pd_model_speed"] > pd.outcome.value     # the peak, not continuous
     dr = evaluate(rows["hsea_dynamic_range"], None)
     assert "give 1633, not its 1500" in dr.outcome.explanation
-    assert lj.STATED["hsea_max_force"] == 4.9e3
+    assert leal.STATED["hsea_max_force"] == 4.9e3

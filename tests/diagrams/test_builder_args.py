@@ -8,6 +8,7 @@ import pytest
 
 from analysis.arm_collision import simulate_arm_collision
 from diagrams.arm_safety import ARM_SAFETY, build_arm_collision
+from diagrams.cases import leal_junior_2016 as leal
 from diagrams.cpea import build_cpea, build_cpea_locked
 from diagrams.esea import build_esea
 from diagrams.hsea import build_hsea
@@ -41,27 +42,28 @@ def test_flags_must_be_booleans(build, name, bad):
         build(**{name: bad})
 
 
-@pytest.mark.parametrize("build", [build_esea, build_hsea])
-def test_sea_builders_refuse_what_the_mode_ignores(build):
+@pytest.mark.parametrize("build, P", [(build_esea, leal.LEAL_JUNIOR_2016_ESEA),
+                                      (build_hsea, leal.LEAL_JUNIOR_2016_HSEA)])
+def test_sea_builders_refuse_what_the_mode_ignores(build, P):
     where = build.__name__
     with pytest.raises(ValueError, match=f"{where}: sample_period = 0.001 is not allowed with "
                                          "controller = 'continuous'"):
-        build(sample_period=1e-3)
+        build(P, sample_period=1e-3)
     for bad in ("bogus", math.nan, True, -1e-3):
         with pytest.raises(ValueError, match="sample_period"):
-            build(controller="sampled", sample_period=bad)
+            build(P, controller="sampled", sample_period=bad)
     for bad in (-1, 1.5, True):
         with pytest.raises(ValueError, match="delay_steps"):
-            build(controller="sampled", delay_steps=bad)
+            build(P, controller="sampled", delay_steps=bad)
     with pytest.raises(ValueError, match="delay_steps = 2 is not allowed with controller"):
-        build(delay_steps=2)
+        build(P, delay_steps=2)
     with pytest.raises(ValueError, match="tracking_time = 0.01 is only used by anti_windup = "
                                          "'back_calculation'"):
-        build(controller="sampled", tracking_time=0.01)
+        build(P, controller="sampled", tracking_time=0.01)
     with pytest.raises(ValueError, match="tracking_time"):
-        build(controller="sampled", anti_windup="back_calculation", tracking_time=math.nan)
+        build(P, controller="sampled", anti_windup="back_calculation", tracking_time=math.nan)
     # what is meant still builds
-    assert build(controller="sampled", sample_period=2e-4, delay_steps=1).num_input_ports() >= 1
+    assert build(P, controller="sampled", sample_period=2e-4, delay_steps=1).num_input_ports() >= 1
 
 
 @pytest.mark.parametrize("name, bad", [("fixed_angle", math.nan), ("fixed_angle", "1"),

@@ -16,8 +16,9 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from analysis.frequency import output_impedance
 from analysis.linearize import find_equilibrium, linearize
 from analysis.simulate import simulate, vector_input_names, vector_output_names
-from diagrams.esea import (ASSUMPTIONS, LEAL_JUNIOR_2016_ESEA, LEAL_JUNIOR_2016_ESEA_SEC4,
-                           ESEAParams, build_esea)
+from diagrams.cases.leal_junior_2016 import (ESEA_ASSUMPTIONS, LEAL_JUNIOR_2016_ESEA,
+                                             LEAL_JUNIOR_2016_ESEA_SEC4)
+from diagrams.esea import ESEAParams, build_esea
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
 from drake_actuators.mechanical.transmission import RotaryToLinearParams
 
@@ -53,7 +54,7 @@ def _kb_equal_kt(params):
 @pytest.mark.parametrize("controller", ["continuous", "sampled", "open_loop"])
 @pytest.mark.parametrize("load_mode", ["interface", "fixed", "imposed"])
 def test_builds_every_form_with_documented_ports(controller, load_mode):
-    d = build_esea(controller=controller, load_mode=load_mode)
+    d = build_esea(P, controller=controller, load_mode=load_mode)
     assert d.get_name() == "esea"
     first = "voltage" if controller == "open_loop" else "force_reference"
     expected_in = [first] + (["load_velocity"] if load_mode == "imposed" else [])
@@ -85,9 +86,9 @@ def test_section4_params_build_fixed_and_imposed_but_not_interface():
 def test_unknown_controller_and_load_mode_raise_with_allowed_values():
     with pytest.raises(ValueError, match=r"controller = 'pid'.*'continuous', 'sampled', "
                                          r"'open_loop'"):
-        build_esea(controller="pid")
+        build_esea(P, controller="pid")
     with pytest.raises(ValueError, match=r"load_mode = 'free'.*'interface', 'fixed', 'imposed'"):
-        build_esea(load_mode="free")
+        build_esea(P, load_mode="free")
 
 
 def test_params_validation():
@@ -114,8 +115,8 @@ def test_params_validation():
 
 
 def test_table1_interpretation_in_params():
-    """n p / 2 pi with n = 1 (ASSUMPTIONS['gear_ratio']): no-load nut speed at 48 V ~ 15.6 cm/s."""
-    assert ASSUMPTIONS["gear_ratio"]["value"] == P.transmission.gear_ratio == 1.0
+    """n p / 2 pi with n = 1 (ESEA_ASSUMPTIONS['gear_ratio']): no-load nut speed at 48 V ~ 15.6 cm/s."""
+    assert ESEA_ASSUMPTIONS["gear_ratio"]["value"] == P.transmission.gear_ratio == 1.0
     np.testing.assert_allclose(R_TRANS, 0.003 / (2 * np.pi), rtol=1e-15)
     m = P.motor
     w0 = m.torque_constant * 48.0 / (m.torque_constant * m.back_emf_constant
@@ -135,7 +136,7 @@ def test_open_loop_locked_output_stall_force_closed_form():
     m = P.motor
     f_stall = m.torque_constant * V / (m.armature_resistance * R_TRANS)
     np.testing.assert_allclose(f_stall, 2.98909, rtol=1e-5)
-    d = build_esea(controller="open_loop", load_mode="fixed")
+    d = build_esea(P, controller="open_loop", load_mode="fixed")
     slow = np.max(linearize(d, "voltage", "force").poles().real)
     np.testing.assert_allclose(slow, -0.3553, rtol=1e-3)
 
@@ -292,7 +293,7 @@ def _assert_matrices_close(fd, lin, rtol=1e-5):
 
 
 def test_linearization_matches_finite_differences_at_default():
-    d = build_esea()
+    d = build_esea(P)
     lin = linearize(d, "force_reference", "force", equilibrium="taylor")
     assert lin.linearization == "taylor"
     np.testing.assert_array_equal(lin.operating_point["residual"], 0.0)   # rest: equilibrium
@@ -326,7 +327,7 @@ def test_linearization_matches_finite_differences_lossy_screw_off_equilibrium():
 def test_closed_loop_continuous_and_sampled_steps_agree_and_reach_1N():
     res = {}
     for form in ("continuous", "sampled"):
-        res[form] = simulate(build_esea(controller=form), 0.1, inputs={"force_reference": 1.0},
+        res[form] = simulate(build_esea(P, controller=form), 0.1, inputs={"force_reference": 1.0},
                              log=["force", "voltage"], log_period=1e-4, integrator="runge_kutta3",
                              accuracy=1e-6, max_step=1e-4)
     fc, fs = res["continuous"]["force"], res["sampled"]["force"]
@@ -343,7 +344,7 @@ def test_closed_loop_continuous_and_sampled_steps_agree_and_reach_1N():
     assert np.max(np.abs(res["sampled"]["voltage"])) <= P.supply_voltage + 1e-12
     assert np.max(np.abs(res["continuous"]["voltage"])) > P.supply_voltage
     # the model is linear: the simulated continuous step is the linearization's step response
-    lin = linearize(build_esea(), "force_reference", "force")
+    lin = linearize(build_esea(P), "force_reference", "force")
     y = control.step_response(lin, t).outputs.ravel()
     np.testing.assert_allclose(fc, y, atol=1e-4)
     # integral action: unit DC gain, and the slow PI-zero tail has died out by 3 s
@@ -361,7 +362,7 @@ def test_imposed_motion_impedance_tends_to_spring_at_high_frequency():
     force-loop band the motor side cannot follow and Z -> k + c s of the series spring; below
     it the force control makes the actuator far softer than its spring."""
     for controller in ("continuous", "open_loop"):
-        G = linearize(build_esea(controller=controller, load_mode="imposed"),
+        G = linearize(build_esea(P, controller=controller, load_mode="imposed"),
                       "load_velocity", "force")
         Z = output_impedance(G, force_sign=-1)
         for f, tol in ((1e3, 1e-2), (1e4, 1e-3), (1e5, 1e-5)):
@@ -370,12 +371,12 @@ def test_imposed_motion_impedance_tends_to_spring_at_high_frequency():
             spring = K_SPRING + C_SPRING * s
             assert abs(z - spring) / abs(spring) < tol, (controller, f, z)
             np.testing.assert_allclose(z.real, K_SPRING, rtol=tol)
-    Zc = output_impedance(linearize(build_esea(load_mode="imposed"), "load_velocity", "force"),
+    Zc = output_impedance(linearize(build_esea(P, load_mode="imposed"), "load_velocity", "force"),
                           force_sign=-1)
     assert abs(Zc(2j * np.pi * 0.01)) < 1e-4 * K_SPRING
     assert abs(Zc(2j * np.pi * 1.0)) < 0.05 * K_SPRING
     # open loop, low frequency: the spring in series with the 417 kg reflected inertia J / r^2
-    Zo = output_impedance(linearize(build_esea(controller="open_loop", load_mode="imposed"),
+    Zo = output_impedance(linearize(build_esea(P, controller="open_loop", load_mode="imposed"),
                                     "load_velocity", "force"), force_sign=-1)
     s100 = 2j * np.pi * 100.0
     m_ref = P.motor.rotor_inertia / R_TRANS ** 2

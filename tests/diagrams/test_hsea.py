@@ -14,10 +14,12 @@ from pydrake.systems.primitives import Integrator
 
 from analysis.linearize import linearize
 from analysis.simulate import simulate, vector_input_names, vector_output_names
-from diagrams.hsea import (ASSUMPTIONS, LEAL_JUNIOR_2016_HSEA, LEAL_JUNIOR_2016_HSEA_GAINS,
-                           LEAL_JUNIOR_2016_HSEA_SEC4, LEAL_JUNIOR_2016_HSEA_TUNED,
-                           LEAL_JUNIOR_2016_HSEA_TUNED_GAINS, HSEAParams, build_hsea,
-                           hsea_cylinder_params, hsea_valve_params)
+from diagrams.cases.leal_junior_2016 import (HSEA_ASSUMPTIONS, LEAL_JUNIOR_2016_HSEA,
+                                             LEAL_JUNIOR_2016_HSEA_GAINS,
+                                             LEAL_JUNIOR_2016_HSEA_SEC4, LEAL_JUNIOR_2016_HSEA_TUNED,
+                                             LEAL_JUNIOR_2016_HSEA_TUNED_GAINS,
+                                             hsea_cylinder_params, hsea_valve_params)
+from diagrams.hsea import HSEAParams, build_hsea
 from drake_actuators.control.pid import PidGains
 from drake_actuators.scalar import sqrt_signed
 
@@ -52,10 +54,10 @@ SMALL_PI = PidGains(kp=1e-4, ki=0.05, kd=0.0, derivative_filter_frequency=1e4)
 
 
 def _drop_pressure_sum_mode(sys):
-    """The report's reduction (analysis.reproduce.leal_junior_2016.drop_pressure_sum_mode), with
+    """The report's reduction (analysis.workspaces.leal_junior_2016.drop_pressure_sum_mode), with
     the test's demand that it applies: at the centred point the p_a + p_b mode is decoupled
     (neither driven nor seen), so exactly that one state is removed."""
-    from analysis.reproduce.leal_junior_2016 import drop_pressure_sum_mode
+    from analysis.workspaces.leal_junior_2016 import drop_pressure_sum_mode
     red = drop_pressure_sum_mode(sys)
     assert red.nstates == sys.nstates - 1, "the p_a + p_b mode is coupled: not removed"
     return red
@@ -66,7 +68,7 @@ def _drop_pressure_sum_mode(sys):
 @pytest.mark.parametrize("controller", ["continuous", "sampled", "open_loop"])
 @pytest.mark.parametrize("load_mode", ["interface", "fixed", "imposed"])
 def test_builds_every_form_with_documented_ports(controller, load_mode):
-    d = build_hsea(controller=controller, load_mode=load_mode)
+    d = build_hsea(P, controller=controller, load_mode=load_mode)
     assert d.get_name() == "hsea"
     first = "voltage" if controller == "open_loop" else "force_reference"
     expected_in = [first] + (["load_velocity"] if load_mode == "imposed" else [])
@@ -88,9 +90,9 @@ def test_builds_every_form_with_documented_ports(controller, load_mode):
 def test_unknown_controller_and_load_mode_raise_with_allowed_values():
     with pytest.raises(ValueError, match=r"controller = 'pid'.*'continuous', 'sampled', "
                                          r"'open_loop'"):
-        build_hsea(controller="pid")
+        build_hsea(P, controller="pid")
     with pytest.raises(ValueError, match=r"load_mode = 'free'.*'interface', 'fixed', 'imposed'"):
-        build_hsea(load_mode="free")
+        build_hsea(P, load_mode="free")
     with pytest.raises(ValueError, match="arm"):
         build_hsea(LEAL_JUNIOR_2016_HSEA_SEC4, load_mode="interface")
 
@@ -106,10 +108,11 @@ def test_params_validation_and_table3_values():
     assert LEAL_JUNIOR_2016_HSEA_SEC4.spring.stiffness == 3.336e6
     # Table 3 in the model: A, beta, Vt split in two equal chambers, the assumed flow gain
     assert (AREA, BETA, VT) == (4.91e-4, 1.23e9, 2.60e-5)
-    np.testing.assert_allclose(KQ, ASSUMPTIONS["valve_flow_gain_m3_per_s_per_v"]["value"],
+    np.testing.assert_allclose(KQ,
+                               HSEA_ASSUMPTIONS["valve_flow_gain_m3_per_s_per_v"]["value"],
                                rtol=1e-12)
     np.testing.assert_allclose(KQ * 10.0, AREA * 0.5, rtol=1e-12)   # +-10 V -> 0.5 m/s
-    assert CL == ASSUMPTIONS["leakage_coefficient_m3_per_s_pa"]["value"] == 2e-12
+    assert CL == HSEA_ASSUMPTIONS["leakage_coefficient_m3_per_s_pa"]["value"] == 2e-12
     assert CYL.initial_pressure_a == CYL.initial_pressure_b == P0
 
 
@@ -118,11 +121,11 @@ def test_params_validation_and_table3_values():
 @pytest.mark.parametrize("load_mode", ["interface", "fixed", "imposed"])
 def test_centred_point_is_an_equilibrium(load_mode):
     """Zero voltage at the default context: Drake's Linearize accepts it as an equilibrium."""
-    d = build_hsea(controller="open_loop", load_mode=load_mode)
+    d = build_hsea(P, controller="open_loop", load_mode=load_mode)
     lin = linearize(d, "voltage", "force", equilibrium="require", tol=1e-9)
     assert lin.linearization == "equilibrium"
     np.testing.assert_array_equal(lin.operating_point["residual"], 0.0)
-    closed = linearize(build_hsea(load_mode=load_mode), "force_reference", "force",
+    closed = linearize(build_hsea(P, load_mode=load_mode), "force_reference", "force",
                        equilibrium="require", tol=1e-9)
     assert closed.linearization == "equilibrium"
 
@@ -131,7 +134,7 @@ def test_valve_cylinder_gain_is_4_beta_A_over_Vt():
     """d(dF_piston/dt)/dQ_L = 4 beta A / Vt (eq. (18)), from the diagram's own linearization:
     dF/dt = A (dp_a/dt - dp_b/dt) per unit spool opening, over the flow Q_a = Q_L per unit
     opening (volume_flow_a output; at the centred point Q_b = -Q_a)."""
-    d = build_hsea(controller="open_loop", load_mode="fixed")
+    d = build_hsea(P, controller="open_loop", load_mode="fixed")
     lin = linearize(d, "voltage", "volume_flow_a")
     labels = list(lin.state_labels)
     ixv, ia, ib = (labels.index(k) for k in ("servo_valve[0]", "cylinder[0]", "cylinder[1]"))
@@ -161,10 +164,10 @@ def _plant_closed_form(s, leakage):
 
 
 def test_open_loop_plant_matches_load_pressure_closed_form():
-    """Table 3's leakage (2e-12 m^3/(s Pa), see ASSUMPTIONS) makes the plant type 0: DC gain
+    """Table 3's leakage (2e-12 m^3/(s Pa), see HSEA_ASSUMPTIONS) makes the plant type 0: DC gain
     K_Q A / Cl = 6027 N/V and a leakage pole at Cl / (Vt/(4 beta) + A^2/K) = 235 rad/s; only as
     the leakage vanishes is it type 1 (pressure integrates flow)."""
-    d = build_hsea(controller="open_loop", load_mode="fixed")
+    d = build_hsea(P, controller="open_loop", load_mode="fixed")
     G = linearize(d, "voltage", "force")
     f = np.array([0.01, 0.1, 1.0, 10.0, 50.0])
     s = 2j * np.pi * f
@@ -210,7 +213,7 @@ def test_pressures_stay_physical_and_force_saturates_at_stall(voltage):
     """Full +-10 V step, output locked: the chambers fill/empty within 1 ms, never leave
     [Pt, Ps] (so also >= minimum_pressure), and the force settles at the stall force
     A (p_a - p_b) = A (Ps - Pt - 2 delta), delta the leakage-limited edge drop (33 kPa)."""
-    d = build_hsea(controller="open_loop", load_mode="fixed")
+    d = build_hsea(P, controller="open_loop", load_mode="fixed")
     r = simulate(d, 0.01, inputs={"voltage": voltage}, log_period=1e-5,
                  integrator="runge_kutta5", accuracy=1e-6,
                  log=["force", "pressure_a", "pressure_b", "spool_position", "piston_position"])
@@ -249,7 +252,7 @@ def test_table4_gains_are_unstable_on_this_model():
     gain K_Q A / Cl = 6027 N/V (the valve flow gain is not in Table 3 and is assumed from the
     0.5 m/s maximum speed) gives a loop gain kp * 6027 ~ 3.3e5."""
     for mode in ("interface", "fixed"):
-        lin = linearize(build_hsea(load_mode=mode), "force_reference", "force")
+        lin = linearize(build_hsea(P, load_mode=mode), "force_reference", "force")
         poles = _drop_pressure_sum_mode(lin).poles()
         worst = poles[np.argmax(poles.real)]
         assert worst.real > 1e4, (mode, worst)
@@ -260,7 +263,7 @@ def test_plant_is_proportional_to_the_valve_flow_gain():
     """At the centred spool dQ/dp = 0, so the valve's flow gain K_Q only scales the plant F/u:
     the Table 4 loop at any K_Q is feedback(C G K_Q / K_Q,doc), and the gains of the paper's
     tuning method scale as 1/K_Q (the report's flow-gain inference relies on both)."""
-    G0 = _drop_pressure_sum_mode(linearize(build_hsea(controller="open_loop"), "voltage", "force"))
+    G0 = _drop_pressure_sum_mode(linearize(build_hsea(P, controller="open_loop"), "voltage", "force"))
     p = P.replace(valve=hsea_valve_params(KQ * 1e-5))
     G1 = _drop_pressure_sum_mode(linearize(build_hsea(p, controller="open_loop"), "voltage",
                                            "force"))
@@ -275,7 +278,7 @@ def test_tuned_gains_are_the_papers_method_on_this_plant_and_stable():
     its lowest admissible crossover at 49.8 Hz; those gains (kept in the module) give a stable
     loop: DC gain 1, -3 dB at 69.8 Hz, the 1.41 kHz piston mode as a +18.6 dB peak."""
     from analysis.frequency import bandwidth, margins
-    from analysis.reproduce.leal_junior_2016 import Workspace
+    from analysis.workspaces.leal_junior_2016 import Workspace
     from drake_actuators.control.pid import pid_transfer_function
     c, ts = Workspace().admissible_tuning("hsea_s3")
     g = LEAL_JUNIOR_2016_HSEA_TUNED_GAINS
@@ -292,7 +295,7 @@ def test_tuned_gains_are_the_papers_method_on_this_plant_and_stable():
     f_peak = np.sqrt((K1 + 4 * BETA * AREA ** 2 / VT) / P.piston.mass) / (2 * np.pi)
     assert f_peak == pytest.approx(1427, rel=1e-3)
     assert 20 * np.log10(abs(lin(2j * np.pi * 1414.3))) == pytest.approx(18.6, abs=0.5)
-    G = _drop_pressure_sum_mode(linearize(build_hsea(controller="open_loop"), "voltage", "force"))
+    G = _drop_pressure_sum_mode(linearize(build_hsea(P, controller="open_loop"), "voltage", "force"))
     m = margins(control.series(pid_transfer_function(g), G))
     assert m["phase_margin_deg"] == pytest.approx(60.0, abs=0.5)
 
@@ -350,7 +353,7 @@ def _with_energy_integrals(d):
 
 
 def _energy_residual(voltage):
-    d = _with_energy_integrals(build_hsea(controller="open_loop", load_mode="fixed"))
+    d = _with_energy_integrals(build_hsea(P, controller="open_loop", load_mode="fixed"))
     r = simulate(d, 0.01, inputs={"voltage": voltage}, log_period=1e-4,
                  integrator="runge_kutta5", accuracy=1e-8)
     e_in = r["hydraulic_power_integral"][-1]

@@ -249,7 +249,8 @@ def test_joint_without_actuator_equals_joint_with_actuator():
 from pydrake.common import FindResourceOrThrow  # noqa: E402
 
 from analysis.linearize import find_equilibrium  # noqa: E402
-from diagrams.esea import LEAL_JUNIOR_2016_ESEA, build_esea  # noqa: E402
+from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA  # noqa: E402
+from diagrams.esea import build_esea  # noqa: E402
 from drake_actuators.mechanical.mass import Mass  # noqa: E402
 
 ACROBOT = FindResourceOrThrow("drake/examples/acrobot/Acrobot.urdf")
@@ -275,7 +276,8 @@ def test_esea_external_mode_ports():
     d = build_esea(ESEA_EXTERNAL, "continuous")
     assert vector_input_names(d) == ["force_reference", "load_position", "load_velocity"]
     names = vector_output_names(d)
-    assert names[-1] == "load_force" and names[:-1] == vector_output_names(build_esea())
+    assert names[-1] == "load_force"
+    assert names[:-1] == vector_output_names(build_esea(LEAL_JUNIOR_2016_ESEA))
     ctx = d.CreateDefaultContext()
     d.GetInputPort("force_reference").FixValue(ctx, [0.0])
     d.GetInputPort("load_position").FixValue(ctx, [-1e-3])

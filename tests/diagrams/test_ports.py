@@ -7,11 +7,14 @@ from pydrake.systems.framework import DiagramBuilder
 
 from analysis.linearize import linearize
 from analysis.loop import loop_transfer
-from diagrams.esea import LEAL_JUNIOR_2016_ESEA, build_esea
+from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA, LEAL_JUNIOR_2016_HSEA
+from diagrams.esea import build_esea
 from diagrams.multibody import SEA_LINK_SDF, JointDrive, add_joint_actuators, load_plant
 from diagrams.ports import (CPEA_PORTS, PREHYDRA_PORTS, SEA_PORTS, SEL_PORTS, BuildInfo,
                             missing_port_message, port_names)
 from diagrams.sea_common import CONTROLLER_FORMS, LOAD_MODES
+
+ESEA = LEAL_JUNIOR_2016_ESEA
 
 
 def _check_table(diagram, table):
@@ -24,9 +27,9 @@ def _check_table(diagram, table):
 
 
 def test_sea_port_table_matches_every_mode():
-    from diagrams.hsea import LEAL_JUNIOR_2016_HSEA, build_hsea
+    from diagrams.hsea import build_hsea
     for controller, mode in itertools.product(CONTROLLER_FORMS, LOAD_MODES):
-        _check_table(build_esea(LEAL_JUNIOR_2016_ESEA, controller=controller, load_mode=mode),
+        _check_table(build_esea(ESEA, controller=controller, load_mode=mode),
                      SEA_PORTS)
     for controller, mode in (("continuous", "interface"), ("open_loop", "external"),
                              ("sampled", "imposed")):
@@ -57,7 +60,7 @@ def test_sel_cpea_prehydra_port_tables_match():
 
 def test_linearize_names_the_mode_that_has_the_port():
     with pytest.raises(ValueError) as err:
-        linearize(build_esea(), "load_position", "force")
+        linearize(build_esea(ESEA), "load_position", "force")
     msg = str(err.value)
     assert "the diagram's exported vector inputs are ['force_reference']" in msg
     assert "Input 'load_position' is exported with load_mode='external': build_esea(..., " \
@@ -65,7 +68,7 @@ def test_linearize_names_the_mode_that_has_the_port():
     assert "This diagram is build_esea(controller='continuous', load_mode='interface')" in msg
     with pytest.raises(ValueError, match=r"Input 'force_reference' is exported with controller "
                                          r"in \('continuous', 'sampled'\)"):
-        linearize(build_esea(controller="open_loop"), "force_reference", "force")
+        linearize(build_esea(ESEA, controller="open_loop"), "force_reference", "force")
     from diagrams.sel import CALANCA_SEL, build_sel
     with pytest.raises(ValueError, match=r"Input 'link_angle' is exported with link='multibody' "
                                          r"and params.config='sea': build_sel\(params.replace\("
@@ -73,10 +76,10 @@ def test_linearize_names_the_mode_that_has_the_port():
         linearize(build_sel(CALANCA_SEL, form="continuous"), "link_angle", "link_torque")
     with pytest.raises(ValueError, match=r"Output 'load_force' is exported with "
                                          r"load_mode='external'"):
-        loop_transfer(build_esea(), at="load_force")
+        loop_transfer(build_esea(ESEA), at="load_force")
     # a port no mode has: the list of ports only
     with pytest.raises(ValueError) as err:
-        linearize(build_esea(), "force_reference", "torque")
+        linearize(build_esea(ESEA), "force_reference", "torque")
     assert "outputs are ['force'," in str(err.value) and "exported with" not in str(err.value)
 
 
@@ -85,7 +88,7 @@ def test_driving_a_urdf_joint_with_the_esea_says_how():
     b = DiagramBuilder()
     plant, _ = load_plant(b, SEA_LINK_SDF)
     with pytest.raises(ValueError) as err:
-        add_joint_actuators(b, plant, {"link_joint": build_esea()})
+        add_joint_actuators(b, plant, {"link_joint": build_esea(ESEA)})
     msg = str(err.value)
     assert msg.startswith("JointDrive.torque_output = 'link_torque_on_load': actuator 'esea' "
                           "(build_esea(controller='continuous', load_mode='interface')) has no "
@@ -98,18 +101,18 @@ def test_driving_a_urdf_joint_with_the_esea_says_how():
     with pytest.raises(ValueError, match=r"Output 'load_force' is exported with "
                                          r"load_mode='external'"):
         add_joint_actuators(b, plant, {"link_joint": JointDrive(
-            build_esea(), "load_force", "load_position", "load_velocity", 0.05)})
+            build_esea(ESEA), "load_force", "load_position", "load_velocity", 0.05)})
     # the recipe works
     b = DiagramBuilder()
     plant, _ = load_plant(b, SEA_LINK_SDF)
-    esea = build_esea(LEAL_JUNIOR_2016_ESEA.replace(arm=None), load_mode="external")
+    esea = build_esea(ESEA.replace(arm=None), load_mode="external")
     res = add_joint_actuators(b, plant, {"link_joint": JointDrive(
         esea, "load_force", "load_position", "load_velocity", 0.05)})
     assert list(res.joints) == ["link_joint"] and res.uses_actuation_port
 
 
 def test_without_build_info_the_ports_are_listed():
-    d = build_esea().Clone()
+    d = build_esea(ESEA).Clone()
     assert getattr(d, "build_info", None) is None
     assert missing_port_message(d, "load_position", "input") == (
         "'esea' has no input port 'load_position'; its input ports are ['force_reference'].")

@@ -12,6 +12,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from diagrams.arm_safety import build_arm_collision
+from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA
 from diagrams.esea import build_esea
 from drake_actuators.compiled import (CompileError, FloatOnlySystem, codegen, compile_diagram,
                                       transfer_state)
@@ -51,7 +52,7 @@ def _port_names(d):
 def test_esea_compiled_trajectory_equals_original_at_fixed_step(backend):
     if backend == "numba":
         pytest.importorskip("numba")
-    d = build_esea()
+    d = build_esea(LEAL_JUNIOR_2016_ESEA)
     c = compile_diagram(d, backend=backend)
     assert _port_names(c) == _port_names(d)
     assert c.compile_info["kept"] == {}          # every ESEA leaf converts and is continuous
@@ -67,7 +68,7 @@ def test_esea_compiled_trajectory_equals_original_at_fixed_step(backend):
 def test_esea_compiled_linearization_equals_original():
     import control
     from analysis.linearize import linearize
-    d = build_esea()
+    d = build_esea(LEAL_JUNIOR_2016_ESEA)
     c = compile_diagram(d)                       # drake backend: C++ systems, AutoDiff-capable
     T1 = linearize(d, input="force_reference", output="force")
     T2 = linearize(c, input="force_reference", output="force")
@@ -187,12 +188,12 @@ def test_float_only_system_recreate_and_compile_errors():
     with pytest.raises(TypeError, match="needs a pydrake Diagram"):
         compile_diagram(r)
     with pytest.raises(ValueError, match="backend = 'cuda' is not allowed"):
-        compile_diagram(build_esea(), backend="cuda")
+        compile_diagram(build_esea(LEAL_JUNIOR_2016_ESEA), backend="cuda")
 
 
 def test_simulate_compiled_switch_and_initial_state_by_subsystem_name():
     from analysis.simulate import simulate
-    d = build_esea()
+    d = build_esea(LEAL_JUNIOR_2016_ESEA)
     x_arm = [0.002, 0.0]
     kw = dict(inputs={"force_reference": 1.0}, integrator="runge_kutta2", max_step=1e-5,
               log=["force", "arm_position"], initial_state={"arm": x_arm})

@@ -157,7 +157,8 @@ def test_scalar_and_keyed_outputs_write_the_law_values():
 
 
 def test_a_migrated_component_has_the_kernel_copy_and_check():
-    from drake_actuators.electrical.dc_motor import DCMotor, LEAL_JUNIOR_2016_ESEA_MOTOR
+    from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA_MOTOR
+    from drake_actuators.electrical.dc_motor import DCMotor
     from drake_actuators.mechanical.rotary import RotaryInertia, RotaryInertiaParams
     m = DCMotor(LEAL_JUNIOR_2016_ESEA_MOTOR)
     assert m.ToAutoDiffXd()._construction == ((LEAL_JUNIOR_2016_ESEA_MOTOR,), {})
@@ -172,7 +173,8 @@ def test_a_migrated_component_has_the_kernel_copy_and_check():
 
 
 def test_state_and_law_outputs_declare_ports_with_their_dependencies():
-    from drake_actuators.electrical.dc_motor import DCMotor, LEAL_JUNIOR_2016_ESEA_MOTOR as P
+    from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA_MOTOR as P
+    from drake_actuators.electrical.dc_motor import DCMotor
     m = DCMotor(P)
     names = [m.get_output_port(i).get_name() for i in range(m.num_output_ports())]
     assert names == ["angle", "angular_velocity", "current", "torque", "electrical_power",

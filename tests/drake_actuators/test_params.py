@@ -81,7 +81,7 @@ def test_replace_validates_like_a_new_instance():
 
 
 def test_nested_replace():
-    from diagrams.esea import LEAL_JUNIOR_2016_ESEA as P
+    from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA as P
     q = P.replace(spring__stiffness=5e4, motor__armature_resistance=2.0, supply_voltage=24.0)
     assert (q.spring.stiffness, q.spring.damping) == (5e4, P.spring.damping)
     assert q.motor.armature_resistance == 2.0 and q.supply_voltage == 24.0
@@ -178,7 +178,8 @@ def test_a_bound_that_does_not_parse_fails_where_it_is_declared():
 
 
 def test_migrated_parameter_sets_keep_their_messages():
-    from drake_actuators.electrical.dc_motor import DCMotorParams, LEAL_JUNIOR_2016_ESEA_MOTOR
+    from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA_MOTOR
+    from drake_actuators.electrical.dc_motor import DCMotorParams
     with pytest.raises(ValueError, match=r"DCMotorParams.armature_resistance = -1.0 \[Ohm\] is "
                                          r"not allowed: must be > 0"):
         LEAL_JUNIOR_2016_ESEA_MOTOR.replace(armature_resistance=-1.0)

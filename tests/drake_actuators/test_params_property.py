@@ -185,8 +185,9 @@ def _leaves(params, prefix=""):
 
 
 def _builders():
-    from diagrams.esea import LEAL_JUNIOR_2016_ESEA, build_esea
-    from diagrams.hsea import LEAL_JUNIOR_2016_HSEA, build_hsea
+    from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA, LEAL_JUNIOR_2016_HSEA
+    from diagrams.esea import build_esea
+    from diagrams.hsea import build_hsea
     from diagrams.sel import CALANCA_SEL, build_sel
     return {"esea": (build_esea, LEAL_JUNIOR_2016_ESEA),
             "hsea": (build_hsea, LEAL_JUNIOR_2016_HSEA),

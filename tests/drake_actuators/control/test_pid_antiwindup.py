@@ -140,7 +140,8 @@ def test_esea_windup_at_the_48_v_supply():
     unwinds only through ki F, with the time constant (kp + R r / K_t) / ki = 0.71 s. With
     clamping the force is back at 0 within a few ms."""
     from analysis import simulate
-    from diagrams.esea import LEAL_JUNIOR_2016_ESEA_SEC4 as P4, build_esea
+    from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA_SEC4 as P4
+    from diagrams.esea import build_esea
     m, r, g = P4.motor, P4.transmission.ratio, P4.gains
     f_stall = m.torque_constant * P4.supply_voltage / (m.armature_resistance * r)
     ref = lambda t: 2 * f_stall if t < 0.2 else 0.0
@@ -197,9 +198,10 @@ def test_default_tracking_time_and_errors():
     with pytest.raises(ValueError, match=r"method='split'"):
         make_pid_diagram(PI, form="sampled", period=0.01, output_limits=(-1, 1),
                          anti_windup="clamping", method="tustin")
+    from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA
     from diagrams.esea import build_esea
     with pytest.raises(ValueError, match=r"needs controller = 'sampled'.*\+-48"):
-        build_esea(anti_windup="clamping")
+        build_esea(LEAL_JUNIOR_2016_ESEA, anti_windup="clamping")
     # the leaf converts to AutoDiffXd and Expression (linearization, the compiled path)
     leaf = SaturatedPid(PI, (-1.0, 1.0), "clamping", None, 0.01)
     assert leaf.ToAutoDiffXd() is not None and leaf.ToSymbolic() is not None

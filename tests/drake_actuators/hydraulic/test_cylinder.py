@@ -4,16 +4,14 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Linearize, VectorLogSink
 
-from drake_actuators.hydraulic.cylinder import (LEAL_JUNIOR_2016_HSEA_AREA,
-                                                LEAL_JUNIOR_2016_HSEA_BULK_MODULUS,
-                                                LEAL_JUNIOR_2016_HSEA_CYLINDER,
-                                                LEAL_JUNIOR_2016_HSEA_FLUID_VOLUME,
-                                                LEAL_JUNIOR_2016_HSEA_LEAKAGE_COEFFICIENT,
-                                                HydraulicCylinder, HydraulicCylinderParams)
-from drake_actuators.hydraulic.servo_valve import (ATMOSPHERIC_PRESSURE,
-                                                   LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE,
-                                                   LEAL_JUNIOR_2016_HSEA_VALVE_TIME_CONSTANT,
-                                                   ServoValve, ServoValveParams)
+from diagrams.cases.leal_junior_2016 import (HSEA_ASSUMPTIONS, LEAL_JUNIOR_2016_HSEA_AREA,
+                                             LEAL_JUNIOR_2016_HSEA_BULK_MODULUS,
+                                             LEAL_JUNIOR_2016_HSEA_CYLINDER,
+                                             LEAL_JUNIOR_2016_HSEA_FLUID_VOLUME,
+                                             LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE,
+                                             LEAL_JUNIOR_2016_HSEA_VALVE_TIME_CONSTANT)
+from drake_actuators.hydraulic.cylinder import HydraulicCylinder, HydraulicCylinderParams
+from drake_actuators.hydraulic.servo_valve import ATMOSPHERIC_PRESSURE, ServoValve, ServoValveParams
 from tests.conformity import (check_feedthrough, check_linearization_fd,
                               check_scalar_conversion, fix_inputs, numeric_jacobians)
 
@@ -26,6 +24,8 @@ P = HydraulicCylinderParams(area_a=4.91e-4, area_b=3.78e-4, bulk_modulus=BETA,
 INPUTS = {"volume_flow_a": 2e-5, "volume_flow_b": -1e-5, "position": 0.01, "velocity": 0.05}
 PS = LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE
 PT = ATMOSPHERIC_PRESSURE
+#: Table 3's leakage: the adopted reading and the per-kPa alternative (the case's data).
+LEAKAGE = HSEA_ASSUMPTIONS["leakage_coefficient_m3_per_s_pa"]
 
 
 def _simulate(params, inputs, t_final, x0=None, log=("pressure_a", "pressure_b"), accuracy=1e-9):
@@ -192,7 +192,7 @@ def test_pressure_never_below_minimum_when_pulled_fast():
 
 
 def test_volumes_and_stroke_floor():
-    p = LEAL_JUNIOR_2016_HSEA_CYLINDER
+    p = LEAL_JUNIOR_2016_HSEA_CYLINDER.replace(stroke=0.05)
     va, vb = p.volumes(0.0)
     assert va == vb == pytest.approx(LEAL_JUNIOR_2016_HSEA_FLUID_VOLUME / 2)
     # beyond the stroke the volumes are held at their end values (floor at the dead volume)
@@ -207,7 +207,9 @@ def test_leal_junior_constants_and_load_pressure_mapping():
     assert p.area_a == p.area_b == 4.91e-4
     assert p.bulk_modulus == 1.23e9
     assert p.chamber_volume_a + p.chamber_volume_b == pytest.approx(2.6e-5)
-    assert p.leakage_coefficient == pytest.approx(2e-9)   # 2E-06 m^3/(s kPa)
+    assert p.leakage_coefficient == LEAKAGE["value"] == 2e-12   # "2E-06 (m3 s/kPa)", per MPa
+    assert LEAKAGE["alternatives"]["per_kpa"]["value"] == 2e-9
+    assert p.stroke == pytest.approx(0.9 * 2.6e-5 / 4.91e-4)
     assert p.initial_pressure_a == p.initial_pressure_b == pytest.approx((PS + PT) / 2)
     q = HydraulicCylinderParams.from_load_pressure_model(1e-3, 1e9, 4e-5, 3e-12)
     assert q.leakage_coefficient == 3e-12 and q.chamber_volume_a == 2e-5
@@ -241,7 +243,8 @@ def _tf(ss, s):
     return (C @ np.linalg.solve(s * np.eye(A.shape[0]) - A, B) + D)[0, 0]
 
 
-@pytest.mark.parametrize("leak", [LEAL_JUNIOR_2016_HSEA_LEAKAGE_COEFFICIENT, 1e-12])
+@pytest.mark.parametrize("leak", [LEAKAGE["value"], LEAKAGE["alternatives"]["per_kpa"]["value"],
+                                  1e-12])
 def test_linearized_valve_cylinder_matches_load_pressure_transfer_function(leak):
     # centred operating point: xv = 0, p_a = p_b = (Ps + Pt)/2, x = 0, v = 0 (an equilibrium)
     k, tau = 2e-6, LEAL_JUNIOR_2016_HSEA_VALVE_TIME_CONSTANT

@@ -4,10 +4,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
-from drake_actuators.hydraulic.servo_valve import (ATMOSPHERIC_PRESSURE,
-                                                   LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE,
-                                                   LEAL_JUNIOR_2016_HSEA_VALVE_TIME_CONSTANT,
-                                                   ServoValve, ServoValveParams)
+from diagrams.cases.leal_junior_2016 import (LEAL_JUNIOR_2016_HSEA_SUPPLY_PRESSURE,
+                                             LEAL_JUNIOR_2016_HSEA_VALVE_TIME_CONSTANT)
+from drake_actuators.hydraulic.servo_valve import ATMOSPHERIC_PRESSURE, ServoValve, ServoValveParams
 from tests.conformity import (check_feedthrough, check_linearization_fd,
                               check_scalar_conversion, fix_inputs)
 

@@ -4,7 +4,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Linearize, LogVectorOutput
 
-from drake_actuators.mechanical.mass import LEAL_JUNIOR_2016_ESEA_LOAD, Mass, MassParams
+from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA_LOAD
+from drake_actuators.mechanical.mass import Mass, MassParams
 from tests.conformity import (check_feedthrough, check_linearization_fd,
                               check_scalar_conversion, fix_inputs)
 

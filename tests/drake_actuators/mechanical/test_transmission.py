@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 from pydrake.symbolic import Variable
 
-from drake_actuators.mechanical.transmission import (LEAL_JUNIOR_2016_ESEA_TRANSMISSION,
-                                                     RotaryToLinearParams,
+from diagrams.cases import leal_junior_2016 as leal
+from drake_actuators.mechanical.transmission import (RotaryToLinearParams,
                                                      RotaryToLinearTransmission, reflected_damping,
                                                      reflected_inertia)
 from tests.conformity import (check_feedthrough, check_linearization_fd,
@@ -29,8 +29,11 @@ def test_ports_and_ratio():
     assert P.ratio == pytest.approx(R, rel=1e-15)
     assert s.ratio == P.ratio
     assert s.CreateDefaultContext().num_total_states() == 0
-    # Table 1 of the paper: n = 0.001, p = 0.003 m
-    assert LEAL_JUNIOR_2016_ESEA_TRANSMISSION.ratio == pytest.approx(0.001 * 0.003 / (2 * np.pi))
+    # Table 1 of the paper: n = 0.001 (the case's literal reading), p = 0.003 m; adopted n = 1
+    n = leal.ESEA_ASSUMPTIONS["gear_ratio"]["alternatives"]["literal"]["value"]
+    literal = leal.LEAL_JUNIOR_2016_ESEA_TRANSMISSION.replace(gear_ratio=n)
+    assert literal.ratio == pytest.approx(0.001 * 0.003 / (2 * np.pi))
+    assert leal.LEAL_JUNIOR_2016_ESEA_TRANSMISSION.ratio == pytest.approx(0.003 / (2 * np.pi))
 
 
 def test_kinematics():
