@@ -267,9 +267,10 @@ def loop_transfer(diagram: Diagram, at: str | OutputPort, to: str | Sequence[str
 
     Examples
     --------
+    >>> from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA
     >>> from diagrams.esea import build_esea
     >>> from analysis.frequency import margins
-    >>> L = loop_transfer(build_esea(), at="voltage")          # C(s) G(s) of the ESEA
+    >>> L = loop_transfer(build_esea(LEAL_JUNIOR_2016_ESEA), at="voltage")   # C(s) G(s) of the ESEA
     >>> round(margins(L)["phase_margin_deg"])
     65
     """

@@ -2,8 +2,8 @@
 
 Model: the electric series elastic actuator of Leal Junior, de Andrade, Bento Filho, "Series
 Elastic Actuator: Design, Analysis and Comparison" (2016, DOI 10.5772/63573), Section 2, with the
-Section 2.3 parameters (``diagrams.esea.LEAL_JUNIOR_2016_ESEA``), no controller, a constant armature
-voltage and the arm on its load interface. State ``[theta, w, i, x2, v2]``::
+Section 2.3 parameters (``diagrams.cases.leal_junior_2016.LEAL_JUNIOR_2016_ESEA``), no controller, a
+constant armature voltage and the arm on its load interface. State ``[theta, w, i, x2, v2]``::
 
     theta' = w
     w'     = (Kt i - C_T w + r f) / J_T                  eq. (2), f = spring tension on the nut
@@ -58,7 +58,8 @@ from pydrake.systems.primitives import ConstantVectorSource, LinearSystem
 
 from analysis import simulate
 from analysis.simulate import state_owners
-from diagrams.esea import LEAL_JUNIOR_2016_ESEA, build_esea
+from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA
+from diagrams.esea import build_esea
 
 INTEGRATOR = "runge_kutta3"
 

@@ -57,7 +57,7 @@ __all__ = [
     "SETUPS", "STEP_INTEGRATOR", "KQ_FACTORS", "SETTLING_FALLBACK", "build",
     "esea_alternative_setups", "hsea_alternative_setups", "hsea_max_force"]
 
-#: The paper key of :mod:`analysis.reproduce.registry`.
+#: The paper key (the reproduction report's key for this paper).
 PAPER = "leal_junior_2016"
 
 
