@@ -40,17 +40,19 @@ import functools
 import control
 import numpy as np
 
+from analysis import frequency as fr
 from analysis.benchmark.registry import SUBJECTS, Subject, register_subject
 from analysis.benchmark.task import TASK
 from analysis.cpea import loop_transfer_functions
 from analysis.linearize import linearize
-from analysis.protocols import PREHYDRA_DESIGN_ANGLE, prehydra_design_arm
-from analysis.reproduce.prehydra import Workspace as PrehydraWorkspace
 from analysis.simulate import simulate
 from analysis.workspaces.leal_junior_2016 import Workspace as LealWorkspace
 from diagrams import cpea, sel
+from diagrams.cases import calanca_sel as calanca
 from diagrams import prehydra as ph
 from diagrams.cases import leal_junior_2016 as leal
+from diagrams.cases import prehydra as prehydra_case
+from diagrams.cases.prehydra import PREHYDRA_DESIGN_ANGLE, prehydra_design_arm
 from drake_actuators.control.lead_lag import force_controller_tf
 from drake_actuators.control.pid import pid_transfer_function
 
@@ -59,7 +61,7 @@ __all__ = ["builtin_subjects", "COMMON_MOMENT_ARM", "CALANCA_TASK_TORQUE", "PREH
 
 #: [N m] task amplitude of the Calanca joints: the paper states no peak torque; its force-tracking
 #: experiment (Experiment 1) steps the reference to 1 N m against the surface.
-CALANCA_TASK_TORQUE = 1.0
+CALANCA_TASK_TORQUE = calanca.PROTOCOL["exp1_step"]
 
 #: [N] the PREHydrA's stated actuator force range is -400 ... 1100 N (abstract); the task's
 #: fraction of 1100 N.
@@ -144,7 +146,7 @@ HSEA_TASK_SKIP = ("nonlinear run not made: the physical HSEA's valve and chamber
 
 @functools.lru_cache(maxsize=None)
 def _sel_force_loop(config):
-    p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
+    p = calanca.preset(config)
     d = sel.build_sel(p, "force", "continuous")
     # pressed on the surface at 1 N m: tau_s = P/(1+P) = 0.8 N m; the PD law's unused integrator
     # drifts, so a Taylor linearization at this static point (its A, B, C, D)
@@ -161,15 +163,16 @@ def _sel_force_loop(config):
 
 @functools.lru_cache(maxsize=None)
 def _sel_impedance(config):
-    p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
+    p = calanca.preset(config)
     d = sel.build_sel(p, "force", "continuous")
     Y = linearize(d, "perturbation_torque", "link_angle",
-                  at={"inputs": {"torque_reference": 0.0, "surface_angle": 10.0}})
+                  at={"inputs": {"torque_reference": 0.0, "surface_angle":
+                                 calanca.ASSUMPTIONS["free_surface_angle"]["value"]}})
     return _invert_siso(Y)
 
 
 def _sel_loop_gain(config):
-    p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
+    p = calanca.preset(config)
     d = sel.build_sel(p, "open_loop", "continuous")
     T = _sel_force_loop(config)
     x0 = T.operating_point["state"]
@@ -180,7 +183,7 @@ def _sel_loop_gain(config):
 
 
 def _sel_task(config, reference, t_final):
-    p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
+    p = calanca.preset(config)
     d = sel.build_sel(p, "force", "continuous")
     res = simulate(d, t_final, inputs={"torque_reference": reference, "surface_angle": 0.0,
                                        "perturbation_torque": 0.0},
@@ -194,7 +197,7 @@ def _sel_task(config, reference, t_final):
 def _sel_subjects():
     for config, label in (("sel", "Series elastic link (Calanca)"),
                           ("sea", "Rotary SEA, 78 N m/rad (Calanca)")):
-        p = sel.CALANCA_SEL if config == "sel" else sel.CALANCA_SEA
+        p = calanca.preset(config)
         register_subject(Subject(
             key=f"calanca_{config}", label=label,
             source=('Calanca et al., "Introducing Series Elastic Links for Affordable '
@@ -211,7 +214,7 @@ def _sel_subjects():
 
 @functools.lru_cache(maxsize=None)
 def _prehydra_ws():
-    return PrehydraWorkspace()
+    return prehydra_case.Workspace(linearize, simulate, fr)
 
 
 def _prehydra_r0():
@@ -220,7 +223,7 @@ def _prehydra_r0():
 
 @functools.lru_cache(maxsize=None)
 def _prehydra_force_loop():
-    P, th, r0 = ph.PREHYDRA_LINEAR, PREHYDRA_DESIGN_ANGLE, _prehydra_r0()
+    P, th, r0 = prehydra_case.PREHYDRA_LINEAR, PREHYDRA_DESIGN_ANGLE, _prehydra_r0()
     d = ph.build_prehydra(P, controller="force", load="fixed", moment_arm=r0, fixed_angle=th)
     f_hold = P.pendulum.gravity_gain * np.sin(th) / r0
     eq = ph.equilibrium_state(P, th, load="fixed", moment_arm=r0, force_offset=f_hold)
@@ -235,11 +238,11 @@ def _prehydra_impedance():
 
 
 def _prehydra_loop_gain():
-    return force_controller_tf() * _prehydra_ws().plant(_prehydra_r0(), load="fixed")
+    return force_controller_tf(prehydra_case.PREHYDRA_FORCE_GAINS) * _prehydra_ws().plant(_prehydra_r0(), load="fixed")
 
 
 def _prehydra_hold():
-    return ph.PREHYDRA_LINEAR.pendulum.gravity_gain * np.sin(PREHYDRA_DESIGN_ANGLE) \
+    return prehydra_case.PREHYDRA_LINEAR.pendulum.gravity_gain * np.sin(PREHYDRA_DESIGN_ANGLE) \
         / _prehydra_r0()
 
 
@@ -252,7 +255,7 @@ def _prehydra_task(reference, t_final):
     # integrator step (log_period=None: ~80 us steps in the hold), because a 1 ms log aliases
     # the buzz and the energy balance no longer closes. Accuracy 1e-4 (the hydraulic states in
     # MPa, see drake_actuators.hydraulic.hydrostatic)
-    P, th, r0 = ph.PREHYDRA, PREHYDRA_DESIGN_ANGLE, _prehydra_r0()
+    P, th, r0 = prehydra_case.PREHYDRA, PREHYDRA_DESIGN_ANGLE, _prehydra_r0()
     d = ph.build_prehydra(P, controller="force", form="continuous", load="fixed", moment_arm=r0,
                           fixed_angle=th)
     eq = ph.equilibrium_state(P, th, load="fixed", moment_arm=r0, force_offset=_prehydra_hold())
