@@ -40,13 +40,13 @@ import functools
 import control
 import numpy as np
 
-from analysis import frequency as fr
 from analysis.benchmark.registry import SUBJECTS, Subject, register_subject
 from analysis.benchmark.task import TASK
 from analysis.cpea import loop_transfer_functions
 from analysis.linearize import linearize
 from analysis.simulate import simulate
 from analysis.workspaces.leal_junior_2016 import Workspace as LealWorkspace
+from analysis.workspaces.prehydra import Workspace as PrehydraWorkspace
 from diagrams import cpea, sel
 from diagrams.cases import calanca_sel as calanca
 from diagrams.cases import penzlin_2019 as penzlin
@@ -215,7 +215,7 @@ def _sel_subjects():
 
 @functools.lru_cache(maxsize=None)
 def _prehydra_ws():
-    return prehydra_case.Workspace(linearize, simulate, fr)
+    return PrehydraWorkspace()
 
 
 def _prehydra_r0():

@@ -29,7 +29,8 @@ from functools import partial
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from diagrams.esea import LEAL_JUNIOR_2016_ESEA, build_esea
+from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA
+from diagrams.esea import build_esea
 from drake_actuators.mechanical.rotary import RotaryInertia, RotaryInertiaParams
 from drake_actuators.params import Params
 from drake_actuators.pneumatic.actuator import PneumaticActuatorParams, PneumaticRotaryActuator

@@ -29,11 +29,10 @@ import os
 import numpy as np
 
 from analysis import frequency as fr
-from analysis.linearize import linearize
 from analysis.reproduce.prehydra_figures import draw_figures
 from analysis.reproduce.registry import (Claim, Outcome, assumptions_section, claim, published,
                                          register)
-from analysis.simulate import simulate
+from analysis.workspaces.prehydra import Workspace as SharedWorkspace
 from diagrams.cases import prehydra as case
 from diagrams.cases.prehydra import (AVERAGE_ARM, CASCADE_FACTOR, FASTEST_STEP, KNEE_STROKE,
                                      KNEE_SWING_RETURN_FORCE_REQUIREMENT,
@@ -61,11 +60,8 @@ def _design_arm():
     return prehydra_design_arm()
 
 
-class Workspace(case.Workspace):
-    """The case's :class:`diagrams.cases.prehydra.Workspace` with the analysis tools."""
-
-    def __init__(self, out_dir=None, full=False):
-        super().__init__(linearize, simulate, fr, out_dir=out_dir, full=full)
+class Workspace(SharedWorkspace):
+    """The shared :class:`analysis.workspaces.prehydra.Workspace` (the report's entry point)."""
 
 
 # ------------------------------------------------------------------------ rows
