@@ -6,8 +6,12 @@ through this package -- stays light: no pydrake, python-control, scipy or matplo
 that needs them is used. ``from analysis import simulate, linearize`` works as before; so does
 ``from analysis import closed_form as cf`` (any submodule).
 
-``simulate``, ``linearize`` and ``sweep`` are both submodules and the functions exported here;
-as before, the package attribute is the function, even after ``import analysis.simulate``.
+``linearize`` and ``sweep`` are both submodules and the functions exported here; as before, the
+package attribute is the function, even after ``import analysis.linearize``.
+
+The simulator (``simulate``, ``SimulationResult``, ``SimulationError``, ``StepStats``,
+``profile_steps``, ``StepProfile``) lives in the run-machinery package :mod:`simulation`, below
+the diagrams; it is exported here too, so ``from analysis import simulate`` works as before.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ import importlib
 import sys
 import types
 
-#: Exported name -> submodule that defines it.
+#: Exported name -> submodule that defines it (a dotted name: a module of another package).
 _EXPORTS = {
     **dict.fromkeys(("FrequencyData", "frequency_response", "bandwidth", "phase_at", "resonances",
                      "antiresonances", "margins", "output_impedance", "impedance_db",
@@ -25,8 +29,8 @@ _EXPORTS = {
     **dict.fromkeys(("dynamic_range", "energy", "energy_per_cycle", "min_resolvable_force",
                      "peak_power", "power_density", "rms"), "metrics"),
     **dict.fromkeys(("simulate", "SimulationResult", "SimulationError", "StepStats",
-                     "profile_steps"), "simulate"),
-    **dict.fromkeys(("StepProfile",), "diagnostics"),
+                     "profile_steps"), "simulation.simulator"),
+    **dict.fromkeys(("StepProfile",), "simulation.diagnostics"),
     **dict.fromkeys(("sweep", "grid_product", "load_results"), "sweep"),
     **dict.fromkeys(("step_metrics", "rmse", "max_abs"), "time_response"),
     **dict.fromkeys(("bode_plot", "step_plot", "impedance_plot"), "plots"),
@@ -53,7 +57,8 @@ _SHADOWED = frozenset(n for n, m in _EXPORTS.items() if n == m)
 def __getattr__(name):
     mod = _EXPORTS.get(name)
     if mod is not None:
-        value = getattr(importlib.import_module(f"{__name__}.{mod}"), name)
+        value = getattr(importlib.import_module(mod if "." in mod else f"{__name__}.{mod}"),
+                        name)
         globals()[name] = value
         return value
     if not name.startswith("__"):
@@ -70,7 +75,7 @@ def __dir__():
 
 
 class _Package(types.ModuleType):
-    """Keeps ``analysis.simulate`` etc. the exported functions when the import system binds the
+    """Keeps ``analysis.linearize`` and ``analysis.sweep`` the exported functions when the import system binds the
     submodule of the same name on the package (it does so on the submodule's first import)."""
 
     def __setattr__(self, name, value):

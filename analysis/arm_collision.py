@@ -24,9 +24,9 @@ from analysis.iso15066 import BODY_REGIONS, effective_mass_of_joint
 from diagrams.arm_actuator import ArmContext
 from diagrams.arm_safety import (ARM_SAFETY, ArmSafetyParams, build_logged_arm_collision,
                                  make_actuator)
-from drake_actuators.compiled import compile_diagram
+from simulation.compiled import compile_diagram
 from drake_actuators.params import check_number
-from drake_actuators.simstats import SimulationError, StepTracker, drake_aborted
+from simulation.stats import SimulationError, StepTracker, drake_aborted
 
 from typing import TYPE_CHECKING
 
@@ -51,7 +51,7 @@ class ArmRun:
     """Logged signals of one simulation (arrays over ``time``) and its wall time [s].
 
     ``info`` holds the run's step statistics
-    (:meth:`drake_actuators.simstats.StepStats.to_dict`, the same fields as
+    (:meth:`simulation.stats.StepStats.to_dict`, the same fields as
     ``analysis.simulate``'s ``result.stats``): ``steps``, ``derivative_evaluations``,
     ``smallest_step`` and ``smallest_step_time`` [s], ``median_step``, ``largest_step``,
     ``step_shrinkages_error_control``, ``discrete_updates``, ``wall_time``, ...
@@ -97,7 +97,7 @@ def simulate_arm_collision(actuator: ArmActuator | str = "cea", head: str = "con
     included, through its ``compiled_form``) fused into C++ ``SymbolicVectorSystem``s and its
     1 kHz controller and detector fused into one update -- in C++ for the CEA (a
     ``ZeroOrderHold`` sampling a ``SymbolicVectorSystem``), generated Python for the larger
-    SEA/PA/HPEA controllers (:func:`drake_actuators.compiled.compile_diagram`): the same
+    SEA/PA/HPEA controllers (:func:`simulation.compiled.compile_diagram`): the same
     equations, without a Python call per derivative evaluation. Results equal the Python leaves' up to round-off,
     which the stick-slip friction can amplify (the SEA's MIF by ~1 %; docs/DESIGN_NOTES.md).
     ``compiled=False`` runs the Python leaves as built.
@@ -110,7 +110,7 @@ def simulate_arm_collision(actuator: ArmActuator | str = "cea", head: str = "con
     Budgets, checked every :data:`CHUNK_PERIODS` controller periods (the run advances in
     chunks that end on sample instants, where every step ends anyway, so the chunking does not
     change the integration): the run stops with
-    :class:`~drake_actuators.simstats.SimulationError` (naming the simulated time reached and
+    :class:`~simulation.stats.SimulationError` (naming the simulated time reached and
     the reason) when its continuous state is not finite or exceeds 1e12 in magnitude, after
     ``max_wall_time`` seconds of wall time, or after ``max_steps`` integrator steps (a 3 s run
     takes 3,000-20,000).

@@ -9,7 +9,7 @@ it: :func:`simulated_frequency_response` drives one exported input with
     u(t) = u0 + A sin(2 pi f t)          (one run per frequency f, from the operating point)
 
 (or, with ``runs="one"``, every frequency in turn in one run, as a stepped-sine analyser
-dwells on each), simulates the diagram with :func:`analysis.simulate.simulate` (the compiled
+dwells on each), simulates the diagram with :func:`simulation.simulator.simulate` (the compiled
 C++ path by default), discards ``settle_time + settle_periods / f`` seconds of transient, and
 fits the next
 ``periods`` whole periods of the output by least squares with
@@ -248,7 +248,7 @@ def simulated_frequency_response(diagram: Diagram, input: str, output: str,
     Parameters
     ----------
     diagram : pydrake Diagram
-        With named exported ports (any diagram :func:`analysis.simulate.simulate` runs:
+        With named exported ports (any diagram :func:`simulation.simulator.simulate` runs:
         sampled controllers, float-only leaves, non-smooth laws). Each frequency is one
         ``simulate`` run from the operating point (the diagram is not modified).
     input : str
@@ -279,7 +279,7 @@ def simulated_frequency_response(diagram: Diagram, input: str, output: str,
     compiled : bool
         ``simulate(..., compiled=True)``: the diagram's compilable leaves fused into C++.
     integrator, accuracy, max_step, divergence_limit
-        Passed to :func:`analysis.simulate.simulate`; ``max_step`` defaults to 1/20 of the
+        Passed to :func:`simulation.simulator.simulate`; ``max_step`` defaults to 1/20 of the
         (shortest) period.
     runs : {"each", "one"}
         ``"each"``: one run per frequency, each from the operating point, the output logged
@@ -301,11 +301,11 @@ def simulated_frequency_response(diagram: Diagram, input: str, output: str,
     ------
     ValueError
         Unknown port names, a bad index, a non-positive frequency or amplitude, bad counts or
-        operating point keys. ``analysis.simulate.SimulationError`` if a run diverges.
+        operating point keys. ``simulation.simulator.SimulationError`` if a run diverges.
     """
     from pydrake.systems.framework import Diagram
 
-    from analysis.simulate import simulate, vector_input_names, vector_output_names
+    from simulation.simulator import simulate, vector_input_names, vector_output_names
     where = "simulated_frequency_response()"
     if not isinstance(diagram, Diagram):
         raise TypeError(f"{where} needs a pydrake Diagram, got {type(diagram).__name__}")

@@ -33,7 +33,7 @@ import scipy.optimize
 from pydrake.systems.framework import Diagram, InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import FirstOrderTaylorApproximation, Linearize
 
-from drake_actuators.introspection import get_all_discrete_state
+from simulation.introspection import get_all_discrete_state
 
 from .simulate import (_constant_vector, set_initial_state, state_owners, vector_input_names,
                        vector_output_names)

@@ -40,7 +40,7 @@ from pydrake.systems.framework import (Diagram, DiagramBuilder, InputPortIndex, 
 from pydrake.systems.primitives import PassThrough
 
 from .linearize import linearize, operating_context, port_help
-from drake_actuators.introspection import get_all_discrete_state, walk
+from simulation.introspection import get_all_discrete_state, walk
 
 from typing import TYPE_CHECKING
 
@@ -95,7 +95,7 @@ def _resolve(diagram, at):
         raise ValueError(f"at = {at!r} is neither an exported output of {diagram.get_name()!r} "
                          f"({exported}) nor a signal 'subsystem.port' (subsystem path with "
                          f"'/').{port_help(diagram, [at], 'output')}")
-    from drake_actuators.introspection import find_subsystem
+    from simulation.introspection import find_subsystem
     sys_ = find_subsystem(diagram, sysname)
     names = _output_ports(sys_)
     if port not in names:

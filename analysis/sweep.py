@@ -649,7 +649,7 @@ def sweep(fn: Callable[[dict], Any], grid: Iterable[Mapping], out_path: str | os
         are not re-run on resume.
     timeout : float or None, keyword-only
         Wall-clock limit of one point [s], a finite number > 0; default None: no limit (a
-        simulation in ``fn`` has its own budgets, see :func:`analysis.simulate.simulate`). A
+        simulation in ``fn`` has its own budgets, see :func:`simulation.simulator.simulate`). A
         point that runs longer is recorded as an error of type ``"TimeoutError"`` and the sweep
         goes on. How it is stopped depends on the executor: the default pool kills the worker
         process (SIGTERM, SIGKILL 2 s later) and starts a new one, so anything works, even a

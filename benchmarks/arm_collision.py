@@ -33,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from analysis.arm_collision import simulate_arm_collision  # noqa
 from diagrams.arm_safety import ARM_SAFETY, head_position_for  # noqa
-from drake_actuators.compiled import _CHECKED  # noqa
+from simulation.compiled import _CHECKED  # noqa
 from drake_actuators.control.joint_control import cea_gains, lowpass_alpha, quintic_reference  # noqa
 
 

@@ -57,7 +57,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, LinearSystem
 
 from analysis import simulate
-from analysis.simulate import state_owners
+from simulation.simulator import state_owners
 from diagrams.esea import LEAL_JUNIOR_2016_ESEA, build_esea
 
 INTEGRATOR = "runge_kutta3"

@@ -82,7 +82,7 @@ from drake_actuators.mechanical.harmonic_drive import (GearedDrive, HarmonicDriv
 from drake_actuators.mechanical.pendulum import (PENZLIN_2019_PENDULUM, PendulumGravity,
                                                  PendulumParams)
 from diagrams.ports import CPEA_PORTS, annotate
-from drake_actuators.introspection import state_owners
+from simulation.introspection import state_owners
 from drake_actuators.params import check_positive, Params
 from drake_actuators.sensors.power import ShaftPower
 

@@ -53,7 +53,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, Integrator, PassThrough
 
 from diagrams.ports import PREHYDRA_PORTS, annotate
-from drake_actuators.introspection import (find_subsystem, get_all_discrete_state,
+from simulation.introspection import (find_subsystem, get_all_discrete_state,
                                            set_initial_state)
 from drake_actuators.params import Params, check_positive
 from drake_actuators.control.lead_lag import (PREHYDRA_FORCE_GAINS, PREHYDRA_MOTION_GAINS,
@@ -360,7 +360,7 @@ def equilibrium_state(params: PREHydrAParams = PREHYDRA, angle: float = -16 * np
     """An equilibrium of ``build_prehydra(params, load=load, moment_arm=moment_arm, ...)`` with the
     pendulum (or the fixed / imposed angle) at rest at ``angle``.
 
-    Returns ``{subsystem name: state}`` for :func:`analysis.simulate.simulate` /
+    Returns ``{subsystem name: state}`` for :func:`simulation.simulator.simulate` /
     :func:`analysis.linearize.linearize` (``at={'state': ...}`` after
     :func:`state_vector`) -- computed in closed form: the actuator force that holds the pendulum
     against gravity ``F* = m g l sin(angle) / r(angle)`` (0 without gravity, ``+force_offset``),

@@ -47,7 +47,7 @@ exclude_patterns = ["_build", ".nbrun.*", ".ipynb_checkpoints",
 # automodule of its members (its __all__ where it has one); a package's page has its docstring
 # and its modules (the names a package re-exports are documented on the page of the module that
 # defines them: documenting them twice is a duplicate-object warning)
-PACKAGES = ("drake_actuators", "diagrams", "analysis")
+PACKAGES = ("drake_actuators", "simulation", "diagrams", "analysis")
 autodoc_default_options = {"members": True, "show-inheritance": True}
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"

@@ -32,7 +32,7 @@ The decorated template is an ordinary ``TemplateSystem`` (``ArmJoint_[float]``,
 * :meth:`component_key` -- ``(class, args, kwargs)``, hashable when every argument is (the
   frozen ``Params`` dataclasses are), ``None`` otherwise. Two leaves with the same key are the
   same law: their class and every constructor argument agree. The compiled path
-  (:mod:`drake_actuators.compiled`) uses it to check each distinct component's symbolic form
+  (:mod:`simulation.compiled`) uses it to check each distinct component's symbolic form
   against its float law once per process rather than once per diagram (the check was 60 % of
   compiling the arm-collision diagram).
 

@@ -17,7 +17,7 @@ import pathlib
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 #: The packages, lowest layer first: a module may import its own package and the ones before it.
-LAYERS = ("drake_actuators", "diagrams", "analysis")
+LAYERS = ("drake_actuators", "simulation", "diagrams", "analysis")
 
 
 def _modules() -> dict:

@@ -48,7 +48,7 @@ from analysis.protocols import PREHYDRA_DESIGN_ANGLE, prehydra_design_arm
 from analysis.reproduce.leal_junior_2016 import SETUPS, STATED
 from analysis.reproduce.leal_junior_2016 import Workspace as LealWorkspace
 from analysis.reproduce.prehydra import Workspace as PrehydraWorkspace
-from analysis.simulate import simulate
+from simulation.simulator import simulate
 from diagrams import cpea, sel
 from diagrams import esea as esea_mod
 from diagrams import hsea as hsea_mod

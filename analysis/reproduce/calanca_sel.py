@@ -17,7 +17,7 @@ import numpy as np
 
 from analysis.reproduce.registry import (Claim, Outcome, assumptions_section, claim, published,
                                          register)
-from analysis.simulate import simulate
+from simulation.simulator import simulate
 from analysis.stability import (max_stable_gain, proposition3_bound,
                                 stability_grid)
 from analysis.time_response import step_metrics

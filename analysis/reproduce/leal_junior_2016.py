@@ -42,7 +42,7 @@ from analysis.frequency import (bandwidth, frequency_response, margins, minimal_
 from analysis.linearize import linearize
 from analysis.metrics import dynamic_range, min_resolvable_force, power_density
 from analysis.reproduce.registry import Claim, Outcome, claim, published, register
-from analysis.simulate import SimulationError, simulate
+from simulation.simulator import SimulationError, simulate
 from analysis.time_response import step_metrics
 from diagrams import esea as esea_mod
 from diagrams import hsea as hsea_mod

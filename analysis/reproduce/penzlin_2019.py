@@ -22,7 +22,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from analysis.reproduce.registry import Claim, Outcome, assumptions_section, published, register
-from analysis.simulate import simulate
+from simulation.simulator import simulate
 from analysis.time_response import step_metrics
 from drake_actuators.control.reference import (PENZLIN_2019_HIP_FOURIER, fit_parallel_spring,
                                                fourier_angle, fourier_derivatives, gait_period,

@@ -30,7 +30,7 @@ from analysis.linearize import linearize
 from analysis.protocols import PREHYDRA_DESIGN_ANGLE, prehydra_design_arm
 from analysis.reproduce.registry import (Claim, Outcome, assumptions_section, claim, published,
                                          register)
-from analysis.simulate import simulate
+from simulation.simulator import simulate
 from diagrams import prehydra as ph
 from drake_actuators.control.lead_lag import (force_controller_tf, motion_controller_tf,
                                               skewed_sine, skewed_sine_peak_velocity,

@@ -57,7 +57,7 @@ are the opaque functions ``harmonic_drive_output_torque(B, w_m)`` and
 exactly the dependency on ``B`` and ``w_m`` that the analyses need, where the unrolled tree made
 Drake walk an exponentially shared DAG (``HasDirectFeedthrough`` of a ``GearJointTorque`` alone:
 more than 5 minutes; each Build of the locked CPEA diagram ~3 s). Such a form cannot be
-evaluated or compiled (:mod:`drake_actuators.compiled` keeps the leaf in Python); simulation
+evaluated or compiled (:mod:`simulation.compiled` keeps the leaf in Python); simulation
 and linearization use float and AutoDiffXd.
 
 The geared drive (:class:`GearedDrive`) is the rigid 1-DOF body rotor + gear + load side: with

@@ -23,7 +23,7 @@ Scalar types: quantization is evaluated for ``float``; for ``AutoDiffXd``/``Expr
 output is the unquantized angle (the linearization of the quantizer as a unit gain, the usual
 "quantization as additive noise" model). ``exact_symbolic=True`` gives the ``Expression`` form the
 quantization too (``floor`` in an if-then-else); :meth:`compiled_form` returns that copy, which
-is what :func:`drake_actuators.compiled.compile_diagram` fuses, so a compiled diagram quantizes
+is what :func:`simulation.compiled.compile_diagram` fuses, so a compiled diagram quantizes
 in C++ while the original still linearizes.
 
 Ports::

@@ -6,7 +6,7 @@ import pytest
 
 from analysis.arm_collision import (ISO_HEAD_LIMIT, max_impact_force, simulate_arm_collision,
                                     tracking_rmse)
-from drake_actuators.simstats import SimulationError
+from simulation.stats import SimulationError
 
 
 def test_mif_and_rmse_helpers():

@@ -69,7 +69,7 @@ def test_import_analysis_is_light_and_the_lazy_names_resolve():
     from analysis import linearize, simulate, sweep
     # importing the submodules of the same names must not rebind the package attributes
     importlib.import_module("analysis.linearize")
-    importlib.import_module("analysis.simulate")
+    importlib.import_module("analysis.sweep")
     for fn in (simulate, linearize, sweep):
         assert callable(fn) and not isinstance(fn, types.ModuleType)
         assert getattr(analysis, fn.__name__) is fn

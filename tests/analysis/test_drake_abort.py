@@ -6,9 +6,9 @@ import pytest
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
 from analysis.reproduce import registry
-from analysis.simulate import SimulationError, simulate
+from simulation.simulator import SimulationError, simulate
 from analysis.sweep import _run_point
-from drake_actuators.simstats import SimulationError as LowerSimulationError
+from simulation.stats import SimulationError as LowerSimulationError
 
 
 class _AssertsAtHalfSecond(LeafSystem):

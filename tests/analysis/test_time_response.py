@@ -6,7 +6,7 @@ import pytest
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LinearSystem
 
-from analysis.simulate import simulate
+from simulation.simulator import simulate
 from analysis.time_response import STEP_INFO_KEYS, max_abs, rmse, step_metrics
 
 WN, ZETA = 20.0, 0.3

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from analysis.linearize import linearize
-from analysis.simulate import simulate, vector_input_names, vector_output_names
+from simulation.simulator import simulate, vector_input_names, vector_output_names
 from analysis.cpea import loop_transfer_functions
 from diagrams.cpea import (ASSUMPTIONS, PENZLIN_2019_CPEA, build_cpea, design_cascade_gains,
                            holding_current, speed_loop_plant)

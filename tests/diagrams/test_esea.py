@@ -15,7 +15,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from analysis.frequency import output_impedance
 from analysis.linearize import find_equilibrium, linearize
-from analysis.simulate import simulate, vector_input_names, vector_output_names
+from simulation.simulator import simulate, vector_input_names, vector_output_names
 from diagrams.esea import (ASSUMPTIONS, LEAL_JUNIOR_2016_ESEA, LEAL_JUNIOR_2016_ESEA_SEC4,
                            ESEAParams, build_esea)
 from drake_actuators.mechanical.spring_damper import SpringDamperParams

@@ -13,7 +13,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Integrator
 
 from analysis.linearize import linearize
-from analysis.simulate import simulate, vector_input_names, vector_output_names
+from simulation.simulator import simulate, vector_input_names, vector_output_names
 from diagrams.hsea import (ASSUMPTIONS, LEAL_JUNIOR_2016_HSEA, LEAL_JUNIOR_2016_HSEA_GAINS,
                            LEAL_JUNIOR_2016_HSEA_SEC4, LEAL_JUNIOR_2016_HSEA_TUNED,
                            LEAL_JUNIOR_2016_HSEA_TUNED_GAINS, HSEAParams, build_hsea,

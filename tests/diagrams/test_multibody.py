@@ -17,7 +17,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, PassThrough
 
 from analysis.linearize import linearize
-from analysis.simulate import simulate, vector_input_names, vector_output_names
+from simulation.simulator import simulate, vector_input_names, vector_output_names
 from diagrams.multibody import (SEA_LINK_SDF, JointDrive, add_joint_actuators,
                                 build_sea_on_multibody, connect_actuator_to_joint, load_plant)
 from diagrams.sel import ASSUMPTIONS, CALANCA_SEA, CALANCA_SEL, build_sel

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from analysis.linearize import linearize
-from analysis.simulate import simulate
+from simulation.simulator import simulate
 from analysis import frequency as fr
 from diagrams.prehydra import (ASSUMPTIONS, PREHYDRA, PREHYDRA_LINEAR, build_prehydra,
                                equilibrium_state, rest_angle, state_vector)

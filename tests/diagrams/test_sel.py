@@ -28,7 +28,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from analysis.frequency import minimal_poles
 from analysis.linearize import linearize
-from analysis.simulate import (set_initial_state, simulate, vector_input_names,
+from simulation.simulator import (set_initial_state, simulate, vector_input_names,
                                vector_output_names)
 from diagrams.sel import (ASSUMPTIONS, CALANCA_SEA, CALANCA_SEL, CONFIGS, CONTROLLERS, SELParams,
                           build_sel)

@@ -212,7 +212,7 @@ def _builder_value(nominal):
           suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_builders_refuse_a_bad_field_naming_it_or_simulate_1ms_finite(builder, data):
-    from analysis.simulate import simulate
+    from simulation.simulator import simulate
     build, params = BUILDERS[builder]
     path, name, nominal = data.draw(st.sampled_from(_leaves(params)), label="field")
     value = data.draw(_builder_value(nominal), label="value")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from analysis.linearize import linearize
-from analysis.simulate import simulate
+from simulation.simulator import simulate
 from drake_actuators.control.lead_lag import (ForceControllerGains,
                                               GravityFeedforward, MotionControllerGains,
                                               force_controller_tf, gravity_feedforward,

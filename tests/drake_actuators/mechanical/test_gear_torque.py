@@ -78,7 +78,7 @@ def test_the_symbolic_form_on_variables_is_opaque_with_the_law_s_dependencies():
     tree for minutes before), and the compiled path refuses the opaque function."""
     from pydrake.symbolic import Expression, ExpressionKind, Variable
 
-    from drake_actuators.compiled import _Opaque, _tree_size
+    from simulation.compiled import _Opaque, _tree_size
     from drake_actuators.mechanical.harmonic_drive import OPAQUE_TORQUE, solve_output_torque
     B, w = Variable("B"), Variable("w")
     tau = solve_output_torque(P, Expression(B), Expression(w))

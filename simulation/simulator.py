@@ -29,10 +29,10 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, Leaf
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource, VectorLogSink
 from pydrake.trajectories import Trajectory
 
-from analysis.diagnostics import StepProfile, StepRecorder, analyse_run, check_options
-from drake_actuators.compiled import compile_diagram, transfer_state
+from simulation.diagnostics import StepProfile, StepRecorder, analyse_run, check_options
+from simulation.compiled import compile_diagram, transfer_state
 from drake_actuators.params import check_number
-from drake_actuators.simstats import SimulationError, StepStats, StepTracker, drake_aborted
+from simulation.stats import SimulationError, StepStats, StepTracker, drake_aborted
 
 from typing import TYPE_CHECKING
 
@@ -45,8 +45,8 @@ __all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "Stat
 
 
 # --------------------------------------------------------------------------- port / state helpers
-# (they live in drake_actuators.introspection, below the diagrams that use them too)
-from drake_actuators.introspection import (StateOwner, get_all_discrete_state,  # noqa: E402
+# (they live in simulation.introspection, below the diagrams that use them too)
+from simulation.introspection import (StateOwner, get_all_discrete_state,  # noqa: E402
                                            is_vector_port, owner_of, find_subsystem,
                                            set_initial_state, state_owners, vector_input_names,
                                            vector_output_names)
@@ -182,13 +182,13 @@ class SimulationResult:
     wall_time : float
         Wall-clock duration of ``AdvanceTo`` [s].
     stats : StepStats or None
-        Step statistics of the run (:class:`drake_actuators.simstats.StepStats`: steps,
+        Step statistics of the run (:class:`simulation.stats.StepStats`: steps,
         derivative evaluations, smallest/median/largest step and where, error-control
         shrinkages, discrete updates, wall time); ``stats["steps"]`` or ``stats.steps``.
     diagnostics : StepProfile or None
         With ``simulate(..., diagnose=True)``: where the steps collapse, which leaf's state
         dominates the error estimate there, and the cost per leaf
-        (:class:`analysis.diagnostics.StepProfile`).
+        (:class:`simulation.diagnostics.StepProfile`).
     """
 
     time: np.ndarray
@@ -297,7 +297,7 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
     diagnose : bool
         Also record the continuous state after every step and analyse the run afterwards
         (:func:`profile_steps` describes what is measured);
-        the result's ``diagnostics`` holds the :class:`~analysis.diagnostics.StepProfile`.
+        the result's ``diagnostics`` holds the :class:`~simulation.diagnostics.StepProfile`.
         Costs memory (one state vector per step) and a few extra derivative evaluations per
         analysed step after the run; the integration itself is unchanged.
     diagnose_options : dict, optional
@@ -306,7 +306,7 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
         ``diagnose=True``.
     compiled : bool
         Run the diagram's compilable leaves fused into C++ ``SymbolicVectorSystem``s
-        (:func:`drake_actuators.compiled.compile_diagram`): the same equations and ports,
+        (:func:`simulation.compiled.compile_diagram`): the same equations and ports,
         no Python call per derivative evaluation. ``initial_state`` still names the original
         subsystems. The results equal the uncompiled run up to round-off (the fused
         expressions may order floating-point operations differently).
@@ -579,12 +579,12 @@ def profile_steps(diagram, t_final: float, *, collapse_fraction: float = 0.01,
                   timing_samples: int = 8, timing_repeats: int = 20, max_windows: int = 10,
                   **simulate_kwargs) -> StepProfile:
     """Simulate ``diagram`` and report where the integrator's steps go
-    (:mod:`analysis.diagnostics` describes what is measured).
+    (:mod:`simulation.diagnostics` describes what is measured).
 
     Parameters
     ----------
     diagram : pydrake Diagram
-        As for :func:`analysis.simulate` (it is cloned, not modified).
+        As for :func:`simulate` (it is cloned, not modified).
     t_final : float
         End time [s].
     collapse_fraction : float
@@ -602,7 +602,7 @@ def profile_steps(diagram, t_final: float, *, collapse_fraction: float = 0.01,
     max_windows : int
         Windows listed and analysed (those with the most steps).
     **simulate_kwargs
-        Passed to :func:`analysis.simulate` (``inputs``, ``integrator``, ``accuracy``,
+        Passed to :func:`simulate` (``inputs``, ``integrator``, ``accuracy``,
         ``max_step``, ``defaults``, ``initial_state``, ...); ``log`` defaults to ``[]`` here.
 
     Returns
@@ -613,7 +613,7 @@ def profile_steps(diagram, t_final: float, *, collapse_fraction: float = 0.01,
     Raises
     ------
     ValueError
-        A bad option (named), or any of :func:`analysis.simulate`'s.
+        A bad option (named), or any of :func:`simulate`'s.
     """
     if "diagnose" in simulate_kwargs or "diagnose_options" in simulate_kwargs:
         raise ValueError("profile_steps() sets diagnose/diagnose_options itself; give the "

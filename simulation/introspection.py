@@ -2,8 +2,8 @@
 owns which slice of the state vector, and setting a (sub)system's initial state.
 
 These are the helpers that both the diagrams (operating points, state vectors) and the analysis
-(simulate, diagnostics, linearize) need, so they live below both: ``analysis -> diagrams ->
-drake_actuators`` and never back. :mod:`analysis.simulate` re-exports them.
+(simulate, diagnostics, linearize) need, so they live below both, in the run machinery:
+``analysis -> diagrams -> simulation -> drake_actuators`` and never back. :mod:`simulation.simulator` re-exports them.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from typing import Mapping
 import numpy as np
 from pydrake.systems.framework import Diagram, PortDataType
 
-from drake_actuators.compiled import get_all_discrete_state, set_all_discrete_state
+from simulation.compiled import get_all_discrete_state, set_all_discrete_state
 
 __all__ = ["is_vector_port", "vector_input_names", "vector_output_names", "walk", "walk_contexts",
            "find_subsystem", "StateOwner", "state_owners", "owner_of", "set_initial_state",

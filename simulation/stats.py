@@ -1,8 +1,8 @@
 """Step statistics of a Drake ``Simulator`` run: how many steps, how small, how many evaluations.
 
-The one place that reads Drake's integrator and simulator counters, so every runner
-(``analysis.simulate``, ``analysis.arm_collision.simulate_arm_collision``) reports the same numbers
-under the same names. It depends on nothing but NumPy, so any layer may use it.
+The one place that reads Drake's integrator and simulator counters, so every run (of
+:func:`simulation.simulator.simulate`, in its per-step or its chunked mode) reports the same
+numbers under the same names. It depends on nothing but NumPy, so any layer may use it.
 
 Usage::
 
@@ -203,7 +203,7 @@ class StepTracker:
 
 # --------------------------------------------------------------------------- failures
 # (here, the lowest layer that runs simulations, so that diagrams' runners and analysis raise
-# the same class; ``analysis.simulate.SimulationError`` is this class)
+# the same class; ``simulation.simulator.SimulationError`` is this class)
 
 class SimulationError(RuntimeError):
     """A simulation diverged (NaN/inf/exploding state) or the integrator failed.

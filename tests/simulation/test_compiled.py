@@ -1,4 +1,4 @@
-"""The compiled path (drake_actuators.compiled): fused groups give the original trajectories,
+"""The compiled path (simulation.compiled): fused groups give the original trajectories,
 linearizations and ports; the code printer agrees with Drake's own Expression evaluation."""
 
 import math
@@ -13,7 +13,7 @@ from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from diagrams.arm_safety import build_arm_collision
 from diagrams.esea import build_esea
-from drake_actuators.compiled import (CompileError, FloatOnlySystem, codegen, compile_diagram,
+from simulation.compiled import (CompileError, FloatOnlySystem, codegen, compile_diagram,
                                       transfer_state)
 
 
@@ -191,7 +191,7 @@ def test_float_only_system_recreate_and_compile_errors():
 
 
 def test_simulate_compiled_switch_and_initial_state_by_subsystem_name():
-    from analysis.simulate import simulate
+    from simulation.simulator import simulate
     d = build_esea()
     x_arm = [0.002, 0.0]
     kw = dict(inputs={"force_reference": 1.0}, integrator="runge_kutta2", max_step=1e-5,
@@ -240,7 +240,7 @@ def test_discrete_group_in_cpp_when_small_python_when_large():
     nodes) as generated Python. Both give the original's sequence of states (the 1 kHz motor
     torque at a fixed step equals the Python leaves' to 1e-9, tested above for the CEA)."""
     from pydrake.systems.primitives import ZeroOrderHold
-    from drake_actuators.compiled import DISCRETE_SVS_MAX_CHARS, CompiledSubsystem
+    from simulation.compiled import DISCRETE_SVS_MAX_CHARS, CompiledSubsystem
     kinds = {}
     for act in ("cea", "pa"):
         c = compile_diagram(build_arm_collision(act))
@@ -269,7 +269,7 @@ def test_printed_length_bounds_tree_nodes():
     kind the components use, and on the fused groups of the four arm actuators."""
     from pydrake.symbolic import Variable, abs as sabs, floor, if_then_else, logical_and, \
         max as smax, min as smin, pow as spow, sin
-    from drake_actuators.compiled import _fits, _printed_length, _tree_size
+    from simulation.compiled import _fits, _printed_length, _tree_size
     x, y = Variable("x"), Variable("y")
     exprs = [x + 2 * y + 3, x * y * 0.5, spow(x, 3), sin(x) / (1 + y), floor(x / 7.85e-5),
              if_then_else(x > y, smin(x, y), smax(x, 1.0)), sabs(x - y) * -1.0,
@@ -329,7 +329,7 @@ def test_a_law_whose_tree_expands_exponentially_is_kept_not_printed():
     from pydrake.systems.framework import DiagramBuilder, LeafSystem_
     from pydrake.systems.primitives import ConstantVectorSource
 
-    from drake_actuators.compiled import compile_diagram
+    from simulation.compiled import compile_diagram
     from drake_actuators.kernel import component
     from drake_actuators.scalar import cos, sin
 

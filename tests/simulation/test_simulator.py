@@ -8,7 +8,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Adder, Gain, Integrator, LinearSystem, ZeroOrderHold
 from pydrake.trajectories import PiecewisePolynomial
 
-from analysis.simulate import SimulationError, SimulationResult, simulate, state_owners
+from simulation.simulator import SimulationError, SimulationResult, simulate, state_owners
 
 WN, ZETA = 10.0, 0.2
 

@@ -1,8 +1,8 @@
 """Where an integrator's steps go: step-collapse windows, the state that limits the step there,
 and the cost of each leaf system.
 
-:func:`analysis.simulate.profile_steps` (or ``simulate(..., diagnose=True)``) runs the simulation as usual while the
-Simulator monitor records the time and the continuous state after every step (and the discrete
+:func:`simulation.simulator.profile_steps` (or ``simulate(..., diagnose=True)``) runs the
+simulation as usual while the Simulator monitor records the time and the continuous state after every step (and the discrete
 state whenever a discrete or unrestricted update happened). After the run it reports
 
 (a) **collapse windows**: maximal runs of steps shorter than ``collapse_fraction`` times the
@@ -11,7 +11,7 @@ state whenever a discrete or unrestricted update happened). After the run it rep
     that takes most of the steps), with the number of steps in each. Up to ``max_gap_steps``
     longer steps inside a run are bridged; runs with fewer than ``min_steps`` short steps (e.g.
     single steps cut short by a discrete-update time) are dropped; round-off slivers
-    (:data:`drake_actuators.simstats.SLIVER`) are merged into the step before them;
+    (:data:`simulation.stats.SLIVER`) are merged into the step before them;
 (b) **the dominant state** in each window (and, for comparison, over the whole run). Drake 1.51's
     Python bindings do not expose ``IntegratorBase::get_error_estimate()``, so the diagnostic
     recomputes it: for each analysed step it re-takes the step from the recorded state with
@@ -24,7 +24,7 @@ state whenever a discrete or unrestricted update happened). After the run it rep
     is the largest difference); for other schemes it is the RK3 estimate of the same step,
     which ranks the states the same way for a smooth problem but is not that scheme's own
     estimate. Global continuous-state indices are mapped to leaves with
-    :func:`analysis.simulate.state_owners`.
+    :func:`simulation.simulator.state_owners`.
     Each window also gets the eigenvalues of the finite-difference Jacobian of the continuous
     state at its middle step: ``h_lambda`` near the explicit scheme's stability limit says a
     stiff mode holds the step there (see :class:`CollapseWindow`).
@@ -53,9 +53,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.framework import Diagram
 
-from drake_actuators.simstats import StepStats, sliver_mask
+from simulation.stats import StepStats, sliver_mask
 
-from drake_actuators.introspection import (StateOwner, get_all_discrete_state, owner_of,
+from simulation.introspection import (StateOwner, get_all_discrete_state, owner_of,
                                            set_all_discrete_state)
 
 __all__ = ["StepProfile", "CollapseWindow", "DominantState", "LeafTiming",
@@ -93,7 +93,7 @@ def check_options(options: dict) -> None:
 class StepRecorder:
     """Monitor-side recorder: time and the user diagram's continuous state after every step, a
     snapshot of the discrete state (a context clone if the diagram has abstract state) whenever
-    the Simulator's update counters changed. Used by :func:`analysis.simulate`."""
+    the Simulator's update counters changed. Used by :func:`simulation.simulator.simulate`."""
 
     def __init__(self, root, plant, simulator):
         self.root, self.plant, self.simulator = root, plant, simulator

@@ -135,7 +135,7 @@ def _copy_leaf(leaf):
         elif not isinstance(leaf, FloatOnlySystem):
             raise CompileError(
                 f"system {leaf.get_name()!r} of type {type(leaf).__name__} can neither be cloned "
-                f"({err}) nor recreated; derive it from drake_actuators.compiled.FloatOnlySystem "
+                f"({err}) nor recreated; derive it from simulation.compiled.FloatOnlySystem "
                 "or give it scalar conversion (TemplateSystem)") from err
         else:
             copy = leaf.recreate()

@@ -5,8 +5,8 @@ import pytest
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from analysis import profile_steps, simulate
-from analysis.diagnostics import StepProfile, collapse_windows, time_weighted_median
-from drake_actuators.simstats import sliver_mask
+from simulation.diagnostics import StepProfile, collapse_windows, time_weighted_median
+from simulation.stats import sliver_mask
 
 STIFF_START, STIFF_END, TAU_STIFF = 0.4, 0.45, 1e-5
 
