@@ -13,20 +13,17 @@ returns an :class:`ArmRun` of the logged signals; :func:`max_impact_force` (MIF,
 
 from __future__ import annotations
 
-import time as _time
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from analysis.iso15066 import BODY_REGIONS, effective_mass_of_joint
 from diagrams.arm_actuator import ArmContext
 from diagrams.arm_safety import (ARM_SAFETY, ArmSafetyParams, build_logged_arm_collision,
                                  make_actuator)
-from simulation.compiled import compile_diagram
-from drake_actuators.params import check_number
-from simulation.stats import SimulationError, StepTracker, drake_aborted
+from simulation.introspection import vector_output_names
+from simulation.simulator import simulate
 
 from typing import TYPE_CHECKING
 
@@ -107,13 +104,15 @@ def simulate_arm_collision(actuator: ArmActuator | str = "cea", head: str = "con
     The run's step statistics are in ``ArmRun.info`` (the step sizes from the per-step log;
     without a logged signal they are ``nan``).
 
-    Budgets, checked every :data:`CHUNK_PERIODS` controller periods (the run advances in
-    chunks that end on sample instants, where every step ends anyway, so the chunking does not
-    change the integration): the run stops with
-    :class:`~simulation.stats.SimulationError` (naming the simulated time reached and
-    the reason) when its continuous state is not finite or exceeds 1e12 in magnitude, after
-    ``max_wall_time`` seconds of wall time, or after ``max_steps`` integrator steps (a 3 s run
-    takes 3,000-20,000).
+    The run is :func:`simulation.simulator.simulate`'s chunked mode: no per-step Python monitor
+    (it cost ~8 % of a compiled CEA run); budgets checked every :data:`CHUNK_PERIODS`
+    controller periods (the run advances in chunks that end on sample instants, where every
+    step ends anyway, so the chunking does not change the integration): the run stops with
+    :class:`~simulation.stats.SimulationError` (naming the simulated time reached and the
+    reason; ``error.result`` holds the simulator's partial result) when its state is not finite
+    or exceeds 1e12 in magnitude, after ``max_wall_time`` seconds of wall time, or after
+    ``max_steps`` integrator steps (a 3 s run takes 3,000-20,000). ``integrator`` is a name of
+    :func:`simulation.simulator.resolve_integrator` (``"rk3"``, ``"runge_kutta3"``, ...).
 
     ``max_step`` defaults to twice the controllers' sample period: the periodic updates
     already end every step at the next sample instant ``k T``. A maximum step of exactly
@@ -121,87 +120,19 @@ def simulate_arm_collision(actuator: ArmActuator | str = "cea", head: str = "con
     time, and the Simulator then took a 2.2e-16 s step to the update (731 of the CEA run's
     4,032 steps).
     """
-    for name, value, unit in (("t_final", t_final, "s"), ("accuracy", accuracy, ""),
-                              ("max_wall_time", max_wall_time, "s")) + (
-                                  (("max_step", max_step, "s"),) if max_step is not None else ()):
-        check_number("simulate_arm_collision", name, value, unit, positive=True)
-    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
-        raise ValueError(f"simulate_arm_collision: max_steps = {max_steps!r} is not allowed: "
-                         "must be an integer >= 1")
-    d, loggers = build_logged_arm_collision(actuator, head, covering, reaction, drd, params, seed,
-                                            log, arm, contact_lever,
-                                            caller="simulate_arm_collision")
-    if not isinstance(compiled, bool):
-        raise TypeError(f"compiled must be True or False, got {compiled!r}")
-    if compiled:
-        d = compile_diagram(d)
-        loggers = {k: (d.GetSubsystemByName(s.get_name()), r, n)
-                   for k, (s, r, n) in loggers.items()}
-    sim = Simulator(d)
-    ResetIntegratorFromFlags(sim, {"rk3": "runge_kutta3", "rk2": "runge_kutta2",
-                                   "rk45": "runge_kutta5", "radau": "radau3",
-                                   "implicit_euler": "implicit_euler"}.get(integrator, integrator),
-                             max_step if max_step else 2 * params.sample_period)
-    integ = sim.get_mutable_integrator()
-    if integrator not in ("rk2",):
-        integ.set_target_accuracy(accuracy)
-    tracker = StepTracker()
-    t0, c0 = _time.perf_counter(), _time.process_time()
-    deadline = t0 + max_wall_time
     where = f"simulate_arm_collision({actuator!r}, head={head!r})"
-    # No per-step Python monitor (it cost ~8 % of a compiled CEA run): the run advances in
-    # chunks of CHUNK_PERIODS controller periods and checks its budgets and state between them.
-    # The chunk ends fall on sample instants k T, where every step already ends for the
-    # periodic update, so the step sequence and the trajectory are those of one AdvanceTo to
-    # t_final (bit for bit). The step sizes come from the per-step log (one sample per step).
-    T = params.sample_period
-    n_chunk = CHUNK_PERIODS
-    why = None
-    try:
-        sim.Initialize()
-        k = 0
-        while sim.get_context().get_time() < t_final:
-            k += n_chunk
-            w0 = _time.perf_counter()
-            sim.AdvanceTo(min(k * T, t_final))
-            now = _time.perf_counter()
-            if now > deadline:
-                why = f"wall-time budget max_wall_time = {max_wall_time:g} s exceeded"
-            elif integ.get_num_steps_taken() > max_steps:
-                why = f"step budget max_steps = {max_steps} exceeded"
-            else:
-                x = sim.get_context().get_continuous_state_vector().CopyToVector()
-                if x.size and not np.abs(x).max() <= 1e12:        # False for NaN
-                    why = "the continuous state is not finite or exceeds 1e12"
-            if why:
-                raise RuntimeError(why)
-            # keep the wall-time check responsive when the step collapses: a chunk that took
-            # more than 0.2 s of wall time halves the next one (down to one period)
-            if now - w0 > 0.2 and n_chunk > 1:
-                n_chunk = max(1, n_chunk // 2)
-                k = int(round(sim.get_context().get_time() / T))
-    except SystemExit as err:        # a Drake assertion (pydrake raises SystemExit)
-        raise drake_aborted(err, where, sim.get_context().get_time()) from None
-    except RuntimeError as err:
-        t_fail = sim.get_context().get_time()
-        why = why or str(err).splitlines()[0]
-        raise SimulationError(f"{where}: stopped at t = {t_fail:.6g} s of {t_final:g} s "
-                              f"({integ.get_num_steps_taken()} steps): {why}",
-                              time=t_fail) from None
-    wall, cpu = _time.perf_counter() - t0, _time.process_time() - c0
-    ctx = sim.get_context()
-    sig, tt = {}, None
-    for k, (sink, row, n) in loggers.items():
-        lg = sink.FindLog(ctx)
-        t, data = lg.sample_times(), lg.data()[row:row + n]
-        # drop repeated time stamps (publish at the initialization and at events)
-        keep = np.concatenate([np.diff(t) > 0, [True]])
-        tt, data = t[keep], data[:, keep]
-        sig[k] = data[0] if n == 1 else data
-    for t in (tt if tt is not None else ()):    # no log: the step sizes are not known
-        tracker.on_step(float(t))
-    return ArmRun(time=tt, signals=sig, wall_time=wall, params=params,
-                  info=tracker.stats(sim, wall, cpu).to_dict())
+    d, _ = build_logged_arm_collision(actuator, head, covering, reaction, drd, params, seed, (),
+                                      arm, contact_lever, caller="simulate_arm_collision")
+    wanted = set(log)
+    names = [n for n in vector_output_names(d) if n in wanted]
+    res = simulate(d, t_final, log=names, integrator=integrator, accuracy=accuracy,
+                   max_step=2 * params.sample_period if max_step is None else max_step,
+                   compiled=compiled, max_wall_time=max_wall_time, max_steps=max_steps,
+                   chunk_period=params.sample_period, periods_per_chunk=CHUNK_PERIODS,
+                   caller=where)
+    sig = {k: (v[:, 0] if v.shape[1] == 1 else v.T) for k, v in res.signals.items()}
+    return ArmRun(time=res.time if names else None, signals=sig, wall_time=res.wall_time,
+                  params=params, info=res.stats.to_dict())
 
 
 def max_impact_force(t: ArrayLike, force: ArrayLike) -> float:

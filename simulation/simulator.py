@@ -12,6 +12,14 @@ the leaf system that owns the state, the state index (local to that system and g
 value. An integrator failure (Drake's ``RuntimeError`` from ``AdvanceTo``, e.g. a step size below
 the minimum) becomes a :class:`SimulationError` with the time it happened.
 
+Every run has a wall-time and a step budget (:data:`MAX_WALL_TIME`, :data:`MAX_STEPS` by
+default, which a normal run never meets): a run that exceeds one stops with a
+:class:`SimulationError` naming the budget (``error.budget``) and the simulated time reached, with
+the samples logged so far in ``error.result``. With ``chunk_period`` the run has no per-step
+Python monitor: it advances in chunks ending on multiples of that period and checks the budgets
+and the state between them (the arm-collision runner's mode; see :func:`simulate`).
+:data:`INTEGRATORS` is the one map of short integrator names (``"rk3"``) to Drake's.
+
 Unconnected inputs are an error: every exported vector input must be given in ``inputs`` (use
 ``inputs={..., "name": 0}`` for a zero input, a scalar is broadcast to the port size), unless
 ``defaults="zero"`` fixes every input that is not given at zero.
@@ -19,6 +27,7 @@ Unconnected inputs are an error: every exported vector input must be given in ``
 
 from __future__ import annotations
 
+import math
 import time as _time
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence
@@ -41,7 +50,8 @@ if TYPE_CHECKING:
 
 __all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "StateOwner",
            "state_owners", "find_subsystem", "set_initial_state", "vector_input_names",
-           "vector_output_names", "profile_steps"]
+           "vector_output_names", "profile_steps", "INTEGRATORS", "resolve_integrator",
+           "MAX_WALL_TIME", "MAX_STEPS"]
 
 
 # --------------------------------------------------------------------------- port / state helpers
@@ -245,6 +255,44 @@ DISCRETE_CHECK_UPDATES = 32
 #: ... and the continuous state after every this many steps (and at ``t_final``).
 CONTINUOUS_CHECK_STEPS = 8
 
+#: Default wall-time budget of one run [s]: far above any normal run (the longest simulation of
+#: the papers' reports takes about a minute); a mistyped ``t_final = 1e9`` stops here with a
+#: :class:`SimulationError` instead of freezing a notebook or a sweep worker.
+MAX_WALL_TIME = 600.0
+
+#: Default step budget of one run: far above any normal run (the papers' longest, Leal Junior's
+#: HSEA Sec. 4 step response, takes ~200,000 steps; a 3 s arm collision 3,000-20,000).
+MAX_STEPS = 20_000_000
+
+#: In the chunked mode (``chunk_period``), a chunk that took more than this wall time [s]
+#: halves the next one (down to one period), so the wall-time budget stays responsive when
+#: the step collapses.
+SLOW_CHUNK = 0.2
+
+#: The one integrator-name map: short names -> Drake's scheme names
+#: (``ResetIntegratorFromFlags``); Drake's own names are accepted as they are.
+INTEGRATORS = {"rk2": "runge_kutta2", "rk3": "runge_kutta3", "rk45": "runge_kutta5",
+               "radau": "radau3"}
+
+#: Drake schemes that only take fixed steps (no accuracy, no stall guard).
+FIXED_STEP_SCHEMES = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
+
+
+def resolve_integrator(name: str) -> str:
+    """Drake's scheme name for ``name``: a short name of :data:`INTEGRATORS` (``"rk3"``) or one of
+    ``pydrake.systems.analysis.GetIntegrationSchemes()`` (``"runge_kutta3"``); any other name is
+    a ValueError listing the allowed ones."""
+    from pydrake.systems.analysis import GetIntegrationSchemes
+    schemes = list(GetIntegrationSchemes())
+    if isinstance(name, str):
+        if name in INTEGRATORS:
+            return INTEGRATORS[name]
+        if name in schemes:
+            return name
+    short = ", ".join(f"{k!r} ({v})" for k, v in INTEGRATORS.items())
+    raise ValueError(f"unknown integrator {name!r}; choose one of {short} or Drake's schemes "
+                     f"{schemes}")
+
 
 def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
              log: Sequence[str] | None = None,
@@ -254,7 +302,9 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
              divergence_limit: float = 1e12, realtime: bool | float = False,
              defaults: str | None = None, t_start: float = 0.0, diagnose: bool = False,
              diagnose_options: Mapping | None = None,
-             compiled: bool = False) -> SimulationResult:
+             compiled: bool = False, *, max_wall_time: float = MAX_WALL_TIME,
+             max_steps: int = MAX_STEPS, chunk_period: float | None = None,
+             periods_per_chunk: int = 16, caller: str = "simulate()") -> SimulationResult:
     """Simulate ``diagram`` from ``t_start`` to ``t_final`` and log named outputs.
 
     Parameters
@@ -278,9 +328,11 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
     integrator : str
         Drake integration scheme name (``runge_kutta3``, ``runge_kutta5``, ``radau3``,
         ``implicit_euler``, ``explicit_euler``, ...; see
-        ``pydrake.systems.analysis.GetIntegrationSchemes()``).
+        ``pydrake.systems.analysis.GetIntegrationSchemes()``) or a short name of
+        :data:`INTEGRATORS` (``rk3``, ``rk2``, ``rk45``, ``radau``); see
+        :func:`resolve_integrator`.
     accuracy : float
-        Target accuracy of error-controlled integrators.
+        Target accuracy of error-controlled integrators, > 0.
     max_step : float, optional
         Maximum (fixed-step integrators: the) step size [s]; default ``(t_final - t_start)/100``.
     log_period : float, optional
@@ -310,6 +362,25 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
         no Python call per derivative evaluation. ``initial_state`` still names the original
         subsystems. The results equal the uncompiled run up to round-off (the fused
         expressions may order floating-point operations differently).
+    max_wall_time : float
+        Wall-time budget [s] (default :data:`MAX_WALL_TIME`, which a normal run never meets).
+    max_steps : int
+        Step budget: integrator steps (default :data:`MAX_STEPS`).
+    chunk_period : float, optional
+        The chunked mode (what the arm-collision runner uses): no per-step Python monitor and no
+        stall guard (no Python call per step or per derivative evaluation); the run advances in
+        chunks of ``periods_per_chunk`` periods that end on multiples of ``chunk_period`` and
+        checks the budgets and the state (as the monitor does) between chunks. A chunk that
+        took more than :data:`SLOW_CHUNK` s of wall time halves the next (down to one period).
+        Choose a period at which every step ends anyway (a discrete update's period): the chunk
+        ends then fall on step ends and the step sequence is that of one ``AdvanceTo`` (bit for
+        bit). Without a per-step monitor the step sizes of ``result.stats`` come from the
+        per-step log (``nan`` with ``log_period`` or nothing logged). Default ``None``: one
+        ``AdvanceTo``, the monitor checks the budgets and the state after every few steps.
+    periods_per_chunk : int
+        Periods per chunk at the start of a chunked run (>= 1).
+    caller : str
+        Names the caller in argument errors and budget stops (the arm runner passes its own).
 
     Returns
     -------
@@ -322,14 +393,29 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
     ValueError
         Unknown or missing port names, wrong sizes, bad arguments.
     SimulationError
-        Divergence (NaN/inf/``|x| > divergence_limit``) or integrator failure.
+        Divergence (NaN/inf/``|x| > divergence_limit``), integrator failure, or a budget
+        exceeded (``error.budget`` is ``"max_wall_time"`` or ``"max_steps"``, the message names
+        it and the simulated time reached). Every such error carries the run up to the stop:
+        ``error.result`` (a :class:`SimulationResult` of the samples logged so far, or ``None``
+        if it could not be collected), ``error.stats``, ``error.time``.
     """
     if not isinstance(diagram, Diagram):
         raise TypeError(f"simulate() needs a pydrake Diagram, got {type(diagram).__name__}")
-    check_number("simulate()", "t_start", t_start, "s")
-    check_number("simulate()", "t_final", t_final, "s")
+    check_number(caller, "t_start", t_start, "s")
+    check_number(caller, "t_final", t_final, "s")
     if t_final <= t_start:
         raise ValueError(f"t_final must be finite and > t_start={t_start}, got {t_final}")
+    check_number(caller, "accuracy", accuracy, positive=True)
+    if max_step is not None:
+        check_number(caller, "max_step", max_step, "s", positive=True)
+    check_number(caller, "max_wall_time", max_wall_time, "s", positive=True)
+    for name, value in (("max_steps", max_steps), ("periods_per_chunk", periods_per_chunk)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ValueError(f"{caller}: {name} = {value!r} is not allowed: must be an integer "
+                             ">= 1")
+    chunked = chunk_period is not None
+    if chunked:
+        check_number(caller, "chunk_period", chunk_period, "s", positive=True)
     if defaults not in (None, "zero"):
         raise ValueError(f"defaults must be None or 'zero', got {defaults!r}")
     if log_period is not None and not (log_period > 0 and np.isfinite(log_period)):
@@ -343,6 +429,7 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
     diagnose_options = dict(diagnose_options or {})
     if diagnose:
         check_options(diagnose_options)
+    scheme = resolve_integrator(integrator)
     inputs = dict(inputs or {})
     in_names = vector_input_names(diagram)
     all_in = [diagram.get_input_port(i).get_name() for i in range(diagram.num_input_ports())]
@@ -391,9 +478,8 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
         sink.set_name(f"log:{name}")
         builder.Connect(port, sink.get_input_port())
         sinks[name] = sink
-    fixed_step = integrator in ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
-    guard = None
-    if not fixed_step and has_continuous:
+    fixed_step = scheme in FIXED_STEP_SCHEMES
+    if not fixed_step and has_continuous and not chunked:
         guard = builder.AddSystem(_StallGuard())
         guard.set_name("analysis:stall_guard")
     root = builder.Build()
@@ -409,14 +495,8 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
     else:
         set_initial_state(plant, ctx, initial_state)
 
-    scheme = integrator
     step = max_step if max_step is not None else (t_final - t_start) / 100.0
-    try:
-        ResetIntegratorFromFlags(simulator, scheme, step)
-    except Exception as err:
-        from pydrake.systems.analysis import GetIntegrationSchemes
-        raise ValueError(f"unknown integrator {scheme!r}; choose one of "
-                         f"{GetIntegrationSchemes()}") from err
+    ResetIntegratorFromFlags(simulator, scheme, step)
     integ = simulator.get_mutable_integrator()
     if not integ.get_fixed_step_mode():
         try:
@@ -428,11 +508,21 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
 
     cont_owners = state_owners(plant, "continuous")
     disc_owners = state_owners(plant, "discrete")
-    failure = {}
+    failure, budget = {}, {}
     tracker = StepTracker()
     recorder = None
     if diagnose:
         recorder = StepRecorder(root, plant, simulator)
+    deadline = [np.inf]
+
+    def over_budget(steps):
+        """Names the budget the run has exceeded (in ``budget``), or False."""
+        if _time.perf_counter() > deadline[0]:
+            budget.update(name="max_wall_time", why=f"wall-time budget max_wall_time = "
+                                                    f"{max_wall_time:g} s exceeded")
+        elif steps > max_steps:
+            budget.update(name="max_steps", why=f"step budget max_steps = {max_steps} exceeded")
+        return bool(budget)
 
     # the discrete state changes only at discrete or unrestricted updates: it is checked when
     # their count has moved by DISCRETE_CHECK_UPDATES since the last check (a CPEA gait run
@@ -440,7 +530,8 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
     # the run). A diverging discrete state is so found within that many updates.
     # The continuous state is checked every CONTINUOUS_CHECK_STEPS steps (and at the end): the
     # check (copy, abs, max) was the monitor's main cost, ~9 % of a CPEA gait run; a diverging
-    # state is found within that many steps (a NaN stays NaN, |x| only grows).
+    # state is found within that many steps (a NaN stays NaN, |x| only grows). The budgets are
+    # checked there too (the step count at every step).
     n_updates = [-DISCRETE_CHECK_UPDATES]
     n_steps = [0]
 
@@ -449,11 +540,17 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
         if recorder is not None:
             recorder.on_step(root_ctx)
         n_steps[0] += 1
-        if n_steps[0] % CONTINUOUS_CHECK_STEPS and root_ctx.get_time() < t_final:
-            return EventStatus.Succeeded()
-        return check(root_ctx)
+        if n_steps[0] > max_steps + 1 or not (n_steps[0] % CONTINUOUS_CHECK_STEPS
+                                              and root_ctx.get_time() < t_final):
+            if over_budget(n_steps[0] - 1):
+                return EventStatus.Failed(plant, budget["why"])
+            if diverged(root_ctx):
+                return EventStatus.Failed(plant, f"{failure['kind']} state "
+                                                 f"{failure['global_index']} {failure['why']}")
+        return EventStatus.Succeeded()
 
-    def check(root_ctx):
+    def diverged(root_ctx):
+        """True (the details in ``failure``) if a state is not finite or above the limit."""
         pc = plant.GetMyContextFromRoot(root_ctx)
         for kind, owners in (("continuous", cont_owners), ("discrete", disc_owners)):
             if not owners:
@@ -477,16 +574,29 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
                 failure.update(time=root_ctx.get_time(), system=owner.path if owner else "?",
                                state_index=owner.locate(k) if owner else None,
                                global_index=k, value=float(x[k]), kind=kind, why=why)
-                return EventStatus.Failed(plant, f"{kind} state {k} {why}")
-        return EventStatus.Succeeded()
+                return True
+        return False
 
-    simulator.set_monitor(monitor)
+    if not chunked or diagnose:
+        simulator.set_monitor(monitor)
     t0, c0 = _time.perf_counter(), _time.process_time()
+    deadline[0] = t0 + max_wall_time
     try:
         simulator.Initialize()
-        simulator.AdvanceTo(t_final)
+        if chunked:
+            _advance_in_chunks(simulator, t_final, chunk_period, periods_per_chunk,
+                               lambda: over_budget(integ.get_num_steps_taken()) or diverged(
+                                   simulator.get_context()))
+        else:
+            simulator.AdvanceTo(t_final)
     except RuntimeError as err:
         try:
+            t_fail = simulator.get_context().get_time()
+            if budget:
+                raise SimulationError(
+                    f"{caller}: stopped at t = {t_fail:.6g} s of {t_final:g} s "
+                    f"({integ.get_num_steps_taken()} steps): {budget['why']}", time=t_fail,
+                    budget=budget["name"]) from None
             if failure:
                 f = failure
                 raise SimulationError(
@@ -495,7 +605,6 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
                     f"{f['global_index']}) = {f['value']:.6g} {f['why']}", time=f["time"],
                     system=f["system"], state_index=f["state_index"],
                     global_index=f["global_index"], value=f["value"]) from err
-            t_fail = simulator.get_context().get_time()
             if isinstance(err, _StallError) or "integrator stalled" in str(err):
                 pc = plant.GetMyContextFromRoot(simulator.get_context())
                 hit = _nonfinite_derivative(plant, pc, cont_owners)
@@ -517,12 +626,47 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
         except SimulationError as failed:
             _annotate_failure(failed, tracker, recorder, simulator, t0, c0, cont_owners,
                               integ, scheme, diagnose_options)
+            try:
+                failed.result = _collect(sinks, simulator, plant, t_start, failed.stats)
+            except Exception:
+                pass
             raise
     except SystemExit as err:        # a Drake assertion (pydrake raises SystemExit)
-        raise drake_aborted(err, f"simulate({diagram.get_name()!r})",
-                            simulator.get_context().get_time()) from None
+        where = f"simulate({diagram.get_name()!r})" if caller == "simulate()" else caller
+        raise drake_aborted(err, where, simulator.get_context().get_time()) from None
     wall, cpu = _time.perf_counter() - t0, _time.process_time() - c0
+    result = _collect(sinks, simulator, plant, t_start, None)
+    if chunked and not diagnose and log_period is None and sinks:
+        for t in result.time:            # the per-step log: one sample per step
+            tracker.on_step(float(t))
+    result.wall_time = wall
+    result.stats = tracker.stats(simulator, wall, cpu)
+    if recorder is not None:
+        result.diagnostics = analyse_run(recorder, result.stats, cont_owners, accuracy=(
+            integ.get_target_accuracy() if not integ.get_fixed_step_mode() else None),
+            integrator=scheme, **diagnose_options)
+    return result
 
+
+def _advance_in_chunks(simulator, t_final, period, n_chunk, stop):
+    """Advance ``simulator`` to ``t_final`` in chunks of ``n_chunk`` periods ending on multiples
+    of ``period``; after each, ``stop()`` true raises RuntimeError (its reason is recorded by
+    ``stop``). A chunk slower than :data:`SLOW_CHUNK` s halves the next one (down to one)."""
+    k = math.floor(simulator.get_context().get_time() / period)
+    while simulator.get_context().get_time() < t_final:
+        k += n_chunk
+        w0 = _time.perf_counter()
+        simulator.AdvanceTo(min(k * period, t_final))
+        if stop():
+            raise RuntimeError("simulation stopped between chunks")
+        if _time.perf_counter() - w0 > SLOW_CHUNK and n_chunk > 1:
+            n_chunk = max(1, n_chunk // 2)
+            k = int(round(simulator.get_context().get_time() / period))
+
+
+def _collect(sinks, simulator, plant, t_start, stats):
+    """The :class:`SimulationResult` of the samples logged so far and the current state."""
+    ctx = simulator.get_context()
     signals = {}
     times = None
     for name, sink in sinks.items():
@@ -534,18 +678,12 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
         signals[name] = data
         times = t if times is None else times
     if times is None:
-        times = np.array([t_start, simulator.get_context().get_time()])
-    pc = plant.GetMyContextFromRoot(simulator.get_context())
+        times = np.array([t_start, ctx.get_time()])
+    pc = plant.GetMyContextFromRoot(ctx)
     final = np.concatenate([pc.get_continuous_state_vector().CopyToVector(),
                             get_all_discrete_state(pc)])
-    stats = tracker.stats(simulator, wall, cpu)
-    profile = None
-    if recorder is not None:
-        profile = analyse_run(recorder, stats, cont_owners, accuracy=(
-            integ.get_target_accuracy() if not integ.get_fixed_step_mode() else None),
-            integrator=scheme, **diagnose_options)
-    return SimulationResult(time=times, signals=signals, final_state=final, wall_time=wall,
-                            stats=stats, diagnostics=profile)
+    return SimulationResult(time=times, signals=signals, final_state=final,
+                            wall_time=stats.wall_time if stats is not None else 0.0, stats=stats)
 
 
 def _annotate_failure(failed, tracker, recorder, simulator, t0, c0, owners, integ, scheme,

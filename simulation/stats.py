@@ -225,11 +225,17 @@ class SimulationError(RuntimeError):
     diagnostics : StepProfile or None
         With ``simulate(..., diagnose=True)``: the profile of the steps up to the failure
         (without leaf timings).
+    budget : str or None
+        The budget the run exceeded (``"max_wall_time"`` or ``"max_steps"``), else ``None``.
+    result : SimulationResult or None
+        The run up to the stop (set by :func:`simulate`): the samples logged so far.
     """
 
     def __init__(self, message, time=None, system=None, state_index=None, global_index=None,
-                 value=None):
+                 value=None, budget=None):
         super().__init__(message)
+        self.budget = budget
+        self.result = None
         self.time = time
         self.system = system
         self.state_index = state_index

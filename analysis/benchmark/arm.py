@@ -208,11 +208,11 @@ def arm_excitation(actuator: str, kind: str, f_hz=None, protocol=None):
     q0 = ARM_SAFETY.initial_angle
     at = {"inputs": {"desired": [q0, 0.0, 0.0, 0.0], "external_torque": 0.0}}
     opts = arm_run_options()
-    scheme = {"rk3": "runge_kutta3", "rk2": "runge_kutta2", "rk45": "runge_kutta5",
-              "radau": "radau3"}.get(opts["integrator"], opts["integrator"])
-    # the collision runner's integration: its scheme and accuracy, max step 2 T
+    # the collision runner's integration: its scheme (simulate() resolves the short name) and
+    # accuracy, max step 2 T
     common = dict(periods=x["periods"], settle_periods=x["settle_periods"],
-                  settle_time=x["settle_time"], integrator=scheme, accuracy=opts["accuracy"],
+                  settle_time=x["settle_time"], integrator=opts["integrator"],
+                  accuracy=opts["accuracy"],
                   max_step=2 * ARM_SAFETY.sample_period, compiled=True, runs=x["runs"])
     d = build_arm_joint_test(actuator)
     if kind == "tracking":
