@@ -34,9 +34,8 @@ from pydrake.systems.framework import Diagram, InputPortSelection, OutputPortSel
 from pydrake.systems.primitives import FirstOrderTaylorApproximation, Linearize
 
 from simulation.introspection import get_all_discrete_state
-
-from .simulate import (_constant_vector, set_initial_state, state_owners, vector_input_names,
-                       vector_output_names)
+from simulation.simulator import (_constant_vector, set_initial_state, state_owners,
+                                  vector_input_names, vector_output_names)
 
 from typing import TYPE_CHECKING
 

@@ -17,33 +17,30 @@ from simulation.simulator import (INTEGRATORS, SimulationError, SimulationResult
 T = 1e-3   # the sampled loop's period [s]
 
 
-def sampled_loop():
-    """x' = -x + u, u = the 1 kHz sample of x's reference error: every step ends on k T."""
+def _loop(name, forward, feedback):
+    """A one-state loop ``forward`` (exported output "x") -> ``feedback`` -> back; the
+    subsystems are named as in the dicts."""
     b = DiagramBuilder()
-    plant = b.AddNamedSystem("plant", LinearSystem(np.array([[-1.0]]), np.array([[1.0]]),
-                                                   np.array([[1.0]]), np.zeros((1, 1))))
-    zoh = b.AddNamedSystem("zoh", ZeroOrderHold(T, 1))
-    gain = b.AddNamedSystem("gain", Gain(-5.0, 1))
-    b.Connect(plant.get_output_port(), gain.get_input_port())
-    b.Connect(gain.get_output_port(), zoh.get_input_port())
-    b.Connect(zoh.get_output_port(), plant.get_input_port())
-    b.ExportOutput(plant.get_output_port(), "x")
+    chain = [b.AddNamedSystem(k, s) for k, s in (*forward.items(), *feedback.items())]
+    for a, c in zip(chain, chain[1:] + chain[:1]):
+        b.Connect(a.get_output_port(), c.get_input_port())
+    b.ExportOutput(chain[0].get_output_port(), "x")
     d = b.Build()
-    d.set_name("sampled_loop")
+    d.set_name(name)
     return d
+
+
+def sampled_loop():
+    """x' = -x + u, u = the 1 kHz sample of -5 x: every step ends on k T."""
+    return _loop("sampled_loop", {"plant": LinearSystem(np.array([[-1.0]]), np.array([[1.0]]),
+                                                       np.array([[1.0]]), np.zeros((1, 1)))},
+                 {"gain": Gain(-5.0, 1), "zoh": ZeroOrderHold(T, 1)})
 
 
 def diverging_loop(rate=50.0):
     """x' = rate x: a positive-feedback loop, |x| grows by e every 1/rate s."""
-    b = DiagramBuilder()
-    i = b.AddNamedSystem("integrator", Integrator(1))
-    g = b.AddNamedSystem("feedback", Gain(rate, 1))
-    b.Connect(i.get_output_port(), g.get_input_port())
-    b.Connect(g.get_output_port(), i.get_input_port())
-    b.ExportOutput(i.get_output_port(), "x")
-    d = b.Build()
-    d.set_name("diverging_loop")
-    return d
+    return _loop("diverging_loop", {"integrator": Integrator(1)},
+                 {"feedback": Gain(rate, 1)})
 
 
 X0 = {"plant": [1.0]}
