@@ -57,7 +57,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, LinearSystem
 
 from analysis import simulate
-from analysis.simulate import state_owners
+from simulation.simulator import state_owners
 from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA
 from diagrams.esea import build_esea
 

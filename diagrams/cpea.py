@@ -78,7 +78,7 @@ from drake_actuators.mechanical.gear_torque import GearJointTorque, LockedGearTo
 from drake_actuators.mechanical.harmonic_drive import GearedDrive, HarmonicDriveParams, efficiency
 from drake_actuators.mechanical.pendulum import PendulumGravity, PendulumParams
 from diagrams.ports import CPEA_PORTS, annotate
-from drake_actuators.introspection import state_owners
+from simulation.introspection import state_owners
 from drake_actuators.params import check_positive, Params
 from drake_actuators.sensors.power import ShaftPower
 

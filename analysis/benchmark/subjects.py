@@ -44,9 +44,9 @@ from analysis.benchmark.registry import SUBJECTS, Subject, register_subject
 from analysis.benchmark.task import TASK
 from analysis.cpea import loop_transfer_functions
 from analysis.linearize import linearize
-from analysis.simulate import simulate
 from analysis.workspaces.leal_junior_2016 import Workspace as LealWorkspace
 from analysis.workspaces.prehydra import Workspace as PrehydraWorkspace
+from simulation.simulator import simulate
 from diagrams import cpea, sel
 from diagrams.cases import calanca_sel as calanca
 from diagrams.cases import penzlin_2019 as penzlin

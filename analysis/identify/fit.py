@@ -330,7 +330,7 @@ def identify(builder: Callable, params, fit, records, *, start: Mapping | None =
     integrator, substeps : str, int
         Fixed-step scheme (``runge_kutta2/3/5``) and steps per record sample.
     compiled : bool
-        Float runs through :func:`drake_actuators.compiled.compile_diagram`.
+        Float runs through :func:`simulation.compiled.compile_diagram`.
     fd_step : float
         Forward-difference step in the internal coordinates (log or scaled).
     rank_rtol, corr_limit : float

@@ -33,7 +33,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_actuators.compiled import compile_diagram, transfer_state
+from simulation.compiled import compile_diagram, transfer_state
 from drake_actuators.params import Params, _field_kinds, _parse_bound, field_info
 
 __all__ = ["parameter_paths", "declared_bounds", "get_value", "params_to_dict",
@@ -141,7 +141,7 @@ def params_from_dict(d: Mapping):
 
 def exported_ports(diagram) -> tuple[list[str], list[str]]:
     """(exported vector input names, exported vector output names)."""
-    from analysis.simulate import vector_input_names, vector_output_names
+    from simulation.introspection import vector_input_names, vector_output_names
     return vector_input_names(diagram), vector_output_names(diagram)
 
 
@@ -378,7 +378,7 @@ def _set_discrete(ctx, xd):
 
 
 def _get_discrete(ctx):
-    from drake_actuators.introspection import get_all_discrete_state
+    from simulation.introspection import get_all_discrete_state
     return get_all_discrete_state(ctx)
 
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from analysis.pool import PoolError, run_tasks
 from analysis.reproduce.registry import Claim, Outcome, assumptions_section, published, register
-from analysis.simulate import simulate
+from simulation.simulator import simulate
 from analysis.time_response import step_metrics
 from diagrams.cases import penzlin_2019 as case
 from drake_actuators.control.reference import (fit_parallel_spring, fourier_angle,

@@ -31,7 +31,7 @@ import numpy as np
 
 from analysis.frequency import bandwidth, minimal_poles, output_impedance, phase_at, resonances
 from analysis.linearize import linearize
-from analysis.simulate import SimulationError, simulate
+from simulation.simulator import SimulationError, simulate
 from analysis.time_response import step_metrics
 from diagrams.cases import leal_junior_2016 as leal
 from drake_actuators.control.pid import PidGains, pid_transfer_function

@@ -11,7 +11,7 @@ import numpy as np
 
 from analysis import frequency as fr
 from analysis.linearize import linearize
-from analysis.simulate import simulate
+from simulation.simulator import simulate
 from diagrams.cases.prehydra import (PREHYDRA_FORCE_GAINS, PREHYDRA_MOTION_GAINS, PROTOCOL,
                                      closed_force_setup, motion_setup, plant_setup,
                                      tracking_setup)

@@ -17,7 +17,7 @@ and the set-ups the report, the benchmark and the notebook build.
   (:data:`PROTOCOL`), the unstated values the joint readings vary (:data:`UNSTATED`);
 * the set-ups: :func:`variant` (the set-up with other unstated values), :func:`plant_setup`,
   :func:`closed_force_setup`, :func:`motion_setup`, :func:`tracking_setup` (each the arguments
-  of :func:`analysis.linearize.linearize` or :func:`analysis.simulate`). The cache of their
+  of :func:`analysis.linearize.linearize` or :func:`simulation.simulator.simulate`). The cache of their
   computations that the report, the benchmark and the notebook share is
   :class:`analysis.workspaces.prehydra.Workspace` (computing needs :mod:`analysis`, a layer
   above the cases).
@@ -365,7 +365,7 @@ def closed_force_setup(r0: float, output: str = "pendulum_angle", load: str = "p
 def motion_setup(t_step: float, values=None) -> dict:
     """The motion-controlled step of ``t_step`` [s] from rest on the retracted cylinder to
     theta_f (Sec. VI-B, Fig. 16) on :data:`PREHYDRA` with ``values`` (:func:`variant`): the
-    arguments of :func:`analysis.simulate.simulate` and ``q_rest``, the rest angle [rad]."""
+    arguments of :func:`simulation.simulator.simulate` and ``q_rest``, the rest angle [rad]."""
     P = variant(PREHYDRA, values)
     d = build_prehydra(P, controller="motion", form="sampled")
     q_rest = rest_angle(P)
@@ -387,7 +387,7 @@ def tracking_setup(f_hz: float, range_pp: float | None = None, force_ref: float 
                    values=None) -> dict:
     """Force tracking of ``force_ref`` [N] while the pendulum is moved by an imposed sinusoid of
     ``range_pp`` [rad] peak-to-peak (None: :data:`PROTOCOL`'s) about 0 at ``f_hz`` (Fig. 14): the
-    arguments of :func:`analysis.simulate.simulate`."""
+    arguments of :func:`simulation.simulator.simulate`."""
     P = variant(PREHYDRA, values)
     a = 0.5 * (PROTOCOL["excitation_range"] if range_pp is None else range_pp)
     d = build_prehydra(P, controller="force", form="sampled", load="imposed", initial_angle=0.0)

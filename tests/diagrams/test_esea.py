@@ -15,7 +15,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from analysis.frequency import output_impedance
 from analysis.linearize import find_equilibrium, linearize
-from analysis.simulate import simulate, vector_input_names, vector_output_names
+from simulation.simulator import simulate, vector_input_names, vector_output_names
 from diagrams.cases.leal_junior_2016 import (ESEA_ASSUMPTIONS, LEAL_JUNIOR_2016_ESEA,
                                              LEAL_JUNIOR_2016_ESEA_SEC4)
 from diagrams.esea import ESEAParams, build_esea

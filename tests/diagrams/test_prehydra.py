@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from analysis.linearize import linearize
-from analysis.simulate import simulate
+from simulation.simulator import simulate
 from analysis import frequency as fr
 from diagrams.cases.prehydra import (ASSUMPTIONS, PREHYDRA, PREHYDRA_DESIGN_ANGLE,
                                      PREHYDRA_FINAL_ANGLE, PREHYDRA_LINEAR, PREHYDRA_PENDULUM)

@@ -1,8 +1,8 @@
 """Step statistics of a Drake ``Simulator`` run: how many steps, how small, how many evaluations.
 
-The one place that reads Drake's integrator and simulator counters, so every runner
-(``analysis.simulate``, ``analysis.arm_collision.simulate_arm_collision``) reports the same numbers
-under the same names. It depends on nothing but NumPy, so any layer may use it.
+The one place that reads Drake's integrator and simulator counters, so every run (of
+:func:`simulation.simulator.simulate`, in its per-step or its chunked mode) reports the same
+numbers under the same names. It depends on nothing but NumPy, so any layer may use it.
 
 Usage::
 
@@ -203,7 +203,7 @@ class StepTracker:
 
 # --------------------------------------------------------------------------- failures
 # (here, the lowest layer that runs simulations, so that diagrams' runners and analysis raise
-# the same class; ``analysis.simulate.SimulationError`` is this class)
+# the same class; ``simulation.simulator.SimulationError`` is this class)
 
 class SimulationError(RuntimeError):
     """A simulation diverged (NaN/inf/exploding state) or the integrator failed.
@@ -225,11 +225,17 @@ class SimulationError(RuntimeError):
     diagnostics : StepProfile or None
         With ``simulate(..., diagnose=True)``: the profile of the steps up to the failure
         (without leaf timings).
+    budget : str or None
+        The budget the run exceeded (``"max_wall_time"`` or ``"max_steps"``), else ``None``.
+    result : SimulationResult or None
+        The run up to the stop (set by :func:`simulate`): the samples logged so far.
     """
 
     def __init__(self, message, time=None, system=None, state_index=None, global_index=None,
-                 value=None):
+                 value=None, budget=None):
         super().__init__(message)
+        self.budget = budget
+        self.result = None
         self.time = time
         self.system = system
         self.state_index = state_index
