@@ -1,5 +1,8 @@
 """A compiled path for float simulation: fused groups built from the components' own symbolic form.
 
+(Over 800 lines: one pipeline -- partition, per-leaf symbolic check, C++ fusion, Python codegen,
+state transfer -- moved here whole from ``drake_actuators``; its split by stage is not done yet.)
+
 :func:`compile_diagram` takes a built ``Diagram`` and returns a new ``Diagram`` with the same
 exported input and output ports (names, sizes, order) in which the *compilable* leaf systems are
 fused: a leaf is compilable when it converts to ``symbolic.Expression``, has only vector ports,
