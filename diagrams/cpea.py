@@ -99,7 +99,8 @@ LOADS = ("leaf", "multibody", "none")
 
 @dataclass(frozen=True)
 class CPEAParams(Params):
-    """Everything :func:`build_cpea` needs.
+    """Everything :func:`build_cpea` needs (the paper's set is
+    :data:`diagrams.cases.penzlin_2019.PENZLIN_2019_CPEA`).
 
     Attributes
     ----------
@@ -114,8 +115,6 @@ class CPEAParams(Params):
         [s] > 0, the cascade's rate.
     ilc : ILCParams or None
         The learning controller of ``controller="ilc"`` (needed there; None otherwise).
-
-    The paper's set is :data:`diagrams.cases.penzlin_2019.PENZLIN_2019_CPEA`.
     """
 
     drive: CurrentDriveParams

@@ -13,8 +13,8 @@ The layers are ``drake_actuators`` (components) -> ``simulation`` (this package)
 - :mod:`simulation.stats` -- the step statistics every runner reports (:class:`StepStats`) and
   :class:`SimulationError` (the module was ``drake_actuators.simstats``: renamed ``stats`` here,
   the package name says the rest);
-- :mod:`simulation.compiled` -- a Diagram's leaves fused into C++ ``SymbolicVectorSystem``s or
-  generated Python (:func:`~simulation.compiled.compile_diagram`);
+- :mod:`simulation.compiled` -- a Diagram's leaves fused into C++ ``SymbolicVectorSystem`` s
+  or generated Python (:func:`~simulation.compiled.compile_diagram`);
 - :mod:`simulation.introspection` -- port and state helpers (state owners, initial states).
 
 ``from analysis import simulate, SimulationResult, SimulationError, profile_steps`` works as

@@ -1,4 +1,5 @@
-"""The packages' layers: analysis -> diagrams -> drake_actuators, never back, and no import cycle.
+"""The packages' layers: analysis -> diagrams -> simulation -> drake_actuators, never back, no
+import cycle; nothing below the diagrams names a paper; only the report imports the report.
 
 The import graph of every module of the three packages is read from their source with ``ast``:
 every ``import`` / ``from ... import`` at any depth (module level and inside functions; the ones
@@ -13,7 +14,9 @@ Run as a script (``python -m tests.test_layers``) it prints the cycles and the u
 from __future__ import annotations
 
 import ast
+import json
 import pathlib
+import re
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 #: The packages, lowest layer first: a module may import its own package and the ones before it.
@@ -155,6 +158,113 @@ def test_the_graph_sees_function_level_and_from_imports():
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 
 
+
+# --- issue 26: the papers are cases -------------------------------------------------------
+
+#: A paper's name, as a constant, class or function would carry it.
+PAPER_NAME = re.compile(r"leal|penzlin|calanca|prehydra|ur5|arm_safety", re.IGNORECASE)
+#: Where the papers' numbers and set-ups live, and the package that claims and compares.
+CASES, REPORT = "diagrams.cases", "analysis.reproduce"
+#: The one module allowed to import the report: the command line, its entry point (``drake-actuators
+#: reproduce / list / index``), which sits above everything and nothing imports.
+REPORT_ENTRY_POINTS = ("analysis.cli",)
+
+
+def _identifiers(path: pathlib.Path):
+    """(name, line) of every identifier a module defines or uses -- names, attributes, defs,
+    classes, arguments, import aliases and the strings of ``__all__`` -- but no docstring,
+    comment or other string (a citation of the equations' source is allowed)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name):
+            yield node.id, node.lineno
+        elif isinstance(node, ast.Attribute):
+            yield node.attr, node.lineno
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            yield node.name, node.lineno
+        elif isinstance(node, ast.arg):
+            yield node.arg, node.lineno
+        elif isinstance(node, ast.alias):
+            yield (node.asname or node.name), node.lineno
+        elif isinstance(node, ast.keyword) and node.arg:
+            yield node.arg, node.lineno
+        elif (isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id == "__all__"
+                                                    for t in node.targets)
+              and isinstance(node.value, (ast.List, ast.Tuple))):
+            for e in node.value.elts:
+                if isinstance(e, ast.Constant) and isinstance(e.value, str):
+                    yield e.value, node.lineno
+
+
+def paper_names_below_diagrams() -> list:
+    """``(module, line, name)`` of every identifier named after a paper in the layers below
+    the diagrams (components and run machinery)."""
+    mods = _modules()
+    return sorted((m, line, name) for m, path in mods.items()
+                  if m.split(".")[0] in LAYERS[:LAYERS.index("diagrams")]
+                  for name, line in _identifiers(path) if PAPER_NAME.search(name))
+
+
+def _notebook_imports():
+    """(notebook, imported module) of every import in the notebooks' code cells."""
+    out = []
+    for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
+        cells = json.loads(nb.read_text(encoding="utf-8"))["cells"]
+        for cell in cells:
+            if cell.get("cell_type") != "code":
+                continue
+            src = "".join(cell["source"]) if isinstance(cell["source"], list) else cell["source"]
+            src = "\n".join(l for l in src.splitlines() if not l.lstrip().startswith(("%", "!")))
+            for node in ast.walk(ast.parse(src)):
+                if isinstance(node, ast.Import):
+                    out += [(nb.name, a.name) for a in node.names]
+                elif isinstance(node, ast.ImportFrom) and node.module:
+                    out += [(nb.name, f"{node.module}.{a.name}") for a in node.names]
+    return out
+
+
+def imports_of_the_report() -> list:
+    """``(importer, line)`` of every import of :data:`REPORT` from outside it: modules of the
+    packages, notebooks and benchmark scripts."""
+    _, where = import_graph()
+    found = [(a, line) for (a, b), hits in where.items() for line, _ in hits
+             if (b == REPORT or b.startswith(REPORT + ".")) and not
+             (a == REPORT or a.startswith(REPORT + ".") or a in REPORT_ENTRY_POINTS)]
+    found += [(nb, 0) for nb, mod in _notebook_imports()
+              if mod == REPORT or mod.startswith(REPORT + ".")]
+    for script in sorted((ROOT / "benchmarks").glob("*.py")):
+        tree = ast.parse(script.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            found += [(f"benchmarks/{script.name}", node.lineno) for n in names
+                      if n == REPORT or n.startswith(REPORT + ".")]
+    return sorted(found)
+
+
+def test_nothing_below_the_diagrams_names_a_paper():
+    assert paper_names_below_diagrams() == []
+
+
+def test_only_the_report_imports_the_report():
+    assert imports_of_the_report() == []
+    edges, _ = import_graph()
+    assert not any(e in REPORT_ENTRY_POINTS for targets in edges.values() for e in targets), \
+        "an entry point of the report is imported by a module"
+
+
+def test_the_name_rule_sees_what_it_must():
+    """The reader finds a paper's name in a constant, a default and __all__, and not in a
+    docstring."""
+    import tempfile
+    src = ('"""Leal Junior et al., eq. (3)."""\n__all__ = ["PENZLIN_PE"]\n'
+           'PENZLIN_PE = 1.0\ndef f(x=UR5_JOINT):\n    "Calanca."\n    return x\n')
+    with tempfile.TemporaryDirectory() as d:
+        p = pathlib.Path(d) / "m.py"
+        p.write_text(src)
+        names = {n for n, _ in _identifiers(p) if PAPER_NAME.search(n)}
+    assert names == {"PENZLIN_PE", "UR5_JOINT"}
+
 if __name__ == "__main__":
     e, w = import_graph()
     found = cycles(e)
@@ -170,3 +280,11 @@ if __name__ == "__main__":
     print(f"upward imports: {len(up)}")
     for a, b, line in up:
         print(f"  {a}:{line} -> {b}")
+    named = paper_names_below_diagrams()
+    print(f"paper names below the diagrams: {len(named)}")
+    for m, line, name in named:
+        print(f"  {m}:{line} {name}")
+    rep = imports_of_the_report()
+    print(f"imports of {REPORT} from outside it: {len(rep)}")
+    for a, line in rep:
+        print(f"  {a}:{line}")

@@ -339,6 +339,8 @@ def identify(builder: Callable, params, fit, records, *, start: Mapping | None =
     port_units : dict, optional
         Units of ports whose names follow no quantity of the convention.
 
+    Notes
+    -----
     Every check of the records, ports, units, paths and bounds runs before any simulation
     (:class:`IdentificationError` / :class:`~analysis.identify.records.RecordError`).
     """

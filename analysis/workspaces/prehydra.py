@@ -50,7 +50,7 @@ class Workspace:
         return control.minreal(control.tf("s") * control.tf(G), verbose=False)
 
     def crossover(self, L, lo, hi):
-        """(first crossover of |L| = 1 in ``lo``-``hi`` Hz [Hz], phase margin there [deg])."""
+        """(first crossover of ``|L| = 1`` in ``lo``-``hi`` Hz [Hz], phase margin there [deg])."""
         f = np.logspace(np.log10(lo), np.log10(hi), 6000)
         m = np.abs(fr.frequency_response(L, f).complex)
         idx = np.nonzero(np.diff(np.sign(m - 1.0)))[0]

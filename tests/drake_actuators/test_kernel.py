@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators import compiled
+from simulation import compiled
 from drake_actuators.kernel import (component, component_key, continuous_state,
                                     discrete_outputs, keyed_output, law_outputs, scalar_output)
 from diagrams.cases.arm_safety import JOINT1

@@ -60,19 +60,23 @@ def _bases():
         if getattr(mod, "__name__", "").startswith(("drake_actuators", "diagrams")):
             for v in list(vars(mod).values()):
                 _collect(v, found)
+    def build(cls):
+        # a class whose fields are parameter sets of classes no preset holds builds those first
+        if cls not in found:
+            kinds = {name: (kind, target) for name, kind, _, target in _field_kinds(cls)}
+            kw = {}
+            for f in dataclasses.fields(cls):
+                if not f.init or f.default is not dataclasses.MISSING \
+                        or f.default_factory is not dataclasses.MISSING:
+                    continue
+                kind, target = kinds[f.name]
+                kw[f.name] = {"float": 1.0, "int": 10, "bool": False, "str": ""}.get(kind) \
+                    if kind != "params" else build(target)
+            found[cls] = cls(**kw)
+        return found[cls]
+
     for cls in CLASSES:
-        if cls in found:
-            continue
-        kinds = {name: (kind, target) for name, kind, _, target in _field_kinds(cls)}
-        kw = {}
-        for f in dataclasses.fields(cls):
-            if not f.init or f.default is not dataclasses.MISSING \
-                    or f.default_factory is not dataclasses.MISSING:
-                continue
-            kind, target = kinds[f.name]
-            kw[f.name] = {"float": 1.0, "int": 10, "bool": False, "str": ""}.get(kind) \
-                if kind != "params" else found[target]
-        found[cls] = cls(**kw)
+        build(cls)
     return found
 
 
@@ -214,7 +218,7 @@ def _builder_value(nominal):
           suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_builders_refuse_a_bad_field_naming_it_or_simulate_1ms_finite(builder, data):
-    from simulation.simulator import simulate
+    from simulation.simulator import SimulationError, simulate
     build, params = BUILDERS[builder]
     path, name, nominal = data.draw(st.sampled_from(_leaves(params)), label="field")
     value = data.draw(_builder_value(nominal), label="value")
@@ -223,7 +227,15 @@ def test_builders_refuse_a_bad_field_naming_it_or_simulate_1ms_finite(builder, d
     except (ValueError, TypeError) as exc:
         assert name in str(exc), f"{builder}: {path} = {value!r}: {type(exc).__name__}: {exc}"
         return
-    result = simulate(diagram, 1e-3, defaults="zero")
+    # a value far from the literature one can make the model stiff (the HSEA arm's ground
+    # offset at 1 m: a 3.3 MN deflection force), not wrong: the run is bounded by a step
+    # budget, and what it computed until then must be finite too
+    try:
+        result = simulate(diagram, 1e-3, defaults="zero", max_steps=20_000)
+    except SimulationError as err:
+        if err.budget is None:
+            raise
+        result = err.result
     for port, signal in result.signals.items():
         assert np.all(np.isfinite(np.asarray(signal, dtype=float))), \
             f"{builder}: {path} = {value!r} gives a non-finite {port}"

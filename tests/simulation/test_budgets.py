@@ -111,7 +111,8 @@ def test_a_diverging_loop_under_error_control_ends_on_a_small_step_budget(chunk_
 def test_a_stiff_esea_with_gains_x100_ends_on_its_budgets():
     """The ESEA's PID gains x100 make the loop's poles so fast that the step collapses (a few us):
     2 s of it would take minutes. The budgets stop it with the run so far."""
-    from diagrams.esea import LEAL_JUNIOR_2016_ESEA as P, build_esea
+    from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA as P
+    from diagrams.esea import build_esea
     g = P.gains
     d = build_esea(dataclasses.replace(P, gains=dataclasses.replace(
         g, kp=100 * g.kp, ki=100 * g.ki, kd=100 * g.kd)))
