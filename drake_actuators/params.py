@@ -59,11 +59,16 @@ def _is_bool(value) -> bool:
     return isinstance(value, bool) or type(value).__name__ == "bool_"  # numpy.bool_
 
 
+def _a(name: str) -> str:
+    """``name`` with its indefinite article: "a float", "an int", "an ESEAParams"."""
+    return f"{'an' if name[:1].upper() in 'AEIOU' else 'a'} {name}"
+
+
 def check_finite(obj, field, unit=""):
     value = getattr(obj, field)
     if _is_bool(value) or isinstance(value, (str, bytes)):
         raise ValueError(f"{_fmt(obj, field, value, unit)}: must be a finite real number, not "
-                         f"a {type(value).__name__}")
+                         f"{_a(type(value).__name__)}")
     try:
         ok = math.isfinite(value)
     except TypeError:
@@ -145,7 +150,7 @@ def check_instance(where: str, name: str, value, cls, allow_none: bool = False):
     returns it or raises TypeError naming ``where``, ``name`` and the class."""
     if (value is None and allow_none) or isinstance(value, cls):
         return value
-    need = f"a {cls.__name__}" + (" or None" if allow_none else "")
+    need = _a(cls.__name__) + (" or None" if allow_none else "")
     raise TypeError(f"{where}: {name} = {value!r} is not allowed: must be {need} (use "
                     f"{cls.__name__}(...) or .replace(...) on one of the module's sets)")
 
@@ -299,7 +304,7 @@ def check_field_types(obj, before: bool = False) -> None:
                 raise ParameterTypeError(f"{head}: must be a tuple{tail}")
         elif kind == "params":
             if not isinstance(value, target):
-                raise ParameterTypeError(f"{head}: must be a {target.__name__}{tail}")
+                raise ParameterTypeError(f"{head}: must be {_a(target.__name__)}{tail}")
 
 
 # --- declared parameters: unit, bound and doc once, as field metadata ----------------------

@@ -28,7 +28,7 @@ from diagrams.sel import build_sel
     (build_sea_on_multibody, {"model": SEA_LINK_SDF})])
 @pytest.mark.parametrize("bad", ["bogus", 1.0, None])
 def test_params_of_the_wrong_kind(build, kw, bad):
-    with pytest.raises(TypeError, match=r"params = .* is not allowed: must be a \w+Params"):
+    with pytest.raises(TypeError, match=r"params = .* is not allowed: must be an? \w+Params"):
         build(params=bad, **kw)
 
 
@@ -90,3 +90,11 @@ def test_multibody_model_and_joint_names():
     for name, bad in (("model", 3), ("model", None), ("joint_name", 3), ("joint_name", "")):
         with pytest.raises(TypeError, match=f"build_sea_on_multibody: {name} = "):
             build_sea_on_multibody(CALANCA_SEA, **{"model": SEA_LINK_SDF, name: bad})
+
+
+def test_the_message_names_the_class_with_its_article():
+    """"must be an ESEAParams", not "a ESEAParams" (issue 30 #5)."""
+    with pytest.raises(TypeError, match=r"must be an ESEAParams \(use"):
+        build_esea(params="bogus")
+    with pytest.raises(TypeError, match=r"must be a SELParams \(use"):
+        build_sel(params=1.0)
