@@ -225,3 +225,23 @@ def test_minimal_poles_drops_a_cancelled_neutral_mode():
     # an observable, controllable integrator is kept
     p2 = minimal_poles(control.tf([1.0], [1.0, 0.0]))
     np.testing.assert_allclose(p2, [0.0], atol=1e-12)
+
+
+def test_the_recommended_minimal_realization_runs_on_a_linearized_model():
+    """DESIGN_NOTES recommends minimal_poles (and control.minreal on the transfer function) for
+    the zero-lapped valve's neutral mode: both run on a linearized HSEA without slycot, and the
+    minimal realization keeps every pole of the stable (tuned) force loop in the left half plane
+    (the Table 4 gains are unstable on this plant: the report's HSEA rows)."""
+    import control
+
+    from analysis.frequency import minimal_poles
+    from analysis.linearize import linearize
+    from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_HSEA_TUNED
+    from diagrams.hsea import build_hsea
+    T = linearize(build_hsea(LEAL_JUNIOR_2016_HSEA_TUNED), "force_reference", "force")
+    p = minimal_poles(T)
+    assert 0 < p.size < T.nstates and np.all(p.real < 0)
+    m = control.minreal(control.tf(T), verbose=False)
+    assert np.all(np.real(control.poles(m)) < 0)
+    assert abs(complex(control.evalfr(m, 2j * np.pi * 10.0))) == pytest.approx(
+        abs(complex(control.evalfr(T, 2j * np.pi * 10.0))), rel=1e-6)
