@@ -57,6 +57,13 @@ Three helpers replace the small methods components wrote again and again under o
 * :func:`continuous_state` -- ``continuous_state(context)``: the continuous state as a tuple
   ``(x_0, x_1, ...)`` of scalars of the system's type, for the law to unpack.
 
+One declares a component's input ports in one line:
+
+* :func:`vector_inputs` -- ``self._q, self._w, self._f = vector_inputs(self, ["angle",
+  "angular_velocity", "force"])``: size-1 input ports in order (a dict ``{name: size}`` for
+  other sizes), returned for the law to ``Eval``; the standard motion inputs of a rotary
+  component are ``["angle", "angular_velocity"]``, of a linear one ``["position", "velocity"]``.
+
 Three declare a component's output ports in one line each, with the dependencies Drake needs to
 tell state outputs from direct feedthrough:
 
@@ -84,7 +91,7 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 __all__ = ["component", "component_key", "continuous_state", "discrete_outputs",
-           "keyed_output", "law_outputs", "scalar_output", "state_outputs"]
+           "keyed_output", "law_outputs", "scalar_output", "state_outputs", "vector_inputs"]
 
 
 def component_key(system):
@@ -122,6 +129,15 @@ def continuous_state(context):
     """The continuous state of ``context`` as a tuple of its scalars ``(x_0, x_1, ...)``."""
     x = context.get_continuous_state_vector()
     return tuple(map(x.GetAtIndex, range(x.size())))
+
+
+def vector_inputs(system, names):
+    """Declare one vector input port per entry of ``names``, in order, and return the ports.
+    ``names``: a list of port names (each port of size 1), or a dict ``{name: size}``
+    (``{"voltage": 2, "angle": 1}``). The input-side counterpart of :func:`state_outputs` and
+    :func:`law_outputs`: ``self._x, self._v = vector_inputs(self, ["position", "velocity"])``."""
+    sizes = names if isinstance(names, dict) else {name: 1 for name in names}
+    return [system.DeclareVectorInputPort(name, size) for name, size in sizes.items()]
 
 
 def _tickets(system, depends):

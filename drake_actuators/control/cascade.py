@@ -51,7 +51,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.primitives import LinearSystem
 
-from drake_actuators.kernel import component, discrete_outputs
+from drake_actuators.kernel import component, discrete_outputs, vector_inputs
 from drake_actuators.params import check_number, param, parameters, Params
 from drake_actuators.scalar import clamp, where
 
@@ -92,9 +92,8 @@ def CascadeController_(T):
             check_number("CascadeController", "period", period, "s", positive=True)
             self.gains, self.ratio, self.current_limit, self.period = (gains, ratio,
                                                                        current_limit, period)
-            self._r = self.DeclareVectorInputPort("angle_command", 1)
-            self._q = self.DeclareVectorInputPort("angle", 1)
-            self._w = self.DeclareVectorInputPort("motor_angular_velocity", 1)
+            self._r, self._q, self._w = vector_inputs(
+                self, ["angle_command", "angle", "motor_angular_velocity"])
             self._xd = self.DeclareDiscreteState(BasicVector_[T]([0.0, 0.0]))
             self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
             discrete_outputs(self, self._xd, {"current_command": 1})

@@ -48,7 +48,7 @@ from typing import Optional
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem_
 
-from drake_actuators.kernel import component, discrete_outputs
+from drake_actuators.kernel import component, discrete_outputs, vector_inputs
 from drake_actuators.params import check_finite, param, parameters, Params
 
 __all__ = ["ILCParams", "IterativeLearningController", "IterativeLearningController_",
@@ -127,8 +127,7 @@ def IterativeLearningController_(T):
         def _construct(self, params: ILCParams, converter=None):
             n = params.samples_per_cycle
             self._n = n
-            self._r = self.DeclareVectorInputPort("reference", 1)
-            self._y = self.DeclareVectorInputPort("measurement", 1)
+            self._r, self._y = vector_inputs(self, ["reference", "measurement"])
             # [u (N), e (N), u_held, k, j, last_rmse]
             self._xd = self.DeclareDiscreteState(BasicVector(np.zeros(2 * n + 4)))
             self.DeclarePeriodicDiscreteUpdateEvent(params.sample_period, 0.0, self._update)

@@ -54,7 +54,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component, discrete_outputs
+from drake_actuators.kernel import component, discrete_outputs, vector_inputs
 from drake_actuators.mechanical.friction import stick_slip_friction
 from drake_actuators.scalar import clamp, where
 from drake_actuators.params import param, parameters, Params
@@ -281,9 +281,8 @@ class _SampledJointMixin:
         # Discrete state in two groups: [tau_M1] (exported by a C++ state output port, so the
         # continuous path evaluates no Python callback for it) and the estimator memory.
         self._float = T is float
-        self._theta = self.DeclareVectorInputPort("measured_angle", 1)
-        self._des = self.DeclareVectorInputPort("desired", 4)
-        self._react = self.DeclareVectorInputPort("reaction", 1)
+        self._theta, self._des, self._react = vector_inputs(
+            self, {"measured_angle": 1, "desired": 4, "reaction": 1})
         x0 = np.asarray(x0, float)
         self._xu = self.DeclareDiscreteState(BasicVector_[T](list(x0[:1])))
         self._xm = self.DeclareDiscreteState(BasicVector_[T](list(x0[1:])))

@@ -81,7 +81,7 @@ import sys
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component, discrete_outputs
+from drake_actuators.kernel import component, discrete_outputs, vector_inputs
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.pneumatic.actuator import PneumaticActuatorParams
 from drake_actuators.pneumatic.valve import flow_function
@@ -197,10 +197,8 @@ def PneumaticPositionController_(T):
             x0[0] = params.initial_angle
             x0[8] = x0[9] = mid
             self._xd = self.DeclareDiscreteState(BasicVector_[T](list(x0)))
-            self._th = self.DeclareVectorInputPort("measured_angle", 1)
-            self._p = self.DeclareVectorInputPort("pressure", 2)
-            self._ref = self.DeclareVectorInputPort("desired", 4)
-            self._r = self.DeclareVectorInputPort("reaction", 1)
+            self._th, self._p, self._ref, self._r = vector_inputs(
+                self, {"measured_angle": 1, "pressure": 2, "desired": 4, "reaction": 1})
             self.DeclarePeriodicDiscreteUpdateEvent(params.sample_period, 0.0, self._update)
             discrete_outputs(self, self._xd, {
                 "voltage": (5, 6), "motor_torque": 7, "desired_pressure": (8, 9),

@@ -61,7 +61,8 @@ import sys
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, continuous_state, law_outputs, state_outputs
+from drake_actuators.kernel import (component, continuous_state, law_outputs, state_outputs,
+                                    vector_inputs)
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, where
 
@@ -144,8 +145,7 @@ def CurrentControlledDrive_(T):
 
         def _construct(self, params: CurrentDriveParams, converter=None):
             self.DeclareContinuousState(2)  # [current, PI integral]
-            self._cmd = self.DeclareVectorInputPort("current_command", 1)
-            self._w = self.DeclareVectorInputPort("angular_velocity", 1)
+            self._cmd, self._w = vector_inputs(self, ["current_command", "angular_velocity"])
             with_cmd = {self.all_state_ticket(), self._cmd.ticket()}
             state_outputs(self, ["current"])
             law_outputs(self, self._law, ["torque"])

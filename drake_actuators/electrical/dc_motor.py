@@ -49,7 +49,7 @@ import sys
 from pydrake.systems.framework import LeafSystem_
 
 from drake_actuators.kernel import (component, continuous_state, law_outputs, scalar_output,
-                                    state_outputs)
+                                    state_outputs, vector_inputs)
 from drake_actuators.params import param, parameters, Params
 
 __all__ = ["DCMotorParams", "DCMotor", "DCMotor_"]
@@ -88,8 +88,7 @@ def DCMotor_(T):
 
         def _construct(self, params: DCMotorParams, converter=None):
             self.DeclareContinuousState(3)  # [angle, angular_velocity, current]
-            self._voltage = self.DeclareVectorInputPort("voltage", 1)
-            self._load = self.DeclareVectorInputPort("load_torque", 1)
+            self._voltage, self._load = vector_inputs(self, ["voltage", "load_torque"])
             state_outputs(self, ["angle", "angular_velocity", "current"])
             law_outputs(self, self._law, ["torque"])
             self.DeclareVectorOutputPort(

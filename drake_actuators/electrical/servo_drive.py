@@ -60,7 +60,8 @@ import sys
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component, continuous_state, law_outputs, state_outputs
+from drake_actuators.kernel import (component, continuous_state, law_outputs, state_outputs,
+                                    vector_inputs)
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, where
 
@@ -121,8 +122,7 @@ def ServoDrive_(T):
             self._wc = params.loop_frequency
             self._r = params.ratio
             self.DeclareContinuousState(BasicVector_[T]([params.initial_position, 0.0, 0.0]))
-            self._u = self.DeclareVectorInputPort("velocity_command", 1)
-            self._f = self.DeclareVectorInputPort("force", 1)
+            self._u, self._f = vector_inputs(self, ["velocity_command", "force"])
             state_outputs(self, ["position", "velocity"])
             law_outputs(self, self._motion, ["motor_angle", "motor_angular_velocity"])
             law_outputs(self, self._drive, ["motor_torque", "motor_power"], depends=None)

@@ -93,7 +93,7 @@ import sys
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
 from drake_actuators.hydraulic.servo_valve import ATMOSPHERIC_PRESSURE
-from drake_actuators.kernel import component, continuous_state, law_outputs
+from drake_actuators.kernel import component, continuous_state, law_outputs, vector_inputs
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, maximum
 
@@ -172,10 +172,8 @@ def HydraulicCylinder_(T):
         def _construct(self, params: HydraulicCylinderParams, converter=None):
             self.DeclareContinuousState(
                 BasicVector_[T]([params.initial_pressure_a, params.initial_pressure_b]))
-            self._qa = self.DeclareVectorInputPort("volume_flow_a", 1)
-            self._qb = self.DeclareVectorInputPort("volume_flow_b", 1)
-            self._x = self.DeclareVectorInputPort("position", 1)
-            self._v = self.DeclareVectorInputPort("velocity", 1)
+            self._qa, self._qb, self._x, self._v = vector_inputs(
+                self, ["volume_flow_a", "volume_flow_b", "position", "velocity"])
             law_outputs(self, self._law, ["pressure_a", "pressure_b", "force", "load_pressure"])
             self.DeclareVectorOutputPort("stored_energy", 1, self._calc_energy)
             law_outputs(self, self._law, ["loss_power"])

@@ -93,7 +93,7 @@ from pydrake.symbolic import tanh as _sym_tanh
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
 from drake_actuators.hydraulic.servo_valve import ATMOSPHERIC_PRESSURE
-from drake_actuators.kernel import component, law_outputs, scalar_output
+from drake_actuators.kernel import component, law_outputs, scalar_output, vector_inputs
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, maximum, where
 
@@ -189,10 +189,8 @@ def HydrostaticTransmission_(T):
             self._I = params.inertance
             self._R = params.resistance
             self.DeclareContinuousState(BasicVector_[T](hydrostatic_state(params.initial_pressure)))
-            self._xa = self.DeclareVectorInputPort("position_a", 1)
-            self._va = self.DeclareVectorInputPort("velocity_a", 1)
-            self._xb = self.DeclareVectorInputPort("position_b", 1)
-            self._vb = self.DeclareVectorInputPort("velocity_b", 1)
+            self._xa, self._va, self._xb, self._vb = vector_inputs(
+                self, ["position_a", "velocity_a", "position_b", "velocity_b"])
             law_outputs(self, self._law, ["force_a", "force_b", "pressure_a", "pressure_b",
                                           "volume_flow"])
             self.DeclareVectorOutputPort("cavity_volume", 1,

@@ -65,7 +65,7 @@ import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, law_outputs, state_outputs
+from drake_actuators.kernel import component, law_outputs, state_outputs, vector_inputs
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, sqrt_signed, where
 
@@ -185,9 +185,8 @@ def ServoValve_(T):
 
         def _construct(self, params: ServoValveParams, converter=None):
             self.DeclareContinuousState(1)
-            self._u = self.DeclareVectorInputPort("voltage", 1)
-            self._pa = self.DeclareVectorInputPort("pressure_a", 1)
-            self._pb = self.DeclareVectorInputPort("pressure_b", 1)
+            self._u, self._pa, self._pb = vector_inputs(
+                self, ["voltage", "pressure_a", "pressure_b"])
             law_outputs(self, self._law, ["volume_flow_a", "volume_flow_b"], depends=None)
             state_outputs(self, ["spool_position"])
             law_outputs(self, self._law, ["supply_volume_flow", "loss_power"], depends=None)

@@ -26,7 +26,8 @@ from typing import Optional
 
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, continuous_state, law_outputs, state_outputs
+from drake_actuators.kernel import (component, continuous_state, law_outputs, state_outputs,
+                                    vector_inputs)
 
 __all__ = ["Domain", "TRANSLATIONAL", "ROTATIONAL", "define_spring_damper", "define_inertia"]
 
@@ -61,10 +62,9 @@ def define_spring_damper(name: str, params_type: type, domain: Domain, scope, do
         class Impl(LeafSystem_[T]):
 
             def _construct(self, params, converter=None):
-                self._xa = self.DeclareVectorInputPort(f"{d.position}_a", 1)
-                self._va = self.DeclareVectorInputPort(f"{d.velocity}_a", 1)
-                self._xb = self.DeclareVectorInputPort(f"{d.position}_b", 1)
-                self._vb = self.DeclareVectorInputPort(f"{d.velocity}_b", 1)
+                self._xa, self._va, self._xb, self._vb = vector_inputs(
+                    self, [f"{d.position}_a", f"{d.velocity}_a", f"{d.position}_b",
+                           f"{d.velocity}_b"])
                 law_outputs(self, self._law, [d.effort, f"{d.effort}_b", "deflection",
                                               "stored_energy", "loss_power"], depends=None)
 

@@ -39,7 +39,8 @@ import sys
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component, law_outputs, scalar_output, state_outputs
+from drake_actuators.kernel import (component, law_outputs, scalar_output, state_outputs,
+                                    vector_inputs)
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import cos, sin, where
 
@@ -79,8 +80,7 @@ def ArmJoint_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ArmJointParams, converter=None):
             self._inv_inertia = 1.0 / params.total_inertia
-            self._ta = self.DeclareVectorInputPort("actuator_torque", 1)
-            self._tc = self.DeclareVectorInputPort("contact_torque", 1)
+            self._ta, self._tc = vector_inputs(self, ["actuator_torque", "contact_torque"])
             xc = self.DeclareContinuousState(BasicVector_[T]([params.initial_angle, 0.0]), 1, 1, 0)
             state_outputs(self, ["angle", "angular_velocity"])
             # one callback each (not one law): end_effector_position is read every step
@@ -129,8 +129,7 @@ def ContactLever_(T):
                 raise ValueError(f"ContactLever: length = {length!r} [m] is not allowed: must "
                                  "be > 0")
             self.length = float(length)
-            self._f = self.DeclareVectorInputPort("force", 1)
-            self._q = self.DeclareVectorInputPort("angle", 1)
+            self._f, self._q = vector_inputs(self, ["force", "angle"])
             self.DeclareVectorOutputPort("torque", 1, self._calc)
 
         def _calc(self, context, out):
@@ -218,9 +217,8 @@ def CEADrive_(T):
         """
 
         def _construct(self, params: GearedMotorParams, converter=None):
-            self._tm = self.DeclareVectorInputPort("motor_torque", 1)
-            self._w = self.DeclareVectorInputPort("angular_velocity", 1)
-            self._tl = self.DeclareVectorInputPort("load_torque", 1)
+            self._tm, self._w, self._tl = vector_inputs(
+                self, ["motor_torque", "angular_velocity", "load_torque"])
             law_outputs(self, self._law, ["torque", "friction_torque", "loss_power"], depends=None)
 
         def _friction(self, context, tm):
@@ -278,8 +276,7 @@ def SEADrive_(T):
                 raise ValueError("SEADrive: params.spring_stiffness = None [N m/rad] is not "
                                  "allowed: the SEA needs its spring K_s1 > 0")
             self.initial_angle = initial_angle
-            self._tm = self.DeclareVectorInputPort("motor_torque", 1)
-            self._q = self.DeclareVectorInputPort("angle", 1)
+            self._tm, self._q = vector_inputs(self, ["motor_torque", "angle"])
             self.DeclareContinuousState(
                 BasicVector_[T]([params.gear_ratio * initial_angle, 0.0]), 1, 1, 0)
             # the spring law is cheap; the friction (its own port) is not

@@ -92,7 +92,7 @@ from typing import Optional
 
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component, law_outputs
+from drake_actuators.kernel import component, law_outputs, vector_inputs
 from drake_actuators.mechanical.contact import ContactParams, stops_law
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import where
@@ -137,9 +137,8 @@ class EndStopParams(Params):
 def ClutchedParallelSpring_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ClutchedSpringParams, converter=None):
-            self._q = self.DeclareVectorInputPort("angle", 1)
-            self._w = self.DeclareVectorInputPort("angular_velocity", 1)
-            self._cmd = self.DeclareVectorInputPort("clutch_command", 1)
+            self._q, self._w, self._cmd = vector_inputs(
+                self, ["angle", "angular_velocity", "clutch_command"])
             x0 = [1.0 if params.initially_engaged else 0.0, params.initial_equilibrium, 0.0]
             self._xd = self.DeclareDiscreteState(BasicVector_[T](x0))
             self.DeclarePeriodicDiscreteUpdateEvent(params.update_period, 0.0, self._update)
@@ -207,8 +206,7 @@ def EndStops_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: EndStopParams, converter=None):
             self._contact = params.contact
-            self._q = self.DeclareVectorInputPort("angle", 1)
-            self._w = self.DeclareVectorInputPort("angular_velocity", 1)
+            self._q, self._w = vector_inputs(self, ["angle", "angular_velocity"])
             law_outputs(self, self.law, ["torque", "in_contact", "stored_energy", "loss_power"],
                         depends=None)
 

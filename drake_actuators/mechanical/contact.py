@@ -42,7 +42,7 @@ from __future__ import annotations
 import sys
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, law_outputs
+from drake_actuators.kernel import component, law_outputs, vector_inputs
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import maximum, where
 
@@ -108,9 +108,8 @@ def stops_law(params: ContactParams, lower, upper, position, velocity):
 def RotaryContact_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ContactParams, converter=None):
-            self._q = self.DeclareVectorInputPort("angle", 1)
-            self._w = self.DeclareVectorInputPort("angular_velocity", 1)
-            self._qw = self.DeclareVectorInputPort("surface_angle", 1)
+            self._q, self._w, self._qw = vector_inputs(
+                self, ["angle", "angular_velocity", "surface_angle"])
             law_outputs(self, self._outputs, ["torque", "environment_torque", "penetration",
                                               "in_contact", "stored_energy", "loss_power"],
                         depends=None)

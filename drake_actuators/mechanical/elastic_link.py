@@ -75,7 +75,7 @@ from typing import Optional
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, law_outputs, state_outputs
+from drake_actuators.kernel import component, law_outputs, state_outputs, vector_inputs
 from drake_actuators.mechanical.contact import ContactParams
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import maximum, where
@@ -167,10 +167,8 @@ def SeriesElasticLink_(T):
 
         def _construct(self, params: SeriesElasticLinkParams, converter=None):
             self.DeclareContinuousState(1)  # [tip angle q]
-            self._th = self.DeclareVectorInputPort("angle", 1)
-            self._w = self.DeclareVectorInputPort("angular_velocity", 1)
-            self._qw = self.DeclareVectorInputPort("surface_angle", 1)
-            self._tp = self.DeclareVectorInputPort("perturbation_torque", 1)
+            self._th, self._w, self._qw, self._tp = vector_inputs(
+                self, ["angle", "angular_velocity", "surface_angle", "perturbation_torque"])
             law_outputs(self, self.solve, ["link_torque", "environment_torque"], depends=None)
             state_outputs(self, ["tip_angle"])
             law_outputs(self, self.solve, ["tip_angular_velocity", "in_contact", "stored_energy",

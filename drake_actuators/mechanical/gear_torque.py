@@ -63,7 +63,7 @@ import sys
 
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, law_outputs
+from drake_actuators.kernel import component, law_outputs, vector_inputs
 from drake_actuators.mechanical.harmonic_drive import (HarmonicDriveParams, efficiency,
                                                        solve_output_torque)
 
@@ -100,10 +100,8 @@ def GearJointTorque_(T):
         :class:`~drake_actuators.mechanical.harmonic_drive.HarmonicDriveParams`."""
 
         def _construct(self, params: HarmonicDriveParams, converter=None):
-            self._tm = self.DeclareVectorInputPort("motor_torque", 1)
-            self._tl = self.DeclareVectorInputPort("load_torque", 1)
-            self._q = self.DeclareVectorInputPort("angle", 1)
-            self._w = self.DeclareVectorInputPort("angular_velocity", 1)
+            self._tm, self._tl, self._q, self._w = vector_inputs(
+                self, ["motor_torque", "load_torque", "angle", "angular_velocity"])
             law_outputs(self, self._law, ["joint_torque", "output_torque", "motor_angular_velocity",
                                           "mechanical_power_in", "efficiency"], depends=None)
 

@@ -115,7 +115,8 @@ from pydrake.symbolic import exp as sym_exp
 from pydrake.symbolic import uninterpreted_function
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, continuous_state, keyed_output, state_outputs
+from drake_actuators.kernel import (component, continuous_state, keyed_output, state_outputs,
+                                    vector_inputs)
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, is_symbolic, where
 
@@ -338,8 +339,7 @@ def GearedDrive_(T):
             self._J = J
             self._rho = rho
             self.DeclareContinuousState(2)  # [angle_out, angular_velocity_out]
-            self._tau_m = self.DeclareVectorInputPort("motor_torque", 1)
-            self._tau_l = self.DeclareVectorInputPort("load_torque", 1)
+            self._tau_m, self._tau_l = vector_inputs(self, ["motor_torque", "load_torque"])
             state = {self.all_state_ticket()}
             allin = {self.all_state_ticket(), self._tau_m.ticket(), self._tau_l.ticket()}
             state_outputs(self, ["angle", "angular_velocity"])

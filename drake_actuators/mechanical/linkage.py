@@ -58,7 +58,7 @@ import numpy as np
 import scipy.optimize
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, scalar_output
+from drake_actuators.kernel import component, scalar_output, vector_inputs
 from drake_actuators.mechanical.pendulum import PendulumParams
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import sin as _sin, cos as _cos
@@ -139,9 +139,7 @@ def gravity_torque(pendulum: PendulumParams, theta):
 def KneeLinkage_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: KneeGeometryParams, converter=None):
-            self._q = self.DeclareVectorInputPort("angle", 1)
-            self._w = self.DeclareVectorInputPort("angular_velocity", 1)
-            self._f = self.DeclareVectorInputPort("force", 1)
+            self._q, self._w, self._f = vector_inputs(self, ["angle", "angular_velocity", "force"])
             q_only = {self._q.ticket()}
             self.DeclareVectorOutputPort(
                 "position", 1,

@@ -39,7 +39,7 @@ import sys
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, law_outputs
+from drake_actuators.kernel import component, law_outputs, vector_inputs
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import maximum, where
 
@@ -84,8 +84,7 @@ def return_force(params: ReturnElementParams, x):
 def ReturnElement_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: ReturnElementParams, converter=None):
-            self._x = self.DeclareVectorInputPort("position", 1)
-            self._v = self.DeclareVectorInputPort("velocity", 1)
+            self._x, self._v = vector_inputs(self, ["position", "velocity"])
             law_outputs(self, self.law, ["force", "return_force", "end_spring_engaged",
                                          "loss_power"], depends=None)
             law_outputs(self, self.law, ["stored_energy"], depends={self._x.ticket()})

@@ -45,7 +45,7 @@ from __future__ import annotations
 import sys
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component, law_outputs
+from drake_actuators.kernel import component, law_outputs, vector_inputs
 from drake_actuators.mechanical.contact import ContactParams, contact_law, stops_law
 from drake_actuators.params import param, parameters, Params
 
@@ -77,10 +77,8 @@ def SeriesSpringWithStops_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: SeriesSpringParams, converter=None):
             self._stop = ContactParams(stiffness=params.stop_stiffness, damping=params.stop_damping)
-            self._xa = self.DeclareVectorInputPort("position_a", 1)
-            self._va = self.DeclareVectorInputPort("velocity_a", 1)
-            self._xb = self.DeclareVectorInputPort("position_b", 1)
-            self._vb = self.DeclareVectorInputPort("velocity_b", 1)
+            self._xa, self._va, self._xb, self._vb = vector_inputs(
+                self, ["position_a", "velocity_a", "position_b", "velocity_b"])
             law_outputs(self, self.law, ["force", "force_b", "deflection", "in_stop", "loss_power"],
                         depends=None)
             law_outputs(self, self.law, ["stored_energy"],
@@ -121,8 +119,7 @@ def LinearEndStops_(T):
     class Impl(LeafSystem_[T]):
         def _construct(self, params: LinearEndStopParams, converter=None):
             self._c = ContactParams(stiffness=params.stiffness, damping=params.damping)
-            self._x = self.DeclareVectorInputPort("position", 1)
-            self._v = self.DeclareVectorInputPort("velocity", 1)
+            self._x, self._v = vector_inputs(self, ["position", "velocity"])
             law_outputs(self, self.law, ["force", "in_contact", "loss_power"], depends=None)
             law_outputs(self, self.law, ["stored_energy"], depends={self._x.ticket()})
 

@@ -44,7 +44,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, vector_inputs
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import where
 
@@ -148,9 +148,8 @@ def RotaryToLinearTransmission_(T):
         """Gearbox + ball screw, ideal kinematics with efficiency; see the module docstring."""
 
         def _construct(self, params: RotaryToLinearParams, converter=None):
-            self._angle = self.DeclareVectorInputPort("angle", 1)
-            self._w = self.DeclareVectorInputPort("angular_velocity", 1)
-            self._force = self.DeclareVectorInputPort("force", 1)
+            self._angle, self._w, self._force = vector_inputs(
+                self, ["angle", "angular_velocity", "force"])
             self.DeclareVectorOutputPort("position", 1, self._calc_position,
                                          prerequisites_of_calc={self._angle.ticket()})
             self.DeclareVectorOutputPort("velocity", 1, self._calc_velocity,

@@ -88,7 +88,7 @@ import sys
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component, keyed_output
+from drake_actuators.kernel import component, keyed_output, vector_inputs
 from drake_actuators.mechanical.friction import stick_slip_friction
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.pneumatic.chamber import chamber_volume, pressure_rate
@@ -263,11 +263,9 @@ def PneumaticRotaryActuator_(T):
         def _construct(self, params: PneumaticActuatorParams, converter=None):
             u = PRESSURE_STATE_UNIT
             self.DeclareContinuousState(BasicVector_[T]([v / u for v in params.default_pressures]))
-            self._u = self.DeclareVectorInputPort("voltage", 2)
-            self._th = self.DeclareVectorInputPort("angle", 1)
-            self._w = self.DeclareVectorInputPort("angular_velocity", 1)
-            self._tm = self.DeclareVectorInputPort("motor_torque", 1)
-            self._tl = self.DeclareVectorInputPort("load_torque", 1)
+            self._u, self._th, self._w, self._tm, self._tl = vector_inputs(
+                self, {"voltage": 2, "angle": 1, "angular_velocity": 1, "motor_torque": 1,
+                       "load_torque": 1})
             st = self.all_state_ticket()
             drive = {st, self._w.ticket(), self._tm.ticket(), self._tl.ticket()}
             self.DeclareVectorOutputPort("torque", 1, keyed_output(self.torques, 3),

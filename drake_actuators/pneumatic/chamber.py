@@ -42,7 +42,7 @@ from __future__ import annotations
 import sys
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
-from drake_actuators.kernel import component, state_outputs
+from drake_actuators.kernel import component, state_outputs, vector_inputs
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.pneumatic.valve import (AIR_GAS_CONSTANT, AIR_HEAT_CAPACITY_RATIO,
                                              ASSUMED_AIR_TEMPERATURE, ATMOSPHERIC_PRESSURE)
@@ -98,9 +98,7 @@ def ChamberGroup_(T):
 
         def _construct(self, params: ChamberGroupParams, converter=None):
             self.DeclareContinuousState(BasicVector_[T]([params.initial_pressure]))
-            self._m = self.DeclareVectorInputPort("mass_flow", 1)
-            self._x = self.DeclareVectorInputPort("position", 1)
-            self._v = self.DeclareVectorInputPort("velocity", 1)
+            self._m, self._x, self._v = vector_inputs(self, ["mass_flow", "position", "velocity"])
             st = {self.all_state_ticket()}
             state_outputs(self, ["pressure"])
             self.DeclareVectorOutputPort("volume", 1, self._calc_vol,

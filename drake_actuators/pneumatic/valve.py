@@ -56,7 +56,7 @@ import sys
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, vector_inputs
 from drake_actuators.params import param, parameters, Params
 from drake_actuators.scalar import clamp, sqrt_signed, where
 
@@ -166,8 +166,7 @@ def ProportionalValve_(T):
         """See the module docstring of :mod:`drake_actuators.pneumatic.valve`."""
 
         def _construct(self, params: ProportionalValveParams, converter=None):
-            self._u = self.DeclareVectorInputPort("voltage", 1)
-            self._p = self.DeclareVectorInputPort("pressure", 1)
+            self._u, self._p = vector_inputs(self, ["voltage", "pressure"])
             self.DeclareVectorOutputPort("mass_flow", 1, self._calc_flow)
             self.DeclareVectorOutputPort("orifice_area", 1, self._calc_area,
                                          prerequisites_of_calc={self._u.ticket()})

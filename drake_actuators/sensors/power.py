@@ -52,7 +52,7 @@ import sys
 
 from pydrake.systems.framework import LeafSystem_
 
-from drake_actuators.kernel import component
+from drake_actuators.kernel import component, vector_inputs
 
 __all__ = ["ShaftPower", "ShaftPower_", "HydraulicPower", "HydraulicPower_"]
 
@@ -63,8 +63,7 @@ def ShaftPower_(T):
         """``power = torque * angular_velocity`` [W] (see the module docstring)."""
 
         def _construct(self, converter=None):
-            self._t = self.DeclareVectorInputPort("torque", 1)
-            self._w = self.DeclareVectorInputPort("angular_velocity", 1)
+            self._t, self._w = vector_inputs(self, ["torque", "angular_velocity"])
             self.DeclareVectorOutputPort("power", 1, self._calc)
 
         def _calc(self, context, out):
@@ -82,8 +81,8 @@ def HydraulicPower_(T):
         """``power = p_a Q_a + p_b Q_b`` [W] into two chambers (see the module docstring)."""
 
         def _construct(self, converter=None):
-            self._u = [self.DeclareVectorInputPort(n, 1) for n in
-                       ("pressure_a", "volume_flow_a", "pressure_b", "volume_flow_b")]
+            self._u = vector_inputs(self, ["pressure_a", "volume_flow_a", "pressure_b",
+                                           "volume_flow_b"])
             self.DeclareVectorOutputPort("power", 1, self._calc)
 
         def _calc(self, context, out):

@@ -8,7 +8,8 @@ from pydrake.systems.framework import LeafSystem_
 
 from simulation import compiled
 from drake_actuators.kernel import (component, component_key, continuous_state,
-                                    discrete_outputs, keyed_output, law_outputs, scalar_output)
+                                    discrete_outputs, keyed_output, law_outputs, scalar_output,
+                                    vector_inputs)
 from diagrams.cases.arm_safety import JOINT1
 from drake_actuators.mechanical.arm_joint import ArmJoint, ArmJointParams
 
@@ -198,6 +199,25 @@ def test_state_and_law_outputs_declare_ports_with_their_dependencies():
         for u in range(2):
             feeds = m.HasDirectFeedthrough(u, m.GetOutputPort(n).get_index())
             assert feeds == (n == "electrical_power" and u == 0), (n, u)
+
+
+@component("_Inputs_", scope=sys.modules[__name__])
+def _Inputs_(T):
+    class Impl(LeafSystem_[T]):
+        def _construct(self, sized=False, converter=None):
+            names = {"voltage": 2, "angle": 1} if sized else ["angle", "angular_velocity"]
+            self.ports = vector_inputs(self, names)
+
+    return Impl
+
+
+def test_vector_inputs_declares_the_ports_in_order_and_returns_them():
+    pair = _Inputs_[None]()
+    assert [(p.get_name(), p.size(), p.get_index()) for p in pair.ports] == \
+        [("angle", 1, 0), ("angular_velocity", 1, 1)]
+    assert pair.num_input_ports() == 2
+    sized = _Inputs_[None](True)
+    assert [(p.get_name(), p.size()) for p in sized.ports] == [("voltage", 2), ("angle", 1)]
 
 
 @component("_OwnOpening_", scope=sys.modules[__name__], params=ArmJointParams, opening=False)
