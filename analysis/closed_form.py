@@ -116,20 +116,9 @@ def ideal_sea(controller: bool = True, symbols: dict | None = None) -> Polynomia
         tau_s = (k + c s)(theta - q)
     """
     p = dict(SYMBOLS, **(symbols or {}))
-    s, k, c = S, p["k"], p["c"]
-    spring = k + c * s
-    if controller:
-        law = (1 + p["P"]) * spring + p["D"] * k * s
-        gain = p["P"]
-    else:
-        law, gain = spring, Expression(1)
-    M = _arr([[p["J_m"] * s ** 2 + p["d_m"] * s + law, -law],
-              [-spring, p["J_l"] * s ** 2 + spring]])
-    N = _arr([[gain, 0], [0, 1]])
-    C = _arr([[spring, -spring], [0, 1]])
-    D = _arr([[0, 0], [0, 0]])
-    return PolynomialModel(M, N, C, D, ["theta", "q"],
-                           ["tau_ref" if controller else "tau_m", "tau_p"], ["tau_s", "q"])
+    s = S
+    spring = p["k"] + p["c"] * s
+    return _motor_through(p, spring, p["J_l"] * s ** 2 + spring, controller)
 
 
 def ideal_sel(controller: bool = True, symbols: dict | None = None) -> PolynomialModel:
@@ -145,15 +134,23 @@ def ideal_sel(controller: bool = True, symbols: dict | None = None) -> Polynomia
     p = dict(SYMBOLS, **(symbols or {}))
     s, k = S, p["k"]
     link = k + p["d_l"] * s
+    return _motor_through(p, link, (p["d_l"] + p["c_h"]) * s + k + p["h"], controller)
+
+
+def _motor_through(p, spring, load, controller):
+    """The model of a motor (theta) driving the load coordinate q through ``spring`` (the
+    transmitted impedance, ``tau_s = spring (theta - q)``), ``load`` the q row's own impedance
+    on q; the motor's row closed by the PD torque law (``controller``) or driven by tau_m."""
+    s, k = S, p["k"]
     if controller:
-        law = (1 + p["P"]) * link + p["D"] * k * s
+        law = (1 + p["P"]) * spring + p["D"] * k * s
         gain = p["P"]
     else:
-        law, gain = link, Expression(1)
+        law, gain = spring, Expression(1)
     M = _arr([[p["J_m"] * s ** 2 + p["d_m"] * s + law, -law],
-              [-link, (p["d_l"] + p["c_h"]) * s + k + p["h"]]])
+              [-spring, load]])
     N = _arr([[gain, 0], [0, 1]])
-    C = _arr([[link, -link], [0, 1]])
+    C = _arr([[spring, -spring], [0, 1]])
     D = _arr([[0, 0], [0, 0]])
     return PolynomialModel(M, N, C, D, ["theta", "q"],
                            ["tau_ref" if controller else "tau_m", "tau_p"], ["tau_s", "q"])

@@ -110,6 +110,13 @@ def _positive(name, value, allow_inf=False):
     return v
 
 
+def _nonnegative(name, value):
+    v = float(value)
+    if not (v >= 0) or math.isinf(v):
+        raise ValueError(f"{name} = {value!r} is not allowed: must be in [0, inf)")
+    return v
+
+
 def reduced_mass(m_body: float, m_robot: float) -> float:
     """mu = (1/m_H + 1/m_R)^-1 [kg]; either mass may be ``inf`` (a constrained body: mu = m_R)."""
     a = _positive("m_body", m_body, allow_inf=True)
@@ -121,9 +128,8 @@ def reduced_mass(m_body: float, m_robot: float) -> float:
 
 def effective_robot_mass(moving_mass: float, payload: float = 0.0) -> float:
     """ISO/TS 15066 Annex A effective robot mass m_R = M/2 + m_L [kg]."""
-    if not (float(payload) >= 0) or math.isinf(float(payload)):
-        raise ValueError(f"payload = {payload!r} is not allowed: must be in [0, inf)")
-    return 0.5 * _positive("moving_mass", moving_mass) + float(payload)
+    payload = _nonnegative("payload", payload)
+    return 0.5 * _positive("moving_mass", moving_mass) + payload
 
 
 def effective_mass_of_joint(inertia: float, radius: float) -> float:
@@ -160,9 +166,7 @@ def _series(k, covering):
 
 def stored_energy(force: float, k_body: float, covering: Covering | None = None) -> float:
     """Energy [J] stored in body region (+ covering) when the contact force is ``force`` [N]."""
-    f = float(force)
-    if not (f >= 0) or math.isinf(f):
-        raise ValueError(f"force = {force!r} is not allowed: must be in [0, inf)")
+    f = _nonnegative("force", force)
     k = _positive("k_body", k_body)
     if covering is None:
         return f * f / (2 * k)
@@ -174,9 +178,7 @@ def stored_energy(force: float, k_body: float, covering: Covering | None = None)
 
 def force_from_energy(energy: float, k_body: float, covering: Covering | None = None) -> float:
     """Inverse of :func:`stored_energy`: the peak force [N] when ``energy`` [J] is stored."""
-    e = float(energy)
-    if not (e >= 0) or math.isinf(e):
-        raise ValueError(f"energy = {energy!r} is not allowed: must be in [0, inf)")
+    e = _nonnegative("energy", energy)
     k = _positive("k_body", k_body)
     if covering is None:
         return math.sqrt(2 * k * e)
@@ -260,17 +262,13 @@ def assess_transient_contact(region: str | BodyRegion, robot_mass: float, *,
                permissible_energy=e_max, max_speed=v_max)
     checked = None
     if speed is not None:
-        v = float(speed)
-        if not (v >= 0) or math.isinf(v):
-            raise ValueError(f"speed = {speed!r} is not allowed: must be in [0, inf)")
+        v = _nonnegative("speed", speed)
         e = 0.5 * mu * v * v
         out.update(speed=v, transferred_energy=e,
                    force_at_speed=force_from_energy(e, r.spring_constant, covering))
         checked = out["force_at_speed"]
     if impact_force is not None:
-        fi = float(impact_force)
-        if not (fi >= 0) or math.isinf(fi):
-            raise ValueError(f"impact_force = {impact_force!r} is not allowed: must be in [0, inf)")
+        fi = _nonnegative("impact_force", impact_force)
         out["impact_force"] = fi
         checked = fi
     if checked is not None:
