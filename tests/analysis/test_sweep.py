@@ -8,8 +8,6 @@ recomputed" is checked across processes.
 import json
 import os
 import signal
-import subprocess
-import sys
 import threading
 import time
 import warnings
@@ -21,8 +19,7 @@ import pytest
 
 from analysis.sweep import SweepError, grid_product, load_results, point_key, sweep
 from tests.analysis import _sweep_fns as fns
-
-ROOT = Path(__file__).resolve().parents[2]
+from tests.analysis._spawn import spawn_sweep
 
 
 @pytest.fixture
@@ -88,13 +85,8 @@ def test_resume_after_sigkill_loses_and_duplicates_nothing(tmp_path, markers):
     n, sleep = 12, 0.15
     grid = [{"i": i, "sleep": sleep} for i in range(n)]
     out = tmp_path / "crash.jsonl"
-    code = ("import sys\nfrom analysis.sweep import sweep\n"
-            "from tests.analysis._sweep_fns import marked\n"
-            f"sweep(marked, [{{'i': i, 'sleep': {sleep}}} for i in range({n})], sys.argv[1], "
-            "max_workers=2, progress=False)\n")
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
-    proc = subprocess.Popen([sys.executable, "-c", code, str(out)], cwd=ROOT, env=env,
-                            start_new_session=True, stderr=subprocess.PIPE)
+    proc = spawn_sweep("tests.analysis._sweep_fns", "marked", n, sleep, out, max_workers=2,
+                       start_new_session=True)
     deadline = time.monotonic() + 60
     try:
         while not (out.exists() and out.read_bytes().count(b"\n") >= 4):

@@ -19,8 +19,8 @@ import pytest
 
 from analysis.sweep import SweepLockedError, load_results, point_key, sweep
 from tests.analysis import _sweep_fault_fns as fns
+from tests.analysis._spawn import spawn_sweep
 
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def records(path):
@@ -120,13 +120,7 @@ def test_a_point_that_kills_its_worker_is_its_own_error_and_a_rerun_completes(tm
 
 def _start_holder(out, n=40, sleep=0.1):
     """A sweep in a subprocess, slow enough to be holding the lock for a few seconds."""
-    code = ("import sys\nfrom analysis.sweep import sweep\n"
-            "from tests.analysis._sweep_fault_fns import behave\n"
-            f"sweep(behave, [{{'i': i, 'sleep': {sleep}}} for i in range({n})], sys.argv[1], "
-            "max_workers=1, progress=False)\n")
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
-    proc = subprocess.Popen([sys.executable, "-c", code, str(out)], cwd=ROOT, env=env,
-                            stderr=subprocess.PIPE)
+    proc = spawn_sweep("tests.analysis._sweep_fault_fns", "behave", n, sleep, out, max_workers=1)
     lock = Path(str(out) + ".lock")
     lines_before = out.read_bytes().count(b"\n") if out.exists() else 0
     deadline = time.monotonic() + 30

@@ -9,18 +9,13 @@ from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 from drake_actuators.control.pneumatic_control import (PneumaticControllerParams,
                                                        PneumaticPositionController,
                                                        natural_frequency, pneumatic_gains)
-from drake_actuators.pneumatic.actuator import PneumaticActuatorParams, PneumaticRotaryActuator
+from drake_actuators.pneumatic.actuator import PneumaticRotaryActuator
 from diagrams.cases import arm_safety as case
 from drake_actuators.pneumatic.valve import flow_function
 from tests.conformity import check_feedthrough, check_scalar_conversion, fix_inputs
+from tests.drake_actuators.pneumatic._rotary import ACTUATOR as ACT, AG, RP, V01, V02
 
 I_R = 4.75 + 3 * 0.85 ** 2
-AG, RP = 0.0044, 0.0315
-V01, V02 = 2e-5, 2e-5 + 0.0044 * 0.075
-ACT = PneumaticActuatorParams(valve=case.VALVE, piston_area=AG, pinion_radius=RP,
-                              volume_1_at_zero=V01, volume_2_at_zero=V02, coulomb_friction=104.0,
-                              static_friction=144.0, viscous_friction=355.0, stick_velocity=1e-4,
-                              motor_torque_limit=11.6)
 GAINS = pneumatic_gains(I_R, 3.0, 0.7)
 MID = 0.5 * (1.01325e5 + 6e5)
 RT = 287.0 * 293.15

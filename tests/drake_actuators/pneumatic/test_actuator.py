@@ -3,19 +3,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from drake_actuators.pneumatic.actuator import (PRESSURE_STATE_UNIT, PneumaticActuatorParams,
-                                                PneumaticRotaryActuator)
+from drake_actuators.pneumatic.actuator import PRESSURE_STATE_UNIT, PneumaticRotaryActuator
 from diagrams.cases import arm_safety as case
 from drake_actuators.pneumatic.valve import valve_mass_flow
 from tests.conformity import (check_feedthrough, check_linearization_fd,
                               check_scalar_conversion, fix_inputs)
+from tests.drake_actuators.pneumatic._rotary import ACTUATOR as P, AG, RP, V01, V02
 
-AG, RP = 0.0044, 0.0315
-V01, V02 = 2e-5, 2e-5 + 0.0044 * 0.075
-P = PneumaticActuatorParams(valve=case.VALVE, piston_area=AG, pinion_radius=RP,
-                            volume_1_at_zero=V01, volume_2_at_zero=V02, coulomb_friction=104.0,
-                            static_friction=144.0, viscous_friction=355.0, stick_velocity=1e-4,
-                            motor_torque_limit=11.6)
 X = [4.1e5, 2.6e5]                 # [Pa]
 U = PRESSURE_STATE_UNIT             # the state is the pressures in this unit (bar)
 XS = [v / U for v in X]
