@@ -157,7 +157,18 @@ def _name(ctx, s):
     return f"{ctx.prefix}{s}"
 
 
-class CEAActuator:
+class _GearedMotorActuator:
+    """An actuator of a geared motor (its parameters) and a controller with a velocity filter
+    and a friction model of its own stick velocity."""
+
+    def __init__(self, motor: GearedMotorParams, velocity_cutoff_hz: float,
+                 controller_stick_velocity: float):
+        self.motor = motor
+        self.velocity_cutoff_hz = velocity_cutoff_hz
+        self.controller_stick_velocity = controller_stick_velocity
+
+
+class CEAActuator(_GearedMotorActuator):
     """Conventional electric actuator: rigid motor + harmonic drive, computed-torque control.
 
     Physics :class:`~drake_actuators.mechanical.arm_joint.CEADrive` (eqs. 2, 3, 5; J_1 R^2
@@ -167,12 +178,6 @@ class CEAActuator:
     """
 
     name = "cea"
-
-    def __init__(self, motor: GearedMotorParams, velocity_cutoff_hz: float,
-                 controller_stick_velocity: float):
-        self.motor = motor
-        self.velocity_cutoff_hz = velocity_cutoff_hz
-        self.controller_stick_velocity = controller_stick_velocity
 
     def add_to(self, builder, ctx: ArmContext) -> ArmActuatorPorts:
         m, k = self.motor, ctx.friction_estimate_factor
@@ -200,7 +205,7 @@ class CEAActuator:
                      "velocity_estimate": ctrl.GetOutputPort("velocity_estimate")})
 
 
-class SEAActuator:
+class SEAActuator(_GearedMotorActuator):
     """Series elastic actuator: motor + transmission + torsional spring, cascade control.
 
     Physics :class:`~drake_actuators.mechanical.arm_joint.SEADrive` (eqs. 8, 9, 5); controller
@@ -208,12 +213,6 @@ class SEAActuator:
     """
 
     name = "sea"
-
-    def __init__(self, motor: GearedMotorParams, velocity_cutoff_hz: float,
-                 controller_stick_velocity: float):
-        self.motor = motor
-        self.velocity_cutoff_hz = velocity_cutoff_hz
-        self.controller_stick_velocity = controller_stick_velocity
 
     def add_to(self, builder, ctx: ArmContext) -> ArmActuatorPorts:
         m, k = self.motor, ctx.friction_estimate_factor
