@@ -41,16 +41,18 @@ class Transform:
         s = abs(x0) if x0 != 0 else (hi - lo if math.isfinite(hi - lo) else 1.0)
         return Transform("linear", float(s))
 
+    # numpy's log/exp (not math's, which differ in the last bit on some machines): the same
+    # bits as a caller that transforms whole arrays with numpy
     def to_z(self, x: float) -> float:
         if self.kind == "log":
-            return math.log(x) if x > 0 else -math.inf
+            return float(np.log(x)) if x > 0 else -math.inf
         return x / self.scale
 
     def to_x(self, z: float) -> float:
-        return math.exp(z) if self.kind == "log" else z * self.scale
+        return float(np.exp(z)) if self.kind == "log" else z * self.scale
 
     def dx_dz(self, z: float) -> float:
-        return math.exp(z) if self.kind == "log" else self.scale
+        return float(np.exp(z)) if self.kind == "log" else self.scale
 
 
 def solve(residual: Callable[[np.ndarray], np.ndarray], z0: Sequence[float],

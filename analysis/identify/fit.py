@@ -54,6 +54,8 @@ class _Problem:
 
     def params_at(self, z):
         x = self.values(z)
+        if isinstance(self.base, Mapping):      # a reading's named values
+            return dict(self.base, **{p: x[k] for k, p in enumerate(self.paths)})
         return self.base.replace(**{p: x[k] for k, p in enumerate(self.paths)}) \
             if self.paths else self.base
 
@@ -296,7 +298,8 @@ def _check_records(records, diagram, port_units):
 def identify(builder: Callable, params, fit, records, *, start: Mapping | None = None,
              gradient: str = "auto", max_nfev: int = 30, jobs: int = 1,
              integrator: str = "runge_kutta3", substeps: int = 4, compiled: bool = True,
-             fd_step: float = 1e-6, rank_rtol: float = 1e-5, corr_limit: float = 0.995,
+             fd_step: float = 1e-6, diff_step: float | None = None, rank_rtol: float = 1e-5,
+             corr_limit: float = 0.995,
              port_units: Mapping | None = None) -> "IdentificationResult":
     """Fit parameters of ``builder(params)`` jointly to ``records``.
 
@@ -306,8 +309,10 @@ def identify(builder: Callable, params, fit, records, *, start: Mapping | None =
         ``params -> Diagram`` (a builder of :mod:`diagrams`, or ``functools.partial`` of one
         with its options, e.g. ``partial(build_esea, controller="open_loop")``); not called
         when every record is a :class:`TargetRecord` (then it may be None).
-    params : Params
-        The base parameter set; fields not fitted keep its values.
+    params : Params or mapping
+        The base parameter set; fields not fitted keep its values. A plain mapping of named
+        values (a paper's reading, with only :class:`TargetRecord` s) is a flat set: its keys
+        are the paths, with no declared bounds, and ``evaluate`` receives the mapping.
     fit : list of str or dict
         ``.replace`` paths to fit (``["spring__stiffness", "arm__mass"]``), or ``{path: (lo,
         hi) or None}``; default bounds: the parameter's declared bound. A positive parameter
@@ -333,6 +338,11 @@ def identify(builder: Callable, params, fit, records, *, start: Mapping | None =
         Float runs through :func:`simulation.compiled.compile_diagram`.
     fd_step : float
         Forward-difference step in the internal coordinates (log or scaled).
+    diff_step : float, optional
+        Only when every record is a :class:`TargetRecord`: the Jacobian is scipy's
+        ``"2-point"`` forward differences of relative step ``diff_step`` in the internal
+        coordinates (:func:`analysis.calibrate.fit`'s scheme: a number from a simulated model
+        is not smooth below its integration accuracy, so the step is coarse).
     rank_rtol, corr_limit : float
         A Jacobian singular value below ``rank_rtol`` times the largest, or a correlation
         ``|rho| >= corr_limit``, is reported as parameters the data cannot separate.
@@ -353,12 +363,18 @@ def identify(builder: Callable, params, fit, records, *, start: Mapping | None =
             raise IdentificationError(f"identify(): {name} = {v!r} is not allowed: must be an "
                                       f"integer >= {lo}")
     bounds = _check_fit_spec(params, fit, start)
+    if diff_step is not None and not (math.isfinite(diff_step) and diff_step > 0):
+        raise IdentificationError(f"identify(): diff_step = {diff_step!r} is not allowed: must "
+                                  "be finite and > 0")
     recs = [records] if isinstance(records, (TimeRecord, FrequencyRecord, TargetRecord)) \
         else list(records)
     if recs and all(isinstance(r, TargetRecord) for r in recs):
         diagram = None        # published numbers only: the model is evaluate(), no diagram
         records, unchecked = _check_records(recs, None, port_units)
     else:
+        if diff_step is not None:
+            raise IdentificationError("identify(): diff_step is for fits to TargetRecords only "
+                                      "(time and frequency records use fd_step or AutoDiffXd)")
         diagram = builder(params)
         records, unchecked = _check_records(recs, diagram, port_units)
     paths = list(bounds)
@@ -391,7 +407,8 @@ def identify(builder: Callable, params, fit, records, *, start: Mapping | None =
     lo, hi, z0 = np.array(lo), np.array(hi), np.clip(np.array(z0), lo, hi)
     options = dict(bounds={p: bounds[p][:2] for p in paths}, compiled=compiled,
                    integrator=integrator, substeps=substeps, jobs=jobs,
-                   fd_step=fd_step, gradient=gradient, max_nfev=max_nfev, rank_rtol=rank_rtol,
+                   fd_step=fd_step, diff_step=diff_step, gradient=gradient, max_nfev=max_nfev,
+                   rank_rtol=rank_rtol,
                    corr_limit=corr_limit)
     prob = _Problem(builder, params, names, paths, transforms, lo, hi, records, x0_slots,
                     options)
@@ -421,6 +438,8 @@ def identify(builder: Callable, params, fit, records, *, start: Mapping | None =
             grad_used[r.name] = "finite_differences"
             why[r.name] = ("forward differences of the linearization" if
                            isinstance(r, FrequencyRecord) and r.method == "linearization"
+                           else f"forward differences (scipy '2-point', relative step "
+                           f"{diff_step:g})" if diff_step is not None
                            else "forward differences")
     cache = {}
 
@@ -457,7 +476,11 @@ def identify(builder: Callable, params, fit, records, *, start: Mapping | None =
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        sol = solve(fun, z0, lo, hi, jac=jac, max_nfev=max_nfev, x_scale=1.0)
+        if diff_step is None:
+            sol = solve(fun, z0, lo, hi, jac=jac, max_nfev=max_nfev, x_scale=1.0)
+        else:
+            sol = solve(fun, z0, lo, hi, jac="2-point", diff_step=diff_step,
+                        max_nfev=max_nfev, x_scale=1.0)
     z = sol.x
     r = fun(z)
     J = sol.jac if sol.jac is not None else jac(z)
@@ -482,7 +505,8 @@ class IdentificationResult:
     float simulations, AutoDiffXd simulations, linearizations and the seconds of the
     simulations; ``pool_runs``: the finite-difference runs of the process pool), ``gradient`` {record: method}
     and ``gradient_reason``, ``initial_state`` {record: how}, ``params`` (the fitted parameter
-    object), ``wall_time``/``cpu_time`` [s], and ``spec`` (what reruns it)."""
+    object), ``wall_time``/``cpu_time`` [s], ``spec`` (what reruns it) and ``coordinates``
+    {name: the fitted internal coordinate (log value or scaled)}."""
 
     names: list
     estimates: dict
@@ -514,6 +538,7 @@ class IdentificationResult:
     spec: dict = field(default_factory=dict)
     records: list = field(default_factory=list)
     builder: Callable | None = None
+    coordinates: dict = field(default_factory=dict)
 
     @classmethod
     def _make(cls, prob, sol, z, z0, r, unc, grad_used, why, unchecked, wall, cpu):
@@ -597,7 +622,8 @@ class IdentificationResult:
                    counts=dict(prob.counters), gradient=grad_used, gradient_reason=why,
                    initial_state=init, noise=noise, unchecked_units=unchecked, wall_time=wall,
                    cpu_time=cpu, params=params, spec=spec, records=list(prob.records),
-                   builder=prob.builder)
+                   builder=prob.builder,
+                   coordinates={n: float(z[k]) for k, n in enumerate(names)})
 
     # -- reading ----------------------------------------------------------------------------
 

@@ -45,7 +45,12 @@ __all__ = ["parameter_paths", "declared_bounds", "get_value", "params_to_dict",
 
 def parameter_paths(params, prefix: str = "") -> list[str]:
     """Every real-valued (``float``) field of the parameter tree ``params`` as a ``.replace``
-    path (``motor__viscous_friction``), nested sets recursed."""
+    path (``motor__viscous_friction``), nested sets recursed. A plain mapping of named values
+    (a paper's reading: ``{"fluid_bulk_modulus": 1.4e9, ...}``) is a flat parameter set: its
+    real-valued keys are the paths."""
+    if isinstance(params, Mapping):
+        return [prefix + k for k, v in params.items()
+                if isinstance(v, (int, float)) and not isinstance(v, bool)]
     out = []
     for name, kind, _opt, _target in _field_kinds(type(params)):
         value = getattr(params, name)
@@ -66,13 +71,18 @@ def _owner(params, path: str):
 
 
 def get_value(params, path: str) -> float:
+    if isinstance(params, Mapping):
+        return float(params[path])
     obj, leaf = _owner(params, path)
     return float(getattr(obj, leaf))
 
 
 def declared_bounds(params, path: str) -> tuple[float, float, str]:
     """``(lo, hi, text)`` of the bound the field at ``path`` declares (``(-inf, inf, "")``
-    when none); a bound naming another field reads its value."""
+    when none; always for a mapping of values); a bound naming another field reads its
+    value."""
+    if isinstance(params, Mapping):
+        return -math.inf, math.inf, ""
     obj, leaf = _owner(params, path)
     info = field_info(obj).get(leaf)
     if not info or not info.get("bound"):
@@ -84,6 +94,8 @@ def declared_bounds(params, path: str) -> tuple[float, float, str]:
 
 
 def unit_of(params, path: str) -> str:
+    if isinstance(params, Mapping):
+        return ""
     obj, leaf = _owner(params, path)
     return (field_info(obj).get(leaf) or {}).get("unit", "")
 
@@ -108,7 +120,10 @@ def resolve(ref: str):
 
 
 def params_to_dict(p) -> dict:
-    """A parameter tree as JSON-ready data (``{"__class__": "module:qualname", field: ...}``)."""
+    """A parameter tree as JSON-ready data (``{"__class__": "module:qualname", field: ...}``;
+    a mapping of values: ``{"__class__": None, name: value, ...}``)."""
+    if isinstance(p, Mapping):
+        return {"__class__": None, **p}
     out = {"__class__": reference(type(p))}
     for f in dataclasses.fields(p):
         v = getattr(p, f.name)
@@ -124,6 +139,8 @@ def params_to_dict(p) -> dict:
 
 def params_from_dict(d: Mapping):
     """The inverse of :func:`params_to_dict` (validated by the class, as any instance)."""
+    if d.get("__class__") is None:
+        return {k: v for k, v in d.items() if k != "__class__"}
     cls = resolve(d["__class__"])
     kw = {}
     for k, v in d.items():
