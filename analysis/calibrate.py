@@ -9,8 +9,9 @@ numbers as :class:`Target` s, and
 
 * :func:`compare_readings` tabulates discrete alternatives (readings) against every target;
 * :func:`fit` fits continuous values jointly within physical bounds (least squares on
-  log-ratios, :func:`scipy.optimize.least_squares`, in log-parameters) and reports, at the fit,
-  which targets pull each value up and which down;
+  log-ratios in log-parameters, through :func:`analysis.identify.identify` with the targets as
+  a :class:`~analysis.identify.TargetRecord`: one fitting path) and reports, at the fit, which
+  targets pull each value up and which down, with identify's standard errors;
 * :func:`value_needed` finds the one value of one parameter that reproduces one target (or says
   that none within the bounds does, and which way the target moves).
 
@@ -140,7 +141,8 @@ class FitResult:
     target, ``sensitivity`` (target -> parameter -> d residual / d log parameter at the fit),
     ``pulls`` (parameter -> {'up': [...], 'down': [...]}: the targets whose residual the
     parameter would reduce by moving up / down), ``at_bound`` (parameters fitted onto a bound),
-    ``nfev`` and scipy's ``message``."""
+    ``nfev`` and scipy's ``message``, ``identification`` (the
+    :class:`analysis.identify.IdentificationResult` of the fit: errors and intervals)."""
 
     values: dict
     outputs: dict
@@ -152,6 +154,13 @@ class FitResult:
     nfev: int
     message: str = ""
     conflicts: list = field(default_factory=list)
+    identification: object = None
+
+    def uncertainty(self) -> dict:
+        """{value: (standard error, (95 % interval))} from :attr:`identification`."""
+        idr = self.identification
+        return {} if idr is None else {n: (idr.standard_errors[n], tuple(idr.intervals[n]))
+                                       for n in idr.names}
 
     @property
     def all_within(self) -> bool:
@@ -176,13 +185,20 @@ def fit(evaluate: Callable[[dict], Mapping[str, float]], targets: Sequence[Targe
         diff_step: float = 0.02) -> FitResult:
     """Fit the parameters of ``bounds`` jointly so the model reproduces ``targets``.
 
-    Least squares on the (weighted) log residuals over ``log(parameter)`` within ``bounds``
-    (``scipy.optimize.least_squares``, trust-region reflective, forward differences of relative
-    step ``diff_step`` in log space: a simulated model is not smooth below its integration
-    accuracy); ``fixed`` values are passed to ``evaluate`` unchanged. ``pulls`` and
-    ``conflicts`` come from the sensitivity at the fit: two targets conflict on a parameter when
-    one needs it up and the other down (both unresolved, i.e. not within tolerance).
+    A thin front of :func:`analysis.identify.identify`: the targets are one
+    :class:`~analysis.identify.TargetRecord` (published numbers), the values a plain mapping
+    (``fixed`` and ``x0``), fitted in log scale within ``bounds`` by the shared least-squares
+    core (:mod:`analysis.fitting`: trust-region reflective, scipy's forward differences of
+    relative step ``diff_step`` in log space -- a simulated model is not smooth below its
+    integration accuracy); ``fixed`` values are passed to ``evaluate`` unchanged. ``pulls``
+    and ``conflicts`` come from the sensitivity at the fit: two targets conflict on a
+    parameter when one needs it up and the other down (both unresolved, i.e. not within
+    tolerance). ``identification`` is identify's result (standard errors and 95 % intervals
+    from the Jacobian and the scatter of the log residuals, correlations, the combinations the
+    targets cannot separate); with as many targets as values there is no scatter to read an
+    error from (``identification.dof`` says how many are left).
     """
+    from analysis.identify import TargetRecord, identify
     if not targets:
         raise ValueError("fit(): targets is empty")
     if not bounds:
@@ -190,33 +206,30 @@ def fit(evaluate: Callable[[dict], Mapping[str, float]], targets: Sequence[Targe
     _check_bounds(bounds, x0)
     names = list(bounds)
     fixed = dict(fixed or {})
-    w = np.array([float((weights or {}).get(t.id, 1.0)) for t in targets])
-    lo = np.log([bounds[n][0] for n in names])
-    hi = np.log([bounds[n][1] for n in names])
+    ids = {t.id for t in targets}
+    w = {k: float(v) for k, v in (weights or {}).items() if k in ids}
     cache = {}
 
-    def outputs_at(z):
-        key = tuple(np.round(z, 12))
+    def outputs_at(vals):
+        key = tuple(float(vals[n]) for n in names)
         if key not in cache:
-            vals = dict(fixed, **{n: float(np.exp(v)) for n, v in zip(names, z)})
             cache[key] = _evaluate(evaluate, vals, targets)
         return cache[key]
 
-    def res(z):
-        got = outputs_at(z)
-        return w * np.array([residual(got[t.id], t) for t in targets])
-
-    z0 = np.clip(np.log([x0[n] for n in names]), lo, hi)
-    sol = solve(res, z0, lo, hi, diff_step=diff_step, max_nfev=max_nfev, x_scale=1.0)
-    z = sol.x
-    got = outputs_at(z)
+    base = dict(fixed, **{n: float(x0[n]) for n in names})
+    idr = identify(None, base, {n: tuple(map(float, bounds[n])) for n in names},
+                   [TargetRecord("published", list(targets), outputs_at, w or None)],
+                   max_nfev=max_nfev, diff_step=diff_step)
+    values = dict(idr.params)
+    got = outputs_at(values)
+    lo = {n: float(np.log(bounds[n][0])) for n in names}
+    hi = {n: float(np.log(bounds[n][1])) for n in names}
     # sensitivity of each residual to each log parameter at the fit (one-sided, inward)
     sens = {t.id: {} for t in targets}
-    for k, n in enumerate(names):
-        h = diff_step if z[k] + diff_step <= hi[k] else -diff_step
-        zz = z.copy()
-        zz[k] += h
-        g2 = outputs_at(zz)
+    for n in names:
+        z = idr.coordinates[n]
+        h = diff_step if z + diff_step <= hi[n] else -diff_step
+        g2 = outputs_at(dict(values, **{n: float(np.exp(z + h))}))
         for t in targets:
             sens[t.id][n] = (math.log(g2[t.id] / got[t.id])) / h
     resid = {t.id: residual(got[t.id], t) for t in targets}
@@ -230,12 +243,9 @@ def fit(evaluate: Callable[[dict], Mapping[str, float]], targets: Sequence[Targe
             for b in down:
                 if not ok[a] and not ok[b]:
                     conflicts.append((n, a, b))
-    at_bound = [n for k, n in enumerate(names)
-                if min(z[k] - lo[k], hi[k] - z[k]) < 1e-6 * max(1.0, abs(z[k]))]
-    values = dict(fixed, **{n: float(np.exp(v)) for n, v in zip(names, z)})
     return FitResult(values=values, outputs=got, residuals=resid, within=ok, sensitivity=sens,
-                     pulls=pulls, at_bound=at_bound, nfev=sol.nfev, message=sol.message,
-                     conflicts=conflicts)
+                     pulls=pulls, at_bound=list(idr.at_bound), nfev=idr.nfev,
+                     message=idr.message, conflicts=conflicts, identification=idr)
 
 
 def value_needed(evaluate: Callable[[dict], Mapping[str, float]], target: Target, name: str,
