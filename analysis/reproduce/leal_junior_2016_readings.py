@@ -86,7 +86,8 @@ def hsea_flow_gain_inference(ws):
     the Table 4 loop at any K_Q is ``feedback(C G_doc K_Q / K_Q,doc)``: no re-linearization.
     Returns a dict: ``kq_doc``, ``kq_stable_max`` (the largest K_Q with a stable loop, by
     bisection), ``grid`` [(K_Q, metrics)], ``needed`` (target -> (value or None, range of the
-    model over the stable K_Q)), ``fit`` (analysis.calibrate.FitResult over the stable range),
+    model over the stable K_Q)), ``fit`` (analysis.calibrate.FitResult over the stable range, fitted through
+    analysis.identify with the claims as a TargetRecord: ``fit.identification``),
     ``kq_for_gain`` (the K_Q at which the paper's method on our plant returns each published
     gain) and ``text``.
     """

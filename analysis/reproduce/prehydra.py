@@ -631,7 +631,8 @@ def joint_readings(ws) -> dict:
     crossover, return pretension) read jointly against the rows they move
     (:data:`READING_TARGETS`): the documented set, each value one row needs alone
     (:func:`analysis.calibrate.value_needed`), and a joint fit of the linear rows
-    (:func:`analysis.calibrate.fit`) with the pretension the pressure dip needs at it. The main
+    (:func:`analysis.calibrate.fit`, a front of :func:`analysis.identify.identify` with the rows
+    as a ``TargetRecord``; ``fit.identification`` holds identify's result) with the pretension the pressure dip needs at it. The main
     verdicts stay on the documented set (``diagrams.cases.prehydra.ASSUMPTIONS``)."""
     return _joint_readings_cached(ws)
 
