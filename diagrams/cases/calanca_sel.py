@@ -7,7 +7,7 @@ ambiguous gain D (:data:`READINGS`), the presets of :func:`diagrams.sel.build_se
 (:data:`CALANCA_SEL`, :data:`CALANCA_SEA`) and the set-ups the report, the benchmark, the design
 studies and the notebooks build (:data:`PROTOCOL`, :func:`preset`, :func:`variant`,
 :func:`sea_on_multibody`). The builders are in :mod:`diagrams.sel` and :mod:`diagrams.multibody`;
-the claims and their comparisons in ``analysis/reproduce/calanca_sel.py``.
+the claims and their comparisons are the reproduction report's (its module of this paper key).
 
 The tube of Section IV (:data:`CALANCA_SEL_TUBE`)
 -------------------------------------------------
@@ -83,7 +83,7 @@ __all__ = ["PAPER", "CalancaTableI", "CALANCA_SEL_TABLE_I", "CALANCA_SEL_TUBE", 
            "ASSUMPTIONS", "READINGS", "CALANCA_SEL_GAINS", "CALANCA_SEL", "CALANCA_SEA", "PRESETS",
            "PROTOCOL", "preset", "variant", "sea_on_multibody"]
 
-#: The paper key of the report (``analysis/reproduce/registry.py``).
+#: The paper key (the reproduction report's registry names the papers by it).
 PAPER = "calanca_sel"
 
 
