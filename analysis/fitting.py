@@ -23,7 +23,8 @@ import numpy as np
 import scipy.optimize
 import scipy.stats
 
-__all__ = ["Transform", "solve", "uncertainty", "Uncertainty", "at_bounds"]
+__all__ = ["Transform", "solve", "uncertainty", "Uncertainty", "at_bounds", "Target", "residual",
+           "within"]
 
 
 @dataclass(frozen=True)
@@ -134,3 +135,55 @@ def uncertainty(J: np.ndarray, r: np.ndarray, names: Sequence[str], *, rank_rtol
     t = float(scipy.stats.t.ppf(0.5 + level / 2, dof))
     return Uncertainty(covariance=cov, se_z=se, t=t, residual_variance=s2, dof=dof,
                        correlation=corr, singular_values=rel, combinations=combos, pairs=pairs)
+
+
+# ----------------------------------------------------------- published numbers as targets
+#: (``analysis.calibrate`` re-exports these; ``analysis.identify``'s TargetRecord uses them.)
+_CHECKS = ("approx", "less", "greater")
+
+
+@dataclass(frozen=True)
+class Target:
+    """A published number: ``id``, ``published`` value (> 0), ``tolerance`` (relative, for
+    ``check="approx"``), ``check`` in {'approx', 'less', 'greater'} (the model value must be
+    close to / below / above ``published``)."""
+
+    id: str
+    published: float
+    tolerance: float = 0.10
+    check: str = "approx"
+
+    def __post_init__(self):
+        if self.check not in _CHECKS:
+            raise ValueError(f"Target {self.id!r}: check = {self.check!r} is not allowed: must "
+                             f"be one of {_CHECKS}")
+        if not (isinstance(self.published, (int, float)) and math.isfinite(self.published)
+                and self.published > 0):
+            raise ValueError(f"Target {self.id!r}: published = {self.published!r} is not "
+                             "allowed: must be a finite number > 0 (residuals are log-ratios)")
+        if not (math.isfinite(self.tolerance) and self.tolerance >= 0):
+            raise ValueError(f"Target {self.id!r}: tolerance = {self.tolerance!r} is not "
+                             "allowed: must be finite and >= 0")
+
+
+def residual(value: float, target: Target) -> float:
+    """``log(value / published)`` (approx), its positive part (less) or negative part
+    (greater). A non-positive or non-finite model value raises ValueError."""
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"target {target.id!r}: model value {value!r} is not a finite number "
+                         "> 0, so it has no log-ratio to the published one")
+    r = math.log(value / target.published)
+    if target.check == "less":
+        return max(r, 0.0)
+    if target.check == "greater":
+        return min(r, 0.0)
+    return r
+
+
+def within(value: float, target: Target) -> bool:
+    """Whether ``value`` reproduces ``target`` (relative tolerance, or the bound)."""
+    if target.check == "less":
+        return value <= target.published
+    if target.check == "greater":
+        return value >= target.published
+    return abs(value / target.published - 1.0) <= target.tolerance

@@ -16,7 +16,7 @@ Records (:mod:`analysis.identify.records`):
   pandas DataFrame or a CSV whose header names ports and units (checked against the port);
 * :class:`FrequencyRecord` -- a ``control.FrequencyResponseData`` between two named ports, fitted
   against the linearization or the simulated stepped-sine response;
-* :class:`TargetRecord` -- published numbers (:class:`analysis.calibrate.Target`), as the report's
+* :class:`TargetRecord` -- published numbers (:class:`analysis.fitting.Target`), as the report's
   joint readings use them.
 
 Gradients of time records: AutoDiffXd through the simulation where the diagram converts (checked

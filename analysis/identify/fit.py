@@ -116,7 +116,7 @@ def _residual_frequency(prob, rec, z):
 
 
 def _residual_targets(prob, rec, z):
-    from analysis.calibrate import residual
+    from analysis.fitting import residual
     got = rec.evaluate(prob.params_at(z))
     w = rec.weights or {}
     return np.array([w.get(t.id, 1.0) * residual(float(got[t.id]), t) for t in rec.targets])

@@ -475,7 +475,7 @@ class FrequencyRecord:
 @dataclass
 class TargetRecord:
     """Published (or otherwise known) numbers as one more kind of record: the
-    :class:`analysis.calibrate.Target` s and ``evaluate(params) -> {target id: model value}``
+    :class:`analysis.fitting.Target` s and ``evaluate(params) -> {target id: model value}``
     (the fitted parameter object in, e.g. a bandwidth out). The residual is calibrate's
     log-ratio (or its hinge for a bound) times ``weights[id]`` (default 1)."""
 
@@ -508,7 +508,7 @@ class TargetRecord:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "TargetRecord":
-        from analysis.calibrate import Target
+        from analysis.fitting import Target
         from analysis.identify.model import resolve
         if not d.get("evaluate"):
             raise RecordError(f"record {d['name']!r}: its evaluate function was not a "
