@@ -74,7 +74,7 @@ class Workspace:
         """A PA/HPEA run with the velocity-filter cutoff ``cutoff_hz`` (None: the assumed one)
         and eq. (21)'s viscous term read as ``"rack"`` (the documented r_p C_vf r_p theta_dot)
         or ``"joint"`` (r_p C_vf theta_dot: r_p applied to both terms of eq. 21, C_vf per rad/s
-        of the joint); see :func:`pneumatic_params`."""
+        of the joint); see :func:`diagrams.cases.arm_safety.pneumatic_actuator`."""
         cov = case.ARM_SAFETY.covering if covering else None
         t_final = float(t_final or PROTOCOL["t_final"])
         return simulate_arm_collision(

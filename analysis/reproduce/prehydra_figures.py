@@ -1,6 +1,6 @@
 """Figures of the PREHydrA report section ("Design, Control and Evaluation of the Electro-Hydrostatic
 Actuator, PREHydrA, for Gait Restoration Exoskeleton Technology", Figs. 3, 8-10, 14-16): drawing
-only, from the computations of a :class:`diagrams.cases.prehydra.Workspace` (the claims and
+only, from the computations of an :class:`analysis.workspaces.prehydra.Workspace` (the claims and
 comparisons are in :mod:`analysis.reproduce.prehydra`)."""
 
 from __future__ import annotations
