@@ -1,5 +1,6 @@
 """Command line: ``drake-actuators reproduce [paper|all] --out DIR [--full] [--no-figures]
-[--jobs N] [--resume]``, ``drake-actuators list`` and
+[--jobs N] [--resume]``, ``drake-actuators benchmark [KEYS...] --out DIR [--list]
+[--subject MODULE:FUNCTION ...]``, ``drake-actuators list`` and
 ``drake-actuators index [--write] [--times REPORT_JSON]``.
 
 Start-up is part of speed (DESIGN.md): ``--help`` and ``list`` import neither pydrake,
@@ -33,6 +34,15 @@ def _parser() -> argparse.ArgumentParser:
                      help="reuse the papers finished by an earlier (e.g. interrupted) run into "
                           "the same --out with the same code and options, run only the rest "
                           "(default: run everything)")
+    ben = sub.add_parser("benchmark", help="the cross-actuator benchmark table and figures of "
+                                           "the subjects KEYS (default: all)")
+    ben.add_argument("keys", nargs="*", help="subject keys (--list shows them); default: all")
+    ben.add_argument("--out", default="benchmark", help="output folder (default ./benchmark)")
+    ben.add_argument("--list", action="store_true", help="list the subject keys and stop")
+    ben.add_argument("--subject", action="append", default=[], metavar="MODULE:FUNCTION",
+                     help="your own subject: FUNCTION() of MODULE (importable) returns an "
+                          "analysis.benchmark.Subject, or registers one with register_subject; "
+                          "repeatable")
     sub.add_parser("list", help="list the papers, their claims and last measured run times")
     idx = sub.add_parser("index", help="check (or --write) the static claim index that 'list' "
                                        "reads, against the registry")
@@ -107,11 +117,85 @@ def _index(args) -> int:
     return 0
 
 
+def _benchmark(parser, args) -> int:
+    """``drake-actuators benchmark``: the linear metrics and the shared task of the selected
+    subjects, written to ``--out`` (``benchmark.md``, ``benchmark.json``, ``benchmark_task.md``,
+    ``benchmark_task.json`` and the figures) only when all of them are computed: they are made in
+    a folder of this run beside the old ones and moved in at the end, so an interrupted or
+    failed run leaves the previous complete output readable."""
+    import importlib
+    import json
+    import shutil
+    import tempfile
+
+    import matplotlib
+    matplotlib.use("Agg")
+    from analysis.benchmark import (Subject, benchmark_figures, builtin_subjects,
+                                    register_subject, run_benchmark, run_task, write_table)
+    from analysis.benchmark.tables import write_task_table
+    subjects = builtin_subjects()
+    for spec in args.subject:
+        module, _, name = spec.partition(":")
+        if not module or not name:
+            parser.error(f"--subject {spec!r} is not allowed: must be MODULE:FUNCTION")
+        try:
+            fn = getattr(importlib.import_module(module), name)
+        except (ImportError, AttributeError) as err:
+            parser.error(f"--subject {spec!r}: {err}")
+        before = set(subjects)
+        made = fn()
+        if isinstance(made, Subject) and made.key not in subjects:
+            register_subject(made)
+        added = sorted(set(subjects) - before)
+        if not added:
+            parser.error(f"--subject {spec!r}: {name}() neither returned a new Subject nor "
+                         "registered one")
+        if args.keys:                  # a named selection includes the user's subjects
+            args.keys += [k for k in added if k not in args.keys]
+    if args.list:
+        for key, s in subjects.items():
+            print(f"{key}: {s.label}")
+        return 0
+    keys = args.keys or list(subjects)
+    unknown = [k for k in keys if k not in subjects]
+    if unknown:
+        parser.error(f"unknown benchmark subject(s) {unknown}: choose from {sorted(subjects)}")
+    _check_out(parser, args.out)
+    work = tempfile.mkdtemp(prefix=".benchmark-run.", dir=args.out)
+    try:
+        rows = []
+        for i, key in enumerate(keys, 1):
+            print(f"[{i}/{len(keys)}] {key}: linear metrics", flush=True)
+            rows += run_benchmark([key])
+        table = write_table(rows, os.path.join(work, "benchmark.md"),
+                            os.path.join(work, "benchmark.json"))
+        figures = benchmark_figures(rows, work)
+        task_keys = [k for k in keys if subjects[k].task is not None]
+        task_rows = []
+        for i, key in enumerate(task_keys, 1):
+            print(f"[{i}/{len(task_keys)}] {key}: shared torque task", flush=True)
+            task_rows += run_task([key])
+        with open(os.path.join(work, "benchmark_task.json"), "w") as f:
+            json.dump(dict(rows=task_rows), f, indent=1, default=float)
+        with open(os.path.join(work, "benchmark_task.md"), "w") as f:
+            f.write(write_task_table(task_rows) + "\n")
+        for name in sorted(os.listdir(work)):
+            os.replace(os.path.join(work, name), os.path.join(args.out, name))
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    print(table)
+    print(f"wrote {args.out}/benchmark.md, benchmark.json, benchmark_task.md, "
+          f"benchmark_task.json and {len(figures)} figures ({len(rows)} subjects)")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     if args.command == "list":
         return _list()
+    if args.command == "benchmark":
+        return _benchmark(parser, args)
     if args.command == "index":
         return _index(args)
 

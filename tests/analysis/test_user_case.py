@@ -151,3 +151,39 @@ def test_stiffness_sweep_equals_direct_calls(tmp_path):
     again = sweep(design_point, grid, tmp_path / "my_sea.jsonl", executor="serial",
                   progress=False)
     assert list(again) == direct
+
+
+def cli_subject() -> Subject:
+    """The user's SEA for ``drake-actuators benchmark --subject
+    tests.analysis.test_user_case:cli_subject``."""
+    return subject(MY_SEA, key="my_sea_cli")
+
+
+def test_the_benchmark_command_takes_the_users_subject(tmp_path, capsys):
+    """``drake-actuators benchmark esea_s4 --subject MODULE:FUNCTION --out DIR`` writes the
+    table (the user's row beside the paper's, equal to run_benchmark's), the task table and the
+    figures; ``--list`` lists the keys; an unknown key is refused with the registered ones."""
+    import json
+
+    from analysis.cli import main
+    out = tmp_path / "bench"
+    try:
+        assert main(["benchmark", "esea_s4", "--subject",
+                     "tests.analysis.test_user_case:cli_subject", "--out", str(out)]) == 0
+        rows = {r["key"]: r for r in json.loads((out / "benchmark.json").read_text())["rows"]}
+        assert sorted(rows) == ["esea_s4", "my_sea_cli"]
+        (direct,) = run_benchmark(["my_sea_cli"])
+        assert rows["my_sea_cli"]["bandwidth_hz"] == pytest.approx(direct["bandwidth_hz"],
+                                                                  rel=1e-12)
+        assert (out / "benchmark.md").read_text().count("My SEA") >= 1
+        assert (out / "benchmark_task.md").exists()
+        assert sorted(p.name for p in out.glob("*.png")), "the figures"
+        assert not list(out.glob(".benchmark-run.*")), "the run's work folder is gone"
+        capsys.readouterr()
+        assert main(["benchmark", "--list"]) == 0
+        assert "esea_s4: " in capsys.readouterr().out
+        with pytest.raises(SystemExit):
+            main(["benchmark", "no_such_actuator", "--out", str(out)])
+        assert "unknown benchmark subject(s) ['no_such_actuator']" in capsys.readouterr().err
+    finally:
+        SUBJECTS.pop("my_sea_cli", None)
