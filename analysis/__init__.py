@@ -32,7 +32,7 @@ _EXPORTS = {
                      "profile_steps"), "simulation.simulator"),
     **dict.fromkeys(("StepProfile",), "simulation.diagnostics"),
     **dict.fromkeys(("sweep", "grid_product", "load_results"), "sweep"),
-    **dict.fromkeys(("step_metrics", "rmse", "max_abs"), "time_response"),
+    **dict.fromkeys(("step_input", "step_metrics", "rmse", "max_abs"), "time_response"),
     **dict.fromkeys(("bode_plot", "step_plot", "impedance_plot"), "plots"),
     **dict.fromkeys(("loop_transfer",), "loop"),
     **dict.fromkeys(("simulated_frequency_response",), "excitation"),
@@ -45,7 +45,7 @@ __all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "prof
            "StepProfile", "linearize", "find_equilibrium",
            "FrequencyData", "frequency_response", "bandwidth", "phase_at", "resonances",
            "antiresonances", "margins", "output_impedance", "impedance_db", "apparent_inertia",
-           "step_metrics", "rmse", "max_abs", "power_density", "min_resolvable_force",
+           "step_input", "step_metrics", "rmse", "max_abs", "power_density", "min_resolvable_force",
            "dynamic_range", "energy", "peak_power", "rms", "energy_per_cycle", "sweep",
            "grid_product", "load_results", "loop_transfer", "simulated_frequency_response",
            "compare_readings", "value_needed", *_PLOTS]

@@ -43,7 +43,9 @@ def _parser() -> argparse.ArgumentParser:
                      help="your own subject: FUNCTION() of MODULE (importable) returns an "
                           "analysis.benchmark.Subject, or registers one with register_subject; "
                           "repeatable")
-    sub.add_parser("list", help="list the papers, their claims and last measured run times")
+    lst = sub.add_parser("list", help="list the papers, their claims and last measured run times")
+    lst.add_argument("--summary", action="store_true",
+                     help="one line per paper: its key, claims and last measured run time")
     idx = sub.add_parser("index", help="check (or --write) the static claim index that 'list' "
                                        "reads, against the registry")
     idx.add_argument("--write", action="store_true",
@@ -56,7 +58,7 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _list() -> int:
+def _list(summary: bool = False) -> int:
     from analysis.reproduce.registry import PAPERS
     try:
         from analysis.reproduce import claims_index as ci
@@ -65,8 +67,13 @@ def _list() -> int:
         index, source, other = {}, "", {}
     total = 0
     for key, cite in PAPERS.items():
-        print(f"{key}: {cite}")
         entry = index.get(key)
+        if summary and entry is not None:
+            t = entry.get("run_time_s")
+            print(f"{key}: {len(entry['claims'])} claims, last run "
+                  + (f"{t:.0f} s" if t is not None else "unknown"))
+        elif not summary:
+            print(f"{key}: {cite}")
         if entry is None:  # the index is stale: the registry is the truth (slow path)
             print(f"warning: {key} is not in the static claim index; importing its module "
                   "(run 'drake-actuators index --write')", file=sys.stderr)
@@ -76,6 +83,8 @@ def _list() -> int:
             entry = dict(claims=claims, run_time_s=None)
         claims, t = entry["claims"], entry.get("run_time_s")
         total += len(claims)
+        if summary:
+            continue
         print(f"    {len(claims)} claims; last measured run time "
               + (f"{t:.0f} s" if t is not None else "unknown"))
         for c in claims:
@@ -193,7 +202,7 @@ def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     if args.command == "list":
-        return _list()
+        return _list(args.summary)
     if args.command == "benchmark":
         return _benchmark(parser, args)
     if args.command == "index":

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
-__all__ = ["step_metrics", "rmse", "max_abs", "STEP_INFO_KEYS"]
+__all__ = ["step_input", "step_metrics", "rmse", "max_abs", "STEP_INFO_KEYS"]
 
 STEP_INFO_KEYS = ("RiseTime", "SettlingTime", "SettlingMin", "SettlingMax", "Overshoot",
                   "Undershoot", "Peak", "PeakTime", "SteadyStateValue")
@@ -25,6 +25,23 @@ def _as_1d(name, a):
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} contains NaN or inf")
     return a
+
+
+def step_input(amplitude: float, t_step: float = 0.0, initial: float = 0.0):
+    """A step for :func:`simulation.simulator.simulate`'s ``inputs`` (instead of a hand-written
+    ``lambda t: ... if t >= ...``): the function of time that is ``initial`` before ``t_step``
+    [s] and ``amplitude`` from it on, e.g. ``inputs={"force_reference": step_input(1.0,
+    0.01)}``, then ``step_metrics(r.time, r["force"], initial_value=0.0)`` for its metrics."""
+    from drake_actuators.params import check_number
+    for name, v in (("amplitude", amplitude), ("t_step", t_step), ("initial", initial)):
+        check_number("step_input()", name, v)
+    a, t0, y0 = float(amplitude), float(t_step), float(initial)
+
+    def step(t):
+        return a if t >= t0 else y0
+
+    step.__doc__ = f"{y0:g} before t = {t0:g} s, {a:g} from it on"
+    return step
 
 
 def step_metrics(t: ArrayLike, y: ArrayLike, final_value: float | None = None,

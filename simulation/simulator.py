@@ -385,8 +385,10 @@ def simulate(diagram: Diagram, t_final: float, inputs: Mapping | None = None,
     Returns
     -------
     SimulationResult
-        ``result.time`` (N,), ``result.signals[name]`` (N, size), ``result[name]``;
-        ``result.stats`` (step statistics, every run), ``result.diagnostics``.
+        ``result.time`` (N,); ``result.signals[name]`` always 2-D, shape (N, size);
+        ``result[name]`` the same samples with a size-1 port flattened to shape (N,) (a wider
+        port stays (N, size)); ``result.stats`` (step statistics, every run),
+        ``result.diagnostics``.
 
     Raises
     ------

@@ -5,14 +5,14 @@ tests/analysis/test_cli.py checks that it equals the registry. ``run_time_s`` is
 wall time of the paper's claims plus its figures and tables (see RUN_TIMES_SOURCE).
 """
 
-RUN_TIMES_SOURCE = 'report.json of 2026-12-17: drake-actuators reproduce (default resolution, with figures), total 262 s, on a 2-core machine'
+RUN_TIMES_SOURCE = 'report.json of 2026-12-25: drake-actuators reproduce (default resolution, with figures), total 199 s, on a 2-core machine; fresh clone at bbb655e, idle 2-core machine, session 7'
 
 #: Other measured parts of ``reproduce all`` (seconds).
-OTHER_RUN_TIMES_S = {'benchmark': 87.6}
+OTHER_RUN_TIMES_S = {'benchmark': 57.4}
 
 INDEX = {
     'leal_junior_2016': {
-        'run_time_s': 37.9,
+        'run_time_s': 28.0,
         'claims': [
             {'id': 'esea_s2_bandwidth', 'where': 'Sec. 2.3, Fig. 15', 'quantity': 'ESEA closed-loop force bandwidth', 'published': '40', 'unit': 'Hz'},
             {'id': 'esea_s2_phase', 'where': 'Sec. 2.3, Fig. 15', 'quantity': 'ESEA phase lag at the bandwidth', 'published': '> 90', 'unit': 'deg'},
@@ -52,7 +52,7 @@ INDEX = {
         ],
     },
     'calanca_sel': {
-        'run_time_s': 16.2,
+        'run_time_s': 14.1,
         'claims': [
             {'id': 'sel_stiffness_range', 'where': 'Sec. IV, eq. (6)', 'quantity': "SEL equivalent stiffness 'in the range of 100'", 'published': '100', 'unit': 'N m/rad'},
             {'id': 'sel_stiffness_identified', 'where': 'Table I', 'quantity': 'SEL identified stiffness k_eq', 'published': '102', 'unit': 'N m/rad'},
@@ -72,7 +72,7 @@ INDEX = {
         ],
     },
     'prehydra': {
-        'run_time_s': 18.2,
+        'run_time_s': 24.7,
         'claims': [
             {'id': 'prehydra_weight_on_actuator', 'where': 'Sec. VI-A', 'quantity': 'pendulum weight on the actuator at -43.8 deg', 'published': '-57.2', 'unit': 'N'},
             {'id': 'prehydra_rotational_stiffness', 'where': 'Sec. III-B', 'quantity': 'rotational series stiffness at 110 mm', 'published': '700', 'unit': 'N m/rad'},
@@ -105,7 +105,7 @@ INDEX = {
         ],
     },
     'penzlin_2019': {
-        'run_time_s': 101.5,
+        'run_time_s': 84.9,
         'claims': [
             {'id': 'fig12_settling_time', 'where': 'Fig. 12 / Sec. 5', 'quantity': '20 deg step without spring: time to reach the set point', 'published': '0.6', 'unit': 's'},
             {'id': 'fig12_current_limit', 'where': 'Fig. 12 / Sec. 5', 'quantity': '20 deg step: peak motor current (limited)', 'published': '8', 'unit': 'A'},
@@ -134,7 +134,7 @@ INDEX = {
         ],
     },
     'arm_safety': {
-        'run_time_s': 249.3,
+        'run_time_s': 185.1,
         'claims': [
             {'id': 'rmse_cea', 'where': 'Fig. 7, Sec. 6.3.1', 'quantity': 'tracking RMSE, CEA, first 2 s', 'published': '1.7', 'unit': 'mrad'},
             {'id': 'rmse_sea', 'where': 'Fig. 8, Sec. 6.3.1', 'quantity': 'tracking RMSE, SEA, first 2 s', 'published': '2.5', 'unit': 'mrad'},

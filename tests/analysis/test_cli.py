@@ -44,6 +44,19 @@ def test_help_imports_nothing_heavy(args):
     assert _heavy(mods) == []
 
 
+def test_list_summary_is_one_line_per_paper():
+    """``list --summary`` (issue 30 #5): a line per paper with its claims and last run time,
+    then the total; nothing heavy imported."""
+    mods, out = _imported("list", "--summary")
+    assert _heavy(mods) == []
+    lines = out.strip().splitlines()
+    assert len(lines) == len(registry.PAPERS) + 1
+    for key, line in zip(registry.PAPERS, lines):
+        n, t = len(ci.INDEX[key]["claims"]), ci.INDEX[key]["run_time_s"]
+        assert line == f"{key}: {n} claims, last run {t:.0f} s"
+    assert lines[-1].startswith(f"{sum(len(e['claims']) for e in ci.INDEX.values())} claims")
+
+
 def test_list_imports_nothing_heavy_and_shows_every_claim():
     mods, out = _imported("list")
     assert _heavy(mods) == []

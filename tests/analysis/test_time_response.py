@@ -81,3 +81,20 @@ def test_rmse_and_max_abs():
         rmse([1, 2], [1, 2, 3])
     with pytest.raises(ValueError, match="empty"):
         max_abs([])
+
+
+def test_step_input_drives_simulate_and_step_metrics():
+    """step_input (issue 30 #5) instead of a hand-written lambda: the ESEA's force step of
+    1 N at 10 ms, then its metrics; the input is 0 before the step and 1 from it on."""
+    from analysis import simulate, step_input, step_metrics
+    from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA
+    from diagrams.esea import build_esea
+    u = step_input(1.0, 0.01)
+    assert (u(0.0), u(0.00999), u(0.01), u(1.0)) == (0.0, 0.0, 1.0, 1.0)
+    r = simulate(build_esea(LEAL_JUNIOR_2016_ESEA), 0.1, inputs={"force_reference": u},
+                 log=["force"])
+    assert abs(r["force"][r.time < 0.01]).max() < 1e-9
+    m = step_metrics(r.time - 0.01, r["force"], initial_value=0.0)
+    assert m["SteadyStateValue"] == pytest.approx(1.0, rel=0.05)
+    with pytest.raises(ValueError, match="step_input\\(\\): t_step"):
+        step_input(1.0, float("nan"))
