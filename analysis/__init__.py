@@ -6,8 +6,10 @@ through this package -- stays light: no pydrake, python-control, scipy or matplo
 that needs them is used. ``from analysis import simulate, linearize`` works as before; so does
 ``from analysis import closed_form as cf`` (any submodule).
 
-``linearize`` and ``sweep`` are both submodules and the functions exported here; as before, the
-package attribute is the function, even after ``import analysis.linearize``.
+No submodule shares its name with a function exported here: ``analysis.linearize`` is the
+function (its module is :mod:`analysis.linearization`), and ``analysis.sweep`` is the module of
+:func:`analysis.sweep.sweep` (``from analysis.sweep import sweep``), so ``import analysis.sweep as
+s`` gives the module and no custom module class is needed.
 
 The simulator (``simulate``, ``SimulationResult``, ``SimulationError``, ``StepStats``,
 ``profile_steps``, ``StepProfile``) lives in the run-machinery package :mod:`simulation`, below
@@ -17,21 +19,19 @@ the diagrams; it is exported here too, so ``from analysis import simulate`` work
 from __future__ import annotations
 
 import importlib
-import sys
-import types
 
 #: Exported name -> submodule that defines it (a dotted name: a module of another package).
 _EXPORTS = {
     **dict.fromkeys(("FrequencyData", "frequency_response", "bandwidth", "phase_at", "resonances",
                      "antiresonances", "margins", "output_impedance", "impedance_db",
                      "apparent_inertia"), "frequency"),
-    **dict.fromkeys(("linearize", "find_equilibrium"), "linearize"),
+    **dict.fromkeys(("linearize", "find_equilibrium"), "linearization"),
     **dict.fromkeys(("dynamic_range", "energy", "energy_per_cycle", "min_resolvable_force",
                      "peak_power", "power_density", "rms"), "metrics"),
     **dict.fromkeys(("simulate", "SimulationResult", "SimulationError", "StepStats",
                      "profile_steps"), "simulation.simulator"),
     **dict.fromkeys(("StepProfile",), "simulation.diagnostics"),
-    **dict.fromkeys(("sweep", "grid_product", "load_results"), "sweep"),
+    **dict.fromkeys(("grid_product", "load_results"), "sweep"),
     **dict.fromkeys(("step_input", "step_metrics", "rmse", "max_abs"), "time_response"),
     **dict.fromkeys(("bode_plot", "step_plot", "impedance_plot"), "plots"),
     **dict.fromkeys(("loop_transfer",), "loop"),
@@ -46,13 +46,9 @@ __all__ = ["simulate", "SimulationResult", "SimulationError", "StepStats", "prof
            "FrequencyData", "frequency_response", "bandwidth", "phase_at", "resonances",
            "antiresonances", "margins", "output_impedance", "impedance_db", "apparent_inertia",
            "step_input", "step_metrics", "rmse", "max_abs", "power_density", "min_resolvable_force",
-           "dynamic_range", "energy", "peak_power", "rms", "energy_per_cycle", "sweep",
+           "dynamic_range", "energy", "peak_power", "rms", "energy_per_cycle",
            "grid_product", "load_results", "loop_transfer", "simulated_frequency_response",
            "compare_readings", "value_needed", *_PLOTS]
-
-#: Submodules whose name is also a function exported here: the function wins.
-_SHADOWED = frozenset(n for n, m in _EXPORTS.items() if n == m)
-
 
 def __getattr__(name):
     mod = _EXPORTS.get(name)
@@ -72,17 +68,3 @@ def __getattr__(name):
 
 def __dir__():
     return sorted(set(globals()) | set(__all__))
-
-
-class _Package(types.ModuleType):
-    """Keeps ``analysis.linearize`` and ``analysis.sweep`` the exported functions when the import system binds the
-    submodule of the same name on the package (it does so on the submodule's first import)."""
-
-    def __setattr__(self, name, value):
-        if name in _SHADOWED and isinstance(value, types.ModuleType) \
-                and value.__name__ == f"{__name__}.{name}":
-            value = getattr(value, name)
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package

@@ -11,7 +11,7 @@ from __future__ import annotations
 import control
 
 from analysis.frequency import margins
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from diagrams.cpea import CPEAParams, build_cpea, rest_point
 
 __all__ = ["loop_transfer_functions"]

@@ -51,7 +51,7 @@ from analysis import iso15066 as iso
 from analysis.arm_collision import ISO_HEAD_LIMIT, arm_effective_mass, simulate_arm_collision
 from analysis.frequency import (apparent_inertia, bandwidth, margins, minimal_poles,
                                 output_impedance)
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from analysis.protocols import arm_run_options
 from analysis.sweep import sweep
 from analysis.workspaces.leal_junior_2016 import Workspace as LealWorkspace

@@ -1,6 +1,6 @@
 """Frequency response of a *simulated* diagram, measured by stepped-sine excitation.
 
-:func:`analysis.linearize.linearize` needs a diagram that Drake can linearize: continuous state
+:func:`analysis.linearization.linearize` needs a diagram that Drake can linearize: continuous state
 only, every leaf convertible to ``AutoDiffXd``, an operating point. A sampled-data loop (a 1 kHz
 controller on a continuous plant), a float-only controller, or the small-signal behaviour of a
 model with friction, contact or saturation is measured here instead, the way a test bench does
@@ -260,7 +260,7 @@ def simulated_frequency_response(diagram: Diagram, input: str, output: str,
     amplitude : float
         A > 0 [input units]: the sinusoid's amplitude about the operating value of ``input``.
     at : dict, optional
-        The operating point, as for :func:`analysis.linearize.linearize`: ``{"inputs": {name:
+        The operating point, as for :func:`analysis.linearization.linearize`: ``{"inputs": {name:
         constant}, "state": full vector or {subsystem: vector}, "time": t0}``. Inputs not given
         are 0; the excited input oscillates about its value there.
     periods : int

@@ -12,8 +12,8 @@ The open loop is a **copy of the diagram with that connection cut**: every subsy
 consumers of the signal are fed from a new exported input ``loop_injection`` and the producer's
 output is exported as ``loop_return``. Nothing else changes: the subsystems keep their order and
 names, so the state vector, the state owners' paths and the other exported ports are those of
-the original. The copy is linearized with :func:`analysis.linearize.linearize` at the operating
-point of the *original* diagram (:func:`analysis.linearize.operating_context` of ``at``), with
+the original. The copy is linearized with :func:`analysis.linearization.linearize` at the operating
+point of the *original* diagram (:func:`analysis.linearization.operating_context` of ``at``), with
 ``loop_injection`` held at the value the signal has there, so the open loop is linearized at
 exactly the closed loop's point (an equilibrium of one is an equilibrium of the other).
 
@@ -39,7 +39,7 @@ from pydrake.systems.framework import (Diagram, DiagramBuilder, InputPortIndex, 
                                        OutputPortIndex)
 from pydrake.systems.primitives import PassThrough
 
-from .linearize import linearize, operating_context, port_help
+from .linearization import linearize, operating_context, port_help
 from simulation.introspection import get_all_discrete_state, walk
 
 from typing import TYPE_CHECKING
@@ -234,7 +234,7 @@ def loop_transfer(diagram: Diagram, at: str | OutputPort, to: str | Sequence[str
     ----------
     diagram : pydrake Diagram
         The closed loop (continuous, or discrete with one rate: what
-        :func:`analysis.linearize.linearize` takes). It is not modified.
+        :func:`analysis.linearization.linearize` takes). It is not modified.
     at : str or OutputPort
         The signal: ``"subsystem.port"`` (an output port of a subsystem; nested subsystems as a
         path ``"outer/inner.port"`` or a unique bare name), the name of an exported output of
@@ -244,9 +244,9 @@ def loop_transfer(diagram: Diagram, at: str | OutputPort, to: str | Sequence[str
         signal's level); default every input the signal feeds.
     operating_point : dict, optional
         ``{'inputs': ..., 'state': ..., 'time': ...}`` of the closed loop, as ``at`` of
-        :func:`analysis.linearize.linearize` (inputs not given are 0, the state the default).
+        :func:`analysis.linearization.linearize` (inputs not given are 0, the state the default).
     equilibrium, tol
-        As in :func:`analysis.linearize.linearize` (``'require'``: the point must be an
+        As in :func:`analysis.linearization.linearize` (``'require'``: the point must be an
         equilibrium; ``'taylor'``: a first-order Taylor approximation anywhere).
 
     Returns
@@ -263,7 +263,7 @@ def loop_transfer(diagram: Diagram, at: str | OutputPort, to: str | Sequence[str
     ValueError
         An unknown signal (the ports are listed), a signal that feeds nothing, or one whose
         return does not depend on the injection (it is on no loop); everything
-        :func:`analysis.linearize.linearize` raises.
+        :func:`analysis.linearization.linearize` raises.
 
     Examples
     --------

@@ -453,7 +453,7 @@ def holding_current(params: CPEAParams, config: str, phi0: float) -> float:
 
 def rest_point(diagram: Diagram, params: CPEAParams, config: str,
                phi0: float) -> dict[str, dict[str, Any]]:
-    """Operating point ``at`` for :func:`analysis.linearize.linearize` of the open-loop diagram:
+    """Operating point ``at`` for :func:`analysis.linearization.linearize` of the open-loop diagram:
     at rest at ``phi0`` with the holding current (an equilibrium)."""
     i0 = holding_current(params, config, phi0)
     v0 = params.drive.resistance * i0

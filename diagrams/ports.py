@@ -5,7 +5,7 @@ inputs ``load_position``/``load_velocity`` and the output ``load_force``; the de
 ``load_mode="interface"`` has none of them). Every builder of :mod:`diagrams` records on the
 diagram it returns (attribute ``build_info``, a :class:`BuildInfo`) the options it was built
 with and the table of the ports that only some options export. A port lookup that fails
-(:func:`analysis.linearize.linearize`, :func:`analysis.loop.loop_transfer`,
+(:func:`analysis.linearization.linearize`, :func:`analysis.loop.loop_transfer`,
 :func:`diagrams.multibody.add_joint_actuators`, :func:`missing_port_message`) then names the
 mode that has the port, e.g.::
 

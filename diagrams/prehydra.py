@@ -291,7 +291,7 @@ def equilibrium_state(params: PREHydrAParams, angle: float, load: str = "pendulu
     pendulum (or the fixed / imposed angle) at rest at ``angle``.
 
     Returns ``{subsystem name: state}`` for :func:`simulation.simulator.simulate` /
-    :func:`analysis.linearize.linearize` (``at={'state': ...}`` after
+    :func:`analysis.linearization.linearize` (``at={'state': ...}`` after
     :func:`state_vector`) -- computed in closed form: the actuator force that holds the pendulum
     against gravity ``F* = m g l sin(angle) / r(angle)`` (0 without gravity, ``+force_offset``),
     the series-spring deflection ``-F*/k``, the output piston at ``X(angle) + F*/k``, the pressure that

@@ -43,7 +43,7 @@ import numpy as np
 from analysis.benchmark.registry import SUBJECTS, Subject, register_subject
 from analysis.benchmark.task import TASK
 from analysis.cpea import loop_transfer_functions
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from analysis.workspaces.leal_junior_2016 import Workspace as LealWorkspace
 from analysis.workspaces.prehydra import Workspace as PrehydraWorkspace
 from simulation.simulator import simulate

@@ -68,7 +68,7 @@ def _initial(rec, prob, params):
     if isinstance(rec.initial_state, np.ndarray):
         return rec.initial_state
     if rec.initial_state == "equilibrium":
-        from analysis.linearize import find_equilibrium
+        from analysis.linearization import find_equilibrium
         u0 = {k: (v if isinstance(v, float) else v[1][0]) for k, v in rec.inputs.items()}
         return find_equilibrium(prob.builder(params), inputs=u0)
     return None

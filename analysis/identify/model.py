@@ -464,7 +464,7 @@ def frequency_model(diagram, record) -> np.ndarray:
     """The model's complex response at ``record``'s frequencies: the linearization at
     ``record.at`` (``method="linearization"``) or the simulated stepped sines."""
     if record.method == "linearization":
-        from analysis.linearize import linearize
+        from analysis.linearization import linearize
         ss = linearize(diagram, record.input, record.output, at=record.at)
         A, B, C, D = (np.asarray(m, float) for m in (ss.A, ss.B, ss.C, ss.D))
         iu, iy = record.input_index, record.output_index

@@ -123,7 +123,7 @@ class TimeRecord:
     initial_state : {"default", "equilibrium", "fit"} or array
         ``"default"``: the diagram's default state (a builder's rest state); ``"equilibrium"``:
         the continuous state at rest under the first input values
-        (:func:`analysis.linearize.find_equilibrium`); ``"fit"``: the continuous state is fitted
+        (:func:`analysis.linearization.find_equilibrium`); ``"fit"``: the continuous state is fitted
         with the parameters (named ``"<record>.x0[k]"``); an array: the full state vector, as
         measured.
     """
@@ -384,7 +384,7 @@ class FrequencyRecord:
         divided by ``noise`` (default 1: the residual variance is estimated).
     mask : array of bool, optional
     at : dict, optional
-        Operating point (as :func:`analysis.linearize.linearize`).
+        Operating point (as :func:`analysis.linearization.linearize`).
     method : {"linearization", "simulation"}
         The model response: the linearization at ``at``, or
         :func:`analysis.excitation.simulated_frequency_response` with ``amplitude``.

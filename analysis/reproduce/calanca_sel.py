@@ -329,7 +329,7 @@ def _ja(config):
 
 def _ja_linear(config):
     def compute(ws):
-        from analysis.linearize import linearize
+        from analysis.linearization import linearize
         d = build_sel(cal.preset(config), "force", "continuous")
         Y = linearize(d, "perturbation_torque", "link_angle", at={"inputs": {
             "torque_reference": 0.0, "surface_angle":

@@ -30,7 +30,7 @@ import control
 import numpy as np
 
 from analysis.frequency import bandwidth, minimal_poles, output_impedance, phase_at, resonances
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from simulation.simulator import SimulationError, simulate
 from analysis.time_response import step_metrics
 from diagrams.cases import leal_junior_2016 as leal

@@ -10,7 +10,7 @@ import control
 import numpy as np
 
 from analysis import frequency as fr
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from simulation.simulator import simulate
 from diagrams.cases.prehydra import (PREHYDRA_FORCE_GAINS, PREHYDRA_MOTION_GAINS, PROTOCOL,
                                      closed_force_setup, motion_setup, plant_setup,

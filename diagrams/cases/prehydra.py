@@ -17,7 +17,7 @@ and the set-ups the report, the benchmark and the notebook build.
   (:data:`PROTOCOL`), the unstated values the joint readings vary (:data:`UNSTATED`);
 * the set-ups: :func:`variant` (the set-up with other unstated values), :func:`plant_setup`,
   :func:`closed_force_setup`, :func:`motion_setup`, :func:`tracking_setup` (each the arguments
-  of :func:`analysis.linearize.linearize` or :func:`simulation.simulator.simulate`). The cache of their
+  of :func:`analysis.linearization.linearize` or :func:`simulation.simulator.simulate`). The cache of their
   computations that the report, the benchmark and the notebook share is
   :class:`analysis.workspaces.prehydra.Workspace` (computing needs :mod:`analysis`, a layer
   above the cases).
@@ -337,7 +337,7 @@ def constant_force_angles(forces=CONSTANT_FORCES) -> dict:
 def plant_setup(r0: float, load: str = "pendulum", values=None) -> dict:
     """u_v -> F_out at the design angle with a constant arm ``r0`` [m] (Fig. 8 / Fig. 10; ``load``
     "pendulum" or "fixed"), on :data:`PREHYDRA_LINEAR` with ``values`` (:func:`variant`): the
-    arguments of :func:`analysis.linearize.linearize` (``diagram``, ``input``, ``output``, ``at``)."""
+    arguments of :func:`analysis.linearization.linearize` (``diagram``, ``input``, ``output``, ``at``)."""
     P = variant(PREHYDRA_LINEAR, values)
     th = PROTOCOL["design_angle"]
     d = build_prehydra(P, controller="open_loop", load=load, moment_arm=r0, fixed_angle=th)
@@ -352,7 +352,7 @@ def closed_force_setup(r0: float, output: str = "pendulum_angle", load: str = "p
                        values=None) -> dict:
     """The force loop closed at the design angle, constant arm ``r0``: F_ref -> ``output`` (load
     "pendulum", Fig. 9) or the imposed pendulum velocity -> ``output`` (load "imposed", Fig. 15);
-    the arguments of :func:`analysis.linearize.linearize`."""
+    the arguments of :func:`analysis.linearization.linearize`."""
     P = variant(PREHYDRA_LINEAR, values)
     th = PROTOCOL["design_angle"]
     d = build_prehydra(P, controller="force", load=load, moment_arm=r0)

@@ -79,13 +79,16 @@ def test_import_analysis_is_light_and_the_lazy_names_resolve():
     assert proc.stdout.strip() == "[]"
     for name in analysis.__all__:
         assert getattr(analysis, name) is not None, name
-    from analysis import linearize, simulate, sweep
-    # importing the submodules of the same names must not rebind the package attributes
-    importlib.import_module("analysis.linearize")
-    importlib.import_module("analysis.sweep")
-    for fn in (simulate, linearize, sweep):
+    from analysis import linearize, simulate
+    # no module shares a name with a function it exports (issue 30 #4): the functions stay the
+    # package attributes after their modules are imported, and analysis.sweep is a module
+    importlib.import_module("analysis.linearization")
+    import analysis.sweep as sweep_module
+    for fn in (simulate, linearize):
         assert callable(fn) and not isinstance(fn, types.ModuleType)
         assert getattr(analysis, fn.__name__) is fn
+    assert isinstance(sweep_module, types.ModuleType) and callable(sweep_module.sweep)
+    assert type(analysis) is types.ModuleType, "no custom module class"
     from analysis import closed_form  # any submodule, as before
     assert isinstance(closed_form, types.ModuleType)
     with pytest.raises(AttributeError):

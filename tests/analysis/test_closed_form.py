@@ -6,7 +6,7 @@ import pytest
 from pydrake.symbolic import Variable
 
 from analysis import closed_form as cf
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from diagrams import sel
 from diagrams.cases import calanca_sel as calanca
 

@@ -9,7 +9,7 @@ from pydrake.systems.primitives import Adder, Gain, Integrator, LinearSystem
 from analysis.frequency import (FrequencyData, antiresonances, apparent_inertia, bandwidth,
                                 frequency_response, impedance_db, margins, output_impedance,
                                 phase_at, resonances)
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 
 WN, ZETA = 2 * np.pi * 12.0, 0.15
 
@@ -235,7 +235,7 @@ def test_the_recommended_minimal_realization_runs_on_a_linearized_model():
     import control
 
     from analysis.frequency import minimal_poles
-    from analysis.linearize import linearize
+    from analysis.linearization import linearize
     from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_HSEA_TUNED
     from diagrams.hsea import build_hsea
     T = linearize(build_hsea(LEAL_JUNIOR_2016_HSEA_TUNED), "force_reference", "force")

@@ -10,7 +10,7 @@ from pydrake.systems.primitives import Adder, Gain, Integrator, PassThrough
 
 import analysis.loop
 from analysis.frequency import margins
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from analysis.loop import INJECTION, RETURN, break_loop, loop_transfer
 from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA, LEAL_JUNIOR_2016_ESEA_SEC4
 from diagrams.esea import build_esea
@@ -143,7 +143,7 @@ def test_esea_loop_equals_pid_times_plant(params):
 def test_esea_loop_at_a_loaded_operating_point():
     """At a held force the voltage is not 0 (it holds the stall current): still an equilibrium."""
     d = build_esea(LEAL_JUNIOR_2016_ESEA_SEC4)
-    from analysis.linearize import find_equilibrium
+    from analysis.linearization import find_equilibrium
     x = find_equilibrium(d, inputs={"force_reference": 10.0})
     L = loop_transfer(d, at="voltage", operating_point={"inputs": {"force_reference": 10.0},
                                                         "state": x})

@@ -61,7 +61,7 @@ def esea():
 
 
 def test_a_nan_in_the_taylor_point_names_the_entry(esea):
-    from analysis.linearize import find_equilibrium, linearize
+    from analysis.linearization import find_equilibrium, linearize
     x = np.zeros(esea.CreateDefaultContext().num_continuous_states())
     x[3] = np.nan
     for equilibrium in ("taylor", "require"):
@@ -86,7 +86,7 @@ def test_a_nan_in_the_taylor_point_names_the_entry(esea):
 
 @pytest.mark.parametrize("bad", [0, -1e-6, np.nan, np.inf, True, "1e-6"])
 def test_linearize_and_find_equilibrium_tolerances_finite_and_positive(esea, bad):
-    from analysis.linearize import find_equilibrium, linearize
+    from analysis.linearization import find_equilibrium, linearize
     with pytest.raises(ValueError, match=r"linearize\(\): tol = .* is not allowed: must be a "
                                          r"finite number > 0"):
         linearize(esea, "force_reference", "force", tol=bad)

@@ -21,7 +21,7 @@ from analysis import closed_form as cf
 from analysis import iso15066 as iso
 from analysis.benchmark import SUBJECTS, Subject, linear_metrics, register_subject, run_benchmark
 from analysis.frequency import bandwidth
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from analysis.sweep import grid_product, sweep
 from diagrams.sel import SELParams, build_sel
 from drake_actuators.control.force_control import PDForceGains

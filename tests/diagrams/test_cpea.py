@@ -5,7 +5,7 @@ spring configurations, power bookkeeping."""
 import numpy as np
 import pytest
 
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from simulation.simulator import simulate, vector_input_names, vector_output_names
 from analysis.cpea import loop_transfer_functions
 from diagrams.cases.penzlin_2019 import ASSUMPTIONS, PENZLIN_2019_CPEA

@@ -14,7 +14,7 @@ from pydrake.systems.primitives import Integrator
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from analysis.frequency import output_impedance
-from analysis.linearize import find_equilibrium, linearize
+from analysis.linearization import find_equilibrium, linearize
 from simulation.simulator import simulate, vector_input_names, vector_output_names
 from diagrams.cases.leal_junior_2016 import (ESEA_ASSUMPTIONS, LEAL_JUNIOR_2016_ESEA,
                                              LEAL_JUNIOR_2016_ESEA_SEC4)

@@ -12,7 +12,7 @@ import scipy.optimize
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Integrator
 
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from simulation.simulator import simulate, vector_input_names, vector_output_names
 from diagrams.cases.leal_junior_2016 import (HSEA_ASSUMPTIONS, LEAL_JUNIOR_2016_HSEA,
                                              LEAL_JUNIOR_2016_HSEA_GAINS,

@@ -16,7 +16,7 @@ from pydrake.multibody.tree import UniversalJoint, SpatialInertia, UnitInertia
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, PassThrough
 
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from simulation.simulator import simulate, vector_input_names, vector_output_names
 from diagrams.multibody import (SEA_LINK_SDF, JointDrive, add_joint_actuators,
                                 build_sea_on_multibody, connect_actuator_to_joint, load_plant)
@@ -250,7 +250,7 @@ def test_joint_without_actuator_equals_joint_with_actuator():
 
 from pydrake.common import FindResourceOrThrow  # noqa: E402
 
-from analysis.linearize import find_equilibrium  # noqa: E402
+from analysis.linearization import find_equilibrium  # noqa: E402
 from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA  # noqa: E402
 from diagrams.esea import build_esea  # noqa: E402
 from drake_actuators.mechanical.mass import Mass  # noqa: E402
@@ -427,7 +427,7 @@ def test_head_on_a_plant_end_effector_matches_the_exact_ode():
 
 def test_head_on_a_plant_linearizes_at_a_pressing_equilibrium():
     """Pressing with a constant torque: stiffness about the joint L^2 sin^2 K + L cos K pen."""
-    from analysis.linearize import linearize
+    from analysis.linearization import linearize
     from pydrake.systems.framework import DiagramBuilder as DB
     L, I, K, tau = 0.85, 4.75 + 3.0 * 0.85 ** 2, 150e3, 20.0
     th_c = 1.2
@@ -468,7 +468,7 @@ def test_point_contact_errors():
 def test_leaf_and_multibody_arm_with_head_linearize_alike():
     """Issue 8: joint 1 + constrained head as LeafSystems (ArmJoint, ConstrainedHead, exact
     ContactLever) and as a MultibodyPlant with the head on its end effector: same linearization."""
-    from analysis.linearize import linearize
+    from analysis.linearization import linearize
     from drake_actuators.human.head import ConstrainedHead
     from drake_actuators.mechanical.arm_joint import ArmJoint, ContactLever
     from diagrams.multibody import SAFETY_ARM_URDF, add_point_contact, load_plant

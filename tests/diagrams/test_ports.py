@@ -5,7 +5,7 @@ import itertools
 import pytest
 from pydrake.systems.framework import DiagramBuilder
 
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from analysis.loop import loop_transfer
 from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA, LEAL_JUNIOR_2016_HSEA
 from diagrams.esea import build_esea

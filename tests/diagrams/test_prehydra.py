@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from simulation.simulator import simulate
 from analysis import frequency as fr
 from diagrams.cases.prehydra import (ASSUMPTIONS, PREHYDRA, PREHYDRA_DESIGN_ANGLE,
@@ -142,7 +142,7 @@ def test_multibody_pendulum_equals_the_leaf_pendulum():
     import control
     from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 
-    from analysis.linearize import linearize
+    from analysis.linearization import linearize
     from diagrams import prehydra as ph
     from drake_actuators.mechanical.pendulum import PendulumParams
     with pytest.raises(ValueError, match="below m l"):

@@ -27,7 +27,7 @@ from pydrake.systems.primitives import Integrator, PassThrough
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from analysis.frequency import minimal_poles
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from simulation.simulator import (set_initial_state, simulate, vector_input_names,
                                vector_output_names)
 from diagrams.cases.calanca_sel import ASSUMPTIONS, CALANCA_SEA, CALANCA_SEL

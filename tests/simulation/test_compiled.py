@@ -73,7 +73,7 @@ def test_esea_compiled_trajectory_equals_original_at_fixed_step(backend):
 
 def test_esea_compiled_linearization_equals_original():
     import control
-    from analysis.linearize import linearize
+    from analysis.linearization import linearize
     d = build_esea(LEAL_JUNIOR_2016_ESEA)
     c = compile_diagram(d)                       # drake backend: C++ systems, AutoDiff-capable
     T1 = linearize(d, input="force_reference", output="force")

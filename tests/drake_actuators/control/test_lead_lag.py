@@ -5,7 +5,7 @@ import control
 import numpy as np
 import pytest
 
-from analysis.linearize import linearize
+from analysis.linearization import linearize
 from simulation.simulator import simulate
 from drake_actuators.control.lead_lag import (ForceControllerGains,
                                               GravityFeedforward, MotionControllerGains,

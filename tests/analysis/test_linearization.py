@@ -8,7 +8,7 @@ from pydrake.systems.primitives import (Adder, Gain, Integrator, LinearSystem, M
                                         ZeroOrderHold)
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from analysis.linearize import find_equilibrium, linearize
+from analysis.linearization import find_equilibrium, linearize
 
 A1 = np.array([[0.0, 1.0], [-40.0, -3.0]])
 B1 = np.array([[0.0, 0.5], [2.0, 1.0]])
