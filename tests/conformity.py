@@ -10,16 +10,25 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector
 
-__all__ = ["fix_inputs", "check_scalar_conversion", "check_feedthrough",
+__all__ = ["fix_inputs", "constant_inputs", "check_scalar_conversion", "check_feedthrough",
            "check_linearization_fd", "numeric_jacobians"]
 
 
 def fix_inputs(system, context, inputs: dict):
     """Fix each named vector input port to the given value (a float or sequence)."""
     for name, value in inputs.items():
-        port = system.GetInputPort(name)
         system.GetInputPort(name).FixValue(context, np.atleast_1d(np.asarray(value, float)))
     return context
+
+
+def constant_inputs(builder, system, inputs: dict):
+    """Drive each named vector input of ``system`` (added to ``builder``) by a constant source
+    of the given value (a float or sequence), the way :func:`fix_inputs` fixes a context."""
+    from pydrake.systems.primitives import ConstantVectorSource
+    for name, value in inputs.items():
+        src = builder.AddSystem(ConstantVectorSource(np.atleast_1d(np.asarray(value, float))))
+        builder.Connect(src.get_output_port(), system.GetInputPort(name))
+    return system
 
 
 def _set_state(system, context, x):

@@ -697,14 +697,21 @@ _reg("fig15_cea_tao_opt", "Fig. 15a, Sec. 6.3.2", "CEA, TAO (DRD 25 ms): MIF at 
      162.0, "N", _opt("cea", "tao", DRD, "fig15_cea_tao_opt"), how=_HOW15)
 _reg("fig15_cea_wta_opt", "Fig. 15a, Sec. 6.3.2", "CEA, WTA (DRD 25 ms): MIF at the optimum",
      82.0, "N", _opt("cea", "wta", DRD, "fig15_cea_wta_opt"), how=_HOW15)
-for _a in ("cea", "sea"):
-    _reg(f"fig15_{_a}_optimum_interior", "Fig. 15", f"{_a.upper()}, NR: optimal stiffness "
-         "inside the swept range (1 = yes)", 1.0, "-", _interior(_a), tolerance=0.0,
+
+
+def _reg_interior_and_wta50(a):
+    """The two Fig. 15/16 claims every actuator has: its NR optimum inside the swept stiffness
+    range, and WTA at DRD 50 ms reducing its minimum MIF little or not at all."""
+    _reg(f"fig15_{a}_optimum_interior", "Fig. 15", f"{a.upper()}, NR: optimal stiffness "
+         "inside the swept range (1 = yes)", 1.0, "-", _interior(a), tolerance=0.0,
          how=_HOW15)
-    _reg(f"fig16_{_a}_wta50_little_reduction", "Fig. 16", f"{_a.upper()}: min MIF with WTA at "
+    _reg(f"fig16_{a}_wta50_little_reduction", "Fig. 16", f"{a.upper()}: min MIF with WTA at "
          "DRD 50 ms / min MIF with NR (little or no reduction)",
-         PROTOCOL["little_reduction_ratio"], "-", _drd_ratio(_a, DRD_LONG), check="greater",
+         PROTOCOL["little_reduction_ratio"], "-", _drd_ratio(a, DRD_LONG), check="greater",
          how=_HOW15)
+
+for _a in ("cea", "sea"):
+    _reg_interior_and_wta50(_a)
 _reg("fig15_sea_nr_above_limit", "Fig. 15b", f"SEA, NR: MIF at the optimum (above {_LIMIT})",
      ISO_HEAD_LIMIT, "N", _opt("sea", "none", 0.0), check="greater", how=_HOW15)
 _reg("fig15_sea_tao_below_limit", "Fig. 15b", f"SEA, TAO: MIF at the optimum (below {_LIMIT})",
@@ -719,13 +726,7 @@ _reg("fig15_hpea_wta_opt", "Fig. 15d, Sec. 6.3.2", "HPEA, WTA (DRD 25 ms): MIF a
 _reg("fig15_pa_wta_opt", "Fig. 15c, Sec. 6.3.2", "PA, WTA (DRD 25 ms): MIF at the optimum",
      88.0, "N", _opt("pa", "wta", DRD), how=_HOW15)
 for _a in ("pa", "hpea"):
-    _reg(f"fig15_{_a}_optimum_interior", "Fig. 15", f"{_a.upper()}, NR: optimal stiffness "
-         "inside the swept range (1 = yes)", 1.0, "-", _interior(_a), tolerance=0.0,
-         how=_HOW15)
-    _reg(f"fig16_{_a}_wta50_little_reduction", "Fig. 16", f"{_a.upper()}: min MIF with WTA at "
-         "DRD 50 ms / min MIF with NR (little or no reduction)",
-         PROTOCOL["little_reduction_ratio"], "-", _drd_ratio(_a, DRD_LONG), check="greater",
-         how=_HOW15)
+    _reg_interior_and_wta50(_a)
 for _a in ("sea", "pa", "hpea"):
     _reg(f"fig16_{_a}_wta5_near_zero", "Fig. 16, Sec. 6.3.2", f"{_a.upper()}, WTA, DRD 5 ms: MIF "
          "at the optimal stiffness (near zero)", NEAR_ZERO_FORCE, "N",

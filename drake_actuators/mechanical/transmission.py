@@ -99,15 +99,9 @@ def reflected_inertia(rotor_inertia, gear_inertia, screw_inertia, gear_ratio, le
     float
         J_T [kg m^2].
     """
-    f = "reflected_inertia"
-    _check_arg(f, "rotor_inertia", rotor_inertia, "kg m^2", False)
-    _check_arg(f, "gear_inertia", gear_inertia, "kg m^2", False)
-    _check_arg(f, "screw_inertia", screw_inertia, "kg m^2", False)
-    _check_arg(f, "gear_ratio", gear_ratio, "-", True)
-    _check_arg(f, "lead", lead, "m/rev", True)
-    _check_arg(f, "mass", mass, "kg", False)
-    r = gear_ratio * lead / (2.0 * np.pi)
-    return rotor_inertia + gear_inertia + gear_ratio ** 2 * screw_inertia + r ** 2 * mass
+    return _reflected("reflected_inertia", "kg m^2", (("rotor_inertia", rotor_inertia),
+                      ("gear_inertia", gear_inertia), ("screw_inertia", screw_inertia)),
+                      ("mass", mass, "kg"), gear_ratio, lead)
 
 
 def reflected_damping(rotor_damping, gear_damping, screw_damping, carriage_damping, gear_ratio, lead):
@@ -131,15 +125,23 @@ def reflected_damping(rotor_damping, gear_damping, screw_damping, carriage_dampi
     float
         C_T [N m s/rad].
     """
-    f = "reflected_damping"
-    _check_arg(f, "rotor_damping", rotor_damping, "N m s/rad", False)
-    _check_arg(f, "gear_damping", gear_damping, "N m s/rad", False)
-    _check_arg(f, "screw_damping", screw_damping, "N m s/rad", False)
-    _check_arg(f, "carriage_damping", carriage_damping, "N s/m", False)
-    _check_arg(f, "gear_ratio", gear_ratio, "-", True)
-    _check_arg(f, "lead", lead, "m/rev", True)
+    return _reflected("reflected_damping", "N m s/rad", (("rotor_damping", rotor_damping),
+                      ("gear_damping", gear_damping), ("screw_damping", screw_damping)),
+                      ("carriage_damping", carriage_damping, "N s/m"), gear_ratio, lead)
+
+
+def _reflected(where, unit, rotary, carriage, gear_ratio, lead):
+    """Eqs. (3) and (4) share one law: ``X_m + X_g + n^2 X_b + X_c (n p / 2 pi)^2`` of the motor,
+    gear and screw values ``rotary`` ((name, value) in ``unit``, >= 0) and the translating
+    ``carriage`` (name, value, unit), with n = ``gear_ratio`` > 0 and p = ``lead`` > 0."""
+    for name, value in rotary:
+        _check_arg(where, name, value, unit, False)
+    _check_arg(where, "gear_ratio", gear_ratio, "-", True)
+    _check_arg(where, "lead", lead, "m/rev", True)
+    _check_arg(where, *carriage, False)
+    (_, x_m), (_, x_g), (_, x_b) = rotary
     r = gear_ratio * lead / (2.0 * np.pi)
-    return rotor_damping + gear_damping + gear_ratio ** 2 * screw_damping + carriage_damping * r ** 2
+    return x_m + x_g + gear_ratio ** 2 * x_b + r ** 2 * carriage[1]
 
 
 @component("RotaryToLinearTransmission_", scope=sys.modules[__name__], params=RotaryToLinearParams)

@@ -2,11 +2,11 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput
 
 from diagrams.cases.leal_junior_2016 import LEAL_JUNIOR_2016_ESEA_MOTOR
 from drake_actuators.electrical import DCMotor, DCMotorParams
-from tests.conformity import (check_feedthrough, check_linearization_fd,
+from tests.conformity import (check_feedthrough, constant_inputs, check_linearization_fd,
                               check_scalar_conversion, fix_inputs)
 
 P = LEAL_JUNIOR_2016_ESEA_MOTOR
@@ -18,11 +18,8 @@ OUTPUTS = ["angle", "angular_velocity", "current", "torque", "electrical_power",
 
 def _simulate(voltage, load_torque, t_final, log_period=None, params=P):
     b = DiagramBuilder()
-    m = b.AddSystem(DCMotor(params))
-    v = b.AddSystem(ConstantVectorSource([voltage]))
-    tl = b.AddSystem(ConstantVectorSource([load_torque]))
-    b.Connect(v.get_output_port(), m.GetInputPort("voltage"))
-    b.Connect(tl.get_output_port(), m.GetInputPort("load_torque"))
+    m = constant_inputs(b, b.AddSystem(DCMotor(params)),
+                        {"voltage": voltage, "load_torque": load_torque})
     logs = {}
     if log_period is not None:
         for name in ["angular_velocity", "current", "electrical_power", "stored_energy", "loss_power"]:

@@ -4,11 +4,10 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
 
 from diagrams.cases.prehydra import PREHYDRA_SERVO_DRIVE
 from drake_actuators.electrical.servo_drive import ServoDrive
-from tests.conformity import (check_feedthrough, check_linearization_fd, check_scalar_conversion,
+from tests.conformity import (check_feedthrough, constant_inputs, check_linearization_fd, check_scalar_conversion,
                               fix_inputs)
 
 P = PREHYDRA_SERVO_DRIVE
@@ -55,11 +54,8 @@ def test_torque_limit_and_anti_windup():
 
 def _run(force, t_final, vref=0.1):
     b = DiagramBuilder()
-    s = b.AddSystem(ServoDrive(P))
-    u = b.AddSystem(ConstantVectorSource([vref]))
-    f = b.AddSystem(ConstantVectorSource([force]))
-    b.Connect(u.get_output_port(), s.GetInputPort("velocity_command"))
-    b.Connect(f.get_output_port(), s.GetInputPort("force"))
+    s = constant_inputs(b, b.AddSystem(ServoDrive(P)),
+                        {"velocity_command": vref, "force": force})
     d = b.Build()
     sim = Simulator(d)
     sim.get_mutable_integrator().set_target_accuracy(1e-9)
