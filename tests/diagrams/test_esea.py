@@ -15,10 +15,11 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from analysis.frequency import output_impedance
 from analysis.linearization import find_equilibrium, linearize
-from simulation.simulator import simulate, vector_input_names, vector_output_names
+from simulation.simulator import simulate, vector_input_names
 from diagrams.cases.leal_junior_2016 import (ESEA_ASSUMPTIONS, LEAL_JUNIOR_2016_ESEA,
                                              LEAL_JUNIOR_2016_ESEA_SEC4)
 from diagrams.esea import ESEAParams, build_esea
+from tests.diagrams._sea_ports import check_sea_ports
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
 from drake_actuators.mechanical.transmission import RotaryToLinearParams
 
@@ -54,20 +55,9 @@ def _kb_equal_kt(params):
 @pytest.mark.parametrize("controller", ["continuous", "sampled", "open_loop"])
 @pytest.mark.parametrize("load_mode", ["interface", "fixed", "imposed"])
 def test_builds_every_form_with_documented_ports(controller, load_mode):
-    d = build_esea(P, controller=controller, load_mode=load_mode)
-    assert d.get_name() == "esea"
-    first = "voltage" if controller == "open_loop" else "force_reference"
-    expected_in = [first] + (["load_velocity"] if load_mode == "imposed" else [])
-    assert vector_input_names(d) == expected_in
-    assert vector_output_names(d) == OUTPUTS
-    assert all(d.GetOutputPort(n).size() == 1 for n in OUTPUTS)
-    assert all(d.GetInputPort(n).size() == 1 for n in expected_in)
-    ctx = d.CreateDefaultContext()
-    nc = ctx.num_continuous_states()
-    assert (nc, ctx.num_total_states() - nc) == N_STATES[controller, load_mode]
+    d, ctx = check_sea_ports(build_esea, P, "esea", OUTPUTS, controller, load_mode,
+                             N_STATES[controller, load_mode])
     # the default context is the rest state: zero force, zero stored energy, zero power
-    for port in vector_input_names(d):
-        d.GetInputPort(port).FixValue(ctx, [0.0])
     for name in ("force", "stored_energy", "loss_power", "electrical_power", "spring_deflection"):
         assert d.GetOutputPort(name).Eval(ctx)[0] == 0.0
 

@@ -13,13 +13,14 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Integrator
 
 from analysis.linearization import linearize
-from simulation.simulator import simulate, vector_input_names, vector_output_names
+from simulation.simulator import simulate
 from diagrams.cases.leal_junior_2016 import (HSEA_ASSUMPTIONS, LEAL_JUNIOR_2016_HSEA,
                                              LEAL_JUNIOR_2016_HSEA_GAINS,
                                              LEAL_JUNIOR_2016_HSEA_SEC4, LEAL_JUNIOR_2016_HSEA_TUNED,
                                              LEAL_JUNIOR_2016_HSEA_TUNED_GAINS,
                                              hsea_cylinder_params, hsea_valve_params)
 from diagrams.hsea import HSEAParams, build_hsea
+from tests.diagrams._sea_ports import check_sea_ports
 from drake_actuators.control.pid import PidGains
 from drake_actuators.scalar import sqrt_signed
 
@@ -68,18 +69,8 @@ def _drop_pressure_sum_mode(sys):
 @pytest.mark.parametrize("controller", ["continuous", "sampled", "open_loop"])
 @pytest.mark.parametrize("load_mode", ["interface", "fixed", "imposed"])
 def test_builds_every_form_with_documented_ports(controller, load_mode):
-    d = build_hsea(P, controller=controller, load_mode=load_mode)
-    assert d.get_name() == "hsea"
-    first = "voltage" if controller == "open_loop" else "force_reference"
-    expected_in = [first] + (["load_velocity"] if load_mode == "imposed" else [])
-    assert vector_input_names(d) == expected_in
-    assert vector_output_names(d) == OUTPUTS
-    assert all(d.GetOutputPort(n).size() == 1 for n in OUTPUTS)
-    ctx = d.CreateDefaultContext()
-    nc = ctx.num_continuous_states()
-    assert (nc, ctx.num_total_states() - nc) == N_STATES[controller, load_mode]
-    for port in expected_in:
-        d.GetInputPort(port).FixValue(ctx, [0.0])
+    d, ctx = check_sea_ports(build_hsea, P, "hsea", OUTPUTS, controller, load_mode,
+                             N_STATES[controller, load_mode])
     # centred operating point: both chambers at (Ps + Pt)/2, no force, no flow, no power
     assert d.GetOutputPort("pressure_a").Eval(ctx)[0] == P0
     assert d.GetOutputPort("pressure_b").Eval(ctx)[0] == P0
