@@ -1,4 +1,4 @@
-# Over 800 lines (830): 24 claims with their quantified texts; the set-ups are in the case, the figures in penzlin_2019_figures.py.
+# Over 800 lines (830): 24 claims with their quantified texts (set-ups: the case; figures: _figures).
 """Claims of Penzlin et al., "Design and Analysis of a Clutched Parallel Elastic Actuator",
 Actuators (2019), and how we compute each.
 
