@@ -48,7 +48,7 @@ from drake_actuators.hydraulic.servo_valve import ServoValve, ServoValveParams
 from drake_actuators.mechanical.mass import Mass, MassParams
 from drake_actuators.mechanical.spring_damper import SpringDamperParams
 from drake_actuators.sensors.power import HydraulicPower
-from diagrams.ports import SEA_JOINT_DRIVE, SEA_PORTS, annotate
+from diagrams.ports import SEA_JOINT_DRIVE, SEA_PORTS, annotate, connect
 from diagrams.sea_common import (CONTROLLER_FORMS, LOAD_MODES, SAMPLE_PERIOD,
                                  add_force_controller, check_sea_builder_args, resolve_load_mode,
                                  add_spring_and_load, export_energy, export_load_force,
@@ -117,12 +117,9 @@ def add_valve_cylinder(builder: DiagramBuilder, valve: ServoValveParams,
     c = builder.AddNamedSystem(prefix + "cylinder", HydraulicCylinder(cylinder))
     m = builder.AddNamedSystem(prefix + "piston", Mass(piston))
     add = builder.AddNamedSystem(prefix + "piston_forces", Adder(2, 1))
-    builder.Connect(v.GetOutputPort("volume_flow_a"), c.GetInputPort("volume_flow_a"))
-    builder.Connect(v.GetOutputPort("volume_flow_b"), c.GetInputPort("volume_flow_b"))
-    builder.Connect(c.GetOutputPort("pressure_a"), v.GetInputPort("pressure_a"))
-    builder.Connect(c.GetOutputPort("pressure_b"), v.GetInputPort("pressure_b"))
-    builder.Connect(m.GetOutputPort("position"), c.GetInputPort("position"))
-    builder.Connect(m.GetOutputPort("velocity"), c.GetInputPort("velocity"))
+    connect(builder, v, c, ["volume_flow_a", "volume_flow_b"])
+    connect(builder, c, v, ["pressure_a", "pressure_b"])
+    connect(builder, m, c, ["position", "velocity"])
     builder.Connect(c.GetOutputPort("force"), add.get_input_port(0))
     builder.Connect(add.get_output_port(), m.GetInputPort("force"))
     return {"valve": v, "cylinder": c, "piston": m, "force_in": add.get_input_port(1)}
@@ -163,10 +160,8 @@ def build_hsea(params: HSEAParams, controller: str = "continuous",
 
     c, v = h["cylinder"], h["valve"]
     pw = b.AddNamedSystem("hydraulic_power", HydraulicPower())
-    b.Connect(c.GetOutputPort("pressure_a"), pw.GetInputPort("pressure_a"))
-    b.Connect(c.GetOutputPort("pressure_b"), pw.GetInputPort("pressure_b"))
-    b.Connect(v.GetOutputPort("volume_flow_a"), pw.GetInputPort("volume_flow_a"))
-    b.Connect(v.GetOutputPort("volume_flow_b"), pw.GetInputPort("volume_flow_b"))
+    connect(b, c, pw, ["pressure_a", "pressure_b"])
+    connect(b, v, pw, ["volume_flow_a", "volume_flow_b"])
 
     b.ExportOutput(spring.GetOutputPort("force_b"), "force")
     b.ExportOutput(volt.get_output_port(), "voltage")

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["BuildInfo", "annotate", "port_hint", "missing_port_message", "port_names",
+__all__ = ["BuildInfo", "annotate", "connect", "port_hint", "missing_port_message", "port_names",
            "SEA_PORTS", "SEA_JOINT_DRIVE", "SEL_PORTS", "SEL_JOINT_DRIVE", "CPEA_PORTS",
            "PREHYDRA_PORTS"]
 
@@ -84,6 +84,14 @@ def annotate(diagram, builder: str, options: dict, providers: dict | None = None
     """Record a :class:`BuildInfo` on ``diagram`` (attribute ``build_info``); returns it."""
     diagram.build_info = BuildInfo(builder, dict(options), dict(providers or {}), joint_drive)
     return diagram
+
+
+def connect(builder, source, target, ports) -> None:
+    """Connect output ports of ``source`` to input ports of ``target`` in ``builder``: ``ports``
+    a list of names both share, or a mapping {output name: input name} (wired in its order)."""
+    pairs = ports.items() if isinstance(ports, dict) else ((n, n) for n in ports)
+    for out, inp in pairs:
+        builder.Connect(source.GetOutputPort(out), target.GetInputPort(inp))
 
 
 def port_names(system, kind: str) -> list[str]:

@@ -46,7 +46,7 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer, PassThrough
 
-from diagrams.ports import SEL_JOINT_DRIVE, SEL_PORTS, annotate
+from diagrams.ports import SEL_JOINT_DRIVE, SEL_PORTS, annotate, connect
 from drake_actuators.params import Params
 from drake_actuators.control.force_control import (PDForceGains, make_impedance_controller,
                                                    make_pd_force_controller)
@@ -173,8 +173,7 @@ def build_sel(params: SELParams, controller: str = "force", form: str = "sampled
 
     if params.config == "sel":
         link = b.AddNamedSystem("elastic_link", SeriesElasticLink(params.link))
-        b.Connect(motor.GetOutputPort("angle"), link.GetInputPort("angle"))
-        b.Connect(motor.GetOutputPort("angular_velocity"), link.GetInputPort("angular_velocity"))
+        connect(b, motor, link, ["angle", "angular_velocity"])
         b.Connect(surface, link.GetInputPort("surface_angle"))
         b.Connect(perturb, link.GetInputPort("perturbation_torque"))
         tau_s = link.GetOutputPort("link_torque")
@@ -303,8 +302,7 @@ def _build_sea_multibody(params: SELParams, controller: str, form: str,
     rate, rate_mux = _add_torque_rate(b, params, motor)
     b.Connect(qd, rate_mux.get_input_port(1))
     spring = b.AddNamedSystem("spring", TorsionalSpringDamper(params.sea_spring))
-    b.Connect(motor.GetOutputPort("angle"), spring.GetInputPort("angle_a"))
-    b.Connect(motor.GetOutputPort("angular_velocity"), spring.GetInputPort("angular_velocity_a"))
+    connect(b, motor, spring, {"angle": "angle_a", "angular_velocity": "angular_velocity_a"})
     b.Connect(q, spring.GetInputPort("angle_b"))
     b.Connect(qd, spring.GetInputPort("angular_velocity_b"))
     tau_s = spring.GetOutputPort("torque_b")
