@@ -4,6 +4,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Linearize, VectorLogSink
 
+from diagrams.ports import connect
 from diagrams.cases.leal_junior_2016 import (HSEA_ASSUMPTIONS, LEAL_JUNIOR_2016_HSEA_AREA,
                                              LEAL_JUNIOR_2016_HSEA_BULK_MODULUS,
                                              LEAL_JUNIOR_2016_HSEA_CYLINDER,
@@ -227,10 +228,8 @@ def _valve_cylinder(valve_params, cyl_params):
     b = DiagramBuilder()
     v = b.AddSystem(ServoValve(valve_params))
     c = b.AddSystem(HydraulicCylinder(cyl_params))
-    b.Connect(v.GetOutputPort("volume_flow_a"), c.GetInputPort("volume_flow_a"))
-    b.Connect(v.GetOutputPort("volume_flow_b"), c.GetInputPort("volume_flow_b"))
-    b.Connect(c.GetOutputPort("pressure_a"), v.GetInputPort("pressure_a"))
-    b.Connect(c.GetOutputPort("pressure_b"), v.GetInputPort("pressure_b"))
+    connect(b, v, c, ["volume_flow_a", "volume_flow_b"])
+    connect(b, c, v, ["pressure_a", "pressure_b"])
     b.ExportInput(v.GetInputPort("voltage"), "voltage")
     b.ExportInput(c.GetInputPort("position"), "position")
     b.ExportInput(c.GetInputPort("velocity"), "velocity")
