@@ -172,7 +172,6 @@ def fit(evaluate: Callable[[dict], Mapping[str, float]], targets: Sequence[Targe
                    max_nfev=max_nfev, diff_step=diff_step)
     values = dict(idr.params)
     got = outputs_at(values)
-    lo = {n: float(np.log(bounds[n][0])) for n in names}
     hi = {n: float(np.log(bounds[n][1])) for n in names}
     # sensitivity of each residual to each log parameter at the fit (one-sided, inward)
     sens = {t.id: {} for t in targets}

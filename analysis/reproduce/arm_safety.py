@@ -29,7 +29,7 @@ from analysis.reproduce.arm_safety_readings import (_cea_wta_inertia_text, _j474
                                                     _readings_section, _within_claim,
                                                     cea_wta_inertia, joint_readings, mif_point,
                                                     pneumatic_readings, sensitivity)
-from analysis.reproduce.registry import (Claim, Outcome, assumptions_section, claim, published,
+from analysis.reproduce.registry import (Claim, Outcome, assumptions_section, published,
                                          register)
 from diagrams.arm_safety import ArmSafetyParams
 from diagrams.cases import arm_safety as case
